@@ -1,0 +1,5 @@
+"""``python -m dqhybrid``: the command-line interface."""
+
+from dqhybrid.cli.main import main
+
+raise SystemExit(main())

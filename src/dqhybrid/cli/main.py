@@ -1,0 +1,74 @@
+"""``dqhybrid`` command-line entry point (top layer).
+
+Each sub-command lives in its own module ``dqhybrid.cli.cmd_<name>`` that
+exposes ``add_parser(subparsers)`` and ``run(args) -> int``. User mistakes are
+reported as one line on stderr with exit status 2 (:class:`UsageError`), never
+as a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+__all__ = ["main", "UsageError", "COMMANDS"]
+
+#: Sub-commands in the order ``--help`` lists them.
+COMMANDS = ("demo", "scenarios", "run", "reproduce", "sweep", "bench")
+
+
+class UsageError(Exception):
+    """A mistake in what the user asked for; printed as one line, exit status 2."""
+
+
+def _load(name):
+    return importlib.import_module(f"dqhybrid.cli.cmd_{name}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from dqhybrid import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="dqhybrid",
+        description=(
+            "Rigid-body pose control with unit dual quaternions: the hybrid hysteresis "
+            "controller of Kussaba et al. (2017), its comparisons, and a reproduction of the paper."
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"dqhybrid {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = _load(name)
+        except ModuleNotFoundError as exc:  # a command not shipped in this build
+            if exc.name != f"dqhybrid.cli.cmd_{name}":
+                raise
+            continue
+        module.add_parser(sub)
+    return parser
+
+
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse already printed its one-line usage error
+        return int(exc.code or 0)
+    if args.command is None:
+        parser.print_help()
+        return 0
+    try:
+        return int(_load(args.command).run(args) or 0)
+    except UsageError as exc:
+        print(f"dqhybrid {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"dqhybrid {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

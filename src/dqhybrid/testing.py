@@ -1,0 +1,47 @@
+"""Public test helpers: equality up to the double cover, and seeded samplers.
+
+See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dqhybrid.algebra import from_rotation_translation
+
+__all__ = ["assert_dq_close", "random_unit_quaternions", "random_unit_dual_quaternions"]
+
+
+def assert_dq_close(actual, desired, *, up_to_sign=False, atol=1e-12, rtol=0.0, err_msg=""):
+    """Assert that dual quaternions ``(..., 8)`` are equal within ``atol + rtol |desired|``.
+
+    With ``up_to_sign=True`` each entry may equal ``desired`` or ``-desired``
+    (the same pose): the closer of the two is compared.
+    """
+    a = np.asarray(actual, dtype=np.float64)
+    d = np.asarray(desired, dtype=np.float64)
+    a, d = np.broadcast_arrays(a, d)
+    if up_to_sign:
+        flip = np.sum((a - d) ** 2, -1, keepdims=True) > np.sum((a + d) ** 2, -1, keepdims=True)
+        d = np.where(flip, -d, d)
+    np.testing.assert_allclose(a, d, atol=atol, rtol=rtol, err_msg=err_msg)
+
+
+def random_unit_quaternions(rng: np.random.Generator, shape=()):
+    """Uniformly distributed unit quaternions ``shape + (4,)`` (both signs) from ``rng``."""
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"Expected rng to be a numpy.random.Generator, got {type(rng).__name__}")
+    shape = (shape,) if isinstance(shape, (int, np.integer)) else tuple(shape)
+    q = rng.standard_normal(shape + (4,))
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def random_unit_dual_quaternions(rng: np.random.Generator, shape=(), *, translation_scale=1.0):
+    """Random unit dual quaternions ``shape + (8,)``: uniform rotation, Gaussian translation.
+
+    The translation (reference frame) has independent ``N(0, translation_scale^2)``
+    components.
+    """
+    r = random_unit_quaternions(rng, shape)
+    p = translation_scale * rng.standard_normal(r.shape[:-1] + (3,))
+    return from_rotation_translation(r, p)
