@@ -1,0 +1,119 @@
+"""Per-component control laws shared by the numpy classes and the compiled kernel.
+
+Each function takes the *measured* error components ``y0..y7`` (scalars or
+broadcastable arrays; ``y0 = eta``, ``y1..y3 = mu``, ``y4 = eta'``,
+``y5..y7 = mu'``), the controller's memory and its gains, and returns either
+the new memory or the body twist as six components ``(w_r, w_d)``, the pure
+dual quaternion ``w_r + e w_d``. They use only arithmetic and numba-supported
+ufuncs so that :mod:`dqhybrid.montecarlo.kernel` compiles these very functions:
+one definition of each law for every execution path.
+
+Written by hand: these are the paper's equations, which no library provides.
+See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dqhybrid.algebra._kernels import dq_log_unit
+
+#: Law identifiers used by the compiled kernel.
+LAW_HYBRID = 0
+LAW_DISCONTINUOUS = 1
+LAW_CONTINUOUS = 2
+LAW_CONTINUOUS_LOG = 3
+LAW_HYBRID_ATTITUDE = 4
+
+
+def sgn_bar(s):
+    """A selection of the paper's set-valued ``sgn``: ``1`` for ``s >= 0``, ``-1`` otherwise.
+
+    At ``s = 0`` the paper allows either sign; we pick ``+1``. For ``delta > 0`` a
+    jump never happens at ``eta = 0``, so the choice matters only for ``delta = 0``.
+    """
+    return np.where(s >= 0.0, 1.0, -1.0)
+
+
+def hysteresis_jump_margin(eta, h, delta):
+    """Jump-set margin of eq. ``hysteresis_parameter_def``: ``-delta - h eta`` (``>= 0`` in D)."""
+    return -delta - h * eta
+
+
+def hysteresis_flow_margin(eta, h, delta):
+    """Flow-set margin: ``h eta + delta`` (``>= 0`` in C)."""
+    return h * eta + delta
+
+
+def hysteresis_update(eta, h, delta):
+    """Memory after a sample: ``h+ = sgn(eta)`` if ``h eta <= -delta``, else ``h``."""
+    return np.where(h * eta <= -delta, sgn_bar(eta), h)
+
+
+def hybrid_twist(y0, y1, y2, y3, y4, y5, y6, y7, h, k1, k2):
+    """Eq. ``hybrid control law - twist``: ``w = -k1 h mu - e k2 eta mu'``."""
+    a = -k1 * h
+    b = -k2 * y0
+    return a * y1, a * y2, a * y3, b * y5, b * y6, b * y7
+
+
+def attitude_twist(y0, y1, y2, y3, y4, y5, y6, y7, h, k):
+    """Mayhew-Sanfelice-Teel (2011) hybrid attitude law ``w = -k h mu``; no translation control."""
+    a = -k * h
+    z = 0.0 * y5
+    return a * y1, a * y2, a * y3, z, z, z
+
+
+def atan2_over_m(m, a):
+    """``atan2(m, a) / m`` for ``m >= 0``, ``a >= 0``, NaN-free as ``m -> 0``.
+
+    For ``m <= 1e-4 a`` the series ``(1 - z^2/3 + z^4/5) / a`` with ``z = m / a``
+    is used (error below 1e-20 relative). ``m = a = 0`` returns 0.
+    """
+    small = m <= 1e-4 * a
+    a_safe = np.where(a > 0.0, a, 1.0)
+    z = m / a_safe
+    series = (1.0 - z * z / 3.0 + z * z * z * z / 5.0) / a_safe
+    m_safe = np.where(m > 0.0, m, 1.0)
+    direct = np.where(m > 0.0, np.arctan2(m, a) / m_safe, 0.0)
+    return np.where(small & (a > 0.0), series, direct)
+
+
+def branch_update(eta):
+    """Branch of the discontinuous law: ``+1`` where ``eta >= 0``, ``-1`` where ``eta < 0``."""
+    return sgn_bar(eta)
+
+
+def discontinuous_twist(y0, y1, y2, y3, y4, y5, y6, y7, b, k):
+    r"""Eq. ``Han_controller`` (Han, Wang and Li), as printed.
+
+    ``w = -2k[(acos(eta) - pi [eta < 0]) mu / |mu| + e v]``,
+    ``v = eta mu' - eta' mu - mu x mu'``. ``b`` is the branch (``sgn(eta)``).
+
+    The rotational coefficient ``(acos(eta) - pi [eta<0]) / |mu|`` equals
+    ``b atan2(|mu|, |eta|) / |mu|``: identical to the printed formula on unit
+    quaternions, defined for a measured ``eta`` outside ``[-1, 1]`` (where it
+    is the angle of the renormalised measurement), and evaluated without
+    cancellation as ``mu -> 0`` by :func:`atan2_over_m`. At ``mu = 0`` exactly
+    the rotational part is 0 (the direction ``mu / |mu|`` is undefined).
+    """
+    m = np.sqrt(y1 * y1 + y2 * y2 + y3 * y3)
+    c = -2.0 * k * b * atan2_over_m(m, np.abs(y0))
+    # v = eta mu' - eta' mu - mu x mu'
+    v1 = y0 * y5 - y4 * y1 - (y2 * y7 - y3 * y6)
+    v2 = y0 * y6 - y4 * y2 - (y3 * y5 - y1 * y7)
+    v3 = y0 * y7 - y4 * y3 - (y1 * y6 - y2 * y5)
+    g = -2.0 * k
+    return c * y1, c * y2, c * y3, g * v1, g * v2, g * v3
+
+
+def log_twist(y0, y1, y2, y3, y4, y5, y6, y7, k):
+    """``w = -2k log(y)`` with the sign-preserving group log; ``y`` must be unit.
+
+    Since ``log(q)`` commutes with ``q``, the closed loop is
+    ``q(t) = exp(e^{-kt} log q0)``: a geodesic to ``+1`` from every
+    ``eta > -1`` (the long way round from ``eta < 0``: unwinding).
+    """
+    a1, a2, a3, b1, b2, b3 = dq_log_unit(y0, y1, y2, y3, y4, y5, y6, y7)
+    g = -2.0 * k
+    return g * a1, g * a2, g * a3, g * b1, g * b2, g * b3

@@ -1,0 +1,276 @@
+r"""Measurement models: what the controller sees instead of the true error.
+
+Every model maps the true error ``x (..., 8)`` at sample time ``t`` to a
+measurement ``y (..., 8)``. Stochastic models consume ``n_normals`` standard
+normal draws per sample, handed to them by the simulation loop as
+``z (..., n_normals)``; the loop draws them from explicit
+:class:`numpy.random.Generator` streams (one per trial), so a model never
+owns randomness and the compiled kernel can be fed the very same draws.
+Models with memory (coloured noise) carry a ``state (..., n_state)``.
+
+See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from dqhybrid.algebra import exp as dq_exp
+from dqhybrid.algebra import mul, normalize
+from dqhybrid.algebra._validation import as_dq
+
+__all__ = [
+    "MeasurementModel",
+    "NoNoise",
+    "EtaGaussian",
+    "ManifoldGaussian",
+    "NormalizedRandom",
+    "OrnsteinUhlenbeckEta",
+    "AdversarialTrap",
+    "EtaSinusoid",
+    "MEASUREMENTS",
+]
+
+
+def _check_nonneg(name, value):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"Expected {name} to be a real number, got {type(value).__name__}") from None
+    if not math.isfinite(v) or v < 0.0:
+        raise ValueError(f"Expected {name} >= 0 and finite, got {value!r}")
+    return v
+
+
+def _check_pos(name, value):
+    v = _check_nonneg(name, value)
+    if v == 0.0:
+        raise ValueError(f"Expected {name} > 0, got {value!r}")
+    return v
+
+
+class MeasurementModel(ABC):
+    """Abstract measurement model (see the module docstring)."""
+
+    kind: ClassVar[str]
+    #: Standard normal draws consumed per sample and trajectory.
+    n_normals: ClassVar[int] = 0
+    #: Size of the model's own state per trajectory.
+    n_state: ClassVar[int] = 0
+
+    @property
+    def stochastic(self) -> bool:
+        return self.n_normals > 0
+
+    def initial_state(self, batch_shape=()):
+        """The model's state before the first sample, ``batch_shape + (n_state,)``."""
+        return np.zeros(tuple(batch_shape) + (self.n_state,))
+
+    @abstractmethod
+    def measure(self, t, x, z=None, state=None, dt=None):
+        """Return ``(y, state)``: the measurement ``(..., 8)`` and the updated state."""
+
+    def parameters(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}  # type: ignore[attr-defined]
+
+    def _need_z(self, z, x):
+        if z is None:
+            raise ValueError(
+                f"{type(self).__name__} is stochastic and needs standard normal draws z of shape "
+                f"(..., {self.n_normals}); it cannot be used where no noise stream exists "
+                "(e.g. the continuous-time solver)"
+            )
+        z = np.asarray(z, dtype=np.float64)
+        if z.shape[-1:] != (self.n_normals,):
+            raise ValueError(f"Expected z to have shape (..., {self.n_normals}), got {z.shape}")
+        return z
+
+
+@dataclass(frozen=True)
+class NoNoise(MeasurementModel):
+    """The true error is measured: ``y = x``."""
+
+    kind: ClassVar[str] = "none"
+
+    def measure(self, t, x, z=None, state=None, dt=None):
+        return as_dq(x).copy(), state
+
+
+@dataclass(frozen=True)
+class EtaGaussian(MeasurementModel):
+    r"""Gaussian noise on the scalar part ``eta`` only: ``y0 = eta + std z``.
+
+    This is the paper's noise ("measurement noise over eta"). With
+    ``renormalize=False`` (the default, what the text implies: only ``eta`` is
+    perturbed) the other seven components are left as they are, so ``y`` is
+    not unit; with ``renormalize=True`` the perturbed ``y`` is projected back
+    with :func:`dqhybrid.algebra.normalize`.
+
+    Parameters
+    ----------
+    std : float
+        Standard deviation (``>= 0``). The paper's "N(0, 0.16)" read as a
+        variance is ``std = 0.4``; read as a standard deviation, ``0.16``.
+    """
+
+    std: float
+    renormalize: bool = False
+
+    kind: ClassVar[str] = "eta_gaussian"
+    n_normals: ClassVar[int] = 1
+
+    def __post_init__(self):
+        object.__setattr__(self, "std", _check_nonneg("std", self.std))
+        object.__setattr__(self, "renormalize", bool(self.renormalize))
+
+    def measure(self, t, x, z=None, state=None, dt=None):
+        x = as_dq(x)
+        z = self._need_z(z, x)
+        y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, z.shape[:-1] + (8,))))
+        y[..., 0] = y[..., 0] + self.std * z[..., 0]
+        return (normalize(y) if self.renormalize else y), state
+
+
+@dataclass(frozen=True)
+class ManifoldGaussian(MeasurementModel):
+    r"""Noise on the manifold: ``y = x exp(1/2 (dtheta + e dp))``.
+
+    ``dtheta ~ N(0, std_rotation^2 I3)`` (rad, a body-frame rotation vector) and
+    ``dp ~ N(0, std_translation^2 I3)``; ``y`` stays a unit dual quaternion.
+    """
+
+    std_rotation: float
+    std_translation: float = 0.0
+
+    kind: ClassVar[str] = "manifold_gaussian"
+    n_normals: ClassVar[int] = 6
+
+    def __post_init__(self):
+        object.__setattr__(self, "std_rotation", _check_nonneg("std_rotation", self.std_rotation))
+        object.__setattr__(self, "std_translation", _check_nonneg("std_translation", self.std_translation))
+
+    def measure(self, t, x, z=None, state=None, dt=None):
+        x = as_dq(x)
+        z = self._need_z(z, x)
+        scale = 0.5 * np.array([self.std_rotation] * 3 + [self.std_translation] * 3)
+        return mul(x, dq_exp(z * scale)), state
+
+
+@dataclass(frozen=True)
+class NormalizedRandom(MeasurementModel):
+    r"""``y = normalize(x + m e)`` with ``e`` uniform on the unit sphere of R^8.
+
+    The perturbation used by the hybrid dual-quaternion examples of the HyEQ
+    lab; ``e = z / |z|`` from eight standard normals.
+    """
+
+    magnitude: float
+
+    kind: ClassVar[str] = "normalized_random"
+    n_normals: ClassVar[int] = 8
+
+    def __post_init__(self):
+        object.__setattr__(self, "magnitude", _check_nonneg("magnitude", self.magnitude))
+
+    def measure(self, t, x, z=None, state=None, dt=None):
+        x = as_dq(x)
+        z = self._need_z(z, x)
+        e = z / np.linalg.norm(z, axis=-1, keepdims=True)
+        return normalize(x + self.magnitude * e), state
+
+
+@dataclass(frozen=True)
+class OrnsteinUhlenbeckEta(MeasurementModel):
+    r"""Coloured (Ornstein-Uhlenbeck) noise on ``eta``: ``y0 = eta + n``.
+
+    Exact discretisation over the sample period ``dt``::
+
+        n+ = a n + std sqrt(1 - a^2) z,    a = exp(-dt / tau)
+
+    so ``n`` has stationary standard deviation ``std`` and correlation time
+    ``tau``. It starts at ``n = 0`` (stationary after a few ``tau``).
+    """
+
+    std: float
+    tau: float
+
+    kind: ClassVar[str] = "ou_eta"
+    n_normals: ClassVar[int] = 1
+    n_state: ClassVar[int] = 1
+
+    def __post_init__(self):
+        object.__setattr__(self, "std", _check_nonneg("std", self.std))
+        object.__setattr__(self, "tau", _check_pos("tau", self.tau))
+
+    def measure(self, t, x, z=None, state=None, dt=None):
+        x = as_dq(x)
+        z = self._need_z(z, x)
+        if dt is None or not dt > 0:
+            raise ValueError(f"OrnsteinUhlenbeckEta needs the sample period dt > 0, got {dt!r}")
+        if state is None:
+            state = self.initial_state(x.shape[:-1])
+        a = math.exp(-dt / self.tau)
+        n = a * state[..., 0] + self.std * math.sqrt(1.0 - a * a) * z[..., 0]
+        y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, n.shape + (8,))))
+        y[..., 0] += n
+        return y, n[..., None]
+
+
+@dataclass(frozen=True)
+class AdversarialTrap(MeasurementModel):
+    r"""Bounded adversarial noise ``e = -alpha sgn(eta)`` on ``eta`` (Mayhew-Sanfelice-Teel).
+
+    ``y0 = eta - alpha sgn(eta)`` (with ``sgn(0) = 1``): whenever
+    ``|eta| < alpha`` the measured sign is the opposite of the true one, which
+    holds a sign-based (discontinuous) law near ``eta = 0`` forever, while a
+    hysteresis law with ``delta > alpha`` never jumps on it and escapes.
+    """
+
+    alpha: float
+
+    kind: ClassVar[str] = "adversarial_trap"
+
+    def __post_init__(self):
+        object.__setattr__(self, "alpha", _check_nonneg("alpha", self.alpha))
+
+    def measure(self, t, x, z=None, state=None, dt=None):
+        y = as_dq(x).copy()
+        y[..., 0] -= self.alpha * np.where(y[..., 0] >= 0.0, 1.0, -1.0)
+        return y, state
+
+
+@dataclass(frozen=True)
+class EtaSinusoid(MeasurementModel):
+    r"""Deterministic disturbance ``y0 = eta + amplitude sin(2 pi frequency_hz t + phase)``.
+
+    Usable in the continuous-time solver, where no random stream exists.
+    """
+
+    amplitude: float
+    frequency_hz: float
+    phase: float = 0.0
+
+    kind: ClassVar[str] = "eta_sinusoid"
+
+    def __post_init__(self):
+        object.__setattr__(self, "amplitude", _check_nonneg("amplitude", self.amplitude))
+        object.__setattr__(self, "frequency_hz", _check_nonneg("frequency_hz", self.frequency_hz))
+        if not math.isfinite(float(self.phase)):
+            raise ValueError(f"Expected phase to be finite, got {self.phase!r}")
+
+    def measure(self, t, x, z=None, state=None, dt=None):
+        y = as_dq(x).copy()
+        y[..., 0] += self.amplitude * np.sin(2.0 * np.pi * self.frequency_hz * np.asarray(t) + self.phase)
+        return y, state
+
+
+#: Measurement models by their scenario-file ``kind``.
+MEASUREMENTS = {
+    cls.kind: cls
+    for cls in (NoNoise, EtaGaussian, ManifoldGaussian, NormalizedRandom, OrnsteinUhlenbeckEta, AdversarialTrap, EtaSinusoid)
+}
