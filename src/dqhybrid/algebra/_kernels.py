@@ -19,11 +19,18 @@ from __future__ import annotations
 
 import numpy as np
 
+try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
+    from numba.extending import register_jitable as _jitable
+except ImportError:  # pragma: no cover
+    def _jitable(fn):
+        return fn
+
 #: Below this squared angle the Taylor branches are used. At 1e-6 the
 #: truncated series below are exact to ~1e-19 relative, well past float64.
 _SMALL_ANGLE_SQ = 1e-6
 
 
+@_jitable
 def qmul(aw, ax, ay, az, bw, bx, by, bz):
     """Hamilton product of two quaternions given by components."""
     return (
@@ -34,6 +41,7 @@ def qmul(aw, ax, ay, az, bw, bx, by, bz):
     )
 
 
+@_jitable
 def dqmul(a0, a1, a2, a3, a4, a5, a6, a7, b0, b1, b2, b3, b4, b5, b6, b7):
     """Product of two dual quaternions: ``(ra + e da)(rb + e db) = ra rb + e(ra db + da rb)``."""
     r0, r1, r2, r3 = qmul(a0, a1, a2, a3, b0, b1, b2, b3)
@@ -42,6 +50,7 @@ def dqmul(a0, a1, a2, a3, a4, a5, a6, a7, b0, b1, b2, b3, b4, b5, b6, b7):
     return r0, r1, r2, r3, s0 + t0, s1 + t1, s2 + t2, s3 + t3
 
 
+@_jitable
 def sinc_and_c2(phi_sq):
     """Return ``sin(phi)/phi`` and ``(cos(phi) - sin(phi)/phi)/phi**2`` from ``phi**2``.
 
@@ -61,11 +70,31 @@ def sinc_and_c2(phi_sq):
     return np.where(small, sinc_small, sinc_big), np.where(small, c2_small, c2_big)
 
 
+@_jitable
 def cos_of_sqrt(phi_sq):
     """``cos(sqrt(phi_sq))``, defined for ``phi_sq >= 0``."""
     return np.cos(np.sqrt(phi_sq))
 
 
+@_jitable
+def angle_and_inv_sinc(vn, w):
+    """Return ``phi = atan2(vn, w)`` and ``phi / vn`` (``= 1/sinc(phi)`` when ``|q| = 1``).
+
+    ``vn = |q_v|`` and ``w = q_w`` of a quaternion. The ratio is formed as
+    ``phi / vn`` rather than ``1 / sinc(phi)``: near ``phi = pi`` the rounding
+    of ``phi`` makes ``sin(phi)`` lose all relative accuracy (``sin`` of the
+    float nearest ``pi - 1e-9`` is off by ~1e-7 relative), while ``vn`` is
+    exact input. At ``vn = 0`` the limit ``1 / w`` is used ("safe where");
+    ``vn = 0, w < 0`` (``q = -1``) is the singular point callers reject.
+    """
+    phi = np.arctan2(vn, w)
+    pos = vn > 0.0
+    safe_vn = np.where(pos, vn, 1.0)
+    safe_w = np.where(pos | (w == 0.0), 1.0, w)
+    return phi, np.where(pos, phi / safe_vn, 1.0 / safe_w)
+
+
+@_jitable
 def dq_exp_pure(a1, a2, a3, b1, b2, b3):
     """Group exponential of the pure dual quaternion ``a + e b`` (``a, b`` pure).
 
@@ -94,31 +123,67 @@ def dq_exp_pure(a1, a2, a3, b1, b2, b3):
     )
 
 
+@_jitable
 def dq_log_unit(x0, x1, x2, x3, x4, x5, x6, x7):
     """Sign-preserving logarithm of a unit dual quaternion, returned as ``(a, b)``.
 
     The primary part ``a = phi n`` has ``phi = atan2(|r_v|, r_w) in [0, pi]``
-    (``phi = theta / 2``). The dual part inverts :func:`dq_exp_pure`::
+    (``phi = theta / 2``). The dual part inverts :func:`dq_exp_pure`, split
+    along and across the axis ``n`` (``s = sin(phi)``, ``c = cos(phi)``)::
 
-        a.b = -x4 / sinc(phi),   b = (x_v' - (a.b) c2(phi) a) / sinc(phi).
+        n.b = c (x_v'.n) - s x4,   b = (x_v' - (x_v'.n) n) / sinc(phi) + (n.b) n
+
+    This split keeps ``n.b`` (and so ``exp(log(x))``) accurate up to
+    ``phi -> pi``, where ``-x4 / sinc`` would amplify rounding by ``1/sin``;
+    only the component of ``b`` across ``n`` is genuinely ill-conditioned
+    there (``exp`` multiplies it by ``sinc(phi)``). At ``r_v = 0`` the axis is
+    taken as 0 and ``b = x_v'``.
 
     Singular only at ``r = -1`` (``phi = pi``), which callers must reject.
     """
     vn = np.sqrt(x1 * x1 + x2 * x2 + x3 * x3)
-    phi = np.arctan2(vn, x0)
-    phi_sq = phi * phi
-    sinc, c2 = sinc_and_c2(phi_sq)
+    phi, isinc = angle_and_inv_sinc(vn, x0)
+    pos = vn > 0.0
+    inv_vn = np.where(pos, 1.0 / np.where(pos, vn, 1.0), 0.0)
+    n1 = x1 * inv_vn
+    n2 = x2 * inv_vn
+    n3 = x3 * inv_vn
     # a = phi * v / |v| = v / sinc(phi); sinc > 0 on [0, pi).
-    a1 = x1 / sinc
-    a2 = x2 / sinc
-    a3 = x3 / sinc
-    ab = -x4 / sinc
-    k = ab * c2
+    a1 = x1 * isinc
+    a2 = x2 * isinc
+    a3 = x3 * isinc
+    dn = x5 * n1 + x6 * n2 + x7 * n3
+    nb = np.cos(phi) * dn - np.sin(phi) * x4
+    # Across-axis part, projected a second time after the division so that
+    # the rounding left along n by the first projection is not amplified.
+    u1 = (x5 - dn * n1) * isinc
+    u2 = (x6 - dn * n2) * isinc
+    u3 = (x7 - dn * n3) * isinc
+    un = u1 * n1 + u2 * n2 + u3 * n3
     return (
         a1,
         a2,
         a3,
-        (x5 - k * a1) / sinc,
-        (x6 - k * a2) / sinc,
-        (x7 - k * a3) / sinc,
+        u1 + (nb - un) * n1,
+        u2 + (nb - un) * n2,
+        u3 + (nb - un) * n3,
     )
+
+
+@_jitable
+def dq_renormalize(x0, x1, x2, x3, x4, x5, x6, x7):
+    """Project a dual quaternion within round-off of the unit ones back onto them.
+
+    One Newton step of ``normalize`` (no square root, no division):
+    ``s = (3 - |r|^2)/2``, ``r <- s r``, ``d <- s d - (r.d) r``. For a deviation
+    ``e`` from the constraints it leaves ``O(e^2)``: applied after every exact
+    step it keeps ``|r| = 1`` and ``r.d = 0`` at round-off level over any
+    number of steps instead of letting rounding errors accumulate.
+    """
+    s = 1.5 - 0.5 * (x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3)
+    r0 = s * x0
+    r1 = s * x1
+    r2 = s * x2
+    r3 = s * x3
+    c = r0 * x4 + r1 * x5 + r2 * x6 + r3 * x7
+    return r0, r1, r2, r3, s * x4 - c * r0, s * x5 - c * r1, s * x6 - c * r2, s * x7 - c * r3

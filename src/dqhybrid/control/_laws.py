@@ -16,6 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
+try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
+    from numba.extending import register_jitable as _jitable
+except ImportError:  # pragma: no cover
+    def _jitable(fn):
+        return fn
+
 from dqhybrid.algebra._kernels import dq_log_unit
 
 #: Law identifiers used by the compiled kernel.
@@ -26,6 +32,7 @@ LAW_CONTINUOUS_LOG = 3
 LAW_HYBRID_ATTITUDE = 4
 
 
+@_jitable
 def sgn_bar(s):
     """A selection of the paper's set-valued ``sgn``: ``1`` for ``s >= 0``, ``-1`` otherwise.
 
@@ -35,21 +42,25 @@ def sgn_bar(s):
     return np.where(s >= 0.0, 1.0, -1.0)
 
 
+@_jitable
 def hysteresis_jump_margin(eta, h, delta):
     """Jump-set margin of eq. ``hysteresis_parameter_def``: ``-delta - h eta`` (``>= 0`` in D)."""
     return -delta - h * eta
 
 
+@_jitable
 def hysteresis_flow_margin(eta, h, delta):
     """Flow-set margin: ``h eta + delta`` (``>= 0`` in C)."""
     return h * eta + delta
 
 
+@_jitable
 def hysteresis_update(eta, h, delta):
     """Memory after a sample: ``h+ = sgn(eta)`` if ``h eta <= -delta``, else ``h``."""
     return np.where(h * eta <= -delta, sgn_bar(eta), h)
 
 
+@_jitable
 def hybrid_twist(y0, y1, y2, y3, y4, y5, y6, y7, h, k1, k2):
     """Eq. ``hybrid control law - twist``: ``w = -k1 h mu - e k2 eta mu'``."""
     a = -k1 * h
@@ -57,6 +68,7 @@ def hybrid_twist(y0, y1, y2, y3, y4, y5, y6, y7, h, k1, k2):
     return a * y1, a * y2, a * y3, b * y5, b * y6, b * y7
 
 
+@_jitable
 def attitude_twist(y0, y1, y2, y3, y4, y5, y6, y7, h, k):
     """Mayhew-Sanfelice-Teel (2011) hybrid attitude law ``w = -k h mu``; no translation control."""
     a = -k * h
@@ -64,6 +76,7 @@ def attitude_twist(y0, y1, y2, y3, y4, y5, y6, y7, h, k):
     return a * y1, a * y2, a * y3, z, z, z
 
 
+@_jitable
 def atan2_over_m(m, a):
     """``atan2(m, a) / m`` for ``m >= 0``, ``a >= 0``, NaN-free as ``m -> 0``.
 
@@ -79,11 +92,13 @@ def atan2_over_m(m, a):
     return np.where(small & (a > 0.0), series, direct)
 
 
+@_jitable
 def branch_update(eta):
     """Branch of the discontinuous law: ``+1`` where ``eta >= 0``, ``-1`` where ``eta < 0``."""
     return sgn_bar(eta)
 
 
+@_jitable
 def discontinuous_twist(y0, y1, y2, y3, y4, y5, y6, y7, b, k):
     r"""Eq. ``Han_controller`` (Han, Wang and Li), as printed.
 
@@ -107,6 +122,7 @@ def discontinuous_twist(y0, y1, y2, y3, y4, y5, y6, y7, b, k):
     return c * y1, c * y2, c * y3, g * v1, g * v2, g * v3
 
 
+@_jitable
 def log_twist(y0, y1, y2, y3, y4, y5, y6, y7, k):
     """``w = -2k log(y)`` with the sign-preserving group log; ``y`` must be unit.
 

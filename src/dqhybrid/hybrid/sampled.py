@@ -48,10 +48,15 @@ __all__ = [
 
 
 def rigid_body_step(q, twist6, period):
-    """Exact rigid-body step ``q exp(1/2 w T)`` for a held body twist ``w`` (vec6 ``(..., 6)``)."""
+    """Exact rigid-body step ``q exp(1/2 w T)`` for a held body twist ``w`` (vec6 ``(..., 6)``).
+
+    The product is followed by :func:`dqhybrid.algebra._kernels.dq_renormalize`
+    (a Newton step of the projection, ``O(e^2)`` for a round-off deviation
+    ``e``) so that the unit constraints do not drift over millions of steps.
+    """
     h = 0.5 * period
     e = K.dq_exp_pure(*(h * twist6[..., i] for i in range(6)))
-    out = K.dqmul(*(q[..., i] for i in range(8)), *e)
+    out = K.dq_renormalize(*K.dqmul(*(q[..., i] for i in range(8)), *e))
     return np.stack(np.broadcast_arrays(*out), axis=-1)
 
 
