@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from dqhybrid.algebra import mul, normalize
+from dqhybrid.algebra import _kernels as K
+from dqhybrid.algebra import normalize
 from dqhybrid.control.noise import NoNoise
 from dqhybrid.hybrid import HybridSystem
 from dqhybrid.hybrid.sampled import simulate_sampled
@@ -62,7 +63,12 @@ def closed_loop_system(controller, measurement=None, *, project=True):
     def flow_map(t, j, s):
         y = measured(t, s)
         w = controller.twist(y, s[8])
-        return np.concatenate([0.5 * mul(s[:8], w), [0.0]])
+        # The unvalidated kernel: this runs at every stage of every ODE step.
+        out = np.empty(9)
+        out[:8] = K.dqmul(*s[:8], *w)
+        out[:8] *= 0.5
+        out[8] = 0.0
+        return out
 
     def jump_map(t, j, s):
         y = measured(t, s)
