@@ -1,0 +1,36 @@
+"""Plots (top layer; the only one that imports matplotlib).
+
+Every plot function takes ``ax=None`` and returns what it drew. Submodules are
+imported on first use, so ``import dqhybrid.plots`` stays light:
+
+* :mod:`dqhybrid.plots.hybrid`: hybrid arcs in hybrid time,
+  :func:`plot_flows`, :func:`plot_jumps`, :func:`plot_hybrid_arc`,
+  :func:`plot_hybrid_time_domain`.
+
+See ``docs/conventions.md``.
+"""
+
+import importlib
+
+# name -> submodule that defines it (re-exported lazily, PEP 562).
+_EXPORTS = {
+    "plot_flows": "dqhybrid.plots.hybrid",
+    "plot_jumps": "dqhybrid.plots.hybrid",
+    "plot_hybrid_arc": "dqhybrid.plots.hybrid",
+    "plot_hybrid_time_domain": "dqhybrid.plots.hybrid",
+}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dqhybrid.plots' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
