@@ -18,6 +18,10 @@ _EXPORTS = {
     "plot_jumps": "dqhybrid.plots.hybrid",
     "plot_hybrid_arc": "dqhybrid.plots.hybrid",
     "plot_hybrid_time_domain": "dqhybrid.plots.hybrid",
+    "plot_manipulator": "dqhybrid.plots.manipulator",
+    "plot_manipulator_snapshots": "dqhybrid.plots.manipulator",
+    "animate_manipulator": "dqhybrid.plots.manipulator",
+    "ManipulatorAnimation": "dqhybrid.plots.manipulator",
 }
 
 __all__ = list(_EXPORTS)

@@ -1,0 +1,382 @@
+r"""The paper's figures (counterparts of Figs. 1-9), the trap figure and the sensitivity figures.
+
+Each ``fig*`` function takes an :class:`~dqhybrid.experiments.paper.ExperimentResult`
+(and optionally a ``fig``, a :class:`matplotlib.figure.Figure` to draw into)
+and returns ``(fig, artists)``. :func:`render_all` draws every figure of a
+reproduction and saves each as PNG and SVG; :func:`render_run` draws the
+figures of a single ``dqhybrid run``. Figures are built on
+:class:`matplotlib.figure.Figure` directly (no pyplot), so they run headless.
+Long series are thinned to at most ``MAX_POINTS`` points for drawing (the
+switching signals are drawn as steps at their switch instants, so no switch
+is lost). See ``docs/reproduction.md`` and ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+__all__ = [
+    "fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig_trap", "fig_sensitivity",
+    "render_all", "render_run", "save_figure", "FIGURES",
+]
+
+MAX_POINTS = 3000
+LAW_COLORS = {"discontinuous": "tab:red", "hybrid": "tab:blue", "continuous": "tab:green",
+              "pseudoinverse": "tab:purple"}
+
+
+def _thin(t, *ys):
+    n = len(t)
+    if n <= MAX_POINTS:
+        return (t,) + ys
+    idx = np.unique(np.linspace(0, n - 1, MAX_POINTS).astype(int))
+    return (t[idx],) + tuple(y[idx] for y in ys)
+
+
+def _switch_steps(t, h):
+    """Step-plot points of a switching signal: every change kept, whatever the length."""
+    h = np.asarray(h)
+    change = np.nonzero(h[1:] != h[:-1])[0] + 1
+    idx = np.concatenate([[0], change, [len(h) - 1]])
+    return t[idx], h[idx]
+
+
+def _new(fig, nrows, ncols=1, figsize=(7.0, 6.0), **kw):
+    fig = Figure(figsize=figsize, constrained_layout=True) if fig is None else fig
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes
+
+
+def _pose_panels(ser, fig, title):
+    """eta (true, measured), mu, switching signal, body-frame translation of one run."""
+    fig, axes = _new(fig, 4, 1, figsize=(7.0, 8.0), sharex=True)
+    t = ser["t"]
+    arts = []
+    ax = axes[0, 0]
+    if "eta_measured" in ser:
+        tm, em = _thin(t, ser["eta_measured"])
+        arts += ax.plot(tm, em, color="0.75", lw=0.5, label="measured η")
+    tt, x = _thin(t, ser["x"])
+    arts += ax.plot(tt, x[:, 0], color="k", lw=1.2, label="η")
+    ax.set_ylabel("η")
+    ax.set_ylim(-1.6, 1.6)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title)
+    ax = axes[1, 0]
+    for i, c in zip(range(1, 4), ("tab:red", "tab:green", "tab:blue")):
+        arts += ax.plot(tt, x[:, i], color=c, lw=1.0, label=f"μ{i}")
+    ax.set_ylabel("μ")
+    ax.legend(loc="upper right", fontsize=8)
+    ax = axes[2, 0]
+    ts, hs = _switch_steps(t, ser["h"])
+    arts += ax.step(ts, hs, where="post", color="tab:purple", lw=0.8)
+    ax.set_ylabel("h / branch")
+    ax.set_ylim(-1.3, 1.3)
+    ax.text(0.01, 0.05, f"{int(ser['j'][-1])} switches", transform=ax.transAxes, fontsize=8)
+    ax = axes[3, 0]
+    tt, p = _thin(t, ser["translation_body"])
+    for i, c in zip(range(3), ("tab:red", "tab:green", "tab:blue")):
+        arts += ax.plot(tt, p[:, i], color=c, lw=1.0, label=f"p{'xyz'[i]}")
+    ax.set_ylabel("p (body frame)")
+    ax.set_xlabel("t (s)")
+    ax.legend(loc="upper right", fontsize=8)
+    return fig, arts
+
+
+def fig1(res, fig=None, reading="variance"):
+    """Fig. 1: discontinuous law under noise: eta, mu, switching signal and translation."""
+    return _pose_panels(res.series[f"discontinuous/{reading}"], fig,
+                        f"Fig. 1 – discontinuous law, k = 0.08, std {res.settings['noise_std_by_reading'][reading]:.3g} "
+                        f"({reading} reading)")
+
+
+def fig2(res, fig=None, reading="variance"):
+    """Fig. 2: the same for the hybrid law."""
+    return _pose_panels(res.series[f"hybrid/{reading}"], fig,
+                        f"Fig. 2 – hybrid law, k = 0.08, δ = 0.3, std "
+                        f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)")
+
+
+def fig3(res, fig=None):
+    """Fig. 3: eta over time for both laws, both noise readings."""
+    fig, axes = _new(fig, 2, 1, figsize=(7.0, 5.5), sharex=True)
+    arts = []
+    for ax, reading in zip(axes[:, 0], ("std", "variance")):
+        for law in ("discontinuous", "hybrid"):
+            ser = res.series[f"{law}/{reading}"]
+            t, x = _thin(ser["t"], ser["x"])
+            arts += ax.plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2,
+                            label=f"{law} ({int(ser['j'][-1])} switches)")
+        ax.set_ylabel("η")
+        ax.set_title(f"Fig. 3 – k = 2, std {res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)",
+                     fontsize=10)
+        ax.legend(fontsize=8)
+    axes[-1, 0].set_xlabel("t (s)")
+    return fig, arts
+
+
+def fig4(res, fig=None):
+    """Fig. 4: switches vs delta (mean, 95% CI) and mean switches over time for several delta."""
+    fig, axes = _new(fig, 2, 2, figsize=(10.0, 7.0))
+    arts = []
+    for col, reading in enumerate(("std", "variance")):
+        ax = axes[0, col]
+        rows = res.series["vs_delta"][reading]
+        d = np.array([r["delta"] for r in rows])
+        m = np.array([r["switches_mean"] for r in rows])
+        lo = np.array([r["switches_ci95"][0] for r in rows])
+        hi = np.array([r["switches_ci95"][1] for r in rows])
+        arts.append(ax.errorbar(d, m, yerr=[m - lo, hi - m], fmt="o-", color="tab:blue", capsize=3))
+        ax.set_xlabel("δ")
+        ax.set_ylabel("switches (mean, 95% CI)")
+        ax.set_title(f"switches vs δ ({reading} reading)", fontsize=10)
+        ax = axes[1, col]
+        for dk, c in res.series["time_curves"][reading].items():
+            t, j = _thin(c["t"], c["mean_switches"])
+            arts += ax.plot(t, j, lw=1.2, label=f"δ = {dk}")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("mean switches so far")
+        ax.legend(fontsize=8)
+    fig.suptitle("Fig. 4 – hybrid law, k = 2")
+    return fig, arts
+
+
+def fig5(res, fig=None):
+    """Fig. 5: eta for delta = 0.15 vs 0.95 from eta0 = -0.9, h0 = 1 (unwinding)."""
+    fig, axes = _new(fig, 2, 1, figsize=(7.0, 5.5), sharex=True)
+    arts = []
+    for label, color in (("delta_0.15", "tab:blue"), ("delta_0.95", "tab:orange"),
+                         ("delta_0.95_continuous_time", "k")):
+        if label not in res.series:
+            continue
+        ser = res.series[label]
+        ls = ":" if "continuous" in label else "-"
+        arts += axes[0, 0].plot(ser["t"], ser["x"][:, 0], ls, color=color, lw=1.4,
+                                label=label.replace("delta_", "δ = ").replace("_continuous_time", " (event-located solver)"))
+        if "continuous" not in label:
+            w = np.linalg.norm(ser["twist"][:-1, :3], axis=-1)
+            trav = np.concatenate([[0.0], np.cumsum(w * np.diff(ser["t"]))])
+            arts += axes[1, 0].plot(ser["t"], trav, color=color, lw=1.4)
+    axes[0, 0].set_ylabel("η")
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].set_title("Fig. 5 – k = 5, η0 = -0.9, h0 = 1, no noise")
+    axes[1, 0].set_ylabel("rotation travelled (rad)")
+    axes[1, 0].set_xlabel("t (s)")
+    return fig, arts
+
+
+def fig6(res, fig=None):
+    """Fig. 6: rotation of the end effector under x_d = -x_m: eta of the error and rotation travelled."""
+    fig, axes = _new(fig, 2, 1, figsize=(7.0, 5.5), sharex=True)
+    arts = []
+    for law, ser in res.series.items():
+        c = LAW_COLORS.get(law, None)
+        arts += axes[0, 0].plot(ser["t"], ser["x"][:, 0], color=c, lw=1.3, label=law)
+        w = np.linalg.norm(ser["twist"][:-1, :3], axis=-1)
+        arts += axes[1, 0].plot(ser["t"], np.concatenate([[0.0], np.cumsum(w * np.diff(ser["t"]))]), color=c, lw=1.3)
+    axes[0, 0].set_ylabel("η of x_d* x_m")
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].set_title("Fig. 6 – manipulator, x_d = -x_m (k = 5, δ = 0.1)")
+    axes[1, 0].set_ylabel("rotation travelled (rad)")
+    axes[1, 0].set_xlabel("t (s)")
+    return fig, arts
+
+
+def fig7(res, fig=None):
+    """Fig. 7: translation error |p| of the end effector under x_d = -x_m."""
+    fig, axes = _new(fig, 1, 1, figsize=(7.0, 3.5))
+    ax = axes[0, 0]
+    arts = []
+    for law, ser in res.series.items():
+        arts += ax.plot(ser["t"], np.linalg.norm(ser["translation_body"], axis=-1), color=LAW_COLORS.get(law),
+                        lw=1.3, label=law)
+    ax.set_ylabel("|p| of the error (m)")
+    ax.set_xlabel("t (s)")
+    ax.set_title("Fig. 7 – translation error, x_d = -x_m")
+    ax.legend(fontsize=8)
+    return fig, arts
+
+
+def fig8(res, fig=None):
+    """Fig. 8: snapshots of the manipulator's motion for each law."""
+    from dqhybrid.plots.manipulator import plot_manipulator_snapshots
+    from dqhybrid.robots import comau_smart_six
+
+    robot = comau_smart_six()
+    laws = list(res.series)
+    fig = Figure(figsize=(3.2 * len(laws), 3.6), constrained_layout=True) if fig is None else fig
+    arts = []
+    for i, law in enumerate(laws):
+        ax = fig.add_subplot(1, len(laws), i + 1, projection="3d")
+        ser = res.series[law]
+        arts.append(plot_manipulator_snapshots(robot, ser["theta"], ax=ax, n_snapshots=6,
+                                               desired_pose=ser.get("x_d")))
+        ax.set_title(law, fontsize=9)
+    fig.suptitle("Fig. 8 – snapshots, x_d = -x_m")
+    return fig, arts
+
+
+def fig9(res, fig=None):
+    """Fig. 9: the manipulator under noise: eta and switching signal for both laws."""
+    fig, axes = _new(fig, 2, 1, figsize=(7.0, 5.5), sharex=True)
+    arts = []
+    for law in ("discontinuous", "hybrid"):
+        if law not in res.series:
+            continue
+        ser = res.series[law]
+        t, x = _thin(ser["t"], ser["x"])
+        arts += axes[0, 0].plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2,
+                                label=f"{law} ({int(ser['j'][-1])} switches)")
+        ts, hs = _switch_steps(ser["t"], ser["h"])
+        arts += axes[1, 0].step(ts, hs * (1.0 if law == "hybrid" else 0.9), where="post", color=LAW_COLORS[law],
+                                lw=0.6)
+    axes[0, 0].set_ylabel("η of x_d* x_m")
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].set_title(f"Fig. 9 – manipulator under noise, k = 0.02, std "
+                         f"{res.settings['noise_std_by_reading']['variance']:.3g} (variance reading)")
+    axes[1, 0].set_ylabel("h / branch")
+    axes[1, 0].set_xlabel("t (s)")
+    return fig, arts
+
+
+def fig_trap(res, fig=None):
+    """The adversarial trap: eta of both laws under e = -alpha sgn(eta)."""
+    fig, axes = _new(fig, 1, 1, figsize=(7.0, 3.5))
+    ax = axes[0, 0]
+    arts = []
+    for law, ser in res.series.items():
+        t, x = _thin(ser["t"], ser["x"])
+        arts += ax.plot(t, x[:, 0], color=LAW_COLORS.get(law), lw=1.3, label=law)
+    a = res.settings["alpha"]
+    arts += [ax.axhspan(-a, a, color="0.9", zorder=0)]
+    ax.set_ylabel("η")
+    ax.set_xlabel("t (s)")
+    ax.set_title(f"Adversarial trap, α = {a}, δ = {res.settings['delta']} (shaded: |η| < α)")
+    ax.legend(fontsize=8)
+    return fig, arts
+
+
+def fig_sensitivity(res, fig=None):
+    """Switch counts (mean, 95% CI) and convergence (median) against the sample period, per reading and law."""
+    sens = res.measured["sensitivity"]
+    fig, axes = _new(fig, 2, 2, figsize=(10.0, 6.5))
+    arts = []
+    for col, reading in enumerate(("variance", "std")):
+        by_period = sens[reading]
+        periods = sorted(by_period, key=float)
+        T = np.array([float(p) for p in periods])
+        laws = list(by_period[periods[0]])
+        for law in laws:
+            m = np.array([by_period[p][law]["switches_mean"] for p in periods])
+            lo = np.array([by_period[p][law]["switches_ci95"][0] for p in periods])
+            hi = np.array([by_period[p][law]["switches_ci95"][1] for p in periods])
+            arts.append(axes[0, col].errorbar(T, m + 1, yerr=[m - lo, hi - m], fmt="o-", capsize=3,
+                                              color=LAW_COLORS.get(law), label=law))
+            cm = np.array([by_period[p][law]["convergence_median_or_horizon"] for p in periods])
+            arts += axes[1, col].plot(T, cm, "o-", color=LAW_COLORS.get(law), label=law)
+        axes[0, col].set_xscale("log")
+        axes[0, col].set_yscale("log")
+        axes[0, col].set_ylabel("switches + 1 (mean, 95% CI)")
+        axes[0, col].set_title(f"{res.name}: {reading} reading", fontsize=10)
+        axes[0, col].legend(fontsize=8)
+        axes[1, col].set_xscale("log")
+        axes[1, col].set_xlabel("controller sample period T (s)")
+        axes[1, col].set_ylabel("convergence time, median (s)")
+    return fig, arts
+
+
+#: Figure functions by experiment: (file stem, function).
+FIGURES = {
+    "exp1": [("fig1_discontinuous_noise", fig1), ("fig2_hybrid_noise", fig2),
+             ("fig1_discontinuous_noise_std_reading", lambda r, fig=None: fig1(r, fig, "std")),
+             ("fig2_hybrid_noise_std_reading", lambda r, fig=None: fig2(r, fig, "std")),
+             ("sensitivity_exp1", fig_sensitivity)],
+    "exp2": [("fig3_eta_both_laws", fig3), ("sensitivity_exp2", fig_sensitivity)],
+    "exp3": [("fig4_switches_vs_delta", fig4), ("sensitivity_exp3", fig_sensitivity)],
+    "exp4": [("fig5_unwinding_vs_delta", fig5)],
+    "exp5": [("fig6_manipulator_rotation", fig6), ("fig7_manipulator_translation", fig7),
+             ("fig8_manipulator_snapshots", fig8)],
+    "exp6": [("fig9_manipulator_noise", fig9), ("sensitivity_exp6", fig_sensitivity)],
+    "trap": [("fig_trap", fig_trap)],
+}
+
+
+def save_figure(fig, out_dir, stem, formats=("png", "svg"), dpi=110):
+    """Save ``fig`` as ``out_dir/stem.<fmt>`` for each format; returns the paths."""
+    out_dir = Path(out_dir)
+    paths = []
+    for fmt in formats:
+        p = out_dir / f"{stem}.{fmt}"
+        fig.savefig(p, dpi=dpi)
+        paths.append(p)
+    return paths
+
+
+def _animate(res, out_dir, settings):
+    from dqhybrid.plots.manipulator import animate_manipulator
+    from dqhybrid.robots import comau_smart_six
+
+    robot = comau_smart_six()
+    paths = []
+    for law, ser in res.series.items():
+        if "theta" not in ser:
+            continue
+        p = Path(out_dir) / f"{res.name}_{law}.gif"
+        animate_manipulator(robot, ser["theta"], p, times=ser["t"], desired_pose=ser.get("x_d"),
+                            max_frames=60, fps=12, title=f"{res.name}: {law}")
+        paths.append(p)
+    return paths
+
+
+def render_all(results, out_dir, *, animations=False, root=None, on_figure=None, formats=("png", "svg")):
+    """Draw and save every figure of a reproduction.
+
+    Returns ``{experiment: [paths relative to root]}`` (``root`` defaults to
+    ``out_dir``'s parent). Experiments whose status is not "ok" (or whose
+    series a figure needs are missing) get no figure.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    root = out_dir.parent if root is None else Path(root)
+    made = {}
+    for name, res in results.items():
+        paths = []
+        for stem, fn in FIGURES.get(name, []):
+            if not res.series and not res.measured.get("sensitivity"):
+                continue
+            if fn is not fig_sensitivity and not res.series:
+                continue
+            try:
+                fig, _ = fn(res)
+            except KeyError:  # a series this figure needs was not produced (partial experiment)
+                continue
+            paths += save_figure(fig, out_dir, stem, formats)
+            if on_figure:
+                on_figure()
+        if animations and name in ("exp5", "exp6") and res.series:
+            paths += _animate(res, out_dir, None)
+        made[name] = [str(p.relative_to(root)) for p in paths]
+    return made
+
+
+def render_run(result, fig_dir):
+    """Figures of one ``dqhybrid run``: pose panels (eta, mu, switching, translation) as PNG and SVG."""
+    from dqhybrid.algebra import translation
+
+    a = result.arrays
+    ser = {"t": a["t"], "x": a["x"], "h": a["h"], "j": a["j"], "eta_measured": a["eta_measured"],
+           "translation_body": translation(a["x"], frame="body")}
+    fig, _ = _pose_panels(ser, None, f"{result.scenario.name}: {result.scenario.controller.kind} law")
+    paths = save_figure(fig, fig_dir, "pose")
+    if "theta" in a:
+        from dqhybrid.plots.manipulator import plot_manipulator_snapshots
+        from dqhybrid.robots import comau_smart_six
+
+        fig = Figure(figsize=(5, 5), constrained_layout=True)
+        ax = fig.add_subplot(1, 1, 1, projection="3d")
+        plot_manipulator_snapshots(comau_smart_six(), a["theta"], ax=ax, desired_pose=a.get("x_d"))
+        paths += save_figure(fig, fig_dir, "snapshots")
+    return paths
