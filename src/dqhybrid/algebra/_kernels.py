@@ -116,7 +116,7 @@ def dq_exp_pure(a1, a2, a3, b1, b2, b3):
         a1 * sinc,
         a2 * sinc,
         a3 * sinc,
-        -ab * sinc,
+        0.0 - ab * sinc,  # not -(ab sinc): no -0.0 for a pure translation
         b1 * sinc + k * a1,
         b2 * sinc + k * a2,
         b3 * sinc + k * a3,

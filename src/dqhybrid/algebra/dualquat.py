@@ -16,6 +16,7 @@ import numpy as np
 
 from dqhybrid.algebra import _kernels as K
 from dqhybrid.algebra._validation import (
+    UNIT_ATOL,
     as_components,
     as_dq,
     as_quat,
@@ -189,6 +190,15 @@ def normalize(x):
     component along ``r``. It is the projection used for the paper's rounded
     initial states.
 
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+
+    Returns
+    -------
+    ndarray, shape (..., 8)
+        Unit dual quaternions (``normalize`` of a unit input returns it).
+
     Raises
     ------
     ValueError
@@ -244,7 +254,13 @@ def exp(xi):
 
 
 def _as_twist6(xi, name):
-    arr = np.asarray(xi, dtype=np.float64) if not isinstance(xi, np.ndarray) else xi
+    try:
+        arr = np.asarray(xi, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            f"Expected {name} to be array-like of real numbers with shape (..., 8) or (..., 6), "
+            f"got {type(xi).__name__}"
+        ) from exc
     if arr.ndim >= 1 and arr.shape[-1] == 6:
         return as_components(arr, name, 6)
     arr = as_dq(arr, name)
@@ -303,7 +319,7 @@ def log(x):
 def log_shortest(x):
     """``log`` of whichever of ``x``, ``-x`` has ``r_w >= 0`` (rotation angle ``<= pi``).
 
-    The result describes the same pose with the shortest rotation; ``exp`` of
+    ``x`` : unit dual quaternions ``(..., 8)``; returns pure ``(..., 8)``. The result describes the same pose with the shortest rotation; ``exp`` of
     it returns ``x`` or ``-x``.
     """
     x = as_dq(x)
@@ -313,6 +329,8 @@ def log_shortest(x):
 def pow(x, t):
     """``x^t = exp(t log(x))`` for unit ``x`` and real ``t`` (broadcast over ``(...)``)."""
     t = np.asarray(t, dtype=np.float64)
+    if not np.all(np.isfinite(t)):
+        raise ValueError("Expected t to contain only finite values, got NaN or inf")
     return exp(t[..., None] * log(x))
 
 
@@ -342,7 +360,9 @@ def log_decoupled(x):
 
     Not the group logarithm (its dual part is half the translation, decoupled
     from the rotation); its inverse is :func:`exp_decoupled`. Offered for
-    interoperability with DQ Robotics controllers.
+    interoperability with DQ Robotics controllers. ``x`` : unit dual quaternions
+    ``(..., 8)``; returns pure dual quaternions ``(..., 8)``. Raises at ``r = -1``
+    like :func:`log`.
     """
     x = as_dq(x)
     check_unit_dq(x)
@@ -350,11 +370,9 @@ def log_decoupled(x):
     if np.any((vn2 == 0.0) & (x[..., 0] < 0.0)):
         raise ValueError("log_decoupled is undefined at a primary part of exactly -1")
     r = x[..., :4]
-    vn = np.sqrt(vn2)
-    phi = np.arctan2(vn, r[..., 0])
-    sinc, _ = K.sinc_and_c2(phi * phi)
+    _, isinc = K.angle_and_inv_sinc(np.sqrt(vn2), r[..., 0])
     out = np.zeros(x.shape)
-    out[..., 1:4] = r[..., 1:] / sinc[..., None]
+    out[..., 1:4] = r[..., 1:] * isinc[..., None]
     out[..., 5:8] = 0.5 * translation(x, frame="reference")
     return out
 
@@ -363,6 +381,8 @@ def exp_decoupled(xi):
     r"""DQ Robotics' ``exp``: ``exp(a + e b) = r + e b r`` with ``r = exp(a)``.
 
     The inverse of :func:`log_decoupled`. Not the group exponential.
+    ``xi`` : pure dual quaternions ``(..., 8)`` or their ``vec6`` ``(..., 6)``;
+    returns unit dual quaternions ``(..., 8)``.
     """
     v = _as_twist6(xi, "xi")
     a = v[..., :3]
@@ -524,4 +544,16 @@ def from_matrix(matrix):
     bottom = m[..., 3, :]
     if not np.allclose(bottom, [0.0, 0.0, 0.0, 1.0], atol=1e-12):
         raise ValueError(f"Expected matrix's last row to be [0, 0, 0, 1], got {bottom.reshape(-1, 4)[0]}")
+    # scipy's Rotation.from_matrix silently projects any matrix of positive
+    # determinant onto SO(3); a scaled or sheared block is a caller's error here.
+    rot = m[..., :3, :3]
+    gram = np.swapaxes(rot, -1, -2) @ rot
+    dev = np.max(np.abs(gram - np.eye(3)), axis=(-2, -1)) if rot.size else np.zeros(0)
+    det = np.linalg.det(rot) if rot.size else np.ones(0)
+    if np.any(dev > UNIT_ATOL) or np.any(det <= 0.0):
+        raise ValueError(
+            "Expected matrix's upper-left 3x3 block to be a rotation (R^T R = I within "
+            f"{UNIT_ATOL:g}, det R = +1), got a deviation of {float(np.max(dev)):.3g} "
+            f"and det R = {float(np.min(det)):.3g}"
+        )
     return from_rotation_translation(quat_from_matrix(m[..., :3, :3]), m[..., :3, 3])

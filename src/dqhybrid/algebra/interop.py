@@ -23,6 +23,9 @@ __all__ = ["to_rigid_transform", "from_rigid_transform", "to_dqrobotics", "from_
 def to_rigid_transform(x):
     """A scipy ``RigidTransform`` (single or stacked) from unit dual quaternions ``(8,)`` or ``(N, 8)``.
 
+    Only these two shapes (``(...)`` batches of more axes raise), as scipy's
+    transforms are at most one-dimensional.
+
     The sign of ``x`` is lost: ``x`` and ``-x`` give the same transform.
     """
     from scipy.spatial.transform import RigidTransform
@@ -35,13 +38,17 @@ def to_rigid_transform(x):
 
 
 def from_rigid_transform(transform):
-    """Unit dual quaternions ``(8,)`` or ``(N, 8)`` from a scipy ``RigidTransform``, ``r_w >= 0``."""
+    """Unit dual quaternions ``(8,)`` or ``(N, 8)`` from a scipy ``RigidTransform``, ``r_w >= 0``.
+
+    The layout is ours, ``(..., 8)`` = ``[w, x, y, z, w', x', y', z']`` with the
+    reference-frame translation (scipy's ``as_dual_quat(scalar_first=True)``).
+    """
     x = np.asarray(transform.as_dual_quat(scalar_first=True), dtype=np.float64)
     return np.where(x[..., :1] < 0.0, -x, x)
 
 
 def to_dqrobotics(x):
-    """``dqrobotics.DQ`` for a single ``(8,)`` array, or a nested list of them for a batch."""
+    """``dqrobotics.DQ`` for a single ``(8,)`` array, or a nested list of them for a batch ``(..., 8)``."""
     from dqrobotics import DQ
 
     x = as_dq(x)

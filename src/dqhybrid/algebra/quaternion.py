@@ -72,7 +72,7 @@ def quat_norm(q):
 
 
 def quat_inv(q):
-    """Inverse ``q* / |q|^2``; raises ``ValueError`` for a zero quaternion."""
+    """Inverse ``q* / |q|^2`` of quaternions ``(..., 4)``, shape ``(..., 4)``; raises ``ValueError`` for a zero quaternion."""
     q = as_quat(q)
     n2 = np.sum(q * q, axis=-1, keepdims=True)
     if np.any(n2 == 0.0):
@@ -105,17 +105,24 @@ def quat_log(q):
     """Sign-preserving logarithm of a unit quaternion, as a 3-vector ``(..., 3)``.
 
     Returns ``phi n`` with ``phi = atan2(|q_v|, q_w) in [0, pi]``, so that
-    ``quat_exp(quat_log(q)) == q`` and ``quat_log(-q) != quat_log(q)``. At
-    ``q = -1`` the axis is undefined and ``(0, 0, 0)`` scaled by pi is returned
-    as ``pi * (1, 0, 0)``'s limit is not unique; callers that care must check.
+    ``quat_exp(quat_log(q)) == q`` and ``quat_log(-q) != quat_log(q)``.
+
+    Raises
+    ------
+    ValueError
+        If ``q`` is not unit, or at exactly ``q = -1``, where the axis of the
+        logarithm (any ``pi n``) is not unique.
     """
     q = as_quat(q)
     check_unit_quat(q)
     v = q[..., 1:]
     vn = np.linalg.norm(v, axis=-1)
-    phi = np.arctan2(vn, q[..., 0])
-    sinc, _ = K.sinc_and_c2(phi * phi)
-    return v / sinc[..., None]
+    if np.any((vn == 0.0) & (q[..., 0] < 0.0)):
+        raise ValueError(
+            "quat_log is undefined at q = -1 exactly (rotation of 2 pi): its axis is not unique"
+        )
+    _, isinc = K.angle_and_inv_sinc(vn, q[..., 0])
+    return v * isinc[..., None]
 
 
 def quat_rotate(q, v):
@@ -136,6 +143,7 @@ def quat_rotate(q, v):
     array([0., 1., 0.])
     """
     q = as_quat(q)
+    check_unit_quat(q)
     v = as_vec3(v, "v")
     w = q[..., :1]
     u = q[..., 1:]
@@ -157,7 +165,10 @@ def quat_from_axis_angle(axis, angle_radians):
     n = np.linalg.norm(axis, axis=-1, keepdims=True)
     if np.any(n == 0.0):
         raise ValueError("Expected axis to be non-zero, got a zero vector")
-    half = 0.5 * np.asarray(angle_radians, dtype=np.float64)[..., None]
+    angle = np.asarray(angle_radians, dtype=np.float64)
+    if not np.all(np.isfinite(angle)):
+        raise ValueError("Expected angle_radians to contain only finite values, got NaN or inf")
+    half = 0.5 * angle[..., None]
     return np.concatenate([np.cos(half), np.sin(half) * axis / n], axis=-1)
 
 

@@ -64,9 +64,13 @@ class DualQuaternion:
         return DualQuaternion(self.wxyz_wxyz * np.asarray(other, dtype=np.float64)[..., None])
 
     def __add__(self, other):
+        if not isinstance(other, DualQuaternion):
+            return NotImplemented
         return DualQuaternion(self.wxyz_wxyz + other.wxyz_wxyz)
 
     def __sub__(self, other):
+        if not isinstance(other, DualQuaternion):
+            return NotImplemented
         return DualQuaternion(self.wxyz_wxyz - other.wxyz_wxyz)
 
     def __neg__(self):

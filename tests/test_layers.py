@@ -1,0 +1,186 @@
+"""The folder tree is the architecture: modules import only from their own or lower layers.
+
+Every module under ``src/dqhybrid`` is parsed with :mod:`ast` (imports inside
+functions included) and checked against the rank table below. A subpackage
+or top-level module missing from the table fails the test: add it to
+``RANKS`` with its layer. Nothing below ``plots`` may import matplotlib.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+import dqhybrid
+
+PACKAGE = "dqhybrid"
+SRC = Path(dqhybrid.__file__).resolve().parent
+
+#: Layer of each subpackage / top-level module (lower imports nothing higher).
+RANKS = {
+    "algebra": 0,
+    "testing": 0.5,  # may import algebra only (and the package root)
+    "hybrid": 1,
+    "control": 2,
+    "analysis": 2,
+    "robots": 3,
+    "experiments": 4,
+    "montecarlo": 4,
+    "plots": 5,
+    "cli": 6,
+    "__main__": 6,
+}
+ROOT = "<root>"  # dqhybrid/__init__.py: rank 0, imports no subpackage at all
+MATPLOTLIB_MIN_RANK = RANKS["plots"]
+
+
+def layer_of(module: str) -> str:
+    """``dqhybrid.control.laws`` -> ``control``; ``dqhybrid`` -> ``<root>``."""
+    parts = module.split(".")
+    if parts[0] != PACKAGE:
+        raise ValueError(f"not a {PACKAGE} module: {module}")
+    return parts[1] if len(parts) > 1 else ROOT
+
+
+def rank_of(layer: str) -> float:
+    if layer == ROOT:
+        return 0
+    if layer not in RANKS:
+        raise KeyError(
+            f"'{layer}' is not in the layer table of tests/test_layers.py: add "
+            f"RANKS[{layer!r}] = <rank> (algebra=0 ... cli=6) so that its imports are checked"
+        )
+    return RANKS[layer]
+
+
+def module_name(path: Path) -> str:
+    rel = path.relative_to(SRC).with_suffix("")
+    parts = [PACKAGE, *rel.parts]
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def imported_modules(module: str, source: str, is_package: bool):
+    """Absolute names of everything ``source`` imports, with the line numbers.
+
+    ``from dqhybrid import algebra`` counts as importing ``dqhybrid.algebra``;
+    ``from dqhybrid import __version__`` as importing the package root.
+    """
+    tree = ast.parse(source)
+    package = module if is_package else module.rpartition(".")[0]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, node.lineno
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                if node.level > 1:
+                    base = base[: -(node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module
+            if target == PACKAGE:
+                for alias in node.names:
+                    sub = alias.name in RANKS or (SRC / alias.name).is_dir() or (SRC / f"{alias.name}.py").is_file()
+                    yield (f"{PACKAGE}.{alias.name}" if sub else PACKAGE), node.lineno
+            else:
+                yield target, node.lineno
+
+
+def violations(module: str, source: str, is_package: bool = False):
+    """Human-readable list of layer violations of one module's source."""
+    src_layer = layer_of(module)
+    src_rank = rank_of(src_layer)
+    found = []
+    for target, line in imported_modules(module, source, is_package):
+        top = target.split(".")[0]
+        if top == "matplotlib" and src_rank < MATPLOTLIB_MIN_RANK:
+            found.append(f"{module}:{line} imports matplotlib below the plots layer")
+        if top != PACKAGE:
+            continue
+        dst_layer = layer_of(target)
+        if src_layer == ROOT:
+            if dst_layer != ROOT:
+                found.append(f"{module}:{line} (package root) imports {target}; the root imports no subpackage")
+            continue
+        if src_layer == "testing" and dst_layer not in ("algebra", "testing", ROOT):
+            found.append(f"{module}:{line} imports {target}; dqhybrid.testing may import algebra only")
+            continue
+        if rank_of(dst_layer) > src_rank:
+            found.append(
+                f"{module}:{line} imports {target}: layer '{dst_layer}' (rank {rank_of(dst_layer)}) "
+                f"is above '{src_layer}' (rank {src_rank})"
+            )
+    return found
+
+
+def _modules():
+    return sorted(SRC.rglob("*.py"))
+
+
+def test_source_tree_found():
+    names = [module_name(p) for p in _modules()]
+    assert "dqhybrid.algebra.dualquat" in names
+    assert "dqhybrid" in names
+
+
+def test_every_subpackage_has_a_layer():
+    unknown = sorted({layer_of(module_name(p)) for p in _modules()} - set(RANKS) - {ROOT})
+    assert not unknown, (
+        f"subpackages/modules without a layer: {unknown}; add them to RANKS in tests/test_layers.py"
+    )
+
+
+@pytest.mark.parametrize("path", _modules(), ids=lambda p: module_name(p))
+def test_imports_only_downward(path):
+    module = module_name(path)
+    found = violations(module, path.read_text(encoding="utf-8"), path.name == "__init__.py")
+    assert not found, "\n".join(found)
+
+
+# --- the checker itself can fail --------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "module, source, expected",
+    [
+        ("dqhybrid.algebra.x", "from dqhybrid.control import laws", "above 'algebra'"),
+        ("dqhybrid.algebra.x", "import dqhybrid.hybrid.arc", "above 'algebra'"),
+        ("dqhybrid.hybrid.x", "def f():\n    from dqhybrid.robots import comau\n", "above 'hybrid'"),
+        ("dqhybrid.control.x", "from ..experiments import runner", "above 'control'"),
+        ("dqhybrid.robots.x", "from dqhybrid import plots", "above 'robots'"),
+        ("dqhybrid.experiments.x", "import matplotlib.pyplot as plt", "matplotlib below the plots layer"),
+        ("dqhybrid.hybrid.x", "from matplotlib import pyplot", "matplotlib below the plots layer"),
+        ("dqhybrid.testing", "from dqhybrid.hybrid import solve", "may import algebra only"),
+        ("dqhybrid", "from dqhybrid.algebra import mul", "imports no subpackage"),
+        ("dqhybrid", "from . import algebra", "imports no subpackage"),
+    ],
+)
+def test_checker_catches_violations(module, source, expected):
+    is_package = module == "dqhybrid"
+    found = violations(module, source, is_package)
+    assert found and expected in found[0], found
+
+
+@pytest.mark.parametrize(
+    "module, source",
+    [
+        ("dqhybrid.control.x", "from dqhybrid.algebra import mul\nfrom dqhybrid.hybrid import arc"),
+        ("dqhybrid.control.x", "from dqhybrid.analysis import lyapunov"),  # same rank
+        ("dqhybrid.control.x", "from . import _laws\nfrom .. import algebra"),
+        ("dqhybrid.plots.x", "import matplotlib.pyplot as plt\nfrom dqhybrid.experiments import run"),
+        ("dqhybrid.cli.x", "from dqhybrid.plots import figure\nfrom dqhybrid import __version__"),
+        ("dqhybrid.testing", "from dqhybrid.algebra import from_rotation_translation"),
+    ],
+)
+def test_checker_accepts_downward_imports(module, source):
+    assert violations(module, source) == []
+
+
+def test_unknown_subpackage_fails_with_instructions():
+    with pytest.raises(KeyError, match=r"'estimation' is not in the layer table .* add RANKS\['estimation'\]"):
+        violations("dqhybrid.estimation.kalman", "from dqhybrid.algebra import mul")
