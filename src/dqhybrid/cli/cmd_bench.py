@@ -1,0 +1,31 @@
+"""``dqhybrid bench [--quick] [--json FILE]``: throughput of the Monte Carlo kernel and its baselines."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+
+def add_parser(sub):
+    p = sub.add_parser("bench", help="measure trajectory-steps/s of the kernel, numpy path and baselines")
+    p.add_argument("--quick", action="store_true", help="small sizes (a few seconds)")
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    p.set_defaults(command="bench")
+    return p
+
+
+def run(args) -> int:
+    from dqhybrid.cli.main import UsageError
+    from dqhybrid.montecarlo.bench import format_table, run_bench
+
+    if args.json:
+        try:
+            open(args.json, "a").close()
+        except OSError as exc:
+            raise UsageError(f"cannot write --json {args.json}: {exc.strerror}") from None
+    result = run_bench(quick=args.quick, progress=lambda m: print(f"bench: {m} ...", file=sys.stderr))
+    print(format_table(result))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=2)
+    return 0

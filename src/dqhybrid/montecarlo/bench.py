@@ -1,0 +1,191 @@
+"""Throughput benchmark of the sampled-data loop (used by ``dqhybrid bench``).
+
+Measures trajectory-steps per second (trajectories x samples / wall time,
+compilation excluded) of the hybrid law with per-step Gaussian noise on
+``eta`` for:
+
+* ``kernel``: :func:`dqhybrid.montecarlo.run_batch` (compiled, all CPUs);
+* ``numpy``: :func:`dqhybrid.hybrid.sampled.simulate_sampled_batch`;
+* ``dqrobotics_loop``: a per-trajectory Python loop on ``dqrobotics.DQ``
+  objects (when dqrobotics is importable). It steps with DQ Robotics' own
+  ``exp``, which is not the group exponential, so it measures cost, not the
+  same trajectory;
+* ``solve_ivp_restart``: :func:`scipy.integrate.solve_ivp` restarted at every
+  sample (the HyEQ-style way of simulating a sampled-data loop).
+
+The baselines run on fewer trajectories and steps (their throughput does not
+depend on the horizon). No plotting here. See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+
+__all__ = ["run_bench", "format_table", "SIZES"]
+
+#: (trajectories, steps) per measurement, full and quick.
+SIZES = {
+    "full": {"kernel": (10_000, 60_000), "numpy": (1000, 1000), "dqrobotics_loop": (4, 500),
+             "solve_ivp_restart": (2, 200)},
+    "quick": {"kernel": (2048, 2000), "numpy": (256, 200), "dqrobotics_loop": (2, 200),
+              "solve_ivp_restart": (1, 50)},
+}
+
+_PERIOD = 1e-3
+_STD = 0.1
+
+
+def _controller():
+    from dqhybrid.control import HybridHysteresis
+
+    return HybridHysteresis(k1=1.0, k2=1.0, delta=0.3)
+
+
+def _x0(n, seed=1):
+    from dqhybrid.algebra import from_rotation_translation
+
+    g = np.random.default_rng(seed)
+    q = g.standard_normal((n, 4))
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    return from_rotation_translation(q, g.uniform(-1, 1, (n, 3)))
+
+
+def _bench_kernel(n, steps, threads=None):
+    from dqhybrid.control import EtaGaussian
+    from dqhybrid.montecarlo.kernel import run_batch, warmup
+
+    warmup()  # compile or load from the on-disk cache; not timed
+    x0 = _x0(n)
+    t = time.perf_counter()
+    run_batch(_controller(), EtaGaussian(_STD), x0, steps * _PERIOD, _PERIOD, seed=0, threads=threads)
+    return n * steps / (time.perf_counter() - t)
+
+
+def _bench_numpy(n, steps):
+    from dqhybrid.control import EtaGaussian
+    from dqhybrid.hybrid.sampled import simulate_sampled_batch
+
+    x0 = _x0(n)
+    t = time.perf_counter()
+    simulate_sampled_batch(_controller(), x0, steps * _PERIOD, _PERIOD, measurement=EtaGaussian(_STD), seed=0,
+                           summaries_only=True)
+    return n * steps / (time.perf_counter() - t)
+
+
+def _bench_dqrobotics(n, steps):
+    from dqrobotics import DQ, exp
+
+    from dqhybrid.hybrid.sampled import trial_rng
+
+    x0 = _x0(n)
+    c = _controller()
+    t = time.perf_counter()
+    for i in range(n):
+        g = trial_rng(0, i)
+        x = DQ(x0[i])
+        h = 1.0 if x0[i, 0] >= 0 else -1.0
+        for _ in range(steps):
+            v = x.vec8()
+            eta = v[0] + _STD * g.standard_normal()
+            if h * eta <= -c.delta:
+                h = 1.0 if eta >= 0 else -1.0
+            a, b = -c.k1 * h, -c.k2 * eta
+            w = DQ([0.0, a * v[1], a * v[2], a * v[3], 0.0, b * v[5], b * v[6], b * v[7]])
+            x = x * exp(0.5 * _PERIOD * w)
+    return n * steps / (time.perf_counter() - t)
+
+
+def _bench_solve_ivp(n, steps):
+    from scipy.integrate import solve_ivp
+
+    from dqhybrid.algebra import mul
+    from dqhybrid.control import EtaGaussian
+    from dqhybrid.hybrid.sampled import trial_rng
+
+    x0 = _x0(n)
+    c = _controller()
+    meas = EtaGaussian(_STD)
+    t0 = time.perf_counter()
+    for i in range(n):
+        g = trial_rng(0, i)
+        x = x0[i]
+        m = None
+        for k in range(steps):
+            y, _ = meas.measure(k * _PERIOD, x, g.standard_normal(1))
+            m = c.initial_memory(y) if m is None else m
+            m = c.update(y, m)
+            w = c.twist(y, m)
+            sol = solve_ivp(lambda t, q: 0.5 * mul(q, w), (k * _PERIOD, (k + 1) * _PERIOD), x,
+                            rtol=1e-10, atol=1e-12)
+            x = sol.y[:, -1]
+    return n * steps / (time.perf_counter() - t0)
+
+
+def _machine():
+    import numba
+
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")), cpu)
+    except OSError:
+        pass
+    try:
+        ncpu = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover
+        ncpu = os.cpu_count()
+    return {"cpu": cpu, "cpus_available": ncpu, "platform": platform.platform(),
+            "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__}
+
+
+def run_bench(quick=False, sizes=None, progress=None):
+    """Run every measurement and return the JSON-ready result dict.
+
+    Keys: ``kernel_traj_steps_per_s``, ``numpy_traj_steps_per_s``, ``baselines``
+    (name -> traj-steps/s, including kernel and numpy), ``ratios`` (kernel over
+    each other entry), ``sizes`` (name -> [trajectories, steps]), ``machine``,
+    ``case``.
+    """
+    sizes = dict(SIZES["quick" if quick else "full"] if sizes is None else sizes)
+    say = progress or (lambda msg: None)
+    results = {}
+    say("kernel")
+    results["kernel"] = _bench_kernel(*sizes["kernel"])
+    say("numpy")
+    results["numpy"] = _bench_numpy(*sizes["numpy"])
+    try:
+        import dqrobotics  # noqa: F401
+    except ImportError:
+        sizes.pop("dqrobotics_loop", None)
+    else:
+        say("dqrobotics_loop")
+        results["dqrobotics_loop"] = _bench_dqrobotics(*sizes["dqrobotics_loop"])
+    say("solve_ivp_restart")
+    results["solve_ivp_restart"] = _bench_solve_ivp(*sizes["solve_ivp_restart"])
+    k = results["kernel"]
+    return {
+        "kernel_traj_steps_per_s": k,
+        "numpy_traj_steps_per_s": results["numpy"],
+        "baselines": results,
+        "ratios": {f"kernel/{name}": k / v for name, v in results.items() if name != "kernel"},
+        "sizes": {name: list(sizes[name]) for name in results},
+        "machine": _machine(),
+        "case": {"law": "hybrid (k1 = k2 = 1, delta = 0.3)", "noise": f"eta_gaussian std={_STD}",
+                 "period": _PERIOD, "quick": bool(quick)},
+    }
+
+
+def format_table(result) -> str:
+    """A plain-text table of traj-steps/s and the kernel's speed-up over each path."""
+    lines = [f"{'path':<20} {'trajectories x steps':>22} {'traj-steps/s':>14} {'kernel / path':>14}"]
+    k = result["kernel_traj_steps_per_s"]
+    for name, v in result["baselines"].items():
+        n, s = result["sizes"][name]
+        lines.append(f"{name:<20} {f'{n} x {s}':>22} {v:>14.3e} {k / v:>14.1f}")
+    m = result["machine"]
+    lines.append(f"machine: {m['cpu']}, {m['cpus_available']} CPUs, numba {m['numba']}, numpy {m['numpy']}")
+    return "\n".join(lines)

@@ -1,0 +1,539 @@
+r"""Compiled (numba) batch kernel of the sampled-data rigid-body loop.
+
+The kernel runs exactly the loop of
+:func:`dqhybrid.hybrid.sampled.simulate_sampled_batch` (the numpy reference
+path), compiled with ``numba.njit(cache=True)``:
+
+* **One definition of each law.** The per-component functions of
+  :mod:`dqhybrid.control._laws` and :mod:`dqhybrid.algebra._kernels` are
+  compiled *as they are* (the same code objects). They are written with
+  ``np.where`` / ``np.sqrt`` / ..., which numba compiles on scalars as 0-d
+  array allocations; :func:`_compile_shared` therefore rebinds the name ``np``
+  of those code objects to a small module of scalar numba functions
+  (``where(c, a, b) = a if c else b``, ``sqrt = math.sqrt``, ...). The
+  arithmetic is the code the numpy path runs, so the two paths agree to
+  round-off (a test checks ``<= 1e-12``).
+* **Noise per trial.** Trial ``i`` draws its standard normals from
+  :func:`dqhybrid.hybrid.sampled.trial_rng` ``(seed, i)`` in time order, the very
+  stream of the numpy path. The draws are made by numpy in chunks of steps
+  (numpy's fills release the GIL) and handed to the kernel, so a trial's
+  result depends only on ``(seed, trial id)``: bit-identical for any thread
+  count, block size or worker.
+* **Lanes.** Trials are processed in blocks of ``block`` lanes, component-major
+  ``(8, block)`` state, with the time loop outside the lane loops; blocks run
+  on ``threads`` Python threads calling the ``nogil`` kernel.
+* **Streaming metrics** (the fields of
+  :class:`~dqhybrid.hybrid.sampled.SampledSummary` plus ``v_increases``):
+  memory is ``O(N + threads x block x chunk_steps)``, never ``O(N x steps)``.
+* **Subnormals** are flushed to zero after every step (components below
+  :data:`SUBNORMAL_FLUSH` in magnitude): converged states would otherwise
+  decay into denormals and every step would run ~50x slower. The flush
+  changes a state by at most 1e-200 absolute.
+
+Numba's on-disk cache does not notice edits of called functions in other
+files, so the compiled entry points carry a hash of the sources of
+``_laws.py`` and ``_kernels.py`` in their cache name.
+
+See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import builtins
+import concurrent.futures
+import hashlib
+import inspect
+import math
+import os
+import types
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from dqhybrid.algebra import _kernels as _K
+from dqhybrid.algebra._validation import as_dq, check_unit_dq
+from dqhybrid.control import _laws as _L
+from dqhybrid.control import noise as _noise
+from dqhybrid.hybrid.sampled import SampledSummary, _check_period_horizon, trial_rng
+
+__all__ = ["run_batch", "KernelSummary", "measurement_code", "KERNEL_MEASUREMENTS", "SUBNORMAL_FLUSH", "warmup"]
+
+#: Components smaller than this in magnitude are set to 0 after each step.
+SUBNORMAL_FLUSH = 1e-200
+
+#: V increases smaller than this are round-off, not counted.
+V_INCREASE_TOL = 1e-12
+
+# Measurement-model codes of the kernel.
+MEAS_NONE = 0
+MEAS_ETA_GAUSSIAN = 1
+MEAS_ETA_GAUSSIAN_RENORM = 2
+MEAS_MANIFOLD = 3
+MEAS_NORMALIZED_RANDOM = 4
+MEAS_OU_ETA = 5
+MEAS_ADVERSARIAL = 6
+
+
+# ---------------------------------------------------------------------------
+# Compiling the shared per-component functions
+# ---------------------------------------------------------------------------
+
+
+def _where(c, a, b):
+    return a if c else b
+
+
+def _make_scalar_np():
+    """A stand-in for ``numpy`` inside the shared kernels: scalar numba functions."""
+    mod = types.ModuleType("dqhybrid_scalar_np")
+    mod.where = numba.njit(inline="always")(_where)
+    mod.sqrt = math.sqrt
+    mod.sin = math.sin
+    mod.cos = math.cos
+    mod.arctan2 = math.atan2
+    mod.abs = abs
+    return mod
+
+
+_SHARED_MODULES = (_K, _L)
+
+
+def _source_hash():
+    h = hashlib.sha256()
+    for mod in _SHARED_MODULES:
+        h.update(inspect.getsource(mod).encode())
+    h.update(inspect.getsource(_advance_py).encode())
+    return h.hexdigest()[:12]
+
+
+def _compile_shared():
+    """``numba.njit`` of every function of ``_kernels`` and ``_laws`` (same code objects)."""
+    g = {"np": _make_scalar_np(), "__builtins__": builtins}
+    jitted = {}
+    for mod in _SHARED_MODULES:
+        for name, value in vars(mod).items():
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                g[name] = value
+    for mod in _SHARED_MODULES:
+        for name, fn in vars(mod).items():
+            if isinstance(fn, types.FunctionType) and fn.__module__ == mod.__name__:
+                clone = types.FunctionType(fn.__code__, g, name, fn.__defaults__, fn.__closure__)
+                clone.__qualname__ = fn.__qualname__
+                jitted[name] = numba.njit(inline="always")(clone)
+    g.update(jitted)
+    return jitted
+
+
+_J = _compile_shared()
+_qmul = _J["qmul"]
+_dqmul = _J["dqmul"]
+_dq_exp_pure = _J["dq_exp_pure"]
+_sgn_bar = _J["sgn_bar"]
+_hysteresis_update = _J["hysteresis_update"]
+_branch_update = _J["branch_update"]
+_hybrid_twist = _J["hybrid_twist"]
+_attitude_twist = _J["attitude_twist"]
+_discontinuous_twist = _J["discontinuous_twist"]
+_log_twist = _J["log_twist"]
+
+
+@numba.njit(inline="always")
+def _normalize(x0, x1, x2, x3, x4, x5, x6, x7):
+    # Same formula as dqhybrid.algebra.normalize (no per-component version exists there).
+    n0 = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3)
+    n1 = (x0 * x4 + x1 * x5 + x2 * x6 + x3 * x7) / n0
+    c = n1 / (n0 * n0)
+    return (x0 / n0, x1 / n0, x2 / n0, x3 / n0, x4 / n0 - x0 * c, x5 / n0 - x1 * c,
+            x6 / n0 - x2 * c, x7 / n0 - x3 * c)
+
+
+@numba.njit(inline="always")
+def _flush(v):
+    return v if abs(v) >= SUBNORMAL_FLUSH else 0.0
+
+
+@numba.njit(inline="always")
+def _lyapunov(x0, x4, x5, x6, x7, h):
+    return 2.0 * (1.0 - h * x0) + x4 * x4 + x5 * x5 + x6 * x6 + x7 * x7
+
+
+@numba.njit(inline="always")
+def _is_bad(x0, x1, x2, x3, x4, x5, x6, x7, half_tan, angle_tol, translation_tol):
+    # Same tests as sampled._rotation_angle_error / _translation_error; the
+    # atan2 is only evaluated near the threshold (m vs |eta| tan(tol/2)).
+    m = math.sqrt(x1 * x1 + x2 * x2 + x3 * x3)
+    ae = abs(x0)
+    thr = ae * half_tan
+    if m > thr * (1.0 + 1e-9) + 1e-300:
+        bad = True
+    elif m < thr * (1.0 - 1e-9):
+        bad = False
+    else:
+        bad = 2.0 * math.atan2(m, ae) > angle_tol
+    # p = d r*  (translation error = 2 |vec p|)
+    p0, p1, p2, p3 = _qmul(x4, x5, x6, x7, x0, -x1, -x2, -x3)
+    return bad or (2.0 * math.sqrt(p1 * p1 + p2 * p2 + p3 * p3) > translation_tol)
+
+
+def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, x, m, ms, h0,
+                n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, y,
+                angle_tol, translation_tol):
+    """Advance a block of lanes by ``nsteps`` samples starting at sample ``k0``.
+
+    x (8, L) true errors, m (L,) memories, ms (L,) measurement state, h0 (L,)
+    initial memory or NaN, z (L, nsteps, nz) standard normals, y (8, L) scratch.
+    prm: law gains; mprm: measurement parameters. Metrics updated in place.
+    """
+    nl = x.shape[1]
+    half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
+    hp = 0.5 * period
+    for kk in range(nsteps):
+        k = k0 + kk
+        tk = period * k
+        # 1. measurement y_k of x_k (and convergence bookkeeping at x_k)
+        for i in range(nl):
+            if _is_bad(x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i],
+                       half_tan, angle_tol, translation_tol):
+                last_bad[i] = k
+        if meas == MEAS_NONE or meas == MEAS_ADVERSARIAL:
+            for i in range(nl):
+                for c in range(8):
+                    y[c, i] = x[c, i]
+                if meas == MEAS_ADVERSARIAL:
+                    y[0, i] = y[0, i] - mprm[0] * (1.0 if y[0, i] >= 0.0 else -1.0)
+        elif meas == MEAS_ETA_GAUSSIAN or meas == MEAS_OU_ETA:
+            if meas == MEAS_OU_ETA:
+                a = math.exp(-period / mprm[1])
+                s = mprm[0] * math.sqrt(1.0 - a * a)
+            for i in range(nl):
+                for c in range(1, 8):
+                    y[c, i] = x[c, i]
+                if meas == MEAS_OU_ETA:
+                    ms[i] = a * ms[i] + s * z[i, kk, 0]
+                    y[0, i] = x[0, i] + ms[i]
+                else:
+                    y[0, i] = x[0, i] + mprm[0] * z[i, kk, 0]
+        elif meas == MEAS_ETA_GAUSSIAN_RENORM:
+            for i in range(nl):
+                r = _normalize(x[0, i] + mprm[0] * z[i, kk, 0], x[1, i], x[2, i], x[3, i],
+                               x[4, i], x[5, i], x[6, i], x[7, i])
+                for c in range(8):
+                    y[c, i] = r[c]
+        elif meas == MEAS_MANIFOLD:
+            sr = 0.5 * mprm[0]
+            st = 0.5 * mprm[1]
+            for i in range(nl):
+                e = _dq_exp_pure(z[i, kk, 0] * sr, z[i, kk, 1] * sr, z[i, kk, 2] * sr,
+                                 z[i, kk, 3] * st, z[i, kk, 4] * st, z[i, kk, 5] * st)
+                r = _dqmul(x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i],
+                           e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
+                for c in range(8):
+                    y[c, i] = r[c]
+        else:  # MEAS_NORMALIZED_RANDOM
+            mag = mprm[0]
+            for i in range(nl):
+                zn = 0.0
+                for c in range(8):
+                    zn += z[i, kk, c] * z[i, kk, c]
+                zn = math.sqrt(zn)
+                r = _normalize(x[0, i] + mag * (z[i, kk, 0] / zn), x[1, i] + mag * (z[i, kk, 1] / zn),
+                               x[2, i] + mag * (z[i, kk, 2] / zn), x[3, i] + mag * (z[i, kk, 3] / zn),
+                               x[4, i] + mag * (z[i, kk, 4] / zn), x[5, i] + mag * (z[i, kk, 5] / zn),
+                               x[6, i] + mag * (z[i, kk, 6] / zn), x[7, i] + mag * (z[i, kk, 7] / zn))
+                for c in range(8):
+                    y[c, i] = r[c]
+        # 2. memory update, twist, exact step, metrics
+        for i in range(nl):
+            y0 = y[0, i]
+            mo = m[i]
+            if k == 0:
+                if law == 0 or law == 4:
+                    mo = h0[i] if h0[i] == h0[i] else _sgn_bar(y0)
+                elif law == 1:
+                    mo = _branch_update(y0)
+                else:
+                    mo = 1.0
+            if law == 0 or law == 4:
+                mn = _hysteresis_update(y0, mo, prm[2])
+            elif law == 1:
+                mn = _branch_update(y0)
+            else:
+                mn = mo
+            if law == 0:
+                w = _hybrid_twist(y0, y[1, i], y[2, i], y[3, i], y[4, i], y[5, i], y[6, i], y[7, i],
+                                  mn, prm[0], prm[1])
+            elif law == 2:
+                w = _hybrid_twist(y0, y[1, i], y[2, i], y[3, i], y[4, i], y[5, i], y[6, i], y[7, i],
+                                  1.0, prm[0], prm[1])
+            elif law == 4:
+                w = _attitude_twist(y0, y[1, i], y[2, i], y[3, i], y[4, i], y[5, i], y[6, i], y[7, i],
+                                    mn, prm[0])
+            elif law == 1:
+                w = _discontinuous_twist(y0, y[1, i], y[2, i], y[3, i], y[4, i], y[5, i], y[6, i],
+                                         y[7, i], mn, prm[0])
+            else:
+                u = _normalize(y0, y[1, i], y[2, i], y[3, i], y[4, i], y[5, i], y[6, i], y[7, i])
+                w = _log_twist(u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], prm[0])
+            if mn != mo:
+                n_sw[i] += 1
+                if first_sw[i] != first_sw[i]:
+                    first_sw[i] = tk
+                last_sw[i] = tk
+            m[i] = mn
+            wr = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+            effort[i] += period * math.sqrt(wr + w[3] * w[3] + w[4] * w[4] + w[5] * w[5])
+            rot[i] += period * math.sqrt(wr)
+            v_before = _lyapunov(x[0, i], x[4, i], x[5, i], x[6, i], x[7, i], mn)
+            e = _dq_exp_pure(hp * w[0], hp * w[1], hp * w[2], hp * w[3], hp * w[4], hp * w[5])
+            r = _dqmul(x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i],
+                       e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
+            for c in range(8):
+                x[c, i] = _flush(r[c])
+            v_after = _lyapunov(x[0, i], x[4, i], x[5, i], x[6, i], x[7, i], mn)
+            if mn == mo and v_after - v_before > V_INCREASE_TOL:
+                v_inc[i] += 1
+
+
+def _final_bad_py(x, last_bad, k, angle_tol, translation_tol):
+    half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
+    for i in range(x.shape[1]):
+        if _is_bad(x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i],
+                   half_tan, angle_tol, translation_tol):
+            last_bad[i] = k
+
+
+def _jit_entry(fn, tag):
+    clone = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__, fn.__defaults__)
+    clone.__qualname__ = f"{fn.__name__}_{tag}"
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(clone)
+
+
+_TAG = _source_hash()
+_advance = _jit_entry(_advance_py, _TAG)
+_final_bad = _jit_entry(_final_bad_py, _TAG)
+
+
+# ---------------------------------------------------------------------------
+# Public wrapper
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class KernelSummary(SampledSummary):
+    """:class:`~dqhybrid.hybrid.sampled.SampledSummary` plus ``v_increases``.
+
+    Subclassed (rather than composed) so that every consumer of a
+    ``SampledSummary`` accepts the kernel's result unchanged.
+
+    Attributes
+    ----------
+    v_increases : ndarray of int, shape (N,)
+        Number of samples ``k`` with no memory jump at which the Lyapunov
+        function of the *true* state, ``V = 2(1 - h eta) + eta'^2 + |mu'|^2``
+        (``h`` the memory held over the step), increased from ``x_k`` to
+        ``x_{k+1}`` by more than :data:`V_INCREASE_TOL`.
+    """
+
+    v_increases: np.ndarray = None
+
+
+#: Measurement models the kernel implements.
+KERNEL_MEASUREMENTS = (_noise.NoNoise, _noise.EtaGaussian, _noise.ManifoldGaussian, _noise.NormalizedRandom,
+                       _noise.OrnsteinUhlenbeckEta, _noise.AdversarialTrap)
+
+
+def measurement_code(measurement):
+    """Kernel code, normals per sample and parameter vector of a measurement model.
+
+    Raises
+    ------
+    TypeError
+        For a model the kernel does not implement (e.g. ``EtaSinusoid``).
+    """
+    if measurement is None or isinstance(measurement, _noise.NoNoise):
+        return MEAS_NONE, 0, np.zeros(2)
+    if isinstance(measurement, _noise.EtaGaussian):
+        code = MEAS_ETA_GAUSSIAN_RENORM if measurement.renormalize else MEAS_ETA_GAUSSIAN
+        return code, 1, np.array([measurement.std, 0.0])
+    if isinstance(measurement, _noise.ManifoldGaussian):
+        return MEAS_MANIFOLD, 6, np.array([measurement.std_rotation, measurement.std_translation])
+    if isinstance(measurement, _noise.NormalizedRandom):
+        return MEAS_NORMALIZED_RANDOM, 8, np.array([measurement.magnitude, 0.0])
+    if isinstance(measurement, _noise.OrnsteinUhlenbeckEta):
+        return MEAS_OU_ETA, 1, np.array([measurement.std, measurement.tau])
+    if isinstance(measurement, _noise.AdversarialTrap):
+        return MEAS_ADVERSARIAL, 0, np.array([measurement.alpha, 0.0])
+    raise TypeError(
+        "Expected measurement to be one of NoNoise, EtaGaussian, ManifoldGaussian, NormalizedRandom, "
+        f"OrnsteinUhlenbeckEta, AdversarialTrap (the kernel's models), got {type(measurement).__name__}"
+    )
+
+
+def _law_params(controller):
+    law = getattr(controller, "law_id", None)
+    if law == _L.LAW_HYBRID:
+        return law, np.array([controller.k1, controller.k2, controller.delta])
+    if law == _L.LAW_HYBRID_ATTITUDE:
+        return law, np.array([controller.k, 0.0, controller.delta])
+    if law == _L.LAW_CONTINUOUS:
+        return law, np.array([controller.k1, controller.k2, 0.0])
+    if law in (_L.LAW_DISCONTINUOUS, _L.LAW_CONTINUOUS_LOG):
+        return law, np.array([controller.k, 0.0, 0.0])
+    raise TypeError(
+        "Expected controller to be a dqhybrid.control controller with a kernel law_id "
+        f"(HybridHysteresis, Discontinuous, Continuous, ContinuousLog, HybridAttitude), got {type(controller).__name__}"
+    )
+
+
+def _default_threads():
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def run_batch(
+    controller,
+    measurement,
+    x0,
+    horizon,
+    period,
+    *,
+    seed,
+    trial_ids=None,
+    h0=None,
+    threads=None,
+    block=128,
+    chunk_steps=1024,
+    angle_tol=1e-2,
+    translation_tol=1e-2,
+):
+    r"""Simulate ``N`` sampled-data rigid-body trajectories with the compiled kernel.
+
+    Same loop, noise streams and metrics as
+    :func:`dqhybrid.hybrid.sampled.simulate_sampled_batch` with
+    ``summaries_only=True``: trial ``trial_ids[i]`` draws its normals from
+    ``trial_rng(seed, trial_ids[i])``, so its result does not depend on the
+    batch, ``threads``, ``block`` or ``chunk_steps``.
+
+    Parameters
+    ----------
+    controller : Controller
+        ``HybridHysteresis``, ``Discontinuous``, ``Continuous``, ``ContinuousLog``
+        or ``HybridAttitude``.
+    measurement : MeasurementModel or None
+        ``NoNoise`` (or None), ``EtaGaussian``, ``ManifoldGaussian``,
+        ``NormalizedRandom``, ``OrnsteinUhlenbeckEta`` or ``AdversarialTrap``.
+    x0 : array_like, shape (N, 8) or (8,)
+        Initial unit pose errors ``[w, x, y, z, w', x', y', z']``.
+    horizon, period : float
+        ``K = round(horizon / period)`` samples.
+    seed : int or sequence of int
+        Root seed of the per-trial streams.
+    trial_ids : array_like of int, shape (N,), optional
+        Default ``arange(N)``.
+    h0 : float or array_like, shape (N,), optional
+        Initial memory (``±1``) of the hysteresis laws; default ``sgn(eta)`` of
+        the first measurement.
+    threads : int, optional
+        Worker threads (default: the CPUs available).
+    block, chunk_steps : int
+        Lanes per block and samples per noise chunk (performance only).
+    angle_tol, translation_tol : float
+        Thresholds of the convergence time.
+
+    Returns
+    -------
+    KernelSummary
+        Arrays of shape ``(N,)`` (``final_x`` ``(N, 8)``).
+
+    Examples
+    --------
+    >>> from dqhybrid.control import HybridHysteresis, EtaGaussian
+    >>> s = run_batch(HybridHysteresis(1.0, 1.0, 0.3), EtaGaussian(0.1), [1, 0, 0, 0, 0, 0, 0, 0],
+    ...               1.0, 0.01, seed=0, trial_ids=range(4))
+    >>> s.n_switches.shape
+    (4,)
+    """
+    period, horizon, n = _check_period_horizon(period, horizon)
+    law, prm = _law_params(controller)
+    meas, nz, mprm = measurement_code(measurement)
+    x0 = as_dq(x0, "x0")
+    if x0.ndim not in (1, 2):
+        raise ValueError(f"Expected x0 to have shape (N, 8) or (8,), got {x0.shape}")
+    check_unit_dq(x0, "x0")
+    if trial_ids is None:
+        trial_ids = np.arange(x0.shape[0] if x0.ndim == 2 else 1)
+    trial_ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
+    ntr = trial_ids.size
+    if x0.ndim == 2 and x0.shape[0] not in (1, ntr):
+        raise ValueError(f"Expected x0 to have {ntr} rows (one per trial), got {x0.shape[0]}")
+    x_all = np.array(np.broadcast_to(x0, (ntr, 8)).T, order="C")  # (8, N), writable copy
+    if h0 is None:
+        h0_all = np.full(ntr, np.nan)
+    else:
+        h0_all = np.array(np.broadcast_to(np.asarray(h0, dtype=np.float64), (ntr,)))
+        if not np.all(np.abs(h0_all) == 1.0):
+            raise ValueError(f"Expected h0 in {{-1, 1}}, got {h0!r}")
+    threads = _default_threads() if threads is None else int(threads)
+    if threads < 1:
+        raise ValueError(f"Expected threads >= 1, got {threads}")
+    block = int(block)
+    chunk_steps = int(chunk_steps)
+    if block < 1 or chunk_steps < 1:
+        raise ValueError(f"Expected block >= 1 and chunk_steps >= 1, got {block}, {chunk_steps}")
+
+    out = {
+        "m": np.zeros(ntr), "ms": np.zeros(ntr), "n_sw": np.zeros(ntr, np.int64),
+        "first_sw": np.full(ntr, np.nan), "last_sw": np.full(ntr, np.nan), "effort": np.zeros(ntr),
+        "rot": np.zeros(ntr), "last_bad": np.full(ntr, -1, np.int64), "v_inc": np.zeros(ntr, np.int64),
+    }
+    starts = list(range(0, ntr, block))
+
+    def work(s):
+        e = min(s + block, ntr)
+        nl = e - s
+        x = np.array(x_all[:, s:e], order="C")
+        sl = {k: np.array(v[s:e]) for k, v in out.items()}
+        h0b = np.array(h0_all[s:e])
+        y = np.empty((8, nl))
+        rngs = [trial_rng(seed, t) for t in trial_ids[s:e]] if nz else None
+        z = np.empty((nl, min(chunk_steps, n), max(nz, 1)))
+        for k0 in range(0, n, chunk_steps):
+            steps = min(chunk_steps, n - k0)
+            zc = z[:, :steps, :] if steps == z.shape[1] else np.empty((nl, steps, max(nz, 1)))
+            if nz:
+                for i, g in enumerate(rngs):
+                    g.standard_normal(out=zc[i])
+            _advance(law, meas, prm, mprm, period, k0, steps, zc, x, sl["m"], sl["ms"], h0b,
+                     sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"], sl["rot"],
+                     sl["last_bad"], sl["v_inc"], y, angle_tol, translation_tol)
+        _final_bad(x, sl["last_bad"], n, angle_tol, translation_tol)
+        x_all[:, s:e] = x
+        for k, v in sl.items():
+            out[k][s:e] = v
+
+    if threads == 1 or len(starts) == 1:
+        for s in starts:
+            work(s)
+    else:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=threads) as pool:
+            list(pool.map(work, starts))
+
+    last_bad = out["last_bad"]
+    conv = np.where(last_bad >= n, np.nan, period * np.minimum(last_bad + 1, n).astype(np.float64))
+    return KernelSummary(
+        n_switches=out["n_sw"], first_switch_time=out["first_sw"], last_switch_time=out["last_sw"],
+        final_x=np.ascontiguousarray(x_all.T), final_memory=out["m"], convergence_time=conv,
+        effort=out["effort"], rotation_travelled=out["rot"], trial_ids=trial_ids,
+        v_increases=out["v_inc"],
+    )
+
+
+def warmup():
+    """Compile (or load from the on-disk cache) the kernel's entry points."""
+    from dqhybrid.control import HybridHysteresis
+
+    run_batch(HybridHysteresis(1.0, 1.0, 0.3), _noise.EtaGaussian(0.1), np.eye(8)[0], 0.02, 0.01,
+              seed=0, threads=1)

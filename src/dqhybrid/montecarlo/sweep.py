@@ -1,0 +1,574 @@
+r"""Parameter sweeps: sweep files, grid expansion, chunks, backends, Parquet results.
+
+A sweep file (TOML) names a base scenario, a grid and a number of trials per
+cell::
+
+    seed = 2017            # root seed (int >= 0)
+    trials = 200           # trials per cell
+    chunk_trials = 100     # trials per chunk (one Parquet file each); default 256
+    chattering_threshold = 10
+
+    [base]
+    controller = { kind = "hybrid", k1 = 1.0, k2 = 1.0, delta = 0.3 }
+    noise = { kind = "eta_gaussian", std = 0.1 }
+    period = 0.01
+    horizon = 10.0
+    initial = { kind = "uniform_random", translation_scale = 1.0 }
+    # or initial = { kind = "fixed", pose = [w, x, y, z, w', x', y', z'] }
+    h0 = 1                 # optional initial memory of the hysteresis laws
+
+    [grid]                 # any of these, each a non-empty list
+    "controller.delta" = [0.1, 0.3, 0.5]
+    "noise.std" = [0.0, 0.1, 0.2]
+    period = [0.01, 0.05]
+
+Cells are the Cartesian product of the grid lists, in file order (the last key
+varies fastest). **Common random numbers**: trial ``i`` of every cell uses the
+noise stream ``trial_rng(seed, i)`` and the initial state drawn from
+``SeedSequence(seed, spawn_key=(i, 1))``, so cells differ only by their
+parameters, which sharpens comparisons between neighbouring cells.
+
+:func:`run_chunk` is the one pure function that simulates a chunk; the
+backends (``local``, ``processes``, ``dask``) only distribute chunks. Each chunk
+is written atomically (temporary file + :func:`os.replace`) to
+``OUT/chunks/``; ``resume=True`` skips chunks whose file exists.
+
+Summary per cell (:func:`summarize`): mean switches with a 95% Student-t
+interval; probability of *chattering*, defined as ``n_switches >=
+chattering_threshold`` over the horizon (default 10), with a Wilson 95%
+interval; convergence-time quantiles (over converged trials) and the fraction
+converged; and the fraction reaching the *nearer equilibrium* ``sgn(eta_0)``
+(converged with ``sgn(eta_final) = sgn(eta_0)``, ``sgn(0) = +1``).
+
+See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import re
+import sys
+import time
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from dqhybrid.control.controllers import CONTROLLERS
+from dqhybrid.control.noise import MEASUREMENTS
+from dqhybrid.montecarlo.kernel import KERNEL_MEASUREMENTS, run_batch
+
+__all__ = [
+    "SweepError",
+    "SweepSpec",
+    "load_sweep",
+    "parse_sweep",
+    "cell_parameters",
+    "chunk_plan",
+    "run_chunk",
+    "run_sweep",
+    "read_results",
+    "summarize",
+    "BACKENDS",
+]
+
+BACKENDS = ("local", "processes", "dask")
+_TOP_KEYS = {"seed", "trials", "chunk_trials", "chattering_threshold", "angle_tol", "translation_tol",
+             "base", "grid"}
+_BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
+_GAINS = {"k", "k1", "k2", "tau"}
+_NONNEG = {"std", "std_rotation", "std_translation", "magnitude", "alpha"}
+
+
+_KERNEL_NOISES = tuple(k for k, cls in MEASUREMENTS.items() if issubclass(cls, KERNEL_MEASUREMENTS))
+
+
+class SweepError(ValueError):
+    """A bad sweep file; the message is one line naming file, key, value and what is allowed."""
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep (see the module docstring). Picklable; hashable content via :attr:`digest`."""
+
+    source: str
+    seed: int
+    trials: int
+    chunk_trials: int
+    chattering_threshold: int
+    angle_tol: float
+    translation_tol: float
+    base: dict
+    grid: tuple  # ((key, (values...)), ...)
+
+    @property
+    def n_cells(self) -> int:
+        return int(np.prod([len(v) for _, v in self.grid])) if self.grid else 1
+
+    @property
+    def digest(self) -> str:
+        """Hash of everything that determines the results (not the chunking)."""
+        payload = {"seed": self.seed, "trials": self.trials, "base": self.base,
+                   "grid": [[k, list(v)] for k, v in self.grid],
+                   "tol": [self.angle_tol, self.translation_tol]}
+        return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+
+
+# ---------------------------------------------------------------------------
+# Parsing and validation
+# ---------------------------------------------------------------------------
+
+
+def load_sweep(path) -> SweepSpec:
+    """Read and validate a sweep file.
+
+    Raises
+    ------
+    SweepError
+        ``FILE:LINE: message`` for malformed TOML; ``FILE: key = value: ...`` for
+        unknown keys, wrong types and out-of-range values.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SweepError(f"{path}: cannot read sweep file: {exc.strerror}") from None
+    return parse_sweep(text, source=str(path))
+
+
+def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
+    """Validate the TOML text of a sweep file (see :func:`load_sweep`)."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
+        line = m.group(1) if m else "?"
+        msg = re.sub(r"\s*\(at line \d+, column \d+\)", "", msg).strip()
+        raise SweepError(f"{source}:{line}: malformed TOML: {msg}") from None
+
+    def fail(key, value, allowed):
+        raise SweepError(f"{source}: {key} = {value!r}: {allowed}")
+
+    def unknown(prefix, d, allowed):
+        for k in d:
+            if k not in allowed:
+                fail(f"{prefix}{k}", d[k], f"unknown key; allowed: {', '.join(sorted(allowed))}")
+
+    def num(key, value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            fail(key, value, "expected a number")
+        v = float(value)
+        if not math.isfinite(v):
+            fail(key, value, "expected a finite number")
+        return v
+
+    def integer(key, value, lo):
+        if isinstance(value, bool) or not isinstance(value, int):
+            fail(key, value, f"expected an integer >= {lo}")
+        if value < lo:
+            fail(key, value, f"expected an integer >= {lo}")
+        return int(value)
+
+    unknown("", doc, _TOP_KEYS)
+    for req in ("base", "trials"):
+        if req not in doc:
+            fail(req, None, "missing required key")
+    seed = integer("seed", doc.get("seed", 0), 0)
+    trials = integer("trials", doc["trials"], 1)
+    chunk_trials = integer("chunk_trials", doc.get("chunk_trials", 256), 1)
+    thr = integer("chattering_threshold", doc.get("chattering_threshold", 10), 1)
+    angle_tol = num("angle_tol", doc.get("angle_tol", 1e-2))
+    translation_tol = num("translation_tol", doc.get("translation_tol", 1e-2))
+    if angle_tol <= 0:
+        fail("angle_tol", doc.get("angle_tol"), "expected > 0")
+    if translation_tol <= 0:
+        fail("translation_tol", doc.get("translation_tol"), "expected > 0")
+
+    base_in = doc["base"]
+    if not isinstance(base_in, dict):
+        fail("base", base_in, "expected a table")
+    unknown("base.", base_in, _BASE_KEYS)
+    for req in ("controller", "noise", "period", "horizon", "initial"):
+        if req not in base_in:
+            fail(f"base.{req}", None, "missing required key")
+
+    def check_param(key, name, value, table_kind):
+        if name == "kind":
+            fail(key, value, "the kind cannot be swept")
+        if name == "renormalize":
+            if not isinstance(value, bool):
+                fail(key, value, "expected true or false")
+            return value
+        v = num(key, value)
+        if name == "delta" and not 0.0 < v < 1.0:
+            fail(key, value, "expected delta in (0, 1)")
+        if name in _GAINS and v <= 0.0:
+            fail(key, value, f"expected {name} > 0")
+        if name in _NONNEG and v < 0.0:
+            fail(key, value, f"expected {name} >= 0")
+        return v
+
+    def table(key, value, registry, kinds):
+        if not isinstance(value, dict):
+            fail(f"base.{key}", value, "expected an inline table with a kind")
+        kind = value.get("kind")
+        if kind not in kinds:
+            fail(f"base.{key}.kind", kind, f"allowed: {', '.join(kinds)}")
+        fields = dataclasses.fields(registry[kind])
+        unknown(f"base.{key}.", {k: v for k, v in value.items() if k != "kind"}, {f.name for f in fields})
+        out = {"kind": kind}
+        for fdef in fields:
+            f = fdef.name
+            if f in value:
+                out[f] = check_param(f"base.{key}.{f}", f, value[f], kind)
+            elif fdef.default is dataclasses.MISSING:
+                fail(f"base.{key}.{f}", None, f"missing required parameter of {kind}")
+            else:
+                out[f] = fdef.default
+        return out
+
+    controller = table("controller", base_in["controller"], CONTROLLERS, tuple(CONTROLLERS))
+    noise = table("noise", base_in["noise"], MEASUREMENTS, _KERNEL_NOISES)
+    period = num("base.period", base_in["period"])
+    if period <= 0:
+        fail("base.period", base_in["period"], "expected period > 0")
+    horizon = num("base.horizon", base_in["horizon"])
+    if horizon <= 0:
+        fail("base.horizon", base_in["horizon"], "expected horizon > 0")
+    init = base_in["initial"]
+    if not isinstance(init, dict) or init.get("kind") not in ("fixed", "uniform_random"):
+        fail("base.initial.kind", init.get("kind") if isinstance(init, dict) else init,
+             "allowed: fixed, uniform_random")
+    if init["kind"] == "fixed":
+        unknown("base.initial.", {k: v for k, v in init.items() if k != "kind"}, {"pose"})
+        pose = init.get("pose")
+        if not isinstance(pose, list) or len(pose) != 8:
+            fail("base.initial.pose", pose, "expected a list of 8 numbers [w, x, y, z, w', x', y', z']")
+        pose = [num("base.initial.pose", p) for p in pose]
+        from dqhybrid.algebra import is_unit
+
+        if not bool(is_unit(np.array(pose), atol=1e-9)):
+            fail("base.initial.pose", pose, "expected a unit dual quaternion (|r| = 1, r.d = 0 to 1e-9)")
+        initial = {"kind": "fixed", "pose": pose}
+    else:
+        unknown("base.initial.", {k: v for k, v in init.items() if k != "kind"}, {"translation_scale"})
+        ts = num("base.initial.translation_scale", init.get("translation_scale", 1.0))
+        if ts < 0:
+            fail("base.initial.translation_scale", ts, "expected translation_scale >= 0")
+        initial = {"kind": "uniform_random", "translation_scale": ts}
+    h0 = base_in.get("h0")
+    if h0 is not None:
+        if isinstance(h0, bool) or h0 not in (1, -1):
+            fail("base.h0", h0, "allowed: 1, -1")
+        h0 = float(h0)
+    base = {"controller": controller, "noise": noise, "period": period, "horizon": horizon,
+            "initial": initial, "h0": h0}
+
+    grid_in = doc.get("grid", {})
+    if not isinstance(grid_in, dict):
+        fail("grid", grid_in, "expected a table")
+    grid = []
+    allowed = (["period", "horizon"] + [f"controller.{f}" for f in controller if f != "kind"]
+               + [f"noise.{f}" for f in noise if f != "kind"])
+    for key, values in grid_in.items():
+        if key not in allowed:
+            fail(f"grid.{key}", values, f"unknown key; allowed: {', '.join(allowed)}")
+        if not isinstance(values, list) or not values:
+            fail(f"grid.{key}", values, "expected a non-empty list")
+        checked = []
+        for v in values:
+            if key in ("period", "horizon"):
+                f = num(f"grid.{key}", v)
+                if f <= 0:
+                    fail(f"grid.{key}", v, f"expected {key} > 0")
+                checked.append(f)
+            else:
+                checked.append(check_param(f"grid.{key}", key.split(".", 1)[1], v, None))
+        grid.append((key, tuple(checked)))
+    spec = SweepSpec(source=source, seed=seed, trials=trials, chunk_trials=chunk_trials,
+                     chattering_threshold=thr, angle_tol=angle_tol, translation_tol=translation_tol,
+                     base=base, grid=tuple(grid))
+    for c in range(spec.n_cells):
+        p = cell_parameters(spec, c)
+        if p["horizon"] < p["period"]:
+            fail("base.horizon", p["horizon"], f"expected horizon >= period ({p['period']}) in every cell")
+    return spec
+
+
+# ---------------------------------------------------------------------------
+# Cells and chunks
+# ---------------------------------------------------------------------------
+
+
+def cell_parameters(spec: SweepSpec, cell_index: int) -> dict:
+    """Flat parameters of a cell: ``controller.kind``, ``controller.<p>``, ``noise.*``, ``period``, ``horizon``."""
+    if not 0 <= cell_index < spec.n_cells:
+        raise ValueError(f"Expected cell_index in [0, {spec.n_cells}), got {cell_index}")
+    flat = {f"controller.{k}": v for k, v in spec.base["controller"].items()}
+    flat.update({f"noise.{k}": v for k, v in spec.base["noise"].items()})
+    flat["period"] = spec.base["period"]
+    flat["horizon"] = spec.base["horizon"]
+    if spec.grid:
+        combo = list(itertools.product(*[v for _, v in spec.grid]))[cell_index]
+        for (key, _), v in zip(spec.grid, combo):
+            flat[key] = v
+    return flat
+
+
+def chunk_plan(spec: SweepSpec, chunk_trials=None):
+    """All chunks as ``(cell_index, start, stop)`` (trial ids ``start..stop-1``)."""
+    size = spec.chunk_trials if chunk_trials is None else int(chunk_trials)
+    if size < 1:
+        raise ValueError(f"Expected chunk_trials >= 1, got {chunk_trials}")
+    return [(c, s, min(s + size, spec.trials)) for c in range(spec.n_cells) for s in range(0, spec.trials, size)]
+
+
+def _initial_states(spec, root_seed, trial_ids):
+    init = spec.base["initial"]
+    if init["kind"] == "fixed":
+        return np.broadcast_to(np.array(init["pose"]), (len(trial_ids), 8)).copy()
+    from dqhybrid.algebra import from_rotation_translation
+
+    out = np.empty((len(trial_ids), 8))
+    for j, t in enumerate(trial_ids):
+        g = np.random.default_rng(np.random.SeedSequence(root_seed, spawn_key=(int(t), 1)))
+        q = g.standard_normal(4)  # uniform on S^3 (Haar) after normalisation
+        p = init["translation_scale"] * g.uniform(-1.0, 1.0, 3)
+        out[j] = from_rotation_translation(q / np.linalg.norm(q), p)
+    return out
+
+
+def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids, *, threads=None) -> pa.Table:
+    """Simulate trials ``trial_ids`` of cell ``cell_index``; one row per trial.
+
+    Pure: the table depends only on the arguments (not on ``threads``). Columns:
+    ``cell``, ``trial``, the cell's flat parameters (:func:`cell_parameters`),
+    ``eta0``, ``n_switches``, ``first_switch_time``, ``last_switch_time``,
+    ``convergence_time``, ``effort``, ``rotation_travelled``, ``v_increases``,
+    ``final_memory``, ``final_x0`` .. ``final_x7``, ``converged``, ``reached_nearer``.
+    """
+    trial_ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
+    p = cell_parameters(spec, cell_index)
+    ctrl_kw = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("controller.") and k != "controller.kind"}
+    noise_kw = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("noise.") and k != "noise.kind"}
+    controller = CONTROLLERS[p["controller.kind"]](**ctrl_kw)
+    measurement = MEASUREMENTS[p["noise.kind"]](**noise_kw)
+    x0 = _initial_states(spec, root_seed, trial_ids)
+    s = run_batch(controller, measurement, x0, p["horizon"], p["period"], seed=root_seed,
+                  trial_ids=trial_ids, h0=spec.base["h0"], threads=threads,
+                  angle_tol=spec.angle_tol, translation_tol=spec.translation_tol)
+    n = trial_ids.size
+    cols = {"cell": pa.array(np.full(n, cell_index, np.int64)), "trial": pa.array(trial_ids)}
+    for k, v in p.items():
+        cols[k] = pa.array([v] * n)
+    nearer = np.where(x0[:, 0] >= 0.0, 1.0, -1.0)
+    converged = ~np.isnan(s.convergence_time)
+    cols.update({
+        "eta0": x0[:, 0], "n_switches": s.n_switches, "first_switch_time": s.first_switch_time,
+        "last_switch_time": s.last_switch_time, "convergence_time": s.convergence_time,
+        "effort": s.effort, "rotation_travelled": s.rotation_travelled, "v_increases": s.v_increases,
+        "final_memory": s.final_memory,
+    })
+    for c in range(8):
+        cols[f"final_x{c}"] = s.final_x[:, c]
+    cols["converged"] = converged
+    cols["reached_nearer"] = converged & (np.where(s.final_x[:, 0] >= 0.0, 1.0, -1.0) == nearer)
+    return pa.table({k: (v if isinstance(v, pa.Array) else pa.array(v)) for k, v in cols.items()})
+
+
+# ---------------------------------------------------------------------------
+# Running a sweep
+# ---------------------------------------------------------------------------
+
+
+def _chunk_name(cell, start, stop):
+    return f"cell{cell:05d}_trials{start:08d}-{stop:08d}.parquet"
+
+
+def _write_atomic(table, path: Path):
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+
+
+def _run_chunk_job(spec, cell, start, stop, threads):
+    return cell, start, stop, run_chunk(spec, spec.seed, cell, np.arange(start, stop), threads=threads)
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out_dir,
+    *,
+    backend="local",
+    workers=None,
+    scheduler=None,
+    resume=False,
+    chunk_trials=None,
+    quiet=True,
+    on_chunk_done=None,
+    write_summary=True,
+):
+    """Run every chunk not yet on disk and write the summary.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    out_dir : path
+        Results go to ``out_dir/chunks/*.parquet``, ``out_dir/summary.parquet``
+        and ``out_dir/summary.csv``; ``out_dir/sweep.json`` records the spec's
+        digest and chunking so that ``resume`` cannot mix two sweeps.
+    backend : {"local", "processes", "dask"}
+    workers : int, optional
+        Processes (``processes``) or loopback Dask workers (default 2).
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``dask`` backend only).
+    resume : bool
+        Skip chunks already written; without it an existing result directory is an error.
+    chunk_trials : int, optional
+        Override the file's ``chunk_trials``.
+    on_chunk_done : callable, optional
+        Called as ``on_chunk_done(cell, start, stop)`` after each chunk is written.
+
+    Returns
+    -------
+    pandas.DataFrame or None
+        The per-cell summary (None when ``write_summary`` is False).
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"Expected backend in {BACKENDS}, got {backend!r}")
+    if scheduler is not None and backend != "dask":
+        raise ValueError("scheduler is only meaningful with backend='dask'")
+    out_dir = Path(out_dir)
+    chunks_dir = out_dir / "chunks"
+    plan = chunk_plan(spec, chunk_trials)
+    manifest = {"digest": spec.digest, "chunk_trials": spec.chunk_trials if chunk_trials is None else int(chunk_trials),
+                "source": spec.source}
+    mpath = out_dir / "sweep.json"
+    if mpath.exists():
+        old = json.loads(mpath.read_text())
+        if not resume:
+            raise FileExistsError(f"{out_dir} already holds sweep results; pass resume=True (--resume) or another directory")
+        if old.get("digest") != manifest["digest"] or old.get("chunk_trials") != manifest["chunk_trials"]:
+            raise ValueError(
+                f"{out_dir} holds results of a different sweep or chunking (digest {old.get('digest')}, "
+                f"chunk_trials {old.get('chunk_trials')}); cannot resume with digest {manifest['digest']}, "
+                f"chunk_trials {manifest['chunk_trials']}"
+            )
+    chunks_dir.mkdir(parents=True, exist_ok=True)
+    mpath.write_text(json.dumps(manifest, indent=2))
+    todo = [c for c in plan if not (chunks_dir / _chunk_name(*c)).exists()]
+    total = spec.trials * spec.n_cells
+    done0 = total - sum(stop - start for _, start, stop in todo)
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, initial=done0, unit="trial", disable=quiet, file=sys.stderr, dynamic_ncols=True,
+               desc="sweep")
+    t0 = time.perf_counter()
+    steps_done = 0
+
+    def finished(cell, start, stop, table):
+        nonlocal steps_done
+        _write_atomic(table, chunks_dir / _chunk_name(cell, start, stop))
+        p = cell_parameters(spec, cell)
+        steps_done += (stop - start) * int(round(p["horizon"] / p["period"]))
+        bar.update(stop - start)
+        bar.set_postfix_str(f"{steps_done / max(time.perf_counter() - t0, 1e-9):.3g} traj-steps/s")
+        if on_chunk_done is not None:
+            on_chunk_done(cell, start, stop)
+
+    try:
+        if backend == "local":
+            for cell, start, stop in todo:
+                finished(*_run_chunk_job(spec, cell, start, stop, None))
+        elif backend == "processes":
+            import concurrent.futures as cf
+
+            with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+                futs = [pool.submit(_run_chunk_job, spec, c, s, e, 1) for c, s, e in todo]
+                try:
+                    for f in cf.as_completed(futs):
+                        finished(*f.result())
+                except BaseException:
+                    for f in futs:
+                        f.cancel()
+                    raise
+        else:
+            from dask.distributed import Client, LocalCluster, as_completed
+
+            cluster = None
+            if scheduler is not None:
+                client = Client(scheduler)
+            else:
+                cluster = LocalCluster(n_workers=workers or 2, processes=True, threads_per_worker=1,
+                                       dashboard_address=None)
+                client = Client(cluster)
+            try:
+                futs = [client.submit(_run_chunk_job, spec, c, s, e, 1, pure=False) for c, s, e in todo]
+                for f in as_completed(futs):
+                    finished(*f.result())
+            finally:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+    finally:
+        bar.close()
+    if not write_summary:
+        return None
+    table = read_results(out_dir)
+    summary = summarize(table, spec)
+    summary.to_parquet(out_dir / "summary.parquet")
+    summary.to_csv(out_dir / "summary.csv", index=False)
+    return summary
+
+
+def read_results(out_dir) -> pa.Table:
+    """All chunk tables of a result directory, sorted by ``(cell, trial)``."""
+    files = sorted((Path(out_dir) / "chunks").glob("*.parquet"))
+    if not files:
+        raise FileNotFoundError(f"no chunk files under {Path(out_dir) / 'chunks'}")
+    table = pa.concat_tables([pq.read_table(f) for f in files])
+    return table.sort_by([("cell", "ascending"), ("trial", "ascending")])
+
+
+def summarize(table: pa.Table, spec: SweepSpec):
+    """Per-cell summary as a pandas DataFrame (one row per cell; see the module docstring)."""
+    from scipy import stats
+
+    df = table.to_pandas()
+    rows = []
+    z = stats.norm.ppf(0.975)
+    for cell, g in df.groupby("cell", sort=True):
+        n = len(g)
+        sw = g["n_switches"].to_numpy(dtype=float)
+        mean = sw.mean()
+        half = stats.t.ppf(0.975, n - 1) * sw.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
+        pc = float(np.mean(sw >= spec.chattering_threshold))
+        den = 1 + z * z / n
+        centre = (pc + z * z / (2 * n)) / den
+        w = z * math.sqrt(pc * (1 - pc) / n + z * z / (4 * n * n)) / den
+        ct = g["convergence_time"].to_numpy()
+        ct = ct[~np.isnan(ct)]
+        q = np.quantile(ct, [0.5, 0.9]) if ct.size else [math.nan, math.nan]
+        row = {k: v for k, v in cell_parameters(spec, int(cell)).items()}
+        row.update({
+            "cell": int(cell), "trials": n, "switches_mean": mean, "switches_ci_low": mean - half,
+            "switches_ci_high": mean + half, "p_chattering": pc, "p_chattering_ci_low": max(0.0, centre - w),
+            "p_chattering_ci_high": min(1.0, centre + w), "fraction_converged": ct.size / n,
+            "convergence_time_q50": q[0], "convergence_time_q90": q[1],
+            "fraction_nearer": float(g["reached_nearer"].mean()), "v_increases_mean": float(g["v_increases"].mean()),
+        })
+        rows.append(row)
+    import pandas as pd
+
+    cols = ["cell"] + [c for c in rows[0] if c != "cell"]
+    return pd.DataFrame(rows)[cols]

@@ -1,0 +1,35 @@
+"""``dqhybrid bench`` runs and reports (no timing is asserted)."""
+
+import json
+
+import pytest
+
+from dqhybrid.cli.main import main
+from dqhybrid.montecarlo import bench
+
+TINY = {"kernel": (16, 20), "numpy": (4, 10), "dqrobotics_loop": (1, 5), "solve_ivp_restart": (1, 3)}
+
+
+def test_run_bench_reports_every_path():
+    r = bench.run_bench(sizes=TINY)
+    assert {"kernel", "numpy", "solve_ivp_restart"} <= set(r["baselines"])
+    assert r["kernel_traj_steps_per_s"] > 0 and r["numpy_traj_steps_per_s"] > 0
+    assert set(r["ratios"]) == {f"kernel/{k}" for k in r["baselines"] if k != "kernel"}
+    assert r["machine"]["cpus_available"] >= 1
+    table = bench.format_table(r)
+    assert "kernel" in table and "solve_ivp_restart" in table
+
+
+def test_cli_bench_writes_json(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(bench.SIZES, "quick", TINY)
+    out = tmp_path / "b.json"
+    assert main(["bench", "--quick", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    for key in ("kernel_traj_steps_per_s", "numpy_traj_steps_per_s", "baselines", "ratios", "machine"):
+        assert key in data
+    assert "traj-steps/s" in capsys.readouterr().out
+
+
+def test_cli_bench_unwritable_json(tmp_path, capsys):
+    assert main(["bench", "--quick", "--json", str(tmp_path / "no" / "b.json")]) == 2
+    assert "--json" in capsys.readouterr().err
