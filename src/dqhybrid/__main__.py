@@ -1,4 +1,7 @@
-"""``python -m dqhybrid``: the command-line interface."""
+"""``python -m dqhybrid``: the command-line interface.
+
+See ``docs/conventions.md``.
+"""
 
 from dqhybrid.cli.main import main
 

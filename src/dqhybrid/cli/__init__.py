@@ -1,1 +1,4 @@
-"""Command-line interface (top layer)."""
+"""Command-line interface (top layer).
+
+See ``docs/conventions.md``.
+"""

@@ -1,4 +1,7 @@
-"""``dqhybrid bench [--quick] [--json FILE]``: throughput of the Monte Carlo kernel and its baselines."""
+"""``dqhybrid bench [--quick] [--json FILE]``: throughput of the Monte Carlo kernel and its baselines.
+
+See ``docs/conventions.md``.
+"""
 
 from __future__ import annotations
 

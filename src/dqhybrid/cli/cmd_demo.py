@@ -1,4 +1,7 @@
-"""``dqhybrid demo``: a short closed-loop run printed as a table (no files written)."""
+"""``dqhybrid demo``: a short closed-loop run printed as a table (no files written).
+
+See ``docs/conventions.md``.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""``dqhybrid sweep SWEEP.toml --out DIR``: a Monte Carlo parameter sweep (see dqhybrid.montecarlo.sweep)."""
+"""``dqhybrid sweep SWEEP.toml --out DIR``: a Monte Carlo parameter sweep (see dqhybrid.montecarlo.sweep).
+
+See ``docs/conventions.md``.
+"""
 
 from __future__ import annotations
 

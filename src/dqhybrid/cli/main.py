@@ -4,6 +4,8 @@ Each sub-command lives in its own module ``dqhybrid.cli.cmd_<name>`` that
 exposes ``add_parser(subparsers)`` and ``run(args) -> int``. User mistakes are
 reported as one line on stderr with exit status 2 (:class:`UsageError`), never
 as a traceback.
+
+See ``docs/conventions.md``.
 """
 
 from __future__ import annotations

@@ -1,0 +1,86 @@
+"""``dqhybrid reproduce --out DIR``: every experiment, figure and claim of the paper.
+
+Writes ``report.md`` (claims, measured numbers, computed verdicts, figures
+inline, ambiguities), ``report.json``, ``figures/`` (PNG + SVG; GIFs of the
+manipulator runs in the full run), ``experiments/*.json`` (every measured
+number and setting) and ``manifest.json`` into ``DIR`` atomically.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from dqhybrid.cli.main import UsageError
+
+
+def add_parser(sub):
+    p = sub.add_parser("reproduce", help="run the paper's experiments and write the claims-vs-measurements report",
+                       description="Run experiments 1-6 of Kussaba et al. (2017), the adversarial trap and the "
+                                   "sensitivity study; write report.md, report.json and the figures into --out.")
+    p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
+    p.add_argument("--quick", action="store_true", help="fewer seeds and coarser sampling (about 30 s)")
+    p.add_argument("--only", action="append", metavar="NAME",
+                   help="run only this experiment (repeatable): exp1 ... exp6, trap")
+    p.add_argument("--force", action="store_true", help="replace an existing output directory")
+    p.add_argument("--no-animations", action="store_true", help="skip the GIFs of the manipulator runs")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    p.set_defaults(command="reproduce")
+    return p
+
+
+def run(args) -> int:
+    from tqdm import tqdm
+
+    from dqhybrid.experiments import paper
+    from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir, check_output_dir, write_json
+    from dqhybrid.experiments.report import write_report
+    from dqhybrid.experiments.run import manifest
+
+    only = args.only or []
+    for name in only:
+        if name not in paper.EXPERIMENTS:
+            raise UsageError(f"--only {name!r}: expected one of {list(paper.EXPERIMENTS)}")
+    try:
+        check_output_dir(args.out, args.force)
+    except OutputExistsError as exc:
+        raise UsageError(str(exc)) from None
+    settings = paper.paper_settings(quick=args.quick)
+    names = only or list(paper.EXPERIMENTS)
+    n_figs = sum(len(__import__("dqhybrid.plots.paper", fromlist=["FIGURES"]).FIGURES.get(n, [])) for n in names)
+    total = sum(paper.n_ticks(settings, n) for n in names) + n_figs
+    t0 = time.perf_counter()
+    with tqdm(total=total, file=sys.stderr, disable=args.quiet, desc="reproduce", unit="step",
+              dynamic_ncols=True) as bar:
+        results = {}
+        backend = paper._Backend()
+        for name in names:
+            bar.set_postfix_str(name)
+            results[name] = paper.run_experiment(name, settings, backend, lambda: bar.update(1))
+        t_sim = time.perf_counter() - t0
+        backend_info = {"monte_carlo_backend": backend.name or "none used", "note": backend.note}
+        from dqhybrid.plots.paper import render_all
+
+        try:
+            with atomic_output_dir(args.out, force=args.force) as tmp:
+                bar.set_postfix_str("figures")
+                figures = render_all(results, tmp / "figures", root=tmp,
+                                     animations=settings.animations and not args.no_animations,
+                                     on_figure=lambda: bar.update(1),
+                                     formats=("png",) if settings.quick else ("png", "svg"))
+                (tmp / "experiments").mkdir()
+                for name, res in results.items():
+                    write_json(tmp / "experiments" / f"{name}.json",
+                               {"name": res.name, "title": res.title, "status": res.status,
+                                "settings": res.settings, "measured": res.measured, "elapsed_s": res.elapsed_s})
+                timing = {"simulation_s": t_sim, "total_s": time.perf_counter() - t0}
+                doc = write_report(tmp, results, settings, figures, timing=timing, backend=backend_info)
+                write_json(tmp / "manifest.json", manifest({"paper_settings": settings.to_dict(), "only": only},
+                                                           settings.seed, {"timing": timing}))
+        except OutputExistsError as exc:
+            raise UsageError(str(exc)) from None
+    if not args.quiet:
+        print(f"report: {args.out}/report.md ({time.perf_counter() - t0:.1f} s)")
+        for v in doc["verdicts"]:
+            print(f"  {v['id']:<4} {v['verdict']:<36} {v['statement'][:70]}")
+    return 0

@@ -1,0 +1,75 @@
+"""``dqhybrid run SCENARIO --out DIR``: simulate one scenario and write its results.
+
+Writes ``trajectory.npz``, ``metrics.json``, ``manifest.json`` and
+``figures/*.png|svg`` into ``DIR`` atomically (a temporary sibling moved into
+place at the end); an existing ``DIR`` needs ``--force``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from dqhybrid.cli.main import UsageError
+
+
+def add_parser(sub):
+    p = sub.add_parser("run", help="simulate one scenario file and write its results",
+                       description="Simulate one scenario (a TOML file, or the name of a shipped one: "
+                                   "see `dqhybrid scenarios`) and write trajectory.npz, metrics.json, "
+                                   "manifest.json and figures/ into --out.")
+    p.add_argument("scenario", help="scenario TOML file, or the name of a shipped scenario")
+    p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
+    p.add_argument("--force", action="store_true", help="replace an existing output directory")
+    p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.set_defaults(command="run")
+    return p
+
+
+def resolve_scenario(spec):
+    """Load a scenario from a path or a shipped name; user errors become :class:`UsageError`."""
+    from dqhybrid.experiments.scenario import ScenarioError, builtin_scenario_path, builtin_scenarios, load_scenario
+
+    try:
+        path = Path(spec)
+        if not path.exists() and spec in builtin_scenarios():
+            path = builtin_scenario_path(spec)
+        elif not path.exists():
+            raise UsageError(f"{spec}: no such scenario file or shipped scenario "
+                             f"(see `dqhybrid scenarios`)")
+        return load_scenario(path)
+    except ScenarioError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def run(args) -> int:
+    from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir, check_output_dir
+    from dqhybrid.experiments.run import MissingComponentError, run_scenario, write_run
+
+    if args.seed is not None and args.seed < 0:
+        raise UsageError(f"--seed {args.seed}: expected an integer >= 0")
+    scenario = resolve_scenario(args.scenario)
+    try:
+        check_output_dir(args.out, args.force)
+    except OutputExistsError as exc:
+        raise UsageError(str(exc)) from None
+    try:
+        result = run_scenario(scenario, seed=args.seed)
+    except MissingComponentError as exc:
+        print(f"dqhybrid run: cannot run {scenario.name}: {exc}", file=sys.stderr)
+        return 1
+    figures = None
+    if not args.no_figures:
+        from dqhybrid.plots.paper import render_run as figures
+    try:
+        with atomic_output_dir(args.out, force=args.force) as tmp:
+            write_run(result, tmp, figures=figures)
+    except OutputExistsError as exc:
+        raise UsageError(str(exc)) from None
+    if not args.quiet:
+        m = result.metrics
+        print(f"{scenario.name}: {m['n_switches']} switches, converged={m['converged']}, "
+              f"final eta={float(result.arrays['x'][-1, 0]):.4f} -> {args.out}")
+    return 0
