@@ -4,6 +4,8 @@ Writes ``report.md`` (claims, measured numbers, computed verdicts, figures
 inline, ambiguities), ``report.json``, ``figures/`` (PNG + SVG; GIFs of the
 manipulator runs in the full run), ``experiments/*.json`` (every measured
 number and setting) and ``manifest.json`` into ``DIR`` atomically.
+
+Conventions: ``docs/conventions.md``.
 """
 
 from __future__ import annotations

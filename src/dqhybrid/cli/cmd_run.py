@@ -3,6 +3,8 @@
 Writes ``trajectory.npz``, ``metrics.json``, ``manifest.json`` and
 ``figures/*.png|svg`` into ``DIR`` atomically (a temporary sibling moved into
 place at the end); an existing ``DIR`` needs ``--force``.
+
+Conventions: ``docs/conventions.md``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,7 @@
-"""``dqhybrid scenarios``: list the shipped scenario files, or print one."""
+"""``dqhybrid scenarios``: list the shipped scenario files, or print one.
+
+Conventions: ``docs/conventions.md``.
+"""
 
 from __future__ import annotations
 

@@ -1,0 +1,477 @@
+r"""Scenario files: TOML, validated into a frozen :class:`Scenario`.
+
+A scenario names one closed-loop run: the plant and its initial state, the
+controller, how it is sampled, and what it measures. Schema (keys may gain
+siblings; see ``docs/reproduction.md``)::
+
+    [scenario]   name (str), horizon (s, > 0), seed (int >= 0), description (str)
+    [plant]      kind = "rigid_body" | "manipulator"
+                 initial_pose (8 numbers, [w,x,y,z,w',x',y',z'], body-frame translation),
+                 project_initial_pose (bool), unit_tolerance (> 0)
+                 manipulator only: robot = "comau_smart_six", initial_joints (rad) or
+                 initial_pose, desired_pose (8 numbers) or "negated_initial", damping (>= 0),
+                 desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i))
+    [controller] kind, k | k1, k2, delta, h0 (see CONTROLLER_KEYS)
+    [sampling]   mode = "sampled" | "continuous", period (s, > 0)
+    [noise]      kind, and that model's parameters (see NOISE_KEYS)
+
+Every user mistake raises :class:`ScenarioError` (a ``ValueError``) with one
+line: ``FILE:LINE: message`` for malformed TOML, and otherwise
+``FILE: key = value: expected ...``. See ``docs/conventions.md`` for the
+array conventions.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from dqhybrid.algebra import normalize
+from dqhybrid.algebra._validation import unit_violation
+
+__all__ = [
+    "ScenarioError",
+    "Scenario",
+    "PlantSpec",
+    "ControllerSpec",
+    "SamplingSpec",
+    "NoiseSpec",
+    "load_scenario",
+    "parse_scenario",
+    "project_initial_pose",
+    "builtin_scenarios",
+    "builtin_scenario_path",
+    "CONTROLLER_KEYS",
+    "NOISE_KEYS",
+]
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; the message is one line naming file, key and value."""
+
+
+#: Allowed keys per controller kind (besides ``kind``), with their role:
+#: "gain" (> 0), "delta" (in (0, 1)), "h0" (-1 or 1).
+CONTROLLER_KEYS = {
+    "hybrid": {"k": "gain", "k1": "gain", "k2": "gain", "delta": "delta", "h0": "h0"},
+    "hybrid_attitude": {"k": "gain", "delta": "delta", "h0": "h0"},
+    "discontinuous": {"k": "gain"},
+    "continuous": {"k": "gain", "k1": "gain", "k2": "gain"},
+    "continuous_log": {"k": "gain"},
+    # manipulators only: DQ Robotics' theta_dot = J^+ k vec8(x_d - x_m)
+    "pseudoinverse": {"k": "gain"},
+}
+#: Allowed keys per noise kind (besides ``kind``): "nonneg" (>= 0), "pos" (> 0), "real", "bool".
+NOISE_KEYS = {
+    "none": {},
+    "eta_gaussian": {"std": "nonneg", "renormalize": "bool"},
+    "manifold_gaussian": {"std_rotation": "nonneg", "std_translation": "nonneg"},
+    "normalized_random": {"magnitude": "nonneg"},
+    "ou_eta": {"std": "nonneg", "tau": "pos"},
+    "adversarial_trap": {"alpha": "nonneg"},
+    "eta_sinusoid": {"amplitude": "nonneg", "frequency_hz": "nonneg", "phase": "real"},
+}
+_REQUIRED_NOISE = {
+    "eta_gaussian": ("std",),
+    "manifold_gaussian": ("std_rotation",),
+    "normalized_random": ("magnitude",),
+    "ou_eta": ("std", "tau"),
+    "adversarial_trap": ("alpha",),
+    "eta_sinusoid": ("amplitude", "frequency_hz"),
+}
+_SECTIONS = ("scenario", "plant", "controller", "sampling", "noise")
+_ROBOTS = ("comau_smart_six",)
+DEFAULT_UNIT_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """The plant: ``kind`` and its initial state.
+
+    Attributes
+    ----------
+    initial_pose : tuple of 8 float or None
+        The pose (error) actually used, after projection if requested.
+    printed_initial_pose : tuple of 8 float or None
+        The values as written in the file.
+    projection_distance : float
+        Euclidean distance ``|x_file - normalize(x_file)|`` in R^8 (0 if not projected).
+    unit_violation : float
+        ``max(| |r|^2 - 1 |, 2 |r.d|)`` of the printed pose.
+    """
+
+    kind: str
+    initial_pose: tuple | None = None
+    printed_initial_pose: tuple | None = None
+    project_initial_pose: bool = False
+    projection_distance: float = 0.0
+    unit_violation: float = 0.0
+    robot: str | None = None
+    initial_joints: tuple | str | None = None  # 6 angles (rad) or "random" (drawn from the seed)
+    desired_pose: tuple | str | None = None
+    damping: float = 0.0
+    desired_offset_angle: float = 0.0  # rad; x_d = -x_m(0) exp(1/2 angle i) for "negated_initial"
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    kind: str
+    params: tuple  # sorted (key, value) pairs as given in the file
+    h0: int | None = None
+
+    def build(self):
+        """The :mod:`dqhybrid.control` controller object."""
+        from dqhybrid.control import CONTROLLERS
+
+        if self.kind == "pseudoinverse":
+            from dqhybrid.robots.control import PseudoinverseControl
+
+            return PseudoinverseControl(k=dict(self.params)["k"])
+        p = dict(self.params)
+        p.pop("h0", None)
+        k = p.pop("k", None)
+        if self.kind in ("hybrid", "continuous"):
+            p.setdefault("k1", k)
+            p.setdefault("k2", k)
+        elif k is not None:
+            p["k"] = k
+        return CONTROLLERS[self.kind](**p)
+
+
+@dataclass(frozen=True)
+class SamplingSpec:
+    mode: str = "sampled"
+    period: float = 0.01
+
+
+@dataclass(frozen=True)
+class NoiseSpec:
+    kind: str = "none"
+    params: tuple = ()
+
+    def build(self):
+        """The :mod:`dqhybrid.control` measurement model."""
+        from dqhybrid.control import MEASUREMENTS
+
+        return MEASUREMENTS[self.kind](**dict(self.params))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario (all fields immutable)."""
+
+    name: str
+    horizon: float
+    seed: int
+    plant: PlantSpec
+    controller: ControllerSpec
+    sampling: SamplingSpec
+    noise: NoiseSpec
+    description: str = ""
+    source: str = "<string>"
+    raw: dict = field(default=None, repr=False, compare=False, hash=False)
+
+    def to_dict(self) -> dict:
+        """The resolved configuration, JSON-ready (for manifests)."""
+        p = self.plant
+        return {
+            "scenario": {"name": self.name, "horizon": self.horizon, "seed": self.seed,
+                         "description": self.description, "source": self.source},
+            "plant": {
+                "kind": p.kind,
+                "initial_pose": list(p.initial_pose) if p.initial_pose else None,
+                "printed_initial_pose": list(p.printed_initial_pose) if p.printed_initial_pose else None,
+                "project_initial_pose": p.project_initial_pose,
+                "projection_distance": p.projection_distance,
+                "unit_violation": p.unit_violation,
+                "robot": p.robot,
+                "initial_joints": list(p.initial_joints) if isinstance(p.initial_joints, tuple) else p.initial_joints,
+                "desired_pose": (list(p.desired_pose) if isinstance(p.desired_pose, tuple) else p.desired_pose),
+                "damping": p.damping,
+                "desired_offset_angle": p.desired_offset_angle,
+            },
+            "controller": {"kind": self.controller.kind, **dict(self.controller.params)},
+            "sampling": {"mode": self.sampling.mode, "period": self.sampling.period},
+            "noise": {"kind": self.noise.kind, **dict(self.noise.params)},
+        }
+
+
+def project_initial_pose(x):
+    """Project a (rounded) pose onto the unit dual quaternions.
+
+    Parameters
+    ----------
+    x : array_like, shape (8,)
+        ``[w, x, y, z, w', x', y', z']``.
+
+    Returns
+    -------
+    projected : ndarray, shape (8,)
+        :func:`dqhybrid.algebra.normalize` of ``x``.
+    distance : float
+        ``|x - projected|`` (Euclidean, in R^8).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    q = normalize(x)
+    return q, float(np.linalg.norm(x - q))
+
+
+# --------------------------------------------------------------------- parsing
+class _Ctx:
+    def __init__(self, source):
+        self.source = source
+
+    def fail(self, key, value, expected):
+        raise ScenarioError(f"{self.source}: {key} = {_show(value)}: expected {expected}")
+
+
+def _show(value):
+    s = repr(value)
+    return s if len(s) <= 80 else s[:77] + "..."
+
+
+def _number(ctx, key, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        ctx.fail(key, value, "a number")
+    v = float(value)
+    if not math.isfinite(v):
+        ctx.fail(key, value, "a finite number")
+    return v
+
+
+def _checked(ctx, key, value, role):
+    if role == "bool":
+        if not isinstance(value, bool):
+            ctx.fail(key, value, "true or false")
+        return value
+    if role == "h0":
+        if isinstance(value, bool) or value not in (-1, 1) or not isinstance(value, (int, float)):
+            ctx.fail(key, value, "-1 or 1")
+        return int(value)
+    v = _number(ctx, key, value)
+    if role == "gain" and not v > 0:
+        ctx.fail(key, value, "a gain > 0")
+    if role == "delta" and not 0 < v < 1:
+        ctx.fail(key, value, "a number in (0, 1)")
+    if role == "nonneg" and v < 0:
+        ctx.fail(key, value, "a number >= 0")
+    if role == "pos" and not v > 0:
+        ctx.fail(key, value, "a number > 0")
+    return v
+
+
+def _vector(ctx, key, value, size):
+    if not isinstance(value, list) or len(value) != size:
+        ctx.fail(key, value, f"a list of {size} numbers")
+    return tuple(_number(ctx, f"{key}[{i}]", v) for i, v in enumerate(value))
+
+
+def _unknown(ctx, section, table, allowed):
+    for key in table:
+        if key not in allowed:
+            ctx.fail(f"{section}.{key}", table[key], f"one of the keys {sorted(allowed)} (unknown key)")
+
+
+def _table(ctx, data, name, required=True):
+    if name not in data:
+        if required:
+            raise ScenarioError(f"{ctx.source}: [{name}]: missing section; expected one of {list(_SECTIONS)}")
+        return {}
+    t = data[name]
+    if not isinstance(t, dict):
+        ctx.fail(name, t, "a table")
+    return t
+
+
+def _choice(ctx, key, value, allowed):
+    if not isinstance(value, str) or value not in allowed:
+        ctx.fail(key, value, f"one of {list(allowed)}")
+    return value
+
+
+def _parse_pose(ctx, plant, key, project, tol):
+    printed = _vector(ctx, f"plant.{key}", plant[key], 8)
+    arr = np.array(printed)
+    if np.linalg.norm(arr[:4]) == 0.0:
+        ctx.fail(f"plant.{key}", plant[key], "a dual quaternion with a nonzero primary part")
+    viol = float(unit_violation(arr))
+    if project:
+        q, dist = project_initial_pose(arr)
+        return tuple(float(v) for v in q), printed, dist, viol
+    if viol > tol:
+        ctx.fail(
+            f"plant.{key}", plant[key],
+            f"a unit dual quaternion within {tol:g} (deviation {viol:.3g}); "
+            "set plant.project_initial_pose = true to project it",
+        )
+    return printed, printed, 0.0, viol
+
+
+def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
+    """Validate a parsed TOML document (a dict) into a :class:`Scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``source``, the key, its value and what is allowed.
+    """
+    ctx = _Ctx(source)
+    _unknown(ctx, "", {k: v for k, v in data.items()}, set(_SECTIONS))
+    sc = _table(ctx, data, "scenario")
+    _unknown(ctx, "scenario", sc, {"name", "horizon", "seed", "description"})
+    if "name" not in sc:
+        ctx.fail("scenario.name", None, "a name (missing)")
+    name = sc["name"]
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
+        ctx.fail("scenario.name", name, "a string of letters, digits, '_', '-', '.'")
+    if "horizon" not in sc:
+        ctx.fail("scenario.horizon", None, "a horizon in seconds > 0 (missing)")
+    horizon = _checked(ctx, "scenario.horizon", sc["horizon"], "pos")
+    seed = sc.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        ctx.fail("scenario.seed", seed, "an integer >= 0")
+    description = sc.get("description", "")
+    if not isinstance(description, str):
+        ctx.fail("scenario.description", description, "a string")
+
+    # plant
+    pl = _table(ctx, data, "plant")
+    kind = _choice(ctx, "plant.kind", pl.get("kind"), ("rigid_body", "manipulator"))
+    common = {"kind", "initial_pose", "project_initial_pose", "unit_tolerance"}
+    extra = {"robot", "initial_joints", "desired_pose", "damping", "desired_offset_angle"} if kind == "manipulator" else set()
+    _unknown(ctx, "plant", pl, common | extra)
+    project = _checked(ctx, "plant.project_initial_pose", pl.get("project_initial_pose", False), "bool")
+    tol = _checked(ctx, "plant.unit_tolerance", pl.get("unit_tolerance", DEFAULT_UNIT_TOLERANCE), "pos")
+    pose = printed = None
+    dist = viol = 0.0
+    if "initial_pose" in pl:
+        pose, printed, dist, viol = _parse_pose(ctx, pl, "initial_pose", project, tol)
+    if kind == "rigid_body":
+        if pose is None:
+            ctx.fail("plant.initial_pose", None, "8 numbers (missing)")
+        plant = PlantSpec(kind, pose, printed, project, dist, viol)
+    else:
+        robot = _choice(ctx, "plant.robot", pl.get("robot", "comau_smart_six"), _ROBOTS)
+        joints = None
+        if "initial_joints" in pl:
+            v = pl["initial_joints"]
+            if v == "random":
+                joints = "random"
+            else:
+                joints = _vector(ctx, "plant.initial_joints", v, 6)
+        if joints is None and pose is None:
+            ctx.fail("plant.initial_joints", None, "6 joint angles (rad), \"random\", or plant.initial_pose")
+        if "desired_pose" not in pl:
+            ctx.fail("plant.desired_pose", None, "8 numbers or \"negated_initial\" (missing)")
+        dv = pl["desired_pose"]
+        if dv == "negated_initial":
+            desired = "negated_initial"
+        else:
+            desired = tuple(float(v) for v in project_initial_pose(_vector(ctx, "plant.desired_pose", dv, 8))[0]) \
+                if project else _parse_pose(ctx, pl, "desired_pose", False, tol)[0]
+        damping = _checked(ctx, "plant.damping", pl.get("damping", 0.0), "nonneg")
+        offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "nonneg")
+        plant = PlantSpec(kind, pose, printed, project, dist, viol, robot, joints, desired, damping, offset)
+
+    # controller
+    ct = _table(ctx, data, "controller")
+    ckind = _choice(ctx, "controller.kind", ct.get("kind"), tuple(CONTROLLER_KEYS))
+    allowed = CONTROLLER_KEYS[ckind]
+    _unknown(ctx, "controller", ct, set(allowed) | {"kind"})
+    params = {k: _checked(ctx, f"controller.{k}", v, allowed[k]) for k, v in ct.items() if k != "kind"}
+    gains = [g for g, r in allowed.items() if r == "gain"]
+    if ckind in ("hybrid", "continuous"):
+        if "k" in params and ("k1" in params or "k2" in params):
+            ctx.fail("controller.k", params["k"], "either k or k1 and k2, not both")
+        if "k" not in params and not ("k1" in params and "k2" in params):
+            ctx.fail("controller.k1", params.get("k1"), "k1 and k2 (or k) > 0 (missing)")
+    elif gains and "k" not in params:
+        ctx.fail("controller.k", None, "a gain > 0 (missing)")
+    if "delta" in allowed and "delta" not in params:
+        ctx.fail("controller.delta", None, "a number in (0, 1) (missing)")
+    if ckind == "pseudoinverse" and plant.kind != "manipulator":
+        ctx.fail("controller.kind", ckind, "a rigid-body law with plant.kind = 'rigid_body' "
+                 f"(one of {[k for k in CONTROLLER_KEYS if k != 'pseudoinverse']})")
+    controller = ControllerSpec(ckind, tuple(sorted(params.items())), params.get("h0"))
+
+    # sampling
+    sa = _table(ctx, data, "sampling", required=False)
+    _unknown(ctx, "sampling", sa, {"mode", "period"})
+    mode = _choice(ctx, "sampling.mode", sa.get("mode", "sampled"), ("sampled", "continuous"))
+    period = _checked(ctx, "sampling.period", sa.get("period", 0.01), "pos")
+    if period > horizon:
+        ctx.fail("sampling.period", period, f"a period <= scenario.horizon = {horizon:g}")
+
+    # noise
+    no = _table(ctx, data, "noise", required=False)
+    nkind = _choice(ctx, "noise.kind", no.get("kind", "none"), tuple(NOISE_KEYS))
+    nallowed = NOISE_KEYS[nkind]
+    _unknown(ctx, "noise", no, set(nallowed) | {"kind"})
+    nparams = {k: _checked(ctx, f"noise.{k}", v, nallowed[k]) for k, v in no.items() if k != "kind"}
+    for req in _REQUIRED_NOISE.get(nkind, ()):
+        if req not in nparams:
+            ctx.fail(f"noise.{req}", None, f"a value for noise kind {nkind!r} (missing)")
+    if mode == "continuous" and nkind in ("eta_gaussian", "manifold_gaussian", "normalized_random", "ou_eta"):
+        ctx.fail("noise.kind", nkind, "a deterministic model with sampling.mode = 'continuous' "
+                 "(none, adversarial_trap, eta_sinusoid)")
+    noise = NoiseSpec(nkind, tuple(sorted(nparams.items())))
+
+    return Scenario(name, horizon, int(seed), plant, controller, SamplingSpec(mode, period), noise,
+                    description, source, data)
+
+
+_LINE_RE = re.compile(r"\(at line (\d+), column (\d+)\)")
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file.
+
+    Raises
+    ------
+    ScenarioError
+        ``FILE:LINE: message`` for malformed TOML; one line naming the key,
+        its value and what is allowed otherwise; or the file cannot be read.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read scenario file ({exc.__class__.__name__}: {exc})") from None
+    return loads_scenario(text, str(path))
+
+
+def loads_scenario(text: str, source: str = "<string>") -> Scenario:
+    """Parse and validate scenario TOML text (see :func:`load_scenario`)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = _LINE_RE.search(msg)
+        line = m.group(1) if m else "1"
+        msg = _LINE_RE.sub("", msg).strip() + (f" (column {m.group(2)})" if m else "")
+        raise ScenarioError(f"{source}:{line}: {msg}") from None
+    return parse_scenario(data, source)
+
+
+def builtin_scenarios() -> dict:
+    """Shipped scenario files: ``{name: path}`` (file stem), sorted."""
+    root = resources.files("dqhybrid.experiments") / "scenarios"
+    out = {}
+    for entry in root.iterdir():
+        if entry.name.endswith(".toml"):
+            out[entry.name[:-5]] = Path(str(entry))
+    return dict(sorted(out.items()))
+
+
+def builtin_scenario_path(name: str) -> Path:
+    """Path of a shipped scenario by file stem; ``ScenarioError`` listing the names otherwise."""
+    table = builtin_scenarios()
+    if name not in table:
+        raise ScenarioError(f"no shipped scenario named {name!r}; expected one of {list(table)}")
+    return table[name]
