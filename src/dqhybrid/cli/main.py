@@ -67,6 +67,11 @@ def main(argv=None) -> int:
     except UsageError as exc:
         print(f"dqhybrid {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `dqhybrid scenarios | head`: the reader left, not an error
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print(f"dqhybrid {args.command}: interrupted", file=sys.stderr)
         return 130
