@@ -22,16 +22,22 @@ def quick(tmp_path_factory):
     return out, json.loads((out / "report.json").read_text())
 
 
+def _cond(c, measured):
+    if "any" in c:
+        return any(_cond(d, measured) for d in c["any"])
+    a = measured.get(c["left"])
+    b = measured.get(c["right"]) if isinstance(c["right"], str) else c["right"]
+    if a is None or b is None or (isinstance(a, float) and math.isnan(a)):
+        return False
+    return OPS[c["op"]](a, b)
+
+
 def _holds(rule, measured):
     # independent re-implementation of the rule semantics
-    for c in rule:
-        a = measured.get(c["left"])
-        b = measured.get(c["right"]) if isinstance(c["right"], str) else c["right"]
-        if a is None or b is None or (isinstance(a, float) and math.isnan(a)):
-            return False
-        if not OPS[c["op"]](a, b):
-            return False
-    return True
+    return all(_cond(c, measured) for c in rule)
+
+
+EXP5_READINGS = {"continuous law = DQ Robotics' pseudoinverse law", "continuous law = hybrid law with h frozen at 1"}
 
 
 def test_report_structure(quick):
@@ -43,7 +49,11 @@ def test_report_structure(quick):
         assert set(c) >= {"id", "experiment", "statement", "reading", "measured", "holds"}
         assert c["holds"] in (True, False)  # every component is present in this build
         assert c["rule"], c["id"]
-        assert c["reading"] in (None, "variance", "std")
+        if c["id"].startswith("C5a"):
+            assert c["reading"] in EXP5_READINGS or "(variant)" in c["reading"]
+            assert c["main"] == ("(variant)" not in c["reading"])
+        else:
+            assert c["reading"] in (None, "variance", "std")
     # both noise readings and every sensitivity period appear for the Monte Carlo claims
     c1a = [c for c in doc["claims"] if c["id"] == "C1a"]
     assert {c["reading"] for c in c1a} == {"variance", "std"}
@@ -56,24 +66,67 @@ def test_every_verdict_follows_from_its_numbers(quick):
     for c in doc["claims"]:
         assert c["holds"] == _holds(c["rule"], c["measured"]), c["id"]
     for v in doc["verdicts"]:
-        main_entries = [c for c in doc["claims"] if c["id"] == v["id"] and c["main"]]
-        held = {c["reading"] for c in main_entries if c["holds"]}
-        readings = {c["reading"] for c in main_entries}
-        if held == readings:
-            expected = "holds"
+        entries = [c for c in doc["claims"] if c["id"] == v["id"]]
+        main_entries = [c for c in entries if c["main"]]
+        held = [c["reading"] for c in main_entries if c["holds"]]
+        others = [c for c in entries if not c["main"] and c["holds"]]
+        if len(held) == len(main_entries):
+            assert v["verdict"] == "holds", v["id"]
         elif held:
-            expected = "holds only under the " + " / ".join(f"{r} reading" for r in sorted(held))
+            assert v["verdict"].startswith("holds only under the "), v["id"]
+            for r in held:
+                assert f"{r} reading" in v["verdict"], v["id"]
+        elif others:
+            assert v["verdict"].startswith("holds only "), v["id"]
+            for c in others:  # every held period (or reading) is named
+                assert (f"{c['period']:g}" if c["period"] is not None else c["reading"]) in v["verdict"], v["id"]
         else:
-            expected = "does not hold"
-        assert v["verdict"] == expected, v["id"]
+            assert v["verdict"] == "does not hold", v["id"]
+        # the "holds under" column lists every entry
+        n = sum(len(ps) for ps in v["holds_by_reading_and_period"].values())
+        assert n == len(entries), v["id"]
 
 
 def test_deterministic_claims_hold(quick):
     _, doc = quick
     verdict = {v["id"]: v["verdict"] for v in doc["verdicts"]}
     # noise-free experiments: unwinding for large delta, none for small; the manipulator holds its pose
-    for cid in ("C4a", "C4b", "C5a", "C5b", "CT"):
+    for cid in ("C4a", "C4b", "C5b", "CT"):
         assert verdict[cid] == "holds", cid
+    # x_d = -x_m exactly: the pseudoinverse law unwinds, the h = 1 law sits on its (unstable) equilibrium
+    assert verdict["C5a"] == "holds only under the continuous law = DQ Robotics' pseudoinverse law reading"
+
+
+def test_exp5_exact_antipode(quick):
+    out, doc = quick
+    exp5 = json.loads((out / "experiments" / "exp5.json").read_text())["measured"]
+    for law in ("discontinuous", "hybrid", "continuous"):  # not a single bit of motion
+        m = exp5[law]
+        assert m["initial_eta"] == pytest.approx(-1.0, abs=1e-12)
+        assert max(m["ee_rotation_travelled"], m["ee_translation_travelled"], m["max_joint_excursion"]) <= 1e-9
+    pinv = exp5["pseudoinverse"]
+    assert pinv["initial_eta"] == pytest.approx(-1.0, abs=1e-12)
+    assert 2 * math.pi - 0.3 <= pinv["ee_rotation_travelled"] <= 3 * math.pi and pinv["final_eta"] > 0.99
+    off = exp5["continuous_offset"]  # the variant: the h = 1 law's equilibrium is unstable
+    assert off["ee_rotation_travelled"] >= 2 * math.pi - 0.3 and off["final_eta"] > 0.99
+    for law in ("discontinuous_offset", "hybrid_offset"):  # the others move by the 0.01 rad offset only
+        assert exp5[law]["ee_rotation_travelled"] == pytest.approx(0.01, abs=1e-3)
+
+
+def test_delay_is_measured_against_the_law_itself(quick):
+    _, doc = quick
+    for c in doc["claims"]:
+        if c["id"] not in ("C1c", "C6b"):
+            continue
+        m = c["measured"]
+        for law in ("discontinuous", "hybrid"):
+            assert m[f"{law}.delay"] == pytest.approx(
+                m[f"{law}.convergence_median_or_horizon"] - m[f"{law}.noise_free_convergence"])
+            assert m[f"{law}.delay_ci95_half"] >= 0
+        # the cross-law difference is reported but is not part of the rule
+        assert "cross_law.discontinuous_minus_hybrid_median" in m
+        assert "cross_law" not in json.dumps(c["rule"])
+        assert {"left": "discontinuous.delay", "op": ">", "right": "discontinuous.delay_ci95_half"} in c["rule"]
 
 
 def test_report_files(quick):
@@ -81,7 +134,7 @@ def test_report_files(quick):
     md = (out / "report.md").read_text()
     assert "## Ambiguities" in md and md.count("**Noise level.**") == 1
     for title in ("Time step / sampling", "Rounded initial states", "Axis of #6", "Figure 4 counts",
-                  "singular terms"):
+                  "singular terms", "Convergence lag / delay", "x_d = -x_m exactly"):
         assert title in md
     assert "Projection of the rounded initial states" in md and "0.0973" in md
     for v in doc["verdicts"]:

@@ -78,7 +78,11 @@ class PaperSettings:
     delta_grid : tuple of float
         Hysteresis widths of experiment 3.
     manipulator_period : float
-        Sample period of the manipulator runs (s).
+        Sample period of the manipulator runs under noise (experiment 6, s).
+    exp5_period : float
+        Sample period of experiment 5 (s): DQ Robotics' pseudoinverse law
+        leaves ``x_d = -x_m`` with a large joint rate, so the period must
+        resolve it (the report checks the largest per-sample rotation).
     n_time_seeds : int
         Seeds whose switching signal is kept for "switches over time" (Fig. 4).
     animations : bool
@@ -91,6 +95,7 @@ class PaperSettings:
     period: float = 0.01
     delta_grid: tuple = (0.01, 0.03, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
     manipulator_period: float = 0.01
+    exp5_period: float = 0.001
     n_time_seeds: int = 50
     animations: bool = True
     seed: int = 20170128
@@ -103,7 +108,7 @@ def paper_settings(quick: bool = False) -> PaperSettings:
     """The full run's settings, or the quick run's (``quick=True``)."""
     if quick:
         return PaperSettings(quick=True, n_seeds=24, periods=(0.1, 0.02), period=0.02,
-                             delta_grid=(0.02, 0.1, 0.2, 0.3), manipulator_period=0.05,
+                             delta_grid=(0.02, 0.1, 0.2, 0.3), manipulator_period=0.05, exp5_period=0.002,
                              n_time_seeds=12, animations=False)
     return PaperSettings()
 
@@ -162,6 +167,18 @@ def _ci95(v):
     return m, [m - half, m + half]
 
 
+def _median_ci95(v):
+    """Distribution-free 95% interval of the median (order statistics, scipy's quantile_test)."""
+    from scipy.stats import quantile_test
+
+    v = np.asarray(v, dtype=np.float64)
+    if v.size < 2:
+        return [float(v[0]), float(v[0])] if v.size else [None, None]
+    ci = quantile_test(v, q=float(np.median(v)), p=0.5).confidence_interval(0.95)
+    lo, hi = float(ci.low), float(ci.high)
+    return [lo if math.isfinite(lo) else float(v.min()), hi if math.isfinite(hi) else float(v.max())]
+
+
 def cell_statistics(summary, horizon) -> dict:
     """Switch counts and convergence times of one Monte Carlo cell.
 
@@ -170,7 +187,7 @@ def cell_statistics(summary, horizon) -> dict:
     the median, the fractions chattering (``>= CHATTER_MIN_SWITCHES``) and calm
     (``<= CALM_MAX_SWITCHES``); convergence statistics over the converged
     seeds, the converged fraction, and the median with "not converged" counted
-    as the horizon.
+    as the horizon, with its distribution-free 95% interval.
     """
     n = np.asarray(summary.n_switches, dtype=np.float64)
     conv = np.asarray(summary.convergence_time, dtype=np.float64)
@@ -179,6 +196,7 @@ def cell_statistics(summary, horizon) -> dict:
     eta = np.asarray(summary.final_x)[:, 0]
     sm, sci = _ci95(n)
     cm, cci = _ci95(conv)
+    conv_h = np.where(np.isfinite(conv), conv, horizon)
     dur = np.where(np.isfinite(last), last - np.nan_to_num(first), 0.0)
     return {
         "n_seeds": int(n.size),
@@ -193,7 +211,8 @@ def cell_statistics(summary, horizon) -> dict:
         "convergence_mean": cm,
         "convergence_ci95": cci,
         "frac_converged": float(np.mean(np.isfinite(conv))),
-        "convergence_median_or_horizon": float(np.median(np.where(np.isfinite(conv), conv, horizon))),
+        "convergence_median_or_horizon": float(np.median(conv_h)),
+        "convergence_median_ci95": _median_ci95(conv_h),
         "frac_final_eta_positive": float(np.mean(eta > 0)),
         "final_abs_eta_median": float(np.median(np.abs(eta))),
         "rotation_travelled_median": float(np.median(summary.rotation_travelled)),
@@ -206,6 +225,9 @@ def _scenario(name, **overrides):
     base = load_scenario(builtin_scenario_path(name))
     data = {k: dict(v) for k, v in base.raw.items()}
     for dotted, value in overrides.items():
+        if "." not in dotted:  # a whole section, e.g. {"noise": {"kind": "none"}}
+            data[dotted] = dict(value)
+            continue
         sec, key = dotted.split(".", 1)
         data.setdefault(sec, {})[key] = value
     return parse_scenario(data, source=f"{base.source} (+ overrides {sorted(overrides)})")
@@ -224,30 +246,59 @@ def _series_of(result, extra=()):
     return out
 
 
-def _cell(backend, scn, settings, period, std, n, angle_tol, translation_tol, horizon=None):
+def _cell(backend, scn, settings, period, std, n, angle_tol, translation_tol, horizon=None, noise_free=None):
+    """Statistics of one Monte Carlo cell; with ``noise_free`` (the same law's noise-free convergence
+    time, s, not converged = horizon) also its delay: median under noise minus noise-free, with the
+    95% interval of the median shifted by the same amount."""
     from dqhybrid.control import EtaGaussian
 
     horizon = scn.horizon if horizon is None else horizon
     summary = backend(scn.controller.build(), EtaGaussian(std), np.array(scn.plant.initial_pose), horizon,
                       period, seed=settings.seed, n=n, h0=scn.controller.h0,
                       angle_tol=angle_tol, translation_tol=translation_tol)
-    return cell_statistics(summary, horizon)
+    st = cell_statistics(summary, horizon)
+    if noise_free is not None:
+        lo, hi = st["convergence_median_ci95"]
+        st["noise_free_convergence"] = noise_free
+        st["delay"] = st["convergence_median_or_horizon"] - noise_free
+        st["delay_ci95"] = [lo - noise_free, hi - noise_free]
+        st["delay_ci95_half"] = 0.5 * (hi - lo)
+    return st
+
+
+def _noise_free_convergence(backend, scn, settings, period, angle_tol, translation_tol, horizon=None):
+    """Convergence time (s; not converged = horizon) of a scenario's law without noise, same criterion."""
+    from dqhybrid.control import NoNoise
+
+    horizon = scn.horizon if horizon is None else horizon
+    summary = backend(scn.controller.build(), NoNoise(), np.array(scn.plant.initial_pose), horizon, period,
+                      seed=settings.seed, n=1, h0=scn.controller.h0, angle_tol=angle_tol,
+                      translation_tol=translation_tol)
+    c = float(np.asarray(summary.convergence_time, dtype=np.float64)[0])
+    return c if math.isfinite(c) else float(horizon)
 
 
 def _sensitivity(backend, scenarios, exp, settings, tick, angle_tol, translation_tol, x0=None, horizon=None):
-    """``{reading: {period: {controller: stats}}}`` over both readings and all periods."""
+    """``{reading: {period: {controller: stats}}}`` over both readings and all periods.
+
+    Each cell also holds the law's noise-free convergence time at that period
+    and its delay (see :func:`_cell`).
+    """
     printed = NOISE_READINGS[exp]["printed"]
+    if x0 is not None:
+        scenarios = {k: replace(v, plant=replace(v.plant, initial_pose=tuple(x0))) for k, v in scenarios.items()}
+    periods = sorted(set(settings.periods) | {settings.period}, reverse=True)
+    free = {(label, p): _noise_free_convergence(backend, scn, settings, p, angle_tol, translation_tol, horizon)
+            for label, scn in scenarios.items() for p in periods}
     out = {}
     for reading in ("variance", "std"):
         std = reading_std(printed, reading)
         out[reading] = {}
-        for period in sorted(set(settings.periods) | {settings.period}, reverse=True):
+        for period in periods:
             row = {}
             for label, scn in scenarios.items():
-                if x0 is not None:
-                    scn = replace(scn, plant=replace(scn.plant, initial_pose=tuple(x0)))
                 row[label] = _cell(backend, scn, settings, period, std, settings.n_seeds, angle_tol,
-                                   translation_tol, horizon)
+                                   translation_tol, horizon, noise_free=free[(label, period)])
                 tick()
             out[reading][_pkey(period)] = row
     return out
@@ -286,13 +337,18 @@ def exp1(settings, backend, tick):
     # convergence here: |eta| >= 0.9 (k = 0.08 is too slow for tighter tolerances within 60 s)
     sens = _sensitivity(backend, scen, "exp1", settings, tick, ETA_09_ANGLE, math.inf)
     measured = {"sensitivity": sens, "default_period": _pkey(settings.period)}
-    # translation disturbance: from the representative runs (one seed per law and reading)
-    for reading in ("variance", "std"):
+    # translation disturbance: from the representative runs (one seed per law and reading),
+    # against the same law's noise-free run
+    for label, scn in scen.items():
+        r = run_scenario(_scenario(scn.name, noise={"kind": "none"}, **{"sampling.period": settings.period}))
+        series[f"{label}/noise_free"] = _series_of(r)
+    for reading in ("variance", "std", "noise_free"):
         for label in scen:
             ser = series[f"{label}/{reading}"]
-            p = np.linalg.norm(ser["translation_body"], axis=-1)
-            measured[f"translation_path_{label}_{reading}"] = float(np.sum(np.abs(np.diff(p))))
-            measured[f"translation_final_{label}_{reading}"] = float(p[-1])
+            p = ser["translation_body"]  # path length of p(t) in R^3: the wiggles count, not only |p|
+            measured[f"translation_path_{label}_{reading}"] = float(np.sum(np.linalg.norm(np.diff(p, axis=0),
+                                                                                          axis=-1)))
+            measured[f"translation_final_{label}_{reading}"] = float(np.linalg.norm(p[-1]))
     return ExperimentResult(
         "exp1", "Experiment 1: chattering vs none (Figs. 1-2)", "ok",
         {"controllers": {k: dict(v.controller.params) for k, v in scen.items()},
@@ -388,7 +444,7 @@ def exp4(settings, backend, tick):
         measured[label] = {"final_eta": float(r.arrays["x"][-1, 0]), "rotation_travelled": m["rotation_travelled"],
                            "initial_geodesic_angle": m["initial_geodesic_angle"],
                            "unwinding_ratio": m["unwinding_ratio"], "n_switches": m["n_switches"],
-                           "convergence_time": m["convergence_time"]}
+                           "convergence_time": m["convergence_time"], "effort": m["effort"]}
     try:  # cross-check with the event-located continuous-time solver
         r = run_scenario(_scenario("exp4_delta_095_continuous"))
         measured["delta_0.95_continuous_time"] = {"final_eta": float(r.arrays["x"][-1, 0]),
@@ -413,26 +469,44 @@ def _manipulator_runs(names, period, overrides=None):
     return runs
 
 
+#: Offset of the desired pose (rad) in experiment 5's secondary variant.
+EXP5_OFFSET = 0.01
+_EXP5_KEYS = ("rotation_travelled", "ee_rotation_travelled", "ee_translation_travelled", "ee_max_step_rotation",
+              "joint_travel", "max_joint_excursion", "n_switches")
+
+
 def exp5(settings, backend, tick):
-    """Manipulator with x_d = -x_m (Figs. 6-8): continuous (pseudoinverse; hybrid law with h = 1),
-    discontinuous and hybrid laws, k = 5."""
-    names = {"pseudoinverse": "exp5_pseudoinverse", "continuous": "exp5_continuous", "discontinuous": "exp5_discontinuous", "hybrid": "exp5_hybrid"}
-    runs = _manipulator_runs(names, settings.manipulator_period)
+    """Manipulator with x_d = -x_m exactly (Figs. 6-8), k = 5, no noise.
+
+    Main runs, all at ``x_d = -x_m(0)`` exactly: DQ Robotics' pseudoinverse law
+    (the continuous law of a manipulator), the hybrid law with ``h`` frozen at
+    1 ("continuous"), the discontinuous and the hybrid laws. Secondary
+    variant (``*_offset``): the rigid-body laws with ``x_d`` turned by
+    ``EXP5_OFFSET`` rad, which shows that ``-1`` is an unstable equilibrium of
+    the ``h = 1`` law.
+    """
+    names = {"pseudoinverse": "exp5_pseudoinverse", "continuous": "exp5_continuous",
+             "discontinuous": "exp5_discontinuous", "hybrid": "exp5_hybrid"}
+    runs = _manipulator_runs(names, settings.exp5_period)
+    offset = {f"{k}_offset": v for k, v in names.items() if k != "pseudoinverse"}
+    runs.update(_manipulator_runs(offset, settings.exp5_period, {"plant.desired_offset_angle": EXP5_OFFSET}))
     tick()
     measured, series = {}, {}
     for label, r in runs.items():
         m = r.metrics
-        measured[label] = {"rotation_travelled": m["rotation_travelled"], "joint_travel": m["joint_travel"],
-                           "max_joint_excursion": m["max_joint_excursion"], "final_eta": float(r.arrays["x"][-1, 0]),
-                           "initial_eta": float(r.arrays["x"][0, 0]), "n_switches": m["n_switches"]}
+        measured[label] = {**{k: m[k] for k in _EXP5_KEYS}, "final_eta": float(r.arrays["x"][-1, 0]),
+                           "initial_eta": float(r.arrays["x"][0, 0])}
         series[label] = _series_of(r, extra=("theta", "x_m", "x_d"))
     s = _scenario("exp5_hybrid")
     return ExperimentResult(
         "exp5", "Experiment 5: manipulator holding its pose with x_d = -x_m (Figs. 6-8)", "ok",
         {"robot": "comau_smart_six", "gains": 5.0, "delta": 0.1,
          "initial_joints": runs["hybrid"].info.get("initial_joints"),
-         "desired_offset_angle_rad": s.plant.desired_offset_angle, "horizon_s": s.horizon,
-         "period_s": settings.manipulator_period, "noise": "none"},
+         "desired_pose": "x_d = -x_m(0) exactly (main runs)",
+         "variant": f"*_offset: the rigid-body laws with x_d = -x_m(0) exp(1/2 {EXP5_OFFSET} i) "
+                    f"(turned by {EXP5_OFFSET} rad about the end effector's x axis)",
+         "desired_offset_angle_rad": EXP5_OFFSET, "horizon_s": s.horizon,
+         "period_s": settings.exp5_period, "noise": "none", "damping": 1e-3},
         measured, series)
 
 

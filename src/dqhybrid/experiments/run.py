@@ -181,10 +181,16 @@ def _run_manipulator(scn, controller, measurement, seed):
         info["inverse_kinematics_residual"] = res
     x_m0 = robot.fkm(theta0)
     if p.desired_pose == "negated_initial":
-        # x_d = -x_m exactly is an equilibrium (unstable for the continuous law): mu = 0 there,
-        # so every law's twist vanishes. A small rotation offset lets the instability show.
-        a = 0.5 * p.desired_offset_angle
-        x_d = -mul(x_m0, np.array([np.cos(a), np.sin(a), 0, 0, 0, 0, 0, 0]))
+        # x_d = -x_m(0): the same pose, the other sign (the paper's experiment 5). Exactly there
+        # the error is -1 (mu = 0): the rigid-body laws' twists vanish (for the hybrid law with
+        # h frozen at 1 an unstable equilibrium), while DQ Robotics' pseudoinverse law
+        # J^+ K vec8(x_d - x) = -2 J^+ K vec8(x) moves. A positive offset angle turns x_d by
+        # that angle about the end effector's x axis (the unstable equilibrium's variant).
+        if p.desired_offset_angle == 0.0:
+            x_d = -x_m0
+        else:
+            a = 0.5 * p.desired_offset_angle
+            x_d = -mul(x_m0, np.array([np.cos(a), np.sin(a), 0, 0, 0, 0, 0, 0]))
     else:
         x_d = np.array(p.desired_pose)
     info["initial_joints"] = theta0.tolist()
@@ -215,6 +221,15 @@ def _run_manipulator(scn, controller, measurement, seed):
     m = _metrics(t, x_e, memory, twist[: t.shape[0] - 1])
     m["joint_travel"] = float(np.sum(np.abs(np.diff(theta, axis=0))))
     m["max_joint_excursion"] = float(np.max(np.abs(theta - theta[0])))
+    # the end effector's own motion, from consecutive poses (not from the commanded twist)
+    from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
+
+    x_m = np.asarray(out.x_m)
+    rel = mul(conj(x_m[:-1]), x_m[1:])
+    step = rotation_angle_error(rel)
+    m["ee_rotation_travelled"] = float(np.sum(step))
+    m["ee_max_step_rotation"] = float(np.max(step)) if step.size else 0.0
+    m["ee_translation_travelled"] = float(np.sum(translation_error(rel)))
     return arrays, m, info
 
 

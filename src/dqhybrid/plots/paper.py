@@ -168,62 +168,124 @@ def fig5(res, fig=None):
     return fig, arts
 
 
+_EXP5_LABELS = {"pseudoinverse": "pseudoinverse law (DQ Robotics)", "continuous": "h = 1 law",
+                "discontinuous": "discontinuous", "hybrid": "hybrid",
+                "continuous_offset": "h = 1 law, x_d offset 0.01 rad (variant)",
+                "discontinuous_offset": "discontinuous, offset (variant)", "hybrid_offset": "hybrid, offset (variant)"}
+
+
+def _exp5_style(law):
+    base = law.replace("_offset", "")
+    offset = law.endswith("_offset")
+    return {"color": LAW_COLORS.get(base), "ls": "--" if offset else "-", "lw": 1.0 if offset else 1.6,
+            "label": _EXP5_LABELS.get(law, law)}
+
+
+def _ee_rotation_so_far(ser):
+    """Cumulative end-effector rotation (rad) from consecutive poses x_m."""
+    from dqhybrid.algebra import conj, mul
+    from dqhybrid.analysis.metrics import rotation_angle_error
+
+    xm = ser["x_m"]
+    step = rotation_angle_error(mul(conj(xm[:-1]), xm[1:]))
+    return np.concatenate([[0.0], np.cumsum(step)])
+
+
 def fig6(res, fig=None):
     """Fig. 6: rotation of the end effector under x_d = -x_m: eta of the error and rotation travelled."""
-    fig, axes = _new(fig, 2, 1, figsize=(7.0, 5.5), sharex=True)
+    fig, axes = _new(fig, 2, 1, figsize=(7.5, 6.0), sharex=True)
     arts = []
     for law, ser in res.series.items():
-        c = LAW_COLORS.get(law, None)
-        arts += axes[0, 0].plot(ser["t"], ser["x"][:, 0], color=c, lw=1.3, label=law)
-        w = np.linalg.norm(ser["twist"][:-1, :3], axis=-1)
-        arts += axes[1, 0].plot(ser["t"], np.concatenate([[0.0], np.cumsum(w * np.diff(ser["t"]))]), color=c, lw=1.3)
+        if law.endswith("_offset") and law != "continuous_offset":
+            continue  # they move by the offset only: indistinguishable from the main runs at this scale
+        st = _exp5_style(law)
+        arts += axes[0, 0].plot(ser["t"], ser["x"][:, 0], **st)
+        arts += axes[1, 0].plot(ser["t"], _ee_rotation_so_far(ser), **{**st, "label": None})
     axes[0, 0].set_ylabel("η of x_d* x_m")
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title("Fig. 6 – manipulator, x_d = -x_m (k = 5, δ = 0.1)")
-    axes[1, 0].set_ylabel("rotation travelled (rad)")
+    axes[0, 0].set_ylim(-1.1, 1.1)
+    axes[0, 0].legend(fontsize=7, loc="center right")
+    axes[0, 0].set_title("Fig. 6 – manipulator, x_d = -x_m exactly (k = 5, δ = 0.1)\n"
+                         "discontinuous, hybrid and h = 1 laws stay at η = -1 (lines on top of each other)",
+                         fontsize=9)
+    axes[1, 0].axhline(2 * np.pi, color="0.6", lw=0.8, ls=":")
+    axes[1, 0].text(0.0, 2 * np.pi, "2π", va="bottom", fontsize=8, color="0.4")
+    axes[1, 0].set_ylabel("end-effector rotation\ntravelled (rad)")
     axes[1, 0].set_xlabel("t (s)")
     return fig, arts
 
 
 def fig7(res, fig=None):
-    """Fig. 7: translation error |p| of the end effector under x_d = -x_m."""
-    fig, axes = _new(fig, 1, 1, figsize=(7.0, 3.5))
-    ax = axes[0, 0]
+    """Fig. 7: the end effector's displacement under x_d = -x_m, and the largest joint excursion."""
+    from dqhybrid.algebra import translation
+
+    fig, axes = _new(fig, 2, 1, figsize=(7.5, 5.5), sharex=True)
     arts = []
     for law, ser in res.series.items():
-        arts += ax.plot(ser["t"], np.linalg.norm(ser["translation_body"], axis=-1), color=LAW_COLORS.get(law),
-                        lw=1.3, label=law)
-    ax.set_ylabel("|p| of the error (m)")
-    ax.set_xlabel("t (s)")
-    ax.set_title("Fig. 7 – translation error, x_d = -x_m")
-    ax.legend(fontsize=8)
+        if law.endswith("_offset") and law != "continuous_offset":
+            continue
+        st = _exp5_style(law)
+        pos = translation(ser["x_m"], frame="reference")
+        arts += axes[0, 0].plot(ser["t"], np.linalg.norm(pos - pos[0], axis=-1), **st)
+        arts += axes[1, 0].plot(ser["t"], np.max(np.abs(ser["theta"] - ser["theta"][0]), axis=-1),
+                                **{**st, "label": None})
+    axes[0, 0].set_ylabel("|p_m(t) - p_m(0)| (m)\n(= |p| of the error)")
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    axes[0, 0].set_title("Fig. 7 – end-effector position and joint excursion, x_d = -x_m exactly", fontsize=9)
+    axes[1, 0].set_ylabel("max joint excursion\n|θ(t) - θ(0)| (rad)")
+    axes[1, 0].set_xlabel("t (s)")
     return fig, arts
 
 
+def _moving_part(theta, n_samples=240):
+    """Sample indices spread evenly along the joint-space path (the moving part of a run).
+
+    A run that does not move gives its first and last samples.
+    """
+    d = np.linalg.norm(np.diff(theta, axis=0), axis=-1)
+    s = np.concatenate([[0.0], np.cumsum(d)])
+    if s[-1] <= 1e-9:
+        return np.array([0, len(theta) - 1])
+    idx = np.searchsorted(s, np.linspace(0.0, s[-1], n_samples))
+    return np.unique(np.clip(idx, 0, len(theta) - 1))
+
+
 def fig8(res, fig=None):
-    """Fig. 8: snapshots of the manipulator's motion for each law."""
+    """Fig. 8: snapshots of the manipulator for each law (start light red, intermediate ones shaded).
+
+    Snapshots are spread along the joint-space path, so a law that moves
+    shows its intermediate configurations; one that holds still shows its
+    start and end configurations on top of each other.
+    """
     from dqhybrid.plots.manipulator import plot_manipulator_snapshots
     from dqhybrid.robots import comau_smart_six
 
     robot = comau_smart_six()
-    laws = list(res.series)
-    fig = Figure(figsize=(3.2 * len(laws), 3.6), constrained_layout=True) if fig is None else fig
+    order = ["pseudoinverse", "continuous_offset", "continuous", "discontinuous", "hybrid"]
+    laws = [k for k in order if k in res.series]
+    fig = Figure(figsize=(3.3 * len(laws), 4.0), constrained_layout=True) if fig is None else fig
     arts = []
     for i, law in enumerate(laws):
         ax = fig.add_subplot(1, len(laws), i + 1, projection="3d")
         ser = res.series[law]
-        arts.append(plot_manipulator_snapshots(robot, ser["theta"], ax=ax, n_snapshots=6,
+        idx = _moving_part(ser["theta"])
+        moves = len(idx) > 2
+        arts.append(plot_manipulator_snapshots(robot, ser["theta"][idx], ax=ax, n_snapshots=7 if moves else 2,
                                                desired_pose=ser.get("x_d")))
-        ax.set_title(law, fontsize=9)
-    fig.suptitle("Fig. 8 – snapshots, x_d = -x_m")
+        m = res.measured.get(law, {})
+        rot = m.get("ee_rotation_travelled")
+        sub = f"\nrotation travelled {rot:.2f} rad" if rot is not None else ""
+        ax.set_title(_EXP5_LABELS.get(law, law).replace(", x_d", ",\nx_d") + ("" if moves else " (holds still)")
+                     + sub, fontsize=8)
+        ax.tick_params(labelsize=6)
+    fig.suptitle("Fig. 8 – snapshots, x_d = -x_m (start: light red; intermediate configurations shaded)", fontsize=10)
     return fig, arts
 
 
 def fig9(res, fig=None):
-    """Fig. 9: the manipulator under noise: eta and switching signal for both laws."""
-    fig, axes = _new(fig, 2, 1, figsize=(7.0, 5.5), sharex=True)
+    """Fig. 9: the manipulator under noise: eta for both laws, and each law's switching signal."""
+    fig, axes = _new(fig, 3, 1, figsize=(7.0, 7.0), sharex=True)
     arts = []
-    for law in ("discontinuous", "hybrid"):
+    for row, law in ((1, "discontinuous"), (2, "hybrid")):
         if law not in res.series:
             continue
         ser = res.series[law]
@@ -231,14 +293,15 @@ def fig9(res, fig=None):
         arts += axes[0, 0].plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2,
                                 label=f"{law} ({int(ser['j'][-1])} switches)")
         ts, hs = _switch_steps(ser["t"], ser["h"])
-        arts += axes[1, 0].step(ts, hs * (1.0 if law == "hybrid" else 0.9), where="post", color=LAW_COLORS[law],
-                                lw=0.6)
+        arts += axes[row, 0].step(ts, hs, where="post", color=LAW_COLORS[law], lw=0.6)
+        axes[row, 0].set_ylim(-1.3, 1.3)
+        axes[row, 0].set_ylabel("branch sgn(η)" if law == "discontinuous" else "h")
+        axes[row, 0].set_title(f"{law} law: {int(ser['j'][-1])} switches", fontsize=9)
     axes[0, 0].set_ylabel("η of x_d* x_m")
     axes[0, 0].legend(fontsize=8)
     axes[0, 0].set_title(f"Fig. 9 – manipulator under noise, k = 0.02, std "
-                         f"{res.settings['noise_std_by_reading']['variance']:.3g} (variance reading)")
-    axes[1, 0].set_ylabel("h / branch")
-    axes[1, 0].set_xlabel("t (s)")
+                         f"{res.settings['noise_std_by_reading']['variance']:.3g} (variance reading)", fontsize=10)
+    axes[2, 0].set_xlabel("t (s)")
     return fig, arts
 
 
@@ -260,7 +323,8 @@ def fig_trap(res, fig=None):
 
 
 def fig_sensitivity(res, fig=None):
-    """Switch counts (mean, 95% CI) and convergence (median) against the sample period, per reading and law."""
+    """Switch counts (mean, 95% CI) and convergence delay (median under noise minus noise-free, 95% CI)
+    against the sample period, per reading and law."""
     sens = res.measured["sensitivity"]
     fig, axes = _new(fig, 2, 2, figsize=(10.0, 6.5))
     arts = []
@@ -275,8 +339,16 @@ def fig_sensitivity(res, fig=None):
             hi = np.array([by_period[p][law]["switches_ci95"][1] for p in periods])
             arts.append(axes[0, col].errorbar(T, m + 1, yerr=[m - lo, hi - m], fmt="o-", capsize=3,
                                               color=LAW_COLORS.get(law), label=law))
-            cm = np.array([by_period[p][law]["convergence_median_or_horizon"] for p in periods])
-            arts += axes[1, col].plot(T, cm, "o-", color=LAW_COLORS.get(law), label=law)
+            cells = [by_period[p][law] for p in periods]
+            if all("delay" in c for c in cells):  # delay: median under noise minus noise-free time
+                dm = np.array([c["delay"] for c in cells])
+                dlo = np.array([c["delay_ci95"][0] for c in cells])
+                dhi = np.array([c["delay_ci95"][1] for c in cells])
+                arts.append(axes[1, col].errorbar(T, dm, yerr=[dm - dlo, dhi - dm], fmt="o-", capsize=3,
+                                                  color=LAW_COLORS.get(law), label=law))
+            else:
+                cm = np.array([c["convergence_median_or_horizon"] for c in cells])
+                arts += axes[1, col].plot(T, cm, "o-", color=LAW_COLORS.get(law), label=law)
         axes[0, col].set_xscale("log")
         axes[0, col].set_yscale("log")
         axes[0, col].set_ylabel("switches + 1 (mean, 95% CI)")
@@ -284,7 +356,9 @@ def fig_sensitivity(res, fig=None):
         axes[0, col].legend(fontsize=8)
         axes[1, col].set_xscale("log")
         axes[1, col].set_xlabel("controller sample period T (s)")
-        axes[1, col].set_ylabel("convergence time, median (s)")
+        axes[1, col].axhline(0.0, color="0.6", lw=0.8, ls=":")
+        axes[1, col].set_ylabel("delay (s): median convergence\nunder noise - noise-free (95% CI)")
+        axes[1, col].legend(fontsize=8)
     return fig, arts
 
 
@@ -322,8 +396,8 @@ def _animate(res, out_dir, settings):
     robot = comau_smart_six()
     paths = []
     for law, ser in res.series.items():
-        if "theta" not in ser:
-            continue
+        if "theta" not in ser or law in ("discontinuous_offset", "hybrid_offset"):
+            continue  # the offset variants of these laws move by 0.01 rad only
         p = Path(out_dir) / f"{res.name}_{law}.gif"
         animate_manipulator(robot, ser["theta"], p, times=ser["t"], desired_pose=ser.get("x_d"),
                             max_frames=60, fps=12, title=f"{res.name}: {law}")
