@@ -7,7 +7,7 @@ import pytest
 from dqhybrid.cli.main import main
 from dqhybrid.montecarlo import bench
 
-TINY = {"kernel": (16, 20), "numpy": (4, 10), "dqrobotics_loop": (1, 5), "solve_ivp_restart": (1, 3)}
+TINY = {"kernel": (16, 20), "kernel_pcg64": (16, 20), "numpy": (4, 10), "dqrobotics_loop": (1, 5), "solve_ivp_restart": (1, 3)}
 
 
 def test_run_bench_reports_every_path():

@@ -94,22 +94,67 @@ def angle_and_inv_sinc(vn, w):
     return phi, np.where(pos, phi / safe_vn, 1.0 / safe_w)
 
 
+#: Squared angle up to which :func:`dq_exp_pure` uses :func:`exp_series`.
+#: At ``phi^2 <= 1e-2`` the first omitted terms are below 1e-24 relative, so
+#: the series is exact to the rounding of its Horner evaluation (~1 ulp).
+EXP_SERIES_BOUND = 1e-2
+
+# Taylor coefficients in phi^2 (exact rationals rounded once to float64):
+# sinc = sum (-1)^n s^n / (2n+1)!, cos = sum (-1)^n s^n / (2n)!,
+# c2 = (cos - sinc) / s = sum_{n>=1} (-1)^n 2n / (2n+1)! s^(n-1).
+_SINC_1 = -1.0 / 6.0
+_SINC_2 = 1.0 / 120.0
+_SINC_3 = -1.0 / 5040.0
+_SINC_4 = 1.0 / 362880.0
+_SINC_5 = -1.0 / 39916800.0
+_SINC_6 = 1.0 / 6227020800.0
+_C2_0 = -1.0 / 3.0
+_C2_1 = 1.0 / 30.0
+_C2_2 = -1.0 / 840.0
+_C2_3 = 1.0 / 45360.0
+_C2_4 = -1.0 / 3991680.0
+_C2_5 = 1.0 / 518918400.0
+_C2_6 = -1.0 / 93405312000.0
+_COS_1 = -1.0 / 2.0
+_COS_2 = 1.0 / 24.0
+_COS_3 = -1.0 / 720.0
+_COS_4 = 1.0 / 40320.0
+_COS_5 = -1.0 / 3628800.0
+_COS_6 = 1.0 / 479001600.0
+
+
 @_jitable
-def dq_exp_pure(a1, a2, a3, b1, b2, b3):
-    """Group exponential of the pure dual quaternion ``a + e b`` (``a, b`` pure).
+def exp_series(s):
+    """``sinc(phi)``, ``c2(phi) = (cos(phi) - sinc(phi))/phi^2`` and ``cos(phi)`` from ``s = phi^2``.
 
-    With ``phi = |a|``::
-
-        exp(a + e b) = cos(phi) + a sinc(phi)
-                       + e[-(a.b) sinc(phi) + b sinc(phi) + (a.b) a c2(phi)]
-
-    where ``c2(phi) = (cos(phi) - sinc(phi)) / phi**2``. Exact for every
-    ``phi``; NaN-free at ``phi = 0``.
+    Horner evaluation of the Taylor series up to ``s^6``, valid (relative
+    truncation error below 1e-24) for ``0 <= s <=`` :data:`EXP_SERIES_BOUND`.
+    Pure arithmetic: no branch, no call, so a compiled lane loop vectorises.
     """
-    phi_sq = a1 * a1 + a2 * a2 + a3 * a3
-    ab = a1 * b1 + a2 * b2 + a3 * b3
-    sinc, c2 = sinc_and_c2(phi_sq)
-    cphi = cos_of_sqrt(phi_sq)
+    sinc = 1.0 + s * (_SINC_1 + s * (_SINC_2 + s * (_SINC_3 + s * (_SINC_4 + s * (_SINC_5 + s * _SINC_6)))))
+    c2 = _C2_0 + s * (_C2_1 + s * (_C2_2 + s * (_C2_3 + s * (_C2_4 + s * (_C2_5 + s * _C2_6)))))
+    cos = 1.0 + s * (_COS_1 + s * (_COS_2 + s * (_COS_3 + s * (_COS_4 + s * (_COS_5 + s * _COS_6)))))
+    return sinc, c2, cos
+
+
+@_jitable
+def sinc_c2_cos(phi_sq):
+    """``sinc``, ``c2`` and ``cos`` of ``phi = sqrt(phi_sq)``: :func:`exp_series` up to
+    :data:`EXP_SERIES_BOUND`, ``sin``/``cos`` beyond (each branch evaluated at a
+    safe argument, so neither makes NaN or overflows)."""
+    small = phi_sq <= EXP_SERIES_BOUND
+    safe_sq = np.where(small, 1.0, phi_sq)
+    phi = np.sqrt(safe_sq)
+    c = np.cos(phi)
+    sinc_big = np.sin(phi) / phi
+    c2_big = (c - sinc_big) / safe_sq
+    sinc_s, c2_s, cos_s = exp_series(np.where(small, phi_sq, 0.0))
+    return np.where(small, sinc_s, sinc_big), np.where(small, c2_s, c2_big), np.where(small, cos_s, c)
+
+
+@_jitable
+def dq_exp_pure_assemble(a1, a2, a3, b1, b2, b3, ab, sinc, c2, cphi):
+    """The formula of :func:`dq_exp_pure` from ``ab = a.b`` and the three angle functions."""
     k = ab * c2
     return (
         cphi,
@@ -121,6 +166,35 @@ def dq_exp_pure(a1, a2, a3, b1, b2, b3):
         b2 * sinc + k * a2,
         b3 * sinc + k * a3,
     )
+
+
+@_jitable
+def dq_exp_pure(a1, a2, a3, b1, b2, b3):
+    """Group exponential of the pure dual quaternion ``a + e b`` (``a, b`` pure).
+
+    With ``phi = |a|``::
+
+        exp(a + e b) = cos(phi) + a sinc(phi)
+                       + e[-(a.b) sinc(phi) + b sinc(phi) + (a.b) a c2(phi)]
+
+    where ``c2(phi) = (cos(phi) - sinc(phi)) / phi**2``. Exact for every
+    ``phi``; NaN-free at ``phi = 0``. For ``phi^2 <=``
+    :data:`EXP_SERIES_BOUND` the three angle functions come from
+    :func:`exp_series` (identical, bit for bit, to :func:`dq_exp_pure_small`).
+    """
+    phi_sq = a1 * a1 + a2 * a2 + a3 * a3
+    ab = a1 * b1 + a2 * b2 + a3 * b3
+    sinc, c2, cphi = sinc_c2_cos(phi_sq)
+    return dq_exp_pure_assemble(a1, a2, a3, b1, b2, b3, ab, sinc, c2, cphi)
+
+
+@_jitable
+def dq_exp_pure_small(a1, a2, a3, b1, b2, b3):
+    """:func:`dq_exp_pure` for ``|a|^2 <=`` :data:`EXP_SERIES_BOUND` only: branch- and call-free."""
+    phi_sq = a1 * a1 + a2 * a2 + a3 * a3
+    ab = a1 * b1 + a2 * b2 + a3 * b3
+    sinc, c2, cphi = exp_series(phi_sq)
+    return dq_exp_pure_assemble(a1, a2, a3, b1, b2, b3, ab, sinc, c2, cphi)
 
 
 @_jitable
@@ -140,14 +214,18 @@ def dq_log_unit(x0, x1, x2, x3, x4, x5, x6, x7):
     taken as 0 and ``b = x_v'``.
 
     Singular only at ``r = -1`` (``phi = pi``), which callers must reject.
+    Near the identity (``r_w > 0``) and below ``|r_v| = 1e-150`` the axis is
+    not formed (squares of such components are subnormal and carry few
+    digits) and ``b = x_v' / r_w``, exact there to ~1e-150 relative. Near
+    ``-1`` the axis is always formed: there it is what the result is made of.
     """
     vn = np.sqrt(x1 * x1 + x2 * x2 + x3 * x3)
     phi, isinc = angle_and_inv_sinc(vn, x0)
-    pos = vn > 0.0
-    inv_vn = np.where(pos, 1.0 / np.where(pos, vn, 1.0), 0.0)
-    n1 = x1 * inv_vn
-    n2 = x2 * inv_vn
-    n3 = x3 * inv_vn
+    pos = (vn > 1e-150) | ((vn > 0.0) & (x0 < 0.0))
+    safe_vn = np.where(pos, vn, 1.0)
+    n1 = np.where(pos, x1 / safe_vn, 0.0)
+    n2 = np.where(pos, x2 / safe_vn, 0.0)
+    n3 = np.where(pos, x3 / safe_vn, 0.0)
     # a = phi * v / |v| = v / sinc(phi); sinc > 0 on [0, pi).
     a1 = x1 * isinc
     a2 = x2 * isinc

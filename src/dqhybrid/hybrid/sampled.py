@@ -22,7 +22,11 @@ here counts only the controller's memory jumps (its *switches*).
 
 Reproducibility: trajectory ``i`` of a batch draws its noise from
 ``numpy.random.default_rng(SeedSequence(seed, spawn_key=(i,)))``, in time
-order, so its result is the same whatever batch it is simulated in.
+order (``noise_source="pcg64"``, the default), or from the counter-based
+stream of :mod:`dqhybrid.hybrid.counter_rng` keyed by the same seed tree
+(``noise_source="counter"``: normal ``k n_normals + c`` of trial ``i``,
+computable in any order, which the compiled kernel vectorises). Either way its
+result is the same whatever batch it is simulated in.
 
 See ``docs/conventions.md``.
 """
@@ -35,6 +39,7 @@ import numpy as np
 
 from dqhybrid.algebra import _kernels as K
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
+from dqhybrid.hybrid import counter_rng as _crng
 
 __all__ = [
     "RigidBody",
@@ -164,6 +169,20 @@ class SampledSummary:
     trial_ids: np.ndarray
 
 
+NOISE_SOURCES = ("pcg64", "counter")
+
+
+def _check_noise_source(noise_source):
+    if noise_source not in NOISE_SOURCES:
+        raise ValueError(f"Expected noise_source to be one of {NOISE_SOURCES}, got {noise_source!r}")
+
+
+def _counter_normals(keys, k, steps, nz):
+    """Counter-stream normals of samples ``k .. k + steps - 1``: shape ``(steps,) + keys.shape[:-1] + (nz,)``."""
+    n = (np.uint64(k) * np.uint64(nz) + np.arange(steps * nz, dtype=np.uint64)).reshape(steps, *(1,) * (keys.ndim - 1), nz)
+    return _crng.standard_normals(keys[..., 0, None], keys[..., 1, None], n)
+
+
 def _check_period_horizon(period, horizon):
     try:
         period = float(period)
@@ -206,6 +225,9 @@ def simulate_sampled(
     rng=None,
     h0=None,
     plant=None,
+    noise_source="pcg64",
+    seed=None,
+    trial_ids=None,
 ):
     r"""Simulate the sampled-data loop for one trajectory or a batch sharing one stream.
 
@@ -231,6 +253,17 @@ def simulate_sampled(
     plant : object, optional
         ``error(state)`` and ``step(state, twist6, period)``; default
         :class:`RigidBody`.
+    noise_source : {"pcg64", "counter"}
+        ``"pcg64"`` (default): normals from ``rng``. ``"counter"``: normals
+        from the counter-based stream of :mod:`dqhybrid.hybrid.counter_rng`
+        under root ``seed``, trajectory ``b`` of a batch ``(N,)`` (or the
+        single trajectory) being trial ``trial_ids[b]``; ``rng`` is then
+        unused.
+    seed : int or sequence of int, optional
+        Root seed of the counter stream (required with ``noise_source="counter"``).
+    trial_ids : array_like of int, optional
+        Trial ids of the counter stream, shape of the batch (default
+        ``arange(N)``, or trial 0 for a single trajectory).
 
     Returns
     -------
@@ -244,7 +277,17 @@ def simulate_sampled(
         state = as_dq(state, "x0")
         check_unit_dq(state, "x0")
     nz = int(getattr(measurement, "n_normals", 0))
-    if nz and not isinstance(rng, np.random.Generator):
+    _check_noise_source(noise_source)
+    keys = None
+    if nz and noise_source == "counter":
+        if seed is None:
+            raise TypeError("noise_source='counter' needs seed= (the root seed of the counter stream)")
+        bshape = state.shape[:-1] if isinstance(plant, RigidBody) else np.shape(plant.error(state))[:-1]
+        ids = np.arange(int(np.prod(bshape))) if trial_ids is None else np.asarray(trial_ids, dtype=np.int64)
+        if ids.size != int(np.prod(bshape)):
+            raise ValueError(f"Expected trial_ids with one id per trajectory ({int(np.prod(bshape))}), got {ids.size}")
+        keys = _crng.trial_keys(seed, ids.reshape(-1)).reshape(bshape + (2,))
+    elif nz and not isinstance(rng, np.random.Generator):
         raise TypeError(
             f"measurement {type(measurement).__name__} is stochastic: pass rng=numpy.random.Generator, "
             f"got {type(rng).__name__}"
@@ -260,7 +303,12 @@ def simulate_sampled(
     t = period * np.arange(n + 1)
     m = None
     for k in range(n):
-        z = rng.standard_normal(batch + (nz,)) if nz else None
+        if not nz:
+            z = None
+        elif keys is not None:
+            z = _counter_normals(keys, k, 1, nz)[0]
+        else:
+            z = rng.standard_normal(batch + (nz,))
         y, ms = measurement.measure(t[k], x, z, ms, period)
         if m is None:
             m = np.asarray(controller.initial_memory(y, h0), dtype=np.float64)
@@ -304,13 +352,18 @@ def simulate_sampled_batch(
     chunk_steps=4096,
     angle_tol=1e-2,
     translation_tol=1e-2,
+    noise_source="pcg64",
 ):
     r"""Simulate ``N`` rigid-body trajectories, each with its own noise stream.
 
     Trial ``i`` (``trial_ids[i]``) draws its normals from :func:`trial_rng`
     ``(seed, trial_ids[i])`` in time order, ``chunk_steps`` samples at a time;
     the result of a trial is therefore identical in any batch and equal to
-    :func:`simulate_sampled` run with ``rng=trial_rng(seed, trial)``.
+    :func:`simulate_sampled` run with ``rng=trial_rng(seed, trial)``. With
+    ``noise_source="counter"`` the normals come instead from the counter-based
+    stream (:mod:`dqhybrid.hybrid.counter_rng`): normal ``k n_normals + c``
+    of the key of ``(seed, trial_ids[i])``, the stream the compiled kernel
+    generates in-kernel.
 
     Parameters
     ----------
@@ -323,6 +376,8 @@ def simulate_sampled_batch(
         otherwise return ``(SampledTrajectory, SampledSummary)``.
     angle_tol, translation_tol : float
         Thresholds of the convergence time (rad, length units).
+    noise_source : {"pcg64", "counter"}
+        Per-trial PCG64 generators (default) or the counter-based stream.
 
     Returns
     -------
@@ -339,7 +394,10 @@ def simulate_sampled_batch(
     ntr = trial_ids.size
     x = np.array(np.broadcast_to(x0, (ntr, 8)))
     nz = int(getattr(measurement, "n_normals", 0))
-    rngs = [trial_rng(seed, i) for i in trial_ids] if nz else None
+    _check_noise_source(noise_source)
+    counter = noise_source == "counter"
+    rngs = [trial_rng(seed, i) for i in trial_ids] if nz and not counter else None
+    keys = _crng.trial_keys(seed, trial_ids) if nz and counter else None
     ms = measurement.initial_state((ntr,))
     t = period * np.arange(n + 1)
 
@@ -359,7 +417,10 @@ def simulate_sampled_batch(
     for k in range(n):
         if nz and k % chunk_steps == 0:
             steps = min(chunk_steps, n - k)
-            zbuf = np.stack([g.standard_normal((steps, nz)) for g in rngs], axis=1)
+            if counter:
+                zbuf = _counter_normals(keys, k, steps, nz)
+            else:
+                zbuf = np.stack([g.standard_normal((steps, nz)) for g in rngs], axis=1)
         z = zbuf[k % chunk_steps] if nz else None
         bad = (_rotation_angle_error(x) > angle_tol) | (_translation_error(x) > translation_tol)
         last_bad = np.where(bad, k, last_bad)

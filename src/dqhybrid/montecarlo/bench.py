@@ -4,7 +4,10 @@ Measures trajectory-steps per second (trajectories x samples / wall time,
 compilation excluded) of the hybrid law with per-step Gaussian noise on
 ``eta`` for:
 
-* ``kernel``: :func:`dqhybrid.montecarlo.run_batch` (compiled, all CPUs);
+* ``kernel``: :func:`dqhybrid.montecarlo.run_batch` (compiled, all CPUs)
+  with ``noise_source="counter"`` (normals generated inside the kernel), the
+  headline ``kernel_traj_steps_per_s``;
+* ``kernel_pcg64``: the same kernel fed per-trial PCG64 normals drawn by numpy;
 * ``numpy``: :func:`dqhybrid.hybrid.sampled.simulate_sampled_batch`;
 * ``dqrobotics_loop``: a per-trajectory Python loop on ``dqrobotics.DQ``
   objects (when dqrobotics is importable). It steps with DQ Robotics' own
@@ -14,7 +17,8 @@ compilation excluded) of the hybrid law with per-step Gaussian noise on
   sample (the HyEQ-style way of simulating a sampled-data loop).
 
 The baselines run on fewer trajectories and steps (their throughput does not
-depend on the horizon). No plotting here. See ``docs/conventions.md``.
+depend on the horizon). Other processes may load the machine: each compiled
+measurement is repeated (best kept) and the load average is reported. No plotting here. See ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -29,9 +33,9 @@ __all__ = ["run_bench", "format_table", "SIZES"]
 
 #: (trajectories, steps) per measurement, full and quick.
 SIZES = {
-    "full": {"kernel": (10_000, 60_000), "numpy": (1000, 1000), "dqrobotics_loop": (4, 500),
+    "full": {"kernel": (10_000, 60_000), "kernel_pcg64": (10_000, 6000), "numpy": (1000, 1000), "dqrobotics_loop": (4, 500),
              "solve_ivp_restart": (2, 200)},
-    "quick": {"kernel": (2048, 2000), "numpy": (256, 200), "dqrobotics_loop": (2, 200),
+    "quick": {"kernel": (2048, 2000), "kernel_pcg64": (2048, 2000), "numpy": (256, 200), "dqrobotics_loop": (2, 200),
               "solve_ivp_restart": (1, 50)},
 }
 
@@ -54,15 +58,22 @@ def _x0(n, seed=1):
     return from_rotation_translation(q, g.uniform(-1, 1, (n, 3)))
 
 
-def _bench_kernel(n, steps, threads=None):
+_REPEATS = 2
+
+
+def _bench_kernel(n, steps, threads=None, noise_source="counter"):
     from dqhybrid.control import EtaGaussian
     from dqhybrid.montecarlo.kernel import run_batch, warmup
 
     warmup()  # compile or load from the on-disk cache; not timed
     x0 = _x0(n)
-    t = time.perf_counter()
-    run_batch(_controller(), EtaGaussian(_STD), x0, steps * _PERIOD, _PERIOD, seed=0, threads=threads)
-    return n * steps / (time.perf_counter() - t)
+    best = 0.0
+    for _ in range(_REPEATS):
+        t = time.perf_counter()
+        run_batch(_controller(), EtaGaussian(_STD), x0, steps * _PERIOD, _PERIOD, seed=0, threads=threads,
+                  noise_source=noise_source)
+        best = max(best, n * steps / (time.perf_counter() - t))
+    return best
 
 
 def _bench_numpy(n, steps):
@@ -139,7 +150,8 @@ def _machine():
     except AttributeError:  # pragma: no cover
         ncpu = os.cpu_count()
     return {"cpu": cpu, "cpus_available": ncpu, "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__}
+            "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
+            "loadavg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
 
 
 def run_bench(quick=False, sizes=None, progress=None):
@@ -155,6 +167,9 @@ def run_bench(quick=False, sizes=None, progress=None):
     results = {}
     say("kernel")
     results["kernel"] = _bench_kernel(*sizes["kernel"])
+    if "kernel_pcg64" in sizes:
+        say("kernel_pcg64")
+        results["kernel_pcg64"] = _bench_kernel(*sizes["kernel_pcg64"], noise_source="pcg64")
     say("numpy")
     results["numpy"] = _bench_numpy(*sizes["numpy"])
     try:
@@ -175,6 +190,7 @@ def run_bench(quick=False, sizes=None, progress=None):
         "sizes": {name: list(sizes[name]) for name in results},
         "machine": _machine(),
         "case": {"law": "hybrid (k1 = k2 = 1, delta = 0.3)", "noise": f"eta_gaussian std={_STD}",
+                 "kernel_noise_source": "counter", "kernel_pcg64_noise_source": "pcg64",
                  "period": _PERIOD, "quick": bool(quick)},
     }
 
@@ -187,5 +203,6 @@ def format_table(result) -> str:
         n, s = result["sizes"][name]
         lines.append(f"{name:<20} {f'{n} x {s}':>22} {v:>14.3e} {k / v:>14.1f}")
     m = result["machine"]
-    lines.append(f"machine: {m['cpu']}, {m['cpus_available']} CPUs, numba {m['numba']}, numpy {m['numpy']}")
+    lines.append(f"machine: {m['cpu']}, {m['cpus_available']} CPUs, numba {m['numba']}, numpy {m['numpy']}, "
+                 f"load average {m.get('loadavg')}")
     return "\n".join(lines)

@@ -55,7 +55,8 @@ from dqhybrid.algebra import _kernels as _K
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.control import _laws as _L
 from dqhybrid.control import noise as _noise
-from dqhybrid.hybrid.sampled import SampledSummary, _check_period_horizon, trial_rng
+from dqhybrid.hybrid import counter_rng as _crng
+from dqhybrid.hybrid.sampled import SampledSummary, _check_noise_source, _check_period_horizon, trial_rng
 
 __all__ = ["run_batch", "KernelSummary", "measurement_code", "KERNEL_MEASUREMENTS", "SUBNORMAL_FLUSH", "warmup"]
 
@@ -101,9 +102,10 @@ _SHARED_MODULES = (_K, _L)
 
 def _source_hash():
     h = hashlib.sha256()
-    for mod in _SHARED_MODULES:
+    for mod in _SHARED_MODULES + (_crng,):
         h.update(inspect.getsource(mod).encode())
-    h.update(inspect.getsource(_advance_py).encode())
+    with open(__file__, "rb") as f:
+        h.update(f.read())
     return h.hexdigest()[:12]
 
 
@@ -129,6 +131,8 @@ _J = _compile_shared()
 _qmul = _J["qmul"]
 _dqmul = _J["dqmul"]
 _dq_exp_pure = _J["dq_exp_pure"]
+_dq_exp_pure_small = _J["dq_exp_pure_small"]
+_dq_renormalize = _J["dq_renormalize"]
 _sgn_bar = _J["sgn_bar"]
 _hysteresis_update = _J["hysteresis_update"]
 _branch_update = _J["branch_update"]
@@ -176,14 +180,16 @@ def _is_bad(x0, x1, x2, x3, x4, x5, x6, x7, half_tan, angle_tol, translation_tol
     return bad or (2.0 * math.sqrt(p1 * p1 + p2 * p2 + p3 * p3) > translation_tol)
 
 
-def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, x, m, ms, h0,
+def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms, h0,
                 n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, y,
                 angle_tol, translation_tol):
-    """Advance a block of lanes by ``nsteps`` samples starting at sample ``k0``.
+    """Advance a block of lanes by ``nsteps`` samples starting at sample ``k0`` (general path).
 
     x (8, L) true errors, m (L,) memories, ms (L,) measurement state, h0 (L,)
-    initial memory or NaN, z (L, nsteps, nz) standard normals, y (8, L) scratch.
-    prm: law gains; mprm: measurement parameters. Metrics updated in place.
+    initial memory or NaN, z (rows, L) standard normals, normal ``c`` of step
+    ``kk`` in row ``zoff + kk nz + c``; y (8, L) scratch. prm: law gains;
+    mprm: measurement parameters. Metrics updated in place. The state of
+    sample ``k`` is checked for convergence at the start of step ``k``.
     """
     nl = x.shape[1]
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
@@ -210,13 +216,13 @@ def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, x, m, ms, h0,
                 for c in range(1, 8):
                     y[c, i] = x[c, i]
                 if meas == MEAS_OU_ETA:
-                    ms[i] = a * ms[i] + s * z[i, kk, 0]
+                    ms[i] = a * ms[i] + s * z[zoff + kk * nz + 0, i]
                     y[0, i] = x[0, i] + ms[i]
                 else:
-                    y[0, i] = x[0, i] + mprm[0] * z[i, kk, 0]
+                    y[0, i] = x[0, i] + mprm[0] * z[zoff + kk * nz + 0, i]
         elif meas == MEAS_ETA_GAUSSIAN_RENORM:
             for i in range(nl):
-                r = _normalize(x[0, i] + mprm[0] * z[i, kk, 0], x[1, i], x[2, i], x[3, i],
+                r = _normalize(x[0, i] + mprm[0] * z[zoff + kk * nz + 0, i], x[1, i], x[2, i], x[3, i],
                                x[4, i], x[5, i], x[6, i], x[7, i])
                 for c in range(8):
                     y[c, i] = r[c]
@@ -224,8 +230,8 @@ def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, x, m, ms, h0,
             sr = 0.5 * mprm[0]
             st = 0.5 * mprm[1]
             for i in range(nl):
-                e = _dq_exp_pure(z[i, kk, 0] * sr, z[i, kk, 1] * sr, z[i, kk, 2] * sr,
-                                 z[i, kk, 3] * st, z[i, kk, 4] * st, z[i, kk, 5] * st)
+                e = _dq_exp_pure(z[zoff + kk * nz + 0, i] * sr, z[zoff + kk * nz + 1, i] * sr, z[zoff + kk * nz + 2, i] * sr,
+                                 z[zoff + kk * nz + 3, i] * st, z[zoff + kk * nz + 4, i] * st, z[zoff + kk * nz + 5, i] * st)
                 r = _dqmul(x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i],
                            e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
                 for c in range(8):
@@ -235,12 +241,12 @@ def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, x, m, ms, h0,
             for i in range(nl):
                 zn = 0.0
                 for c in range(8):
-                    zn += z[i, kk, c] * z[i, kk, c]
+                    zn += z[zoff + kk * nz + c, i] * z[zoff + kk * nz + c, i]
                 zn = math.sqrt(zn)
-                r = _normalize(x[0, i] + mag * (z[i, kk, 0] / zn), x[1, i] + mag * (z[i, kk, 1] / zn),
-                               x[2, i] + mag * (z[i, kk, 2] / zn), x[3, i] + mag * (z[i, kk, 3] / zn),
-                               x[4, i] + mag * (z[i, kk, 4] / zn), x[5, i] + mag * (z[i, kk, 5] / zn),
-                               x[6, i] + mag * (z[i, kk, 6] / zn), x[7, i] + mag * (z[i, kk, 7] / zn))
+                r = _normalize(x[0, i] + mag * (z[zoff + kk * nz + 0, i] / zn), x[1, i] + mag * (z[zoff + kk * nz + 1, i] / zn),
+                               x[2, i] + mag * (z[zoff + kk * nz + 2, i] / zn), x[3, i] + mag * (z[zoff + kk * nz + 3, i] / zn),
+                               x[4, i] + mag * (z[zoff + kk * nz + 4, i] / zn), x[5, i] + mag * (z[zoff + kk * nz + 5, i] / zn),
+                               x[6, i] + mag * (z[zoff + kk * nz + 6, i] / zn), x[7, i] + mag * (z[zoff + kk * nz + 7, i] / zn))
                 for c in range(8):
                     y[c, i] = r[c]
         # 2. memory update, twist, exact step, metrics
@@ -288,11 +294,201 @@ def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, x, m, ms, h0,
             e = _dq_exp_pure(hp * w[0], hp * w[1], hp * w[2], hp * w[3], hp * w[4], hp * w[5])
             r = _dqmul(x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i],
                        e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
+            r = _dq_renormalize(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7])
             for c in range(8):
                 x[c, i] = _flush(r[c])
             v_after = _lyapunov(x[0, i], x[4, i], x[5, i], x[6, i], x[7, i], mn)
             if mn == mo and v_after - v_before > V_INCREASE_TOL:
                 v_inc[i] += 1
+
+
+#: Lanes of the fast loop: a compile-time constant, so that LLVM sees the
+#: fields of the packed state ``S[f * LANES + i]`` as provably disjoint and
+#: vectorises without runtime alias checks (with one array per field it gives
+#: up: too many checks). Blocks with fewer lanes are padded.
+LANES = 128
+_NF = 17  # x0..x7, m, n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb
+
+
+def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last_sw, effort, rot,
+                     last_bad, v_inc, amb, angle_tol, translation_tol):
+    """The general path specialised to the hybrid twist, eta-Gaussian noise and ``k0 >= 1``.
+
+    Same arithmetic as :func:`_advance_py` (laws 0 and 2; law 2 is law 0 with
+    ``delta = inf``), written as one branch- and call-free loop over
+    :data:`LANES` lanes per step, which LLVM vectorises: ``exp`` is
+    :func:`dq_exp_pure_small` (valid because the caller checked
+    ``(T/2 k1)^2 |mu|^2 <= EXP_SERIES_BOUND``; verified here, the count of
+    violations is returned), selects replace the ``if``s, counters are exact
+    float64 integers, reductions are integer (a float reduction would need
+    reassociation), and the convergence test is done on the *new* state
+    ``x_{k+1}`` (the caller checks ``x_{k0}``), its rare near-threshold
+    ``atan2`` case deferred to a scalar pass.
+    """
+    nl = x.shape[1]
+    half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
+    S = np.zeros(_NF * LANES)
+    S[8 * LANES:9 * LANES] = 1.0
+    for i in range(LANES):
+        S[i] = 1.0  # padding lanes: identity pose
+    for i in range(nl):
+        for c in range(8):
+            S[c * LANES + i] = x[c, i]
+        S[8 * LANES + i] = m[i]
+        S[9 * LANES + i] = n_sw[i]
+        S[10 * LANES + i] = first_sw[i]
+        S[11 * LANES + i] = last_sw[i]
+        S[12 * LANES + i] = effort[i]
+        S[13 * LANES + i] = rot[i]
+        S[14 * LANES + i] = last_bad[i]
+        S[15 * LANES + i] = v_inc[i]
+    zz = np.zeros(nsteps * nz * LANES)
+    for kk in range(nsteps):
+        for i in range(nl):
+            zz[kk * nz * LANES + i] = z[zoff + kk * nz, i]
+    z = zz
+    zoff = 0
+    hp = 0.5 * period
+    k1 = prm[0]; k2 = prm[1]; delta = prm[2]
+    oob = 0
+    for kk in range(nsteps):
+        k = k0 + kk
+        tk = period * k
+        zb = (zoff + kk * nz) * LANES
+        namb = 0
+        for i in range(LANES):
+            x0 = S[0*LANES+i]; x1 = S[1*LANES+i]; x2 = S[2*LANES+i]; x3 = S[3*LANES+i]
+            x4 = S[4*LANES+i]; x5 = S[5*LANES+i]; x6 = S[6*LANES+i]; x7 = S[7*LANES+i]
+            y0 = x0 + std * z[zb + i]
+            mo = S[8*LANES+i]
+            mn = _hysteresis_update(y0, mo, delta)
+            w = _hybrid_twist(y0, x1, x2, x3, x4, x5, x6, x7, mn, k1, k2)
+            sw = mn != mo
+            S[9*LANES+i] += 1.0 if sw else 0.0
+            f = S[10*LANES+i]
+            S[10*LANES+i] = tk if (sw & (f != f)) else f
+            S[11*LANES+i] = tk if sw else S[11*LANES+i]
+            S[8*LANES+i] = mn
+            wr = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+            S[12*LANES+i] += period * math.sqrt(wr + w[3] * w[3] + w[4] * w[4] + w[5] * w[5])
+            S[13*LANES+i] += period * math.sqrt(wr)
+            v_before = _lyapunov(x0, x4, x5, x6, x7, mn)
+            a1 = hp * w[0]; a2 = hp * w[1]; a3 = hp * w[2]
+            oob += 1 if a1 * a1 + a2 * a2 + a3 * a3 > _K.EXP_SERIES_BOUND else 0
+            e = _dq_exp_pure_small(a1, a2, a3, hp * w[3], hp * w[4], hp * w[5])
+            r = _dqmul(x0, x1, x2, x3, x4, x5, x6, x7, e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
+            r = _dq_renormalize(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7])
+            x0 = _flush(r[0]); x1 = _flush(r[1]); x2 = _flush(r[2]); x3 = _flush(r[3])
+            x4 = _flush(r[4]); x5 = _flush(r[5]); x6 = _flush(r[6]); x7 = _flush(r[7])
+            S[0*LANES+i] = x0; S[1*LANES+i] = x1; S[2*LANES+i] = x2; S[3*LANES+i] = x3
+            S[4*LANES+i] = x4; S[5*LANES+i] = x5; S[6*LANES+i] = x6; S[7*LANES+i] = x7
+            v_after = _lyapunov(x0, x4, x5, x6, x7, mn)
+            S[15*LANES+i] += 1.0 if ((mn == mo) & (v_after - v_before > V_INCREASE_TOL)) else 0.0
+            mm = math.sqrt(x1 * x1 + x2 * x2 + x3 * x3)
+            thr = abs(x0) * half_tan
+            p0, p1, p2, p3 = _qmul(x4, x5, x6, x7, x0, -x1, -x2, -x3)
+            sure = (mm > thr * (1.0 + 1e-9) + 1e-300) | (2.0 * math.sqrt(p1 * p1 + p2 * p2 + p3 * p3) > translation_tol)
+            unsure = (~sure) & (mm >= thr * (1.0 - 1e-9))
+            S[14*LANES+i] = k + 1.0 if sure else S[14*LANES+i]
+            S[16*LANES+i] = 1.0 if unsure else 0.0
+            namb += 1 if unsure else 0
+        if namb:
+            for i in range(nl):
+                if S[16 * LANES + i] != 0.0 and _is_bad(
+                        S[i], S[LANES + i], S[2 * LANES + i], S[3 * LANES + i], S[4 * LANES + i],
+                        S[5 * LANES + i], S[6 * LANES + i], S[7 * LANES + i], half_tan, angle_tol,
+                        translation_tol):
+                    S[14 * LANES + i] = k + 1.0
+    for i in range(nl):
+        for c in range(8):
+            x[c, i] = S[c * LANES + i]
+        m[i] = S[8 * LANES + i]
+        n_sw[i] = np.int64(S[9 * LANES + i])
+        first_sw[i] = S[10 * LANES + i]
+        last_sw[i] = S[11 * LANES + i]
+        effort[i] = S[12 * LANES + i]
+        rot[i] = S[13 * LANES + i]
+        last_bad[i] = np.int64(S[14 * LANES + i])
+        v_inc[i] = np.int64(S[15 * LANES + i])
+    return oob
+
+
+def _step_span_py(fast, law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms, h0,
+                  n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, y, amb, angle_tol, translation_tol):
+    """Advance ``nsteps`` samples from ``k0``: the fast loop where allowed, else the general one."""
+    if not fast:
+        _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms, h0, n_sw, first_sw,
+                    last_sw, effort, rot, last_bad, v_inc, y, angle_tol, translation_tol)
+        return 0
+    first = 0
+    if k0 == 0:  # the initial memory is chosen at step 0: general path
+        _advance_py(law, meas, prm, mprm, period, 0, 1, z, zoff, nz, x, m, ms, h0, n_sw, first_sw,
+                    last_sw, effort, rot, last_bad, v_inc, y, angle_tol, translation_tol)
+        first = 1
+    if first >= nsteps:
+        return 0
+    _final_bad_py(x, last_bad, k0 + first, angle_tol, translation_tol)  # x_{k0+first}
+    return _advance_fast_py(prm, mprm[0], period, k0 + first, nsteps - first, z, zoff + first * nz, nz, x, m,
+                            n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb, angle_tol,
+                            translation_tol)
+
+
+_MASK32 = np.uint64(0xFFFFFFFF)
+_U32 = np.uint64(32)
+_U0 = np.uint64(0)
+
+
+def _fill_counter_py(k0s, k1s, n0, count, z):
+    """Counter-stream normals ``n0 .. n0 + count - 1`` of every lane into ``z`` ``(count + 2, L)``.
+
+    Normal ``n`` lands in row ``n - n0 + b`` with ``b = n0 & 1`` (returned):
+    one Philox block gives the two normals ``2j, 2j + 1``
+    (:func:`~dqhybrid.hybrid.counter_rng.pair_bits`, written out here
+    because a nested inlined call stops LLVM's vectoriser). A vectorised pass
+    makes every first ziggurat try, NaN marking the rejected ones; a scalar
+    pass completes those with :func:`~dqhybrid.hybrid.counter_rng.standard_normal`.
+    """
+    nl = k0s.size
+    b = n0 & 1
+    j0 = n0 >> 1
+    npairs = (b + count + 1) >> 1
+    for p in range(npairs):
+        j = np.uint64(j0 + p)
+        c0 = j & _MASK32
+        c1 = j >> _U32
+        ze_row = z[2 * p]
+        zo_row = z[2 * p + 1]
+        for i in range(nl):
+            o0, o1, o2, o3 = _crng.philox4x32_10(c0, c1, _U0, _U0, k0s[i], k1s[i])
+            ze, _le, oke = _crng.ziggurat_first((o0 << _U32) | o1)
+            zo, _lo, oko = _crng.ziggurat_first((o2 << _U32) | o3)
+            ze_row[i] = ze if oke else np.nan
+            zo_row[i] = zo if oko else np.nan
+    for q in range(b, b + count):
+        row = z[q]
+        for i in range(nl):
+            if row[i] != row[i]:
+                row[i] = _crng.standard_normal(k0s[i], k1s[i], np.uint64(n0 - b + q))
+    return b
+
+
+def _run_block_counter_py(fast, law, meas, nz, prm, mprm, period, n, chunk, k0s, k1s, x, m, ms, h0,
+                          n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, angle_tol, translation_tol):
+    """A whole block over all ``n`` samples, normals generated in-kernel chunk by chunk."""
+    nl = x.shape[1]
+    y = np.empty((8, nl))
+    amb = np.zeros(nl, dtype=np.bool_)
+    z = np.empty((max(chunk * nz, 1) + 2, nl))
+    oob = 0
+    for k0 in range(0, n, chunk):
+        steps = min(chunk, n - k0)
+        zoff = 0
+        if nz:
+            zoff = _fill_counter_py(k0s, k1s, k0 * nz, steps * nz, z)
+        oob += _step_span_py(fast, law, meas, prm, mprm, period, k0, steps, z, zoff, nz, x, m, ms, h0, n_sw,
+                             first_sw, last_sw, effort, rot, last_bad, v_inc, y, amb, angle_tol, translation_tol)
+    _final_bad_py(x, last_bad, n, angle_tol, translation_tol)
+    return oob
 
 
 def _final_bad_py(x, last_bad, k, angle_tol, translation_tol):
@@ -310,8 +506,14 @@ def _jit_entry(fn, tag):
 
 
 _TAG = _source_hash()
-_advance = _jit_entry(_advance_py, _TAG)
-_final_bad = _jit_entry(_final_bad_py, _TAG)
+_advance_py = numba.njit(inline="always")(_advance_py)
+_final_bad_py = numba.njit(inline="always")(_final_bad_py)
+_advance_fast_py = numba.njit(_advance_fast_py, error_model="numpy")
+_step_span_py = numba.njit(_step_span_py, error_model="numpy")
+_fill_counter_py = numba.njit(_fill_counter_py, error_model="numpy")
+_step_span = _jit_entry(_step_span_py.py_func, _TAG)
+_final_bad = _jit_entry(_final_bad_py.py_func, _TAG)
+_run_block_counter = _jit_entry(_run_block_counter_py, _TAG)
 
 
 # ---------------------------------------------------------------------------
@@ -405,16 +607,19 @@ def run_batch(
     h0=None,
     threads=None,
     block=128,
-    chunk_steps=1024,
+    chunk_steps=None,
     angle_tol=1e-2,
     translation_tol=1e-2,
+    noise_source="pcg64",
 ):
     r"""Simulate ``N`` sampled-data rigid-body trajectories with the compiled kernel.
 
     Same loop, noise streams and metrics as
     :func:`dqhybrid.hybrid.sampled.simulate_sampled_batch` with
     ``summaries_only=True``: trial ``trial_ids[i]`` draws its normals from
-    ``trial_rng(seed, trial_ids[i])``, so its result does not depend on the
+    ``trial_rng(seed, trial_ids[i])`` (``noise_source="pcg64"``) or from the
+    counter stream of its key (``noise_source="counter"``, generated inside
+    the kernel; the fast choice), so its result does not depend on the
     batch, ``threads``, ``block`` or ``chunk_steps``.
 
     Parameters
@@ -439,9 +644,15 @@ def run_batch(
     threads : int, optional
         Worker threads (default: the CPUs available).
     block, chunk_steps : int
-        Lanes per block and samples per noise chunk (performance only).
+        Lanes per block and samples per noise chunk (performance only;
+        ``chunk_steps`` defaults to 1024 for ``"pcg64"``, 32 for ``"counter"``).
     angle_tol, translation_tol : float
         Thresholds of the convergence time.
+    noise_source : {"pcg64", "counter"}
+        Per-trial PCG64 generators drawn by numpy (default, the stream of
+        ``simulate_sampled_batch``'s default) or the counter-based stream of
+        :mod:`dqhybrid.hybrid.counter_rng` (``simulate_sampled_batch(...,
+        noise_source="counter")``).
 
     Returns
     -------
@@ -479,8 +690,10 @@ def run_batch(
     threads = _default_threads() if threads is None else int(threads)
     if threads < 1:
         raise ValueError(f"Expected threads >= 1, got {threads}")
+    _check_noise_source(noise_source)
+    counter = noise_source == "counter"
     block = int(block)
-    chunk_steps = int(chunk_steps)
+    chunk_steps = (32 if counter else 1024) if chunk_steps is None else int(chunk_steps)
     if block < 1 or chunk_steps < 1:
         raise ValueError(f"Expected block >= 1 and chunk_steps >= 1, got {block}, {chunk_steps}")
 
@@ -490,6 +703,14 @@ def run_batch(
         "rot": np.zeros(ntr), "last_bad": np.full(ntr, -1, np.int64), "v_inc": np.zeros(ntr, np.int64),
     }
     starts = list(range(0, ntr, block))
+    # The fast lane loop (hybrid twist, eta-Gaussian noise) is chosen from the
+    # run's parameters only, so every trial takes the same path in any block.
+    # |mu| <= |r| = 1 (renormalised every step) bounds the rotation angle.
+    fast = (law in (_L.LAW_HYBRID, _L.LAW_CONTINUOUS) and meas == MEAS_ETA_GAUSSIAN and block <= LANES
+            and (0.5 * period * prm[0]) ** 2 * 1.01 <= _K.EXP_SERIES_BOUND)
+    if fast and law == _L.LAW_CONTINUOUS:
+        prm = np.array([prm[0], prm[1], np.inf])  # never jumps: m stays 1
+    keys = _crng.trial_keys(seed, trial_ids) if (counter and nz) else np.zeros((ntr, 2), np.uint64)
 
     def work(s):
         e = min(s + block, ntr)
@@ -497,19 +718,29 @@ def run_batch(
         x = np.array(x_all[:, s:e], order="C")
         sl = {k: np.array(v[s:e]) for k, v in out.items()}
         h0b = np.array(h0_all[s:e])
-        y = np.empty((8, nl))
-        rngs = [trial_rng(seed, t) for t in trial_ids[s:e]] if nz else None
-        z = np.empty((nl, min(chunk_steps, n), max(nz, 1)))
-        for k0 in range(0, n, chunk_steps):
-            steps = min(chunk_steps, n - k0)
-            zc = z[:, :steps, :] if steps == z.shape[1] else np.empty((nl, steps, max(nz, 1)))
-            if nz:
-                for i, g in enumerate(rngs):
-                    g.standard_normal(out=zc[i])
-            _advance(law, meas, prm, mprm, period, k0, steps, zc, x, sl["m"], sl["ms"], h0b,
-                     sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"], sl["rot"],
-                     sl["last_bad"], sl["v_inc"], y, angle_tol, translation_tol)
-        _final_bad(x, sl["last_bad"], n, angle_tol, translation_tol)
+        if counter:
+            oob = _run_block_counter(fast, law, meas, nz, prm, mprm, period, n, chunk_steps,
+                                     np.array(keys[s:e, 0]), np.array(keys[s:e, 1]), x, sl["m"], sl["ms"], h0b,
+                                     sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"], sl["rot"],
+                                     sl["last_bad"], sl["v_inc"], angle_tol, translation_tol)
+        else:
+            oob = 0
+            y = np.empty((8, nl))
+            amb = np.zeros(nl, dtype=np.bool_)
+            rngs = [trial_rng(seed, t) for t in trial_ids[s:e]] if nz else None
+            zbuf = np.empty((nl, min(chunk_steps, n) * max(nz, 1)))
+            for k0 in range(0, n, chunk_steps):
+                steps = min(chunk_steps, n - k0)
+                zc = zbuf[:, :steps * max(nz, 1)]
+                if nz:
+                    for i, g in enumerate(rngs):
+                        g.standard_normal(out=zc[i])
+                oob += _step_span(fast, law, meas, prm, mprm, period, k0, steps, zc.T, 0, nz, x, sl["m"],
+                                  sl["ms"], h0b, sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
+                                  sl["rot"], sl["last_bad"], sl["v_inc"], y, amb, angle_tol, translation_tol)
+            _final_bad(x, sl["last_bad"], n, angle_tol, translation_tol)
+        if oob:  # cannot happen (|mu| <= 1); a guard, not a fallback
+            raise RuntimeError(f"internal error: {oob} steps beyond the series bound of the fast kernel path")
         x_all[:, s:e] = x
         for k, v in sl.items():
             out[k][s:e] = v

@@ -1,0 +1,132 @@
+"""Counter-based normals (dqhybrid.hybrid.counter_rng) and the kernel on the counter stream."""
+
+import numba
+import numpy as np
+import pytest
+from scipy import stats
+
+from dqhybrid.algebra import _kernels as K
+from dqhybrid.algebra import normalize
+from dqhybrid.control import Continuous, EtaGaussian, HybridHysteresis, ManifoldGaussian
+from dqhybrid.hybrid import counter_rng as C
+from dqhybrid.hybrid.sampled import simulate_sampled, simulate_sampled_batch
+from dqhybrid.montecarlo import run_batch
+
+u = np.uint64
+
+# Random123's published known-answer vectors of Philox4x32-10.
+KAT = [((0, 0, 0, 0), (0, 0), (0x6627E8D5, 0xE169C58D, 0xBC57AC4C, 0x9B00DBD8)),
+       ((0xFFFFFFFF,) * 4, (0xFFFFFFFF,) * 2, (0x408F276D, 0x41C83B0E, 0xA20BC7C6, 0x6D5451FD)),
+       ((0x243F6A88, 0x85A308D3, 0x13198A2E, 0x03707344), (0xA4093822, 0x299F31D0),
+        (0xD16CFE09, 0x94FDCCEB, 0x5001E420, 0x24126EA1))]
+
+
+@pytest.mark.parametrize("ctr,key,expected", KAT)
+def test_philox_known_answers(ctr, key, expected):
+    got = C.philox4x32_10(*(u(v) for v in ctr), *(u(v) for v in key))
+    assert tuple(int(v) for v in got) == expected
+    arr = C.philox4x32_10(*(np.array([v], dtype=np.uint64) for v in ctr + key))
+    assert tuple(int(v[0]) for v in arr) == expected
+
+
+def test_ziggurat_tables_close():
+    assert abs(C._ZCLOSURE) < 1e-14  # equal-area closure of the top layer
+    assert C._ZX[1] == C.ZIGGURAT_R and C._ZX[256] == 0.0
+
+
+def test_normals_distribution():
+    z = C.trial_normals(5, np.arange(100), 0, 10_000, 1).ravel()  # 1e6 draws
+    se = 1.0 / np.sqrt(z.size)
+    assert abs(z.mean()) < 5 * se
+    assert abs(z.var() - 1.0) < 5 * np.sqrt(2) * se
+    assert abs(stats.kurtosis(z)) < 5 * np.sqrt(24) * se
+    assert stats.kstest(z, "norm").pvalue > 1e-4
+    assert np.abs(z).max() > 4.0  # the tail method is exercised
+
+
+def test_independence_across_trials_and_counters():
+    z = C.trial_normals(1, np.arange(400), 0, 500, 2)
+    a, b = z[:, :, 0].ravel(), z[:, :, 1].ravel()
+    assert abs(np.corrcoef(a, b)[0, 1]) < 5e-3 * 5  # components
+    assert abs(np.corrcoef(z[:-1, :, 0].ravel(), z[1:, :, 0].ravel())[0, 1]) < 0.03  # neighbouring trials
+    assert abs(np.corrcoef(z[:, :-1, 0].ravel(), z[:, 1:, 0].ravel())[0, 1]) < 0.03  # neighbouring steps
+
+
+def test_determinism_and_order_independence():
+    a = C.trial_normals(7, [3, 9], 0, 50, 3)
+    b = C.trial_normals(7, [9, 3], 20, 30, 3)
+    np.testing.assert_array_equal(a[[1, 0], 20:], b)
+    assert not np.array_equal(C.trial_normals(8, [3], 0, 50, 3), a[:1])
+
+
+def test_scalar_compiled_matches_numpy():
+    @numba.njit
+    def draw(k0, k1, count):
+        out = np.empty(count)
+        for i in range(count):
+            out[i] = C.standard_normal(k0, k1, u(i))
+        return out
+
+    k = C.trial_keys(2, [11])[0]
+    np.testing.assert_array_equal(draw(k[0], k[1], 20_000), C.standard_normals(k[0], k[1], np.arange(20_000)))
+
+
+def test_exp_series_accuracy():
+    from fractions import Fraction
+
+    for s in (0.0, 1e-8, 1e-4, 3e-3, K.EXP_SERIES_BOUND):
+        fs = Fraction(s)
+        terms = range(30)
+        fact = [1]
+        for i in range(1, 64):
+            fact.append(fact[-1] * i)
+        sinc = sum(Fraction((-1) ** n, fact[2 * n + 1]) * fs**n for n in terms)
+        cos = sum(Fraction((-1) ** n, fact[2 * n]) * fs**n for n in terms)
+        c2 = sum(Fraction((-1) ** n * 2 * n, fact[2 * n + 1]) * fs ** (n - 1) for n in range(1, 30))
+        got = K.exp_series(s)
+        for g, ref in zip(got, (sinc, c2, cos)):
+            assert abs(g - float(ref)) <= 4e-16 * abs(float(ref))
+
+
+def test_dq_exp_uses_series_bit_identically():
+    a = np.array([1e-3, -2e-3, 4e-2])
+    e1 = K.dq_exp_pure(*a, 0.3, -0.1, 0.2)
+    e2 = K.dq_exp_pure_small(*a, 0.3, -0.1, 0.2)
+    assert all(float(p) == float(q) for p, q in zip(e1, e2))
+
+
+@pytest.mark.parametrize("controller,measurement", [(HybridHysteresis(1.0, 0.8, 0.3), EtaGaussian(0.3)),
+                                                    (Continuous(1.0, 0.8), EtaGaussian(0.2)),
+                                                    (HybridHysteresis(1.0, 0.8, 0.3), ManifoldGaussian(0.2, 0.1))])
+def test_kernel_matches_numpy_on_counter_stream(controller, measurement):
+    x0 = normalize(np.random.default_rng(3).standard_normal((24, 8)))
+    ref = simulate_sampled_batch(controller, x0, 2.0, 0.01, measurement=measurement, seed=11, summaries_only=True,
+                                 noise_source="counter")
+    got = run_batch(controller, measurement, x0, 2.0, 0.01, seed=11, block=7, chunk_steps=33,
+                    noise_source="counter")
+    np.testing.assert_array_equal(ref.n_switches, got.n_switches)
+    np.testing.assert_allclose(ref.final_x, got.final_x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ref.effort, got.effort, rtol=1e-12)
+    np.testing.assert_array_equal(ref.convergence_time, got.convergence_time)
+    other = run_batch(controller, measurement, x0, 2.0, 0.01, seed=11, block=128, threads=2, noise_source="counter")
+    for f in ("n_switches", "final_x", "effort", "convergence_time", "v_increases", "first_switch_time"):
+        np.testing.assert_array_equal(getattr(got, f), getattr(other, f))
+
+
+def test_simulate_sampled_counter_matches_batch():
+    x0 = normalize(np.random.default_rng(1).standard_normal((3, 8)))
+    c, m = HybridHysteresis(1.0, 1.0, 0.2), EtaGaussian(0.4)
+    traj = simulate_sampled(c, x0, 0.5, 0.01, measurement=m, seed=4, trial_ids=[5, 6, 7], noise_source="counter")
+    s = simulate_sampled_batch(c, x0, 0.5, 0.01, measurement=m, seed=4, trial_ids=[5, 6, 7], summaries_only=True,
+                               noise_source="counter", chunk_steps=9)
+    np.testing.assert_array_equal(traj.x[-1], s.final_x)
+
+
+def test_noise_source_errors():
+    x0 = np.eye(8)[0]
+    with pytest.raises(ValueError, match="noise_source"):
+        simulate_sampled_batch(HybridHysteresis(1, 1, 0.3), x0, 1.0, 0.1, measurement=EtaGaussian(0.1), noise_source="x")
+    with pytest.raises(ValueError, match="noise_source"):
+        run_batch(HybridHysteresis(1, 1, 0.3), EtaGaussian(0.1), x0, 1.0, 0.1, seed=0, noise_source="mt")
+    with pytest.raises(TypeError, match="seed"):
+        simulate_sampled(HybridHysteresis(1, 1, 0.3), x0, 1.0, 0.1, measurement=EtaGaussian(0.1), noise_source="counter")
