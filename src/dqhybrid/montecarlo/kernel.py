@@ -122,7 +122,7 @@ def _compile_shared():
             if isinstance(fn, types.FunctionType) and fn.__module__ == mod.__name__:
                 clone = types.FunctionType(fn.__code__, g, name, fn.__defaults__, fn.__closure__)
                 clone.__qualname__ = fn.__qualname__
-                jitted[name] = numba.njit(inline="always")(clone)
+                jitted[name] = numba.njit(clone)
     g.update(jitted)
     return jitted
 
@@ -506,8 +506,8 @@ def _jit_entry(fn, tag):
 
 
 _TAG = _source_hash()
-_advance_py = numba.njit(inline="always")(_advance_py)
-_final_bad_py = numba.njit(inline="always")(_final_bad_py)
+_advance_py = numba.njit(_advance_py)
+_final_bad_py = numba.njit(_final_bad_py)
 _advance_fast_py = numba.njit(_advance_fast_py, error_model="numpy")
 _step_span_py = numba.njit(_step_span_py, error_model="numpy")
 _fill_counter_py = numba.njit(_fill_counter_py, error_model="numpy")
@@ -706,8 +706,8 @@ def run_batch(
     # The fast lane loop (hybrid twist, eta-Gaussian noise) is chosen from the
     # run's parameters only, so every trial takes the same path in any block.
     # |mu| <= |r| = 1 (renormalised every step) bounds the rotation angle.
-    fast = (law in (_L.LAW_HYBRID, _L.LAW_CONTINUOUS) and meas == MEAS_ETA_GAUSSIAN and block <= LANES
-            and (0.5 * period * prm[0]) ** 2 * 1.01 <= _K.EXP_SERIES_BOUND)
+    fast = bool(law in (_L.LAW_HYBRID, _L.LAW_CONTINUOUS) and meas == MEAS_ETA_GAUSSIAN and block <= LANES
+                and (0.5 * period * prm[0]) ** 2 * 1.01 <= _K.EXP_SERIES_BOUND)
     if fast and law == _L.LAW_CONTINUOUS:
         prm = np.array([prm[0], prm[1], np.inf])  # never jumps: m stays 1
     keys = _crng.trial_keys(seed, trial_ids) if (counter and nz) else np.zeros((ntr, 2), np.uint64)
@@ -735,7 +735,11 @@ def run_batch(
                 if nz:
                     for i, g in enumerate(rngs):
                         g.standard_normal(out=zc[i])
-                oob += _step_span(fast, law, meas, prm, mprm, period, k0, steps, zc.T, 0, nz, x, sl["m"],
+                # One C-contiguous layout for every chunk (a sliced or
+                # single-lane buffer would otherwise make numba compile the
+                # kernel again for each array layout).
+                zt = np.ascontiguousarray(zc.T)
+                oob += _step_span(fast, law, meas, prm, mprm, period, k0, steps, zt, 0, nz, x, sl["m"],
                                   sl["ms"], h0b, sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
                                   sl["rot"], sl["last_bad"], sl["v_inc"], y, amb, angle_tol, translation_tol)
             _final_bad(x, sl["last_bad"], n, angle_tol, translation_tol)
