@@ -350,6 +350,7 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     zoff = 0
     hp = 0.5 * period
     k1 = prm[0]; k2 = prm[1]; delta = prm[2]
+    tt2 = translation_tol * translation_tol
     oob = 0
     for kk in range(nsteps):
         k = k0 + kk
@@ -384,11 +385,16 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
             S[4*LANES+i] = x4; S[5*LANES+i] = x5; S[6*LANES+i] = x6; S[7*LANES+i] = x7
             v_after = _lyapunov(x0, x4, x5, x6, x7, mn)
             S[15*LANES+i] += 1.0 if ((mn == mo) & (v_after - v_before > V_INCREASE_TOL)) else 0.0
-            mm = math.sqrt(x1 * x1 + x2 * x2 + x3 * x3)
+            # Squared comparisons (no square roots): a decision that rounding
+            # could flip lies inside the relative band of width 1e-9 and is
+            # settled exactly by the scalar pass below.
+            mm2 = x1 * x1 + x2 * x2 + x3 * x3
             thr = abs(x0) * half_tan
+            thr_hi = thr * (1.0 + 1e-9) + 1e-300
+            thr_lo = thr * (1.0 - 1e-9)
             p0, p1, p2, p3 = _qmul(x4, x5, x6, x7, x0, -x1, -x2, -x3)
-            sure = (mm > thr * (1.0 + 1e-9) + 1e-300) | (2.0 * math.sqrt(p1 * p1 + p2 * p2 + p3 * p3) > translation_tol)
-            unsure = (~sure) & (mm >= thr * (1.0 - 1e-9))
+            sure = (mm2 > thr_hi * thr_hi) | (4.0 * (p1 * p1 + p2 * p2 + p3 * p3) > tt2)
+            unsure = (~sure) & (mm2 >= thr_lo * thr_lo)
             S[14*LANES+i] = k + 1.0 if sure else S[14*LANES+i]
             S[16*LANES+i] = 1.0 if unsure else 0.0
             namb += 1 if unsure else 0
