@@ -16,6 +16,7 @@ from dqhybrid.algebra.dualquat import (
     from_matrix,
     from_rotation_translation,
     from_vec6,
+    geodesic_angle,
     hamiplus4,
     hamiplus8,
     haminus4,
@@ -34,6 +35,7 @@ from dqhybrid.algebra.dualquat import (
     sclerp,
     squared_norm,
     translation,
+    translation_norm,
     vec6,
 )
 from dqhybrid.algebra.interop import (

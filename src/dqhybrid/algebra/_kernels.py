@@ -198,6 +198,25 @@ def dq_exp_pure_small(a1, a2, a3, b1, b2, b3):
 
 
 @_jitable
+def norm3_scaled(a, b, c):
+    """``sqrt(a^2 + b^2 + c^2)`` without underflow: scaled by the largest magnitude.
+
+    Components below ~1e-154 have subnormal squares (few significant digits);
+    scaling keeps the full relative accuracy. ``(0, 0, 0)`` gives 0.
+    """
+    aa = np.abs(a)
+    bb = np.abs(b)
+    cc = np.abs(c)
+    m = np.where(aa > bb, aa, bb)
+    m = np.where(m > cc, m, cc)
+    safe = np.where(m > 0.0, m, 1.0)
+    ra = a / safe
+    rb = b / safe
+    rc = c / safe
+    return m * np.sqrt(ra * ra + rb * rb + rc * rc)
+
+
+@_jitable
 def dq_log_unit(x0, x1, x2, x3, x4, x5, x6, x7):
     """Sign-preserving logarithm of a unit dual quaternion, returned as ``(a, b)``.
 
@@ -219,7 +238,7 @@ def dq_log_unit(x0, x1, x2, x3, x4, x5, x6, x7):
     digits) and ``b = x_v' / r_w``, exact there to ~1e-150 relative. Near
     ``-1`` the axis is always formed: there it is what the result is made of.
     """
-    vn = np.sqrt(x1 * x1 + x2 * x2 + x3 * x3)
+    vn = norm3_scaled(x1, x2, x3)
     phi, isinc = angle_and_inv_sinc(vn, x0)
     pos = (vn > 1e-150) | ((vn > 0.0) & (x0 < 0.0))
     safe_vn = np.where(pos, vn, 1.0)

@@ -56,6 +56,8 @@ __all__ = [
     "from_vec6",
     "as_matrix",
     "from_matrix",
+    "geodesic_angle",
+    "translation_norm",
 ]
 
 #: The identity ``1 + e 0`` (read-only).
@@ -557,3 +559,23 @@ def from_matrix(matrix):
             f"and det R = {float(np.min(det)):.3g}"
         )
     return from_rotation_translation(quat_from_matrix(m[..., :3, :3]), m[..., :3, 3])
+
+
+def geodesic_angle(x):
+    """Rotation angle ``(...)`` in ``[0, pi]`` of the shortest rotation that ``x`` represents.
+
+    ``2 atan2(|r_v|, |r_w|)``: the same for ``x`` and ``-x``, so it is the
+    angle between the pose and the identity in SO(3) (the distance of a pose
+    error to the nearer of ``±1``). Accepts any ``(..., 8)`` array (only the
+    primary part is used; it need not be normalised).
+    """
+    x = as_dq(x)
+    return 2.0 * np.arctan2(np.linalg.norm(x[..., 1:4], axis=-1), np.abs(x[..., 0]))
+
+
+def translation_norm(x):
+    """``|p|`` ``(...)`` of a unit dual quaternion: ``2 |d r*|`` (the same in either frame)."""
+    x = as_dq(x)
+    r, d = x[..., :4], x[..., 4:]
+    p = K.qmul(d[..., 0], d[..., 1], d[..., 2], d[..., 3], r[..., 0], -r[..., 1], -r[..., 2], -r[..., 3])
+    return 2.0 * np.sqrt(p[1] ** 2 + p[2] ** 2 + p[3] ** 2)

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dqhybrid.algebra import _kernels as K
+from dqhybrid.algebra import geodesic_angle, translation_norm
 from dqhybrid.algebra._validation import as_dq
 from dqhybrid.control.lyapunov import lyapunov_monitor
 
@@ -51,17 +51,16 @@ __all__ = [
 
 
 def rotation_angle_error(x):
-    """Rotation angle ``(...)`` in ``[0, pi]`` between the error's rotation and the identity."""
-    x = as_dq(x)
-    return 2.0 * np.arctan2(np.linalg.norm(x[..., 1:4], axis=-1), np.abs(x[..., 0]))
+    """Rotation angle ``(...)`` in ``[0, pi]`` between the error's rotation and the identity.
+
+    :func:`dqhybrid.algebra.geodesic_angle` under the name used by the metrics.
+    """
+    return geodesic_angle(x)
 
 
 def translation_error(x):
-    """``|p|`` of the error ``(...)`` (the same in either translation frame)."""
-    x = as_dq(x)
-    r, d = x[..., :4], x[..., 4:]
-    p = K.qmul(d[..., 0], d[..., 1], d[..., 2], d[..., 3], r[..., 0], -r[..., 1], -r[..., 2], -r[..., 3])
-    return 2.0 * np.sqrt(p[1] ** 2 + p[2] ** 2 + p[3] ** 2)
+    """``|p|`` of the error ``(...)``: :func:`dqhybrid.algebra.translation_norm`."""
+    return translation_norm(x)
 
 
 def convergence_time(t, x, *, angle_tol=1e-2, translation_tol=1e-2):

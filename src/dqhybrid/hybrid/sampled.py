@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dqhybrid.algebra import _kernels as K
+from dqhybrid.algebra import geodesic_angle, translation_norm
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.hybrid import counter_rng as _crng
 
@@ -199,20 +200,25 @@ def _check_period_horizon(period, horizon):
     return period, horizon, n
 
 
+class _TrueError:
+    """The default measurement: the true error itself.
+
+    The measurement models live in the control layer (above this one); the
+    loop only needs their ``measure`` protocol.
+    """
+
+    n_normals = 0
+    n_state = 0
+
+    def initial_state(self, batch_shape=()):
+        return np.zeros(tuple(batch_shape) + (0,))
+
+    def measure(self, t, x, z=None, state=None, dt=None):
+        return x, state
+
+
 def _default_measurement():
-    # The measurement models live in the control layer; the loop only needs
-    # their ``measure`` protocol, so the default is a local identity.
-    class _Identity:
-        n_normals = 0
-        n_state = 0
-
-        def initial_state(self, batch_shape=()):
-            return np.zeros(tuple(batch_shape) + (0,))
-
-        def measure(self, t, x, z=None, state=None, dt=None):
-            return x, state
-
-    return _Identity()
+    return _TrueError()
 
 
 def simulate_sampled(
@@ -326,18 +332,6 @@ def simulate_sampled(
     )
 
 
-def _rotation_angle_error(x):
-    """Rotation angle (rad, in [0, pi]) between the error and the nearer of ``±1``."""
-    return 2.0 * np.arctan2(np.linalg.norm(x[..., 1:4], axis=-1), np.abs(x[..., 0]))
-
-
-def _translation_error(x):
-    r = x[..., :4]
-    d = x[..., 4:]
-    p = K.qmul(d[..., 0], d[..., 1], d[..., 2], d[..., 3], r[..., 0], -r[..., 1], -r[..., 2], -r[..., 3])
-    return 2.0 * np.sqrt(p[1] ** 2 + p[2] ** 2 + p[3] ** 2)
-
-
 def simulate_sampled_batch(
     controller,
     x0,
@@ -422,7 +416,7 @@ def simulate_sampled_batch(
             else:
                 zbuf = np.stack([g.standard_normal((steps, nz)) for g in rngs], axis=1)
         z = zbuf[k % chunk_steps] if nz else None
-        bad = (_rotation_angle_error(x) > angle_tol) | (_translation_error(x) > translation_tol)
+        bad = (geodesic_angle(x) > angle_tol) | (translation_norm(x) > translation_tol)
         last_bad = np.where(bad, k, last_bad)
         y, ms = measurement.measure(t[k], x, z, ms, period)
         if m is None:
@@ -443,7 +437,7 @@ def simulate_sampled_batch(
         if not summaries_only:
             xs[k], ys[k], mem[k + 1], tw[k] = x, y, m, w
         x = rigid_body_step(x, w, period)
-    bad = (_rotation_angle_error(x) > angle_tol) | (_translation_error(x) > translation_tol)
+    bad = (geodesic_angle(x) > angle_tol) | (translation_norm(x) > translation_tol)
     last_bad = np.where(bad, n, last_bad)
     conv = np.where(last_bad >= n, np.nan, t[np.minimum(last_bad + 1, n)])
     summary = SampledSummary(
