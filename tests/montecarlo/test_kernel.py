@@ -5,7 +5,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from dqhybrid.algebra import normalize
+from dqhybrid.algebra import normalize, translation_norm
 from dqhybrid.control import (
     AdversarialTrap,
     Continuous,
@@ -92,9 +92,7 @@ def test_metrics_match_a_full_trajectory(x0):
     np.testing.assert_array_equal(got.v_increases, inc.sum(0))
     # convergence time from the arc
     ang = 2 * np.arctan2(np.linalg.norm(x[..., 1:4], axis=-1), np.abs(x[..., 0]))
-    from dqhybrid.hybrid.sampled import _translation_error
-
-    bad = (ang > 1e-2) | (_translation_error(x) > 1e-2)
+    bad = (ang > 1e-2) | (translation_norm(x) > 1e-2)
     for i in range(x0.shape[0]):
         idx = np.nonzero(bad[:, i])[0]
         last = idx[-1] if idx.size else -1
@@ -120,6 +118,44 @@ def test_subnormals_are_flushed():
     assert np.all((tiny == 0.0) | (tiny >= 1e-200))  # never subnormal
     assert np.all(tiny[[0, 1, 2, 4, 5, 6]] == 0.0)  # mu, mu' decayed past 1e-200 and were flushed
     assert abs(s.final_x[0, 0] - 1.0) < 1e-12
+
+
+def test_fast_path_subnormals_are_flushed():
+    # hybrid law + eta noise with (T/2 k1)^2 <= 1e-2: the vectorised fast loop, which flushes every
+    # FLUSH_EVERY steps and at the end (10003 steps: not a multiple of it); mu decays ~0.9x per step
+    x0 = normalize(np.array([0.9, 0.3, 0.1, 0, 0, 0.2, 0, 0.1]))
+    for src in ("pcg64", "counter"):
+        s = run_batch(HybridHysteresis(19.0, 19.0, 0.3), EtaGaussian(0.1), x0, 100.03, 0.01, seed=0,
+                      noise_source=src)
+        tiny = np.abs(s.final_x[0, 1:])
+        assert np.all((tiny == 0.0) | (tiny >= 1e-200))  # never subnormal
+        assert np.all(tiny[[0, 1, 2, 4, 5, 6]] == 0.0)  # mu, mu' decayed past 1e-200 and were flushed
+        assert abs(abs(s.final_x[0, 0]) - 1.0) < 1e-12
+
+
+@pytest.mark.parametrize("noise_source", ["pcg64", "counter"])
+def test_fast_path_does_not_depend_on_chunks_blocks_threads(x0, noise_source):
+    c, m = HybridHysteresis(1.0, 0.8, 0.3), EtaGaussian(1.0)
+    a = run_batch(c, m, x0, 1.5, 0.01, seed=9, threads=1, block=128, chunk_steps=1000, noise_source=noise_source)
+    assert a.n_switches.sum() > 0 and a.v_increases.sum() > 0  # the comparison sees both
+    for kw in (dict(threads=2, block=5, chunk_steps=7), dict(threads=1, block=24, chunk_steps=16)):
+        b = run_batch(c, m, x0, 1.5, 0.01, seed=9, noise_source=noise_source, **kw)
+        for f in ("n_switches", "first_switch_time", "last_switch_time", "final_x", "effort",
+                  "rotation_travelled", "convergence_time", "v_increases"):
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+
+
+def test_fast_path_convergence_at_zero_translation_tolerance():
+    # pure rotations keep d = 0 exactly: with translation_tol = 0 every lane sits on the translation
+    # threshold, which the fast loop leaves to its exact scalar test
+    q = np.random.default_rng(5).standard_normal((12, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    x0 = np.concatenate([q, np.zeros((12, 4))], axis=1)
+    c, m = HybridHysteresis(2.0, 0.8, 0.3), EtaGaussian(0.2)
+    ref = simulate_sampled_batch(c, x0, 10.0, 0.01, measurement=m, seed=2, summaries_only=True, translation_tol=0.0)
+    got = run_batch(c, m, x0, 10.0, 0.01, seed=2, translation_tol=0.0)
+    assert np.any(np.isfinite(ref.convergence_time))
+    np.testing.assert_array_equal(got.convergence_time, ref.convergence_time)
 
 
 def _peak(fn):

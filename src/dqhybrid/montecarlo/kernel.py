@@ -25,10 +25,27 @@ path), compiled with ``numba.njit(cache=True)``:
 * **Streaming metrics** (the fields of
   :class:`~dqhybrid.hybrid.sampled.SampledSummary` plus ``v_increases``):
   memory is ``O(N + threads x block x chunk_steps)``, never ``O(N x steps)``.
-* **Subnormals** are flushed to zero after every step (components below
-  :data:`SUBNORMAL_FLUSH` in magnitude): converged states would otherwise
-  decay into denormals and every step would run ~50x slower. The flush
-  changes a state by at most 1e-200 absolute.
+* **Subnormals** are flushed to zero (components below
+  :data:`SUBNORMAL_FLUSH` in magnitude) after every step of the general
+  loop, every :data:`FLUSH_EVERY` steps of the fast loop (a schedule of the
+  absolute step index, so independent of chunks) and at the end of a run:
+  converged states would otherwise decay into denormals and every step would
+  run ~50x slower. The flush changes a state by at most 1e-200 absolute.
+* **Fast loop** (hybrid/continuous twist, eta-Gaussian noise, the common
+  case; :func:`_advance_fast_py`): 128 lanes packed in one array, one
+  branch-free vectorised pass per step. It is compiled with
+  ``fastmath={"contract"}`` (fused multiply-adds only, IEEE semantics
+  otherwise; the shared laws are compiled a second time with that flag for
+  it) and with LLVM's ``"prefer-vector-width"="512"``
+  (:func:`_prefer_wide_vectors`), so it differs from the numpy path by
+  round-off only, while every trial of a run still takes the same compiled
+  code whatever the threads, blocks or chunks: results stay bit-identical
+  across them. Measured on a 2-core AVX-512 Xeon (headline of
+  ``dqhybrid bench``): FMA contraction ~-25 % time of the physics,
+  removing redundant work (V kept from the previous step, translation
+  test from ``|d|^2`` with an exact scalar re-test near the threshold, the
+  T/2 factor folded into the gains, flush every 16 steps) ~-12 %, 512-bit
+  vectors ~-35 %.
 
 Numba's on-disk cache does not notice edits of called functions in other
 files, so the compiled entry points carry a hash of the sources of
@@ -49,6 +66,7 @@ import types
 from dataclasses import dataclass
 
 import numba
+import numba.extending
 import numpy as np
 
 from dqhybrid.algebra import _kernels as _K
@@ -109,8 +127,12 @@ def _source_hash():
     return h.hexdigest()[:12]
 
 
-def _compile_shared():
-    """``numba.njit`` of every function of ``_kernels`` and ``_laws`` (same code objects)."""
+def _compile_shared(fastmath=False):
+    """``numba.njit`` of every function of ``_kernels`` and ``_laws`` (same code objects).
+
+    ``fastmath`` is passed to ``numba.njit`` (the fast loop uses
+    ``{"contract"}``: fused multiply-adds, IEEE semantics otherwise).
+    """
     g = {"np": _make_scalar_np(), "__builtins__": builtins}
     jitted = {}
     for mod in _SHARED_MODULES:
@@ -122,7 +144,7 @@ def _compile_shared():
             if isinstance(fn, types.FunctionType) and fn.__module__ == mod.__name__:
                 clone = types.FunctionType(fn.__code__, g, name, fn.__defaults__, fn.__closure__)
                 clone.__qualname__ = fn.__qualname__
-                jitted[name] = numba.njit(clone)
+                jitted[name] = numba.njit(clone, fastmath=fastmath)
     g.update(jitted)
     return jitted
 
@@ -140,6 +162,37 @@ _hybrid_twist = _J["hybrid_twist"]
 _attitude_twist = _J["attitude_twist"]
 _discontinuous_twist = _J["discontinuous_twist"]
 _log_twist = _J["log_twist"]
+#: Fast-loop versions: the same code objects compiled with FMA contraction.
+_FASTMATH = {"contract"}
+_JF = _compile_shared(_FASTMATH)
+_qmul_f = _JF["qmul"]
+_dqmul_f = _JF["dqmul"]
+_dq_exp_pure_small_f = _JF["dq_exp_pure_small"]
+_dq_renormalize_f = _JF["dq_renormalize"]
+_hysteresis_update_f = _JF["hysteresis_update"]
+_hybrid_twist_f = _JF["hybrid_twist"]
+
+
+@numba.extending.intrinsic
+def _prefer_wide_vectors(typingctx):
+    """Let LLVM vectorise the calling function with 512-bit registers where the CPU has them.
+
+    Adds the LLVM function attribute ``"prefer-vector-width"="512"``: on
+    AVX-512 CPUs LLVM otherwise keeps to 256 bits (a tuning choice against
+    the clock throttling of early AVX-512 parts), and the fast loop runs ~1.5x
+    slower. Performance only: the lanes are independent and no float
+    reduction is vectorised, so the results are the same bit for bit
+    (llvmlite's attribute set only knows a fixed list of names, hence the
+    ``set.add``).
+    """
+    def codegen(context, builder, signature, args):
+        try:
+            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        except TypeError:  # pragma: no cover - a future llvmlite without a set of attributes: 256 bits
+            pass
+        return context.get_dummy_value()
+
+    return numba.types.none(), codegen
 
 
 @numba.njit(inline="always")
@@ -158,8 +211,14 @@ def _flush(v):
 
 
 @numba.njit(inline="always")
+def _lyapunov_dd(x0, dd, h):
+    # V = 2 (1 - h eta) + |d|^2 from dd = |d|^2 = eta'^2 + |mu'|^2
+    return 2.0 * (1.0 - h * x0) + dd
+
+
+@numba.njit(inline="always")
 def _lyapunov(x0, x4, x5, x6, x7, h):
-    return 2.0 * (1.0 - h * x0) + x4 * x4 + x5 * x5 + x6 * x6 + x7 * x7
+    return _lyapunov_dd(x0, x4 * x4 + x5 * x5 + x6 * x6 + x7 * x7, h)
 
 
 @numba.njit(inline="always")
@@ -307,24 +366,36 @@ def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms,
 #: vectorises without runtime alias checks (with one array per field it gives
 #: up: too many checks). Blocks with fewer lanes are padded.
 LANES = 128
-_NF = 17  # x0..x7, m, n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb
+_NF = 18  # x0..x7, m, n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb, V
+
+#: The fast loop flushes subnormals after the steps ``k`` with ``(k + 1) % FLUSH_EVERY == 0``
+#: (a schedule of the absolute step, so independent of chunks).
+FLUSH_EVERY = 16
 
 
 def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last_sw, effort, rot,
                      last_bad, v_inc, amb, angle_tol, translation_tol):
     """The general path specialised to the hybrid twist, eta-Gaussian noise and ``k0 >= 1``.
 
-    Same arithmetic as :func:`_advance_py` (laws 0 and 2; law 2 is law 0 with
+    Same laws as :func:`_advance_py` (laws 0 and 2; law 2 is law 0 with
     ``delta = inf``), written as one branch- and call-free loop over
-    :data:`LANES` lanes per step, which LLVM vectorises: ``exp`` is
+    :data:`LANES` lanes per step, which LLVM vectorises (FMA contraction,
+    512-bit vectors: see the module docstring): ``exp`` is
     :func:`dq_exp_pure_small` (valid because the caller checked
     ``(T/2 k1)^2 |mu|^2 <= EXP_SERIES_BOUND``; verified here, the count of
-    violations is returned), selects replace the ``if``s, counters are exact
-    float64 integers, reductions are integer (a float reduction would need
-    reassociation), and the convergence test is done on the *new* state
-    ``x_{k+1}`` (the caller checks ``x_{k0}``), its rare near-threshold
-    ``atan2`` case deferred to a scalar pass.
+    violations is returned), its argument ``T/2 w`` is ``hybrid_twist`` with
+    the gains scaled by ``T/2`` (and ``T |w| = 2 |T/2 w|``), selects replace
+    the ``if``s, counters are exact float64 integers, reductions are integer
+    (a float reduction would need reassociation). ``V(x_k)`` is kept from
+    the previous step (the *after* value, same memory when it is used). The
+    convergence test is done on the *new* state ``x_{k+1}`` (the caller
+    checks ``x_{k0}``) with squared comparisons, the translation as
+    ``4 |d|^2`` (``= |2 d r*|^2`` for a unit ``x``); decisions within a
+    relative 1e-9 of a threshold are deferred to the exact scalar
+    :func:`_is_bad`. Subnormals are flushed after steps ``k`` with
+    ``(k + 1) % FLUSH_EVERY == 0``.
     """
+    _prefer_wide_vectors()
     nl = x.shape[1]
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
     S = np.zeros(_NF * LANES)
@@ -342,6 +413,9 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
         S[13 * LANES + i] = rot[i]
         S[14 * LANES + i] = last_bad[i]
         S[15 * LANES + i] = v_inc[i]
+    for i in range(LANES):  # V of x_{k0} under m_{k0}: the "before" of the first step
+        S[17 * LANES + i] = _lyapunov(S[i], S[4 * LANES + i], S[5 * LANES + i], S[6 * LANES + i],
+                                      S[7 * LANES + i], S[8 * LANES + i])
     zz = np.zeros(nsteps * nz * LANES)
     for kk in range(nsteps):
         for i in range(nl):
@@ -349,52 +423,57 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     z = zz
     zoff = 0
     hp = 0.5 * period
-    k1 = prm[0]; k2 = prm[1]; delta = prm[2]
+    # hybrid_twist with the gains scaled by T/2 gives the exponent T/2 w directly.
+    hk1 = hp * prm[0]; hk2 = hp * prm[1]; delta = prm[2]
     tt2 = translation_tol * translation_tol
     oob = 0
     for kk in range(nsteps):
         k = k0 + kk
         tk = period * k
         zb = (zoff + kk * nz) * LANES
+        zk = z[zb:zb + LANES]  # a view: its index i >= 0 needs no wraparound (no gather)
         namb = 0
         for i in range(LANES):
             x0 = S[0*LANES+i]; x1 = S[1*LANES+i]; x2 = S[2*LANES+i]; x3 = S[3*LANES+i]
             x4 = S[4*LANES+i]; x5 = S[5*LANES+i]; x6 = S[6*LANES+i]; x7 = S[7*LANES+i]
-            y0 = x0 + std * z[zb + i]
+            y0 = x0 + std * zk[i]
             mo = S[8*LANES+i]
-            mn = _hysteresis_update(y0, mo, delta)
-            w = _hybrid_twist(y0, x1, x2, x3, x4, x5, x6, x7, mn, k1, k2)
+            mn = _hysteresis_update_f(y0, mo, delta)
+            a1, a2, a3, b1, b2, b3 = _hybrid_twist_f(y0, x1, x2, x3, x4, x5, x6, x7, mn, hk1, hk2)
             sw = mn != mo
             S[9*LANES+i] += 1.0 if sw else 0.0
             f = S[10*LANES+i]
             S[10*LANES+i] = tk if (sw & (f != f)) else f
             S[11*LANES+i] = tk if sw else S[11*LANES+i]
             S[8*LANES+i] = mn
-            wr = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
-            S[12*LANES+i] += period * math.sqrt(wr + w[3] * w[3] + w[4] * w[4] + w[5] * w[5])
-            S[13*LANES+i] += period * math.sqrt(wr)
-            v_before = _lyapunov(x0, x4, x5, x6, x7, mn)
-            a1 = hp * w[0]; a2 = hp * w[1]; a3 = hp * w[2]
-            oob += 1 if a1 * a1 + a2 * a2 + a3 * a3 > _K.EXP_SERIES_BOUND else 0
-            e = _dq_exp_pure_small(a1, a2, a3, hp * w[3], hp * w[4], hp * w[5])
-            r = _dqmul(x0, x1, x2, x3, x4, x5, x6, x7, e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
-            r = _dq_renormalize(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7])
-            x0 = _flush(r[0]); x1 = _flush(r[1]); x2 = _flush(r[2]); x3 = _flush(r[3])
-            x4 = _flush(r[4]); x5 = _flush(r[5]); x6 = _flush(r[6]); x7 = _flush(r[7])
+            # T |w| = 2 |T/2 w|
+            ar = a1 * a1 + a2 * a2 + a3 * a3
+            S[12*LANES+i] += 2.0 * math.sqrt(ar + b1 * b1 + b2 * b2 + b3 * b3)
+            S[13*LANES+i] += 2.0 * math.sqrt(ar)
+            oob += 1 if ar > _K.EXP_SERIES_BOUND else 0
+            e = _dq_exp_pure_small_f(a1, a2, a3, b1, b2, b3)
+            r = _dqmul_f(x0, x1, x2, x3, x4, x5, x6, x7, e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
+            x0, x1, x2, x3, x4, x5, x6, x7 = _dq_renormalize_f(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7])
             S[0*LANES+i] = x0; S[1*LANES+i] = x1; S[2*LANES+i] = x2; S[3*LANES+i] = x3
             S[4*LANES+i] = x4; S[5*LANES+i] = x5; S[6*LANES+i] = x6; S[7*LANES+i] = x7
-            v_after = _lyapunov(x0, x4, x5, x6, x7, mn)
+            dd = x4 * x4 + x5 * x5 + x6 * x6 + x7 * x7
+            # V before the step is V(x_k, m_k), kept from the previous step;
+            # it is only used when m_{k+1} = m_k.
+            v_before = S[17*LANES+i]
+            v_after = _lyapunov_dd(x0, dd, mn)
+            S[17*LANES+i] = v_after
             S[15*LANES+i] += 1.0 if ((mn == mo) & (v_after - v_before > V_INCREASE_TOL)) else 0.0
-            # Squared comparisons (no square roots): a decision that rounding
-            # could flip lies inside the relative band of width 1e-9 and is
-            # settled exactly by the scalar pass below.
+            # Squared comparisons (no square roots), translation from |d|^2 =
+            # |d r*|^2 (exact for a unit x; x is unit to round-off): a decision
+            # that rounding could flip lies inside the relative band of width
+            # 1e-9 and is settled exactly by the scalar pass below.
             mm2 = x1 * x1 + x2 * x2 + x3 * x3
             thr = abs(x0) * half_tan
             thr_hi = thr * (1.0 + 1e-9) + 1e-300
             thr_lo = thr * (1.0 - 1e-9)
-            p0, p1, p2, p3 = _qmul(x4, x5, x6, x7, x0, -x1, -x2, -x3)
-            sure = (mm2 > thr_hi * thr_hi) | (4.0 * (p1 * p1 + p2 * p2 + p3 * p3) > tt2)
-            unsure = (~sure) & (mm2 >= thr_lo * thr_lo)
+            tr2 = 4.0 * dd
+            sure = (mm2 > thr_hi * thr_hi) | (tr2 > tt2 * (1.0 + 1e-9) + 1e-300)
+            unsure = (~sure) & ((mm2 >= thr_lo * thr_lo) | (tr2 >= tt2 * (1.0 - 1e-9)))
             S[14*LANES+i] = k + 1.0 if sure else S[14*LANES+i]
             S[16*LANES+i] = 1.0 if unsure else 0.0
             namb += 1 if unsure else 0
@@ -405,6 +484,9 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
                         S[5 * LANES + i], S[6 * LANES + i], S[7 * LANES + i], half_tan, angle_tol,
                         translation_tol):
                     S[14 * LANES + i] = k + 1.0
+        if (k + 1) % FLUSH_EVERY == 0:
+            for j in range(8 * LANES):
+                S[j] = _flush(S[j])
     for i in range(nl):
         for c in range(8):
             x[c, i] = S[c * LANES + i]
@@ -422,6 +504,7 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
 def _step_span_py(fast, law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms, h0,
                   n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, y, amb, angle_tol, translation_tol):
     """Advance ``nsteps`` samples from ``k0``: the fast loop where allowed, else the general one."""
+    _prefer_wide_vectors()
     if not fast:
         _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms, h0, n_sw, first_sw,
                     last_sw, effort, rot, last_bad, v_inc, y, angle_tol, translation_tol)
@@ -454,6 +537,7 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
     makes every first ziggurat try, NaN marking the rejected ones; a scalar
     pass completes those with :func:`~dqhybrid.hybrid.counter_rng.standard_normal`.
     """
+    _prefer_wide_vectors()
     nl = k0s.size
     b = n0 & 1
     j0 = n0 >> 1
@@ -481,6 +565,7 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
 def _run_block_counter_py(fast, law, meas, nz, prm, mprm, period, n, chunk, k0s, k1s, x, m, ms, h0,
                           n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, angle_tol, translation_tol):
     """A whole block over all ``n`` samples, normals generated in-kernel chunk by chunk."""
+    _prefer_wide_vectors()
     nl = x.shape[1]
     y = np.empty((8, nl))
     amb = np.zeros(nl, dtype=np.bool_)
@@ -493,8 +578,17 @@ def _run_block_counter_py(fast, law, meas, nz, prm, mprm, period, n, chunk, k0s,
             zoff = _fill_counter_py(k0s, k1s, k0 * nz, steps * nz, z)
         oob += _step_span_py(fast, law, meas, prm, mprm, period, k0, steps, z, zoff, nz, x, m, ms, h0, n_sw,
                              first_sw, last_sw, effort, rot, last_bad, v_inc, y, amb, angle_tol, translation_tol)
-    _final_bad_py(x, last_bad, n, angle_tol, translation_tol)
+    _finish_py(x, last_bad, n, angle_tol, translation_tol)
     return oob
+
+
+def _finish_py(x, last_bad, n, angle_tol, translation_tol):
+    """End of a run: flush the subnormals of ``x_n`` (the fast loop flushes every
+    :data:`FLUSH_EVERY` steps only) and check its convergence."""
+    for c in range(8):
+        for i in range(x.shape[1]):
+            x[c, i] = _flush(x[c, i])
+    _final_bad_py(x, last_bad, n, angle_tol, translation_tol)
 
 
 def _final_bad_py(x, last_bad, k, angle_tol, translation_tol):
@@ -514,11 +608,12 @@ def _jit_entry(fn, tag):
 _TAG = _source_hash()
 _advance_py = numba.njit(_advance_py)
 _final_bad_py = numba.njit(_final_bad_py)
-_advance_fast_py = numba.njit(_advance_fast_py, error_model="numpy")
+_advance_fast_py = numba.njit(_advance_fast_py, error_model="numpy", fastmath=_FASTMATH)
 _step_span_py = numba.njit(_step_span_py, error_model="numpy")
 _fill_counter_py = numba.njit(_fill_counter_py, error_model="numpy")
 _step_span = _jit_entry(_step_span_py.py_func, _TAG)
-_final_bad = _jit_entry(_final_bad_py.py_func, _TAG)
+_finish_py = numba.njit(_finish_py)
+_finish = _jit_entry(_finish_py.py_func, _TAG)
 _run_block_counter = _jit_entry(_run_block_counter_py, _TAG)
 
 
@@ -651,7 +746,7 @@ def run_batch(
         Worker threads (default: the CPUs available).
     block, chunk_steps : int
         Lanes per block and samples per noise chunk (performance only;
-        ``chunk_steps`` defaults to 1024 for ``"pcg64"``, 32 for ``"counter"``).
+        ``chunk_steps`` defaults to 1024 for ``"pcg64"``, 128 for ``"counter"``).
     angle_tol, translation_tol : float
         Thresholds of the convergence time.
     noise_source : {"pcg64", "counter"}
@@ -699,7 +794,7 @@ def run_batch(
     _check_noise_source(noise_source)
     counter = noise_source == "counter"
     block = int(block)
-    chunk_steps = (32 if counter else 1024) if chunk_steps is None else int(chunk_steps)
+    chunk_steps = (128 if counter else 1024) if chunk_steps is None else int(chunk_steps)
     if block < 1 or chunk_steps < 1:
         raise ValueError(f"Expected block >= 1 and chunk_steps >= 1, got {block}, {chunk_steps}")
 
@@ -748,7 +843,7 @@ def run_batch(
                 oob += _step_span(fast, law, meas, prm, mprm, period, k0, steps, zt, 0, nz, x, sl["m"],
                                   sl["ms"], h0b, sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
                                   sl["rot"], sl["last_bad"], sl["v_inc"], y, amb, angle_tol, translation_tol)
-            _final_bad(x, sl["last_bad"], n, angle_tol, translation_tol)
+            _finish(x, sl["last_bad"], n, angle_tol, translation_tol)
         if oob:  # cannot happen (|mu| <= 1); a guard, not a fallback
             raise RuntimeError(f"internal error: {oob} steps beyond the series bound of the fast kernel path")
         x_all[:, s:e] = x
