@@ -54,13 +54,9 @@ def run(args) -> int:
     t0 = time.perf_counter()
     with tqdm(total=total, file=sys.stderr, disable=args.quiet, desc="reproduce", unit="step",
               dynamic_ncols=True) as bar:
-        results = {}
-        backend = paper._Backend()
-        for name in names:
-            bar.set_postfix_str(name)
-            results[name] = paper.run_experiment(name, settings, backend, lambda: bar.update(1))
+        results, backend_info = paper.run_all(settings, names, tick=lambda: bar.update(1),
+                                              on_start=bar.set_postfix_str)
         t_sim = time.perf_counter() - t0
-        backend_info = {"monte_carlo_backend": backend.name or "none used", "note": backend.note}
         from dqhybrid.plots.paper import render_all
 
         try:

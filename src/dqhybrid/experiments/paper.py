@@ -593,9 +593,25 @@ def run_experiment(name, settings, backend=None, tick=None) -> ExperimentResult:
     return replace(res, elapsed_s=time.perf_counter() - t0)
 
 
-def run_all(settings, only=None, tick=None):
-    """Run the experiments (all, or those named in ``only``); returns ``(results, backend_info)``."""
+def run_all(settings, only=None, tick=None, on_start=None):
+    """Run the experiments (all, or those named in ``only``); returns ``(results, backend_info)``.
+
+    ``tick()`` is called after each unit of work (progress bars), ``on_start(name)``
+    before each experiment.
+    """
     backend = _Backend()
     names = list(EXPERIMENTS) if not only else list(only)
-    results = {n: run_experiment(n, settings, backend, tick) for n in names}
+    warm = None
+    if any(n in ("exp5", "exp6") for n in names) and any(n not in ("exp5", "exp6") for n in names):
+        from dqhybrid.experiments.warmup import start_robot_warmup
+
+        warm = start_robot_warmup()  # the second core compiles the robot kernels meanwhile
+    results = {}
+    for n in names:
+        if n in ("exp5", "exp6") and warm is not None:
+            warm.join(timeout=60)
+            warm = None
+        if on_start is not None:
+            on_start(n)
+        results[n] = run_experiment(n, settings, backend, tick)
     return results, {"monte_carlo_backend": backend.name or "none used", "note": backend.note}
