@@ -184,7 +184,8 @@ def _counter_normals(keys, k, steps, nz):
     return _crng.standard_normals(keys[..., 0, None], keys[..., 1, None], n)
 
 
-def _check_period_horizon(period, horizon):
+def check_period_horizon(period, horizon):
+    """Validate a sample period and a horizon; returns ``(period, horizon, n_samples)``."""
     try:
         period = float(period)
         horizon = float(horizon)
@@ -219,6 +220,9 @@ class _TrueError:
 
 def _default_measurement():
     return _TrueError()
+
+
+_check_period_horizon = check_period_horizon  # the name the kernel used first
 
 
 def simulate_sampled(
@@ -275,7 +279,7 @@ def simulate_sampled(
     -------
     SampledTrajectory
     """
-    period, horizon, n = _check_period_horizon(period, horizon)
+    period, horizon, n = check_period_horizon(period, horizon)
     plant = RigidBody() if plant is None else plant
     measurement = _default_measurement() if measurement is None else measurement
     state = np.asarray(x0, dtype=np.float64)
@@ -377,7 +381,7 @@ def simulate_sampled_batch(
     -------
     SampledSummary or (SampledTrajectory, SampledSummary)
     """
-    period, horizon, n = _check_period_horizon(period, horizon)
+    period, horizon, n = check_period_horizon(period, horizon)
     measurement = _default_measurement() if measurement is None else measurement
     x0 = as_dq(x0, "x0")
     check_unit_dq(x0, "x0")

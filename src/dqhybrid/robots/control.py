@@ -37,6 +37,7 @@ from dqhybrid.algebra import conj, hamiplus8, mul
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
 from dqhybrid.control.controllers import Controller
+from dqhybrid.hybrid.sampled import check_period_horizon
 
 __all__ = [
     "PseudoinverseControl",
@@ -158,12 +159,7 @@ def simulate_manipulator(
     -------
     ManipulatorRun
     """
-    horizon = float(horizon)
-    period = float(period)
-    if not (math.isfinite(period) and period > 0):
-        raise ValueError(f"Expected period > 0 and finite, got {period!r}")
-    if not (math.isfinite(horizon) and horizon >= period):
-        raise ValueError(f"Expected horizon >= period and finite, got {horizon!r}")
+    period, horizon, n = check_period_horizon(period, horizon)
     damping = float(damping)
     if not (math.isfinite(damping) and damping >= 0):
         raise ValueError(f"Expected damping >= 0 and finite, got {damping!r}")
@@ -181,7 +177,6 @@ def simulate_manipulator(
     nz = int(getattr(measurement, "n_normals", 0)) if measurement is not None else 0
     if nz and not isinstance(rng, np.random.Generator):
         raise TypeError(f"measurement is stochastic: pass rng=numpy.random.Generator, got {type(rng).__name__}")
-    n = int(round(horizon / period))
     nj = robot.n_joints
     thetas = np.empty((n + 1, nj))
     xms = np.empty((n + 1, 8))
