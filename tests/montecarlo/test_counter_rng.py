@@ -31,7 +31,16 @@ def test_philox_known_answers(ctr, key, expected):
 
 def test_ziggurat_tables_close():
     assert abs(C._ZCLOSURE) < 1e-14  # equal-area closure of the top layer
-    assert C._ZX[1] == C.ZIGGURAT_R and C._ZX[256] == 0.0
+    assert C._ZX[1] == C.ZIGGURAT_R and C._ZX[C.ZIGGURAT_LAYERS] == 0.0
+
+
+def test_first_try_acceptance_rate():
+    # P(accept at once) = mean over layers of x_{i+1}/x_i (k_i / 2^52); 1e6 draws, 5 sigma
+    p = C._ZK.mean() * 2.0**-52
+    assert 0.995 < p < 0.998  # 1024 layers: ~0.4 % rejected first tries
+    n = np.arange(1_000_000, dtype=np.uint64)
+    ok = C.ziggurat_first(C.random_bits(u(3), u(4), n, u(0)))[2]
+    assert abs(ok.mean() - p) < 5 * np.sqrt(p * (1 - p) / n.size)
 
 
 def test_normals_distribution():
