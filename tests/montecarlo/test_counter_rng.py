@@ -139,3 +139,56 @@ def test_noise_source_errors():
         run_batch(HybridHysteresis(1, 1, 0.3), EtaGaussian(0.1), x0, 1.0, 0.1, seed=0, noise_source="mt")
     with pytest.raises(TypeError, match="seed"):
         simulate_sampled(HybridHysteresis(1, 1, 0.3), x0, 1.0, 0.1, measurement=EtaGaussian(0.1), noise_source="counter")
+
+
+def _exact_series(s):
+    from fractions import Fraction
+
+    fs = Fraction(s)
+    fact = [1]
+    for i in range(1, 64):
+        fact.append(fact[-1] * i)
+    sinc = sum(Fraction((-1) ** n, fact[2 * n + 1]) * fs**n for n in range(30))
+    cos = sum(Fraction((-1) ** n, fact[2 * n]) * fs**n for n in range(30))
+    c2 = sum(Fraction((-1) ** n * 2 * n, fact[2 * n + 1]) * fs ** (n - 1) for n in range(1, 30))
+    return sinc, c2, cos
+
+
+def test_short_exp_series_accuracy():
+    # exact rationals: the degree-3 series is as accurate as the degree-6 one within its bound
+    assert K.EXP_SHORT_BOUND < K.EXP_SERIES_BOUND
+    for s in (0.0, 2.5e-7, 1e-5, 1e-4, K.EXP_SHORT_BOUND):
+        for g, ref in zip(K.exp_series_short(s), _exact_series(s)):
+            assert abs(g - float(ref)) <= 4e-16 * abs(float(ref))
+    # and it is really truncated: beyond its bound it is not (guards a too-generous bound)
+    s = 0.05
+    assert abs(K.exp_series_short(s)[2] - float(_exact_series(s)[2])) > 1e-12
+
+
+def test_dq_exp_uses_short_series_bit_identically():
+    rng = np.random.default_rng(5)
+    for scale in (1e-4, 1e-3, 0.02):  # |a|^2 within EXP_SHORT_BOUND for the first two scales
+        a = rng.standard_normal((50, 3)) * scale
+        a = a[np.sum(a * a, axis=1) <= K.EXP_SHORT_BOUND]
+        b = rng.standard_normal((a.shape[0], 3))
+        e1 = K.dq_exp_pure(*a.T, *b.T)
+        e2 = K.dq_exp_pure_short(*a.T, *b.T)
+        for p, q in zip(e1, e2):
+            np.testing.assert_array_equal(p, q)
+    # above the short bound dq_exp_pure keeps the degree-6 series
+    a = np.array([1e-3, -2e-3, 4e-2])
+    e3 = K.dq_exp_pure(*a, 0.3, -0.1, 0.2)
+    assert all(float(p) == float(q) for p, q in zip(e3, K.dq_exp_pure_small(*a, 0.3, -0.1, 0.2)))
+
+
+@pytest.mark.parametrize("period", [0.01, 0.06])  # the fast loop with the short and the long exp series
+def test_fast_path_series_choices_match_numpy(period):
+    x0 = normalize(np.random.default_rng(8).standard_normal((16, 8)))
+    c, m = HybridHysteresis(1.0, 0.8, 0.3), EtaGaussian(0.3)
+    ref = simulate_sampled_batch(c, x0, 1.2, period, measurement=m, seed=2, summaries_only=True,
+                                 noise_source="counter")
+    got = run_batch(c, m, x0, 1.2, period, seed=2, noise_source="counter")
+    assert got.n_switches.sum() > 0
+    np.testing.assert_array_equal(got.n_switches, ref.n_switches)
+    np.testing.assert_allclose(got.final_x, ref.final_x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.effort, ref.effort, rtol=1e-12)

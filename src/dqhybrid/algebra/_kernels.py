@@ -137,6 +137,42 @@ def exp_series(s):
     return sinc, c2, cos
 
 
+#: Squared angle up to which :func:`exp_series_short` (degree 3 in ``phi^2``)
+#: is used. The series are alternating with decreasing terms, so the
+#: truncation error is below the first omitted term; at ``phi^2 <= 5e-4``
+#: that is ``s^4/8! <= 1.6e-18`` for ``cos``, ``s^4/9! <= 1.8e-19`` for
+#: ``sinc`` and ``(10/11!) s^4 <= 1.6e-20`` for ``c2`` (``|c2| >= 1/3 - s/30``),
+#: all below 1e-17 relative: the short series rounds like the long one.
+EXP_SHORT_BOUND = 5e-4
+
+
+@_jitable
+def exp_series_short(s):
+    """:func:`exp_series` truncated after ``s^3``: valid for ``0 <= s <=`` :data:`EXP_SHORT_BOUND`.
+
+    Relative truncation error below 1e-17 there (first omitted terms, see
+    :data:`EXP_SHORT_BOUND`); same coefficients as :func:`exp_series`.
+    """
+    sinc = 1.0 + s * (_SINC_1 + s * (_SINC_2 + s * _SINC_3))
+    c2 = _C2_0 + s * (_C2_1 + s * (_C2_2 + s * _C2_3))
+    cos = 1.0 + s * (_COS_1 + s * (_COS_2 + s * _COS_3))
+    return sinc, c2, cos
+
+
+@_jitable
+def sinc_c2_cos_tiered(phi_sq):
+    """:func:`sinc_c2_cos` with :func:`exp_series_short` up to :data:`EXP_SHORT_BOUND`.
+
+    The angle functions of :func:`dq_exp_pure`: :func:`exp_series_short` for
+    ``phi_sq <=`` :data:`EXP_SHORT_BOUND`, :func:`exp_series` up to
+    :data:`EXP_SERIES_BOUND`, ``sin``/``cos`` beyond.
+    """
+    short = phi_sq <= EXP_SHORT_BOUND
+    sinc_l, c2_l, cos_l = sinc_c2_cos(phi_sq)
+    sinc_s, c2_s, cos_s = exp_series_short(np.where(short, phi_sq, 0.0))
+    return np.where(short, sinc_s, sinc_l), np.where(short, c2_s, c2_l), np.where(short, cos_s, cos_l)
+
+
 @_jitable
 def sinc_c2_cos(phi_sq):
     """``sinc``, ``c2`` and ``cos`` of ``phi = sqrt(phi_sq)``: :func:`exp_series` up to
@@ -178,22 +214,35 @@ def dq_exp_pure(a1, a2, a3, b1, b2, b3):
                        + e[-(a.b) sinc(phi) + b sinc(phi) + (a.b) a c2(phi)]
 
     where ``c2(phi) = (cos(phi) - sinc(phi)) / phi**2``. Exact for every
-    ``phi``; NaN-free at ``phi = 0``. For ``phi^2 <=``
-    :data:`EXP_SERIES_BOUND` the three angle functions come from
-    :func:`exp_series` (identical, bit for bit, to :func:`dq_exp_pure_small`).
+    ``phi``; NaN-free at ``phi = 0``. The three angle functions come from
+    :func:`sinc_c2_cos_tiered`: for ``phi^2 <=`` :data:`EXP_SHORT_BOUND` from
+    :func:`exp_series_short` (identical, bit for bit, to
+    :func:`dq_exp_pure_short`), for ``EXP_SHORT_BOUND < phi^2 <=``
+    :data:`EXP_SERIES_BOUND` from :func:`exp_series` (identical to
+    :func:`dq_exp_pure_small`).
     """
     phi_sq = a1 * a1 + a2 * a2 + a3 * a3
     ab = a1 * b1 + a2 * b2 + a3 * b3
-    sinc, c2, cphi = sinc_c2_cos(phi_sq)
+    sinc, c2, cphi = sinc_c2_cos_tiered(phi_sq)
     return dq_exp_pure_assemble(a1, a2, a3, b1, b2, b3, ab, sinc, c2, cphi)
 
 
 @_jitable
 def dq_exp_pure_small(a1, a2, a3, b1, b2, b3):
-    """:func:`dq_exp_pure` for ``|a|^2 <=`` :data:`EXP_SERIES_BOUND` only: branch- and call-free."""
+    """:func:`exp_series` version of :func:`dq_exp_pure` for ``|a|^2 <=`` :data:`EXP_SERIES_BOUND`:
+    branch- and call-free (equal to :func:`dq_exp_pure` bit for bit above :data:`EXP_SHORT_BOUND`)."""
     phi_sq = a1 * a1 + a2 * a2 + a3 * a3
     ab = a1 * b1 + a2 * b2 + a3 * b3
     sinc, c2, cphi = exp_series(phi_sq)
+    return dq_exp_pure_assemble(a1, a2, a3, b1, b2, b3, ab, sinc, c2, cphi)
+
+
+@_jitable
+def dq_exp_pure_short(a1, a2, a3, b1, b2, b3):
+    """:func:`dq_exp_pure` for ``|a|^2 <=`` :data:`EXP_SHORT_BOUND` only: branch- and call-free."""
+    phi_sq = a1 * a1 + a2 * a2 + a3 * a3
+    ab = a1 * b1 + a2 * b2 + a3 * b3
+    sinc, c2, cphi = exp_series_short(phi_sq)
     return dq_exp_pure_assemble(a1, a2, a3, b1, b2, b3, ab, sinc, c2, cphi)
 
 

@@ -168,6 +168,7 @@ _JF = _compile_shared(_FASTMATH)
 _qmul_f = _JF["qmul"]
 _dqmul_f = _JF["dqmul"]
 _dq_exp_pure_small_f = _JF["dq_exp_pure_small"]
+_dq_exp_pure_short_f = _JF["dq_exp_pure_short"]
 _dq_renormalize_f = _JF["dq_renormalize"]
 _hysteresis_update_f = _JF["hysteresis_update"]
 _hybrid_twist_f = _JF["hybrid_twist"]
@@ -368,6 +369,11 @@ def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms,
 LANES = 128
 _NF = 18  # x0..x7, m, n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb, V
 
+# Loop choices of _step_span_py: general, fast with exp_series, fast with exp_series_short.
+FAST_NONE = 0
+FAST_LONG = 1
+FAST_SHORT = 2
+
 #: The fast loop flushes subnormals after the steps ``k`` with ``(k + 1) % FLUSH_EVERY == 0``
 #: (a schedule of the absolute step, so independent of chunks).
 FLUSH_EVERY = 16
@@ -380,10 +386,12 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     Same laws as :func:`_advance_py` (laws 0 and 2; law 2 is law 0 with
     ``delta = inf``), written as one branch- and call-free loop over
     :data:`LANES` lanes per step, which LLVM vectorises (FMA contraction,
-    512-bit vectors: see the module docstring): ``exp`` is
-    :func:`dq_exp_pure_small` (valid because the caller checked
-    ``(T/2 k1)^2 |mu|^2 <= EXP_SERIES_BOUND``; verified here, the count of
-    violations is returned), its argument ``T/2 w`` is ``hybrid_twist`` with
+    512-bit vectors: see the module docstring): ``exp`` is ``_exp_fast``,
+    :func:`dq_exp_pure_small` or, in the variant ``_advance_fast_short``,
+    :func:`dq_exp_pure_short` (valid because the caller checked
+    ``(T/2 k1)^2 |mu|^2 <= _EXP_FAST_BOUND``, ``EXP_SERIES_BOUND`` or
+    ``EXP_SHORT_BOUND``; verified here, the count of violations is
+    returned), its argument ``T/2 w`` is ``hybrid_twist`` with
     the gains scaled by ``T/2`` (and ``T |w| = 2 |T/2 w|``), selects replace
     the ``if``s, counters are exact float64 integers, reductions are integer
     (a float reduction would need reassociation). ``V(x_k)`` is kept from
@@ -416,10 +424,12 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     for i in range(LANES):  # V of x_{k0} under m_{k0}: the "before" of the first step
         S[17 * LANES + i] = _lyapunov(S[i], S[4 * LANES + i], S[5 * LANES + i], S[6 * LANES + i],
                                       S[7 * LANES + i], S[8 * LANES + i])
-    zz = np.zeros(nsteps * nz * LANES)
+    zz = np.empty(nsteps * nz * LANES)
     for kk in range(nsteps):
         for i in range(nl):
             zz[kk * nz * LANES + i] = z[zoff + kk * nz, i]
+        for i in range(nl, LANES):  # padding lanes: no noise
+            zz[kk * nz * LANES + i] = 0.0
     z = zz
     zoff = 0
     hp = 0.5 * period
@@ -450,8 +460,8 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
             ar = a1 * a1 + a2 * a2 + a3 * a3
             S[12*LANES+i] += 2.0 * math.sqrt(ar + b1 * b1 + b2 * b2 + b3 * b3)
             S[13*LANES+i] += 2.0 * math.sqrt(ar)
-            oob += 1 if ar > _K.EXP_SERIES_BOUND else 0
-            e = _dq_exp_pure_small_f(a1, a2, a3, b1, b2, b3)
+            oob += 1 if ar > _EXP_FAST_BOUND else 0
+            e = _exp_fast(a1, a2, a3, b1, b2, b3)
             r = _dqmul_f(x0, x1, x2, x3, x4, x5, x6, x7, e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
             x0, x1, x2, x3, x4, x5, x6, x7 = _dq_renormalize_f(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7])
             S[0*LANES+i] = x0; S[1*LANES+i] = x1; S[2*LANES+i] = x2; S[3*LANES+i] = x3
@@ -517,6 +527,10 @@ def _step_span_py(fast, law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x
     if first >= nsteps:
         return 0
     _final_bad_py(x, last_bad, k0 + first, angle_tol, translation_tol)  # x_{k0+first}
+    if fast == FAST_SHORT:
+        return _advance_fast_short(prm, mprm[0], period, k0 + first, nsteps - first, z, zoff + first * nz, nz,
+                                   x, m, n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb, angle_tol,
+                                   translation_tol)
     return _advance_fast_py(prm, mprm[0], period, k0 + first, nsteps - first, z, zoff + first * nz, nz, x, m,
                             n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb, angle_tol,
                             translation_tol)
@@ -571,15 +585,23 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
     rq = np.empty(tot, dtype=np.int64)
     ri = np.empty(tot, dtype=np.int64)
     c = 0
-    for q in range(b, b + count):
-        if nrej[q >> 1] == 0:  # (a third of the pairs of rows have no rejection)
+    for p in range(npairs):
+        want = c + nrej[p]  # (a third of the pairs of rows have no rejection)
+        if c == want:
             continue
-        row = z[q]
-        for i in range(nl):
-            if row[i] != row[i]:
-                rq[c] = q
+        ze_row = z[2 * p]
+        zo_row = z[2 * p + 1]
+        for i in range(nl):  # lane order, stopping at the pair's last rejection
+            if ze_row[i] != ze_row[i]:
+                rq[c] = 2 * p
                 ri[c] = i
                 c += 1
+            if zo_row[i] != zo_row[i]:
+                rq[c] = 2 * p + 1
+                ri[c] = i
+                c += 1
+            if c == want:
+                break
     for t in range(c):
         q = rq[t]
         i = ri[t]
@@ -633,7 +655,18 @@ def _jit_entry(fn, tag):
 _TAG = _source_hash()
 _advance_py = numba.njit(_advance_py)
 _final_bad_py = numba.njit(_final_bad_py)
-_advance_fast_py = numba.njit(_advance_fast_py, error_model="numpy", fastmath=_FASTMATH)
+
+
+def _fast_variant(exp_fn, bound, name):
+    """The fast loop compiled with ``exp_fn`` as its ``exp`` and ``bound`` as its series bound."""
+    g = dict(_advance_fast_py.__globals__, _exp_fast=exp_fn, _EXP_FAST_BOUND=bound)
+    clone = types.FunctionType(_advance_fast_py.__code__, g, name, _advance_fast_py.__defaults__)
+    clone.__qualname__ = name
+    return numba.njit(clone, error_model="numpy", fastmath=_FASTMATH)
+
+
+_advance_fast_short = _fast_variant(_dq_exp_pure_short_f, _K.EXP_SHORT_BOUND, "_advance_fast_short")
+_advance_fast_py = _fast_variant(_dq_exp_pure_small_f, _K.EXP_SERIES_BOUND, "_advance_fast_py")
 _step_span_py = numba.njit(_step_span_py, error_model="numpy")
 _fill_counter_py = numba.njit(_fill_counter_py, error_model="numpy")
 _step_span = _jit_entry(_step_span_py.py_func, _TAG)
@@ -771,7 +804,8 @@ def run_batch(
         Worker threads (default: the CPUs available).
     block, chunk_steps : int
         Lanes per block and samples per noise chunk (performance only;
-        ``chunk_steps`` defaults to 1024 for ``"pcg64"``, 128 for ``"counter"``).
+        ``chunk_steps`` defaults to 1024 for ``"pcg64"``, 512 for ``"counter"``:
+        measured best on the 2-core AVX-512 Xeon, ~7 % above 128).
     angle_tol, translation_tol : float
         Thresholds of the convergence time.
     noise_source : {"pcg64", "counter"}
@@ -819,7 +853,7 @@ def run_batch(
     _check_noise_source(noise_source)
     counter = noise_source == "counter"
     block = int(block)
-    chunk_steps = (128 if counter else 1024) if chunk_steps is None else int(chunk_steps)
+    chunk_steps = (512 if counter else 1024) if chunk_steps is None else int(chunk_steps)
     if block < 1 or chunk_steps < 1:
         raise ValueError(f"Expected block >= 1 and chunk_steps >= 1, got {block}, {chunk_steps}")
 
@@ -832,8 +866,14 @@ def run_batch(
     # The fast lane loop (hybrid twist, eta-Gaussian noise) is chosen from the
     # run's parameters only, so every trial takes the same path in any block.
     # |mu| <= |r| = 1 (renormalised every step) bounds the rotation angle.
-    fast = bool(law in (_L.LAW_HYBRID, _L.LAW_CONTINUOUS) and meas == MEAS_ETA_GAUSSIAN and block <= LANES
-                and (0.5 * period * prm[0]) ** 2 * 1.01 <= _K.EXP_SERIES_BOUND)
+    # The exp series: the short one when (T/2 k1)^2 (with margin) is within its bound.
+    fast = FAST_NONE
+    if law in (_L.LAW_HYBRID, _L.LAW_CONTINUOUS) and meas == MEAS_ETA_GAUSSIAN and block <= LANES:
+        phi2 = (0.5 * period * prm[0]) ** 2 * 1.01
+        if phi2 <= _K.EXP_SHORT_BOUND:
+            fast = FAST_SHORT
+        elif phi2 <= _K.EXP_SERIES_BOUND:
+            fast = FAST_LONG
     if fast and law == _L.LAW_CONTINUOUS:
         prm = np.array([prm[0], prm[1], np.inf])  # never jumps: m stays 1
     keys = _crng.trial_keys(seed, trial_ids) if (counter and nz) else np.zeros((ntr, 2), np.uint64)
