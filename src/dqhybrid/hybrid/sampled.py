@@ -222,9 +222,6 @@ def _default_measurement():
     return _TrueError()
 
 
-_check_period_horizon = check_period_horizon  # the name the kernel used first
-
-
 def simulate_sampled(
     controller,
     x0,
