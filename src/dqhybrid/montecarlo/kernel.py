@@ -424,14 +424,16 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     for i in range(LANES):  # V of x_{k0} under m_{k0}: the "before" of the first step
         S[17 * LANES + i] = _lyapunov(S[i], S[4 * LANES + i], S[5 * LANES + i], S[6 * LANES + i],
                                       S[7 * LANES + i], S[8 * LANES + i])
-    zz = np.empty(nsteps * nz * LANES)
-    for kk in range(nsteps):
-        for i in range(nl):
-            zz[kk * nz * LANES + i] = z[zoff + kk * nz, i]
-        for i in range(nl, LANES):  # padding lanes: no noise
-            zz[kk * nz * LANES + i] = 0.0
-    z = zz
-    zoff = 0
+    if nl == LANES:  # z (rows, LANES) C-contiguous is already the packed layout
+        zf = z.reshape(z.size)
+    else:
+        zf = np.empty(nsteps * nz * LANES)
+        for kk in range(nsteps):
+            for i in range(nl):
+                zf[kk * nz * LANES + i] = z[zoff + kk * nz, i]
+            for i in range(nl, LANES):  # padding lanes: no noise
+                zf[kk * nz * LANES + i] = 0.0
+        zoff = 0
     hp = 0.5 * period
     # hybrid_twist with the gains scaled by T/2 gives the exponent T/2 w directly.
     hk1 = hp * prm[0]; hk2 = hp * prm[1]; delta = prm[2]
@@ -441,7 +443,7 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
         k = k0 + kk
         tk = period * k
         zb = (zoff + kk * nz) * LANES
-        zk = z[zb:zb + LANES]  # a view: its index i >= 0 needs no wraparound (no gather)
+        zk = zf[zb:zb + LANES]  # a view: its index i >= 0 needs no wraparound (no gather)
         namb = 0
         for i in range(LANES):
             x0 = S[0*LANES+i]; x1 = S[1*LANES+i]; x2 = S[2*LANES+i]; x3 = S[3*LANES+i]
