@@ -333,3 +333,50 @@ def dq_renormalize(x0, x1, x2, x3, x4, x5, x6, x7):
     r3 = s * x3
     c = r0 * x4 + r1 * x5 + r2 * x6 + r3 * x7
     return r0, r1, r2, r3, s * x4 - c * r0, s * x5 - c * r1, s * x6 - c * r2, s * x7 - c * r3
+
+
+@_jitable
+def dq_step_along_parts(x0, x1, x2, x3, x4, x5, x6, x7, al, ga, sinc, c2, cphi):
+    """``dq_renormalize(x exp(al mu + e ga mu'))`` for ``mu``, ``mu'`` the vector parts of ``x``.
+
+    The exact step of a twist built from the state's own vector parts (the
+    hybrid and continuous laws under noise on ``eta`` only), written out:
+    ``sinc``, ``c2`` and ``cphi`` are the angle functions of
+    ``phi^2 = al^2 |mu|^2`` (:func:`exp_series`, :func:`exp_series_short`).
+    With ``v = mu``, ``w = mu'``, ``q = |v|^2``, ``p = v.w``, ``u = v x w`` and
+    ``S = sinc``, ``K = al ga p c2``, the product ``x exp(...)`` is, exactly::
+
+        r' = (x0 C - S al q,  (x0 S al + C) v)
+        d' = (x4 C - S p (al + ga) - S al ga p x0 - K al q,
+              (x0 K al - S al ga p + x4 S al) v + (x0 S ga + C) w + S (ga - al) u)
+
+    since ``v x v = 0``; the Newton projection of :func:`dq_renormalize` is then
+    applied to these coefficients (``|r'|^2 = r'0^2 + beta^2 q``,
+    ``v.d'v = A q + B p``, ``v.u = 0``). About 30 % fewer operations than
+    ``dq_renormalize(dqmul(x, dq_exp_pure(...)))``, to which it is equal up to
+    round-off (a test checks it).
+    """
+    q = x1 * x1 + x2 * x2 + x3 * x3
+    p = x1 * x5 + x2 * x6 + x3 * x7
+    u1 = x2 * x7 - x3 * x6
+    u2 = x3 * x5 - x1 * x7
+    u3 = x1 * x6 - x2 * x5
+    sa = sinc * al
+    sg = sinc * ga
+    sab = sg * al * p  # S al ga p
+    ka = al * ga * p * c2 * al  # K al
+    r0 = x0 * cphi - sa * q
+    beta = x0 * sa + cphi
+    d0 = x4 * cphi - p * (sa + sg) - sab * x0 - ka * q
+    ca = x0 * ka - sab + x4 * sa
+    cb = x0 * sg + cphi
+    cu = sg - sa
+    s = 1.5 - 0.5 * (r0 * r0 + beta * beta * q)
+    rr0 = s * r0
+    sb = s * beta
+    c = rr0 * d0 + sb * (ca * q + cb * p)
+    fa = s * ca - c * sb
+    fb = s * cb
+    fu = s * cu
+    return (rr0, sb * x1, sb * x2, sb * x3, s * d0 - c * rr0,
+            fa * x1 + fb * x5 + fu * u1, fa * x2 + fb * x6 + fu * u2, fa * x3 + fb * x7 + fu * u3)

@@ -61,10 +61,15 @@ def hysteresis_update(eta, h, delta):
 
 
 @_jitable
+def hybrid_twist_gains(y0, h, k1, k2):
+    """The two scalars of :func:`hybrid_twist`: ``w = a mu + e b mu'`` with ``a = -k1 h``, ``b = -k2 eta``."""
+    return -k1 * h, -k2 * y0
+
+
+@_jitable
 def hybrid_twist(y0, y1, y2, y3, y4, y5, y6, y7, h, k1, k2):
     """Eq. ``hybrid control law - twist``: ``w = -k1 h mu - e k2 eta mu'``."""
-    a = -k1 * h
-    b = -k2 * y0
+    a, b = hybrid_twist_gains(y0, h, k1, k2)
     return a * y1, a * y2, a * y3, b * y5, b * y6, b * y7
 
 

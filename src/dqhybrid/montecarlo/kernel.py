@@ -45,7 +45,10 @@ path), compiled with ``numba.njit(cache=True)``:
   removing redundant work (V kept from the previous step, translation
   test from ``|d|^2`` with an exact scalar re-test near the threshold, the
   T/2 factor folded into the gains, flush every 16 steps) ~-12 %, 512-bit
-  vectors ~-35 %.
+  vectors ~-35 %, the step written out for a twist along the state's own
+  vector parts (:func:`~dqhybrid.algebra._kernels.dq_step_along_parts`)
+  ~-27 %, and reading a full block's normals in place rather than copying
+  them every chunk ~-10 % of the whole loop.
 
 Numba's on-disk cache does not notice edits of called functions in other
 files, so the compiled entry points carry a hash of the sources of
@@ -165,13 +168,9 @@ _log_twist = _J["log_twist"]
 #: Fast-loop versions: the same code objects compiled with FMA contraction.
 _FASTMATH = {"contract"}
 _JF = _compile_shared(_FASTMATH)
-_qmul_f = _JF["qmul"]
-_dqmul_f = _JF["dqmul"]
-_dq_exp_pure_small_f = _JF["dq_exp_pure_small"]
-_dq_exp_pure_short_f = _JF["dq_exp_pure_short"]
-_dq_renormalize_f = _JF["dq_renormalize"]
 _hysteresis_update_f = _JF["hysteresis_update"]
-_hybrid_twist_f = _JF["hybrid_twist"]
+_hybrid_twist_gains_f = _JF["hybrid_twist_gains"]
+_dq_step_along_parts_f = _JF["dq_step_along_parts"]
 
 
 @numba.extending.intrinsic
@@ -386,13 +385,18 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     Same laws as :func:`_advance_py` (laws 0 and 2; law 2 is law 0 with
     ``delta = inf``), written as one branch- and call-free loop over
     :data:`LANES` lanes per step, which LLVM vectorises (FMA contraction,
-    512-bit vectors: see the module docstring): ``exp`` is ``_exp_fast``,
-    :func:`dq_exp_pure_small` or, in the variant ``_advance_fast_short``,
-    :func:`dq_exp_pure_short` (valid because the caller checked
-    ``(T/2 k1)^2 |mu|^2 <= _EXP_FAST_BOUND``, ``EXP_SERIES_BOUND`` or
-    ``EXP_SHORT_BOUND``; verified here, the count of violations is
-    returned), its argument ``T/2 w`` is ``hybrid_twist`` with
-    the gains scaled by ``T/2`` (and ``T |w| = 2 |T/2 w|``), selects replace
+    512-bit vectors: see the module docstring). The exponent ``T/2 w`` is
+    :func:`hybrid_twist_gains` with the gains scaled by ``T/2`` (and
+    ``T |w| = 2 |T/2 w|``): ``al mu + e ga mu'`` with ``mu``, ``mu'`` the
+    vector parts of the true state (the noise is on ``eta`` only), so the
+    step ``dq_renormalize(x exp(T/2 w))`` is
+    :func:`~dqhybrid.algebra._kernels.dq_step_along_parts` (equal up to
+    round-off, ~30 % fewer operations) with the angle functions
+    ``_series_fast``: :func:`exp_series` or, in the variant
+    ``_advance_fast_short``, :func:`exp_series_short` (valid because the
+    caller checked ``(T/2 k1)^2 |mu|^2 <= _EXP_FAST_BOUND``,
+    ``EXP_SERIES_BOUND`` or ``EXP_SHORT_BOUND``; verified here, the count of
+    violations is returned). Selects replace
     the ``if``s, counters are exact float64 integers, reductions are integer
     (a float reduction would need reassociation). ``V(x_k)`` is kept from
     the previous step (the *after* value, same memory when it is used). The
@@ -451,21 +455,22 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
             y0 = x0 + std * zk[i]
             mo = S[8*LANES+i]
             mn = _hysteresis_update_f(y0, mo, delta)
-            a1, a2, a3, b1, b2, b3 = _hybrid_twist_f(y0, x1, x2, x3, x4, x5, x6, x7, mn, hk1, hk2)
+            al, ga = _hybrid_twist_gains_f(y0, mn, hk1, hk2)
             sw = mn != mo
             S[9*LANES+i] += 1.0 if sw else 0.0
             f = S[10*LANES+i]
             S[10*LANES+i] = tk if (sw & (f != f)) else f
             S[11*LANES+i] = tk if sw else S[11*LANES+i]
             S[8*LANES+i] = mn
+            # T/2 w = al mu + e ga mu' (mu, mu' those of x: the noise is on eta only);
             # T |w| = 2 |T/2 w|
-            ar = a1 * a1 + a2 * a2 + a3 * a3
-            S[12*LANES+i] += 2.0 * math.sqrt(ar + b1 * b1 + b2 * b2 + b3 * b3)
+            ar = al * al * (x1 * x1 + x2 * x2 + x3 * x3)
+            S[12*LANES+i] += 2.0 * math.sqrt(ar + ga * ga * (x5 * x5 + x6 * x6 + x7 * x7))
             S[13*LANES+i] += 2.0 * math.sqrt(ar)
             oob += 1 if ar > _EXP_FAST_BOUND else 0
-            e = _exp_fast(a1, a2, a3, b1, b2, b3)
-            r = _dqmul_f(x0, x1, x2, x3, x4, x5, x6, x7, e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
-            x0, x1, x2, x3, x4, x5, x6, x7 = _dq_renormalize_f(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7])
+            sinc, c2, cphi = _series_fast(ar)
+            x0, x1, x2, x3, x4, x5, x6, x7 = _dq_step_along_parts_f(x0, x1, x2, x3, x4, x5, x6, x7, al, ga,
+                                                                    sinc, c2, cphi)
             S[0*LANES+i] = x0; S[1*LANES+i] = x1; S[2*LANES+i] = x2; S[3*LANES+i] = x3
             S[4*LANES+i] = x4; S[5*LANES+i] = x5; S[6*LANES+i] = x6; S[7*LANES+i] = x7
             dd = x4 * x4 + x5 * x5 + x6 * x6 + x7 * x7
@@ -659,16 +664,16 @@ _advance_py = numba.njit(_advance_py)
 _final_bad_py = numba.njit(_final_bad_py)
 
 
-def _fast_variant(exp_fn, bound, name):
-    """The fast loop compiled with ``exp_fn`` as its ``exp`` and ``bound`` as its series bound."""
-    g = dict(_advance_fast_py.__globals__, _exp_fast=exp_fn, _EXP_FAST_BOUND=bound)
+def _fast_variant(series_fn, bound, name):
+    """The fast loop compiled with ``series_fn`` as its angle functions and ``bound`` as their bound."""
+    g = dict(_advance_fast_py.__globals__, _series_fast=series_fn, _EXP_FAST_BOUND=bound)
     clone = types.FunctionType(_advance_fast_py.__code__, g, name, _advance_fast_py.__defaults__)
     clone.__qualname__ = name
     return numba.njit(clone, error_model="numpy", fastmath=_FASTMATH)
 
 
-_advance_fast_short = _fast_variant(_dq_exp_pure_short_f, _K.EXP_SHORT_BOUND, "_advance_fast_short")
-_advance_fast_py = _fast_variant(_dq_exp_pure_small_f, _K.EXP_SERIES_BOUND, "_advance_fast_py")
+_advance_fast_short = _fast_variant(_JF["exp_series_short"], _K.EXP_SHORT_BOUND, "_advance_fast_short")
+_advance_fast_py = _fast_variant(_JF["exp_series"], _K.EXP_SERIES_BOUND, "_advance_fast_py")
 _step_span_py = numba.njit(_step_span_py, error_model="numpy")
 _fill_counter_py = numba.njit(_fill_counter_py, error_model="numpy")
 _step_span = _jit_entry(_step_span_py.py_func, _TAG)
