@@ -555,13 +555,16 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
     one Philox block gives the two normals ``2j, 2j + 1``
     (:func:`~dqhybrid.hybrid.counter_rng.pair_bits`, written out here
     because a nested inlined call stops LLVM's vectoriser). A vectorised pass
-    makes every first ziggurat try, NaN marking the rejected ones (~0.4 %) and
-    counting them per pair of rows (an integer reduction, which keeps the
-    pass vectorised); a scalar pass over the pairs of rows with rejections
-    collects them and a last loop completes them with
+    makes every first ziggurat try, NaN marking the rejected ones (~0.4 %),
+    counting them per pair of rows and keeping the first and last lane with a
+    rejection (integer reductions, which keep the pass vectorised); a scalar
+    pass over those lanes of the pairs of rows with rejections collects them
+    and a last loop completes them with
     :func:`~dqhybrid.hybrid.counter_rng.standard_normal`.
-    Measured on the 2-core AVX-512 Xeon (128 lanes): ~2.2 ns per normal, of
-    which ~1.5 ns the vectorised pass (256-layer ziggurat, every row scanned: ~3.1 ns).
+    Measured on the 2-core AVX-512 Xeon (128 lanes): ~1.85 ns per normal, of
+    which ~0.85 ns Philox (bound by the one port that does 512-bit integer
+    products and shifts) and ~0.5 ns the ziggurat's first tries (256-layer
+    ziggurat, every row scanned: ~3.1 ns).
     """
     _prefer_wide_vectors()
     nl = k0s.size
@@ -569,6 +572,7 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
     j0 = n0 >> 1
     npairs = (b + count + 1) >> 1
     nrej = np.zeros(npairs, dtype=np.int64)
+    span = np.empty((npairs, 2), dtype=np.int64)
     for p in range(npairs):
         j = np.uint64(j0 + p)
         c0 = j & _MASK32
@@ -576,6 +580,8 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
         ze_row = z[2 * p]
         zo_row = z[2 * p + 1]
         r = 0
+        lo = nl
+        hi = -1
         for i in range(nl):
             o0, o1, o2, o3 = _crng.philox4x32_10(c0, c1, _U0, _U0, k0s[i], k1s[i])
             ze, _le, oke = _crng.ziggurat_first((o0 << _U32) | o1)
@@ -583,7 +589,12 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
             ze_row[i] = ze if oke else np.nan
             zo_row[i] = zo if oko else np.nan
             r += (0 if oke else 1) + (0 if oko else 1)
+            ok = oke & oko
+            lo = min(lo, nl if ok else i)
+            hi = max(hi, -1 if ok else i)
         nrej[p] = r
+        span[p, 0] = lo
+        span[p, 1] = hi
     # Collect the rejected entries first, then complete them in one loop:
     # independent completions overlap in the CPU (each is ~100 ns of latency).
     tot = 0
@@ -598,7 +609,7 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
             continue
         ze_row = z[2 * p]
         zo_row = z[2 * p + 1]
-        for i in range(nl):  # lane order, stopping at the pair's last rejection
+        for i in range(span[p, 0], span[p, 1] + 1):  # lane order, first to last rejected lane
             if ze_row[i] != ze_row[i]:
                 rq[c] = 2 * p
                 ri[c] = i
