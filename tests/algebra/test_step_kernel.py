@@ -23,8 +23,8 @@ def _reference(x, al, ga):
 
 
 def _step(x, al, ga, series):
-    phi_sq = al * al * (x[1] * x[1] + x[2] * x[2] + x[3] * x[3])
-    return np.array(K.dq_step_along_parts(*x, al, ga, *series(phi_sq)))
+    q = x[1] * x[1] + x[2] * x[2] + x[3] * x[3]
+    return np.array(K.dq_step_along_parts(*x, q, al, ga, *series(al * al * q)))
 
 
 def _poses(rng, n, angle_scale):

@@ -336,13 +336,14 @@ def dq_renormalize(x0, x1, x2, x3, x4, x5, x6, x7):
 
 
 @_jitable
-def dq_step_along_parts(x0, x1, x2, x3, x4, x5, x6, x7, al, ga, sinc, c2, cphi):
+def dq_step_along_parts(x0, x1, x2, x3, x4, x5, x6, x7, q, al, ga, sinc, c2, cphi):
     """``dq_renormalize(x exp(al mu + e ga mu'))`` for ``mu``, ``mu'`` the vector parts of ``x``.
 
     The exact step of a twist built from the state's own vector parts (the
     hybrid and continuous laws under noise on ``eta`` only), written out:
-    ``sinc``, ``c2`` and ``cphi`` are the angle functions of
-    ``phi^2 = al^2 |mu|^2`` (:func:`exp_series`, :func:`exp_series_short`).
+    ``q = |mu|^2`` (``x1^2 + x2^2 + x3^2``, which the caller has computed
+    for the angle), ``sinc``, ``c2`` and ``cphi`` are the angle functions of
+    ``phi^2 = al^2 q`` (:func:`exp_series`, :func:`exp_series_short`).
     With ``v = mu``, ``w = mu'``, ``q = |v|^2``, ``p = v.w``, ``u = v x w`` and
     ``S = sinc``, ``K = al ga p c2``, the product ``x exp(...)`` is, exactly::
 
@@ -356,7 +357,6 @@ def dq_step_along_parts(x0, x1, x2, x3, x4, x5, x6, x7, al, ga, sinc, c2, cphi):
     ``dq_renormalize(dqmul(x, dq_exp_pure(...)))``, to which it is equal up to
     round-off (a test checks it).
     """
-    q = x1 * x1 + x2 * x2 + x3 * x3
     p = x1 * x5 + x2 * x6 + x3 * x7
     u1 = x2 * x7 - x3 * x6
     u2 = x3 * x5 - x1 * x7

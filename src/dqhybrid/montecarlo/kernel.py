@@ -206,6 +206,11 @@ def _normalize(x0, x1, x2, x3, x4, x5, x6, x7):
 
 
 @numba.njit(inline="always")
+def _sq3(a, b, c):
+    return a * a + b * b + c * c
+
+
+@numba.njit(inline="always")
 def _flush(v):
     return v if abs(v) >= SUBNORMAL_FLUSH else 0.0
 
@@ -366,7 +371,7 @@ def _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms,
 #: vectorises without runtime alias checks (with one array per field it gives
 #: up: too many checks). Blocks with fewer lanes are padded.
 LANES = 128
-_NF = 18  # x0..x7, m, n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb, V
+_NF = 20  # x0..x7, m, n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, unsure, V, |mu|^2, |mu'|^2
 
 # Loop choices of _step_span_py: general, fast with exp_series, fast with exp_series_short.
 FAST_NONE = 0
@@ -379,7 +384,7 @@ FLUSH_EVERY = 16
 
 
 def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last_sw, effort, rot,
-                     last_bad, v_inc, amb, angle_tol, translation_tol):
+                     last_bad, v_inc, S, angle_tol, translation_tol):
     """The general path specialised to the hybrid twist, eta-Gaussian noise and ``k0 >= 1``.
 
     Same laws as :func:`_advance_py` (laws 0 and 2; law 2 is law 0 with
@@ -398,10 +403,14 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     ``EXP_SERIES_BOUND`` or ``EXP_SHORT_BOUND``; verified here, the count of
     violations is returned). Selects replace
     the ``if``s, counters are exact float64 integers, reductions are integer
-    (a float reduction would need reassociation). ``V(x_k)`` is kept from
-    the previous step (the *after* value, same memory when it is used). The
-    convergence test is done on the *new* state ``x_{k+1}`` (the caller
-    checks ``x_{k0}``) with squared comparisons, the translation as
+    (a float reduction would need reassociation). ``V(x_k)`` (the *after*
+    value of the previous step, same memory when it is used), ``|mu|^2`` and
+    ``|mu'|^2`` are kept from the previous step in the packed state ``S``,
+    which the caller keeps for the whole run and which is set up at
+    ``k0 = 1`` only: no chunk boundary recomputes them, so results stay
+    bit-identical across chunkings. The convergence test is done on the
+    *new* state ``x_{k+1}`` (the caller checks ``x_1``) with squared
+    comparisons against thresholds computed once, the translation as
     ``4 |d|^2`` (``= |2 d r*|^2`` for a unit ``x``); decisions within a
     relative 1e-9 of a threshold are deferred to the exact scalar
     :func:`_is_bad`. Subnormals are flushed after steps ``k`` with
@@ -410,10 +419,12 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     _prefer_wide_vectors()
     nl = x.shape[1]
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
-    S = np.zeros(_NF * LANES)
-    S[8 * LANES:9 * LANES] = 1.0
-    for i in range(LANES):
-        S[i] = 1.0  # padding lanes: identity pose
+    start = k0 == 1  # the run's first fast step (step 0 is the general path's)
+    if start:
+        S[:] = 0.0
+        S[8 * LANES:9 * LANES] = 1.0
+        for i in range(LANES):
+            S[i] = 1.0  # padding lanes: identity pose
     for i in range(nl):
         for c in range(8):
             S[c * LANES + i] = x[c, i]
@@ -425,9 +436,12 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
         S[13 * LANES + i] = rot[i]
         S[14 * LANES + i] = last_bad[i]
         S[15 * LANES + i] = v_inc[i]
-    for i in range(LANES):  # V of x_{k0} under m_{k0}: the "before" of the first step
-        S[17 * LANES + i] = _lyapunov(S[i], S[4 * LANES + i], S[5 * LANES + i], S[6 * LANES + i],
-                                      S[7 * LANES + i], S[8 * LANES + i])
+    if start:  # later chunks find them in S, left there by the previous chunk
+        for i in range(LANES):  # V of x_1 under m_1: the "before" of the first step; |mu|^2, |mu'|^2
+            S[17 * LANES + i] = _lyapunov(S[i], S[4 * LANES + i], S[5 * LANES + i], S[6 * LANES + i],
+                                          S[7 * LANES + i], S[8 * LANES + i])
+            S[18 * LANES + i] = _sq3(S[LANES + i], S[2 * LANES + i], S[3 * LANES + i])
+            S[19 * LANES + i] = _sq3(S[5 * LANES + i], S[6 * LANES + i], S[7 * LANES + i])
     if nl == LANES:  # z (rows, LANES) C-contiguous is already the packed layout
         zf = z.reshape(z.size)
     else:
@@ -441,7 +455,13 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     hp = 0.5 * period
     # hybrid_twist with the gains scaled by T/2 gives the exponent T/2 w directly.
     hk1 = hp * prm[0]; hk2 = hp * prm[1]; delta = prm[2]
+    hk1sq = hk1 * hk1  # = al^2 exactly (al = -hk1 m, m = +-1)
+    # rotation: bad when |mu| > |eta| tan(tol/2); translation: 4 |d|^2 > tol^2 (dd > tol^2/4, exactly)
+    rot_hi = (half_tan * (1.0 + 1e-9)) ** 2
+    rot_lo = (half_tan * (1.0 - 1e-9)) ** 2
     tt2 = translation_tol * translation_tol
+    tr_hi = (tt2 * (1.0 + 1e-9) + 1e-300) * 0.25
+    tr_lo = tt2 * (1.0 - 1e-9) * 0.25
     oob = 0
     for kk in range(nsteps):
         k = k0 + kk
@@ -452,6 +472,7 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
         for i in range(LANES):
             x0 = S[0*LANES+i]; x1 = S[1*LANES+i]; x2 = S[2*LANES+i]; x3 = S[3*LANES+i]
             x4 = S[4*LANES+i]; x5 = S[5*LANES+i]; x6 = S[6*LANES+i]; x7 = S[7*LANES+i]
+            q = S[18*LANES+i]; ww = S[19*LANES+i]  # |mu|^2, |mu'|^2, kept from the previous step
             y0 = x0 + std * zk[i]
             mo = S[8*LANES+i]
             mn = _hysteresis_update_f(y0, mo, delta)
@@ -464,16 +485,19 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
             S[8*LANES+i] = mn
             # T/2 w = al mu + e ga mu' (mu, mu' those of x: the noise is on eta only);
             # T |w| = 2 |T/2 w|
-            ar = al * al * (x1 * x1 + x2 * x2 + x3 * x3)
-            S[12*LANES+i] += 2.0 * math.sqrt(ar + ga * ga * (x5 * x5 + x6 * x6 + x7 * x7))
+            ar = hk1sq * q
+            S[12*LANES+i] += 2.0 * math.sqrt(ar + ga * ga * ww)
             S[13*LANES+i] += 2.0 * math.sqrt(ar)
             oob += 1 if ar > _EXP_FAST_BOUND else 0
             sinc, c2, cphi = _series_fast(ar)
-            x0, x1, x2, x3, x4, x5, x6, x7 = _dq_step_along_parts_f(x0, x1, x2, x3, x4, x5, x6, x7, al, ga,
+            x0, x1, x2, x3, x4, x5, x6, x7 = _dq_step_along_parts_f(x0, x1, x2, x3, x4, x5, x6, x7, q, al, ga,
                                                                     sinc, c2, cphi)
             S[0*LANES+i] = x0; S[1*LANES+i] = x1; S[2*LANES+i] = x2; S[3*LANES+i] = x3
             S[4*LANES+i] = x4; S[5*LANES+i] = x5; S[6*LANES+i] = x6; S[7*LANES+i] = x7
-            dd = x4 * x4 + x5 * x5 + x6 * x6 + x7 * x7
+            q = _sq3(x1, x2, x3)
+            ww = _sq3(x5, x6, x7)
+            S[18*LANES+i] = q; S[19*LANES+i] = ww
+            dd = x4 * x4 + ww
             # V before the step is V(x_k, m_k), kept from the previous step;
             # it is only used when m_{k+1} = m_k.
             v_before = S[17*LANES+i]
@@ -484,13 +508,9 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
             # |d r*|^2 (exact for a unit x; x is unit to round-off): a decision
             # that rounding could flip lies inside the relative band of width
             # 1e-9 and is settled exactly by the scalar pass below.
-            mm2 = x1 * x1 + x2 * x2 + x3 * x3
-            thr = abs(x0) * half_tan
-            thr_hi = thr * (1.0 + 1e-9) + 1e-300
-            thr_lo = thr * (1.0 - 1e-9)
-            tr2 = 4.0 * dd
-            sure = (mm2 > thr_hi * thr_hi) | (tr2 > tt2 * (1.0 + 1e-9) + 1e-300)
-            unsure = (~sure) & ((mm2 >= thr_lo * thr_lo) | (tr2 >= tt2 * (1.0 - 1e-9)))
+            e2 = x0 * x0
+            sure = (q > e2 * rot_hi) | (dd > tr_hi)
+            unsure = (~sure) & ((q >= e2 * rot_lo) | (dd >= tr_lo))
             S[14*LANES+i] = k + 1.0 if sure else S[14*LANES+i]
             S[16*LANES+i] = 1.0 if unsure else 0.0
             namb += 1 if unsure else 0
@@ -519,8 +539,12 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
 
 
 def _step_span_py(fast, law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms, h0,
-                  n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, y, amb, angle_tol, translation_tol):
-    """Advance ``nsteps`` samples from ``k0``: the fast loop where allowed, else the general one."""
+                  n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, y, S, angle_tol, translation_tol):
+    """Advance ``nsteps`` samples from ``k0``: the fast loop where allowed, else the general one.
+
+    ``y`` (8, L) is scratch of the general loop, ``S`` (``_NF * LANES``) the
+    packed state of the fast loop, kept by the caller for the whole run.
+    """
     _prefer_wide_vectors()
     if not fast:
         _advance_py(law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, m, ms, h0, n_sw, first_sw,
@@ -533,13 +557,14 @@ def _step_span_py(fast, law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x
         first = 1
     if first >= nsteps:
         return 0
-    _final_bad_py(x, last_bad, k0 + first, angle_tol, translation_tol)  # x_{k0+first}
+    if k0 + first == 1:  # x_1 (the fast loop checks every later state itself)
+        _final_bad_py(x, last_bad, 1, angle_tol, translation_tol)
     if fast == FAST_SHORT:
         return _advance_fast_short(prm, mprm[0], period, k0 + first, nsteps - first, z, zoff + first * nz, nz,
-                                   x, m, n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb, angle_tol,
+                                   x, m, n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, S, angle_tol,
                                    translation_tol)
     return _advance_fast_py(prm, mprm[0], period, k0 + first, nsteps - first, z, zoff + first * nz, nz, x, m,
-                            n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, amb, angle_tol,
+                            n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, S, angle_tol,
                             translation_tol)
 
 
@@ -633,7 +658,7 @@ def _run_block_counter_py(fast, law, meas, nz, prm, mprm, period, n, chunk, k0s,
     _prefer_wide_vectors()
     nl = x.shape[1]
     y = np.empty((8, nl))
-    amb = np.zeros(nl, dtype=np.bool_)
+    S = np.zeros(_NF * LANES)
     z = np.empty((max(chunk * nz, 1) + 2, nl))
     oob = 0
     for k0 in range(0, n, chunk):
@@ -642,7 +667,7 @@ def _run_block_counter_py(fast, law, meas, nz, prm, mprm, period, n, chunk, k0s,
         if nz:
             zoff = _fill_counter_py(k0s, k1s, k0 * nz, steps * nz, z)
         oob += _step_span_py(fast, law, meas, prm, mprm, period, k0, steps, z, zoff, nz, x, m, ms, h0, n_sw,
-                             first_sw, last_sw, effort, rot, last_bad, v_inc, y, amb, angle_tol, translation_tol)
+                             first_sw, last_sw, effort, rot, last_bad, v_inc, y, S, angle_tol, translation_tol)
     _finish_py(x, last_bad, n, angle_tol, translation_tol)
     return oob
 
@@ -910,7 +935,7 @@ def run_batch(
         else:
             oob = 0
             y = np.empty((8, nl))
-            amb = np.zeros(nl, dtype=np.bool_)
+            S = np.zeros(_NF * LANES)  # the fast loop's packed state, kept over the chunks
             rngs = [trial_rng(seed, t) for t in trial_ids[s:e]] if nz else None
             zbuf = np.empty((nl, min(chunk_steps, n) * max(nz, 1)))
             for k0 in range(0, n, chunk_steps):
@@ -925,7 +950,7 @@ def run_batch(
                 zt = np.ascontiguousarray(zc.T)
                 oob += _step_span(fast, law, meas, prm, mprm, period, k0, steps, zt, 0, nz, x, sl["m"],
                                   sl["ms"], h0b, sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
-                                  sl["rot"], sl["last_bad"], sl["v_inc"], y, amb, angle_tol, translation_tol)
+                                  sl["rot"], sl["last_bad"], sl["v_inc"], y, S, angle_tol, translation_tol)
             _finish(x, sl["last_bad"], n, angle_tol, translation_tol)
         if oob:  # cannot happen (|mu| <= 1); a guard, not a fallback
             raise RuntimeError(f"internal error: {oob} steps beyond the series bound of the fast kernel path")
