@@ -16,6 +16,9 @@ def test_run_bench_reports_every_path():
     assert r["kernel_traj_steps_per_s"] > 0 and r["numpy_traj_steps_per_s"] > 0
     assert set(r["ratios"]) == {f"kernel/{k}" for k in r["baselines"] if k != "kernel"}
     assert r["machine"]["cpus_available"] >= 1
+    # every timed run is kept and the best one is the reported throughput
+    assert len(r["repeats"]["kernel"]) == bench._REPEATS
+    assert r["kernel_traj_steps_per_s"] == max(r["repeats"]["kernel"])
     table = bench.format_table(r)
     assert "kernel" in table and "solve_ivp_restart" in table
 

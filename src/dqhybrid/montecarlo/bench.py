@@ -18,7 +18,7 @@ compilation excluded) of the hybrid law with per-step Gaussian noise on
 
 The baselines run on fewer trajectories and steps (their throughput does not
 depend on the horizon). Other processes may load the machine: each compiled
-measurement is repeated (best kept) and the load average is reported. No plotting here. See ``docs/conventions.md``.
+measurement is repeated (best kept, every run in the JSON) and the load average is reported. No plotting here. See ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -58,22 +58,26 @@ def _x0(n, seed=1):
     return from_rotation_translation(q, g.uniform(-1, 1, (n, 3)))
 
 
-_REPEATS = 2
+#: Timed runs of each compiled measurement; the best is reported (other
+#: processes and the host can only slow a run down), all are kept in the JSON.
+_REPEATS = 3
 
 
-def _bench_kernel(n, steps, threads=None, noise_source="counter"):
+def _bench_kernel(n, steps, threads=None, noise_source="counter", runs=None):
     from dqhybrid.control import EtaGaussian
     from dqhybrid.montecarlo.kernel import run_batch, warmup
 
-    warmup()  # compile or load from the on-disk cache; not timed
+    warmup(noise_source)  # compile or load from the on-disk cache; not timed
     x0 = _x0(n)
-    best = 0.0
+    rates = []
     for _ in range(_REPEATS):
         t = time.perf_counter()
         run_batch(_controller(), EtaGaussian(_STD), x0, steps * _PERIOD, _PERIOD, seed=0, threads=threads,
                   noise_source=noise_source)
-        best = max(best, n * steps / (time.perf_counter() - t))
-    return best
+        rates.append(n * steps / (time.perf_counter() - t))
+    if runs is not None:
+        runs.extend(rates)
+    return max(rates)
 
 
 def _bench_numpy(n, steps):
@@ -159,17 +163,20 @@ def run_bench(quick=False, sizes=None, progress=None):
 
     Keys: ``kernel_traj_steps_per_s``, ``numpy_traj_steps_per_s``, ``baselines``
     (name -> traj-steps/s, including kernel and numpy), ``ratios`` (kernel over
-    each other entry), ``sizes`` (name -> [trajectories, steps]), ``machine``,
-    ``case``.
+    each other entry), ``sizes`` (name -> [trajectories, steps]), ``repeats``
+    (name -> traj-steps/s of every timed run of the compiled paths; the best
+    is the one reported), ``machine``, ``case``.
     """
     sizes = dict(SIZES["quick" if quick else "full"] if sizes is None else sizes)
     say = progress or (lambda msg: None)
     results = {}
+    runs = {"kernel": [], "kernel_pcg64": []}
     say("kernel")
-    results["kernel"] = _bench_kernel(*sizes["kernel"])
+    results["kernel"] = _bench_kernel(*sizes["kernel"], runs=runs["kernel"])
     if "kernel_pcg64" in sizes:
         say("kernel_pcg64")
-        results["kernel_pcg64"] = _bench_kernel(*sizes["kernel_pcg64"], noise_source="pcg64")
+        results["kernel_pcg64"] = _bench_kernel(*sizes["kernel_pcg64"], noise_source="pcg64",
+                                                runs=runs["kernel_pcg64"])
     say("numpy")
     results["numpy"] = _bench_numpy(*sizes["numpy"])
     try:
@@ -188,6 +195,7 @@ def run_bench(quick=False, sizes=None, progress=None):
         "baselines": results,
         "ratios": {f"kernel/{name}": k / v for name, v in results.items() if name != "kernel"},
         "sizes": {name: list(sizes[name]) for name in results},
+        "repeats": {name: v for name, v in runs.items() if v},
         "machine": _machine(),
         "case": {"law": "hybrid (k1 = k2 = 1, delta = 0.3)", "noise": f"eta_gaussian std={_STD}",
                  "kernel_noise_source": "counter", "kernel_pcg64_noise_source": "pcg64",

@@ -52,7 +52,11 @@ path), compiled with ``numba.njit(cache=True)``:
 
 Numba's on-disk cache does not notice edits of called functions in other
 files, so the compiled entry points carry a hash of the sources of
-``_laws.py`` and ``_kernels.py`` in their cache name.
+``_laws.py`` and ``_kernels.py`` in their cache name. The PCG64 path calls
+one entry point per loop (general, fast with each series) from Python, so a
+cold run compiles only the loops it uses (~7 s for the common case instead
+of ~12.5 s for all); the counter path is one entry point that holds them all
+(~18 s cold, once).
 
 See ``docs/conventions.md``.
 """
@@ -689,10 +693,12 @@ def _final_bad_py(x, last_bad, k, angle_tol, translation_tol):
             last_bad[i] = k
 
 
-def _jit_entry(fn, tag):
-    clone = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__, fn.__defaults__)
+def _jit_entry(fn, tag, globals_=None, fastmath=False):
+    """A cached, ``nogil`` compiled entry point (called from Python) of ``fn``, named with ``tag``."""
+    clone = types.FunctionType(fn.__code__, fn.__globals__ if globals_ is None else globals_, fn.__name__,
+                               fn.__defaults__)
     clone.__qualname__ = f"{fn.__name__}_{tag}"
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(clone)
+    return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=fastmath)(clone)
 
 
 _TAG = _source_hash()
@@ -701,21 +707,49 @@ _final_bad_py = numba.njit(_final_bad_py)
 
 
 def _fast_variant(series_fn, bound, name):
-    """The fast loop compiled with ``series_fn`` as its angle functions and ``bound`` as their bound."""
+    """The fast loop with ``series_fn`` as its angle functions and ``bound`` as their bound.
+
+    Returns the version called inside the counter-stream entry and the cached
+    entry point of its own (the PCG64 path calls it from Python).
+    """
     g = dict(_advance_fast_py.__globals__, _series_fast=series_fn, _EXP_FAST_BOUND=bound)
     clone = types.FunctionType(_advance_fast_py.__code__, g, name, _advance_fast_py.__defaults__)
     clone.__qualname__ = name
-    return numba.njit(clone, error_model="numpy", fastmath=_FASTMATH)
+    return numba.njit(clone, error_model="numpy", fastmath=_FASTMATH), _jit_entry(clone, _TAG, g, _FASTMATH)
 
 
-_advance_fast_short = _fast_variant(_JF["exp_series_short"], _K.EXP_SHORT_BOUND, "_advance_fast_short")
-_advance_fast_py = _fast_variant(_JF["exp_series"], _K.EXP_SERIES_BOUND, "_advance_fast_py")
+_advance_fast_short, _fast_short_entry = _fast_variant(_JF["exp_series_short"], _K.EXP_SHORT_BOUND,
+                                                       "_advance_fast_short")
+_advance_fast_py, _fast_long_entry = _fast_variant(_JF["exp_series"], _K.EXP_SERIES_BOUND, "_advance_fast_py")
 _step_span_py = numba.njit(_step_span_py, error_model="numpy")
 _fill_counter_py = numba.njit(_fill_counter_py, error_model="numpy")
-_step_span = _jit_entry(_step_span_py.py_func, _TAG)
+# Entry points of the PCG64 path, one per loop, each compiled on its first use
+# only (a cold run compiles what it needs; reproduce --quick never needs the
+# long-series fast loop).
+_general_entry = _jit_entry(_advance_py.py_func, _TAG)
+_final_bad = _jit_entry(_final_bad_py.py_func, _TAG)
 _finish_py = numba.njit(_finish_py)
 _finish = _jit_entry(_finish_py.py_func, _TAG)
 _run_block_counter = _jit_entry(_run_block_counter_py, _TAG)
+
+
+def _step_span_entries(fast, law, meas, prm, mprm, period, k0, nsteps, z, nz, x, sl, h0, y, S, angle_tol,
+                       translation_tol):
+    """:func:`_step_span_py` from Python, calling the entry point of each loop (PCG64 path)."""
+    first = 0
+    if not fast or k0 == 0:  # the initial memory is chosen at step 0: general path
+        first = nsteps if not fast else 1
+        _general_entry(law, meas, prm, mprm, period, k0, first, z, 0, nz, x, sl["m"], sl["ms"], h0, sl["n_sw"],
+                       sl["first_sw"], sl["last_sw"], sl["effort"], sl["rot"], sl["last_bad"], sl["v_inc"], y,
+                       angle_tol, translation_tol)
+    if first >= nsteps:
+        return 0
+    if k0 + first == 1:  # x_1 (the fast loop checks every later state itself)
+        _final_bad(x, sl["last_bad"], 1, angle_tol, translation_tol)
+    entry = _fast_short_entry if fast == FAST_SHORT else _fast_long_entry
+    return entry(prm, mprm[0], period, k0 + first, nsteps - first, z, first * nz, nz, x, sl["m"], sl["n_sw"],
+                 sl["first_sw"], sl["last_sw"], sl["effort"], sl["rot"], sl["last_bad"], sl["v_inc"], S, angle_tol,
+                 translation_tol)
 
 
 # ---------------------------------------------------------------------------
@@ -948,9 +982,8 @@ def run_batch(
                 # single-lane buffer would otherwise make numba compile the
                 # kernel again for each array layout).
                 zt = np.ascontiguousarray(zc.T)
-                oob += _step_span(fast, law, meas, prm, mprm, period, k0, steps, zt, 0, nz, x, sl["m"],
-                                  sl["ms"], h0b, sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
-                                  sl["rot"], sl["last_bad"], sl["v_inc"], y, S, angle_tol, translation_tol)
+                oob += _step_span_entries(fast, law, meas, prm, mprm, period, k0, steps, zt, nz, x, sl, h0b, y, S,
+                                          angle_tol, translation_tol)
             _finish(x, sl["last_bad"], n, angle_tol, translation_tol)
         if oob:  # cannot happen (|mu| <= 1); a guard, not a fallback
             raise RuntimeError(f"internal error: {oob} steps beyond the series bound of the fast kernel path")
@@ -975,9 +1008,14 @@ def run_batch(
     )
 
 
-def warmup():
-    """Compile (or load from the on-disk cache) the kernel's entry points."""
+def warmup(noise_source="pcg64"):
+    """Compile (or load from the on-disk cache) the entry points of the common case.
+
+    That is the hybrid law with eta-Gaussian noise at a small period (the
+    general loop for step 0, the short-series fast loop after it) on the noise
+    stream ``noise_source``.
+    """
     from dqhybrid.control import HybridHysteresis
 
     run_batch(HybridHysteresis(1.0, 1.0, 0.3), _noise.EtaGaussian(0.1), np.eye(8)[0], 0.02, 0.01,
-              seed=0, threads=1)
+              seed=0, threads=1, noise_source=noise_source)
