@@ -656,20 +656,50 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
     return b
 
 
+def _block_buffers_py(nl, zrows):
+    """A block's arrays of the hot loops, in one allocation at chosen cache-line offsets.
+
+    Returns ``(k0s, k1s, z, S)``: the lanes' key words (``uint64``, ``nl``
+    each), the normals ``(zrows, nl)`` and the fast loop's packed state
+    (``_NF * LANES``). Performance only: a load whose address equals that of
+    a store still in flight in its low 12 bits ("4K aliasing") waits for it,
+    and the hot loops store a row (1 KiB for 128 lanes) while loading another
+    array's row at the next cache line; at unlucky relative offsets of
+    separately allocated arrays that happened every iteration (measured on
+    the 2-core AVX-512 Xeon: 4.6 to 7.4 ns per lane-step, by offset alone).
+    Here the buffer starts on a cache line, and the keys and ``S`` lie half a
+    1 KiB row (8 cache lines mod 16) away from ``z``, the farthest from it.
+    Plain numpy: compiled inside the counter entry point, called from Python
+    on the PCG64 path.
+    """
+    r = -(-nl // LANES) * LANES  # whole 1 KiB rows (of 128 lanes)
+    zr = -(-(zrows * nl) // LANES) * LANES
+    z_at = 2 * r + 64
+    s_at = z_at + zr + 64
+    raw = np.zeros(s_at + _NF * LANES + 8)
+    a = (raw.ctypes.data // 8) % 8
+    shift = (8 - a) % 8  # start on a 64-byte cache line
+    keys = raw[shift:shift + 2 * r].view(np.uint64)
+    z = raw[shift + z_at:shift + z_at + zrows * nl].reshape(zrows, nl)
+    S = raw[shift + s_at:shift + s_at + _NF * LANES]
+    return keys[:nl], keys[r:r + nl], z, S
+
+
 def _run_block_counter_py(fast, law, meas, nz, prm, mprm, period, n, chunk, k0s, k1s, x, m, ms, h0,
                           n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, angle_tol, translation_tol):
     """A whole block over all ``n`` samples, normals generated in-kernel chunk by chunk."""
     _prefer_wide_vectors()
     nl = x.shape[1]
     y = np.empty((8, nl))
-    S = np.zeros(_NF * LANES)
-    z = np.empty((max(chunk * nz, 1) + 2, nl))
+    kb0, kb1, z, S = _block_buffers(nl, max(chunk * nz, 1) + 2)
+    kb0[:] = k0s
+    kb1[:] = k1s
     oob = 0
     for k0 in range(0, n, chunk):
         steps = min(chunk, n - k0)
         zoff = 0
         if nz:
-            zoff = _fill_counter_py(k0s, k1s, k0 * nz, steps * nz, z)
+            zoff = _fill_counter_py(kb0, kb1, k0 * nz, steps * nz, z)
         oob += _step_span_py(fast, law, meas, prm, mprm, period, k0, steps, z, zoff, nz, x, m, ms, h0, n_sw,
                              first_sw, last_sw, effort, rot, last_bad, v_inc, y, S, angle_tol, translation_tol)
     _finish_py(x, last_bad, n, angle_tol, translation_tol)
@@ -730,6 +760,7 @@ _general_entry = _jit_entry(_advance_py.py_func, _TAG)
 _final_bad = _jit_entry(_final_bad_py.py_func, _TAG)
 _finish_py = numba.njit(_finish_py)
 _finish = _jit_entry(_finish_py.py_func, _TAG)
+_block_buffers = numba.njit(_block_buffers_py)
 _run_block_counter = _jit_entry(_run_block_counter_py, _TAG)
 
 
@@ -969,9 +1000,11 @@ def run_batch(
         else:
             oob = 0
             y = np.empty((8, nl))
-            S = np.zeros(_NF * LANES)  # the fast loop's packed state, kept over the chunks
+            rows = min(chunk_steps, n) * max(nz, 1)
+            # S: the fast loop's packed state, kept over the chunks
+            _, _, zt_all, S = _block_buffers_py(nl, rows)
             rngs = [trial_rng(seed, t) for t in trial_ids[s:e]] if nz else None
-            zbuf = np.empty((nl, min(chunk_steps, n) * max(nz, 1)))
+            zbuf = np.empty((nl, rows))
             for k0 in range(0, n, chunk_steps):
                 steps = min(chunk_steps, n - k0)
                 zc = zbuf[:, :steps * max(nz, 1)]
@@ -981,7 +1014,8 @@ def run_batch(
                 # One C-contiguous layout for every chunk (a sliced or
                 # single-lane buffer would otherwise make numba compile the
                 # kernel again for each array layout).
-                zt = np.ascontiguousarray(zc.T)
+                zt = zt_all[:steps * max(nz, 1)]
+                np.copyto(zt, zc.T)
                 oob += _step_span_entries(fast, law, meas, prm, mprm, period, k0, steps, zt, nz, x, sl, h0b, y, S,
                                           angle_tol, translation_tol)
             _finish(x, sl["last_bad"], n, angle_tol, translation_tol)
