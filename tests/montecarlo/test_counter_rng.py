@@ -181,13 +181,14 @@ def test_dq_exp_uses_short_series_bit_identically():
     assert all(float(p) == float(q) for p, q in zip(e3, K.dq_exp_pure_small(*a, 0.3, -0.1, 0.2)))
 
 
+@pytest.mark.parametrize("noise_source", ["counter", "pcg64"])  # one entry point, or one per loop
 @pytest.mark.parametrize("period", [0.01, 0.06])  # the fast loop with the short and the long exp series
-def test_fast_path_series_choices_match_numpy(period):
+def test_fast_path_series_choices_match_numpy(period, noise_source):
     x0 = normalize(np.random.default_rng(8).standard_normal((16, 8)))
     c, m = HybridHysteresis(1.0, 0.8, 0.3), EtaGaussian(0.3)
     ref = simulate_sampled_batch(c, x0, 1.2, period, measurement=m, seed=2, summaries_only=True,
-                                 noise_source="counter")
-    got = run_batch(c, m, x0, 1.2, period, seed=2, noise_source="counter")
+                                 noise_source=noise_source)
+    got = run_batch(c, m, x0, 1.2, period, seed=2, noise_source=noise_source)
     assert got.n_switches.sum() > 0
     np.testing.assert_array_equal(got.n_switches, ref.n_switches)
     np.testing.assert_allclose(got.final_x, ref.final_x, rtol=0, atol=1e-12)

@@ -193,3 +193,24 @@ def test_errors_name_the_argument(x0):
         run_batch(HybridHysteresis(1, 1, 0.3), NoNoise(), x0[:3], 1.0, 0.1, seed=0, trial_ids=[1, 2])
     with pytest.raises(ValueError, match="threads"):
         run_batch(HybridHysteresis(1, 1, 0.3), NoNoise(), x0, 1.0, 0.1, seed=0, threads=0)
+
+
+@pytest.mark.parametrize("nl,zrows", [(128, 514), (7, 33), (300, 10)])
+@pytest.mark.parametrize("compiled", [False, True])
+def test_block_buffers_layout(nl, zrows, compiled):
+    # performance-only layout (no 4K aliasing between the hot loops' loads and stores): check it
+    from dqhybrid.montecarlo import kernel as K
+
+    fn = K._block_buffers if compiled else K._block_buffers_py
+    k0, k1, z, S = fn(nl, zrows)
+    assert k0.dtype == k1.dtype == np.uint64 and z.dtype == S.dtype == np.float64
+    assert k0.shape == k1.shape == (nl,) and z.shape == (zrows, nl) and S.shape == (K._NF * K.LANES,)
+    assert all(a.flags.c_contiguous for a in (k0, k1, z, S))
+    addr = {n: a.ctypes.data for n, a in dict(k0=k0, k1=k1, z=z, S=S).items()}
+    assert addr["z"] % 64 == 0  # on a cache line
+    for n in ("k0", "k1", "S"):  # half a 1 KiB row from z, mod 1 KiB
+        assert (addr[n] - addr["z"]) % 1024 == 512
+    spans = sorted((addr[n], addr[n] + a.nbytes) for n, a in dict(k0=k0, k1=k1, z=z, S=S).items())
+    assert all(e <= s for (_, e), (s, _) in zip(spans, spans[1:]))  # disjoint
+    z[:] = 1.0
+    assert np.all(S == 0.0) and np.all(k0 == 0) and np.all(k1 == 0)
