@@ -160,7 +160,6 @@ _J = _compile_shared()
 _qmul = _J["qmul"]
 _dqmul = _J["dqmul"]
 _dq_exp_pure = _J["dq_exp_pure"]
-_dq_exp_pure_small = _J["dq_exp_pure_small"]
 _dq_renormalize = _J["dq_renormalize"]
 _sgn_bar = _J["sgn_bar"]
 _hysteresis_update = _J["hysteresis_update"]
