@@ -67,6 +67,30 @@ def test_dask_loopback_gives_identical_results(spec, reference, tmp_path):
     assert _frame(tmp_path / "o").equals(reference)
 
 
+def test_counter_noise_source(spec, reference, tmp_path):
+    from dqhybrid.control import EtaGaussian, HybridHysteresis
+    from dqhybrid.montecarlo import run_batch
+
+    cspec = S.parse_sweep(SWEEP.replace("seed = 7", 'seed = 7\nnoise_source = "counter"'), source="c.toml")
+    assert cspec.noise_source == "counter" and spec.noise_source == "pcg64"
+    assert cspec.digest != spec.digest  # a different sweep: --resume must not mix them
+    S.run_sweep(cspec, tmp_path / "c", backend="processes", workers=2, chunk_trials=5)
+    got = _frame(tmp_path / "c")
+    S.run_sweep(cspec, tmp_path / "c1", chunk_trials=2)
+    assert _frame(tmp_path / "c1").equals(got)  # bit-identical however it is split
+    # the noisy cells differ from the pcg64 sweep's (another stream), the noise-free ones do not
+    noisy = got["noise.std"] > 0
+    assert not got[noisy]["final_x0"].equals(reference[noisy]["final_x0"])
+    assert got[~noisy]["final_x0"].equals(reference[~noisy]["final_x0"])
+    # and a cell is run_batch on the counter stream with the cell's parameters
+    c3 = got[got["cell"] == 3].sort_values("trial")
+    x0 = S._initial_states(cspec, 7, np.arange(6))
+    ref = run_batch(HybridHysteresis(1.0, 1.0, 0.4), EtaGaussian(0.3), x0, 0.4, 0.02, seed=7, trial_ids=np.arange(6),
+                    noise_source="counter")
+    np.testing.assert_array_equal(c3["n_switches"].to_numpy(), ref.n_switches)
+    np.testing.assert_array_equal(c3["final_x0"].to_numpy(), ref.final_x[:, 0])
+
+
 def test_killed_sweep_resumes_without_losing_or_duplicating_trials(spec, reference, tmp_path):
     out = tmp_path / "o"
     done = []
@@ -138,6 +162,7 @@ BAD = [
     (SWEEP.replace('"eta_gaussian"', '"eta_sinusoid"'), r"base\.noise\.kind = 'eta_sinusoid': allowed:"),
     (SWEEP.replace('"noise.std"', '"noise.tau"'), r"grid\.noise\.tau = .*unknown key; allowed: period"),
     (SWEEP.replace("trials = 6", "trials = 0"), r"trials = 0: expected an integer >= 1"),
+    (SWEEP.replace("seed = 7", 'seed = 7\nnoise_source = "philox"'), r"noise_source = 'philox': allowed: pcg64, counter"),
     (SWEEP.replace("translation_scale = 0.5", "translation_scale = 0.5, spread = 2"),
      r"base\.initial\.spread = 2: unknown key"),
     (SWEEP.replace('{ kind = "uniform_random", translation_scale = 0.5 }', '{ kind = "fixed", pose = [1, 0, 0] }'),

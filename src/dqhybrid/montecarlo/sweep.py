@@ -7,6 +7,7 @@ cell::
     trials = 200           # trials per cell
     chunk_trials = 100     # trials per chunk (one Parquet file each); default 256
     chattering_threshold = 10
+    noise_source = "counter"   # or "pcg64" (the default); see below
 
     [base]
     controller = { kind = "hybrid", k1 = 1.0, k2 = 1.0, delta = 0.3 }
@@ -27,6 +28,11 @@ varies fastest). **Common random numbers**: trial ``i`` of every cell uses the
 noise stream ``trial_rng(seed, i)`` and the initial state drawn from
 ``SeedSequence(seed, spawn_key=(i, 1))``, so cells differ only by their
 parameters, which sharpens comparisons between neighbouring cells.
+``noise_source`` picks the stream (both keyed by ``(seed, i)``): ``"pcg64"``
+(default), the per-trial PCG64 generators of ``trial_rng``, or
+``"counter"``, the counter-based stream generated inside the compiled
+kernel (:mod:`dqhybrid.hybrid.counter_rng`), about 4.5x faster for the
+hybrid and continuous laws with eta-Gaussian noise.
 
 :func:`run_chunk` is the one pure function that simulates a chunk; the
 backends (``local``, ``processes``, ``dask``) only distribute chunks. Each chunk
@@ -82,7 +88,8 @@ __all__ = [
 
 BACKENDS = ("local", "processes", "dask")
 _TOP_KEYS = {"seed", "trials", "chunk_trials", "chattering_threshold", "angle_tol", "translation_tol",
-             "base", "grid"}
+             "noise_source", "base", "grid"}
+_NOISE_SOURCES = ("pcg64", "counter")
 _BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
 _GAINS = {"k", "k1", "k2", "tau"}
 _NONNEG = {"std", "std_rotation", "std_translation", "magnitude", "alpha"}
@@ -108,6 +115,7 @@ class SweepSpec:
     translation_tol: float
     base: dict
     grid: tuple  # ((key, (values...)), ...)
+    noise_source: str = "pcg64"
 
     @property
     def n_cells(self) -> int:
@@ -119,6 +127,8 @@ class SweepSpec:
         payload = {"seed": self.seed, "trials": self.trials, "base": self.base,
                    "grid": [[k, list(v)] for k, v in self.grid],
                    "tol": [self.angle_tol, self.translation_tol]}
+        if self.noise_source != "pcg64":  # (digests of pcg64 sweeps are those of files without the key)
+            payload["noise_source"] = self.noise_source
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -192,6 +202,9 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         fail("angle_tol", doc.get("angle_tol"), "expected > 0")
     if translation_tol <= 0:
         fail("translation_tol", doc.get("translation_tol"), "expected > 0")
+    noise_source = doc.get("noise_source", "pcg64")
+    if noise_source not in _NOISE_SOURCES:
+        fail("noise_source", noise_source, f"allowed: {', '.join(_NOISE_SOURCES)}")
 
     base_in = doc["base"]
     if not isinstance(base_in, dict):
@@ -296,7 +309,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         grid.append((key, tuple(checked)))
     spec = SweepSpec(source=source, seed=seed, trials=trials, chunk_trials=chunk_trials,
                      chattering_threshold=thr, angle_tol=angle_tol, translation_tol=translation_tol,
-                     base=base, grid=tuple(grid))
+                     base=base, grid=tuple(grid), noise_source=noise_source)
     for c in range(spec.n_cells):
         p = cell_parameters(spec, c)
         if p["horizon"] < p["period"]:
@@ -365,7 +378,7 @@ def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids, *, th
     x0 = _initial_states(spec, root_seed, trial_ids)
     s = run_batch(controller, measurement, x0, p["horizon"], p["period"], seed=root_seed,
                   trial_ids=trial_ids, h0=spec.base["h0"], threads=threads,
-                  angle_tol=spec.angle_tol, translation_tol=spec.translation_tol)
+                  angle_tol=spec.angle_tol, translation_tol=spec.translation_tol, noise_source=spec.noise_source)
     n = trial_ids.size
     cols = {"cell": pa.array(np.full(n, cell_index, np.int64)), "trial": pa.array(trial_ids)}
     for k, v in p.items():
