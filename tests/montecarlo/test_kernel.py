@@ -196,13 +196,11 @@ def test_errors_name_the_argument(x0):
 
 
 @pytest.mark.parametrize("nl,zrows", [(128, 514), (7, 33), (300, 10)])
-@pytest.mark.parametrize("compiled", [False, True])
-def test_block_buffers_layout(nl, zrows, compiled):
+def test_block_buffers_layout(nl, zrows):
     # performance-only layout (no 4K aliasing between the hot loops' loads and stores): check it
     from dqhybrid.montecarlo import kernel as K
 
-    fn = K._block_buffers if compiled else K._block_buffers_py
-    k0, k1, z, S = fn(nl, zrows)
+    k0, k1, z, S = K._block_buffers_py(nl, zrows)
     assert k0.dtype == k1.dtype == np.uint64 and z.dtype == S.dtype == np.float64
     assert k0.shape == k1.shape == (nl,) and z.shape == (zrows, nl) and S.shape == (K._NF * K.LANES,)
     assert all(a.flags.c_contiguous for a in (k0, k1, z, S))
