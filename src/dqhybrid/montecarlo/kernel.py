@@ -403,8 +403,8 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     step ``dq_renormalize(x exp(T/2 w))`` is
     :func:`~dqhybrid.algebra._kernels.dq_step_along_parts` (equal up to
     round-off, ~30 % fewer operations) with the angle functions
-    ``_series_fast``: :func:`exp_series` or, in the variant
-    ``_advance_fast_short``, :func:`exp_series_short` (valid because the
+    ``_series_fast``: :func:`exp_series` (entry point ``_fast_long_entry``) or
+    :func:`exp_series_short` (``_fast_short_entry``) (valid because the
     caller checked ``(T/2 k1)^2 |mu|^2 <= _EXP_FAST_BOUND``,
     ``EXP_SERIES_BOUND`` or ``EXP_SHORT_BOUND``; verified here, the count of
     violations is returned). Selects replace
