@@ -212,3 +212,36 @@ def test_block_buffers_layout(nl, zrows):
     assert all(e <= s for (_, e), (s, _) in zip(spans, spans[1:]))  # disjoint
     z[:] = 1.0
     assert np.all(S == 0.0) and np.all(k0 == 0) and np.all(k1 == 0)
+
+
+@pytest.mark.parametrize("controller", [HybridHysteresis(1.0, 0.8, 0.3), Discontinuous(0.7)])  # fast and general
+def test_angle_tolerance_at_or_beyond_pi_ignores_rotation(controller):
+    # a half turn (eta = 0) is not "bad" for angle_tol >= pi: no rotation angle exceeds pi
+    x0 = np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.6, 0.8, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    for tol in (np.pi, np.inf):
+        ref = simulate_sampled_batch(controller, x0, 0.3, 0.01, measurement=EtaGaussian(0.1), seed=3,
+                                     summaries_only=True, angle_tol=tol, translation_tol=np.inf)
+        got = run_batch(controller, EtaGaussian(0.1), x0, 0.3, 0.01, seed=3, angle_tol=tol, translation_tol=np.inf)
+        np.testing.assert_array_equal(ref.convergence_time, [0.0, 0.0])
+        np.testing.assert_array_equal(got.convergence_time, ref.convergence_time)
+
+
+@pytest.mark.parametrize("noise_source", ["pcg64", "counter"])
+def test_full_blocks_read_their_normals_in_place(noise_source):
+    # 128 trials fill a block: the fast loop reads the normals where they were drawn; odd chunk
+    # lengths make the counter fill start a row late (zoff = 1) and chunk_steps=1 starts the fast
+    # loop in a call of its own
+    x0 = normalize(np.random.default_rng(12).standard_normal((128, 8)))
+    c, m = HybridHysteresis(1.0, 0.8, 0.3), EtaGaussian(0.5)
+    a = run_batch(c, m, x0, 0.8, 0.01, seed=4, chunk_steps=1000, noise_source=noise_source)
+    assert a.n_switches.sum() > 0
+    for cs in (1, 3, 7):
+        b = run_batch(c, m, x0, 0.8, 0.01, seed=4, chunk_steps=cs, noise_source=noise_source, threads=2)
+        for f in ("n_switches", "first_switch_time", "last_switch_time", "final_x", "effort",
+                  "rotation_travelled", "convergence_time", "v_increases"):
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+    ref = simulate_sampled_batch(c, x0, 0.8, 0.01, measurement=m, seed=4, summaries_only=True,
+                                 noise_source=noise_source)
+    np.testing.assert_array_equal(a.n_switches, ref.n_switches)
+    np.testing.assert_array_equal(a.convergence_time, ref.convergence_time)
+    np.testing.assert_allclose(a.final_x, ref.final_x, rtol=0, atol=1e-12)

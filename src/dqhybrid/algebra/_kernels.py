@@ -352,8 +352,9 @@ def dq_step_along_parts(x0, x1, x2, x3, x4, x5, x6, x7, q, al, ga, sinc, c2, cph
               (x0 K al - S al ga p + x4 S al) v + (x0 S ga + C) w + S (ga - al) u)
 
     since ``v x v = 0``; the Newton projection of :func:`dq_renormalize` is then
-    applied to these coefficients (``|r'|^2 = r'0^2 + beta^2 q``,
-    ``v.d'v = A q + B p``, ``v.u = 0``). About 30 % fewer operations than
+    applied to these coefficients (``|r'|^2 = r'0^2 + beta^2 q`` with
+    ``beta = x0 S al + C``, ``v.d'v = A q + B p`` with ``A``, ``B`` the
+    coefficients of ``v`` and ``w`` in ``d'v``, ``v.u = 0``). About 30 % fewer operations than
     ``dq_renormalize(dqmul(x, dq_exp_pure(...)))``, to which it is equal up to
     round-off (a test checks it).
     """

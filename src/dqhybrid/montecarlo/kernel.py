@@ -54,7 +54,7 @@ path), compiled with ``numba.njit(cache=True)``:
 
 Numba's on-disk cache does not notice edits of called functions in other
 files, so the compiled entry points carry a hash of the sources of
-``_laws.py`` and ``_kernels.py`` in their cache name. There is one entry
+``_laws.py``, ``_kernels.py``, ``counter_rng.py`` and this file in their cache name. There is one entry
 point per loop (general, fast with each series, counter fill), called from
 Python chunk by chunk (:func:`_step_span`), so a cold run compiles only the
 loops it uses: ~7 s for the common case on the PCG64 stream, ~9 s on the
@@ -239,7 +239,9 @@ def _is_bad(x0, x1, x2, x3, x4, x5, x6, x7, half_tan, angle_tol, translation_tol
     m = math.sqrt(x1 * x1 + x2 * x2 + x3 * x3)
     ae = abs(x0)
     thr = ae * half_tan
-    if m > thr * (1.0 + 1e-9) + 1e-300:
+    if angle_tol >= math.pi:  # no rotation angle (at most pi) exceeds it, not even at eta = 0
+        bad = False
+    elif m > thr * (1.0 + 1e-9) + 1e-300:
         bad = True
     elif m < thr * (1.0 - 1e-9):
         bad = False
@@ -462,7 +464,8 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     # hybrid_twist with the gains scaled by T/2 gives the exponent T/2 w directly.
     hk1 = hp * prm[0]; hk2 = hp * prm[1]; delta = prm[2]
     hk1sq = hk1 * hk1  # = al^2 exactly (al = -hk1 m, m = +-1)
-    # rotation: bad when |mu| > |eta| tan(tol/2); translation: 4 |d|^2 > tol^2 (dd > tol^2/4, exactly)
+    # rotation: bad when |mu| > |eta| tan(tol/2) (never for tol >= pi: rot_hi = rot_lo = inf, and
+    # 0 * inf = NaN compares false); translation: 4 |d|^2 > tol^2 (dd > tol^2/4, exactly)
     rot_hi = (half_tan * (1.0 + 1e-9)) ** 2
     rot_lo = (half_tan * (1.0 - 1e-9)) ** 2
     tt2 = translation_tol * translation_tol

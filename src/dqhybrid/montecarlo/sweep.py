@@ -25,14 +25,15 @@ cell::
 
 Cells are the Cartesian product of the grid lists, in file order (the last key
 varies fastest). **Common random numbers**: trial ``i`` of every cell uses the
-noise stream ``trial_rng(seed, i)`` and the initial state drawn from
+noise stream of ``(seed, i)`` (see ``noise_source`` below) and the initial state drawn from
 ``SeedSequence(seed, spawn_key=(i, 1))``, so cells differ only by their
 parameters, which sharpens comparisons between neighbouring cells.
 ``noise_source`` picks the stream (both keyed by ``(seed, i)``): ``"pcg64"``
 (default), the per-trial PCG64 generators of ``trial_rng``, or
 ``"counter"``, the counter-based stream generated inside the compiled
 kernel (:mod:`dqhybrid.hybrid.counter_rng`), about 4.5x faster for the
-hybrid and continuous laws with eta-Gaussian noise.
+hybrid and continuous laws with eta-Gaussian noise (the kernel's fast loop;
+for the other laws the simulation, not the noise, dominates).
 
 :func:`run_chunk` is the one pure function that simulates a chunk; the
 backends (``local``, ``processes``, ``dask``) only distribute chunks. Each chunk
