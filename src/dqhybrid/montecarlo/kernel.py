@@ -675,25 +675,24 @@ def _final_bad_py(x, last_bad, k, angle_tol, translation_tol):
             last_bad[i] = k
 
 
-def _jit_entry(fn, tag, globals_=None, fastmath=False):
-    """A cached, ``nogil`` compiled entry point (called from Python) of ``fn``, named with ``tag``."""
-    clone = types.FunctionType(fn.__code__, fn.__globals__ if globals_ is None else globals_, fn.__name__,
+def _jit_entry(fn, tag, globals_=None, fastmath=False, name=None):
+    """A cached, ``nogil`` compiled entry point (called from Python) of ``fn``, named ``name`` (default
+    ``fn``'s) with ``tag``, optionally with other ``globals_``."""
+    name = fn.__name__ if name is None else name
+    clone = types.FunctionType(fn.__code__, fn.__globals__ if globals_ is None else globals_, name,
                                fn.__defaults__)
-    clone.__qualname__ = f"{fn.__name__}_{tag}"
+    clone.__qualname__ = f"{name}_{tag}"
     return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=fastmath)(clone)
 
 
 _TAG = _source_hash()
-_advance_py = numba.njit(_advance_py)
 _final_bad_py = numba.njit(_final_bad_py)
 
 
 def _fast_variant(series_fn, bound, name):
     """The cached entry point of the fast loop with ``series_fn`` as its angle functions and ``bound`` as their bound."""
     g = dict(_advance_fast_py.__globals__, _series_fast=series_fn, _EXP_FAST_BOUND=bound)
-    clone = types.FunctionType(_advance_fast_py.__code__, g, name, _advance_fast_py.__defaults__)
-    clone.__qualname__ = name
-    return _jit_entry(clone, _TAG, g, _FASTMATH)
+    return _jit_entry(_advance_fast_py, _TAG, g, _FASTMATH, name)
 
 
 # Entry points, one per loop, each compiled on its first use only (a cold run
@@ -702,7 +701,7 @@ def _fast_variant(series_fn, bound, name):
 # chunk (~3 us per call, ~1 % of a 512-step chunk of 128 lanes).
 _fast_short_entry = _fast_variant(_JF["exp_series_short"], _K.EXP_SHORT_BOUND, "_advance_fast_short")
 _fast_long_entry = _fast_variant(_JF["exp_series"], _K.EXP_SERIES_BOUND, "_advance_fast_long")
-_general_entry = _jit_entry(_advance_py.py_func, _TAG)
+_general_entry = _jit_entry(_advance_py, _TAG)
 _fill_entry = _jit_entry(_fill_counter_py, _TAG)
 _final_bad = _jit_entry(_final_bad_py.py_func, _TAG)
 _finish = _jit_entry(_finish_py, _TAG)
