@@ -173,3 +173,36 @@ def test_only_runs_one_experiment(tmp_path):
     assert main(["reproduce", "--quick", "--quiet", "--only", "exp4", "--out", str(out)]) == 0
     doc = json.loads((out / "report.json").read_text())
     assert {c["experiment"] for c in doc["claims"]} == {"exp4"}
+
+
+def _golden_machine_matches():
+    """The golden copies are exact on the machine, ISA and libraries that wrote them (round-off differs elsewhere)."""
+    import llvmlite.binding as ll
+    import numba
+    import numpy
+
+    from pathlib import Path
+
+    meta = json.loads((Path(__file__).resolve().parents[2] / "benchmarks/golden/machine.json").read_text())
+    feats = ll.get_host_cpu_features()
+    here = {"cpu_name": ll.get_host_cpu_name(), "fma": bool(feats.get("fma")), "avx512f": bool(feats.get("avx512f")),
+            "numpy": numpy.__version__, "numba": numba.__version__}
+    differ = {k: (meta[k], v) for k, v in here.items() if meta[k] != v}
+    return differ
+
+
+def test_quick_report_matches_the_golden_copy_number_for_number(quick):
+    """Every number of the quick report equals the copy saved before the one-closed-loop redesign."""
+    import importlib.util
+    from pathlib import Path
+
+    differ = _golden_machine_matches()
+    if differ:
+        pytest.skip(f"golden copy written on another machine or library version: {differ}")
+    path = Path(__file__).resolve().parents[2] / "benchmarks/golden/compare.py"
+    spec = importlib.util.spec_from_file_location("golden_compare", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out, _ = quick
+    numbers, _texts = mod.compare(out, path.parent / "quick")
+    assert numbers == []
