@@ -21,10 +21,14 @@ SRC = Path(dqhybrid.__file__).resolve().parent
 #: Layer of each subpackage / top-level module (lower imports nothing higher).
 RANKS = {
     "algebra": 0,
+    "streams": 0,  # random streams: per-trial PCG64 and the counter-based stream
+    "jit": 0,  # the compile helper of the per-element kernels (numba)
+    "params": 0,  # parameter declarations and component registries
     "testing": 0.5,  # may import algebra only (and the package root)
     "hybrid": 1,
     "control": 2,
     "analysis": 2,
+    "systems": 2.5,  # protocols, plants, references, simulate / Solution and their backends
     "robots": 3,
     "experiments": 4,
     "montecarlo": 4,
