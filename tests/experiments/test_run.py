@@ -10,7 +10,7 @@ import pytest
 from dqhybrid.cli.main import main
 from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir
 from dqhybrid.experiments.run import run_scenario
-from dqhybrid.experiments.scenario import builtin_scenario_path, load_scenario
+from dqhybrid.experiments.scenario import builtin_scenario_path, load_scenario, loads_scenario
 from dqhybrid.hybrid.sampled import simulate_sampled, trial_rng
 
 SMALL = """
@@ -149,3 +149,46 @@ def test_cli_bad_scenarios_exit_2_one_line(tmp_path, old, new, pattern):
 
     assert re.search(r"^dqhybrid run: error: .*" + pattern, lines[0]), lines[0]
     assert not (tmp_path / "o").exists()
+
+
+MANIPULATOR = """
+[scenario]
+name = "arm"
+horizon = 0.2
+seed = 5
+
+[plant]
+kind = "manipulator"
+robot = "comau_smart_six"
+initial_joints = [0.1, -0.4, 0.3, 0.2, 0.5, -0.1]
+desired_pose = [0.0, 0.707, 0.707, 0.0, 0.28, -0.38, 0.38, 0.28]
+project_initial_pose = true
+{damping}
+
+[controller]
+kind = "hybrid"
+k = 2.0
+delta = 0.3
+
+[sampling]
+period = 0.02
+
+[noise]
+kind = "none"
+"""
+
+
+@pytest.mark.parametrize("line, damping", [("", 1e-3), ("damping = 0.0", 0.0), ("damping = 0.05", 0.05)])
+def test_manipulator_damping_is_the_one_recorded(line, damping):
+    # damping = 0.0 is the undamped pseudoinverse (it used to run with 1e-3 while 0.0 was recorded)
+    from dqhybrid.robots import comau_smart_six, simulate_manipulator
+
+    s = loads_scenario(MANIPULATOR.format(damping=line), "arm.toml")
+    assert s.to_dict()["plant"]["damping"] == damping
+    r = run_scenario(s)
+    ref = simulate_manipulator(comau_smart_six(), s.controller.build(), np.array(s.plant.initial_joints),
+                               np.array(s.plant.desired_pose), 0.2, 0.02, damping=damping)
+    np.testing.assert_array_equal(r.arrays["theta"], ref.theta)
+    other = simulate_manipulator(comau_smart_six(), s.controller.build(), np.array(s.plant.initial_joints),
+                                 np.array(s.plant.desired_pose), 0.2, 0.02, damping=0.2)
+    assert np.max(np.abs(other.theta - ref.theta)) > 0  # the damping does change the run

@@ -195,12 +195,9 @@ def _run_manipulator(scn, controller, measurement, seed):
         x_d = np.array(p.desired_pose)
     info["initial_joints"] = theta0.tolist()
     info["initial_error"] = mul(conj(x_d), x_m0).tolist()
-    kwargs = {}
-    if p.damping:
-        kwargs["damping"] = p.damping
     rng = trial_rng(seed, 0) if getattr(measurement, "n_normals", 0) else None
     out = simulate_manipulator(robot, controller, theta0, x_d, scn.horizon, scn.sampling.period,
-                               measurement=measurement, rng=rng, h0=scn.controller.h0, **kwargs)
+                               measurement=measurement, rng=rng, h0=scn.controller.h0, damping=p.damping)
     t = np.asarray(out.t)
     x_e = np.asarray(out.x_e)
     memory = np.asarray(out.memory)

@@ -9,7 +9,8 @@ siblings; see ``docs/reproduction.md``)::
                  initial_pose (8 numbers, [w,x,y,z,w',x',y',z'], body-frame translation),
                  project_initial_pose (bool), unit_tolerance (> 0)
                  manipulator only: robot = "comau_smart_six", initial_joints (rad) or
-                 initial_pose, desired_pose (8 numbers) or "negated_initial", damping (>= 0),
+                 initial_pose, desired_pose (8 numbers) or "negated_initial", damping (>= 0, default 1e-3; 0 is the
+                 undamped pseudoinverse),
                  desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i))
     [controller] kind, k | k1, k2, delta, h0 (see CONTROLLER_KEYS)
     [sampling]   mode = "sampled" | "continuous", period (s, > 0)
@@ -88,6 +89,8 @@ _REQUIRED_NOISE = {
 _SECTIONS = ("scenario", "plant", "controller", "sampling", "noise")
 _ROBOTS = ("comau_smart_six",)
 DEFAULT_UNIT_TOLERANCE = 1e-6
+#: Damping lambda of the manipulator's damped pseudoinverse when the file sets none.
+DEFAULT_DAMPING = 1e-3
 
 
 @dataclass(frozen=True)
@@ -115,7 +118,7 @@ class PlantSpec:
     robot: str | None = None
     initial_joints: tuple | str | None = None  # 6 angles (rad) or "random" (drawn from the seed)
     desired_pose: tuple | str | None = None
-    damping: float = 0.0
+    damping: float = DEFAULT_DAMPING
     desired_offset_angle: float = 0.0  # rad; x_d = -x_m(0) exp(1/2 angle i) for "negated_initial"
 
 
@@ -375,7 +378,7 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
         else:
             desired = tuple(float(v) for v in project_initial_pose(_vector(ctx, "plant.desired_pose", dv, 8))[0]) \
                 if project else _parse_pose(ctx, pl, "desired_pose", False, tol)[0]
-        damping = _checked(ctx, "plant.damping", pl.get("damping", 0.0), "nonneg")
+        damping = _checked(ctx, "plant.damping", pl.get("damping", DEFAULT_DAMPING), "nonneg")
         offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "nonneg")
         plant = PlantSpec(kind, pose, printed, project, dist, viol, robot, joints, desired, damping, offset)
 
