@@ -1,0 +1,470 @@
+r"""Parameter declarations and component registries (layer 0).
+
+Every component (controller, measurement model, plant, reference, robot)
+declares each of its parameters once, as a field of a frozen dataclass::
+
+    @CONTROLLERS.register
+    @dataclass(frozen=True)
+    class HybridHysteresis(Controller):
+        kind: ClassVar[str] = "hybrid"
+        k1: float = param(gt=0, unit="1/s", doc="gain on the rotation part")
+        delta: float = param(gt=0, lt=1, doc="hysteresis width")
+
+The declaration (:class:`Param`: name, kind, allowed range, unit, one-line
+doc, default) is the single source of
+
+* the constructor's checks (:class:`Component` validates and converts every
+  declared field in ``__post_init__``, with an API-style message:
+  ``Expected k1 > 0 and finite, got -1.0``),
+* the validation of scenario and sweep files (:meth:`Registry.from_table`,
+  with a file-style message: ``FILE: controller.k1 = -1.0: expected a gain > 0``),
+* the parameter tables of the documentation (:meth:`Registry.markdown`),
+* the numeric parameter vector a compiled kernel reads (:func:`kernel_parameters`).
+
+A :class:`Registry` maps a ``kind`` (the name used in files) to a component
+class; adding a component is one module and one ``register``. Hand-written:
+scipy.stats-like declarations, but for frozen dataclasses and file formats,
+which no library we depend on provides. See ``docs/conventions.md`` and
+``docs/architecture.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Iterator, Mapping
+from typing import Any, ClassVar, NoReturn
+
+import numpy as np
+
+__all__ = [
+    "REQUIRED",
+    "Param",
+    "param",
+    "schema",
+    "Component",
+    "Registry",
+    "kernel_parameters",
+    "FileFail",
+]
+
+KINDS = ("real", "int", "bool", "choice", "vector", "str")
+
+
+class _Required:
+    """Marker: the parameter has no default."""
+
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+#: The default of a parameter that must be given.
+REQUIRED: Any = _Required()
+
+#: ``fail(key, value, expected)`` raises the caller's one-line file error; it never returns.
+FileFail = Callable[[str, object, str], NoReturn]
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+@dataclasses.dataclass(frozen=True)
+class Param:
+    """One declared parameter of a component.
+
+    Attributes
+    ----------
+    name : str
+        The field name (set by :func:`schema`).
+    kind : {"real", "int", "bool", "choice", "vector", "str"}
+        ``"real"``: a finite float within the bounds; ``"int"``: an integer
+        within the bounds; ``"choice"``: one of ``choices``; ``"vector"``:
+        ``size`` finite floats (a tuple).
+    doc : str
+        One line, shown in the documentation's parameter tables.
+    unit : str
+        Physical unit (``"1/s"``, ``"s"``, ``"rad"``, ``""`` for none).
+    default : object
+        :data:`REQUIRED` if the parameter must be given; ``None`` makes it optional.
+    gt, ge, lt, le : float or None
+        Bounds of a real or int parameter (strict: ``gt``/``lt``).
+    choices : tuple or None
+        Allowed values of a ``"choice"`` parameter.
+    size : int or None
+        Length of a ``"vector"`` parameter.
+    noun : str
+        How file messages name a value: ``"a number"`` (default for reals),
+        ``"a gain"``, ``"an integer"``.
+    """
+
+    name: str = ""
+    kind: str = "real"
+    doc: str = ""
+    unit: str = ""
+    default: Any = REQUIRED
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    choices: tuple | None = None
+    size: int | None = None
+    noun: str | None = None
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"Expected kind in {KINDS}, got {self.kind!r}")
+        if self.kind == "choice" and not self.choices:
+            raise ValueError(f"Expected choices for the choice parameter {self.name!r}")
+        if self.kind == "vector" and not (isinstance(self.size, int) and self.size > 0):
+            raise ValueError(f"Expected a size > 0 for the vector parameter {self.name!r}")
+
+    # ------------------------------------------------------------ descriptions
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED
+
+    @property
+    def optional(self) -> bool:
+        """``None`` is allowed (the default is ``None``)."""
+        return self.default is None
+
+    def interval(self) -> str:
+        """The allowed range of a real or int parameter: ``"> 0"``, ``"in (0, 1)"``, ``">= 0"``, ``""``."""
+        lo = (self.gt, "(") if self.gt is not None else (self.ge, "[") if self.ge is not None else None
+        hi = (self.lt, ")") if self.lt is not None else (self.le, "]") if self.le is not None else None
+        if lo and hi:
+            return f"in {lo[1]}{lo[0]:g}, {hi[0]:g}{hi[1]}"
+        if lo:
+            return f"{'>' if lo[1] == '(' else '>='} {lo[0]:g}"
+        if hi:
+            return f"{'<' if hi[1] == ')' else '<='} {hi[0]:g}"
+        return ""
+
+    def expected(self) -> str:
+        """What a file must give, for one-line messages: ``"a gain > 0"``, ``"-1 or 1"``, ``"true or false"``."""
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "choice":
+            if len(self.choices) == 2:
+                return f"{self.choices[0]!r} or {self.choices[1]!r}".replace("'", "") \
+                    if all(_is_real(c) for c in self.choices) else f"one of {list(self.choices)}"
+            return f"one of {list(self.choices)}"
+        if self.kind == "vector":
+            return f"a list of {self.size} numbers"
+        if self.kind == "str":
+            return "a string"
+        noun = self.noun or ("an integer" if self.kind == "int" else "a number")
+        iv = self.interval()
+        return f"{noun} {iv}" if iv else noun
+
+    def describe(self) -> str:
+        """Type and range for the documentation tables."""
+        if self.kind in ("real", "int"):
+            iv = self.interval()
+            return f"{self.kind} {iv}".strip()
+        if self.kind == "choice":
+            return " \\| ".join(repr(c) if isinstance(c, str) else f"{c:g}" for c in self.choices)
+        if self.kind == "vector":
+            return f"{self.size} reals"
+        return self.kind
+
+    # ------------------------------------------------------------ checking
+    def _in_range(self, v) -> bool:
+        return ((self.gt is None or v > self.gt) and (self.ge is None or v >= self.ge)
+                and (self.lt is None or v < self.lt) and (self.le is None or v <= self.le))
+
+    def coerce(self, value):
+        """The value converted to the parameter's type, or a ``TypeError``/``ValueError`` (API style).
+
+        Messages follow scipy: ``Expected k1 > 0 and finite, got -1.0``.
+        """
+        if value is None and self.optional:
+            return None
+        n = self.name
+        if self.kind in ("real", "int"):
+            if isinstance(value, (bool, np.bool_)) or not _is_real(value):
+                try:
+                    v = float(value)
+                except (TypeError, ValueError):
+                    raise TypeError(f"Expected {n} to be a real number, got {type(value).__name__}") from None
+            else:
+                v = float(value)
+            iv = self.interval()
+            if self.kind == "int":
+                if not (math.isfinite(v) and v == int(v) and self._in_range(v)):
+                    raise ValueError(f"Expected {n} to be an integer{' ' + iv if iv else ''}, got {value!r}")
+                return int(v)
+            if not (math.isfinite(v) and self._in_range(v)):
+                raise ValueError(f"Expected {n}{' ' + iv if iv else ''} and finite, got {value!r}")
+            return v
+        if self.kind == "bool":
+            if not isinstance(value, (bool, np.bool_)):
+                raise TypeError(f"Expected {n} to be True or False, got {value!r}")
+            return bool(value)
+        if self.kind == "choice":
+            if isinstance(value, (bool, np.bool_)) or value not in self.choices:
+                raise ValueError(f"Expected {n} in {{{', '.join(map(str, self.choices))}}}, got {value!r}")
+            return next(c for c in self.choices if c == value)
+        if self.kind == "vector":
+            arr = np.asarray(value, dtype=np.float64) if not isinstance(value, str) else None
+            if arr is None or arr.shape != (self.size,) or not np.all(np.isfinite(arr)):
+                raise ValueError(f"Expected {n} to be {self.size} finite numbers, got {value!r}")
+            return tuple(float(x) for x in arr)
+        if not isinstance(value, str):
+            raise TypeError(f"Expected {n} to be a string, got {type(value).__name__}")
+        return value
+
+    def check_file_value(self, key: str, value, fail: FileFail):
+        """Validate a value read from a TOML file; ``fail(key, value, expected)`` on a mistake."""
+        if self.kind in ("real", "int"):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                fail(key, value, "an integer" if self.kind == "int" else "a number")
+            if not math.isfinite(float(value)):
+                fail(key, value, "a finite number")
+            if not self._in_range(float(value)) or (self.kind == "int" and not isinstance(value, int)):
+                fail(key, value, self.expected())
+            return int(value) if self.kind == "int" else float(value)
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                fail(key, value, "true or false")
+            return value
+        if self.kind == "choice":
+            if isinstance(value, bool) or value not in self.choices:
+                fail(key, value, self.expected())
+            return next(c for c in self.choices if c == value)
+        if self.kind == "vector":
+            if not isinstance(value, list) or len(value) != self.size:
+                fail(key, value, self.expected())
+            out = []
+            for i, v in enumerate(value):
+                if isinstance(v, bool) or not isinstance(v, (int, float)):
+                    fail(f"{key}[{i}]", v, "a number")
+                if not math.isfinite(float(v)):
+                    fail(f"{key}[{i}]", v, "a finite number")
+                out.append(float(v))
+            return tuple(out)
+        if not isinstance(value, str):
+            fail(key, value, "a string")
+        return value
+
+
+
+def param(default: Any = REQUIRED, *, kind: str = "real", doc: str = "", unit: str = "", gt=None, ge=None,
+          lt=None, le=None, choices=None, size=None, noun=None):
+    """A dataclass field that declares a parameter (see :class:`Param`).
+
+    ``default`` is :data:`REQUIRED` for a parameter that must be given.
+    """
+    p = Param(kind=kind, doc=doc, unit=unit, default=default, gt=gt, ge=ge, lt=lt, le=le,
+              choices=tuple(choices) if choices is not None else None, size=size, noun=noun)
+    if default is REQUIRED:
+        return dataclasses.field(metadata={"param": p})
+    return dataclasses.field(default=default, metadata={"param": p})
+
+
+def schema(cls) -> tuple[Param, ...]:
+    """The declared parameters of a component class (or instance), in declaration order."""
+    if not dataclasses.is_dataclass(cls):
+        return tuple(getattr(cls, "__params__", ()))
+    out = []
+    for f in dataclasses.fields(cls):
+        p = f.metadata.get("param")
+        if p is not None:
+            out.append(dataclasses.replace(p, name=f.name))
+    return tuple(out)
+
+
+class Component:
+    """Mixin of a component whose dataclass fields are declared with :func:`param`.
+
+    ``__post_init__`` converts and checks every declared field
+    (:meth:`Param.coerce`), then calls :meth:`check`, which a component
+    overrides for checks across parameters.
+    """
+
+    #: The name of the component in files and registries.
+    kind: ClassVar[str]
+    #: File shorthands: ``{"k": ("k1", "k2")}`` lets a file set ``k1 = k2 = k``.
+    shorthands: ClassVar[dict[str, tuple[str, ...]]] = {}
+
+    def __post_init__(self):
+        for p in schema(type(self)):
+            object.__setattr__(self, p.name, p.coerce(getattr(self, p.name)))
+        self.check()
+
+    def check(self) -> None:
+        """Checks across parameters (none by default)."""
+
+    def parameters(self) -> dict:
+        """The declared parameters and their values (for manifests)."""
+        return {p.name: getattr(self, p.name) for p in schema(type(self))}
+
+
+def kernel_parameters(component) -> np.ndarray:
+    """The numeric parameters in declaration order as float64 (``None`` -> NaN, bools -> 0/1).
+
+    This is the parameter vector ``prm`` a compiled per-element kernel reads;
+    non-numeric parameters are skipped.
+    """
+    vals = []
+    for p in schema(type(component)):
+        v = getattr(component, p.name)
+        if p.kind in ("real", "int", "bool") or (p.kind == "choice" and all(_is_real(c) for c in p.choices)):
+            vals.append(np.nan if v is None else float(v))
+        elif p.kind == "vector":
+            vals.extend(np.nan if v is None else float(x) for x in (v or ()))
+    return np.array(vals, dtype=np.float64)
+
+
+class Registry(Mapping):
+    """Components of one sort (``"controller"``, ``"noise"``, ...) by their ``kind``.
+
+    Parameters
+    ----------
+    what : str
+        The sort, as named in messages (``"controller"``).
+
+    Examples
+    --------
+    >>> from dataclasses import dataclass
+    >>> TOYS = Registry("toy")
+    >>> @TOYS.register
+    ... @dataclass(frozen=True)
+    ... class Spring(Component):
+    ...     kind = "spring"
+    ...     stiffness: float = param(gt=0, unit="N/m", doc="spring constant")
+    >>> TOYS["spring"](stiffness=2.0)
+    Spring(stiffness=2.0)
+    >>> Spring(-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: Expected stiffness > 0 and finite, got -1.0
+    """
+
+    def __init__(self, what: str):
+        self.what = what
+        self._items: dict[str, Any] = {}
+
+    def register(self, obj=None, *, name: str | None = None):
+        """Register ``obj`` under ``name`` (default ``obj.kind``); usable as a decorator. Returns ``obj``."""
+        def deco(o):
+            key = name if name is not None else getattr(o, "kind", None)
+            if not isinstance(key, str) or not key:
+                raise TypeError(f"Expected a {self.what} with a kind (a non-empty str) or name=, got {o!r}")
+            if key in self._items and self._items[key] is not o:
+                prev = self._items[key]
+                if getattr(prev, "__qualname__", None) != getattr(o, "__qualname__", None) or \
+                        getattr(prev, "__module__", None) != getattr(o, "__module__", None):
+                    raise ValueError(f"a {self.what} named {key!r} is already registered ({prev!r})")
+            self._items[key] = o
+            return o
+        return deco if obj is None else deco(obj)
+
+    def unregister(self, name: str) -> None:
+        """Remove a registration (tests register toy components and remove them again)."""
+        self._items.pop(name, None)
+
+    def __getitem__(self, name):
+        try:
+            return self._items[name]
+        except (KeyError, TypeError):
+            raise KeyError(f"no {self.what} named {name!r}; expected one of {list(self._items)}") from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __repr__(self) -> str:
+        return f"Registry({self.what!r}, {list(self._items)})"
+
+    def schema(self, name: str) -> tuple[Param, ...]:
+        """The declared parameters of the component ``name``."""
+        return schema(self[name])
+
+    # ------------------------------------------------------------ files
+    def check_kind(self, key: str, value, fail: FileFail, allowed=None) -> str:
+        """``value`` if it names a registered component (of ``allowed``, if given), else ``fail``."""
+        names = list(self._items) if allowed is None else list(allowed)
+        if not isinstance(value, str) or value not in names:
+            fail(key, value, f"one of {names}")
+        return value
+
+    def check_table(self, kind: str, table: Mapping, prefix: str, fail: FileFail, *, skip=()) -> dict:
+        """Validate a file table's parameters of component ``kind``: ``{name: value}`` as given.
+
+        Unknown keys, wrong types, out-of-range values and missing required
+        parameters call ``fail(f"{prefix}.{key}", value, expected)``.
+        Shorthands (``k`` for ``k1 = k2 = k``) are expanded. Keys in ``skip``
+        (and ``kind``) are ignored. Defaults are not filled in.
+        """
+        cls = self[kind]
+        params = {p.name: p for p in schema(cls)}
+        short = dict(getattr(cls, "shorthands", {}) or {})
+        allowed = set(params) | set(short)
+        for key in table:
+            if key == "kind" or key in skip:
+                continue
+            if key not in allowed:
+                fail(f"{prefix}.{key}", table[key], f"one of the keys {sorted(allowed)} (unknown key)")
+        out = {}
+        for key, value in table.items():
+            if key == "kind" or key in skip:
+                continue
+            if key in short:
+                target = params[short[key][0]]
+                out[key] = target.check_file_value(f"{prefix}.{key}", value, fail)
+            else:
+                out[key] = params[key].check_file_value(f"{prefix}.{key}", value, fail)
+        for s, targets in short.items():
+            if s in out and any(t in out for t in targets):
+                fail(f"{prefix}.{s}", out[s], f"either {s} or {' and '.join(targets)}, not both")
+        for p in params.values():
+            covered = p.name in out or any(p.name in t and s in out for s, t in short.items())
+            if p.required and not covered:
+                alt = [s for s, t in short.items() if p.name in t]
+                extra = f" (missing; or {alt[0]} for {' = '.join(short[alt[0]])} = {alt[0]})" if alt else " (missing)"
+                fail(f"{prefix}.{p.name}", None, p.expected() + extra)
+        return out
+
+    def build(self, kind: str, values: Mapping):
+        """The component ``kind`` built from file values (shorthands expanded), as :meth:`check_table` returns."""
+        cls = self[kind]
+        short = dict(getattr(cls, "shorthands", {}) or {})
+        kw = {}
+        for key, value in values.items():
+            if key in short:
+                for t in short[key]:
+                    kw.setdefault(t, value)
+            else:
+                kw[key] = value
+        for key, value in values.items():  # explicit values win over a shorthand
+            if key not in short:
+                kw[key] = value
+        return cls(**kw)
+
+    # ------------------------------------------------------------ docs
+    def markdown(self) -> str:
+        """One Markdown table of parameters per registered component (the docs' parameter tables)."""
+        out = []
+        for name, cls in self._items.items():
+            doc = (getattr(cls, "__doc__", None) or "").strip().splitlines()
+            out.append(f"### `{name}`: {getattr(cls, '__name__', name)}\n")
+            if doc:
+                out.append(doc[0] + "\n")
+            ps = schema(cls)
+            if not ps:
+                out.append("No parameters.\n")
+                continue
+            out.append("| parameter | type and range | unit | default | description |")
+            out.append("|---|---|---|---|---|")
+            for p in ps:
+                default = "required" if p.required else ("none" if p.default is None else f"`{p.default!r}`")
+                out.append(f"| `{p.name}` | {p.describe()} | {p.unit or '–'} | {default} | {p.doc} |")
+            short = getattr(cls, "shorthands", {}) or {}
+            for s, t in short.items():
+                out.append(f"| `{s}` | shorthand | | | sets {' = '.join(f'`{x}`' for x in t)} = `{s}` in files |")
+            out.append("")
+        return "\n".join(out)
