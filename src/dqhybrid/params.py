@@ -196,7 +196,8 @@ class Param:
                     raise ValueError(f"Expected {n} to be an integer{' ' + iv if iv else ''}, got {value!r}")
                 return int(v)
             if not (math.isfinite(v) and self._in_range(v)):
-                raise ValueError(f"Expected {n}{' ' + iv if iv else ''} and finite, got {value!r}")
+                raise ValueError(f"Expected {n} {iv} and finite, got {value!r}" if iv
+                                 else f"Expected {n} to be finite, got {value!r}")
             return v
         if self.kind == "bool":
             if not isinstance(value, (bool, np.bool_)):

@@ -15,7 +15,6 @@ shared with the compiled Monte Carlo kernel. See ``docs/conventions.md``.
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import ClassVar
@@ -24,6 +23,7 @@ import numpy as np
 
 from dqhybrid.algebra._validation import as_dq
 from dqhybrid.control import _laws as L
+from dqhybrid.params import Component, Registry, param
 
 __all__ = [
     "Controller",
@@ -36,28 +36,6 @@ __all__ = [
 ]
 
 
-def _check_gain(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"Expected {name} to be a real number, got {type(value).__name__}") from None
-    if not math.isfinite(v) or v <= 0.0:
-        raise ValueError(f"Expected {name} > 0 and finite, got {value!r}")
-    return v
-
-
-def _check_delta(value, *, allow_zero=False):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"Expected delta to be a real number, got {type(value).__name__}") from None
-    lo_ok = v >= 0.0 if allow_zero else v > 0.0
-    if not math.isfinite(v) or not lo_ok or v >= 1.0:
-        interval = "[0, 1)" if allow_zero else "(0, 1)"
-        raise ValueError(f"Expected delta in {interval}, got {value!r}")
-    return v
-
-
 def _components(y):
     return tuple(y[..., i] for i in range(8))
 
@@ -68,10 +46,20 @@ def _pure(w6):
     return np.stack([z, w[0], w[1], w[2], z, w[3], w[4], w[5]], axis=-1)
 
 
-class Controller(ABC):
+#: Controllers by their ``kind`` (the name in scenario and sweep files).
+CONTROLLERS = Registry("controller")
+
+#: The gain declarations shared by the laws (``1/s``: the laws are rates).
+_GAIN = {"gt": 0, "unit": "1/s", "noun": "a gain"}
+_DELTA_DOC = "hysteresis width delta of the jump set h eta <= -delta"
+_H0_DOC = "initial memory h; none: sgn(eta) of the first measurement"
+
+
+class Controller(Component, ABC):
     """Abstract pose controller (see the module docstring for the interface).
 
-    Subclasses are frozen dataclasses and final.
+    Subclasses are frozen dataclasses and final; their parameters are declared
+    with :func:`dqhybrid.params.param` and checked on construction.
     """
 
     #: Identifier used in scenario files and by the compiled kernel.
@@ -105,11 +93,9 @@ class Controller(ABC):
         y = as_dq(y, "y")
         return np.ones(y.shape[:-1])
 
-    def parameters(self) -> dict:
-        """The controller's parameters as a plain dict (for manifests and the kernel)."""
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}  # type: ignore[attr-defined]
 
 
+@CONTROLLERS.register
 @dataclass(frozen=True)
 class HybridHysteresis(Controller):
     r"""The paper's hybrid hysteresis pose controller.
@@ -134,17 +120,14 @@ class HybridHysteresis(Controller):
     array(-1.)
     """
 
-    k1: float
-    k2: float
-    delta: float
+    k1: float = param(doc="gain on the rotation part (the paper's k1)", **_GAIN)
+    k2: float = param(doc="gain on the translation part (the paper's k2)", **_GAIN)
+    delta: float = param(gt=0, lt=1, doc=_DELTA_DOC)
+    h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
 
     kind: ClassVar[str] = "hybrid"
+    shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
     law_id: ClassVar[int] = L.LAW_HYBRID
-
-    def __post_init__(self):
-        object.__setattr__(self, "k1", _check_gain("k1", self.k1))
-        object.__setattr__(self, "k2", _check_gain("k2", self.k2))
-        object.__setattr__(self, "delta", _check_delta(self.delta))
 
     def twist(self, y, m):
         y = as_dq(y, "y")
@@ -165,6 +148,7 @@ class HybridHysteresis(Controller):
 
     def initial_memory(self, y, h0=None):
         y = as_dq(y, "y")
+        h0 = self.h0 if h0 is None else h0
         if h0 is None:
             return L.sgn_bar(y[..., 0])
         h0 = np.asarray(h0, dtype=np.float64)
@@ -173,6 +157,7 @@ class HybridHysteresis(Controller):
         return np.broadcast_to(h0, y.shape[:-1]).copy()
 
 
+@CONTROLLERS.register
 @dataclass(frozen=True)
 class HybridAttitude(Controller):
     r"""Mayhew, Sanfelice and Teel (2011) hybrid kinematic attitude law.
@@ -182,15 +167,12 @@ class HybridAttitude(Controller):
     The paper's law generalises this one to the full pose.
     """
 
-    k: float
-    delta: float
+    k: float = param(doc="gain on the rotation part", **_GAIN)
+    delta: float = param(gt=0, lt=1, doc=_DELTA_DOC)
+    h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
 
     kind: ClassVar[str] = "hybrid_attitude"
     law_id: ClassVar[int] = L.LAW_HYBRID_ATTITUDE
-
-    def __post_init__(self):
-        object.__setattr__(self, "k", _check_gain("k", self.k))
-        object.__setattr__(self, "delta", _check_delta(self.delta))
 
     def twist(self, y, m):
         y = as_dq(y, "y")
@@ -203,6 +185,7 @@ class HybridAttitude(Controller):
     initial_memory = HybridHysteresis.initial_memory
 
 
+@CONTROLLERS.register
 @dataclass(frozen=True)
 class Discontinuous(Controller):
     r"""The discontinuous law of Han, Wang and Li (eq. ``Han_controller``).
@@ -219,13 +202,10 @@ class Discontinuous(Controller):
     reports it.
     """
 
-    k: float
+    k: float = param(doc="gain (the law is -2k [angle mu/|mu| + e v])", **_GAIN)
 
     kind: ClassVar[str] = "discontinuous"
     law_id: ClassVar[int] = L.LAW_DISCONTINUOUS
-
-    def __post_init__(self):
-        object.__setattr__(self, "k", _check_gain("k", self.k))
 
     def twist(self, y, m):
         y = as_dq(y, "y")
@@ -249,6 +229,7 @@ class Discontinuous(Controller):
         return L.branch_update(as_dq(y, "y")[..., 0])
 
 
+@CONTROLLERS.register
 @dataclass(frozen=True)
 class Continuous(Controller):
     r"""The hybrid law with ``h`` frozen at ``+1`` and no jumps: ``w = -k1 mu - e k2 eta mu'``.
@@ -257,21 +238,19 @@ class Continuous(Controller):
     drives the error to ``+1`` the long way round (unwinding).
     """
 
-    k1: float
-    k2: float
+    k1: float = param(doc="gain on the rotation part", **_GAIN)
+    k2: float = param(doc="gain on the translation part", **_GAIN)
 
     kind: ClassVar[str] = "continuous"
+    shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
     law_id: ClassVar[int] = L.LAW_CONTINUOUS
-
-    def __post_init__(self):
-        object.__setattr__(self, "k1", _check_gain("k1", self.k1))
-        object.__setattr__(self, "k2", _check_gain("k2", self.k2))
 
     def twist(self, y, m):
         y = as_dq(y, "y")
         return _pure(L.hybrid_twist(*_components(y), 1.0, self.k1, self.k2))
 
 
+@CONTROLLERS.register
 @dataclass(frozen=True)
 class ContinuousLog(Controller):
     r"""``w = -2k log(y)`` with the sign-preserving group logarithm.
@@ -281,13 +260,10 @@ class ContinuousLog(Controller):
     ``+1``; from ``eta < 0`` it unwinds. Undefined at ``eta = -1`` exactly.
     """
 
-    k: float
+    k: float = param(doc="gain (w = -2k log y)", **_GAIN)
 
     kind: ClassVar[str] = "continuous_log"
     law_id: ClassVar[int] = L.LAW_CONTINUOUS_LOG
-
-    def __post_init__(self):
-        object.__setattr__(self, "k", _check_gain("k", self.k))
 
     def twist(self, y, m):
         from dqhybrid.algebra import normalize
@@ -297,9 +273,3 @@ class ContinuousLog(Controller):
             raise ValueError("ContinuousLog is undefined at eta = -1 exactly (log of -1)")
         w = _pure(L.log_twist(*_components(y), self.k))
         return w + 0.0 * np.asarray(m, dtype=np.float64)[..., None]
-
-
-#: Controller classes by their scenario-file ``kind``.
-CONTROLLERS = {
-    cls.kind: cls for cls in (HybridHysteresis, Discontinuous, Continuous, ContinuousLog, HybridAttitude)
-}

@@ -23,6 +23,7 @@ import numpy as np
 from dqhybrid.algebra import exp as dq_exp
 from dqhybrid.algebra import mul, normalize
 from dqhybrid.algebra._validation import as_dq
+from dqhybrid.params import Component, Registry, param
 
 __all__ = [
     "MeasurementModel",
@@ -37,25 +38,16 @@ __all__ = [
 ]
 
 
-def _check_nonneg(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"Expected {name} to be a real number, got {type(value).__name__}") from None
-    if not math.isfinite(v) or v < 0.0:
-        raise ValueError(f"Expected {name} >= 0 and finite, got {value!r}")
-    return v
+#: Measurement models by their ``kind`` (the name in scenario and sweep files).
+MEASUREMENTS = Registry("noise")
 
 
-def _check_pos(name, value):
-    v = _check_nonneg(name, value)
-    if v == 0.0:
-        raise ValueError(f"Expected {name} > 0, got {value!r}")
-    return v
+class MeasurementModel(Component, ABC):
+    """Abstract measurement model (see the module docstring).
 
-
-class MeasurementModel(ABC):
-    """Abstract measurement model (see the module docstring)."""
+    Subclasses are frozen dataclasses and final; their parameters are declared
+    with :func:`dqhybrid.params.param` and checked on construction.
+    """
 
     kind: ClassVar[str]
     #: Standard normal draws consumed per sample and trajectory.
@@ -75,9 +67,6 @@ class MeasurementModel(ABC):
     def measure(self, t, x, z=None, state=None, dt=None):
         """Return ``(y, state)``: the measurement ``(..., 8)`` and the updated state."""
 
-    def parameters(self) -> dict:
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}  # type: ignore[attr-defined]
-
     def _need_z(self, z, x):
         if z is None:
             raise ValueError(
@@ -91,6 +80,7 @@ class MeasurementModel(ABC):
         return z
 
 
+@MEASUREMENTS.register
 @dataclass(frozen=True)
 class NoNoise(MeasurementModel):
     """The true error is measured: ``y = x``."""
@@ -101,6 +91,7 @@ class NoNoise(MeasurementModel):
         return as_dq(x).copy(), state
 
 
+@MEASUREMENTS.register
 @dataclass(frozen=True)
 class EtaGaussian(MeasurementModel):
     r"""Gaussian noise on the scalar part ``eta`` only: ``y0 = eta + std z``.
@@ -118,15 +109,11 @@ class EtaGaussian(MeasurementModel):
         variance is ``std = 0.4``; read as a standard deviation, ``0.16``.
     """
 
-    std: float
-    renormalize: bool = False
+    std: float = param(ge=0, doc="standard deviation of the noise on eta")
+    renormalize: bool = param(False, kind="bool", doc="project the perturbed measurement back with normalize")
 
     kind: ClassVar[str] = "eta_gaussian"
     n_normals: ClassVar[int] = 1
-
-    def __post_init__(self):
-        object.__setattr__(self, "std", _check_nonneg("std", self.std))
-        object.__setattr__(self, "renormalize", bool(self.renormalize))
 
     def measure(self, t, x, z=None, state=None, dt=None):
         x = as_dq(x)
@@ -136,6 +123,7 @@ class EtaGaussian(MeasurementModel):
         return (normalize(y) if self.renormalize else y), state
 
 
+@MEASUREMENTS.register
 @dataclass(frozen=True)
 class ManifoldGaussian(MeasurementModel):
     r"""Noise on the manifold: ``y = x exp(1/2 (dtheta + e dp))``.
@@ -144,15 +132,11 @@ class ManifoldGaussian(MeasurementModel):
     ``dp ~ N(0, std_translation^2 I3)``; ``y`` stays a unit dual quaternion.
     """
 
-    std_rotation: float
-    std_translation: float = 0.0
+    std_rotation: float = param(ge=0, unit="rad", doc="standard deviation of each body rotation-vector component")
+    std_translation: float = param(0.0, ge=0, unit="m", doc="standard deviation of each body translation component")
 
     kind: ClassVar[str] = "manifold_gaussian"
     n_normals: ClassVar[int] = 6
-
-    def __post_init__(self):
-        object.__setattr__(self, "std_rotation", _check_nonneg("std_rotation", self.std_rotation))
-        object.__setattr__(self, "std_translation", _check_nonneg("std_translation", self.std_translation))
 
     def measure(self, t, x, z=None, state=None, dt=None):
         x = as_dq(x)
@@ -161,6 +145,7 @@ class ManifoldGaussian(MeasurementModel):
         return mul(x, dq_exp(z * scale)), state
 
 
+@MEASUREMENTS.register
 @dataclass(frozen=True)
 class NormalizedRandom(MeasurementModel):
     r"""``y = normalize(x + m e)`` with ``e`` uniform on the unit sphere of R^8.
@@ -169,13 +154,10 @@ class NormalizedRandom(MeasurementModel):
     lab; ``e = z / |z|`` from eight standard normals.
     """
 
-    magnitude: float
+    magnitude: float = param(ge=0, doc="length m of the perturbation m e before normalising")
 
     kind: ClassVar[str] = "normalized_random"
     n_normals: ClassVar[int] = 8
-
-    def __post_init__(self):
-        object.__setattr__(self, "magnitude", _check_nonneg("magnitude", self.magnitude))
 
     def measure(self, t, x, z=None, state=None, dt=None):
         x = as_dq(x)
@@ -184,6 +166,7 @@ class NormalizedRandom(MeasurementModel):
         return normalize(x + self.magnitude * e), state
 
 
+@MEASUREMENTS.register
 @dataclass(frozen=True)
 class OrnsteinUhlenbeckEta(MeasurementModel):
     r"""Coloured (Ornstein-Uhlenbeck) noise on ``eta``: ``y0 = eta + n``.
@@ -196,16 +179,12 @@ class OrnsteinUhlenbeckEta(MeasurementModel):
     ``tau``. It starts at ``n = 0`` (stationary after a few ``tau``).
     """
 
-    std: float
-    tau: float
+    std: float = param(ge=0, doc="stationary standard deviation of the noise on eta")
+    tau: float = param(gt=0, unit="s", doc="correlation time")
 
     kind: ClassVar[str] = "ou_eta"
     n_normals: ClassVar[int] = 1
     n_state: ClassVar[int] = 1
-
-    def __post_init__(self):
-        object.__setattr__(self, "std", _check_nonneg("std", self.std))
-        object.__setattr__(self, "tau", _check_pos("tau", self.tau))
 
     def measure(self, t, x, z=None, state=None, dt=None):
         x = as_dq(x)
@@ -221,6 +200,7 @@ class OrnsteinUhlenbeckEta(MeasurementModel):
         return y, n[..., None]
 
 
+@MEASUREMENTS.register
 @dataclass(frozen=True)
 class AdversarialTrap(MeasurementModel):
     r"""Bounded adversarial noise ``e = -alpha sgn(eta)`` on ``eta`` (Mayhew-Sanfelice-Teel).
@@ -231,12 +211,9 @@ class AdversarialTrap(MeasurementModel):
     hysteresis law with ``delta > alpha`` never jumps on it and escapes.
     """
 
-    alpha: float
+    alpha: float = param(ge=0, doc="size of the bounded noise -alpha sgn(eta)")
 
     kind: ClassVar[str] = "adversarial_trap"
-
-    def __post_init__(self):
-        object.__setattr__(self, "alpha", _check_nonneg("alpha", self.alpha))
 
     def measure(self, t, x, z=None, state=None, dt=None):
         y = as_dq(x).copy()
@@ -244,6 +221,7 @@ class AdversarialTrap(MeasurementModel):
         return y, state
 
 
+@MEASUREMENTS.register
 @dataclass(frozen=True)
 class EtaSinusoid(MeasurementModel):
     r"""Deterministic disturbance ``y0 = eta + amplitude sin(2 pi frequency_hz t + phase)``.
@@ -251,26 +229,13 @@ class EtaSinusoid(MeasurementModel):
     Usable in the continuous-time solver, where no random stream exists.
     """
 
-    amplitude: float
-    frequency_hz: float
-    phase: float = 0.0
+    amplitude: float = param(ge=0, doc="amplitude of the disturbance on eta")
+    frequency_hz: float = param(ge=0, unit="Hz", doc="frequency")
+    phase: float = param(0.0, unit="rad", doc="phase at t = 0")
 
     kind: ClassVar[str] = "eta_sinusoid"
-
-    def __post_init__(self):
-        object.__setattr__(self, "amplitude", _check_nonneg("amplitude", self.amplitude))
-        object.__setattr__(self, "frequency_hz", _check_nonneg("frequency_hz", self.frequency_hz))
-        if not math.isfinite(float(self.phase)):
-            raise ValueError(f"Expected phase to be finite, got {self.phase!r}")
 
     def measure(self, t, x, z=None, state=None, dt=None):
         y = as_dq(x).copy()
         y[..., 0] += self.amplitude * np.sin(2.0 * np.pi * self.frequency_hz * np.asarray(t) + self.phase)
         return y, state
-
-
-#: Measurement models by their scenario-file ``kind``.
-MEASUREMENTS = {
-    cls.kind: cls
-    for cls in (NoNoise, EtaGaussian, ManifoldGaussian, NormalizedRandom, OrnsteinUhlenbeckEta, AdversarialTrap, EtaSinusoid)
-}

@@ -12,9 +12,14 @@ siblings; see ``docs/reproduction.md``)::
                  initial_pose, desired_pose (8 numbers) or "negated_initial", damping (>= 0, default 1e-3; 0 is the
                  undamped pseudoinverse),
                  desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i))
-    [controller] kind, k | k1, k2, delta, h0 (see CONTROLLER_KEYS)
+    [controller] kind, and that controller's declared parameters
+                 (:data:`dqhybrid.control.CONTROLLERS`; e.g. hybrid: k | k1, k2, delta, h0)
     [sampling]   mode = "sampled" | "continuous", period (s, > 0)
-    [noise]      kind, and that model's parameters (see NOISE_KEYS)
+    [noise]      kind, and that model's declared parameters (:data:`dqhybrid.control.MEASUREMENTS`)
+
+The keys and ranges of ``[controller]`` and ``[noise]`` are those the
+components declare (:mod:`dqhybrid.params`); a component registered by the
+user is accepted like a shipped one.
 
 Every user mistake raises :class:`ScenarioError` (a ``ValueError``) with one
 line: ``FILE:LINE: message`` for malformed TOML, and otherwise
@@ -33,8 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
+from dqhybrid import robots as _robots  # noqa: F401 - registers the manipulator laws in CONTROLLERS
 from dqhybrid.algebra import normalize
 from dqhybrid.algebra._validation import unit_violation
+from dqhybrid.control import CONTROLLERS, MEASUREMENTS
 
 __all__ = [
     "ScenarioError",
@@ -48,8 +55,6 @@ __all__ = [
     "project_initial_pose",
     "builtin_scenarios",
     "builtin_scenario_path",
-    "CONTROLLER_KEYS",
-    "NOISE_KEYS",
 ]
 
 
@@ -57,35 +62,6 @@ class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message is one line naming file, key and value."""
 
 
-#: Allowed keys per controller kind (besides ``kind``), with their role:
-#: "gain" (> 0), "delta" (in (0, 1)), "h0" (-1 or 1).
-CONTROLLER_KEYS = {
-    "hybrid": {"k": "gain", "k1": "gain", "k2": "gain", "delta": "delta", "h0": "h0"},
-    "hybrid_attitude": {"k": "gain", "delta": "delta", "h0": "h0"},
-    "discontinuous": {"k": "gain"},
-    "continuous": {"k": "gain", "k1": "gain", "k2": "gain"},
-    "continuous_log": {"k": "gain"},
-    # manipulators only: DQ Robotics' theta_dot = J^+ k vec8(x_d - x_m)
-    "pseudoinverse": {"k": "gain"},
-}
-#: Allowed keys per noise kind (besides ``kind``): "nonneg" (>= 0), "pos" (> 0), "real", "bool".
-NOISE_KEYS = {
-    "none": {},
-    "eta_gaussian": {"std": "nonneg", "renormalize": "bool"},
-    "manifold_gaussian": {"std_rotation": "nonneg", "std_translation": "nonneg"},
-    "normalized_random": {"magnitude": "nonneg"},
-    "ou_eta": {"std": "nonneg", "tau": "pos"},
-    "adversarial_trap": {"alpha": "nonneg"},
-    "eta_sinusoid": {"amplitude": "nonneg", "frequency_hz": "nonneg", "phase": "real"},
-}
-_REQUIRED_NOISE = {
-    "eta_gaussian": ("std",),
-    "manifold_gaussian": ("std_rotation",),
-    "normalized_random": ("magnitude",),
-    "ou_eta": ("std", "tau"),
-    "adversarial_trap": ("alpha",),
-    "eta_sinusoid": ("amplitude", "frequency_hz"),
-}
 _SECTIONS = ("scenario", "plant", "controller", "sampling", "noise")
 _ROBOTS = ("comau_smart_six",)
 DEFAULT_UNIT_TOLERANCE = 1e-6
@@ -129,22 +105,8 @@ class ControllerSpec:
     h0: int | None = None
 
     def build(self):
-        """The :mod:`dqhybrid.control` controller object."""
-        from dqhybrid.control import CONTROLLERS
-
-        if self.kind == "pseudoinverse":
-            from dqhybrid.robots.control import PseudoinverseControl
-
-            return PseudoinverseControl(k=dict(self.params)["k"])
-        p = dict(self.params)
-        p.pop("h0", None)
-        k = p.pop("k", None)
-        if self.kind in ("hybrid", "continuous"):
-            p.setdefault("k1", k)
-            p.setdefault("k2", k)
-        elif k is not None:
-            p["k"] = k
-        return CONTROLLERS[self.kind](**p)
+        """The controller object (from :data:`dqhybrid.control.CONTROLLERS`)."""
+        return CONTROLLERS.build(self.kind, dict(self.params))
 
 
 @dataclass(frozen=True)
@@ -159,10 +121,8 @@ class NoiseSpec:
     params: tuple = ()
 
     def build(self):
-        """The :mod:`dqhybrid.control` measurement model."""
-        from dqhybrid.control import MEASUREMENTS
-
-        return MEASUREMENTS[self.kind](**dict(self.params))
+        """The measurement model (from :data:`dqhybrid.control.MEASUREMENTS`)."""
+        return MEASUREMENTS.build(self.kind, dict(self.params))
 
 
 @dataclass(frozen=True)
@@ -384,23 +344,11 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
 
     # controller
     ct = _table(ctx, data, "controller")
-    ckind = _choice(ctx, "controller.kind", ct.get("kind"), tuple(CONTROLLER_KEYS))
-    allowed = CONTROLLER_KEYS[ckind]
-    _unknown(ctx, "controller", ct, set(allowed) | {"kind"})
-    params = {k: _checked(ctx, f"controller.{k}", v, allowed[k]) for k, v in ct.items() if k != "kind"}
-    gains = [g for g, r in allowed.items() if r == "gain"]
-    if ckind in ("hybrid", "continuous"):
-        if "k" in params and ("k1" in params or "k2" in params):
-            ctx.fail("controller.k", params["k"], "either k or k1 and k2, not both")
-        if "k" not in params and not ("k1" in params and "k2" in params):
-            ctx.fail("controller.k1", params.get("k1"), "k1 and k2 (or k) > 0 (missing)")
-    elif gains and "k" not in params:
-        ctx.fail("controller.k", None, "a gain > 0 (missing)")
-    if "delta" in allowed and "delta" not in params:
-        ctx.fail("controller.delta", None, "a number in (0, 1) (missing)")
+    ckind = CONTROLLERS.check_kind("controller.kind", ct.get("kind"), ctx.fail)
+    params = CONTROLLERS.check_table(ckind, ct, "controller", ctx.fail)
     if ckind == "pseudoinverse" and plant.kind != "manipulator":
         ctx.fail("controller.kind", ckind, "a rigid-body law with plant.kind = 'rigid_body' "
-                 f"(one of {[k for k in CONTROLLER_KEYS if k != 'pseudoinverse']})")
+                 f"(one of {[k for k in CONTROLLERS if k != 'pseudoinverse']})")
     controller = ControllerSpec(ckind, tuple(sorted(params.items())), params.get("h0"))
 
     # sampling
@@ -413,16 +361,11 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
 
     # noise
     no = _table(ctx, data, "noise", required=False)
-    nkind = _choice(ctx, "noise.kind", no.get("kind", "none"), tuple(NOISE_KEYS))
-    nallowed = NOISE_KEYS[nkind]
-    _unknown(ctx, "noise", no, set(nallowed) | {"kind"})
-    nparams = {k: _checked(ctx, f"noise.{k}", v, nallowed[k]) for k, v in no.items() if k != "kind"}
-    for req in _REQUIRED_NOISE.get(nkind, ()):
-        if req not in nparams:
-            ctx.fail(f"noise.{req}", None, f"a value for noise kind {nkind!r} (missing)")
-    if mode == "continuous" and nkind in ("eta_gaussian", "manifold_gaussian", "normalized_random", "ou_eta"):
+    nkind = MEASUREMENTS.check_kind("noise.kind", no.get("kind", "none"), ctx.fail)
+    nparams = MEASUREMENTS.check_table(nkind, no, "noise", ctx.fail)
+    if mode == "continuous" and MEASUREMENTS[nkind].n_normals:
         ctx.fail("noise.kind", nkind, "a deterministic model with sampling.mode = 'continuous' "
-                 "(none, adversarial_trap, eta_sinusoid)")
+                 f"({', '.join(k for k, m in MEASUREMENTS.items() if not m.n_normals)})")
     noise = NoiseSpec(nkind, tuple(sorted(nparams.items())))
 
     return Scenario(name, horizon, int(seed), plant, controller, SamplingSpec(mode, period), noise,

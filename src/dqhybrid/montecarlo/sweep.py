@@ -52,7 +52,6 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import itertools
 import json
@@ -92,8 +91,6 @@ _TOP_KEYS = {"seed", "trials", "chunk_trials", "chattering_threshold", "angle_to
              "noise_source", "base", "grid"}
 _NOISE_SOURCES = ("pcg64", "counter")
 _BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
-_GAINS = {"k", "k1", "k2", "tau"}
-_NONNEG = {"std", "std_rotation", "std_translation", "magnitude", "alpha"}
 
 
 _KERNEL_NOISES = tuple(k for k, cls in MEASUREMENTS.items() if issubclass(cls, KERNEL_MEASUREMENTS))
@@ -215,21 +212,8 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         if req not in base_in:
             fail(f"base.{req}", None, "missing required key")
 
-    def check_param(key, name, value, table_kind):
-        if name == "kind":
-            fail(key, value, "the kind cannot be swept")
-        if name == "renormalize":
-            if not isinstance(value, bool):
-                fail(key, value, "expected true or false")
-            return value
-        v = num(key, value)
-        if name == "delta" and not 0.0 < v < 1.0:
-            fail(key, value, "expected delta in (0, 1)")
-        if name in _GAINS and v <= 0.0:
-            fail(key, value, f"expected {name} > 0")
-        if name in _NONNEG and v < 0.0:
-            fail(key, value, f"expected {name} >= 0")
-        return v
+    def expected(key, value, what):
+        fail(key, value, f"expected {what}")
 
     def table(key, value, registry, kinds):
         if not isinstance(value, dict):
@@ -237,21 +221,22 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         kind = value.get("kind")
         if kind not in kinds:
             fail(f"base.{key}.kind", kind, f"allowed: {', '.join(kinds)}")
-        fields = dataclasses.fields(registry[kind])
-        unknown(f"base.{key}.", {k: v for k, v in value.items() if k != "kind"}, {f.name for f in fields})
-        out = {"kind": kind}
-        for fdef in fields:
-            f = fdef.name
-            if f in value:
-                out[f] = check_param(f"base.{key}.{f}", f, value[f], kind)
-            elif fdef.default is dataclasses.MISSING:
-                fail(f"base.{key}.{f}", None, f"missing required parameter of {kind}")
-            else:
-                out[f] = fdef.default
-        return out
+        given = registry.check_table(kind, value, f"base.{key}", expected)
+        built = registry.build(kind, given)  # the declared defaults filled in, shorthands expanded
+        return {"kind": kind, **built.parameters()}
+
+    declared = {}  # "controller.<p>" / "noise.<p>" -> Param, for the grid
+
+    def check_param(key, name, value, table_kind):
+        return declared[name].check_file_value(key, value, expected)
 
     controller = table("controller", base_in["controller"], CONTROLLERS, tuple(CONTROLLERS))
     noise = table("noise", base_in["noise"], MEASUREMENTS, _KERNEL_NOISES)
+    for prefix, registry, kind in (("controller", CONTROLLERS, controller["kind"]),
+                                   ("noise", MEASUREMENTS, noise["kind"])):
+        for p in registry.schema(kind):
+            if p.kind in ("real", "int", "bool") or (p.kind == "choice" and p.name != "kind"):
+                declared[f"{prefix}.{p.name}"] = p
     period = num("base.period", base_in["period"])
     if period <= 0:
         fail("base.period", base_in["period"], "expected period > 0")
@@ -291,8 +276,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     if not isinstance(grid_in, dict):
         fail("grid", grid_in, "expected a table")
     grid = []
-    allowed = (["period", "horizon"] + [f"controller.{f}" for f in controller if f != "kind"]
-               + [f"noise.{f}" for f in noise if f != "kind"])
+    allowed = ["period", "horizon"] + list(declared)
     for key, values in grid_in.items():
         if key not in allowed:
             fail(f"grid.{key}", values, f"unknown key; allowed: {', '.join(allowed)}")
@@ -306,7 +290,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
                     fail(f"grid.{key}", v, f"expected {key} > 0")
                 checked.append(f)
             else:
-                checked.append(check_param(f"grid.{key}", key.split(".", 1)[1], v, None))
+                checked.append(check_param(f"grid.{key}", key, v, None))
         grid.append((key, tuple(checked)))
     spec = SweepSpec(source=source, seed=seed, trials=trials, chunk_trials=chunk_trials,
                      chattering_threshold=thr, angle_tol=angle_tol, translation_tol=translation_tol,
@@ -378,7 +362,8 @@ def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids, *, th
     measurement = MEASUREMENTS[p["noise.kind"]](**noise_kw)
     x0 = _initial_states(spec, root_seed, trial_ids)
     s = run_batch(controller, measurement, x0, p["horizon"], p["period"], seed=root_seed,
-                  trial_ids=trial_ids, h0=spec.base["h0"], threads=threads,
+                  trial_ids=trial_ids, h0=spec.base["h0"] if spec.base["h0"] is not None else getattr(controller, "h0", None),
+                  threads=threads,
                   angle_tol=spec.angle_tol, translation_tol=spec.translation_tol, noise_source=spec.noise_source)
     n = trial_ids.size
     cols = {"cell": pa.array(np.full(n, cell_index, np.int64)), "trial": pa.array(trial_ids)}

@@ -30,14 +30,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from dqhybrid.algebra import conj, hamiplus8, mul
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
-from dqhybrid.control.controllers import Controller
+from dqhybrid.control.controllers import CONTROLLERS, Controller
 from dqhybrid.hybrid.sampled import check_period_horizon
+from dqhybrid.params import Component, param
 
 __all__ = [
     "PseudoinverseControl",
@@ -48,22 +50,17 @@ __all__ = [
 ]
 
 
+@CONTROLLERS.register
 @dataclass(frozen=True)
-class PseudoinverseControl:
+class PseudoinverseControl(Component):
     """DQ Robotics' task-space law ``theta_dot = J^+ K vec8(x_d - x_m)`` with scalar gain ``k``.
 
     Continuous in ``x_m`` and blind to the double cover: asked to reach
     ``x_d = -x_m`` (the same pose) it turns the end effector through ``2 pi``.
     """
 
-    k: float
-    kind = "pseudoinverse"
-
-    def __post_init__(self):
-        v = float(self.k)
-        if not math.isfinite(v) or v <= 0:
-            raise ValueError(f"Expected k > 0 and finite, got {self.k!r}")
-        object.__setattr__(self, "k", v)
+    k: float = param(gt=0, unit="1/s", noun="a gain", doc="gain K = k I of the task-space law")
+    kind: ClassVar[str] = "pseudoinverse"
 
 
 def damped_pseudoinverse(J, damping):
