@@ -33,9 +33,11 @@ def pose(eta0, p=(1.0, -2.0, 0.5), axis=(1.0, 2.0, -1.0)):
 def test_output_is_a_pure_dual_quaternion(c, shape):
     rng = np.random.default_rng(1)
     x = random_unit_dual_quaternions(rng, shape)
-    m = c.initial_memory(x)
-    w = c.twist(x, m)
+    m = c.initial_memory(0.0, x)
+    assert m.shape == shape + (c.n_memory,)
+    w = c.twist(x, m[..., 0])
     assert w.shape == shape + (8,)
+    np.testing.assert_array_equal(c.output(0.0, x, m), w[..., [1, 2, 3, 5, 6, 7]])
     assert np.all(w[..., 0] == 0.0) and np.all(w[..., 4] == 0.0)
     assert np.all(np.isfinite(w))
 
@@ -44,7 +46,7 @@ def test_output_is_a_pure_dual_quaternion(c, shape):
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_equilibria_are_plus_minus_one(c, sign):
     x = sign * A.IDENTITY
-    m = c.initial_memory(x, None)
+    m = c.initial_memory(0.0, x)[..., 0]
     if isinstance(c, ContinuousLog) and sign < 0:
         with pytest.raises(ValueError, match="eta = -1"):
             c.twist(x, m)
@@ -62,12 +64,12 @@ def test_hybrid_twist_formula():
 def test_hysteresis_sets_and_jump():
     c = HybridHysteresis(1.0, 1.0, 0.3)
     y = pose(-0.35)
-    assert c.jump_margin(y, 1.0) == pytest.approx(0.05)
-    assert c.flow_margin(y, 1.0) == pytest.approx(-0.05)
-    assert c.update(y, 1.0) == -1.0
-    assert c.update(pose(-0.25), 1.0) == 1.0  # inside the hysteresis band: no jump
-    assert c.update(pose(0.25), -1.0) == -1.0
-    assert c.update(pose(0.35), -1.0) == 1.0
+    assert c.jump_margin(0.0, y, [1.0]) == pytest.approx(0.05)
+    assert c.flow_margin(0.0, y, [1.0]) == pytest.approx(-0.05)
+    assert c.update(0.0, y, [1.0]) == -1.0
+    assert c.update(0.0, pose(-0.25), [1.0]) == 1.0  # inside the hysteresis band: no jump
+    assert c.update(0.0, pose(0.25), [-1.0]) == -1.0
+    assert c.update(0.0, pose(0.35), [-1.0]) == 1.0
 
 
 def test_discontinuous_matches_printed_formula_on_unit_quaternions():
@@ -79,7 +81,7 @@ def test_discontinuous_matches_printed_formula_on_unit_quaternions():
         ang = np.arccos(eta_) - (np.pi if eta_ < 0 else 0.0)
         v = eta_ * mud - etad * mu - np.cross(mu, mud)
         expected = -2 * k * np.concatenate([[0], ang * mu / np.linalg.norm(mu), [0], v])
-        np.testing.assert_allclose(c.twist(x, c.update(x, 1.0)), expected, atol=1e-14)
+        np.testing.assert_allclose(c.twist(x, c.update(0.0, x, [1.0])[0]), expected, atol=1e-14)
 
 
 def test_discontinuous_is_stable_near_mu_zero_and_for_eta_outside_unit_interval():
@@ -93,14 +95,14 @@ def test_discontinuous_is_stable_near_mu_zero_and_for_eta_outside_unit_interval(
         ratio = np.arcsin(m) / m if m > 0 else 1.0
         np.testing.assert_allclose(w[1], -2.0 * ratio * x[1], rtol=1e-14, atol=1e-300)
     y = np.array([1.3, 0.1, 0, 0, 0, 0, 0, 0])  # noisy eta beyond 1
-    w = c.twist(y, c.update(y, 1.0))
+    w = c.twist(y, c.update(0.0, y, [1.0])[0])
     assert np.all(np.isfinite(w)) and abs(w[1]) <= 2.0 * np.pi
 
 
 def test_branch_switch_counts():
     c = Discontinuous(1.0)
-    assert c.update(pose(-0.01), 1.0) == -1.0
-    assert c.update(pose(0.01), -1.0) == 1.0
+    assert c.update(0.0, pose(-0.01), [1.0]) == -1.0
+    assert c.update(0.0, pose(0.01), [-1.0]) == 1.0
 
 
 def test_closed_form_eta_with_constant_h_sampled_converges_first_order():
@@ -169,6 +171,6 @@ def test_bad_parameter_type_and_h0():
     with pytest.raises(TypeError, match="k1 to be a real number"):
         HybridHysteresis("fast", 1.0, 0.3)
     with pytest.raises(ValueError, match=r"h0 in \{-1, 1\}"):
-        HybridHysteresis(1.0, 1.0, 0.3).initial_memory(A.IDENTITY, 0.5)
+        HybridHysteresis(1.0, 1.0, 0.3, h0=0.5)
     with pytest.raises(ValueError, match=r"shape \(\.\.\., 8\)"):
         HybridHysteresis(1.0, 1.0, 0.3).twist(np.zeros(7), 1.0)

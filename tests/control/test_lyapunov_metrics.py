@@ -33,7 +33,7 @@ def test_jump_decrease_is_four_h_eta():
     c = HybridHysteresis(1.0, 1.0, 0.3)
     for eta in (-0.31, -0.6, -0.99):
         x = pose(eta)
-        h_plus = c.jump(x, 1.0)
+        h_plus = c.jump(0.0, x, [1.0])[0]
         assert lyapunov(x, h_plus) - lyapunov(x, 1.0) == pytest.approx(4 * 1.0 * eta, abs=1e-14)
 
 

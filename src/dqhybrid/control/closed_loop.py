@@ -32,7 +32,7 @@ def initial_state(controller, q0, h0=None, measurement=None):
     measurement = NoNoise() if measurement is None else measurement
     q0 = np.asarray(q0, dtype=np.float64)
     y, _ = measurement.measure(0.0, q0)
-    m0 = float(np.asarray(controller.initial_memory(y, h0)))
+    m0 = float(np.asarray(controller.initial_memory(0.0, y))[..., 0]) if h0 is None else float(h0)
     return np.concatenate([q0, [m0]])
 
 
@@ -62,7 +62,7 @@ def closed_loop_system(controller, measurement=None, *, project=True):
 
     def flow_map(t, j, s):
         y = measured(t, s)
-        w = controller.twist(y, s[8])
+        w = controller.twist(y, s[8])  # the law itself (pure dual quaternion (8,))
         # The unvalidated kernel: this runs at every stage of every ODE step.
         out = np.empty(9)
         out[:8] = K.dqmul(*s[:8], *w)
@@ -72,13 +72,13 @@ def closed_loop_system(controller, measurement=None, *, project=True):
 
     def jump_map(t, j, s):
         y = measured(t, s)
-        return np.concatenate([s[:8], [float(controller.jump(y, s[8]))]])
+        return np.concatenate([s[:8], [float(controller.jump(t, y, s[8:9])[..., 0])]])
 
     def flow_set(t, j, s):
-        return float(controller.flow_margin(measured(t, s), s[8]))
+        return float(controller.flow_margin(t, measured(t, s), s[8:9]))
 
     def jump_set(t, j, s):
-        return float(controller.jump_margin(measured(t, s), s[8]))
+        return float(controller.jump_margin(t, measured(t, s), s[8:9]))
 
     def proj(s):
         return np.concatenate([normalize(s[:8]), s[8:]])

@@ -21,12 +21,15 @@ from typing import ClassVar
 
 import numpy as np
 
+from dqhybrid.algebra import normalize
 from dqhybrid.algebra._validation import as_dq
 from dqhybrid.control import _laws as L
 from dqhybrid.params import Component, Registry, param
 
 __all__ = [
     "Controller",
+    "RigidBodyLaw",
+    "OUTPUT_KINDS",
     "HybridHysteresis",
     "Discontinuous",
     "Continuous",
@@ -55,49 +58,129 @@ _DELTA_DOC = "hysteresis width delta of the jump set h eta <= -delta"
 _H0_DOC = "initial memory h; none: sgn(eta) of the first measurement"
 
 
+#: Output kinds a controller may have (what a plant's input must be): a body twist
+#: ``[w_r, w_d]`` (vec6, angular first), a task-space pose rate ``vec8(x')``, a body wrench,
+#: joint velocities, joint torques. See ``docs/conventions.md``.
+OUTPUT_KINDS = ("body_twist", "pose_rate", "wrench", "joint_velocities", "joint_torques")
+
+
+def _memory(m, n=1):
+    m = np.asarray(m, dtype=np.float64)
+    if m.ndim == 0 or m.shape[-1] != n:
+        raise ValueError(f"Expected the memory m to have shape (..., {n}), got {m.shape}")
+    return m
+
+
 class Controller(Component, ABC):
-    """Abstract pose controller (see the module docstring for the interface).
+    r"""A controller: memory, the jump logic, and an output (the protocol every controller follows).
+
+    Every method takes the time ``t``, the measured output ``y (..., n_y)``
+    (its first 8 components are the measured pose error ``x_d^* x``; see
+    :mod:`dqhybrid.systems`), the memory ``m (..., n_memory)`` and the
+    reference sample ``ref`` (a :class:`dqhybrid.systems.ReferenceSample`
+    with ``x_d``, ``xi_d``, ``dxi_d``; ``None`` for a constant identity
+    target, which regulation laws ignore anyway):
+
+    * :meth:`initial_memory` ``(t, y, ref) -> (..., n_memory)``: the memory before the first sample;
+    * :meth:`update` ``(t, y, m, ref) -> (..., n_memory)``: the memory after a sample of the
+      sampled-data loop (the jump map where ``y`` is in the jump set, else ``m``);
+    * :meth:`output` ``(t, y, m, ref) -> (..., n_output)``: the command, of kind :attr:`output_kind`;
+    * :meth:`flow_margin`, :meth:`jump_margin` ``(t, y, m, ref) -> (...)`` (``>= 0`` inside the
+      flow / jump set) and :meth:`jump` ``(t, y, m, ref)``: the same logic for the continuous-time
+      hybrid solver.
 
     Subclasses are frozen dataclasses and final; their parameters are declared
-    with :func:`dqhybrid.params.param` and checked on construction.
+    with :func:`dqhybrid.params.param` and checked on construction. A
+    controller that can run in the compiled backend names its per-element
+    kernels in :attr:`kernels` (see :mod:`dqhybrid.systems.compiled`).
     """
 
-    #: Identifier used in scenario files and by the compiled kernel.
+    #: The name in scenario and sweep files (and in :data:`CONTROLLERS`).
     kind: ClassVar[str]
-    law_id: ClassVar[int]
+    #: What :meth:`output` returns (one of :data:`OUTPUT_KINDS`).
+    output_kind: ClassVar[str] = "body_twist"
+    #: Components of the output (6 for a body twist).
+    n_output: ClassVar[int] = 6
+    #: Components of the memory.
+    n_memory: ClassVar[int] = 1
+    #: Per-element kernels for the compiled backend (``{"init": fn, "update": fn, "output": fn,
+    #: "lyapunov": fn}``), or None: the numpy backend only.
+    kernels: ClassVar[dict | None] = None
+
+    def initial_memory(self, t, y, ref=None):
+        """Memory ``(..., n_memory)`` before the first sample. Default: ones."""
+        y = np.asarray(y, dtype=np.float64)
+        return np.ones(y.shape[:-1] + (self.n_memory,))
+
+    def update(self, t, y, m, ref=None):
+        """Memory after a sample of the sampled-data loop: the jump map where in D. Default: unchanged."""
+        m = _memory(m, self.n_memory)
+        return m + 0.0 * np.asarray(y, dtype=np.float64)[..., :1]
 
     @abstractmethod
-    def twist(self, y, m):
-        """Body twist ``(..., 8)`` (pure dual quaternion) for measurement ``y`` and memory ``m``."""
+    def output(self, t, y, m, ref=None):
+        """The command ``(..., n_output)`` of kind :attr:`output_kind` for measurement ``y`` and memory ``m``."""
 
-    def flow_margin(self, y, m):
+    def flow_margin(self, t, y, m, ref=None):
         """Flow-set margin ``(...)``, ``>= 0`` where the controller may flow. Default: always."""
-        y = as_dq(y, "y")
-        return np.ones(np.broadcast_shapes(y.shape[:-1], np.shape(m)))
+        m = _memory(m, self.n_memory)
+        return np.ones(np.broadcast_shapes(np.shape(y)[:-1], m.shape[:-1]))
 
-    def jump_margin(self, y, m):
+    def jump_margin(self, t, y, m, ref=None):
         """Jump-set margin ``(...)``, ``>= 0`` where the memory must jump. Default: never."""
-        y = as_dq(y, "y")
-        return -np.ones(np.broadcast_shapes(y.shape[:-1], np.shape(m)))
+        m = _memory(m, self.n_memory)
+        return -np.ones(np.broadcast_shapes(np.shape(y)[:-1], m.shape[:-1]))
 
-    def jump(self, y, m):
-        """Memory after a jump. Default: unchanged."""
-        return np.asarray(m, dtype=np.float64) + 0.0 * as_dq(y, "y")[..., 0]
+    def jump(self, t, y, m, ref=None):
+        """Memory after a jump of the continuous-time loop. Default: unchanged."""
+        return self.update(t, y, m, ref)
 
-    def update(self, y, m):
-        """Memory after a sample of the sampled-data loop: the jump map where in D."""
-        return np.asarray(m, dtype=np.float64) + 0.0 * as_dq(y, "y")[..., 0]
 
-    def initial_memory(self, y, h0=None):
-        """Memory ``(...)`` at the first sample; ``h0`` overrides where meaningful."""
-        y = as_dq(y, "y")
-        return np.ones(y.shape[:-1])
+class RigidBodyLaw(Controller):
+    r"""A law on the measured pose error ``y[..., :8]`` with one memory component ``h = m[..., 0]``.
 
+    Its equation is :meth:`twist` ``(y, h)``: the body twist as a pure dual
+    quaternion ``(..., 8)``; :meth:`output` is its vec6 ``[w_r, w_d]``.
+    """
+
+    @abstractmethod
+    def twist(self, y, h):
+        """Body twist ``(..., 8)`` (pure dual quaternion) for the measured error ``y`` and memory ``h (...)``."""
+
+    def output(self, t, y, m, ref=None):
+        y = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")
+        return self.twist(y, _memory(m)[..., 0])[..., [1, 2, 3, 5, 6, 7]]
+
+
+class _Hysteresis:
+    """The hysteresis logic on ``h eta`` shared by :class:`HybridHysteresis` and :class:`HybridAttitude`."""
+
+    def update(self, t, y, m, ref=None):
+        eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
+        return L.hysteresis_update(eta, _memory(m)[..., 0], self.delta)[..., None]
+
+    def flow_margin(self, t, y, m, ref=None):
+        eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
+        return L.hysteresis_flow_margin(eta, _memory(m)[..., 0], self.delta)
+
+    def jump_margin(self, t, y, m, ref=None):
+        eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
+        return L.hysteresis_jump_margin(eta, _memory(m)[..., 0], self.delta)
+
+    def jump(self, t, y, m, ref=None):
+        eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
+        return (L.sgn_bar(eta) + 0.0 * _memory(m)[..., 0])[..., None]
+
+    def initial_memory(self, t, y, ref=None):
+        eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
+        if self.h0 is None:
+            return L.sgn_bar(eta)[..., None]
+        return np.full(eta.shape + (1,), float(self.h0))
 
 
 @CONTROLLERS.register
 @dataclass(frozen=True)
-class HybridHysteresis(Controller):
+class HybridHysteresis(_Hysteresis, RigidBodyLaw):
     r"""The paper's hybrid hysteresis pose controller.
 
     Eq. ``hybrid control law - twist`` and ``hysteresis_parameter_def``::
@@ -116,8 +199,8 @@ class HybridHysteresis(Controller):
     Examples
     --------
     >>> c = HybridHysteresis(k1=1.0, k2=1.0, delta=0.3)
-    >>> c.update([-0.5, 0.866, 0, 0, 0, 0, 0, 0], 1.0)  # h eta = -0.5 <= -0.3: jump
-    array(-1.)
+    >>> c.update(0.0, [-0.5, 0.866, 0, 0, 0, 0, 0, 0], [1.0])  # h eta = -0.5 <= -0.3: jump
+    array([-1.])
     """
 
     k1: float = param(doc="gain on the rotation part (the paper's k1)", **_GAIN)
@@ -129,37 +212,14 @@ class HybridHysteresis(Controller):
     shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
     law_id: ClassVar[int] = L.LAW_HYBRID
 
-    def twist(self, y, m):
+    def twist(self, y, h):
         y = as_dq(y, "y")
-        return _pure(L.hybrid_twist(*_components(y), np.asarray(m, dtype=np.float64), self.k1, self.k2))
-
-    def flow_margin(self, y, m):
-        return L.hysteresis_flow_margin(as_dq(y, "y")[..., 0], np.asarray(m, dtype=np.float64), self.delta)
-
-    def jump_margin(self, y, m):
-        return L.hysteresis_jump_margin(as_dq(y, "y")[..., 0], np.asarray(m, dtype=np.float64), self.delta)
-
-    def jump(self, y, m):
-        eta = as_dq(y, "y")[..., 0]
-        return L.sgn_bar(eta) + 0.0 * np.asarray(m, dtype=np.float64)
-
-    def update(self, y, m):
-        return L.hysteresis_update(as_dq(y, "y")[..., 0], np.asarray(m, dtype=np.float64), self.delta)
-
-    def initial_memory(self, y, h0=None):
-        y = as_dq(y, "y")
-        h0 = self.h0 if h0 is None else h0
-        if h0 is None:
-            return L.sgn_bar(y[..., 0])
-        h0 = np.asarray(h0, dtype=np.float64)
-        if not np.all(np.abs(h0) == 1.0):
-            raise ValueError(f"Expected h0 in {{-1, 1}}, got {h0!r}")
-        return np.broadcast_to(h0, y.shape[:-1]).copy()
+        return _pure(L.hybrid_twist(*_components(y), np.asarray(h, dtype=np.float64), self.k1, self.k2))
 
 
 @CONTROLLERS.register
 @dataclass(frozen=True)
-class HybridAttitude(Controller):
+class HybridAttitude(_Hysteresis, RigidBodyLaw):
     r"""Mayhew, Sanfelice and Teel (2011) hybrid kinematic attitude law.
 
     ``w = -k h mu`` with the same hysteresis on ``h eta`` as
@@ -174,20 +234,14 @@ class HybridAttitude(Controller):
     kind: ClassVar[str] = "hybrid_attitude"
     law_id: ClassVar[int] = L.LAW_HYBRID_ATTITUDE
 
-    def twist(self, y, m):
+    def twist(self, y, h):
         y = as_dq(y, "y")
-        return _pure(L.attitude_twist(*_components(y), np.asarray(m, dtype=np.float64), self.k))
-
-    flow_margin = HybridHysteresis.flow_margin
-    jump_margin = HybridHysteresis.jump_margin
-    jump = HybridHysteresis.jump
-    update = HybridHysteresis.update
-    initial_memory = HybridHysteresis.initial_memory
+        return _pure(L.attitude_twist(*_components(y), np.asarray(h, dtype=np.float64), self.k))
 
 
 @CONTROLLERS.register
 @dataclass(frozen=True)
-class Discontinuous(Controller):
+class Discontinuous(RigidBodyLaw):
     r"""The discontinuous law of Han, Wang and Li (eq. ``Han_controller``).
 
     ``w = -2k[(acos(eta) - pi [eta < 0]) mu/|mu| + e v]``,
@@ -207,31 +261,34 @@ class Discontinuous(Controller):
     kind: ClassVar[str] = "discontinuous"
     law_id: ClassVar[int] = L.LAW_DISCONTINUOUS
 
-    def twist(self, y, m):
+    def twist(self, y, h):
         y = as_dq(y, "y")
-        return _pure(L.discontinuous_twist(*_components(y), np.asarray(m, dtype=np.float64), self.k))
+        return _pure(L.discontinuous_twist(*_components(y), np.asarray(h, dtype=np.float64), self.k))
 
-    def flow_margin(self, y, m):
-        return np.asarray(m, dtype=np.float64) * as_dq(y, "y")[..., 0]
+    def _eta(self, y):
+        return as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
 
-    def jump_margin(self, y, m):
-        return -np.asarray(m, dtype=np.float64) * as_dq(y, "y")[..., 0]
+    def flow_margin(self, t, y, m, ref=None):
+        return _memory(m)[..., 0] * self._eta(y)
 
-    def jump(self, y, m):
-        eta = as_dq(y, "y")[..., 0]
-        m = np.asarray(m, dtype=np.float64)
-        return np.where(eta == 0.0, -m, L.sgn_bar(eta))
+    def jump_margin(self, t, y, m, ref=None):
+        return -_memory(m)[..., 0] * self._eta(y)
 
-    def update(self, y, m):
-        return L.branch_update(as_dq(y, "y")[..., 0]) + 0.0 * np.asarray(m, dtype=np.float64)
+    def jump(self, t, y, m, ref=None):
+        eta = self._eta(y)
+        h = _memory(m)[..., 0]
+        return np.where(eta == 0.0, -h, L.sgn_bar(eta))[..., None]
 
-    def initial_memory(self, y, h0=None):
-        return L.branch_update(as_dq(y, "y")[..., 0])
+    def update(self, t, y, m, ref=None):
+        return (L.branch_update(self._eta(y)) + 0.0 * _memory(m)[..., 0])[..., None]
+
+    def initial_memory(self, t, y, ref=None):
+        return L.branch_update(self._eta(y))[..., None]
 
 
 @CONTROLLERS.register
 @dataclass(frozen=True)
-class Continuous(Controller):
+class Continuous(RigidBodyLaw):
     r"""The hybrid law with ``h`` frozen at ``+1`` and no jumps: ``w = -k1 mu - e k2 eta mu'``.
 
     A continuous feedback that ignores the double cover: from ``eta < 0`` it
@@ -245,14 +302,14 @@ class Continuous(Controller):
     shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
     law_id: ClassVar[int] = L.LAW_CONTINUOUS
 
-    def twist(self, y, m):
+    def twist(self, y, h):
         y = as_dq(y, "y")
         return _pure(L.hybrid_twist(*_components(y), 1.0, self.k1, self.k2))
 
 
 @CONTROLLERS.register
 @dataclass(frozen=True)
-class ContinuousLog(Controller):
+class ContinuousLog(RigidBodyLaw):
     r"""``w = -2k log(y)`` with the sign-preserving group logarithm.
 
     The measurement is renormalised (:func:`dqhybrid.algebra.normalize`) before
@@ -265,11 +322,9 @@ class ContinuousLog(Controller):
     kind: ClassVar[str] = "continuous_log"
     law_id: ClassVar[int] = L.LAW_CONTINUOUS_LOG
 
-    def twist(self, y, m):
-        from dqhybrid.algebra import normalize
-
+    def twist(self, y, h):
         y = normalize(as_dq(y, "y"))
         if np.any((y[..., 0] == -1.0)):
             raise ValueError("ContinuousLog is undefined at eta = -1 exactly (log of -1)")
         w = _pure(L.log_twist(*_components(y), self.k))
-        return w + 0.0 * np.asarray(m, dtype=np.float64)[..., None]
+        return w + 0.0 * np.asarray(h, dtype=np.float64)[..., None]

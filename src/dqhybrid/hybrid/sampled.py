@@ -218,6 +218,16 @@ class _TrueError:
         return x, state
 
 
+def _initial_memory(controller, t, y, h0):
+    """The memory ``(...)`` before the first sample: ``h0`` (+-1) if given, else the controller's."""
+    if h0 is None:
+        return np.asarray(controller.initial_memory(t, y), dtype=np.float64)[..., 0]
+    h0 = np.asarray(h0, dtype=np.float64)
+    if not np.all(np.abs(h0) == 1.0):
+        raise ValueError(f"Expected h0 in {{-1, 1}}, got {h0!r}")
+    return np.array(np.broadcast_to(h0, np.shape(y)[:-1]))
+
+
 def _default_measurement():
     return _TrueError()
 
@@ -241,8 +251,8 @@ def simulate_sampled(
     Parameters
     ----------
     controller : Controller
-        Any object with ``initial_memory(y, h0)``, ``update(y, m)`` and
-        ``twist(y, m)`` (the classes of :mod:`dqhybrid.control`).
+        A :class:`dqhybrid.control.Controller` with one memory component
+        (``initial_memory``, ``update`` and ``output``, a body twist).
     x0 : array_like, shape (..., n)
         Initial plant state; for the default :class:`RigidBody`, a unit dual
         quaternion (the initial pose error) ``(..., 8)``.
@@ -318,10 +328,10 @@ def simulate_sampled(
             z = rng.standard_normal(batch + (nz,))
         y, ms = measurement.measure(t[k], x, z, ms, period)
         if m is None:
-            m = np.asarray(controller.initial_memory(y, h0), dtype=np.float64)
+            m = _initial_memory(controller, t[k], y, h0)
             mem[0] = m
-        m = np.asarray(controller.update(y, m), dtype=np.float64)
-        w = controller.twist(y, m)[..., [1, 2, 3, 5, 6, 7]]
+        m = np.asarray(controller.update(t[k], y, m[..., None]), dtype=np.float64)[..., 0]
+        w = controller.output(t[k], y, m[..., None])
         states[k], xs[k], ys[k], mem[k + 1], tw[k] = state, x, y, m, w
         state = plant.step(state, w, period)
         x = plant.error(state)
@@ -421,18 +431,18 @@ def simulate_sampled_batch(
         last_bad = np.where(bad, k, last_bad)
         y, ms = measurement.measure(t[k], x, z, ms, period)
         if m is None:
-            m = np.asarray(controller.initial_memory(y, h0), dtype=np.float64)
+            m = _initial_memory(controller, t[k], y, h0)
             m = np.array(np.broadcast_to(m, (ntr,)))
             if not summaries_only:
                 mem[0] = m
-        m_new = np.asarray(controller.update(y, m), dtype=np.float64)
+        m_new = np.asarray(controller.update(t[k], y, m[..., None]), dtype=np.float64)[..., 0]
         sw = m_new != m
         if np.any(sw):
             n_sw += sw
             first_sw = np.where(sw & np.isnan(first_sw), t[k], first_sw)
             last_sw = np.where(sw, t[k], last_sw)
         m = m_new
-        w = controller.twist(y, m)[..., [1, 2, 3, 5, 6, 7]]
+        w = controller.output(t[k], y, m[..., None])
         effort += period * np.linalg.norm(w, axis=-1)
         rot += period * np.linalg.norm(w[..., :3], axis=-1)
         if not summaries_only:

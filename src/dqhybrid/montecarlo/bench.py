@@ -131,8 +131,8 @@ def _bench_solve_ivp(n, steps):
         m = None
         for k in range(steps):
             y, _ = meas.measure(k * _PERIOD, x, g.standard_normal(1))
-            m = c.initial_memory(y) if m is None else m
-            m = c.update(y, m)
+            m = c.initial_memory(0.0, y)[..., 0] if m is None else m
+            m = c.update(0.0, y, m[..., None])[..., 0]
             w = c.twist(y, m)
             sol = solve_ivp(lambda t, q: 0.5 * mul(q, w), (k * _PERIOD, (k + 1) * _PERIOD), x,
                             rtol=1e-10, atol=1e-12)

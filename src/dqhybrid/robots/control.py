@@ -205,9 +205,9 @@ def simulate_manipulator(
             w = 2.0 * mul(conj(x_m), xdot)  # body twist actually produced
         else:
             if m is None:
-                m = float(np.asarray(controller.initial_memory(y, h0)))
+                m = float(np.asarray(controller.initial_memory(k * period, y))[0]) if h0 is None else float(h0)
                 mem[0] = m
-            m = float(np.asarray(controller.update(y, m)))
+            m = float(np.asarray(controller.update(k * period, y, [m]))[0])
             w = controller.twist(y, m)
             theta_dot = Jp @ (0.5 * hamiplus8(x_m) @ w)
         mem[k + 1] = m
