@@ -5,6 +5,43 @@ pose Jacobian ``pose_jacobian`` (DQ Robotics' ``vec8(x_dot) = J theta_dot``)
 from a standard or modified DH table; :mod:`dqhybrid.robots.models` holds the
 Comau SMART SiX of the paper and two other arms from DQ Robotics' published
 models. See ``docs/conventions.md``.
+
+The interface: :class:`Manipulator`
+    A runtime-checkable :class:`typing.Protocol` (:mod:`dqhybrid.robots.protocol`):
+    ``name``, ``n_joints``, ``lower_joint_limits`` / ``upper_joint_limits``
+    (``(n,)``, ``∓inf`` where a joint has none), ``check_joints(theta, name)``,
+    ``fkm(theta) -> (..., 8)``, ``pose_jacobian(theta) -> (..., 8, n)``,
+    ``fkm_and_pose_jacobian(theta)`` (both), ``chain_poses(theta) -> (..., n + 2, 8)``
+    (base, every link, end effector). The pose controller
+    (:func:`simulate_manipulator`), :func:`inverse_kinematics`, the plots and
+    the experiments need nothing more; :class:`SerialManipulator` satisfies it.
+
+The registry: :data:`ROBOTS`
+    A :class:`dqhybrid.params.Registry` of robot factories by name
+    (``comau_smart_six``, ``kuka_lwr4``, ``franka_panda``; the names scenario
+    files use): ``ROBOTS["kuka_lwr4"]()`` builds the arm, ``list(ROBOTS)``
+    lists them. Every model registers itself where it is defined, and
+    ``tests/robots/test_conformance.py`` runs every registered robot through
+    the same checks (protocol, Jacobian against finite differences, batching,
+    limits, inverse kinematics).
+
+How to add a robot (two files: ``robots/models.py`` and a test)
+    1. In ``src/dqhybrid/robots/models.py``, write its numbers as read-only
+       table constants with their source, and a factory returning a
+       :class:`SerialManipulator` (or any other :class:`Manipulator`) with a
+       docstring. (A model in a module of its own registers when it is
+       imported: import it in this ``__init__``.)
+    2. Put ``@ROBOTS.register(name="my_arm")`` above the factory. If the
+       factory takes parameters, give each a default and declare them once,
+       ``my_arm.__params__ = (Param(name="base", kind="vector", size=8,
+       default=None, doc="..."), ...)`` with :class:`dqhybrid.params.Param`,
+       so that ``ROBOTS["my_arm"]()`` builds it and ``ROBOTS.schema("my_arm")``
+       documents it.
+    3. Run ``python -m pytest tests/robots``: the conformance suite
+       (``tests/robots/test_conformance.py``) picks the new robot up by its
+       registration. Add a test of a known pose of the real arm to
+       ``tests/robots/test_models.py``: the suite checks consistency, not the
+       numbers.
 """
 
 from dqhybrid.robots.control import (
@@ -15,9 +52,12 @@ from dqhybrid.robots.control import (
     simulate_manipulator,
 )
 from dqhybrid.robots.models import comau_smart_six, franka_panda, kuka_lwr4
+from dqhybrid.robots.protocol import ROBOTS, Manipulator
 from dqhybrid.robots.serial import PARALLEL_MIN_BATCH, PRISMATIC, REVOLUTE, SerialManipulator
 
 __all__ = [
+    "Manipulator",
+    "ROBOTS",
     "SerialManipulator",
     "REVOLUTE",
     "PRISMATIC",

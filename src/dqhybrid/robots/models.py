@@ -1,7 +1,9 @@
 """Kinematic models of three arms, with the source of every number.
 
 All three are DQ Robotics' published models (https://github.com/dqrobotics),
-re-expressed as :class:`~dqhybrid.robots.serial.SerialManipulator` tables:
+re-expressed as :class:`~dqhybrid.robots.serial.SerialManipulator` tables, and
+registered in :data:`~dqhybrid.robots.protocol.ROBOTS` under the name of their
+factory (``ROBOTS["kuka_lwr4"]()``):
 
 - :func:`comau_smart_six` — the Comau SMART SiX of Kussaba et al. (2017)'s
   manipulator experiments, modified DH, from DQ Robotics' MATLAB
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dqhybrid.robots.protocol import ROBOTS
 from dqhybrid.robots.serial import SerialManipulator
 
 __all__ = [
@@ -99,6 +102,7 @@ FRANKA_PANDA_JOINT_LIMITS = _frozen(
 )
 
 
+@ROBOTS.register(name="comau_smart_six")
 def comau_smart_six() -> SerialManipulator:
     """The Comau SMART SiX (6 revolute joints, modified DH) of the paper's manipulator experiments.
 
@@ -119,6 +123,7 @@ def comau_smart_six() -> SerialManipulator:
     )
 
 
+@ROBOTS.register(name="kuka_lwr4")
 def kuka_lwr4() -> SerialManipulator:
     """The KUKA LWR 4 (7 revolute joints, standard DH) as DQ Robotics models it.
 
@@ -127,6 +132,7 @@ def kuka_lwr4() -> SerialManipulator:
     return SerialManipulator.from_dh_table(KUKA_LWR4_DH, convention="standard", name="KUKA LWR 4")
 
 
+@ROBOTS.register(name="franka_panda")
 def franka_panda() -> SerialManipulator:
     """The Franka Emika Panda (7 revolute joints, modified DH) as DQ Robotics models it.
 

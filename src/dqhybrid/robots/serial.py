@@ -428,7 +428,9 @@ class SerialManipulator:
     r"""A serial chain of revolute/prismatic joints from a (modified) DH table.
 
     Build it with :meth:`from_dh` or :meth:`from_dh_table`; the fields are
-    read-only arrays.
+    read-only arrays. It satisfies :class:`dqhybrid.robots.Manipulator`
+    (``lower_joint_limits`` / ``upper_joint_limits`` are the rows of
+    ``joint_limits``, ``∓inf`` without limits).
 
     Attributes
     ----------
@@ -616,6 +618,23 @@ class SerialManipulator:
         """The table ``(5, n)``: rows ``theta_offset, d, a, alpha, type`` (0 revolute, 1 prismatic)."""
         types = np.array([0.0 if t == REVOLUTE else 1.0 for t in self.joint_types])
         return np.stack([self.theta_offset, self.d, self.a, self.alpha, types])
+
+    @property
+    def lower_joint_limits(self) -> np.ndarray:
+        """Lower joint limits ``(n,)``, read-only: ``joint_limits[0]``, or ``-inf`` without limits."""
+        return self._limit_row(0, -np.inf)
+
+    @property
+    def upper_joint_limits(self) -> np.ndarray:
+        """Upper joint limits ``(n,)``, read-only: ``joint_limits[1]``, or ``+inf`` without limits."""
+        return self._limit_row(1, np.inf)
+
+    def _limit_row(self, row, unbounded):
+        if self.joint_limits is None:
+            out = np.full(self.n_joints, unbounded)
+            out.setflags(write=False)
+            return out
+        return self.joint_limits[row]  # a view of the read-only table: read-only too
 
     # -- validation -------------------------------------------------------
 
