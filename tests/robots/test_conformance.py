@@ -24,6 +24,7 @@ from dqhybrid.robots import (
     SerialManipulator,
     comau_smart_six,
     franka_panda,
+    inverse_kinematics,
     kuka_lwr4,
 )
 from dqhybrid.robots.protocol import MANIPULATOR_ATTRIBUTES
@@ -139,6 +140,17 @@ def check_check_joints(robot, rng):
         robot.pose_jacobian(np.full(n, np.inf))
 
 
+def check_inverse_kinematics_recovers_reachable_poses(robot, rng):
+    for _ in range(3):
+        pose = robot.fkm(_joints(robot, rng))
+        for target in (pose, -pose):
+            theta, residual = inverse_kinematics(robot, target, rng)
+            assert theta.shape == (robot.n_joints,)
+            assert residual <= 1e-8
+            x = robot.fkm(theta)
+            assert min(np.linalg.norm(x - pose), np.linalg.norm(x + pose)) == residual
+
+
 CHECKS = [
     check_satisfies_the_protocol,
     check_shapes,
@@ -149,6 +161,7 @@ CHECKS = [
     check_joint_limits,
     check_unit_outputs,
     check_check_joints,
+    check_inverse_kinematics_recovers_reachable_poses,
 ]
 CHECK_IDS = [c.__name__.removeprefix("check_") for c in CHECKS]
 
@@ -203,7 +216,7 @@ def test_serial_manipulator_limits_are_its_joint_limits_rows():
 
 
 @pytest.mark.parametrize(
-    "module", ["dqhybrid.robots.protocol", "dqhybrid.robots.models", "dqhybrid.robots.serial"]
+    "module", ["dqhybrid.robots.protocol", "dqhybrid.robots.ik", "dqhybrid.robots.models", "dqhybrid.robots.serial"]
 )
 def test_docstring_examples_run(module):
     result = doctest.testmod(importlib.import_module(module), optionflags=doctest.NORMALIZE_WHITESPACE)

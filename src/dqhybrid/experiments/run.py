@@ -129,33 +129,10 @@ def _robot(name):
 
 
 def inverse_kinematics(robot, pose, rng, *, starts=20, iters=200, tol=1e-10):
-    """Joint angles ``(n,)`` whose ``fkm`` is ``pose`` (or ``-pose``: the same pose).
+    """Moved to :func:`dqhybrid.robots.inverse_kinematics` (same algorithm); kept here for existing callers."""
+    from dqhybrid.robots.ik import inverse_kinematics as _inverse_kinematics
 
-    Damped least squares on ``vec8(fkm(theta) - target)`` with the pose
-    Jacobian, from several random starts (hand-written: a dozen lines, and
-    scipy's generic least squares would need the same Jacobian plumbing).
-    Returns ``(theta, residual)``.
-    """
-    pose = np.asarray(pose, dtype=np.float64)
-    best = (None, np.inf)
-    n = robot.n_joints
-    for _ in range(starts):
-        theta = rng.uniform(-np.pi, np.pi, n)
-        x = robot.fkm(theta)
-        target = pose if np.dot(x, pose) >= 0 else -pose
-        for _ in range(iters):
-            x, J = robot.fkm_and_pose_jacobian(theta)
-            e = target - x
-            if np.linalg.norm(e) < tol:
-                break
-            lam = 1e-6 + 1e-3 * min(1.0, float(np.linalg.norm(e)))
-            theta = theta + J.T @ np.linalg.solve(J @ J.T + lam * np.eye(8), e)
-        res = min(np.linalg.norm(robot.fkm(theta) - pose), np.linalg.norm(robot.fkm(theta) + pose))
-        if res < best[1]:
-            best = (np.array(theta), float(res))
-        if res < 1e-8:
-            break
-    return best
+    return _inverse_kinematics(robot, pose, rng, starts=starts, iters=iters, tol=tol)
 
 
 def _run_manipulator(scn, controller, measurement, seed):

@@ -51,6 +51,7 @@ from dqhybrid.robots.control import (
     manipulator_metrics,
     simulate_manipulator,
 )
+from dqhybrid.robots.ik import inverse_kinematics
 from dqhybrid.robots.models import comau_smart_six, franka_panda, kuka_lwr4
 from dqhybrid.robots.protocol import ROBOTS, Manipulator
 from dqhybrid.robots.serial import PARALLEL_MIN_BATCH, PRISMATIC, REVOLUTE, SerialManipulator
@@ -65,6 +66,7 @@ __all__ = [
     "comau_smart_six",
     "kuka_lwr4",
     "franka_panda",
+    "inverse_kinematics",
     "PseudoinverseControl",
     "ManipulatorRun",
     "damped_pseudoinverse",
