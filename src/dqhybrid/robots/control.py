@@ -1,7 +1,7 @@
 r"""Manipulator pose control: the rigid-body laws applied to an end effector.
 
-The end effector of a :class:`~dqhybrid.robots.serial.SerialManipulator` is the
-rigid body. With the measured pose ``x_m = fkm(theta)`` and the desired pose
+The end effector of a :class:`~dqhybrid.robots.protocol.Manipulator` (such as a
+:class:`~dqhybrid.robots.serial.SerialManipulator`) is the rigid body. With the measured pose ``x_m = fkm(theta)`` and the desired pose
 ``x_d``, the error is
 
 .. math:: x_e = x_d^* x_m ,
@@ -138,7 +138,9 @@ def simulate_manipulator(
 
     Parameters
     ----------
-    robot : SerialManipulator
+    robot : Manipulator
+        Any :class:`~dqhybrid.robots.protocol.Manipulator` (a
+        :class:`~dqhybrid.robots.serial.SerialManipulator`, ``ROBOTS[name]()``).
     controller : Controller or PseudoinverseControl
         A rigid-body law (acting on the error ``x_d^* x_m``) or DQ Robotics'
         pseudoinverse law.
