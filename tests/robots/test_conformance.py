@@ -18,11 +18,13 @@ import pytest
 
 from dqhybrid.algebra import mul
 from dqhybrid.algebra._validation import unit_violation
+from dqhybrid.params import Param
 from dqhybrid.robots import (
     ROBOTS,
     Manipulator,
     SerialManipulator,
     comau_smart_six,
+    declare_parameters,
     franka_panda,
     inverse_kinematics,
     kuka_lwr4,
@@ -216,7 +218,7 @@ def test_serial_manipulator_limits_are_its_joint_limits_rows():
 
 
 @pytest.mark.parametrize(
-    "module", ["dqhybrid.robots.protocol", "dqhybrid.robots.ik", "dqhybrid.robots.models", "dqhybrid.robots.serial"]
+    "module", ["dqhybrid.robots.protocol", "dqhybrid.robots.ik", "dqhybrid.robots.models", "dqhybrid.robots.serial"],
 )
 def test_docstring_examples_run(module):
     result = doctest.testmod(importlib.import_module(module), optionflags=doctest.NORMALIZE_WHITESPACE)
@@ -305,9 +307,13 @@ class PlanarTwoLink:
         return np.stack([base, link1, tip, tip], axis=-2)
 
 
-def planar_two_link() -> PlanarTwoLink:
+@declare_parameters(
+    Param(name="l1", gt=0, unit="m", default=0.7, doc="first link length"),
+    Param(name="l2", gt=0, unit="m", default=0.4, doc="second link length"),
+)
+def planar_two_link(l1=0.7, l2=0.4) -> PlanarTwoLink:
     """A 2-joint planar arm defined in the test file only."""
-    return PlanarTwoLink()
+    return PlanarTwoLink(l1, l2)
 
 
 TEST_ROBOT = "test_planar_two_link"
@@ -350,3 +356,40 @@ def test_the_planar_arm_is_what_it_says():
     robot = planar_two_link()
     x = robot.fkm([np.pi / 2, -np.pi / 2])
     np.testing.assert_allclose(x, [1, 0, 0, 0, 0, 0.2, 0.35, 0], atol=1e-15)
+
+
+def test_the_test_robot_declares_its_parameters_once(test_robot_name):
+    name = test_robot_name
+    assert [(p.name, p.default, p.unit) for p in ROBOTS.schema(name)] == [("l1", 0.7, "m"), ("l2", 0.4, "m")]
+    assert "| `l1` | real > 0 | m | `0.7` | first link length |" in ROBOTS.markdown()
+    robot = ROBOTS[name](l1=1, l2=0.25)
+    assert (robot.l1, robot.l2) == (1.0, 0.25) and isinstance(robot.l1, float)
+    np.testing.assert_allclose(robot.fkm([0.0, 0.0])[5], 0.5 * 1.25, atol=1e-15)
+    with pytest.raises(ValueError, match=r"Expected l1 > 0 and finite, got -1.0"):
+        ROBOTS[name](l1=-1.0)
+    with pytest.raises(TypeError, match=r"got unknown parameter\(s\) \['l3'\]; expected some of \['l1', 'l2'\]"):
+        ROBOTS[name](l3=1.0)
+    with pytest.raises(TypeError, match="positional"):
+        ROBOTS[name](1.0)
+
+    # the same declaration validates a file's table and builds from it
+    def fail(key, value, expected):
+        raise ValueError(f"{key} = {value!r}: expected {expected}")
+
+    values = ROBOTS.check_table(name, {"l1": 0.5}, "plant.robot", fail)
+    assert ROBOTS.build(name, values).l1 == 0.5
+    with pytest.raises(ValueError, match=r"plant.robot.l2 = -2: expected a number > 0"):
+        ROBOTS.check_table(name, {"l2": -2}, "plant.robot", fail)
+
+
+def test_declare_parameters_rejects_bad_declarations():
+    with pytest.raises(ValueError, match="with a name and a default"):
+        declare_parameters(Param(name="l1", gt=0))
+    with pytest.raises(ValueError, match="with a name and a default"):
+        declare_parameters(Param(default=1.0))
+    with pytest.raises(TypeError, match="Expected dqhybrid.params.Param declarations, got str"):
+        declare_parameters("l1")
+    with pytest.raises(TypeError, match=r"arm\(\) declares \['l2'\] but takes no such parameter"):
+        @declare_parameters(Param(name="l2", default=1.0))
+        def arm(l1=1.0):
+            return PlanarTwoLink(l1)

@@ -18,9 +18,9 @@ The interface: :class:`Manipulator`
 
 The registry: :data:`ROBOTS`
     A :class:`dqhybrid.params.Registry` of robot factories by name
-    (``comau_smart_six``, ``kuka_lwr4``, ``franka_panda``; the names scenario
-    files use): ``ROBOTS["kuka_lwr4"]()`` builds the arm, ``list(ROBOTS)``
-    lists them. Every model registers itself where it is defined, and
+    (``comau_smart_six``, ``kuka_lwr4``, ``franka_panda``):
+    ``ROBOTS["kuka_lwr4"]()`` builds the arm, ``list(ROBOTS)`` lists them.
+    Every model registers itself where it is defined, and
     ``tests/robots/test_conformance.py`` runs every registered robot through
     the same checks (protocol, Jacobian against finite differences, batching,
     limits, inverse kinematics).
@@ -32,11 +32,12 @@ How to add a robot (two files: ``robots/models.py`` and a test)
        docstring. (A model in a module of its own registers when it is
        imported: import it in this ``__init__``.)
     2. Put ``@ROBOTS.register(name="my_arm")`` above the factory. If the
-       factory takes parameters, give each a default and declare them once,
-       ``my_arm.__params__ = (Param(name="base", kind="vector", size=8,
-       default=None, doc="..."), ...)`` with :class:`dqhybrid.params.Param`,
-       so that ``ROBOTS["my_arm"]()`` builds it and ``ROBOTS.schema("my_arm")``
-       documents it.
+       factory takes parameters, give each a default and declare them once
+       with :func:`declare_parameters` below the registration,
+       ``@declare_parameters(Param(name="l1", gt=0, unit="m", default=0.7,
+       doc="upper arm"), ...)`` (:class:`dqhybrid.params.Param`): calls are
+       checked against it, and ``ROBOTS.schema("my_arm")`` and
+       ``ROBOTS.markdown()`` document it.
     3. Run ``python -m pytest tests/robots``: the conformance suite
        (``tests/robots/test_conformance.py``) picks the new robot up by its
        registration. Add a test of a known pose of the real arm to
@@ -53,12 +54,13 @@ from dqhybrid.robots.control import (
 )
 from dqhybrid.robots.ik import inverse_kinematics
 from dqhybrid.robots.models import comau_smart_six, franka_panda, kuka_lwr4
-from dqhybrid.robots.protocol import ROBOTS, Manipulator
+from dqhybrid.robots.protocol import ROBOTS, Manipulator, declare_parameters
 from dqhybrid.robots.serial import PARALLEL_MIN_BATCH, PRISMATIC, REVOLUTE, SerialManipulator
 
 __all__ = [
     "Manipulator",
     "ROBOTS",
+    "declare_parameters",
     "SerialManipulator",
     "REVOLUTE",
     "PRISMATIC",

@@ -10,9 +10,11 @@ a :class:`typing.Protocol`, checkable with ``isinstance``).
 :data:`ROBOTS` maps a robot's name (the one scenario files use,
 ``"comau_smart_six"``) to a factory that builds it; each model registers
 itself where it is defined (:mod:`dqhybrid.robots.models`). A factory's
-parameters, if it has any, are declared once with :mod:`dqhybrid.params`
-(``factory.__params__``, a tuple of :class:`~dqhybrid.params.Param`, each with
-a default), so that ``ROBOTS[name]()`` always builds the robot.
+parameters, if it has any, are declared once with :func:`declare_parameters`
+(each a :class:`~dqhybrid.params.Param` with a default, so that
+``ROBOTS[name]()`` always builds the robot); the declaration checks every
+call's arguments and is what ``ROBOTS.schema(name)``, ``ROBOTS.markdown()``
+and ``ROBOTS.check_table`` read.
 
 Conventions (``docs/conventions.md``): poses are unit dual quaternions
 ``[w, x, y, z, w', x', y', z']`` with the reference-frame translation
@@ -22,13 +24,15 @@ Conventions (``docs/conventions.md``): poses are unit dual quaternions
 
 from __future__ import annotations
 
+import functools
+import inspect
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from dqhybrid.params import Registry
+from dqhybrid.params import Param, Registry
 
-__all__ = ["Manipulator", "ROBOTS", "MANIPULATOR_ATTRIBUTES"]
+__all__ = ["Manipulator", "ROBOTS", "MANIPULATOR_ATTRIBUTES", "declare_parameters"]
 
 #: The attributes :class:`Manipulator` requires, in the order it documents them.
 MANIPULATOR_ATTRIBUTES = (
@@ -123,3 +127,61 @@ class Manipulator(Protocol):
 #: SiX. Values are factories returning a :class:`Manipulator`; register a new one
 #: with ``@ROBOTS.register(name="my_arm")`` above its factory.
 ROBOTS = Registry("robot")
+
+
+def declare_parameters(*params: Param):
+    """Declare a robot factory's keyword parameters once (a decorator).
+
+    The factory is called with keyword arguments only; each is converted and
+    checked by its :meth:`Param.coerce <dqhybrid.params.Param.coerce>`
+    (``Expected l1 > 0 and finite, got -1.0``), missing ones take their
+    default, unknown ones raise ``TypeError``. The declaration is kept as
+    ``factory.__params__``, which :func:`dqhybrid.params.schema` (and so
+    :meth:`Registry.schema <dqhybrid.params.Registry.schema>`,
+    :meth:`~dqhybrid.params.Registry.markdown` and
+    :meth:`~dqhybrid.params.Registry.check_table`) reads.
+
+    Parameters
+    ----------
+    *params : Param
+        One per keyword parameter of the factory, each with its ``name`` and
+        a default (``ROBOTS[name]()`` must build the robot).
+
+    Examples
+    --------
+    >>> from dqhybrid.params import Param
+    >>> from dqhybrid.robots import SerialManipulator
+    >>> @declare_parameters(Param(name="length", gt=0, unit="m", default=1.0, doc="link length"))
+    ... def one_link(length=1.0):
+    ...     return SerialManipulator.from_dh([0.0], [0.0], [length], [0.0], name="one link")
+    >>> one_link(length=0.5).a
+    array([0.5])
+    >>> one_link(length=-1)
+    Traceback (most recent call last):
+    ...
+    ValueError: Expected length > 0 and finite, got -1
+    """
+    for p in params:
+        if not isinstance(p, Param):
+            raise TypeError(f"Expected dqhybrid.params.Param declarations, got {type(p).__name__}")
+        if not p.name or p.required:
+            raise ValueError(f"Expected a robot parameter with a name and a default, got {p!r}")
+    names = [p.name for p in params]
+
+    def deco(factory):
+        accepted = inspect.signature(factory).parameters
+        missing = [n for n in names if n not in accepted]
+        if missing:
+            raise TypeError(f"{factory.__name__}() declares {missing} but takes no such parameter")
+
+        @functools.wraps(factory)
+        def build(**kwargs):
+            unknown = sorted(set(kwargs) - set(names))
+            if unknown:
+                raise TypeError(f"{factory.__name__}() got unknown parameter(s) {unknown}; expected some of {names}")
+            return factory(**{p.name: p.coerce(kwargs.get(p.name, p.default)) for p in params})
+
+        build.__params__ = tuple(params)
+        return build
+
+    return deco
