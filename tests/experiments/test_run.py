@@ -181,14 +181,18 @@ kind = "none"
 @pytest.mark.parametrize("line, damping", [("", 1e-3), ("damping = 0.0", 0.0), ("damping = 0.05", 0.05)])
 def test_manipulator_damping_is_the_one_recorded(line, damping):
     # damping = 0.0 is the undamped pseudoinverse (it used to run with 1e-3 while 0.0 was recorded)
-    from dqhybrid.robots import comau_smart_six, simulate_manipulator
+    from dqhybrid.robots import ManipulatorKinematics
+    from dqhybrid.systems import ConstantPose, simulate
 
     s = loads_scenario(MANIPULATOR.format(damping=line), "arm.toml")
     assert s.to_dict()["plant"]["damping"] == damping
+
+    def direct(lam):
+        return simulate(ManipulatorKinematics("comau_smart_six", lam), s.controller.build(),
+                        np.array(s.plant.initial_joints), 0.2, period=0.02,
+                        reference=ConstantPose(s.plant.desired_pose), backend="numpy").x
+
     r = run_scenario(s)
-    ref = simulate_manipulator(comau_smart_six(), s.controller.build(), np.array(s.plant.initial_joints),
-                               np.array(s.plant.desired_pose), 0.2, 0.02, damping=damping)
-    np.testing.assert_array_equal(r.arrays["theta"], ref.theta)
-    other = simulate_manipulator(comau_smart_six(), s.controller.build(), np.array(s.plant.initial_joints),
-                                 np.array(s.plant.desired_pose), 0.2, 0.02, damping=0.2)
-    assert np.max(np.abs(other.theta - ref.theta)) > 0  # the damping does change the run
+    ref = direct(damping)
+    np.testing.assert_array_equal(r.arrays["theta"], ref)
+    assert np.max(np.abs(direct(0.2) - ref)) > 0  # the damping does change the run

@@ -5,15 +5,20 @@ import pytest
 
 from dqhybrid import algebra as A
 from dqhybrid.control import Discontinuous, EtaGaussian, HybridHysteresis
-from dqhybrid.robots import comau_smart_six
-from dqhybrid.robots.control import (
-    PseudoinverseControl,
-    damped_pseudoinverse,
-    manipulator_metrics,
-    simulate_manipulator,
-)
+from dqhybrid.robots import ManipulatorKinematics, comau_smart_six
+from dqhybrid.robots.control import PseudoinverseControl, damped_pseudoinverse, manipulator_metrics
+from dqhybrid.systems import ConstantPose, simulate
 
 ROBOT = comau_smart_six()
+
+
+def simulate_manipulator(robot, controller, theta0, desired_pose, horizon, period, *, measurement=None, seed=None,
+                         damping=1e-3):
+    """The manipulator loop: the kinematic plant of the Comau (``robot``) driven towards ``desired_pose``."""
+    assert robot is ROBOT
+    plant = ManipulatorKinematics("comau_smart_six", damping, controller.output_kind)
+    return simulate(plant, controller, theta0, horizon, period=period, measurement=measurement,
+                    reference=ConstantPose(tuple(desired_pose)), seed=seed)
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +61,7 @@ def test_each_law_reaches_a_goal_pose(controller):
     run = simulate_manipulator(ROBOT, controller, theta0, goal, 8.0, 0.01)
     m = manipulator_metrics(run)
     assert m["final_rotation_error"] < 1e-3 and m["final_translation_error"] < 1e-3
-    A_close = np.minimum(np.abs(run.x_m[-1] - goal).max(), np.abs(run.x_m[-1] + goal).max())
+    A_close = np.minimum(np.abs(run.pose[-1] - goal).max(), np.abs(run.pose[-1] + goal).max())
     assert A_close < 1e-3
 
 
@@ -73,8 +78,9 @@ def test_damping_keeps_joint_rates_finite_at_a_singularity():
         assert np.linalg.norm(qd) <= np.linalg.norm(v) / (2 * lam) + 1e-12
     goal = A.mul(ROBOT.fkm(theta_s), A.exp(A.from_vec6([0.0, 0.2, 0.0, 0.01, 0.0, 0.0])))
     run = simulate_manipulator(ROBOT, HybridHysteresis(1.0, 1.0, 0.1), theta_s, goal, 1.0, 0.01, damping=1e-2)
-    assert np.all(np.isfinite(run.theta_dot))
-    assert np.max(np.abs(run.theta_dot)) <= 1.0 / (2 * 1e-2) * 2.0
+    theta_dot = np.diff(run.x, axis=0) / 0.01
+    assert np.all(np.isfinite(theta_dot))
+    assert np.max(np.abs(theta_dot)) <= 1.0 / (2 * 1e-2) * 2.0
 
 
 def test_noisy_runs_are_reproducible_and_discontinuous_switches_more():
@@ -84,9 +90,9 @@ def test_noisy_runs_are_reproducible_and_discontinuous_switches_more():
     noise = EtaGaussian(0.09)
     runs = {}
     for c in (HybridHysteresis(0.05, 0.05, 0.3), Discontinuous(0.05)):
-        a = simulate_manipulator(ROBOT, c, theta0, goal, 4.0, 0.01, measurement=noise, rng=np.random.default_rng(1))
-        b = simulate_manipulator(ROBOT, c, theta0, goal, 4.0, 0.01, measurement=noise, rng=np.random.default_rng(1))
-        np.testing.assert_array_equal(a.theta, b.theta)
+        a = simulate_manipulator(ROBOT, c, theta0, goal, 4.0, 0.01, measurement=noise, seed=1)
+        b = simulate_manipulator(ROBOT, c, theta0, goal, 4.0, 0.01, measurement=noise, seed=1)
+        np.testing.assert_array_equal(a.x, b.x)
         runs[type(c).__name__] = a.n_switches
     assert runs["Discontinuous"] > 5 * max(runs["HybridHysteresis"], 1)
 
@@ -97,8 +103,8 @@ def test_bad_arguments(theta0):
         simulate_manipulator(ROBOT, Discontinuous(1.0), theta0, xd, 1.0, 0.0)
     with pytest.raises(ValueError, match="damping >= 0"):
         simulate_manipulator(ROBOT, Discontinuous(1.0), theta0, xd, 1.0, 0.1, damping=-1.0)
-    with pytest.raises(TypeError, match="Controller or PseudoinverseControl"):
-        simulate_manipulator(ROBOT, "hybrid", theta0, xd, 1.0, 0.1)
+    with pytest.raises(TypeError, match="Expected controller to follow the controller protocol"):
+        simulate(ManipulatorKinematics(), "hybrid", theta0, 1.0, period=0.1)
     with pytest.raises(ValueError, match="unit dual quaternion"):
         simulate_manipulator(ROBOT, Discontinuous(1.0), theta0, 2 * xd, 1.0, 0.1)
     with pytest.raises(ValueError, match="k > 0"):

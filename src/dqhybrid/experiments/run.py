@@ -85,39 +85,38 @@ def _pad(a, fill=np.nan):
     return np.concatenate([a, np.full((1,) + a.shape[1:], fill)], axis=0)
 
 
-def _run_rigid_sampled(scn, controller, measurement, seed):
-    from dqhybrid.hybrid.sampled import simulate_sampled, trial_rng
-
-    x0 = np.array(scn.plant.initial_pose)
-    rng = trial_rng(seed, 0)
-    tr = simulate_sampled(controller, x0, scn.horizon, scn.sampling.period, measurement=measurement,
-                          rng=rng, h0=scn.controller.h0)
-    arrays = {
-        "t": np.asarray(tr.t), "j": np.asarray(tr.j), "x": np.asarray(tr.x),
-        "h": np.asarray(tr.memory), "eta_measured": _pad(np.asarray(tr.y)[:, 0]),
-        "twist": _pad(np.asarray(tr.twist)), "measured": _pad(np.asarray(tr.y)),
+def _sampled_arrays(sol):
+    """What ``trajectory.npz`` holds for a sampled run (see the module docstring)."""
+    y = np.asarray(sol.y)
+    return {
+        "t": np.asarray(sol.t), "j": np.asarray(sol.switches), "x": np.asarray(sol.error)[..., :8],
+        "h": np.asarray(sol.memory)[..., 0], "eta_measured": _pad(y[:, 0]), "twist": _pad(np.asarray(sol.u)),
+        "measured": _pad(y),
     }
-    m = _metrics(tr.t, tr.x, tr.memory, tr.twist)
-    return arrays, m, {"trial": 0}
+
+
+def _run_rigid_sampled(scn, controller, measurement, seed):
+    from dqhybrid.systems import RigidBodyKinematics, simulate
+
+    sol = simulate(RigidBodyKinematics(), controller, np.array(scn.plant.initial_pose), scn.horizon,
+                   period=scn.sampling.period, measurement=measurement, seed=seed, backend=scn.sampling.backend)
+    arrays = _sampled_arrays(sol)
+    m = _metrics(sol.t, arrays["x"], arrays["h"], sol.u)
+    return arrays, m, {"trial": 0, "backend": sol.backend}
 
 
 def _run_rigid_continuous(scn, controller, measurement):
-    from dqhybrid.control.closed_loop import closed_loop_system, initial_state
-    from dqhybrid.hybrid import simulate
+    from dqhybrid.systems import RigidBodyKinematics, simulate
 
-    system = closed_loop_system(controller, measurement)
-    s0 = initial_state(controller, np.array(scn.plant.initial_pose), scn.controller.h0, measurement)
-    arc = simulate(system, s0, (0.0, scn.horizon), (0, 100_000), max_step=scn.sampling.period)
-    t = np.asarray(arc.t)
-    x = np.asarray(arc.x)[:, :8]
-    h = np.asarray(arc.x)[:, 8]
-    y = np.stack([measurement.measure(ti, xi)[0] for ti, xi in zip(t, x)])
-    w = np.stack([controller.twist(yi, hi)[[1, 2, 3, 5, 6, 7]] for yi, hi in zip(y, h)])
-    arrays = {"t": t, "j": np.asarray(arc.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w, "measured": y}
+    sol = simulate(RigidBodyKinematics(), controller, np.array(scn.plant.initial_pose), scn.horizon,
+                   measurement=measurement, max_step=scn.sampling.period)
+    t, x, h, w, y = sol.t, sol.x, sol.memory[:, 0], sol.u, sol.y
+    arrays = {"t": t, "j": np.asarray(sol.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w, "measured": y}
     # metrics integrate the twist over [t_k, t_k+1): drop the last sample's twist.
     m = _metrics(t, x, h, w[:-1])
-    m["termination"] = str(arc.termination.name)
-    return arrays, m, {"termination": arc.termination.name, "message": getattr(arc, "message", "")}
+    m["termination"] = str(sol.termination.name)
+    return arrays, m, {"termination": sol.termination.name, "message": getattr(sol.arc, "message", ""),
+                       "backend": sol.backend}
 
 
 def _robot(name):
@@ -137,14 +136,9 @@ def inverse_kinematics(robot, pose, rng, *, starts=20, iters=200, tol=1e-10):
 
 def _run_manipulator(scn, controller, measurement, seed):
     from dqhybrid.algebra import conj, mul
-    from dqhybrid.hybrid.sampled import trial_rng
+    from dqhybrid.robots import ManipulatorKinematics
+    from dqhybrid.systems import ConstantPose, simulate
 
-    try:
-        from dqhybrid.robots.control import simulate_manipulator
-    except ImportError as exc:
-        raise MissingComponentError(
-            f"dqhybrid.robots.control.simulate_manipulator is not available ({exc})"
-        ) from None
     robot = _robot(scn.plant.robot)
     setup_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2**31,)))
     info = {}
@@ -172,33 +166,26 @@ def _run_manipulator(scn, controller, measurement, seed):
         x_d = np.array(p.desired_pose)
     info["initial_joints"] = theta0.tolist()
     info["initial_error"] = mul(conj(x_d), x_m0).tolist()
-    rng = trial_rng(seed, 0) if getattr(measurement, "n_normals", 0) else None
-    out = simulate_manipulator(robot, controller, theta0, x_d, scn.horizon, scn.sampling.period,
-                               measurement=measurement, rng=rng, h0=scn.controller.h0, damping=p.damping)
-    t = np.asarray(out.t)
-    x_e = np.asarray(out.x_e)
-    memory = np.asarray(out.memory)
-    twist = np.asarray(out.twist)
-    if memory.shape[0] == t.shape[0]:
-        sw = np.concatenate([[0], np.cumsum(memory[1:] != memory[:-1])])
-    else:  # pragma: no cover - defensive against a (K,) memory
-        memory = np.concatenate([memory[:1], memory])
-        sw = np.concatenate([[0], np.cumsum(memory[1:] != memory[:-1])])
-    y = getattr(out, "y", None)
-    eta_meas = _pad(np.asarray(y)[:, 0]) if y is not None else np.full(t.shape, np.nan)
-    theta = np.asarray(out.theta)
-    arrays = {
-        "t": t, "j": sw, "x": x_e, "h": memory, "eta_measured": eta_meas,
-        "twist": _pad(twist) if twist.shape[0] == t.shape[0] - 1 else twist,
-        "theta": theta, "x_m": np.asarray(out.x_m), "x_d": x_d,
-    }
-    m = _metrics(t, x_e, memory, twist[: t.shape[0] - 1])
+    plant = ManipulatorKinematics(p.robot, p.damping, controller.output_kind)
+    sol = simulate(plant, controller, theta0, scn.horizon, period=scn.sampling.period, measurement=measurement,
+                   reference=ConstantPose(tuple(x_d)), seed=seed, backend=scn.sampling.backend)
+    info["backend"] = sol.backend
+    theta = np.asarray(sol.x)
+    if controller.output_kind == "body_twist":
+        twist = np.asarray(sol.u)
+    else:  # the body twist the joint rates produce (one configuration at a time, as they were applied)
+        twist = np.stack([plant.realized_twist(th, uk) for th, uk in zip(theta[:-1], sol.u)])
+    arrays = _sampled_arrays(sol)
+    arrays.pop("measured")
+    arrays.update({"twist": _pad(twist), "theta": theta, "x_m": np.asarray(sol.pose), "x_d": x_d})
+    t, x_e, memory = arrays["t"], arrays["x"], arrays["h"]
+    m = _metrics(t, x_e, memory, twist)
     m["joint_travel"] = float(np.sum(np.abs(np.diff(theta, axis=0))))
     m["max_joint_excursion"] = float(np.max(np.abs(theta - theta[0])))
     # the end effector's own motion, from consecutive poses (not from the commanded twist)
     from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
 
-    x_m = np.asarray(out.x_m)
+    x_m = arrays["x_m"]
     rel = mul(conj(x_m[:-1]), x_m[1:])
     step = rotation_angle_error(rel)
     m["ee_rotation_travelled"] = float(np.sum(step))

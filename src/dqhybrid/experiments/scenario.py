@@ -14,7 +14,8 @@ siblings; see ``docs/reproduction.md``)::
                  desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i))
     [controller] kind, and that controller's declared parameters
                  (:data:`dqhybrid.control.CONTROLLERS`; e.g. hybrid: k | k1, k2, delta, h0)
-    [sampling]   mode = "sampled" | "continuous", period (s, > 0)
+    [sampling]   mode = "sampled" | "continuous", period (s, > 0),
+                 backend = "auto" | "numpy" | "compiled" (of :func:`dqhybrid.systems.simulate`)
     [noise]      kind, and that model's declared parameters (:data:`dqhybrid.control.MEASUREMENTS`)
 
 The keys and ranges of ``[controller]`` and ``[noise]`` are those the
@@ -113,6 +114,7 @@ class ControllerSpec:
 class SamplingSpec:
     mode: str = "sampled"
     period: float = 0.01
+    backend: str = "auto"  # of dqhybrid.systems.simulate: "auto" | "numpy" | "compiled"
 
 
 @dataclass(frozen=True)
@@ -160,7 +162,8 @@ class Scenario:
                 "desired_offset_angle": p.desired_offset_angle,
             },
             "controller": {"kind": self.controller.kind, **dict(self.controller.params)},
-            "sampling": {"mode": self.sampling.mode, "period": self.sampling.period},
+            "sampling": {"mode": self.sampling.mode, "period": self.sampling.period,
+                         "backend": self.sampling.backend},
             "noise": {"kind": self.noise.kind, **dict(self.noise.params)},
         }
 
@@ -353,8 +356,9 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
 
     # sampling
     sa = _table(ctx, data, "sampling", required=False)
-    _unknown(ctx, "sampling", sa, {"mode", "period"})
+    _unknown(ctx, "sampling", sa, {"mode", "period", "backend"})
     mode = _choice(ctx, "sampling.mode", sa.get("mode", "sampled"), ("sampled", "continuous"))
+    backend = _choice(ctx, "sampling.backend", sa.get("backend", "auto"), ("auto", "numpy", "compiled"))
     period = _checked(ctx, "sampling.period", sa.get("period", 0.01), "pos")
     if period > horizon:
         ctx.fail("sampling.period", period, f"a period <= scenario.horizon = {horizon:g}")
@@ -368,7 +372,7 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
                  f"({', '.join(k for k, m in MEASUREMENTS.items() if not m.n_normals)})")
     noise = NoiseSpec(nkind, tuple(sorted(nparams.items())))
 
-    return Scenario(name, horizon, int(seed), plant, controller, SamplingSpec(mode, period), noise,
+    return Scenario(name, horizon, int(seed), plant, controller, SamplingSpec(mode, period, backend), noise,
                     description, source, data)
 
 

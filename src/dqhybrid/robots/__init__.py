@@ -12,9 +12,10 @@ The interface: :class:`Manipulator`
     (``(n,)``, ``∓inf`` where a joint has none), ``check_joints(theta, name)``,
     ``fkm(theta) -> (..., 8)``, ``pose_jacobian(theta) -> (..., 8, n)``,
     ``fkm_and_pose_jacobian(theta)`` (both), ``chain_poses(theta) -> (..., n + 2, 8)``
-    (base, every link, end effector). The pose controller
-    (:func:`simulate_manipulator`), :func:`inverse_kinematics`, the plots and
-    the experiments need nothing more; :class:`SerialManipulator` satisfies it.
+    (base, every link, end effector). The plant
+    :class:`ManipulatorKinematics` (a manipulator driven at the joint velocities,
+    for :func:`dqhybrid.systems.simulate`), :func:`inverse_kinematics`, the plots
+    and the experiments need nothing more; :class:`SerialManipulator` satisfies it.
 
 The registry: :data:`ROBOTS`
     A :class:`dqhybrid.params.Registry` of robot factories by name
@@ -45,15 +46,10 @@ How to add a robot (two files: ``robots/models.py`` and a test)
        numbers.
 """
 
-from dqhybrid.robots.control import (
-    ManipulatorRun,
-    PseudoinverseControl,
-    damped_pseudoinverse,
-    manipulator_metrics,
-    simulate_manipulator,
-)
+from dqhybrid.robots.control import PseudoinverseControl, damped_pseudoinverse, manipulator_metrics
 from dqhybrid.robots.ik import inverse_kinematics
 from dqhybrid.robots.models import comau_smart_six, franka_panda, kuka_lwr4
+from dqhybrid.robots.plant import MANIPULATOR_INPUTS, ManipulatorKinematics
 from dqhybrid.robots.protocol import ROBOTS, Manipulator, declare_parameters
 from dqhybrid.robots.serial import PARALLEL_MIN_BATCH, PRISMATIC, REVOLUTE, SerialManipulator
 
@@ -70,8 +66,8 @@ __all__ = [
     "franka_panda",
     "inverse_kinematics",
     "PseudoinverseControl",
-    "ManipulatorRun",
     "damped_pseudoinverse",
-    "simulate_manipulator",
     "manipulator_metrics",
+    "ManipulatorKinematics",
+    "MANIPULATOR_INPUTS",
 ]

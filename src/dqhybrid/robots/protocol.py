@@ -1,7 +1,7 @@
 r"""What a manipulator is to the rest of dqhybrid, and the registry of robots by name.
 
 :class:`Manipulator` is the interface every robot model follows: the pose
-controller (:func:`~dqhybrid.robots.control.simulate_manipulator`), inverse
+plant (:class:`~dqhybrid.robots.plant.ManipulatorKinematics`), inverse
 kinematics (:func:`~dqhybrid.robots.ik.inverse_kinematics`), the plots and the
 experiments use nothing else. :class:`~dqhybrid.robots.serial.SerialManipulator`
 satisfies it; so can any class with these attributes (no base class to inherit:

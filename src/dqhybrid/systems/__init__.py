@@ -1,7 +1,36 @@
 """Closed loops of a plant, a controller, a measurement model and a reference (layer 2.5).
 
-The protocols every component follows, the plants of the kinematic level,
-the references, one :func:`simulate` and its :class:`Solution`, and the
-backends that run it (numpy, compiled, continuous time). See
+The four protocols every component follows -- :class:`Plant` (here),
+:class:`Controller` and :class:`MeasurementModel` (defined in
+:mod:`dqhybrid.control`, re-exported here), :class:`Reference` (here) --,
+the plant of the paper (:class:`RigidBodyKinematics`), the references
+(:class:`ConstantPose`), one :func:`simulate` and its :class:`Solution`,
+and the backends that run it (numpy, compiled, continuous time). See
 ``docs/conventions.md`` and ``docs/architecture.md``.
 """
+
+from dqhybrid.control.controllers import Controller
+from dqhybrid.control.noise import MeasurementModel
+from dqhybrid.systems.plant import PLANTS, Plant, RigidBodyKinematics, rigid_body_step
+from dqhybrid.systems.reference import REFERENCES, ConstantPose, Reference, ReferenceSample, pose_error
+from dqhybrid.systems.simulate import CompiledBackendUnavailable, check_period_horizon, simulate
+from dqhybrid.systems.solution import Solution, Summary
+
+__all__ = [
+    "Plant",
+    "Controller",
+    "MeasurementModel",
+    "Reference",
+    "ReferenceSample",
+    "RigidBodyKinematics",
+    "ConstantPose",
+    "PLANTS",
+    "REFERENCES",
+    "simulate",
+    "Solution",
+    "Summary",
+    "CompiledBackendUnavailable",
+    "pose_error",
+    "rigid_body_step",
+    "check_period_horizon",
+]

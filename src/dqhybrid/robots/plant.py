@@ -1,0 +1,144 @@
+r"""The kinematic manipulator as a plant of :func:`dqhybrid.systems.simulate`.
+
+The state is the joint vector ``theta (n,)`` (rad; m for prismatic joints),
+the pose its end effector's ``x_m = fkm(theta)``, the output the pose error
+``x_e = x_d^* x_m`` (:func:`~dqhybrid.systems.pose_error`), which obeys
+``x_e' = 1/2 x_e w`` with ``w`` the end effector's body twist. The plant is
+driven at the joint velocities (kinematic control: they are held over the
+controller's period, so ``theta_{k+1} = theta_k + T theta_dot_k`` is exact)
+and takes one of three inputs (``input=``):
+
+* ``"body_twist"`` (the rigid-body laws): the commanded end-effector body
+  twist ``w`` is resolved into joint rates by the damped pseudoinverse of the
+  pose Jacobian, ``theta_dot = J^+ vec8(1/2 x_m w)``;
+* ``"pose_rate"`` (DQ Robotics' pseudoinverse law): a task-space velocity
+  ``vec8(x_m')``, ``theta_dot = J^+ v``;
+* ``"joint_velocities"``: ``theta_dot = u``.
+
+``J^+ = J^T (J J^T + lambda^2 I)^{-1}`` (:func:`damped_pseudoinverse`), with
+``lambda`` the plant's ``damping`` (``0``: the Moore-Penrose pseudoinverse).
+See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from dqhybrid.algebra import conj, hamiplus8, mul
+from dqhybrid.params import param
+from dqhybrid.robots.protocol import ROBOTS
+from dqhybrid.systems import PLANTS, Plant, pose_error
+from dqhybrid.systems.plant import pure_from_vec6
+
+__all__ = ["ManipulatorKinematics", "damped_pseudoinverse", "MANIPULATOR_INPUTS"]
+
+#: The inputs a kinematic manipulator takes.
+MANIPULATOR_INPUTS = ("body_twist", "pose_rate", "joint_velocities")
+
+
+def damped_pseudoinverse(J, damping):
+    r"""``J^T (J J^T + damping^2 I)^{-1}`` for ``J (..., m, n)``, shape ``(..., n, m)``.
+
+    With ``damping = 0`` and a full-row-rank ``J`` this is the Moore-Penrose
+    pseudoinverse; a positive damping bounds ``|theta_dot|`` by
+    ``|v| / (2 damping)`` near singular configurations.
+    """
+    J = np.asarray(J, dtype=np.float64)
+    if damping == 0.0:
+        return np.linalg.pinv(J)
+    m = J.shape[-2]
+    JJt = J @ np.swapaxes(J, -1, -2) + (damping * damping) * np.eye(m)
+    return np.swapaxes(np.linalg.solve(JJt, J), -1, -2)
+
+
+def _apply(A, v):
+    """``A @ v`` for one matrix (BLAS, as a single call) or a batch of them."""
+    return A @ v if A.ndim == 2 else (A @ v[..., None])[..., 0]
+
+
+@PLANTS.register
+@dataclass(frozen=True)
+class ManipulatorKinematics(Plant):
+    """A serial manipulator driven at the joint velocities (see the module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> arm = ManipulatorKinematics("franka_panda")
+    >>> arm.n_state, arm.input_kind
+    (7, 'body_twist')
+    >>> theta = np.zeros(7)
+    >>> bool(np.all(arm.step(theta, np.zeros(6), 0.01) == theta))
+    True
+    """
+
+    robot: str = param("comau_smart_six", kind="str", doc="a registered robot (dqhybrid.robots.ROBOTS)")
+    damping: float = param(1e-3, ge=0, doc="damping lambda of the damped pseudoinverse (0: Moore-Penrose)")
+    input: str = param("body_twist", kind="choice", choices=MANIPULATOR_INPUTS,
+                       doc="what the controller commands: an end-effector body twist, a pose rate, joint rates")
+    model: object = field(default=None, init=False, repr=False, compare=False)
+
+    kind: ClassVar[str] = "manipulator"
+
+    def check(self):
+        if self.robot not in ROBOTS:
+            raise ValueError(f"Expected robot to be one of {list(ROBOTS)} (dqhybrid.robots.ROBOTS), got {self.robot!r}")
+        object.__setattr__(self, "model", ROBOTS[self.robot]())
+
+    @property
+    def input_kind(self) -> str:  # type: ignore[override]
+        return self.input
+
+    @property
+    def n_input(self) -> int:  # type: ignore[override]
+        return {"body_twist": 6, "pose_rate": 8}.get(self.input, self.model.n_joints)
+
+    @property
+    def n_state(self) -> int:
+        return self.model.n_joints
+
+    @property
+    def state_names(self) -> tuple:
+        return tuple(f"theta{i + 1}" for i in range(self.model.n_joints))
+
+    def with_input(self, kind):
+        if kind not in MANIPULATOR_INPUTS:
+            raise ValueError(f"the manipulator plant takes one of {list(MANIPULATOR_INPUTS)}, not {kind}")
+        return ManipulatorKinematics(self.robot, self.damping, kind)
+
+    def check_state(self, x0, name="x0"):
+        theta = self.model.check_joints(x0, name).astype(np.float64)
+        if theta.ndim == 0 or theta.shape[-1] != self.model.n_joints:
+            raise ValueError(f"Expected {name} to have shape (..., {self.model.n_joints}), got {theta.shape}")
+        return theta
+
+    def pose(self, x):
+        return self.model.fkm_and_pose_jacobian(x)[0]
+
+    def output(self, x, ref):
+        return pose_error(ref.x_d, self.model.fkm_and_pose_jacobian(x)[0])
+
+    def joint_rates(self, x, u):
+        """``theta_dot (..., n)`` that input ``u`` commands at joints ``x``."""
+        if self.input == "joint_velocities":
+            return np.asarray(u, dtype=np.float64)
+        x_m, J = self.model.fkm_and_pose_jacobian(x)
+        Jp = damped_pseudoinverse(J, self.damping)
+        if self.input == "pose_rate":
+            return _apply(Jp, np.asarray(u, dtype=np.float64))
+        return _apply(Jp, 0.5 * _apply(hamiplus8(x_m), pure_from_vec6(u)))
+
+    def realized_twist(self, x, u):
+        """The end-effector body twist vec6 ``(..., 6)`` the joint rates of ``u`` produce: ``2 x_m^* J theta_dot``."""
+        x_m, J = self.model.fkm_and_pose_jacobian(x)
+        w = 2.0 * mul(conj(x_m), _apply(J, self.joint_rates(x, u)))
+        return w[..., [1, 2, 3, 5, 6, 7]]
+
+    def step(self, x, u, period):
+        return x + period * self.joint_rates(x, u)
+
+    def flow(self, t, x, u):
+        return self.joint_rates(x, u)

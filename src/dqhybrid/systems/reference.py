@@ -1,0 +1,155 @@
+r"""References: the desired pose ``x_d(t)`` and its body twist, and the pose error.
+
+A :class:`Reference` gives, at any time ``t``, the desired pose ``x_d(t)``
+(a unit dual quaternion ``(8,)``), its body twist ``xi_d(t)`` (vec6
+``[w, v]``, with ``x_d' = 1/2 x_d xi_d``) and the twist's derivative
+``dxi_d(t)``, bundled as a :class:`ReferenceSample`. The constant pose
+:class:`ConstantPose` is the default (the identity: regulation to ``1``).
+
+**The pose error** (stated once, here): ``x_e = x_d^* x`` (:func:`pose_error`),
+the paper's convention. For a constant ``x_d`` it obeys ``x_e' = 1/2 x_e w``
+with ``w`` the body twist of ``x``, so the rigid-body laws act on it unchanged;
+for a moving ``x_d``, ``x_e' = 1/2 x_e (w - x_e^* xi_d x_e)``. The other
+convention ``x^* x_d = x_e^*`` is its conjugate: the same ``eta`` (so the same
+hysteresis decisions and Lyapunov value), vector parts negated. See
+``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from dqhybrid.algebra import IDENTITY, conj, mul
+from dqhybrid.algebra._validation import as_dq, check_unit_dq
+from dqhybrid.params import Component, Registry, param
+
+__all__ = ["ReferenceSample", "Reference", "ConstantPose", "REFERENCES", "pose_error", "REFERENCE_SIZE"]
+
+#: Components of a reference sample in the compiled backend: x_d (8), xi_d (6), dxi_d (6).
+REFERENCE_SIZE = 20
+
+#: References by their ``kind`` (the name in scenario files).
+REFERENCES = Registry("reference")
+
+
+@dataclass(frozen=True)
+class ReferenceSample:
+    """The reference at one instant.
+
+    Attributes
+    ----------
+    x_d : ndarray, shape (8,)
+        Desired pose (unit dual quaternion).
+    xi_d : ndarray, shape (6,)
+        Its body twist ``[w, v]`` (``x_d' = 1/2 x_d xi_d``).
+    dxi_d : ndarray, shape (6,)
+        The twist's time derivative.
+    """
+
+    x_d: np.ndarray
+    xi_d: np.ndarray
+    dxi_d: np.ndarray
+
+    @property
+    def is_identity(self) -> bool:
+        """``x_d`` is exactly ``1`` (the error then is the pose itself)."""
+        return bool(np.all(self.x_d == IDENTITY))
+
+    def as_vector(self) -> np.ndarray:
+        """``[x_d, xi_d, dxi_d]`` ``(20,)``: the layout the compiled kernels read."""
+        return np.concatenate([self.x_d, self.xi_d, self.dxi_d])
+
+
+def pose_error(x_d, x):
+    r"""The pose error ``x_e = x_d^* x`` ``(..., 8)`` (see the module docstring).
+
+    Exactly ``x`` when ``x_d`` is exactly the identity (no rounding).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.array([0.6, 0.8, 0, 0, 0, 0, 0, 0.4])
+    >>> bool(np.all(pose_error(np.eye(8)[0], x) == x))
+    True
+    >>> pose_error(x, x).round(12) + 0.0
+    array([1., 0., 0., 0., 0., 0., 0., 0.])
+    """
+    x_d = np.asarray(x_d, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    if x_d.shape == (8,) and np.all(x_d == IDENTITY):
+        return x
+    return mul(conj(x_d), x)
+
+
+class Reference(Component, ABC):
+    """A reference trajectory (the protocol every reference follows).
+
+    Subclasses implement :meth:`sample`; :meth:`x_d`, :meth:`xi_d` and
+    :meth:`dxi_d` read it. They are frozen dataclasses with declared
+    parameters (:mod:`dqhybrid.params`), registered in :data:`REFERENCES`.
+    A reference that can run in the compiled backend names a per-element
+    kernel ``kernels = {"sample": fn}`` with ``fn(t, prm, r)`` writing the
+    :data:`REFERENCE_SIZE` values of :meth:`ReferenceSample.as_vector`.
+    """
+
+    kind: ClassVar[str]
+    #: Per-element kernels for the compiled backend, or None.
+    kernels: ClassVar[dict | None] = None
+    #: True when the reference does not move (every sample is the same).
+    constant: ClassVar[bool] = False
+
+    @abstractmethod
+    def sample(self, t) -> ReferenceSample:
+        """The reference at time ``t`` (a float)."""
+
+    def x_d(self, t):
+        """Desired pose ``(8,)`` at ``t``."""
+        return self.sample(t).x_d
+
+    def xi_d(self, t):
+        """Desired body twist ``(6,)`` at ``t``."""
+        return self.sample(t).xi_d
+
+    def dxi_d(self, t):
+        """Derivative of the desired body twist ``(6,)`` at ``t``."""
+        return self.sample(t).dxi_d
+
+
+def _constant_pose_kernel(t, prm, r):
+    for c in range(8):
+        r[c] = prm[c]
+    for c in range(8, 20):
+        r[c] = 0.0
+
+
+@REFERENCES.register
+@dataclass(frozen=True)
+class ConstantPose(Reference):
+    """A constant desired pose ``x_d`` (zero twist): regulation. The default is the identity.
+
+    Examples
+    --------
+    >>> ref = ConstantPose()
+    >>> ref.x_d(3.0)
+    array([1., 0., 0., 0., 0., 0., 0., 0.])
+    >>> ref.xi_d(3.0)
+    array([0., 0., 0., 0., 0., 0.])
+    """
+
+    pose: tuple = param(tuple(IDENTITY), kind="vector", size=8,
+                        doc="desired pose x_d [w, x, y, z, w', x', y', z'] (a unit dual quaternion)")
+
+    kind: ClassVar[str] = "constant"
+    kernels: ClassVar[dict] = {"sample": _constant_pose_kernel}
+    constant: ClassVar[bool] = True
+
+    def check(self):
+        check_unit_dq(as_dq(np.array(self.pose), "pose"), "pose")
+
+    def sample(self, t) -> ReferenceSample:
+        z = np.zeros(6)
+        return ReferenceSample(np.array(self.pose), z, z.copy())

@@ -1,0 +1,299 @@
+r"""One entry point for every closed loop: :func:`simulate`.
+
+``simulate(plant, controller, x0, horizon, period=T, ...)`` runs the
+sampled-data loop a digital controller runs (it samples at ``t_k = k T``,
+updates its memory, holds its output; the plant moves exactly between
+samples where it allows); without ``period`` it solves the continuous-time
+closed loop as a hybrid system with event location. ``x0`` may carry batch
+axes: trajectory ``i`` of the batch is trial ``trial_ids[i]`` and draws its
+noise from its own stream of the root ``seed`` (:mod:`dqhybrid.streams`),
+so its result does not depend on the batch it runs in, on the backend or on
+how the work is split.
+
+Backends (``backend=``):
+
+* ``"numpy"``: the components' numpy methods (:mod:`dqhybrid.systems._numpy`);
+  every component runs here.
+* ``"compiled"``: one compiled loop calling the components' per-element
+  kernels (:mod:`dqhybrid.systems.compiled`); a component without kernels
+  cannot run there (an error names it).
+* ``"continuous"``: the hybrid solver (:mod:`dqhybrid.systems._continuous`);
+  deterministic measurements only, one trajectory.
+* ``"auto"`` (default): ``"continuous"`` without a period; otherwise
+  ``"compiled"`` when every component has kernels, else ``"numpy"``, saying
+  so once per combination (a :class:`CompiledBackendUnavailable` warning)
+  and in :attr:`Solution.note`.
+
+See ``docs/conventions.md`` and ``docs/architecture.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+from dqhybrid.hybrid import TerminationCause
+from dqhybrid.systems.reference import ConstantPose
+from dqhybrid.systems.solution import Solution
+
+__all__ = ["simulate", "check_period_horizon", "CompiledBackendUnavailable", "BACKENDS", "SAVE", "NOISE_SOURCES"]
+
+BACKENDS = ("auto", "numpy", "compiled", "continuous")
+SAVE = ("all", "summary")
+NOISE_SOURCES = ("pcg64", "counter")
+
+
+class CompiledBackendUnavailable(UserWarning):
+    """``backend="auto"`` ran a combination on numpy because a component has no compiled kernel."""
+
+
+_WARNED: set = set()
+
+
+def check_period_horizon(period, horizon):
+    """Validate a sample period and a horizon; returns ``(period, horizon, n_samples)``."""
+    try:
+        period = float(period)
+        horizon = float(horizon)
+    except (TypeError, ValueError):
+        raise TypeError("Expected period and horizon to be real numbers") from None
+    if not np.isfinite(period) or period <= 0.0:
+        raise ValueError(f"Expected period > 0 and finite, got {period!r}")
+    if not np.isfinite(horizon) or horizon <= 0.0:
+        raise ValueError(f"Expected horizon > 0 and finite, got {horizon!r}")
+    n = int(round(horizon / period))
+    if n < 1:
+        raise ValueError(f"Expected horizon >= period, got horizon={horizon!r}, period={period!r}")
+    return period, horizon, n
+
+
+def _check_horizon(horizon):
+    try:
+        h = float(horizon)
+    except (TypeError, ValueError):
+        raise TypeError(f"Expected horizon to be a real number, got {type(horizon).__name__}") from None
+    if not math.isfinite(h) or h <= 0.0:
+        raise ValueError(f"Expected horizon > 0 and finite, got {horizon!r}")
+    return h
+
+
+def _default_measurement():
+    from dqhybrid.control.noise import NoNoise
+
+    return NoNoise()
+
+
+def _check_components(plant, controller, measurement, reference):
+    for name, obj, attrs in (("plant", plant, ("n_state", "input_kind", "output", "step", "check_state")),
+                             ("controller", controller, ("output_kind", "n_memory", "n_output", "initial_memory",
+                                                         "update", "output")),
+                             ("measurement", measurement, ("n_normals", "measure", "initial_state")),
+                             ("reference", reference, ("sample",))):
+        missing = [a for a in attrs if not hasattr(obj, a)]
+        if missing:
+            raise TypeError(f"Expected {name} to follow the {name} protocol (docs/architecture.md), got "
+                            f"{type(obj).__name__} without {', '.join(missing)}")
+    if controller.output_kind != plant.input_kind:
+        try:
+            plant = plant.with_input(controller.output_kind)
+        except ValueError as exc:
+            raise ValueError(f"controller {type(controller).__name__} outputs {controller.output_kind}: {exc}") from None
+    return plant
+
+
+def _trial_ids(trial_ids, batch):
+    size = int(np.prod(batch)) if batch else 1
+    if trial_ids is None:
+        return np.arange(size, dtype=np.int64).reshape(batch)
+    ids = np.asarray(trial_ids)
+    if ids.dtype.kind not in "iu" or ids.size != size:
+        raise ValueError(f"Expected trial_ids: {size} integers (one per trajectory of batch shape {batch}), "
+                         f"got {np.shape(trial_ids)} {ids.dtype}")
+    return ids.astype(np.int64).reshape(batch)
+
+
+def _normals_source(seed, ids, nz, noise_source):
+    """``normals(k0, steps) -> (steps, *B, nz)`` of the per-trial streams (None without noise)."""
+    if not nz:
+        return None
+    from dqhybrid.hybrid import sampled as _streams  # the per-trial streams (moving to dqhybrid.streams)
+
+    batch = ids.shape
+    flat = ids.reshape(-1)
+    if noise_source == "counter":
+        keys = _streams._crng.trial_keys(seed, flat)
+
+        def normals(k0, steps):
+            z = _streams._counter_normals(keys, k0, steps, nz)  # (steps, N, nz)
+            return z.reshape((steps,) + batch + (nz,))
+        return normals
+    rngs = [_streams.trial_rng(seed, int(i)) for i in flat]
+
+    def normals(k0, steps):
+        z = np.stack([g.standard_normal((steps, nz)) for g in rngs], axis=1)  # (steps, N, nz)
+        return z.reshape((steps,) + batch + (nz,))
+    return normals
+
+
+def _memory0(memory0, batch, n_memory):
+    if memory0 is None:
+        return None
+    m = np.asarray(memory0, dtype=np.float64)
+    if m.ndim == 0 or (n_memory == 1 and m.shape == batch):  # one number per trajectory
+        m = m[..., None]
+    try:
+        return np.array(np.broadcast_to(m, batch + (n_memory,)))
+    except ValueError:
+        raise ValueError(f"Expected memory0 to broadcast to {batch + (n_memory,)}, got {np.shape(memory0)}") from None
+
+
+def _kernel_ready(plant, controller, measurement, reference):
+    """The component without compiled kernels, or None if every one has them."""
+    for name, obj in (("plant", plant), ("controller", controller), ("measurement", measurement),
+                      ("reference", reference)):
+        if not getattr(obj, "kernels", None):
+            return f"{name} {type(obj).__name__}"
+    return None
+
+
+def simulate(plant, controller, x0, horizon, *, period=None, measurement=None, reference=None, seed=None,
+             trial_ids=None, noise_source="pcg64", save="all", backend="auto", memory0=None, angle_tol=1e-2,
+             translation_tol=1e-2, threads=None, rtol=1e-9, atol=1e-12, max_step=math.inf,
+             max_jumps=100_000) -> Solution:
+    r"""Simulate a closed loop: plant, controller, measurement model, reference.
+
+    Parameters
+    ----------
+    plant : Plant
+        E.g. :class:`~dqhybrid.systems.RigidBodyKinematics` or a
+        :class:`~dqhybrid.robots.ManipulatorKinematics`.
+    controller : Controller
+        A :class:`dqhybrid.control.Controller` whose ``output_kind`` the plant takes.
+    x0 : array_like, shape (*B, n_state)
+        Initial plant state(s); ``B`` is the batch shape (``()`` for one trajectory).
+    horizon : float
+        Simulated time (s); a sampled run takes ``K = round(horizon / period)`` samples.
+    period : float, optional
+        The controller's sample period ``T`` (s). None: continuous time.
+    measurement : MeasurementModel, optional
+        What the controller sees of the plant's output; default: the true output.
+    reference : Reference, optional
+        Default: :class:`~dqhybrid.systems.ConstantPose` at the identity.
+    seed : int or sequence of int, optional
+        Root seed of the per-trial noise streams. None: fresh entropy, recorded in
+        :attr:`Solution.seed` (so the run can be repeated).
+    trial_ids : array_like of int, shape B, optional
+        The trial id (noise stream) of each trajectory; default ``arange``.
+    noise_source : {"pcg64", "counter"}
+        Per-trial PCG64 generators, or the counter-based stream (:mod:`dqhybrid.streams`).
+    save : {"all", "summary"}
+        Every sample, or the first and last instants plus the streaming :class:`~dqhybrid.systems.Summary`.
+    backend : {"auto", "numpy", "compiled", "continuous"}
+        See the module docstring.
+    memory0 : array_like, optional
+        Initial memory ``(*B, n_memory)`` (broadcast), overriding the controller's choice.
+    angle_tol, translation_tol : float
+        Convergence thresholds of the summary (rad, length units).
+    threads : int, optional
+        Threads of the compiled backend (default: the CPUs available).
+    rtol, atol, max_step, max_jumps
+        Options of the continuous-time solver (:func:`dqhybrid.hybrid.simulate`).
+
+    Returns
+    -------
+    Solution
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dqhybrid.control import HybridHysteresis, EtaGaussian
+    >>> from dqhybrid.systems import RigidBodyKinematics, simulate
+    >>> x0 = np.array([0.1, 0.0, 0.0, 0.99498744, 0.0, 0.0, 0.0, 0.0])
+    >>> sol = simulate(RigidBodyKinematics(), HybridHysteresis(2.0, 2.0, 0.3), x0, 5.0, period=0.01,
+    ...                measurement=EtaGaussian(0.1), seed=1, backend="numpy")
+    >>> sol.x.shape, sol.u.shape, sol.memory.shape
+    ((501, 8), (500, 6), (501, 1))
+    >>> bool(abs(sol.x[-1, 0]) > 0.99)
+    True
+    """
+    measurement = _default_measurement() if measurement is None else measurement
+    reference = ConstantPose() if reference is None else reference
+    plant = _check_components(plant, controller, measurement, reference)
+    if backend not in BACKENDS:
+        raise ValueError(f"Expected backend to be one of {BACKENDS}, got {backend!r}")
+    if save not in SAVE:
+        raise ValueError(f"Expected save to be one of {SAVE}, got {save!r}")
+    if noise_source not in NOISE_SOURCES:
+        raise ValueError(f"Expected noise_source to be one of {NOISE_SOURCES}, got {noise_source!r}")
+    x0 = plant.check_state(x0, "x0").astype(np.float64, copy=True)
+    batch = x0.shape[:-1]
+    ids = _trial_ids(trial_ids, batch)
+    m0 = _memory0(memory0, batch, controller.n_memory)
+    nz = int(measurement.n_normals)
+    if nz and seed is None:
+        seed = int(np.random.SeedSequence().entropy)
+
+    if period is None or backend == "continuous":
+        if backend not in ("auto", "continuous"):
+            raise ValueError(f"backend={backend!r} needs a sample period (period=); continuous time is "
+                             "backend='continuous'")
+        if period is not None:
+            raise ValueError("backend='continuous' solves continuous time: leave period unset (use max_step=)")
+        if batch:
+            raise ValueError(f"the continuous-time backend runs one trajectory: expected x0 of shape "
+                             f"({plant.n_state},), got {x0.shape}")
+        if save != "all":
+            raise ValueError("the continuous-time backend saves the whole arc: save='all'")
+        horizon = _check_horizon(horizon)
+        from dqhybrid.systems._continuous import run_continuous
+
+        arrays, arc, system = run_continuous(plant, controller, measurement, reference, x0, horizon,
+                                             memory0=m0, rtol=rtol, atol=atol, max_step=max_step,
+                                             max_jumps=max_jumps)
+        return Solution(t=arrays["t"], j=arrays["j"], x=arrays["x"], error=arrays["error"], memory=arrays["memory"],
+                        u=arrays["u"], y=arrays["y"], termination=arc.termination, period=None,
+                        backend="continuous", seed=seed, trial_ids=ids, noise_source=noise_source,
+                        plant=plant, controller=controller, measurement=measurement, reference=reference,
+                        arc=arc, system=system)
+
+    period, horizon, n = check_period_horizon(period, horizon)
+    note = ""
+    missing = _kernel_ready(plant, controller, measurement, reference)
+    if backend == "compiled" and missing:
+        raise ValueError(f"backend='compiled': the {missing} has no compiled kernels (give it `kernels`, "
+                         "see docs/architecture.md, or use backend='numpy')")
+    use = backend
+    if backend == "auto":
+        use = "numpy" if missing else "compiled"
+        if missing:
+            note = f"ran on numpy: the {missing} has no compiled kernels"
+            key = (type(plant), type(controller), type(measurement), type(reference))
+            if key not in _WARNED:
+                _WARNED.add(key)
+                warnings.warn(f"simulate: {note}", CompiledBackendUnavailable, stacklevel=2)
+    normals = _normals_source(seed, ids, nz, noise_source)
+    lyap = getattr(controller, "lyapunov", None)
+    if use == "compiled":
+        from dqhybrid.systems.compiled import run_compiled
+
+        arrays, summary = run_compiled(plant, controller, measurement, reference, x0, n, period, seed=seed,
+                                       trial_ids=ids, noise_source=noise_source, save_all=(save == "all"),
+                                       memory0=m0, angle_tol=angle_tol, translation_tol=translation_tol,
+                                       threads=threads)
+    else:
+        from dqhybrid.systems._numpy import run_numpy
+
+        arrays, summary = run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
+                                    save_all=(save == "all"), memory0=m0, angle_tol=angle_tol,
+                                    translation_tol=translation_tol, lyapunov=lyap)
+    summary = type(summary)(**{**vars(summary), "trial_ids": ids})
+    t = period * np.arange(n + 1) if save == "all" else np.array([0.0, period * n])
+    j = np.arange(n + 1) if save == "all" else np.array([0, n])
+    finite = bool(np.all(np.isfinite(summary.final_x)))
+    return Solution(t=t, j=j, x=arrays["x"], error=arrays["error"], memory=arrays["memory"], u=arrays["u"],
+                    y=arrays["y"], termination=TerminationCause.T_END if finite else TerminationCause.NONFINITE,
+                    period=period, backend=use, seed=seed, trial_ids=ids, noise_source=noise_source,
+                    summary=summary, note=note, plant=plant, controller=controller, measurement=measurement,
+                    reference=reference)

@@ -1,0 +1,292 @@
+r"""The result of :func:`dqhybrid.systems.simulate`: one frozen :class:`Solution` for every backend.
+
+Sampled runs (a period ``T``; backends ``"numpy"`` and ``"compiled"``) are
+stored per sample, time first, batch axes next, components last:
+
+=========== ======================= ==========================================
+field       shape                   meaning
+=========== ======================= ==========================================
+``t``       ``(K + 1,)``            sample instants ``k T`` (the last: the horizon)
+``j``       ``(K + 1,)``            hybrid jump count: ``k`` (every sample is a jump of the sampled system)
+``x``       ``(K + 1, *B, n_x)``    plant state at ``t_k``, just before the sample
+``error``   ``(K + 1, *B, n_e)``    the plant's true output at ``t_k`` (first 8: the pose error ``x_d^* x``)
+``memory``  ``(K + 1, *B, n_m)``    ``memory[0]`` the initial memory, ``memory[k + 1]`` the memory after
+                                    the update at sample ``k`` (held over ``[t_k, t_{k+1})``)
+``u``       ``(K, *B, n_u)``        the output held over ``[t_k, t_{k+1})``
+``y``       ``(K, *B, n_y)``        the measurement used at sample ``k``
+=========== ======================= ==========================================
+
+With ``save="summary"`` only the first and last instants are kept (``t``,
+``j``, ``x``, ``error``, ``memory`` have 2 rows; ``u`` and ``y`` none) and
+:attr:`Solution.summary` holds the streaming per-trajectory summaries.
+
+A continuous-time run (backend ``"continuous"``) is a hybrid arc of the
+closed loop: ``t``, ``j`` ``(N,)`` on its hybrid time domain, and ``x``,
+``error``, ``memory``, ``u``, ``y`` ``(N, n)`` at every point of it.
+
+A sampled run is a hybrid system too: its state is ``[x, m, u, tau]`` with
+a timer ``tau`` that flows at rate 1, and each sample is a jump (``tau`` from
+``T`` to 0, the memory updated, a new output held).
+:meth:`Solution.hybrid_arc` and :meth:`Solution.hybrid_system` give that arc
+and that system, so that :func:`dqhybrid.hybrid.check_hybrid_arc` checks
+every solution. See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dqhybrid.hybrid import HybridArc, HybridSystem, TerminationCause
+
+__all__ = ["Solution", "Summary"]
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Streaming summaries of a sampled run, one entry per trajectory (shape ``B``, the batch shape).
+
+    Memory is ``O(N)``: nothing of size ``N x K`` is kept.
+
+    Attributes
+    ----------
+    n_switches : memory changes over the horizon.
+    first_switch_time, last_switch_time : NaN where no switch happened.
+    final_x : ``(*B, n_x)`` final state. final_memory : ``(*B,)`` its first memory component.
+    convergence_time : first instant after which the rotation angle error of the pose error (of
+        the nearer of ``±x_e``) stays below ``angle_tol`` and its translation below
+        ``translation_tol``; NaN if not converged by the horizon.
+    effort : ``int |u| dt`` (Euclidean norm of the output).
+    rotation_travelled : ``int |w_r| dt`` for a body-twist output (the rotation angle travelled, rad);
+        NaN for other outputs.
+    v_increases : samples with no memory jump at which the controller's Lyapunov function of the
+        true error increased by more than round-off (-1 where the controller has none).
+    trial_ids : the trajectories' trial ids (their noise streams).
+    """
+
+    n_switches: np.ndarray
+    first_switch_time: np.ndarray
+    last_switch_time: np.ndarray
+    final_x: np.ndarray
+    final_memory: np.ndarray
+    convergence_time: np.ndarray
+    effort: np.ndarray
+    rotation_travelled: np.ndarray
+    trial_ids: np.ndarray
+    v_increases: np.ndarray = None
+
+
+def _readonly(a):
+    if a is None:
+        return None
+    a = np.asarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """A closed-loop run (see the module docstring for the fields).
+
+    Attributes
+    ----------
+    termination : TerminationCause
+        ``T_END`` when the horizon was reached; for sampled runs ``NONFINITE`` if a state became
+        NaN or infinite (the run goes on to the horizon; those trajectories are NaN).
+    period : float or None
+        The controller's sample period (None: continuous time).
+    backend : str
+        ``"numpy"``, ``"compiled"`` or ``"continuous"``: what actually ran.
+    seed : int, sequence of int or None
+        Root seed of the noise streams (recorded also when drawn fresh).
+    trial_ids : ndarray
+        The trial id of each trajectory (shape ``B``): its noise stream.
+    noise_source : str
+        ``"pcg64"`` or ``"counter"``.
+    summary : Summary or None
+        Streaming summaries (sampled runs).
+    note : str
+        Why the backend differs from the one asked for, if it does.
+    """
+
+    t: np.ndarray
+    j: np.ndarray
+    x: np.ndarray
+    error: np.ndarray
+    memory: np.ndarray
+    u: np.ndarray
+    y: np.ndarray
+    termination: TerminationCause
+    period: float | None
+    backend: str
+    seed: object = None
+    trial_ids: np.ndarray = None
+    noise_source: str = "pcg64"
+    summary: Summary | None = None
+    note: str = ""
+    plant: object = field(default=None, repr=False)
+    controller: object = field(default=None, repr=False)
+    measurement: object = field(default=None, repr=False)
+    reference: object = field(default=None, repr=False)
+    arc: HybridArc | None = field(default=None, repr=False)
+    system: HybridSystem | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        for name in ("t", "j", "x", "error", "memory", "u", "y", "trial_ids"):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+
+    # ------------------------------------------------------------ derived
+    @property
+    def sampled(self) -> bool:
+        return self.period is not None
+
+    @property
+    def batch_shape(self) -> tuple:
+        return self.x.shape[1:-1]
+
+    @property
+    def pose(self) -> np.ndarray:
+        """The plant's pose ``(len(t), *B, 8)``."""
+        return self.plant.pose(self.x)
+
+    @property
+    def switches(self) -> np.ndarray:
+        """Memory changes so far ``(len(t), *B)`` (integers): the controller's switches."""
+        changed = np.any(self.memory[1:] != self.memory[:-1], axis=-1)
+        return np.concatenate([np.zeros((1,) + changed.shape[1:], dtype=np.int64),
+                               np.cumsum(changed, axis=0)])
+
+    @property
+    def n_switches(self):
+        """Memory changes over the run (``B``)."""
+        return self.switches[-1]
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """Times of the memory changes of a single trajectory ``(n_switches,)``."""
+        if self.batch_shape != ():
+            raise ValueError("switch_times is defined for a single trajectory; index the batch first")
+        idx = np.nonzero(np.any(self.memory[1:] != self.memory[:-1], axis=-1))[0]
+        return self.t[idx] if self.sampled else self.t[idx + 1]
+
+    def __getitem__(self, index):
+        """One trajectory (or a sub-batch) of a batched solution: ``sol[3]``."""
+        if self.batch_shape == ():
+            raise IndexError("this solution has no batch axis")
+        idx = (slice(None),) + (index if isinstance(index, tuple) else (index,))
+        s = self.summary
+        if s is not None:
+            s = Summary(**{k: (None if v is None else np.asarray(v)[index]) for k, v in vars(s).items()})
+        return Solution(
+            t=self.t, j=self.j, x=self.x[idx], error=self.error[idx], memory=self.memory[idx], u=self.u[idx],
+            y=self.y[idx], termination=self.termination, period=self.period, backend=self.backend, seed=self.seed,
+            trial_ids=np.asarray(self.trial_ids)[index], noise_source=self.noise_source, summary=s, note=self.note,
+            plant=self.plant, controller=self.controller, measurement=self.measurement, reference=self.reference,
+        )
+
+    # ------------------------------------------------------------ tables and plots
+    def to_pandas(self):
+        """A long table: one row per instant (and trajectory), columns ``t``, ``j``, the state, error,
+        memory, output and measurement components (``u`` and ``y`` NaN where nothing was applied).
+
+        A batched solution has a ``trajectory`` column (the flat batch index) and ``trial`` (its
+        trial id).
+        """
+        import pandas as pd
+
+        n = len(self.t)
+        B = int(np.prod(self.batch_shape)) if self.batch_shape else 1
+
+        def flat(a, width):
+            a = np.asarray(a, dtype=np.float64)
+            if a.shape[0] < n:  # per-sample arrays (K rows): nothing is applied at the final instant
+                a = np.concatenate([a, np.full((n - a.shape[0],) + a.shape[1:], np.nan)])
+            return a.reshape(n * B, width)
+
+        cols = {"t": np.repeat(self.t, B), "j": np.repeat(self.j, B)}
+        if self.batch_shape:
+            cols["trajectory"] = np.tile(np.arange(B), n)
+            cols["trial"] = np.tile(np.asarray(self.trial_ids).reshape(-1), n)
+        names = list(getattr(self.plant, "state_names", ()) or [f"x{i}" for i in range(self.x.shape[-1])])
+        for name, v in zip(names, flat(self.x, self.x.shape[-1]).T):
+            cols[name] = v
+        for i, v in enumerate(flat(self.error, self.error.shape[-1]).T):
+            cols[f"error{i}"] = v
+        for i, v in enumerate(flat(self.memory, self.memory.shape[-1]).T):
+            cols[f"memory{i}"] = v
+        for i, v in enumerate(flat(self.u, self.u.shape[-1]).T):
+            cols[f"u{i}"] = v
+        for i, v in enumerate(flat(self.y, self.y.shape[-1]).T):
+            cols[f"y{i}"] = v
+        return pd.DataFrame(cols)
+
+    def plot(self, **kwargs):
+        """Plot the run (:func:`dqhybrid.plots.plot_solution`; matplotlib is imported only then)."""
+        # The one sanctioned upward hook of this layer (see tests/test_layers.py): plots live above.
+        return importlib.import_module("dqhybrid.plots.solution").plot_solution(self, **kwargs)
+
+    # ------------------------------------------------------------ hybrid view
+    def hybrid_arc(self, index=()) -> HybridArc:
+        """The solution of one trajectory as a :class:`~dqhybrid.hybrid.HybridArc`.
+
+        For a sampled run the arc's state is ``[x, m, u, tau]``: at each sample ``t_k`` a jump from
+        ``(x_k, m_k, u_{k-1}, T)`` to ``(x_k, m_{k+1}, u_k, 0)``, then a flow to ``t_{k+1}``
+        (``u_{-1} = 0``). Check it with ``check_hybrid_arc(sol.hybrid_arc(), sol.hybrid_system())``.
+        """
+        if not self.sampled:
+            return self.arc
+        if self.u.shape[0] != self.t.shape[0] - 1:
+            raise ValueError("the hybrid arc needs every sample: simulate with save='all'")
+        idx = index if isinstance(index, tuple) else (index,)
+        x = self.x[(slice(None),) + idx]
+        m = self.memory[(slice(None),) + idx]
+        u = self.u[(slice(None),) + idx]
+        if x.ndim != 2:
+            raise ValueError(f"Expected index to select one trajectory of batch shape {self.batch_shape}")
+        K = u.shape[0]
+        nu = u.shape[-1]
+        t, j, s = [], [], []
+        u_prev = np.zeros(nu)
+        for k in range(K):
+            tau = self.t[k] - self.t[k - 1] if k else self.period
+            t += [self.t[k], self.t[k]]
+            j += [k, k + 1]
+            s += [np.concatenate([x[k], m[k], u_prev, [tau]]), np.concatenate([x[k], m[k + 1], u[k], [0.0]])]
+            u_prev = u[k]
+        t.append(self.t[K])
+        j.append(K)
+        s.append(np.concatenate([x[K], m[K], u_prev, [self.t[K] - self.t[K - 1]]]))
+        return HybridArc(np.array(t), np.array(j), np.array(s), TerminationCause.T_END)
+
+    def hybrid_system(self, index=()) -> HybridSystem:
+        """The closed loop as a :class:`~dqhybrid.hybrid.HybridSystem` (for :meth:`hybrid_arc`).
+
+        Sampled: state ``[x, m, u, tau]``, flow ``(plant.flow(t, x, u), 0, 0, 1)`` on ``tau <= T``,
+        jump on ``tau >= T`` to ``(x, update(t, y_j, m), output(t, y_j, m+), 0)``, where ``y_j`` is the
+        ``j``-th recorded measurement (the noise is an input indexed by the sample count).
+        """
+        if not self.sampled:
+            return self.system
+        idx = index if isinstance(index, tuple) else (index,)
+        ys = self.y[(slice(None),) + idx]
+        nx, nm, nu = self.x.shape[-1], self.memory.shape[-1], self.u.shape[-1]
+        T = self.period
+        plant, controller, reference = self.plant, self.controller, self.reference
+
+        def flow_map(t, j, s):
+            return np.concatenate([plant.flow(t, s[:nx], s[nx + nm:nx + nm + nu]), np.zeros(nm + nu), [1.0]])
+
+        def jump_map(t, j, s):
+            ref = reference.sample(t)
+            y = ys[min(int(j), ys.shape[0] - 1)]
+            m = np.asarray(controller.update(t, y, s[nx:nx + nm], ref), dtype=np.float64)
+            u = np.asarray(controller.output(t, y, m, ref), dtype=np.float64)
+            return np.concatenate([s[:nx], m, u, [0.0]])
+
+        return HybridSystem(
+            flow_map=flow_map, jump_map=jump_map,
+            flow_set=lambda t, j, s: T - s[-1], jump_set=lambda t, j, s: s[-1] - T,
+            state_size=nx + nm + nu + 1, name=f"sampled {type(plant).__name__} + {type(controller).__name__}",
+        )
