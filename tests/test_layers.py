@@ -37,6 +37,10 @@ RANKS = {
     "__main__": 6,
 }
 ROOT = "<root>"  # dqhybrid/__init__.py: rank 0, imports no subpackage at all
+#: Upward imports by name (``importlib.import_module("dqhybrid....")``) that are allowed, with why.
+#: ``Solution.plot()`` hands off to the plots layer, as python-control's results do; matplotlib is
+#: imported only when it is called.
+SANCTIONED_HOOKS = {("dqhybrid.systems.solution", "dqhybrid.plots.solution")}
 MATPLOTLIB_MIN_RANK = RANKS["plots"]
 
 
@@ -76,6 +80,11 @@ def imported_modules(module: str, source: str, is_package: bool):
     tree = ast.parse(source)
     package = module if is_package else module.rpartition(".")[0]
     for node in ast.walk(tree):
+        if (isinstance(node, ast.Call) and getattr(node.func, "attr", getattr(node.func, "id", None)) == "import_module"
+                and node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)
+                and node.args[0].value.startswith(PACKAGE + ".")):
+            if (module, node.args[0].value) not in SANCTIONED_HOOKS:  # an import by name counts as an import
+                yield node.args[0].value, node.lineno
         if isinstance(node, ast.Import):
             for alias in node.names:
                 yield alias.name, node.lineno
@@ -162,6 +171,7 @@ def test_imports_only_downward(path):
         ("dqhybrid.testing", "from dqhybrid.hybrid import solve", "may import algebra only"),
         ("dqhybrid", "from dqhybrid.algebra import mul", "imports no subpackage"),
         ("dqhybrid", "from . import algebra", "imports no subpackage"),
+        ("dqhybrid.control.x", "import importlib\nimportlib.import_module('dqhybrid.plots.solution')", "above 'control'"),
     ],
 )
 def test_checker_catches_violations(module, source, expected):

@@ -6,6 +6,8 @@ imported on first use, so ``import dqhybrid.plots`` stays light:
 * :mod:`dqhybrid.plots.hybrid`: hybrid arcs in hybrid time,
   :func:`plot_flows`, :func:`plot_jumps`, :func:`plot_hybrid_arc`,
   :func:`plot_hybrid_time_domain`.
+* :mod:`dqhybrid.plots.solution`: :func:`plot_solution`, what
+  ``dqhybrid.systems.Solution.plot()`` draws.
 
 See ``docs/conventions.md``.
 """
@@ -22,6 +24,7 @@ _EXPORTS = {
     "plot_manipulator_snapshots": "dqhybrid.plots.manipulator",
     "animate_manipulator": "dqhybrid.plots.manipulator",
     "ManipulatorAnimation": "dqhybrid.plots.manipulator",
+    "plot_solution": "dqhybrid.plots.solution",
 }
 
 __all__ = list(_EXPORTS)
