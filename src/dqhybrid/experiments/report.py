@@ -4,7 +4,8 @@ Every claim entry carries its ``measured`` numbers and a ``rule``: a list of
 conditions ``{"left": NAME, "op": OP, "right": NAME_OR_NUMBER}`` (or
 ``{"any": [conditions]}``, true if one of them is) over those numbers;
 ``holds`` is the conjunction of the conditions (:func:`evaluate_rule`), never
-written by hand. ``measured`` may hold more numbers than the rule uses (shown,
+written by hand (see :mod:`dqhybrid.experiments.claims`). Each registered
+experiment builds its own entries (:data:`dqhybrid.experiments.paper.EXPERIMENTS`). ``measured`` may hold more numbers than the rule uses (shown,
 not judged). Claims that depend on a reading (of the noise, or of which law is
 "the continuous controller") get one entry per reading, and noise claims one
 per sample period of the sensitivity study; the entries at the main (default)
@@ -25,270 +26,25 @@ Conventions: ``docs/conventions.md``.
 from __future__ import annotations
 
 import math
-import operator
 from pathlib import Path
 
 import numpy as np
 
+from dqhybrid.experiments.claims import OPS, evaluate_rule
 from dqhybrid.experiments.output import to_jsonable, write_json
+from dqhybrid.experiments.paper import EXPERIMENTS
+from dqhybrid.experiments.paper import _shared as rules
 
-__all__ = ["OPS", "evaluate_rule", "build_claims", "aggregate_verdicts", "write_report", "AMBIGUITIES"]
-
-#: Comparison operators allowed in a rule.
-OPS = {">=": operator.ge, ">": operator.gt, "<=": operator.le, "<": operator.lt, "==": operator.eq}
-
-
-def _condition(c, measured) -> bool:
-    if "any" in c:
-        return any(_condition(d, measured) for d in c["any"])
-    left = measured.get(c["left"])
-    right = measured.get(c["right"]) if isinstance(c["right"], str) else c["right"]
-    if left is None or right is None:
-        return False
-    if isinstance(left, float) and math.isnan(left) or isinstance(right, float) and math.isnan(right):
-        return False
-    return bool(OPS[c["op"]](left, right))
-
-
-def evaluate_rule(rule, measured) -> bool:
-    """``True`` iff every condition of ``rule`` holds on ``measured`` (missing/None numbers fail)."""
-    return all(_condition(c, measured) for c in rule)
-
-
-def _cond_text(c):
-    if "any" in c:
-        return "(" + " or ".join(_cond_text(d) for d in c["any"]) + ")"
-    return f"{c['left']} {c['op']} {c['right']}"
-
-
-def _rule_text(rule):
-    return " and ".join(_cond_text(c) for c in rule)
-
-
-def _claim(cid, exp, statement, measured, rule, reading=None, period=None, main=True):
-    measured = to_jsonable(measured)
-    return {"id": cid, "experiment": exp, "statement": statement, "reading": reading, "period": period,
-            "main": main, "measured": measured, "rule": rule, "rule_text": _rule_text(rule),
-            "holds": evaluate_rule(rule, measured)}
-
-
-def _not_run(cid, exp, statement, status):
-    return {"id": cid, "experiment": exp, "statement": statement, "reading": None, "period": None, "main": True,
-            "measured": {}, "rule": [], "rule_text": "", "holds": None, "status": status}
-
-
-def _flat(cells, keys):
-    out = {}
-    for ctrl, st in cells.items():
-        for k in keys:
-            out[f"{ctrl}.{k}"] = st[k]
-    return out
-
-
-def _mc_claims(res, specs):
-    """One entry per (claim, reading, period) from a ``sensitivity`` table."""
-    sens = res.measured["sensitivity"]
-    default = res.measured["default_period"]
-    out = []
-    for spec in specs:
-        cid, statement, keys, rule = spec[:4]
-        extra = spec[4] if len(spec) > 4 else (lambda cells: {})
-        for reading, by_period in sens.items():
-            for period, cells in by_period.items():
-                m = {**_flat(cells, keys), **extra(cells)}
-                out.append(_claim(cid, res.name, statement, m, rule, reading, float(period),
-                                  main=(period == default)))
-    return out
-
-
-_DELAY_KEYS = ["convergence_median_or_horizon", "noise_free_convergence", "delay", "delay_ci95_half"]
-
-
-def _cross_law(cells):
-    """The old cross-law comparison, kept as a measured number (not judged: it measures the gains)."""
-    d, h = cells["discontinuous"], cells["hybrid"]
-    return {"cross_law.discontinuous_minus_hybrid_median":
-            d["convergence_median_or_horizon"] - h["convergence_median_or_horizon"]}
-
-
-#: "Chattering delays the discontinuous law": its delay exceeds the 95% half-width of its median.
-_DELAYED_DISC = {"left": "discontinuous.delay", "op": ">", "right": "discontinuous.delay_ci95_half"}
-#: ... and not the hybrid law: smaller delay, or not significantly positive.
-_DELAY_ONLY_DISC = {"any": [{"left": "hybrid.delay", "op": "<", "right": "discontinuous.delay"},
-                            {"left": "hybrid.delay", "op": "<=", "right": "hybrid.delay_ci95_half"}]}
-
-
-CH = ">= 10 switches within the horizon"
-CALM = "<= 2 switches within the horizon"
+__all__ = ["OPS", "evaluate_rule", "build_claims", "aggregate_verdicts", "write_report", "AMBIGUITIES",
+           "ambiguities"]
 
 
 def build_claims(results) -> list:
-    """The claim entries of every experiment in ``results`` (``{name: ExperimentResult}``)."""
-    from scipy.stats import spearmanr
+    """The claim entries of every experiment in ``results`` (``{name: ExperimentResult}``), in report order.
 
-    claims = []
-    r = results.get("exp1")
-    specs1 = [
-        ("C1a", f"Discontinuous law, noise near eta = 0: chattering ({CH}) in >= 95% of seeds",
-         ["frac_chattering"], [{"left": "discontinuous.frac_chattering", "op": ">=", "right": 0.95}]),
-        ("C1b", "\"The excess of switches causing chattering for up to 20 seconds\": the discontinuous law's "
-                "median time of its last switch is in [10, 30] s",
-         ["last_switch_median"], [{"left": "discontinuous.last_switch_median", "op": ">=", "right": 10.0},
-                                  {"left": "discontinuous.last_switch_median", "op": "<=", "right": 30.0}]),
-        ("C1c", "\"... and the consequent convergence lag\": the noise delays the discontinuous law's "
-                "convergence (|eta| >= 0.9) relative to its own noise-free run: median time under noise minus "
-                "noise-free time > the 95% half-width of the median",
-         _DELAY_KEYS, [_DELAYED_DISC], _cross_law),
-        ("C1d", f"\"The proposed hybrid feedback controller ensures a robust performance without chattering\": "
-                f"under the same noise the hybrid law does not chatter ({CALM} in >= 95% of seeds) and converges "
-                "(|eta| >= 0.9) in >= 95% of seeds",
-         ["frac_calm", "frac_converged"], [{"left": "hybrid.frac_calm", "op": ">=", "right": 0.95},
-                                           {"left": "hybrid.frac_converged", "op": ">=", "right": 0.95}]),
-    ]
-    if r is not None:
-        if r.status != "ok":
-            claims += [_not_run(s[0], "exp1", s[1], r.status) for s in specs1]
-        else:
-            claims += _mc_claims(r, specs1)
-            for reading in ("variance", "std"):
-                m = {f"{law}.{k}": r.measured[f"translation_path_{law}_{rd}"]
-                     for law in ("discontinuous", "hybrid")
-                     for k, rd in (("translation_path", reading), ("translation_path_noise_free", "noise_free"))}
-                for law in ("discontinuous", "hybrid"):
-                    m[f"{law}.translation_path_excess"] = (m[f"{law}.translation_path"]
-                                                           / m[f"{law}.translation_path_noise_free"] - 1.0)
-                claims.append(_claim(
-                    "C1e", "exp1", "\"The chattering influence ... may also impact on the resulting trajectory of "
-                    "the translation\": the discontinuous law's path length of p(t) (body frame, in R^3) under "
-                    "noise exceeds its noise-free one by > 5% (representative seed; the hybrid law's excess is shown, not judged)", m,
-                    [{"left": "discontinuous.translation_path_excess", "op": ">", "right": 0.05}],
-                    reading, float(r.measured["default_period"])))
-
-    r = results.get("exp2")
-    specs2 = [
-        ("C2a", f"Fig. 3, \"the discontinuous sign-based approach is particularly sensitive to measurement "
-                f"noises\": the discontinuous law chatters ({CH} in >= 95% of seeds)",
-         ["frac_chattering"], [{"left": "discontinuous.frac_chattering", "op": ">=", "right": 0.95}]),
-        ("C2b", f"Fig. 3, \"absence of chattering ... from the hybrid feedback solution\": the hybrid law does "
-                f"not chatter ({CALM} in >= 95% of seeds) and converges to +-1 (0.01 rad, 0.01) in >= 95% of seeds",
-         ["frac_calm", "frac_converged"], [{"left": "hybrid.frac_calm", "op": ">=", "right": 0.95},
-                                           {"left": "hybrid.frac_converged", "op": ">=", "right": 0.95}]),
-    ]
-    if r is not None:
-        claims += _mc_claims(r, specs2) if r.status == "ok" else [_not_run(s[0], "exp2", s[1], r.status)
-                                                                    for s in specs2]
-
-    r = results.get("exp3")
-    st3a = ("\"Larger hysteresis parameters yield a smaller number of switches\": Spearman rho(delta, mean "
-            "switches) <= -0.8 and fewer switches at the largest delta than at the smallest")
-    st3b = ("\"The number of switches tends to decrease along time as eta converges\": some switches occur, and "
-            "<= 5% of them in the second half of the horizon (every delta of Fig. 4b)")
-    if r is not None:
-        if r.status != "ok":
-            claims += [_not_run("C3a", "exp3", st3a, r.status), _not_run("C3b", "exp3", st3b, r.status)]
-        else:
-            for reading, rows in r.measured["vs_delta"].items():
-                d = [row["delta"] for row in rows]
-                s = [row["switches_mean"] for row in rows]
-                rho = float(spearmanr(d, s).statistic) if np.ptp(s) > 0 else float("nan")
-                m = {"spearman_rho": rho, "switches_mean_smallest_delta": s[0], "switches_mean_largest_delta": s[-1]}
-                claims.append(_claim("C3a", "exp3", st3a, m,
-                                     [{"left": "spearman_rho", "op": "<=", "right": -0.8},
-                                      {"left": "switches_mean_largest_delta", "op": "<",
-                                       "right": "switches_mean_smallest_delta"}],
-                                     reading, float(r.measured["default_period"])))
-                frac = r.measured["second_half_fraction"][reading]
-                tot = r.measured["total_switches_time_seeds"][reading]
-                m = {"max_second_half_fraction": max(frac.values()), "max_total_switches": max(tot.values())}
-                claims.append(_claim("C3b", "exp3", st3b, m,
-                                     [{"left": "max_total_switches", "op": ">", "right": 0.0},
-                                      {"left": "max_second_half_fraction", "op": "<=", "right": 0.05}],
-                                     reading, float(r.measured["default_period"])))
-
-    r = results.get("exp4")
-    st4a = ("\"Very large values of delta may induce the stabilization to eta = 1, which leads to needless motions "
-            "and control efforts compared to the case of delta = 0.15\": from eta0 = -0.9, h = 1, delta = 0.95 ends "
-            "at eta >= 0.99 with rotation travelled >= 2x the initial geodesic angle, and both rotation travelled "
-            "and control effort exceed delta = 0.15's")
-    st4b = "delta = 0.15: converges to eta = -1 (final eta <= -0.99) without unwinding (ratio <= 1.1)"
-    if r is not None:
-        if r.status != "ok":
-            claims += [_not_run("C4a", "exp4", st4a, r.status), _not_run("C4b", "exp4", st4b, r.status)]
-        else:
-            m = dict(r.measured["delta_0.95"])
-            m["rotation_travelled_delta_0.15"] = r.measured["delta_0.15"]["rotation_travelled"]
-            m["effort_delta_0.15"] = r.measured["delta_0.15"].get("effort")
-            claims.append(_claim("C4a", "exp4", st4a, m, [{"left": "final_eta", "op": ">=", "right": 0.99},
-                                                          {"left": "unwinding_ratio", "op": ">=", "right": 2.0},
-                                                          {"left": "rotation_travelled", "op": ">",
-                                                           "right": "rotation_travelled_delta_0.15"},
-                                                          {"left": "effort", "op": ">", "right": "effort_delta_0.15"}]))
-            m = r.measured["delta_0.15"]
-            claims.append(_claim("C4b", "exp4", st4b, m, [{"left": "final_eta", "op": "<=", "right": -0.99},
-                                                          {"left": "unwinding_ratio", "op": "<=", "right": 1.1}]))
-
-    r = results.get("exp5")
-    st5a = ("\"The continuous feedback controller failed to maintain the same end-effector configuration, exhibiting "
-            "the unwinding phenomenon which yields needless motions\": at x_d = -x_m exactly the continuous law "
-            "turns the end effector through about a full turn (rotation travelled >= 2 pi - 0.3 rad, ending at "
-            "eta >= 0.99, with <= 0.25 rad per sample so the motion is resolved)")
-    st5b = ("\"The discontinuous and hybrid feedback controllers successfully hold the same end-effector pose\": at "
-            "x_d = -x_m exactly their end-effector rotation and translation travelled and joint excursion are "
-            "<= 1e-9")
-    if r is not None:
-        if r.status != "ok":
-            claims += [_not_run("C5a", "exp5", st5a, r.status), _not_run("C5b", "exp5", st5b, r.status)]
-        else:
-            me = r.measured
-            turn = 2.0 * math.pi - 0.3
-            readings = (("pseudoinverse", "continuous law = DQ Robotics' pseudoinverse law", True),
-                        ("continuous", "continuous law = hybrid law with h frozen at 1", True),
-                        ("continuous_offset", f"continuous law = hybrid law with h frozen at 1, x_d offset by "
-                                              f"{r.settings.get('desired_offset_angle_rad', 0.01):g} rad (variant)",
-                         False))
-            for label, reading, main in readings:
-                if label not in me:
-                    continue
-                m = {k: me[label][k] for k in ("ee_rotation_travelled", "final_eta", "ee_max_step_rotation",
-                                               "max_joint_excursion", "initial_eta")}
-                claims.append(_claim("C5a", "exp5", st5a, m,
-                                     [{"left": "ee_rotation_travelled", "op": ">=", "right": turn},
-                                      {"left": "final_eta", "op": ">=", "right": 0.99},
-                                      {"left": "ee_max_step_rotation", "op": "<=", "right": 0.25}],
-                                     reading, None, main=main))
-            m = {f"{c}.{k}": me[c][k] for c in ("discontinuous", "hybrid")
-                 for k in ("ee_rotation_travelled", "ee_translation_travelled", "max_joint_excursion")}
-            claims.append(_claim("C5b", "exp5", st5b, m, [{"left": k, "op": "<=", "right": 1e-9} for k in m]))
-
-    r = results.get("exp6")
-    specs6 = [
-        ("C6a", f"\"The problematic noise influence is restricted to the discontinuous controller, resulting in "
-                f"undesired chattering\" and \"a trajectory without chattering\" for the hybrid law: discontinuous "
-                f"{CH} in >= 95% of seeds, hybrid {CALM} in >= 95%",
-         ["frac_chattering", "frac_calm"], [{"left": "discontinuous.frac_chattering", "op": ">=", "right": 0.95},
-                                            {"left": "hybrid.frac_calm", "op": ">=", "right": 0.95}]),
-        ("C6b", "\"... and delaying the closed-loop convergence\", restricted to the discontinuous law: its median "
-                "time to |eta| >= 0.9 under noise exceeds its noise-free time by > the 95% half-width of the median, "
-                "and the hybrid law's delay is smaller or not significantly > 0",
-         _DELAY_KEYS, [_DELAYED_DISC, _DELAY_ONLY_DISC], _cross_law),
-    ]
-    if r is not None:
-        claims += _mc_claims(r, specs6) if "sensitivity" in r.measured else [
-            _not_run(s[0], "exp6", s[1], r.status) for s in specs6]
-
-    r = results.get("trap")
-    stt = "Adversarial trap e = -alpha sgn(eta), alpha = 0.2: the discontinuous law stays trapped " \
-          "(|eta| <= alpha over the second half), the hybrid law (delta = 0.3) escapes (final |eta| >= 0.99)"
-    if r is not None:
-        if r.status != "ok":
-            claims.append(_not_run("CT", "trap", stt, r.status))
-        else:
-            m = {"discontinuous.max_abs_eta_second_half": r.measured["discontinuous"]["max_abs_eta_second_half"],
-                 "hybrid.final_abs_eta": r.measured["hybrid"]["final_abs_eta"], "alpha": r.settings["alpha"]}
-            claims.append(_claim("CT", "trap", stt, m,
-                                 [{"left": "discontinuous.max_abs_eta_second_half", "op": "<=", "right": "alpha"},
-                                  {"left": "hybrid.final_abs_eta", "op": ">=", "right": 0.99}]))
-    return claims
+    Each registered experiment judges its own result (``Experiment.claims``).
+    """
+    return [c for name, exp in EXPERIMENTS.items() if name in results for c in exp.claims(results[name])]
 
 
 def _condition_label(c):
@@ -356,11 +112,13 @@ def aggregate_verdicts(claims) -> list:
     return out
 
 
+#: The report's notes on what the text leaves open: ``(title, template)``; :func:`ambiguities` fills in the
+#: ``{placeholders}`` from the thresholds the rules use and from the scenario files.
 AMBIGUITIES = [
     ("Noise level",
-     "The printed numbers (0.16 in #1 'a variance', 0.1 in #2/#3 'a standard deviation', 0.09 in #6 with no word) "
-     "are run under both readings: the *variance* reading uses std = sqrt(printed), the *std* reading std = "
-     "printed. Every noise claim is evaluated under both, and its verdict says which reading it needs."),
+     "The printed numbers ({noise_numbers}) are run under both readings: the *variance* reading uses std = "
+     "sqrt(printed), the *std* reading std = printed. Every noise claim is evaluated under both, and its verdict "
+     "says which reading it needs."),
     ("Time step / sampling",
      "The controller is a sampled-data controller with zero-order hold; the plant between samples is exact "
      "(q <- q exp(1/2 w T)), so the sample period T is the only time step. Default T = {period} s; the "
@@ -369,9 +127,9 @@ AMBIGUITIES = [
      "The printed dual quaternions are projected onto the unit dual quaternions with normalize (x / |x|, "
      "dual-number division); the Euclidean distance of each projection is tabulated below."),
     ("Axis of #6",
-     "The printed x0 of #6 is used as printed (projected); it is self-consistent (angle pi + 0.63, body-frame "
-     "translation (-0.39, -0.29, -1.09)), while the axis stated in the text is not. The initial joints come "
-     "from inverse kinematics of that pose."),
+     "The printed x0 of #6 is used as printed (projected); it is self-consistent (angle pi + {exp6_angle_excess}, "
+     "body-frame translation {exp6_translation}), while the axis stated in the text is not. The initial joints "
+     "come from inverse kinematics of that pose."),
     ("Figure 4 counts",
      "Absolute switch counts depend on the sampling rate and are not claimed; only the trends are (C3a: "
      "fewer switches for larger delta; C3b: switches die out as eta converges). delta = 0 is outside the "
@@ -382,7 +140,7 @@ AMBIGUITIES = [
      "of the measurement is the memory whose changes are counted as switches."),
     ("x_d = -x_m exactly (#5, not listed in the notes)",
      "The main runs use x_d = -x_m(0) exactly, as the paper does. There the error is -1 (mu = 0): the hybrid and "
-     "discontinuous laws' twists vanish and they do not move at all (C5b, <= 1e-9). 'The continuous feedback "
+     "discontinuous laws' twists vanish and they do not move at all (C5b, <= {hold_tol}). 'The continuous feedback "
      "controller' is not named; two readings are run. DQ Robotics' pseudoinverse law theta_dot = J^+ K "
      "vec8(x_d - x) is not at rest there: with x_d = -x it is J^+ K (-2 vec8(x)), and the dual part of vec8(x) has "
      "a non-zero component in the tangent space, so it moves and turns the end effector through about a full turn "
@@ -396,17 +154,77 @@ AMBIGUITIES = [
      "'Convergence lag' and 'delaying the closed-loop convergence' are read as the noise (through chattering) "
      "delaying the discontinuous law relative to its own noise-free run, from the same initial state with the same "
      "criterion: delay = median convergence time under noise (not converged = horizon) - noise-free convergence "
-     "time, judged against the distribution-free 95% interval of the median (scipy.stats.quantile_test). "
+     "time, judged against the distribution-free {confidence} interval of the median (scipy.stats.quantile_test). "
      "Comparing the two laws' times instead would measure their gains near eta = 0 (about pi k for the "
      "discontinuous law against k for the hybrid law), not the chattering; that difference is reported as "
      "cross_law.discontinuous_minus_hybrid_median, not judged."),
     ("Horizons, gains and convergence (not stated)",
-     "Horizons: #1 60 s (stated), #2/#3 10 s, #4 5 s, #5 10 s, #6 300 s, trap 20 s. k = 0.08 (#1) and k = 0.02 "
-     "(#6) are slow (eta(t) = tanh(k t / 2 + atanh eta0) for the hybrid law), so convergence in #1 and #6 "
-     "means |eta| >= 0.9 for the rest of the horizon; in #2/#3 it means rotation error <= 0.01 rad and "
-     "|p| <= 0.01. For gains stated as one k, k1 = k2 = k. Chattering means >= 10 switches within the "
-     "horizon; no chattering means <= 2."),
+     "Horizons (from the scenario files): {horizons}. k = {exp1_k} (#1) and k = {exp6_k} (#6) are slow "
+     "(eta(t) = tanh(k t / 2 + atanh eta0) for the hybrid law), so convergence in #1 and #6 means "
+     "|eta| >= {eta_converged} for the rest of the horizon; in #2/#3 it means rotation error <= {angle_tol} rad "
+     "and |p| <= {translation_tol}. For gains stated as one k, k1 = k2 = k. Chattering means >= {chatter} "
+     "switches within the horizon; no chattering means <= {calm}."),
 ]
+
+
+def _grouped(items, text=lambda labels, value: f"{labels} {value}") -> str:
+    """``[("#2", "10 s"), ("#3", "10 s"), ("#4", "5 s")] -> "#2/#3 10 s, #4 5 s"``: consecutive equal values merged.
+
+    ``text(labels, value)`` writes one group (``labels`` joined by ``/``).
+    """
+    groups = []
+    for label, value in items:
+        if groups and groups[-1][1] == value:
+            groups[-1][0].append(label)
+        else:
+            groups.append(([label], value))
+    return ", ".join(text("/".join(labels), value) for labels, value in groups)
+
+
+def _ambiguity_values(settings) -> dict:
+    """The numbers :data:`AMBIGUITIES` shows: the rules' constants and the registered experiments' scenario files."""
+    from dqhybrid.algebra import translation
+    from dqhybrid.experiments.paper import exp5
+
+    noise, horizons = [], []
+    for exp in EXPERIMENTS.values():
+        pn = exp.printed_noise
+        if pn is not None:  # "0.1 in #2/#3 'a standard deviation'"
+            noise.append((pn.printed, exp.label, f"'{pn.called}'" if pn.called else "with no word"))
+        hs = exp.horizons()
+        if hs:
+            note = f" ({exp.horizon_note})" if exp.horizon_note else ""
+            horizons.append((exp.label or exp.name, " / ".join(f"{h:g}" for h in hs) + f" s{note}"))
+    x6 = np.array(EXPERIMENTS["exp6"].load("exp6_hybrid").plant.initial_pose)
+    p6 = translation(x6, frame="body")
+    return {
+        "noise_numbers": _grouped([(label, (printed, called)) for printed, label, called in noise],
+                                  text=lambda labels, v: f"{v[0]:g} in {labels} {v[1]}"),
+        "period": settings.period, "periods": list(settings.periods),
+        "exp6_angle_excess": f"{2.0 * math.acos(x6[0]) - math.pi:.2f}",
+        "exp6_translation": "(" + ", ".join(f"{v:.2f}" for v in p6) + ")",
+        "hold_tol": rules.number(exp5.HOLD_TOL), "offset": exp5.OFFSET_ANGLE,
+        "exp5_period": getattr(settings, "exp5_period", settings.manipulator_period),
+        "confidence": rules.percent(rules.CONFIDENCE),
+        "horizons": _grouped(horizons),
+        "exp1_k": f"{rules.gain_of(EXPERIMENTS['exp1'].load('exp1_hybrid')):g}",
+        "exp6_k": f"{rules.gain_of(EXPERIMENTS['exp6'].load('exp6_hybrid')):g}",
+        "eta_converged": f"{rules.ETA_CONVERGED:g}", "angle_tol": f"{rules.ANGLE_TOL:g}",
+        "translation_tol": f"{rules.TRANSLATION_TOL:g}",
+        "chatter": rules.CHATTER_MIN_SWITCHES, "calm": rules.CALM_MAX_SWITCHES,
+    }
+
+
+def ambiguities(settings) -> list:
+    """:data:`AMBIGUITIES` with their numbers filled in: ``[(title, text)]``.
+
+    Parameters
+    ----------
+    settings : PaperSettings
+        The run's settings (sample periods).
+    """
+    values = _ambiguity_values(settings)
+    return [(title, text.format(**values)) for title, text in AMBIGUITIES]
 
 
 def _fmt(v, nd=3):
@@ -472,9 +290,9 @@ def write_report(out_dir, results, settings, figures, *, timing=None, backend=No
              "status": {n: r.status for n, r in results.items()},
              "elapsed_s": {n: r.elapsed_s for n, r in results.items()}, "timing": timing or {},
              "monte_carlo": backend or {},
-             "rules": {"chattering": "n_switches >= 10 within the horizon",
-                       "no_chattering": "n_switches <= 2 within the horizon",
-                       "fraction": ">= 95% of seeds",
+             "rules": {"chattering": f"n_switches >= {rules.CHATTER_MIN_SWITCHES} within the horizon",
+                       "no_chattering": f"n_switches <= {rules.CALM_MAX_SWITCHES} within the horizon",
+                       "fraction": f">= {rules.percent(rules.FRACTION)} of seeds",
                        "verdict": "holds under every reading / holds only under a stated reading / does not hold, "
                                   "at the default sample period"}}
     doc = {"claims": claims, "verdicts": verdicts, "settings": sdict}
@@ -523,11 +341,7 @@ def write_report(out_dir, results, settings, figures, *, timing=None, backend=No
                 L += ["", f"![{name}: {Path(f).stem}]({f})"]
         L.append("")
     L += ["## Ambiguities of the text and how they are resolved", ""]
-    offset = results["exp5"].settings.get("desired_offset_angle_rad", 0.01) if "exp5" in results and \
-        results["exp5"].settings else 0.01
-    for i, (title, text) in enumerate(AMBIGUITIES, 1):
-        text = text.format(period=settings.period, periods=list(settings.periods), offset=offset,
-                           exp5_period=getattr(settings, "exp5_period", settings.manipulator_period))
+    for i, (title, text) in enumerate(ambiguities(settings), 1):
         L.append(f"{i}. **{title}.** {text}")
     L += ["", "### Projection of the rounded initial states", "",
           "| experiment | printed | projected | distance | printed |r|² | printed r·d |", "|---|---|---|---|---|---|"]

@@ -18,27 +18,35 @@ import numpy as np
 __all__ = ["start_robot_warmup"]
 
 
-def _warm_robots():  # pragma: no cover - runs in a child process
+def _warm_robots(names):  # pragma: no cover - runs in a child process
     # Import the Monte Carlo kernel first, as the main process has: numba keys
     # its disk cache by the code generator's state, which that import touches.
     import dqhybrid.montecarlo.kernel  # noqa: F401
-    from dqhybrid.robots import comau_smart_six
+    from dqhybrid import robots
 
-    robot = comau_smart_six()
-    theta = np.zeros(robot.n_joints)
-    # The call signatures used by simulate_manipulator and the figures.
-    robot.fkm_and_pose_jacobian(theta)
-    robot.fkm(theta)
-    robot.fkm(np.zeros((3, robot.n_joints)))
-    robot.pose_jacobian(theta)
-    robot.chain_poses(theta)
-    robot.chain_poses(np.zeros((3, robot.n_joints)))
+    for name in names:
+        robot = getattr(robots, name)()
+        theta = np.zeros(robot.n_joints)
+        # The call signatures used by simulate_manipulator and the figures.
+        robot.fkm_and_pose_jacobian(theta)
+        robot.fkm(theta)
+        robot.fkm(np.zeros((3, robot.n_joints)))
+        robot.pose_jacobian(theta)
+        robot.chain_poses(theta)
+        robot.chain_poses(np.zeros((3, robot.n_joints)))
 
 
-def start_robot_warmup():
-    """Start compiling the robot kernels in a daemon child process; returns it (or None)."""
+def start_robot_warmup(names=("comau_smart_six",)):
+    """Start compiling the kernels of the robots ``names`` in a daemon child process; returns it (or None).
+
+    Parameters
+    ----------
+    names : sequence of str
+        Robot models by their name in :mod:`dqhybrid.robots` (a scenario's ``plant.robot``).
+    """
     try:
-        proc = multiprocessing.get_context("spawn").Process(target=_warm_robots, daemon=True)
+        proc = multiprocessing.get_context("spawn").Process(target=_warm_robots, args=(tuple(names),),
+                                                            daemon=True)
         proc.start()
     except OSError:  # no processes available: the main process compiles on first use
         return None

@@ -1,0 +1,108 @@
+r"""Every simulation the paper's experiments run, in one place.
+
+* :func:`monte_carlo_cell`: ``N`` seeded sampled-data trajectories of one law,
+  one measurement model and one sample period, summaries only, by the
+  compiled kernel :func:`dqhybrid.montecarlo.kernel.run_batch` (trial ``i``
+  draws from ``trial_rng(seed, i)``);
+* :func:`noise_free`: a law's convergence time without noise, same criterion;
+* :func:`trajectories`: full trajectories of ``N`` seeds (experiment 3's
+  switches over time), by :func:`dqhybrid.hybrid.sampled.simulate_sampled_batch`;
+* :func:`run_scenario`: one scenario file's run (re-exported from
+  :mod:`dqhybrid.experiments.run`).
+
+Experiments call only these, so that the simulation entry point they use can
+change here alone. :func:`backend_log` records which backend ran the Monte
+Carlo cells (the report's ``settings.monte_carlo``).
+
+See ``docs/reproduction.md`` and ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from contextvars import ContextVar
+
+import numpy as np
+
+from dqhybrid.experiments.run import run_scenario
+
+__all__ = ["MONTE_CARLO_BACKEND", "monte_carlo_cell", "noise_free", "trajectories", "run_scenario", "backend_log"]
+
+#: How the report names the backend of :func:`monte_carlo_cell`.
+MONTE_CARLO_BACKEND = "kernel"
+
+_LOG: ContextVar = ContextVar("dqhybrid_monte_carlo_log", default=None)
+
+
+@contextlib.contextmanager
+def backend_log():
+    """Context manager yielding a list to which each Monte Carlo cell run inside appends its backend's name."""
+    log = []
+    token = _LOG.set(log)
+    try:
+        yield log
+    finally:
+        _LOG.reset(token)
+
+
+def monte_carlo_cell(controller, measurement, x0, horizon, period, *, seed, n, h0=None, angle_tol=1e-2,
+                     translation_tol=1e-2):
+    """Summaries of ``n`` seeded trajectories (trials ``0 ... n-1``) of one closed loop.
+
+    Parameters
+    ----------
+    controller : Controller
+        A rigid-body law of :mod:`dqhybrid.control`.
+    measurement : MeasurementModel
+        What the controller measures.
+    x0 : array_like, shape (8,)
+        Initial unit pose error ``[w, x, y, z, w', x', y', z']``.
+    horizon, period : float
+        Horizon and controller sample period (s).
+    seed : int
+        Root seed: trial ``i`` draws from ``SeedSequence(seed, spawn_key=(i,))``.
+    n : int
+        Number of trials.
+    h0 : int or None
+        Initial memory of a hysteresis law (default ``sgn(eta)`` of the first measurement).
+    angle_tol, translation_tol : float
+        Rotation (rad) and translation thresholds of the convergence time.
+
+    Returns
+    -------
+    SampledSummary
+        Per trial: switch count, first/last switch time, convergence time, final pose, rotation travelled.
+    """
+    from dqhybrid.montecarlo.kernel import run_batch
+
+    log = _LOG.get()
+    if log is not None:
+        log.append(MONTE_CARLO_BACKEND)
+    return run_batch(controller, measurement, x0, horizon, period, seed=seed, trial_ids=np.arange(n), h0=h0,
+                     angle_tol=angle_tol, translation_tol=translation_tol)
+
+
+def noise_free(controller, x0, horizon, period, *, seed, h0=None, angle_tol=1e-2, translation_tol=1e-2) -> float:
+    """Convergence time (s) of one law without noise (not converged: ``horizon``); see :func:`monte_carlo_cell`."""
+    from dqhybrid.control import NoNoise
+
+    summary = monte_carlo_cell(controller, NoNoise(), x0, horizon, period, seed=seed, n=1, h0=h0,
+                               angle_tol=angle_tol, translation_tol=translation_tol)
+    c = float(np.asarray(summary.convergence_time, dtype=np.float64)[0])
+    return c if math.isfinite(c) else float(horizon)
+
+
+def trajectories(controller, measurement, x0, horizon, period, *, seed, n):
+    """Full trajectories of trials ``0 ... n-1`` (arrays time first, trials second).
+
+    Returns
+    -------
+    (SampledTrajectory, SampledSummary)
+        As :func:`dqhybrid.hybrid.sampled.simulate_sampled_batch` returns them:
+        ``trajectory.t (K+1,)``, ``trajectory.x (K+1, n, 8)``, ``trajectory.j (K+1, n)``, ...
+    """
+    from dqhybrid.hybrid.sampled import simulate_sampled_batch
+
+    return simulate_sampled_batch(controller, x0, horizon, period, measurement=measurement, seed=seed,
+                                  trial_ids=np.arange(n))
