@@ -23,7 +23,7 @@ def add_parser(sub):
     p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
     p.add_argument("--quick", action="store_true", help="fewer seeds and coarser sampling (about 30 s)")
     p.add_argument("--only", action="append", metavar="NAME",
-                   help="run only this experiment (repeatable): exp1 ... exp6, trap")
+                   help="run only this registered experiment (repeatable): exp1 ... exp6, trap")
     p.add_argument("--force", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-animations", action="store_true", help="skip the GIFs of the manipulator runs")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
@@ -47,18 +47,17 @@ def run(args) -> int:
         check_output_dir(args.out, args.force)
     except OutputExistsError as exc:
         raise UsageError(str(exc)) from None
+    from dqhybrid.plots.paper import n_figures, render_all
+
     settings = paper.paper_settings(quick=args.quick)
     names = only or list(paper.EXPERIMENTS)
-    n_figs = sum(len(__import__("dqhybrid.plots.paper", fromlist=["FIGURES"]).FIGURES.get(n, [])) for n in names)
-    total = sum(paper.n_ticks(settings, n) for n in names) + n_figs
+    total = sum(paper.EXPERIMENTS[n].n_ticks(settings) for n in names) + n_figures(names)
     t0 = time.perf_counter()
     with tqdm(total=total, file=sys.stderr, disable=args.quiet, desc="reproduce", unit="step",
               dynamic_ncols=True) as bar:
         results, backend_info = paper.run_all(settings, names, tick=lambda: bar.update(1),
                                               on_start=bar.set_postfix_str)
         t_sim = time.perf_counter() - t0
-        from dqhybrid.plots.paper import render_all
-
         try:
             with atomic_output_dir(args.out, force=args.force) as tmp:
                 bar.set_postfix_str("figures")

@@ -2,9 +2,12 @@ r"""The paper's figures (counterparts of Figs. 1-9), the trap figure and the sen
 
 Each ``fig*`` function takes an :class:`~dqhybrid.experiments.paper.ExperimentResult`
 (and optionally a ``fig``, a :class:`matplotlib.figure.Figure` to draw into)
-and returns ``(fig, artists)``. :func:`render_all` draws every figure of a
-reproduction and saves each as PNG and SVG; :func:`render_run` draws the
-figures of a single ``dqhybrid run``. Figures are built on
+and returns ``(fig, artists)``; gains, widths and robots in titles and
+pictures come from the result's ``settings`` (its scenario files).
+:data:`FIGURES` holds each experiment's figures by the experiment's
+registered name (:func:`register_figures`, once per experiment);
+:func:`render_all` draws every figure of a reproduction and saves each as PNG
+and SVG; :func:`render_run` draws the figures of a single ``dqhybrid run``. Figures are built on
 :class:`matplotlib.figure.Figure` directly (no pyplot), so they run headless.
 Long series are thinned to at most ``MAX_POINTS`` points for drawing (the
 switching signals are drawn as steps at their switch instants, so no switch
@@ -13,19 +16,40 @@ is lost). See ``docs/reproduction.md`` and ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
+from dqhybrid.params import Registry
+
 __all__ = [
     "fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig_trap", "fig_sensitivity",
-    "render_all", "render_run", "save_figure", "FIGURES",
+    "render_all", "render_run", "save_figure", "FIGURES", "FigureSet", "register_figures", "n_figures",
+    "robot_named",
 ]
 
 MAX_POINTS = 3000
 LAW_COLORS = {"discontinuous": "tab:red", "hybrid": "tab:blue", "continuous": "tab:green",
               "pseudoinverse": "tab:purple"}
+
+
+def robot_named(name: str):
+    """The model of the robot ``name`` (a scenario's ``plant.robot``, e.g. ``"comau_smart_six"``).
+
+    Raises
+    ------
+    ValueError
+        If :mod:`dqhybrid.robots` has no model of that name.
+    """
+    from dqhybrid import robots
+
+    model = getattr(robots, name, None) if isinstance(name, str) and not name.startswith("_") else None
+    if not callable(model):
+        raise ValueError(f"Expected the name of a robot model in dqhybrid.robots, got {name!r}")
+    return model()
 
 
 def _thin(t, *ys):
@@ -88,15 +112,17 @@ def _pose_panels(ser, fig, title):
 
 def fig1(res, fig=None, reading="variance"):
     """Fig. 1: discontinuous law under noise: eta, mu, switching signal and translation."""
+    k = res.settings["controllers"]["discontinuous"]["k"]
     return _pose_panels(res.series[f"discontinuous/{reading}"], fig,
-                        f"Fig. 1 – discontinuous law, k = 0.08, std {res.settings['noise_std_by_reading'][reading]:.3g} "
-                        f"({reading} reading)")
+                        f"Fig. 1 – discontinuous law, k = {k:g}, std "
+                        f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)")
 
 
 def fig2(res, fig=None, reading="variance"):
     """Fig. 2: the same for the hybrid law."""
+    c = res.settings["controllers"]["hybrid"]
     return _pose_panels(res.series[f"hybrid/{reading}"], fig,
-                        f"Fig. 2 – hybrid law, k = 0.08, δ = 0.3, std "
+                        f"Fig. 2 – hybrid law, k = {c['k1']:g}, δ = {c['delta']:g}, std "
                         f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)")
 
 
@@ -111,8 +137,8 @@ def fig3(res, fig=None):
             arts += ax.plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2,
                             label=f"{law} ({int(ser['j'][-1])} switches)")
         ax.set_ylabel("η")
-        ax.set_title(f"Fig. 3 – k = 2, std {res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)",
-                     fontsize=10)
+        ax.set_title(f"Fig. 3 – k = {res.settings['controllers']['hybrid']['k1']:g}, std "
+                     f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)", fontsize=10)
         ax.legend(fontsize=8)
     axes[-1, 0].set_xlabel("t (s)")
     return fig, arts
@@ -140,16 +166,16 @@ def fig4(res, fig=None):
         ax.set_xlabel("t (s)")
         ax.set_ylabel("mean switches so far")
         ax.legend(fontsize=8)
-    fig.suptitle("Fig. 4 – hybrid law, k = 2")
+    fig.suptitle(f"Fig. 4 – hybrid law, k = {res.settings['controller']['k1']:g}")
     return fig, arts
 
 
 def fig5(res, fig=None):
-    """Fig. 5: eta for delta = 0.15 vs 0.95 from eta0 = -0.9, h0 = 1 (unwinding)."""
+    """Fig. 5: eta for the small vs the large delta (0.15 vs 0.95) from eta0 = -0.9, h0 = 1 (unwinding)."""
     fig, axes = _new(fig, 2, 1, figsize=(7.0, 5.5), sharex=True)
     arts = []
-    for label, color in (("delta_0.15", "tab:blue"), ("delta_0.95", "tab:orange"),
-                         ("delta_0.95_continuous_time", "k")):
+    small, large = (f"delta_{d:g}" for d in res.settings["deltas"])
+    for label, color in ((small, "tab:blue"), (large, "tab:orange"), (f"{large}_continuous_time", "k")):
         if label not in res.series:
             continue
         ser = res.series[label]
@@ -162,7 +188,9 @@ def fig5(res, fig=None):
             arts += axes[1, 0].plot(ser["t"], trav, color=color, lw=1.4)
     axes[0, 0].set_ylabel("η")
     axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title("Fig. 5 – k = 5, η0 = -0.9, h0 = 1, no noise")
+    c = res.settings["controller"]
+    noise = "no noise" if res.settings["noise"] == "none" else f"noise {res.settings['noise']}"
+    axes[0, 0].set_title(f"Fig. 5 – k = {c['k1']:g}, η0 = {res.settings['initial_eta']:g}, h0 = {c['h0']}, {noise}")
     axes[1, 0].set_ylabel("rotation travelled (rad)")
     axes[1, 0].set_xlabel("t (s)")
     return fig, arts
@@ -170,15 +198,19 @@ def fig5(res, fig=None):
 
 _EXP5_LABELS = {"pseudoinverse": "pseudoinverse law (DQ Robotics)", "continuous": "h = 1 law",
                 "discontinuous": "discontinuous", "hybrid": "hybrid",
-                "continuous_offset": "h = 1 law, x_d offset 0.01 rad (variant)",
+                "continuous_offset": "h = 1 law, x_d offset {offset:g} rad (variant)",
                 "discontinuous_offset": "discontinuous, offset (variant)", "hybrid_offset": "hybrid, offset (variant)"}
 
 
-def _exp5_style(law):
+def _exp5_label(res, law):
+    return _EXP5_LABELS.get(law, law).format(offset=res.settings["desired_offset_angle_rad"])
+
+
+def _exp5_style(res, law):
     base = law.replace("_offset", "")
     offset = law.endswith("_offset")
     return {"color": LAW_COLORS.get(base), "ls": "--" if offset else "-", "lw": 1.0 if offset else 1.6,
-            "label": _EXP5_LABELS.get(law, law)}
+            "label": _exp5_label(res, law)}
 
 
 def _ee_rotation_so_far(ser):
@@ -198,13 +230,14 @@ def fig6(res, fig=None):
     for law, ser in res.series.items():
         if law.endswith("_offset") and law != "continuous_offset":
             continue  # they move by the offset only: indistinguishable from the main runs at this scale
-        st = _exp5_style(law)
+        st = _exp5_style(res, law)
         arts += axes[0, 0].plot(ser["t"], ser["x"][:, 0], **st)
         arts += axes[1, 0].plot(ser["t"], _ee_rotation_so_far(ser), **{**st, "label": None})
     axes[0, 0].set_ylabel("η of x_d* x_m")
     axes[0, 0].set_ylim(-1.1, 1.1)
     axes[0, 0].legend(fontsize=7, loc="center right")
-    axes[0, 0].set_title("Fig. 6 – manipulator, x_d = -x_m exactly (k = 5, δ = 0.1)\n"
+    axes[0, 0].set_title(f"Fig. 6 – manipulator, x_d = -x_m exactly (k = {res.settings['gains']:g}, "
+                         f"δ = {res.settings['delta']:g})\n"
                          "discontinuous, hybrid and h = 1 laws stay at η = -1 (lines on top of each other)",
                          fontsize=9)
     axes[1, 0].axhline(2 * np.pi, color="0.6", lw=0.8, ls=":")
@@ -223,7 +256,7 @@ def fig7(res, fig=None):
     for law, ser in res.series.items():
         if law.endswith("_offset") and law != "continuous_offset":
             continue
-        st = _exp5_style(law)
+        st = _exp5_style(res, law)
         pos = translation(ser["x_m"], frame="reference")
         arts += axes[0, 0].plot(ser["t"], np.linalg.norm(pos - pos[0], axis=-1), **st)
         arts += axes[1, 0].plot(ser["t"], np.max(np.abs(ser["theta"] - ser["theta"][0]), axis=-1),
@@ -257,9 +290,8 @@ def fig8(res, fig=None):
     start and end configurations on top of each other.
     """
     from dqhybrid.plots.manipulator import plot_manipulator_snapshots
-    from dqhybrid.robots import comau_smart_six
 
-    robot = comau_smart_six()
+    robot = robot_named(res.settings["robot"])
     order = ["pseudoinverse", "continuous_offset", "continuous", "discontinuous", "hybrid"]
     laws = [k for k in order if k in res.series]
     fig = Figure(figsize=(3.3 * len(laws), 4.0), constrained_layout=True) if fig is None else fig
@@ -274,7 +306,7 @@ def fig8(res, fig=None):
         m = res.measured.get(law, {})
         rot = m.get("ee_rotation_travelled")
         sub = f"\nrotation travelled {rot:.2f} rad" if rot is not None else ""
-        ax.set_title(_EXP5_LABELS.get(law, law).replace(", x_d", ",\nx_d") + ("" if moves else " (holds still)")
+        ax.set_title(_exp5_label(res, law).replace(", x_d", ",\nx_d") + ("" if moves else " (holds still)")
                      + sub, fontsize=8)
         ax.tick_params(labelsize=6)
     fig.suptitle("Fig. 8 – snapshots, x_d = -x_m (start: light red; intermediate configurations shaded)", fontsize=10)
@@ -299,7 +331,7 @@ def fig9(res, fig=None):
         axes[row, 0].set_title(f"{law} law: {int(ser['j'][-1])} switches", fontsize=9)
     axes[0, 0].set_ylabel("η of x_d* x_m")
     axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title(f"Fig. 9 – manipulator under noise, k = 0.02, std "
+    axes[0, 0].set_title(f"Fig. 9 – manipulator under noise, k = {res.settings['controllers']['hybrid']['k1']:g}, std "
                          f"{res.settings['noise_std_by_reading']['variance']:.3g} (variance reading)", fontsize=10)
     axes[2, 0].set_xlabel("t (s)")
     return fig, arts
@@ -362,20 +394,81 @@ def fig_sensitivity(res, fig=None):
     return fig, arts
 
 
-#: Figure functions by experiment: (file stem, function).
-FIGURES = {
-    "exp1": [("fig1_discontinuous_noise", fig1), ("fig2_hybrid_noise", fig2),
-             ("fig1_discontinuous_noise_std_reading", lambda r, fig=None: fig1(r, fig, "std")),
-             ("fig2_hybrid_noise_std_reading", lambda r, fig=None: fig2(r, fig, "std")),
-             ("sensitivity_exp1", fig_sensitivity)],
-    "exp2": [("fig3_eta_both_laws", fig3), ("sensitivity_exp2", fig_sensitivity)],
-    "exp3": [("fig4_switches_vs_delta", fig4), ("sensitivity_exp3", fig_sensitivity)],
-    "exp4": [("fig5_unwinding_vs_delta", fig5)],
-    "exp5": [("fig6_manipulator_rotation", fig6), ("fig7_manipulator_translation", fig7),
-             ("fig8_manipulator_snapshots", fig8)],
-    "exp6": [("fig9_manipulator_noise", fig9), ("sensitivity_exp6", fig_sensitivity)],
-    "trap": [("fig_trap", fig_trap)],
-}
+@dataclass(frozen=True)
+class FigureSet:
+    """The figures of one experiment.
+
+    Attributes
+    ----------
+    experiment : str
+        The experiment's registered name (:data:`dqhybrid.experiments.paper.EXPERIMENTS`).
+    figures : tuple of (str, callable)
+        ``(file stem, draw)``; ``draw(result, fig=None) -> (fig, artists)``.
+    animate : callable or None
+        ``animate(result, out_dir) -> list of paths``: animations of its runs (full runs only).
+    """
+
+    experiment: str
+    figures: tuple
+    animate: Callable | None = None
+
+
+#: The figures of each experiment, by the experiment's registered name.
+FIGURES = Registry("figure set")
+
+
+def register_figures(experiment: str, *figures, animate=None) -> FigureSet:
+    """Register the figures of ``experiment`` once: ``(stem, draw)`` pairs, and an optional ``animate``.
+
+    Returns the :class:`FigureSet`; ``FIGURES.unregister(experiment)`` removes it.
+
+    Examples
+    --------
+    >>> fs = register_figures("demo", ("demo_eta", lambda res, fig=None: (fig, [])))
+    >>> [stem for stem, _ in FIGURES["demo"].figures]
+    ['demo_eta']
+    >>> FIGURES.unregister("demo")
+    """
+    for f in figures:
+        if not (isinstance(f, tuple) and len(f) == 2 and isinstance(f[0], str) and callable(f[1])):
+            raise TypeError(f"Expected (file stem, draw function) pairs, got {f!r}")
+    return FIGURES.register(FigureSet(experiment, tuple(figures), animate), name=experiment)
+
+
+def n_figures(names) -> int:
+    """How many figures :func:`render_all` draws at most for the experiments ``names`` (progress bars)."""
+    return sum(len(FIGURES[n].figures) for n in names if n in FIGURES)
+
+
+def _animate(res, out_dir, skip=()):
+    """A GIF of each manipulator run of ``res`` (series with ``theta``), but those in ``skip``."""
+    from dqhybrid.plots.manipulator import animate_manipulator
+
+    robot = robot_named(res.settings["robot"])
+    paths = []
+    for law, ser in res.series.items():
+        if "theta" not in ser or law in skip:
+            continue
+        p = Path(out_dir) / f"{res.name}_{law}.gif"
+        animate_manipulator(robot, ser["theta"], p, times=ser["t"], desired_pose=ser.get("x_d"),
+                            max_frames=60, fps=12, title=f"{res.name}: {law}")
+        paths.append(p)
+    return paths
+
+
+register_figures("exp1", ("fig1_discontinuous_noise", fig1), ("fig2_hybrid_noise", fig2),
+                 ("fig1_discontinuous_noise_std_reading", lambda r, fig=None: fig1(r, fig, "std")),
+                 ("fig2_hybrid_noise_std_reading", lambda r, fig=None: fig2(r, fig, "std")),
+                 ("sensitivity_exp1", fig_sensitivity))
+register_figures("exp2", ("fig3_eta_both_laws", fig3), ("sensitivity_exp2", fig_sensitivity))
+register_figures("exp3", ("fig4_switches_vs_delta", fig4), ("sensitivity_exp3", fig_sensitivity))
+register_figures("exp4", ("fig5_unwinding_vs_delta", fig5))
+# the offset variants of these two laws move by the offset only: no GIF
+register_figures("exp5", ("fig6_manipulator_rotation", fig6), ("fig7_manipulator_translation", fig7),
+                 ("fig8_manipulator_snapshots", fig8),
+                 animate=lambda res, out_dir: _animate(res, out_dir, skip=("discontinuous_offset", "hybrid_offset")))
+register_figures("exp6", ("fig9_manipulator_noise", fig9), ("sensitivity_exp6", fig_sensitivity), animate=_animate)
+register_figures("trap", ("fig_trap", fig_trap))
 
 
 def save_figure(fig, out_dir, stem, formats=("png", "svg"), dpi=110):
@@ -385,22 +478,6 @@ def save_figure(fig, out_dir, stem, formats=("png", "svg"), dpi=110):
     for fmt in formats:
         p = out_dir / f"{stem}.{fmt}"
         fig.savefig(p, dpi=dpi)
-        paths.append(p)
-    return paths
-
-
-def _animate(res, out_dir, settings):
-    from dqhybrid.plots.manipulator import animate_manipulator
-    from dqhybrid.robots import comau_smart_six
-
-    robot = comau_smart_six()
-    paths = []
-    for law, ser in res.series.items():
-        if "theta" not in ser or law in ("discontinuous_offset", "hybrid_offset"):
-            continue  # the offset variants of these laws move by 0.01 rad only
-        p = Path(out_dir) / f"{res.name}_{law}.gif"
-        animate_manipulator(robot, ser["theta"], p, times=ser["t"], desired_pose=ser.get("x_d"),
-                            max_frames=60, fps=12, title=f"{res.name}: {law}")
         paths.append(p)
     return paths
 
@@ -418,7 +495,8 @@ def render_all(results, out_dir, *, animations=False, root=None, on_figure=None,
     made = {}
     for name, res in results.items():
         paths = []
-        for stem, fn in FIGURES.get(name, []):
+        figure_set = FIGURES.get(name)
+        for stem, fn in figure_set.figures if figure_set is not None else ():
             if not res.series and not res.measured.get("sensitivity"):
                 continue
             if fn is not fig_sensitivity and not res.series:
@@ -430,8 +508,8 @@ def render_all(results, out_dir, *, animations=False, root=None, on_figure=None,
             paths += save_figure(fig, out_dir, stem, formats)
             if on_figure:
                 on_figure()
-        if animations and name in ("exp5", "exp6") and res.series:
-            paths += _animate(res, out_dir, None)
+        if animations and figure_set is not None and figure_set.animate is not None and res.series:
+            paths += figure_set.animate(res, out_dir)
         made[name] = [str(p.relative_to(root)) for p in paths]
     return made
 
@@ -447,10 +525,10 @@ def render_run(result, fig_dir):
     paths = save_figure(fig, fig_dir, "pose")
     if "theta" in a:
         from dqhybrid.plots.manipulator import plot_manipulator_snapshots
-        from dqhybrid.robots import comau_smart_six
 
         fig = Figure(figsize=(5, 5), constrained_layout=True)
         ax = fig.add_subplot(1, 1, 1, projection="3d")
-        plot_manipulator_snapshots(comau_smart_six(), a["theta"], ax=ax, desired_pose=a.get("x_d"))
+        plot_manipulator_snapshots(robot_named(result.scenario.plant.robot), a["theta"], ax=ax,
+                                   desired_pose=a.get("x_d"))
         paths += save_figure(fig, fig_dir, "snapshots")
     return paths
