@@ -149,6 +149,31 @@ def test_report_files(quick):
     assert (out / "experiments" / "exp1.json").exists()
 
 
+def _shown(value, statement):
+    """A rule's threshold as the statement prints it: 0.95 as "95%", 1e-9 as "1e-9", 2 pi - 0.3 as written."""
+    from dqhybrid.experiments.paper._shared import number, percent
+
+    forms = {f"{value:g}", number(value), percent(value), f"2 pi - {2 * math.pi - value:.10g}"}
+    return any(f in statement for f in forms)
+
+
+def test_every_threshold_of_a_rule_is_printed_in_its_statement(quick):
+    _, doc = quick
+    checked = 0
+    for c in doc["claims"]:
+        conds = [d for cond in c["rule"] for d in cond.get("any", [cond])]
+        for d in conds:
+            if isinstance(d["right"], str) or d["right"] == 0.0:  # a name, or "some switches occur"
+                continue
+            assert _shown(d["right"], c["statement"]), (c["id"], d, c["statement"])
+            checked += 1
+    assert checked > 50
+    from dqhybrid.experiments.paper import CALM_MAX_SWITCHES, CHATTER_MIN_SWITCHES
+
+    rules = doc["settings"]["rules"]
+    assert str(CHATTER_MIN_SWITCHES) in rules["chattering"] and str(CALM_MAX_SWITCHES) in rules["no_chattering"]
+
+
 def test_existing_out_without_force_exits_2(quick, capsys):
     out, _ = quick
     before = (out / "report.json").stat().st_mtime_ns
