@@ -46,8 +46,7 @@ def backend_log():
         _LOG.reset(token)
 
 
-def monte_carlo_cell(controller, measurement, x0, horizon, period, *, seed, n, h0=None, angle_tol=1e-2,
-                     translation_tol=1e-2):
+def monte_carlo_cell(controller, measurement, x0, horizon, period, *, seed, n, h0, angle_tol, translation_tol):
     """Summaries of ``n`` seeded trajectories (trials ``0 ... n-1``) of one closed loop.
 
     Parameters
@@ -83,7 +82,7 @@ def monte_carlo_cell(controller, measurement, x0, horizon, period, *, seed, n, h
                      angle_tol=angle_tol, translation_tol=translation_tol)
 
 
-def noise_free(controller, x0, horizon, period, *, seed, h0=None, angle_tol=1e-2, translation_tol=1e-2) -> float:
+def noise_free(controller, x0, horizon, period, *, seed, h0, angle_tol, translation_tol) -> float:
     """Convergence time (s) of one law without noise (not converged: ``horizon``); see :func:`monte_carlo_cell`."""
     from dqhybrid.control import NoNoise
 
