@@ -65,6 +65,14 @@ REQUIRED: Any = _Required()
 FileFail = Callable[[str, object, str], NoReturn]
 
 
+def _hashable(value) -> bool:
+    try:
+        hash(value)
+    except TypeError:
+        return False
+    return True
+
+
 def _is_real(value) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
@@ -89,8 +97,10 @@ class Param:
         :data:`REQUIRED` if the parameter must be given; ``None`` makes it optional.
     gt, ge, lt, le : float or None
         Bounds of a real or int parameter (strict: ``gt``/``lt``).
-    choices : tuple or None
-        Allowed values of a ``"choice"`` parameter.
+    choices : tuple, Mapping or None
+        Allowed values of a ``"choice"`` parameter; a :class:`Registry` allows
+        the names registered at the time of the check (a robot registered later
+        is accepted too).
     size : int or None
         Length of a ``"vector"`` parameter.
     noun : str
@@ -114,7 +124,7 @@ class Param:
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ValueError(f"Expected kind in {KINDS}, got {self.kind!r}")
-        if self.kind == "choice" and not self.choices:
+        if self.kind == "choice" and self.choices is None:
             raise ValueError(f"Expected choices for the choice parameter {self.name!r}")
         if self.kind == "vector" and not (isinstance(self.size, int) and self.size > 0):
             raise ValueError(f"Expected a size > 0 for the vector parameter {self.name!r}")
@@ -146,7 +156,7 @@ class Param:
         if self.kind == "bool":
             return "true or false"
         if self.kind == "choice":
-            if len(self.choices) == 2:
+            if len(self.choices) == 2 and not isinstance(self.choices, Mapping):
                 return f"{self.choices[0]!r} or {self.choices[1]!r}".replace("'", "") \
                     if all(_is_real(c) for c in self.choices) else f"one of {list(self.choices)}"
             return f"one of {list(self.choices)}"
@@ -164,6 +174,8 @@ class Param:
             iv = self.interval()
             return f"{self.kind} {iv}".strip()
         if self.kind == "choice":
+            if isinstance(self.choices, Registry):
+                return f"a registered {self.choices.what}: " + ", ".join(f"`{c}`" for c in self.choices)
             return " \\| ".join(repr(c) if isinstance(c, str) else f"{c:g}" for c in self.choices)
         if self.kind == "vector":
             return f"{self.size} reals"
@@ -204,7 +216,7 @@ class Param:
                 raise TypeError(f"Expected {n} to be True or False, got {value!r}")
             return bool(value)
         if self.kind == "choice":
-            if isinstance(value, (bool, np.bool_)) or value not in self.choices:
+            if isinstance(value, (bool, np.bool_)) or not _hashable(value) or value not in self.choices:
                 raise ValueError(f"Expected {n} in {{{', '.join(map(str, self.choices))}}}, got {value!r}")
             return next(c for c in self.choices if c == value)
         if self.kind == "vector":
@@ -231,7 +243,7 @@ class Param:
                 fail(key, value, "true or false")
             return value
         if self.kind == "choice":
-            if isinstance(value, bool) or value not in self.choices:
+            if isinstance(value, bool) or not _hashable(value) or value not in self.choices:
                 fail(key, value, self.expected())
             return next(c for c in self.choices if c == value)
         if self.kind == "vector":
@@ -257,8 +269,10 @@ def param(default: Any = REQUIRED, *, kind: str = "real", doc: str = "", unit: s
 
     ``default`` is :data:`REQUIRED` for a parameter that must be given.
     """
-    p = Param(kind=kind, doc=doc, unit=unit, default=default, gt=gt, ge=ge, lt=lt, le=le,
-              choices=tuple(choices) if choices is not None else None, size=size, noun=noun)
+    if choices is not None and not isinstance(choices, Mapping):  # a registry stays live: its names now
+        choices = tuple(choices)
+    p = Param(kind=kind, doc=doc, unit=unit, default=default, gt=gt, ge=ge, lt=lt, le=le, choices=choices,
+              size=size, noun=noun)
     if default is REQUIRED:
         return dataclasses.field(metadata={"param": p})
     return dataclasses.field(default=default, metadata={"param": p})

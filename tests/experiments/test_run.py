@@ -196,3 +196,29 @@ def test_manipulator_damping_is_the_one_recorded(line, damping):
     ref = direct(damping)
     np.testing.assert_array_equal(r.arrays["theta"], ref)
     assert np.max(np.abs(direct(0.2) - ref)) > 0  # the damping does change the run
+
+
+def test_the_franka_panda_runs_from_its_shipped_scenario(tmp_path, capsys):
+    # any registered robot, with its own joint count, from a scenario file; the figure draws that robot
+    s = load_scenario(builtin_scenario_path("panda_hybrid"))
+    assert s.plant.robot == "franka_panda" and len(s.plant.initial_joints) == 7
+    r = run_scenario(s)
+    assert r.arrays["theta"].shape[1] == 7 and r.metrics["converged"]
+    assert main(["run", "panda_hybrid", "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    assert (tmp_path / "o" / "figures" / "snapshots.png").is_file()
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and all(line.startswith("dqhybrid run: note: ") for line in err.splitlines())
+
+
+@pytest.mark.parametrize("robot, n", [("kuka_lwr4", 7), ("comau_smart_six", 6)])
+def test_initial_joints_must_match_the_robots_joint_count(robot, n):
+    from dqhybrid.experiments.scenario import ScenarioError
+
+    text = MANIPULATOR.format(damping="").replace('robot = "comau_smart_six"', f'robot = "{robot}"')
+    if n == 7:
+        with pytest.raises(ScenarioError, match=r"plant\.initial_joints = \[.*\]: expected a list of 7 numbers"):
+            loads_scenario(text, "arm.toml")
+    else:
+        assert len(loads_scenario(text, "arm.toml").plant.initial_joints) == 6
+    with pytest.raises(ScenarioError, match=r"plant\.robot = 'ur5': expected one of \['comau_smart_six'"):
+        loads_scenario(text.replace(f'robot = "{robot}"', 'robot = "ur5"'), "arm.toml")

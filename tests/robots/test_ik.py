@@ -77,17 +77,6 @@ def test_the_budget_is_what_was_asked():
     assert coarse > 1e-3 and fine <= 1e-8
 
 
-def test_experiments_run_still_exports_the_same_function():
-    from dqhybrid.experiments.run import inverse_kinematics as from_run
-
-    robot = comau_smart_six()
-    pose = _reachable_poses(robot, 6, n=1)[0]
-    a = from_run(robot, pose, np.random.default_rng(3))
-    b = inverse_kinematics(robot, pose, np.random.default_rng(3))
-    np.testing.assert_array_equal(a[0], b[0])
-    assert a[1] == b[1]
-
-
 # --- errors ------------------------------------------------------------------
 
 ROBOT = comau_smart_six()

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 
 __all__ = ["main", "UsageError", "COMMANDS"]
 
@@ -53,6 +54,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 
+def _notes_as_one_line(command):
+    """Print the library's notices (e.g. "ran on numpy") as one line, not as a Python warning."""
+    from dqhybrid.systems import CompiledBackendUnavailable
+
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, CompiledBackendUnavailable):
+            print(f"dqhybrid {command}: note: {str(message).removeprefix('simulate: ')}", file=sys.stderr)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     try:
@@ -63,7 +79,9 @@ def main(argv=None) -> int:
         parser.print_help()
         return 0
     try:
-        return int(_load(args.command).run(args) or 0)
+        with warnings.catch_warnings():
+            _notes_as_one_line(args.command)
+            return int(_load(args.command).run(args) or 0)
     except UsageError as exc:
         print(f"dqhybrid {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -1,8 +1,9 @@
 r"""Run one :class:`~dqhybrid.experiments.scenario.Scenario` and write its results.
 
-:func:`run_scenario` simulates the scenario (the sampled-data loop with the
-exact Lie-group step, or the event-located continuous-time solver, or the
-manipulator loop) and returns a :class:`RunResult`; :func:`write_run` writes
+:func:`run_scenario` simulates the scenario with :func:`dqhybrid.systems.simulate`
+(the sampled-data loop, or the event-located continuous-time solver, on the
+scenario's plant: the rigid body or any registered manipulator) and returns a
+:class:`RunResult`; :func:`write_run` writes
 
 * ``trajectory.npz``: ``t (N,)``, ``j (N,)`` (switches so far), ``x (N, 8)``
   (true pose error, ``[w,x,y,z,w',x',y',z']``), ``h (N,)`` (controller memory
@@ -34,7 +35,7 @@ from dqhybrid.experiments.output import write_json
 from dqhybrid.experiments.scenario import Scenario
 
 __all__ = ["RunResult", "MissingComponentError", "run_scenario", "write_run", "manifest",
-           "build_controller", "build_measurement"]
+           "build_controller", "build_measurement", "initial_state", "reference_of"]
 
 
 class MissingComponentError(RuntimeError):
@@ -73,10 +74,8 @@ def build_measurement(scenario: Scenario):
 
 
 def _metrics(t, x, memory, twist):
-    try:
-        from dqhybrid.analysis import metrics
-    except ImportError as exc:  # pragma: no cover - analysis ships with the package
-        raise MissingComponentError(f"dqhybrid.analysis.metrics is not available ({exc})") from None
+    from dqhybrid.analysis import metrics
+
     return metrics(t, x, memory, twist)
 
 
@@ -85,107 +84,84 @@ def _pad(a, fill=np.nan):
     return np.concatenate([a, np.full((1,) + a.shape[1:], fill)], axis=0)
 
 
-def _sampled_arrays(sol):
-    """What ``trajectory.npz`` holds for a sampled run (see the module docstring)."""
-    y = np.asarray(sol.y)
-    return {
-        "t": np.asarray(sol.t), "j": np.asarray(sol.switches), "x": np.asarray(sol.error)[..., :8],
-        "h": np.asarray(sol.memory)[..., 0], "eta_measured": _pad(y[:, 0]), "twist": _pad(np.asarray(sol.u)),
-        "measured": _pad(y),
-    }
+def initial_state(scn: Scenario, plant, seed):
+    """The plant's initial state of a scenario, and facts about how it was found.
 
-
-def _run_rigid_sampled(scn, controller, measurement, seed):
-    from dqhybrid.systems import RigidBodyKinematics, simulate
-
-    sol = simulate(RigidBodyKinematics(), controller, np.array(scn.plant.initial_pose), scn.horizon,
-                   period=scn.sampling.period, measurement=measurement, seed=seed, backend=scn.sampling.backend)
-    arrays = _sampled_arrays(sol)
-    m = _metrics(sol.t, arrays["x"], arrays["h"], sol.u)
-    return arrays, m, {"trial": 0, "backend": sol.backend}
-
-
-def _run_rigid_continuous(scn, controller, measurement):
-    from dqhybrid.systems import RigidBodyKinematics, simulate
-
-    sol = simulate(RigidBodyKinematics(), controller, np.array(scn.plant.initial_pose), scn.horizon,
-                   measurement=measurement, max_step=scn.sampling.period)
-    t, x, h, w, y = sol.t, sol.x, sol.memory[:, 0], sol.u, sol.y
-    arrays = {"t": t, "j": np.asarray(sol.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w, "measured": y}
-    # metrics integrate the twist over [t_k, t_k+1): drop the last sample's twist.
-    m = _metrics(t, x, h, w[:-1])
-    m["termination"] = str(sol.termination.name)
-    return arrays, m, {"termination": sol.termination.name, "message": getattr(sol.arc, "message", ""),
-                       "backend": sol.backend}
-
-
-def _robot(name):
-    try:
-        from dqhybrid import robots
-    except ImportError as exc:  # pragma: no cover
-        raise MissingComponentError(f"dqhybrid.robots is not available ({exc})") from None
-    return getattr(robots, name)()
-
-
-def inverse_kinematics(robot, pose, rng, *, starts=20, iters=200, tol=1e-10):
-    """Moved to :func:`dqhybrid.robots.inverse_kinematics` (same algorithm); kept here for existing callers."""
-    from dqhybrid.robots.ik import inverse_kinematics as _inverse_kinematics
-
-    return _inverse_kinematics(robot, pose, rng, starts=starts, iters=iters, tol=tol)
-
-
-def _run_manipulator(scn, controller, measurement, seed):
-    from dqhybrid.algebra import conj, mul
-    from dqhybrid.robots import ManipulatorKinematics
-    from dqhybrid.systems import ConstantPose, simulate
-
-    robot = _robot(scn.plant.robot)
-    setup_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2**31,)))
-    info = {}
+    A pose plant starts at ``plant.initial_pose``. A joint plant starts at
+    ``plant.initial_joints``, at joints drawn uniformly in ``[-pi, pi)`` from
+    the seed (``"random"``), or at joints reaching ``plant.initial_pose`` by
+    :func:`dqhybrid.robots.inverse_kinematics`; both draw from
+    ``SeedSequence(seed, spawn_key=(2**31,))``, a stream apart from the noise.
+    """
     p = scn.plant
+    if plant.state_kind == "pose":
+        return np.array(p.initial_pose), {}
+    from dqhybrid.robots import inverse_kinematics
+
+    setup_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2**31,)))
     if isinstance(p.initial_joints, tuple):
-        theta0 = np.array(p.initial_joints)
-    elif p.initial_joints == "random":
-        theta0 = setup_rng.uniform(-np.pi, np.pi, robot.n_joints)
-    else:
-        theta0, res = inverse_kinematics(robot, np.array(p.initial_pose), setup_rng)
-        info["inverse_kinematics_residual"] = res
-    x_m0 = robot.fkm(theta0)
-    if p.desired_pose == "negated_initial":
-        # x_d = -x_m(0): the same pose, the other sign (the paper's experiment 5). Exactly there
-        # the error is -1 (mu = 0): the rigid-body laws' twists vanish (for the hybrid law with
-        # h frozen at 1 an unstable equilibrium), while DQ Robotics' pseudoinverse law
-        # J^+ K vec8(x_d - x) = -2 J^+ K vec8(x) moves. A positive offset angle turns x_d by
-        # that angle about the end effector's x axis (the unstable equilibrium's variant).
-        if p.desired_offset_angle == 0.0:
-            x_d = -x_m0
-        else:
-            a = 0.5 * p.desired_offset_angle
-            x_d = -mul(x_m0, np.array([np.cos(a), np.sin(a), 0, 0, 0, 0, 0, 0]))
-    else:
-        x_d = np.array(p.desired_pose)
-    info["initial_joints"] = theta0.tolist()
-    info["initial_error"] = mul(conj(x_d), x_m0).tolist()
-    plant = ManipulatorKinematics(p.robot, p.damping, controller.output_kind)
-    sol = simulate(plant, controller, theta0, scn.horizon, period=scn.sampling.period, measurement=measurement,
-                   reference=ConstantPose(tuple(x_d)), seed=seed, backend=scn.sampling.backend)
+        return np.array(p.initial_joints), {}
+    if p.initial_joints == "random":
+        return setup_rng.uniform(-np.pi, np.pi, plant.n_state), {}
+    theta0, res = inverse_kinematics(plant.model, np.array(p.initial_pose), setup_rng)
+    return theta0, {"inverse_kinematics_residual": res}
+
+
+def reference_of(scn: Scenario, plant, x0):
+    """The scenario's reference: ``plant.desired_pose`` (or ``"negated_initial"``), else ``[reference]``."""
+    from dqhybrid.algebra import mul
+    from dqhybrid.systems import ConstantPose
+
+    p = scn.plant
+    if p.desired_pose is None:
+        return scn.reference.build()
+    if p.desired_pose != "negated_initial":
+        return ConstantPose(tuple(p.desired_pose))
+    # x_d = -x_m(0): the same pose, the other sign (the paper's experiment 5). Exactly there the
+    # error is -1 (mu = 0): the rigid-body laws' twists vanish (for the hybrid law with h frozen
+    # at 1 an unstable equilibrium), while DQ Robotics' pseudoinverse law
+    # J^+ K vec8(x_d - x) = -2 J^+ K vec8(x) moves. A positive offset angle turns x_d by that
+    # angle about the end effector's x axis (the unstable equilibrium's variant).
+    x_m0 = plant.pose(x0)
+    if p.desired_offset_angle == 0.0:
+        return ConstantPose(tuple(-x_m0))
+    a = 0.5 * p.desired_offset_angle
+    return ConstantPose(tuple(-mul(x_m0, np.array([np.cos(a), np.sin(a), 0, 0, 0, 0, 0, 0]))))
+
+
+def _run_sampled(scn, controller, measurement, seed):
+    from dqhybrid.algebra import conj, mul
+    from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
+    from dqhybrid.systems import simulate
+
+    plant = scn.plant.build(controller.output_kind)
+    x0, info = initial_state(scn, plant, seed)
+    reference = reference_of(scn, plant, x0)
+    x_d = reference.x_d(0.0)
+    if plant.state_kind == "joints":
+        info["initial_joints"] = x0.tolist()
+        info["initial_error"] = mul(conj(x_d), plant.pose(x0)).tolist()
+    sol = simulate(plant, controller, x0, scn.horizon, period=scn.sampling.period, measurement=measurement,
+                   reference=reference, seed=seed, backend=scn.sampling.backend)
     info["backend"] = sol.backend
-    theta = np.asarray(sol.x)
+    y = np.asarray(sol.y)
     if controller.output_kind == "body_twist":
         twist = np.asarray(sol.u)
     else:  # the body twist the joint rates produce (one configuration at a time, as they were applied)
-        twist = np.stack([plant.realized_twist(th, uk) for th, uk in zip(theta[:-1], sol.u)])
-    arrays = _sampled_arrays(sol)
-    arrays.pop("measured")
-    arrays.update({"twist": _pad(twist), "theta": theta, "x_m": np.asarray(sol.pose), "x_d": x_d})
-    t, x_e, memory = arrays["t"], arrays["x"], arrays["h"]
-    m = _metrics(t, x_e, memory, twist)
+        twist = np.stack([plant.realized_twist(xk, uk) for xk, uk in zip(sol.x[:-1], sol.u)])
+    arrays = {"t": np.asarray(sol.t), "j": np.asarray(sol.switches), "x": np.asarray(sol.error)[..., :8],
+              "h": np.asarray(sol.memory)[..., 0], "eta_measured": _pad(y[:, 0]), "twist": _pad(twist)}
+    m = _metrics(sol.t, arrays["x"], arrays["h"], twist)
+    if plant.state_kind == "pose":
+        arrays["measured"] = _pad(y)
+        info["trial"] = 0
+        return arrays, m, info
+    theta = np.asarray(sol.x)
+    x_m = np.asarray(sol.pose)
+    arrays.update({"theta": theta, "x_m": x_m, "x_d": x_d})
     m["joint_travel"] = float(np.sum(np.abs(np.diff(theta, axis=0))))
     m["max_joint_excursion"] = float(np.max(np.abs(theta - theta[0])))
     # the end effector's own motion, from consecutive poses (not from the commanded twist)
-    from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
-
-    x_m = arrays["x_m"]
     rel = mul(conj(x_m[:-1]), x_m[1:])
     step = rotation_angle_error(rel)
     m["ee_rotation_travelled"] = float(np.sum(step))
@@ -194,23 +170,31 @@ def _run_manipulator(scn, controller, measurement, seed):
     return arrays, m, info
 
 
-def run_scenario(scenario: Scenario, *, seed=None) -> RunResult:
-    """Simulate ``scenario`` (``seed`` overrides ``scenario.seed``).
+def _run_continuous(scn, controller, measurement):
+    from dqhybrid.systems import simulate
 
-    Raises
-    ------
-    MissingComponentError
-        If the scenario needs a part of the library this build lacks.
-    """
+    plant = scn.plant.build(controller.output_kind)
+    x0, info = initial_state(scn, plant, scn.seed)
+    sol = simulate(plant, controller, x0, scn.horizon, measurement=measurement,
+                   reference=reference_of(scn, plant, x0), max_step=scn.sampling.period)
+    t, x, h, w, y = sol.t, sol.error[:, :8], sol.memory[:, 0], sol.u, sol.y
+    arrays = {"t": t, "j": np.asarray(sol.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w, "measured": y}
+    # metrics integrate the twist over [t_k, t_k+1): drop the last sample's twist.
+    m = _metrics(t, x, h, w[:-1])
+    m["termination"] = str(sol.termination.name)
+    return arrays, m, {**info, "termination": sol.termination.name, "message": getattr(sol.arc, "message", ""),
+                       "backend": sol.backend}
+
+
+def run_scenario(scenario: Scenario, *, seed=None) -> RunResult:
+    """Simulate ``scenario`` (``seed`` overrides ``scenario.seed``) with :func:`dqhybrid.systems.simulate`."""
     seed = scenario.seed if seed is None else int(seed)
     controller = build_controller(scenario)
     measurement = build_measurement(scenario)
-    if scenario.plant.kind == "manipulator":
-        arrays, m, info = _run_manipulator(scenario, controller, measurement, seed)
-    elif scenario.sampling.mode == "continuous":
-        arrays, m, info = _run_rigid_continuous(scenario, controller, measurement)
+    if scenario.sampling.mode == "continuous":
+        arrays, m, info = _run_continuous(scenario, controller, measurement)
     else:
-        arrays, m, info = _run_rigid_sampled(scenario, controller, measurement, seed)
+        arrays, m, info = _run_sampled(scenario, controller, measurement, seed)
     info["seed"] = seed
     return RunResult(scenario, arrays, m, info)
 

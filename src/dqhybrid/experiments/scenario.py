@@ -5,21 +5,24 @@ controller, how it is sampled, and what it measures. Schema (keys may gain
 siblings; see ``docs/reproduction.md``)::
 
     [scenario]   name (str), horizon (s, > 0), seed (int >= 0), description (str)
-    [plant]      kind = "rigid_body" | "manipulator"
+    [plant]      kind, and that plant's declared parameters (:data:`dqhybrid.systems.PLANTS`:
+                 "rigid_body" has none; "manipulator": robot (any of dqhybrid.robots.ROBOTS),
+                 damping (>= 0, default 1e-3; 0 is the undamped pseudoinverse)), and its initial state:
                  initial_pose (8 numbers, [w,x,y,z,w',x',y',z'], body-frame translation),
-                 project_initial_pose (bool), unit_tolerance (> 0)
-                 manipulator only: robot = "comau_smart_six", initial_joints (rad) or
-                 initial_pose, desired_pose (8 numbers) or "negated_initial", damping (>= 0, default 1e-3; 0 is the
-                 undamped pseudoinverse),
-                 desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i))
+                 project_initial_pose (bool), unit_tolerance (> 0);
+                 manipulator only: initial_joints (n_joints angles, rad, or "random") or
+                 initial_pose (reached by inverse kinematics), desired_pose (8 numbers) or
+                 "negated_initial", desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i))
+    [reference]  optional: kind (default "constant") and its declared parameters
+                 (:data:`dqhybrid.systems.REFERENCES`; constant: pose = 8 numbers)
     [controller] kind, and that controller's declared parameters
                  (:data:`dqhybrid.control.CONTROLLERS`; e.g. hybrid: k | k1, k2, delta, h0)
     [sampling]   mode = "sampled" | "continuous", period (s, > 0),
                  backend = "auto" | "numpy" | "compiled" (of :func:`dqhybrid.systems.simulate`)
     [noise]      kind, and that model's declared parameters (:data:`dqhybrid.control.MEASUREMENTS`)
 
-The keys and ranges of ``[controller]`` and ``[noise]`` are those the
-components declare (:mod:`dqhybrid.params`); a component registered by the
+The keys and ranges of ``[plant]``, ``[reference]``, ``[controller]`` and
+``[noise]`` are those the components declare (:mod:`dqhybrid.params`); a component registered by the
 user is accepted like a shipped one.
 
 Every user mistake raises :class:`ScenarioError` (a ``ValueError``) with one
@@ -43,11 +46,13 @@ from dqhybrid import robots as _robots  # noqa: F401 - registers the manipulator
 from dqhybrid.algebra import normalize
 from dqhybrid.algebra._validation import unit_violation
 from dqhybrid.control import CONTROLLERS, MEASUREMENTS
+from dqhybrid.systems import PLANTS, REFERENCES
 
 __all__ = [
     "ScenarioError",
     "Scenario",
     "PlantSpec",
+    "ReferenceSpec",
     "ControllerSpec",
     "SamplingSpec",
     "NoiseSpec",
@@ -63,8 +68,7 @@ class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message is one line naming file, key and value."""
 
 
-_SECTIONS = ("scenario", "plant", "controller", "sampling", "noise")
-_ROBOTS = ("comau_smart_six",)
+_SECTIONS = ("scenario", "plant", "reference", "controller", "sampling", "noise")
 DEFAULT_UNIT_TOLERANCE = 1e-6
 #: Damping lambda of the manipulator's damped pseudoinverse when the file sets none.
 DEFAULT_DAMPING = 1e-3
@@ -93,10 +97,16 @@ class PlantSpec:
     projection_distance: float = 0.0
     unit_violation: float = 0.0
     robot: str | None = None
-    initial_joints: tuple | str | None = None  # 6 angles (rad) or "random" (drawn from the seed)
+    initial_joints: tuple | str | None = None  # n_joints angles (rad) or "random" (drawn from the seed)
     desired_pose: tuple | str | None = None
     damping: float = DEFAULT_DAMPING
     desired_offset_angle: float = 0.0  # rad; x_d = -x_m(0) exp(1/2 angle i) for "negated_initial"
+    params: tuple = ()  # the plant's declared parameters as given in the file, sorted (key, value) pairs
+
+    def build(self, input_kind=None):
+        """The plant object (from :data:`dqhybrid.systems.PLANTS`), driven by ``input_kind`` if given."""
+        plant = PLANTS.build(self.kind, dict(self.params))
+        return plant if input_kind is None else plant.with_input(input_kind)
 
 
 @dataclass(frozen=True)
@@ -108,6 +118,16 @@ class ControllerSpec:
     def build(self):
         """The controller object (from :data:`dqhybrid.control.CONTROLLERS`)."""
         return CONTROLLERS.build(self.kind, dict(self.params))
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    kind: str = "constant"
+    params: tuple = ()  # sorted (key, value) pairs as given in the file
+
+    def build(self):
+        """The reference object (from :data:`dqhybrid.systems.REFERENCES`)."""
+        return REFERENCES.build(self.kind, dict(self.params))
 
 
 @dataclass(frozen=True)
@@ -141,6 +161,7 @@ class Scenario:
     description: str = ""
     source: str = "<string>"
     raw: dict = field(default=None, repr=False, compare=False, hash=False)
+    reference: "ReferenceSpec" = None
 
     def to_dict(self) -> dict:
         """The resolved configuration, JSON-ready (for manifests)."""
@@ -160,7 +181,10 @@ class Scenario:
                 "desired_pose": (list(p.desired_pose) if isinstance(p.desired_pose, tuple) else p.desired_pose),
                 "damping": p.damping,
                 "desired_offset_angle": p.desired_offset_angle,
+                **{k: v for k, v in p.params if k not in ("robot", "damping")},
             },
+            "reference": {"kind": self.reference.kind, **{k: list(v) if isinstance(v, tuple) else v
+                                                          for k, v in self.reference.params}},
             "controller": {"kind": self.controller.kind, **dict(self.controller.params)},
             "sampling": {"mode": self.sampling.mode, "period": self.sampling.period,
                          "backend": self.sampling.backend},
@@ -306,44 +330,65 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
     if not isinstance(description, str):
         ctx.fail("scenario.description", description, "a string")
 
-    # plant
+    # plant: its declared parameters (dqhybrid.systems.PLANTS) and its initial state
     pl = _table(ctx, data, "plant")
-    kind = _choice(ctx, "plant.kind", pl.get("kind"), ("rigid_body", "manipulator"))
-    common = {"kind", "initial_pose", "project_initial_pose", "unit_tolerance"}
-    extra = {"robot", "initial_joints", "desired_pose", "damping", "desired_offset_angle"} if kind == "manipulator" else set()
-    _unknown(ctx, "plant", pl, common | extra)
+    kind = PLANTS.check_kind("plant.kind", pl.get("kind"), ctx.fail)
+    joints_state = PLANTS[kind].state_kind == "joints"
+    state_keys = {"initial_pose", "project_initial_pose", "unit_tolerance"}
+    if joints_state:
+        state_keys |= {"initial_joints", "desired_pose", "desired_offset_angle"}
+    pparams = PLANTS.check_table(kind, pl, "plant", ctx.fail, skip=state_keys)
+    try:
+        plant_obj = PLANTS.build(kind, pparams)
+    except (TypeError, ValueError) as exc:  # a check across parameters of the plant
+        ctx.fail("plant", {k: v for k, v in pl.items() if k not in state_keys}, str(exc))
     project = _checked(ctx, "plant.project_initial_pose", pl.get("project_initial_pose", False), "bool")
     tol = _checked(ctx, "plant.unit_tolerance", pl.get("unit_tolerance", DEFAULT_UNIT_TOLERANCE), "pos")
     pose = printed = None
     dist = viol = 0.0
     if "initial_pose" in pl:
         pose, printed, dist, viol = _parse_pose(ctx, pl, "initial_pose", project, tol)
-    if kind == "rigid_body":
+    declared = tuple(sorted(pparams.items()))
+    if not joints_state:
         if pose is None:
             ctx.fail("plant.initial_pose", None, "8 numbers (missing)")
-        plant = PlantSpec(kind, pose, printed, project, dist, viol)
+        plant = PlantSpec(kind, pose, printed, project, dist, viol, params=declared)
     else:
-        robot = _choice(ctx, "plant.robot", pl.get("robot", "comau_smart_six"), _ROBOTS)
+        n = plant_obj.n_state
         joints = None
         if "initial_joints" in pl:
             v = pl["initial_joints"]
             if v == "random":
                 joints = "random"
             else:
-                joints = _vector(ctx, "plant.initial_joints", v, 6)
+                joints = _vector(ctx, "plant.initial_joints", v, n)
         if joints is None and pose is None:
-            ctx.fail("plant.initial_joints", None, "6 joint angles (rad), \"random\", or plant.initial_pose")
-        if "desired_pose" not in pl:
+            ctx.fail("plant.initial_joints", None, f"{n} joint angles (rad), \"random\", or plant.initial_pose")
+        if "desired_pose" not in pl and "reference" not in data:
             ctx.fail("plant.desired_pose", None, "8 numbers or \"negated_initial\" (missing)")
-        dv = pl["desired_pose"]
-        if dv == "negated_initial":
-            desired = "negated_initial"
-        else:
-            desired = tuple(float(v) for v in project_initial_pose(_vector(ctx, "plant.desired_pose", dv, 8))[0]) \
-                if project else _parse_pose(ctx, pl, "desired_pose", False, tol)[0]
-        damping = _checked(ctx, "plant.damping", pl.get("damping", DEFAULT_DAMPING), "nonneg")
+        desired = None
+        if "desired_pose" in pl:
+            if "reference" in data:
+                ctx.fail("plant.desired_pose", pl["desired_pose"], "either plant.desired_pose or a [reference], not both")
+            dv = pl["desired_pose"]
+            if dv == "negated_initial":
+                desired = "negated_initial"
+            else:
+                desired = tuple(float(v) for v in project_initial_pose(_vector(ctx, "plant.desired_pose", dv, 8))[0]) \
+                    if project else _parse_pose(ctx, pl, "desired_pose", False, tol)[0]
         offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "nonneg")
-        plant = PlantSpec(kind, pose, printed, project, dist, viol, robot, joints, desired, damping, offset)
+        plant = PlantSpec(kind, pose, printed, project, dist, viol, plant_obj.robot, joints, desired,
+                          plant_obj.damping, offset, params=declared)
+
+    # reference (optional): the desired pose over time
+    rf = _table(ctx, data, "reference", required=False)
+    rkind = REFERENCES.check_kind("reference.kind", rf.get("kind", "constant"), ctx.fail)
+    rparams = REFERENCES.check_table(rkind, rf, "reference", ctx.fail)
+    try:
+        REFERENCES.build(rkind, rparams)
+    except (TypeError, ValueError) as exc:
+        ctx.fail("reference", rf, str(exc))
+    reference = ReferenceSpec(rkind, tuple(sorted(rparams.items())))
 
     # controller
     ct = _table(ctx, data, "controller")
@@ -373,7 +418,7 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
     noise = NoiseSpec(nkind, tuple(sorted(nparams.items())))
 
     return Scenario(name, horizon, int(seed), plant, controller, SamplingSpec(mode, period, backend), noise,
-                    description, source, data)
+                    description, source, data, reference)
 
 
 _LINE_RE = re.compile(r"\(at line (\d+), column (\d+)\)")

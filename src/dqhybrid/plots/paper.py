@@ -37,19 +37,18 @@ LAW_COLORS = {"discontinuous": "tab:red", "hybrid": "tab:blue", "continuous": "t
 
 
 def robot_named(name: str):
-    """The model of the robot ``name`` (a scenario's ``plant.robot``, e.g. ``"comau_smart_six"``).
+    """The model of the robot ``name`` (a scenario's ``plant.robot``): ``dqhybrid.robots.ROBOTS[name]()``.
 
     Raises
     ------
     ValueError
-        If :mod:`dqhybrid.robots` has no model of that name.
+        If no robot of that name is registered.
     """
-    from dqhybrid import robots
+    from dqhybrid.robots import ROBOTS
 
-    model = getattr(robots, name, None) if isinstance(name, str) and not name.startswith("_") else None
-    if not callable(model):
-        raise ValueError(f"Expected the name of a robot model in dqhybrid.robots, got {name!r}")
-    return model()
+    if not isinstance(name, str) or name not in ROBOTS:
+        raise ValueError(f"Expected the name of a registered robot (one of {list(ROBOTS)}), got {name!r}")
+    return ROBOTS[name]()
 
 
 def _thin(t, *ys):

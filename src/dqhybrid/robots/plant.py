@@ -75,17 +75,16 @@ class ManipulatorKinematics(Plant):
     True
     """
 
-    robot: str = param("comau_smart_six", kind="str", doc="a registered robot (dqhybrid.robots.ROBOTS)")
+    robot: str = param("comau_smart_six", kind="choice", choices=ROBOTS, doc="the robot (dqhybrid.robots.ROBOTS)")
     damping: float = param(1e-3, ge=0, doc="damping lambda of the damped pseudoinverse (0: Moore-Penrose)")
     input: str = param("body_twist", kind="choice", choices=MANIPULATOR_INPUTS,
                        doc="what the controller commands: an end-effector body twist, a pose rate, joint rates")
     model: object = field(default=None, init=False, repr=False, compare=False)
 
     kind: ClassVar[str] = "manipulator"
+    state_kind: ClassVar[str] = "joints"
 
     def check(self):
-        if self.robot not in ROBOTS:
-            raise ValueError(f"Expected robot to be one of {list(ROBOTS)} (dqhybrid.robots.ROBOTS), got {self.robot!r}")
         object.__setattr__(self, "model", ROBOTS[self.robot]())
 
     @property

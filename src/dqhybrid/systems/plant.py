@@ -83,6 +83,9 @@ class Plant(Component, ABC):
     n_output: ClassVar[int] = 8
     #: Per-element kernels for the compiled backend, or None.
     kernels: ClassVar[dict | None] = None
+    #: How a scenario file gives the initial state: ``"pose"`` (``initial_pose``, the state is a pose)
+    #: or ``"joints"`` (``initial_joints``, or an ``initial_pose`` reached by inverse kinematics).
+    state_kind: ClassVar[str] = "pose"
 
     @property
     @abstractmethod
