@@ -28,6 +28,7 @@ DOCTEST_MODULES = [
     "dqhybrid.algebra.value",
     "dqhybrid.algebra._kernels",
     "dqhybrid.algebra._validation",
+    "dqhybrid.streams.sources",
     "dqhybrid.testing",
 ]
 

@@ -6,7 +6,8 @@ import pytest
 from dqhybrid import algebra as A
 from dqhybrid.analysis import chattering_windows, convergence_time, lyapunov, lyapunov_monitor, lyapunov_rate, metrics
 from dqhybrid.control import Continuous, EtaGaussian, HybridHysteresis
-from dqhybrid.hybrid.sampled import simulate_sampled, trial_rng
+from dqhybrid.hybrid.sampled import simulate_sampled
+from dqhybrid.streams import trial_rng
 from dqhybrid.testing import random_unit_dual_quaternions
 
 

@@ -11,7 +11,8 @@ from dqhybrid.cli.main import main
 from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir
 from dqhybrid.experiments.run import run_scenario
 from dqhybrid.experiments.scenario import builtin_scenario_path, load_scenario, loads_scenario
-from dqhybrid.hybrid.sampled import simulate_sampled, trial_rng
+from dqhybrid.hybrid.sampled import simulate_sampled
+from dqhybrid.streams import trial_rng
 
 SMALL = """
 [scenario]

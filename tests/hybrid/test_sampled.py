@@ -5,7 +5,8 @@ import pytest
 
 from dqhybrid import algebra as A
 from dqhybrid.control import Discontinuous, EtaGaussian, HybridHysteresis, NormalizedRandom
-from dqhybrid.hybrid.sampled import rigid_body_step, simulate_sampled, simulate_sampled_batch, trial_rng
+from dqhybrid.hybrid.sampled import rigid_body_step, simulate_sampled, simulate_sampled_batch
+from dqhybrid.streams import trial_rng
 from dqhybrid.testing import random_unit_dual_quaternions
 
 

@@ -86,7 +86,8 @@ def _pad(a, fill=np.nan):
 
 
 def _run_rigid_sampled(scn, controller, measurement, seed):
-    from dqhybrid.hybrid.sampled import simulate_sampled, trial_rng
+    from dqhybrid.hybrid.sampled import simulate_sampled
+    from dqhybrid.streams import trial_rng
 
     x0 = np.array(scn.plant.initial_pose)
     rng = trial_rng(seed, 0)
@@ -160,7 +161,7 @@ def inverse_kinematics(robot, pose, rng, *, starts=20, iters=200, tol=1e-10):
 
 def _run_manipulator(scn, controller, measurement, seed):
     from dqhybrid.algebra import conj, mul
-    from dqhybrid.hybrid.sampled import trial_rng
+    from dqhybrid.streams import trial_rng
 
     try:
         from dqhybrid.robots.control import simulate_manipulator

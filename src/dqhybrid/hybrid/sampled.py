@@ -23,7 +23,7 @@ here counts only the controller's memory jumps (its *switches*).
 Reproducibility: trajectory ``i`` of a batch draws its noise from
 ``numpy.random.default_rng(SeedSequence(seed, spawn_key=(i,)))``, in time
 order (``noise_source="pcg64"``, the default), or from the counter-based
-stream of :mod:`dqhybrid.hybrid.counter_rng` keyed by the same seed tree
+stream of :mod:`dqhybrid.streams.counter` keyed by the same seed tree
 (``noise_source="counter"``: normal ``k n_normals + c`` of trial ``i``,
 computable in any order, which the compiled kernel vectorises). Either way its
 result is the same whatever batch it is simulated in.
@@ -40,7 +40,9 @@ import numpy as np
 from dqhybrid.algebra import _kernels as K
 from dqhybrid.algebra import geodesic_angle, translation_norm
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
-from dqhybrid.hybrid import counter_rng as _crng
+from dqhybrid.streams import counter as _crng
+from dqhybrid.streams.pcg import trial_rng  # re-exported: dqhybrid.hybrid.trial_rng is public
+from dqhybrid.streams.sources import check_noise_source, counter_normals
 
 __all__ = [
     "RigidBody",
@@ -78,11 +80,6 @@ class RigidBody:
 
     def step(self, state, twist6, period):
         return rigid_body_step(state, twist6, period)
-
-
-def trial_rng(seed, trial: int) -> np.random.Generator:
-    """The noise stream of trial ``trial``: ``default_rng(SeedSequence(seed, spawn_key=(trial,)))``."""
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(int(trial),)))
 
 
 @dataclass(frozen=True)
@@ -170,20 +167,6 @@ class SampledSummary:
     trial_ids: np.ndarray
 
 
-NOISE_SOURCES = ("pcg64", "counter")
-
-
-def _check_noise_source(noise_source):
-    if noise_source not in NOISE_SOURCES:
-        raise ValueError(f"Expected noise_source to be one of {NOISE_SOURCES}, got {noise_source!r}")
-
-
-def _counter_normals(keys, k, steps, nz):
-    """Counter-stream normals of samples ``k .. k + steps - 1``: shape ``(steps,) + keys.shape[:-1] + (nz,)``."""
-    n = (np.uint64(k) * np.uint64(nz) + np.arange(steps * nz, dtype=np.uint64)).reshape(steps, *(1,) * (keys.ndim - 1), nz)
-    return _crng.standard_normals(keys[..., 0, None], keys[..., 1, None], n)
-
-
 def check_period_horizon(period, horizon):
     """Validate a sample period and a horizon; returns ``(period, horizon, n_samples)``."""
     try:
@@ -262,7 +245,7 @@ def simulate_sampled(
         :class:`RigidBody`.
     noise_source : {"pcg64", "counter"}
         ``"pcg64"`` (default): normals from ``rng``. ``"counter"``: normals
-        from the counter-based stream of :mod:`dqhybrid.hybrid.counter_rng`
+        from the counter-based stream of :mod:`dqhybrid.streams.counter`
         under root ``seed``, trajectory ``b`` of a batch ``(N,)`` (or the
         single trajectory) being trial ``trial_ids[b]``; ``rng`` is then
         unused.
@@ -284,7 +267,7 @@ def simulate_sampled(
         state = as_dq(state, "x0")
         check_unit_dq(state, "x0")
     nz = int(getattr(measurement, "n_normals", 0))
-    _check_noise_source(noise_source)
+    check_noise_source(noise_source)
     keys = None
     if nz and noise_source == "counter":
         if seed is None:
@@ -313,7 +296,7 @@ def simulate_sampled(
         if not nz:
             z = None
         elif keys is not None:
-            z = _counter_normals(keys, k, 1, nz)[0]
+            z = counter_normals(keys, k, 1, nz)[0]
         else:
             z = rng.standard_normal(batch + (nz,))
         y, ms = measurement.measure(t[k], x, z, ms, period)
@@ -356,7 +339,7 @@ def simulate_sampled_batch(
     the result of a trial is therefore identical in any batch and equal to
     :func:`simulate_sampled` run with ``rng=trial_rng(seed, trial)``. With
     ``noise_source="counter"`` the normals come instead from the counter-based
-    stream (:mod:`dqhybrid.hybrid.counter_rng`): normal ``k n_normals + c``
+    stream (:mod:`dqhybrid.streams.counter`): normal ``k n_normals + c``
     of the key of ``(seed, trial_ids[i])``, the stream the compiled kernel
     generates in-kernel.
 
@@ -389,7 +372,7 @@ def simulate_sampled_batch(
     ntr = trial_ids.size
     x = np.array(np.broadcast_to(x0, (ntr, 8)))
     nz = int(getattr(measurement, "n_normals", 0))
-    _check_noise_source(noise_source)
+    check_noise_source(noise_source)
     counter = noise_source == "counter"
     rngs = [trial_rng(seed, i) for i in trial_ids] if nz and not counter else None
     keys = _crng.trial_keys(seed, trial_ids) if nz and counter else None
@@ -413,7 +396,7 @@ def simulate_sampled_batch(
         if nz and k % chunk_steps == 0:
             steps = min(chunk_steps, n - k)
             if counter:
-                zbuf = _counter_normals(keys, k, steps, nz)
+                zbuf = counter_normals(keys, k, steps, nz)
             else:
                 zbuf = np.stack([g.standard_normal((steps, nz)) for g in rngs], axis=1)
         z = zbuf[k % chunk_steps] if nz else None

@@ -94,7 +94,7 @@ def _bench_numpy(n, steps):
 def _bench_dqrobotics(n, steps):
     from dqrobotics import DQ, exp
 
-    from dqhybrid.hybrid.sampled import trial_rng
+    from dqhybrid.streams import trial_rng
 
     x0 = _x0(n)
     c = _controller()
@@ -119,7 +119,7 @@ def _bench_solve_ivp(n, steps):
 
     from dqhybrid.algebra import mul
     from dqhybrid.control import EtaGaussian
-    from dqhybrid.hybrid.sampled import trial_rng
+    from dqhybrid.streams import trial_rng
 
     x0 = _x0(n)
     c = _controller()

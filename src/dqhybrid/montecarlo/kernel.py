@@ -83,8 +83,9 @@ from dqhybrid.algebra import _kernels as _K
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.control import _laws as _L
 from dqhybrid.control import noise as _noise
-from dqhybrid.hybrid import counter_rng as _crng
-from dqhybrid.hybrid.sampled import SampledSummary, _check_noise_source, check_period_horizon, trial_rng
+from dqhybrid.hybrid.sampled import SampledSummary, check_period_horizon
+from dqhybrid.streams import counter as _crng
+from dqhybrid.streams import check_noise_source, trial_rng
 
 __all__ = ["run_batch", "KernelSummary", "measurement_code", "KERNEL_MEASUREMENTS", "SUBNORMAL_FLUSH", "warmup"]
 
@@ -907,7 +908,7 @@ def run_batch(
     threads = _default_threads() if threads is None else int(threads)
     if threads < 1:
         raise ValueError(f"Expected threads >= 1, got {threads}")
-    _check_noise_source(noise_source)
+    check_noise_source(noise_source)
     counter = noise_source == "counter"
     block = int(block)
     chunk_steps = (512 if counter else 1024) if chunk_steps is None else int(chunk_steps)

@@ -31,7 +31,7 @@ parameters, which sharpens comparisons between neighbouring cells.
 ``noise_source`` picks the stream (both keyed by ``(seed, i)``): ``"pcg64"``
 (default), the per-trial PCG64 generators of ``trial_rng``, or
 ``"counter"``, the counter-based stream generated inside the compiled
-kernel (:mod:`dqhybrid.hybrid.counter_rng`), about 4.5x faster for the
+kernel (:mod:`dqhybrid.streams.counter`), about 4.5x faster for the
 hybrid and continuous laws with eta-Gaussian noise (the kernel's fast loop;
 for the other laws the simulation, not the noise, dominates).
 
@@ -72,6 +72,7 @@ import pyarrow.parquet as pq
 from dqhybrid.control.controllers import CONTROLLERS
 from dqhybrid.control.noise import MEASUREMENTS
 from dqhybrid.montecarlo.kernel import KERNEL_MEASUREMENTS, run_batch
+from dqhybrid.streams import NOISE_SOURCES
 
 __all__ = [
     "SweepError",
@@ -90,7 +91,6 @@ __all__ = [
 BACKENDS = ("local", "processes", "dask")
 _TOP_KEYS = {"seed", "trials", "chunk_trials", "chattering_threshold", "angle_tol", "translation_tol",
              "noise_source", "base", "grid"}
-_NOISE_SOURCES = ("pcg64", "counter")
 _BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
 _GAINS = {"k", "k1", "k2", "tau"}
 _NONNEG = {"std", "std_rotation", "std_translation", "magnitude", "alpha"}
@@ -204,8 +204,8 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     if translation_tol <= 0:
         fail("translation_tol", doc.get("translation_tol"), "expected > 0")
     noise_source = doc.get("noise_source", "pcg64")
-    if noise_source not in _NOISE_SOURCES:
-        fail("noise_source", noise_source, f"allowed: {', '.join(_NOISE_SOURCES)}")
+    if noise_source not in NOISE_SOURCES:
+        fail("noise_source", noise_source, f"allowed: {', '.join(NOISE_SOURCES)}")
 
     base_in = doc["base"]
     if not isinstance(base_in, dict):

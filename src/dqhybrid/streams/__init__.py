@@ -1,7 +1,24 @@
 """Random streams (layer 0): the per-trial noise of every simulation.
 
 Two sources, both keyed by ``(seed, trial id)``: per-trial PCG64 generators
-(``SeedSequence(seed, spawn_key=(trial,))``) and a counter-based stream
-(Philox4x32-10 + ziggurat) whose normal ``n`` of a trial is computable in any
-order. See ``docs/conventions.md``.
+(``SeedSequence(seed, spawn_key=(trial,))``, :mod:`dqhybrid.streams.pcg`) and
+a counter-based stream (Philox4x32-10 + ziggurat,
+:mod:`dqhybrid.streams.counter`) whose normal ``n`` of a trial is computable
+in any order; :mod:`dqhybrid.streams.sources` names them and draws a chunk of
+the counter stream in the loops' layout. See ``docs/conventions.md``.
 """
+
+from dqhybrid.streams.counter import standard_normal, standard_normals, trial_keys, trial_normals
+from dqhybrid.streams.pcg import trial_rng
+from dqhybrid.streams.sources import NOISE_SOURCES, check_noise_source, counter_normals
+
+__all__ = [
+    "trial_rng",
+    "trial_keys",
+    "trial_normals",
+    "standard_normal",
+    "standard_normals",
+    "counter_normals",
+    "NOISE_SOURCES",
+    "check_noise_source",
+]

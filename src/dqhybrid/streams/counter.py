@@ -7,7 +7,7 @@ on any thread, vectorised over trials. Here
 * **key** of trial ``t`` under root seed ``seed``: the two 32-bit words
   ``SeedSequence(seed, spawn_key=(t,)).generate_state(2, np.uint32)``
   (:func:`trial_keys`), the same seed tree as
-  :func:`dqhybrid.hybrid.sampled.trial_rng`;
+  :func:`dqhybrid.streams.pcg.trial_rng`;
 * **normal index** ``n = k * n_normals + c`` for sample ``k`` and component
   ``c`` of a measurement model drawing ``n_normals`` per sample;
 * **draw** ``m = 0, 1, 2, ...`` of normal ``n``: the 64-bit word
@@ -330,7 +330,7 @@ def trial_keys(seed, trial_ids):
     Parameters
     ----------
     seed : int or sequence of int
-        Root seed (as for :func:`dqhybrid.hybrid.sampled.trial_rng`).
+        Root seed (as for :func:`dqhybrid.streams.pcg.trial_rng`).
     trial_ids : array_like of int, shape (N,)
 
     Returns
