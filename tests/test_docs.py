@@ -29,6 +29,7 @@ DOCTEST_MODULES = [
     "dqhybrid.algebra._kernels",
     "dqhybrid.algebra._validation",
     "dqhybrid.streams.sources",
+    "dqhybrid.jit",
     "dqhybrid.testing",
 ]
 

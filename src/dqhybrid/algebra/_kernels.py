@@ -4,8 +4,9 @@ Every function here takes and returns *components* (scalars or arrays that
 broadcast), never packed ``(..., 8)`` arrays, and uses only arithmetic and the
 numpy ufuncs that numba also compiles (``np.where``, ``np.sqrt``, ``np.sin``,
 ...). The public functions in :mod:`dqhybrid.algebra.dualquat` unpack their
-arrays and call these; :mod:`dqhybrid.montecarlo.kernel` compiles the very same
-functions with ``numba.njit``. One definition, two execution paths, so the two
+arrays and call these; the compiled loops (:mod:`dqhybrid.systems.compiled`,
+:mod:`dqhybrid.robots.serial`) compile the very same functions with
+:func:`dqhybrid.jit.compile_functions`. One definition, two execution paths, so the two
 cannot drift apart.
 
 Written by hand because no maintained library exposes dual-quaternion kernels
@@ -333,6 +334,22 @@ def dq_renormalize(x0, x1, x2, x3, x4, x5, x6, x7):
     r3 = s * x3
     c = r0 * x4 + r1 * x5 + r2 * x6 + r3 * x7
     return r0, r1, r2, r3, s * x4 - c * r0, s * x5 - c * r1, s * x6 - c * r2, s * x7 - c * r3
+
+
+@_jitable
+def dq_normalize(x0, x1, x2, x3, x4, x5, x6, x7):
+    """Project onto the unit dual quaternions: ``x / |x|``, the formula of :func:`dqhybrid.algebra.normalize`.
+
+    With ``n0 = |r|`` and ``n1 = r.d / n0``: ``r / n0`` and
+    ``d / n0 - r c`` with ``c = n1 / n0^2``. (``normalize`` forms the last
+    term as ``r n1 / n0^2``: the two can differ in the last bit.) The primary
+    part must not be zero.
+    """
+    n0 = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3)
+    n1 = (x0 * x4 + x1 * x5 + x2 * x6 + x3 * x7) / n0
+    c = n1 / (n0 * n0)
+    return (x0 / n0, x1 / n0, x2 / n0, x3 / n0, x4 / n0 - x0 * c, x5 / n0 - x1 * c,
+            x6 / n0 - x2 * c, x7 / n0 - x3 * c)
 
 
 @_jitable

@@ -66,23 +66,19 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
-import builtins
 import concurrent.futures
-import hashlib
-import inspect
 import math
 import os
-import types
 from dataclasses import dataclass
 
 import numba
-import numba.extending
 import numpy as np
 
 from dqhybrid.algebra import _kernels as _K
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.control import _laws as _L
 from dqhybrid.control import noise as _noise
+from dqhybrid.jit import cached_entry, compile_functions, prefer_wide_vectors, source_tag
 from dqhybrid.hybrid.sampled import SampledSummary, check_period_horizon
 from dqhybrid.streams import counter as _crng
 from dqhybrid.streams import check_noise_source, trial_rng
@@ -110,57 +106,7 @@ MEAS_ADVERSARIAL = 6
 # ---------------------------------------------------------------------------
 
 
-def _where(c, a, b):
-    return a if c else b
-
-
-def _make_scalar_np():
-    """A stand-in for ``numpy`` inside the shared kernels: scalar numba functions."""
-    mod = types.ModuleType("dqhybrid_scalar_np")
-    mod.where = numba.njit(inline="always")(_where)
-    mod.sqrt = math.sqrt
-    mod.sin = math.sin
-    mod.cos = math.cos
-    mod.arctan2 = math.atan2
-    mod.abs = abs
-    return mod
-
-
-_SHARED_MODULES = (_K, _L)
-
-
-def _source_hash():
-    h = hashlib.sha256()
-    for mod in _SHARED_MODULES + (_crng,):
-        h.update(inspect.getsource(mod).encode())
-    with open(__file__, "rb") as f:
-        h.update(f.read())
-    return h.hexdigest()[:12]
-
-
-def _compile_shared(fastmath=False):
-    """``numba.njit`` of every function of ``_kernels`` and ``_laws`` (same code objects).
-
-    ``fastmath`` is passed to ``numba.njit`` (the fast loop uses
-    ``{"contract"}``: fused multiply-adds, IEEE semantics otherwise).
-    """
-    g = {"np": _make_scalar_np(), "__builtins__": builtins}
-    jitted = {}
-    for mod in _SHARED_MODULES:
-        for name, value in vars(mod).items():
-            if isinstance(value, (int, float)) and not isinstance(value, bool):
-                g[name] = value
-    for mod in _SHARED_MODULES:
-        for name, fn in vars(mod).items():
-            if isinstance(fn, types.FunctionType) and fn.__module__ == mod.__name__:
-                clone = types.FunctionType(fn.__code__, g, name, fn.__defaults__, fn.__closure__)
-                clone.__qualname__ = fn.__qualname__
-                jitted[name] = numba.njit(clone, fastmath=fastmath)
-    g.update(jitted)
-    return jitted
-
-
-_J = _compile_shared()
+_J = compile_functions(_K, _L)
 _qmul = _J["qmul"]
 _dqmul = _J["dqmul"]
 _dq_exp_pure = _J["dq_exp_pure"]
@@ -174,32 +120,10 @@ _discontinuous_twist = _J["discontinuous_twist"]
 _log_twist = _J["log_twist"]
 #: Fast-loop versions: the same code objects compiled with FMA contraction.
 _FASTMATH = {"contract"}
-_JF = _compile_shared(_FASTMATH)
+_JF = compile_functions(_K, _L, fastmath=_FASTMATH)
 _hysteresis_update_f = _JF["hysteresis_update"]
 _hybrid_twist_gains_f = _JF["hybrid_twist_gains"]
 _dq_step_along_parts_f = _JF["dq_step_along_parts"]
-
-
-@numba.extending.intrinsic
-def _prefer_wide_vectors(typingctx):
-    """Let LLVM vectorise the calling function with 512-bit registers where the CPU has them.
-
-    Adds the LLVM function attribute ``"prefer-vector-width"="512"``: on
-    AVX-512 CPUs LLVM otherwise keeps to 256 bits (a tuning choice against
-    the clock throttling of early AVX-512 parts), and the fast loop runs ~1.5x
-    slower. Performance only: the lanes are independent and no float
-    reduction is vectorised, so the results are the same bit for bit
-    (llvmlite's attribute set only knows a fixed list of names, hence the
-    ``set.add``).
-    """
-    def codegen(context, builder, signature, args):
-        try:
-            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
-        except TypeError:  # pragma: no cover - a future llvmlite without a set of attributes: 256 bits
-            pass
-        return context.get_dummy_value()
-
-    return numba.types.none(), codegen
 
 
 @numba.njit(inline="always")
@@ -425,7 +349,7 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     :func:`_is_bad`. Subnormals are flushed after steps ``k`` with
     ``(k + 1) % FLUSH_EVERY == 0``.
     """
-    _prefer_wide_vectors()
+    prefer_wide_vectors()
     nl = x.shape[1]
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
     start = k0 == 1  # the run's first fast step (step 0 is the general path's)
@@ -571,7 +495,7 @@ def _fill_counter_py(k0s, k1s, n0, count, z):
     products and shifts) and ~0.5 ns the ziggurat's first tries (256-layer
     ziggurat, every row scanned: ~3.1 ns).
     """
-    _prefer_wide_vectors()
+    prefer_wide_vectors()
     nl = k0s.size
     b = n0 & 1
     j0 = n0 >> 1
@@ -676,24 +600,14 @@ def _final_bad_py(x, last_bad, k, angle_tol, translation_tol):
             last_bad[i] = k
 
 
-def _jit_entry(fn, tag, globals_=None, fastmath=False, name=None):
-    """A cached, ``nogil`` compiled entry point (called from Python) of ``fn``, named ``name`` (default
-    ``fn``'s) with ``tag``, optionally with other ``globals_``."""
-    name = fn.__name__ if name is None else name
-    clone = types.FunctionType(fn.__code__, fn.__globals__ if globals_ is None else globals_, name,
-                               fn.__defaults__)
-    clone.__qualname__ = f"{name}_{tag}"
-    return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=fastmath)(clone)
-
-
-_TAG = _source_hash()
+_TAG = source_tag(_K, _L, _crng, __file__)
 _final_bad_py = numba.njit(_final_bad_py)
 
 
 def _fast_variant(series_fn, bound, name):
     """The cached entry point of the fast loop with ``series_fn`` as its angle functions and ``bound`` as their bound."""
     g = dict(_advance_fast_py.__globals__, _series_fast=series_fn, _EXP_FAST_BOUND=bound)
-    return _jit_entry(_advance_fast_py, _TAG, g, _FASTMATH, name)
+    return cached_entry(_advance_fast_py, _TAG, g, _FASTMATH, name)
 
 
 # Entry points, one per loop, each compiled on its first use only (a cold run
@@ -702,10 +616,10 @@ def _fast_variant(series_fn, bound, name):
 # chunk (~3 us per call, ~1 % of a 512-step chunk of 128 lanes).
 _fast_short_entry = _fast_variant(_JF["exp_series_short"], _K.EXP_SHORT_BOUND, "_advance_fast_short")
 _fast_long_entry = _fast_variant(_JF["exp_series"], _K.EXP_SERIES_BOUND, "_advance_fast_long")
-_general_entry = _jit_entry(_advance_py, _TAG)
-_fill_entry = _jit_entry(_fill_counter_py, _TAG)
-_final_bad = _jit_entry(_final_bad_py.py_func, _TAG)
-_finish = _jit_entry(_finish_py, _TAG)
+_general_entry = cached_entry(_advance_py, _TAG)
+_fill_entry = cached_entry(_fill_counter_py, _TAG)
+_final_bad = cached_entry(_final_bad_py.py_func, _TAG)
+_finish = cached_entry(_finish_py, _TAG)
 
 
 def _step_span(fast, law, meas, prm, mprm, period, k0, nsteps, z, zoff, nz, x, sl, h0, y, S, angle_tol,

@@ -59,6 +59,7 @@ import numpy as np
 from dqhybrid.algebra import _kernels as _K
 from dqhybrid.algebra import mul
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
+from dqhybrid.jit import cached_entry, compile_functions, source_tag
 
 __all__ = ["SerialManipulator", "REVOLUTE", "PRISMATIC", "PARALLEL_MIN_BATCH"]
 
@@ -84,18 +85,12 @@ _PARALLEL_LOCK = threading.Lock()
 
 _JIT = {"nogil": True, "cache": True, "error_model": "numpy", "fastmath": {"contract"}}
 
-# The algebra's component kernels, compiled: one definition of the product.
-_qmul = numba.njit(inline="always")(_K.qmul)
-
-
-@numba.njit(inline="always")
-def _dqmul(a0, a1, a2, a3, a4, a5, a6, a7, b0, b1, b2, b3, b4, b5, b6, b7):
-    # Same formula as dqhybrid.algebra._kernels.dqmul, whose global ``qmul``
-    # reference cannot be resolved by numba; it calls the compiled _qmul.
-    r0, r1, r2, r3 = _qmul(a0, a1, a2, a3, b0, b1, b2, b3)
-    s0, s1, s2, s3 = _qmul(a0, a1, a2, a3, b4, b5, b6, b7)
-    t0, t1, t2, t3 = _qmul(a4, a5, a6, a7, b0, b1, b2, b3)
-    return r0, r1, r2, r3, s0 + t0, s1 + t1, s2 + t2, s3 + t3
+# The algebra's component kernels, compiled by the one compile helper (one
+# definition of the product) and inlined into the row kernels at numba's IR
+# level, so they are compiled with the kernels' flags (FMA contraction).
+_J = compile_functions(_K, inline="always")
+_qmul = _J["qmul"]
+_dqmul = _J["dqmul"]
 
 
 # Half-angle sine and cosine for every revolute joint of the batch at once.
@@ -280,35 +275,41 @@ def _fkm_jac_row(u, v, coef_c, coef_s, revolute, base, eff, modified, x_out, jac
 
 # One loop each, serial and parallel, around the same row kernels (kept as two
 # functions rather than one compiled twice so that numba's on-disk cache never
-# mixes the two).
-@numba.njit(**_JIT)
-def _chain_serial(u, v, coef_c, coef_s, base, eff, out):
+# mixes the two). They compile the algebra's product into themselves, so their
+# cache names carry the hash of both files (numba's cache notices edits of
+# this file only).
+def _chain_serial_py(u, v, coef_c, coef_s, base, eff, out):
     for b in range(u.shape[0]):
         _chain_row(u[b], v[b], coef_c, coef_s, base, eff, out[b])
 
 
-@numba.njit(**_JIT)
-def _fkm_serial(u, v, coef_c, coef_s, eff, upto, apply_eff, out):
+def _fkm_serial_py(u, v, coef_c, coef_s, eff, upto, apply_eff, out):
     for b in range(u.shape[0]):
         _fkm_row(u[b], v[b], coef_c, coef_s, eff, upto, apply_eff, out[b])
 
 
-@numba.njit(parallel=True, **_JIT)
-def _fkm_parallel(u, v, coef_c, coef_s, eff, upto, apply_eff, out):
+def _fkm_parallel_py(u, v, coef_c, coef_s, eff, upto, apply_eff, out):
     for b in numba.prange(u.shape[0]):
         _fkm_row(u[b], v[b], coef_c, coef_s, eff, upto, apply_eff, out[b])
 
 
-@numba.njit(**_JIT)
-def _fkm_jac_serial(u, v, coef_c, coef_s, revolute, base, eff, modified, x_out, jac):
+def _fkm_jac_serial_py(u, v, coef_c, coef_s, revolute, base, eff, modified, x_out, jac):
     for b in range(u.shape[0]):
         _fkm_jac_row(u[b], v[b], coef_c, coef_s, revolute, base, eff, modified, x_out[b], jac[b])
 
 
-@numba.njit(parallel=True, **_JIT)
-def _fkm_jac_parallel(u, v, coef_c, coef_s, revolute, base, eff, modified, x_out, jac):
+def _fkm_jac_parallel_py(u, v, coef_c, coef_s, revolute, base, eff, modified, x_out, jac):
     for b in numba.prange(u.shape[0]):
         _fkm_jac_row(u[b], v[b], coef_c, coef_s, revolute, base, eff, modified, x_out[b], jac[b])
+
+
+_TAG = source_tag(_K, __file__)
+_chain_serial = cached_entry(_chain_serial_py, _TAG, fastmath=_JIT["fastmath"], name="_chain_serial")
+_fkm_serial = cached_entry(_fkm_serial_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_serial")
+_fkm_parallel = cached_entry(_fkm_parallel_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_parallel", parallel=True)
+_fkm_jac_serial = cached_entry(_fkm_jac_serial_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_jac_serial")
+_fkm_jac_parallel = cached_entry(_fkm_jac_parallel_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_jac_parallel",
+                                 parallel=True)
 
 
 def _run(serial, parallel, n_rows, *args):
