@@ -81,7 +81,7 @@ from dqhybrid.control import noise as _noise
 from dqhybrid.jit import cached_entry, compile_functions, prefer_wide_vectors, source_tag
 from dqhybrid.hybrid.sampled import SampledSummary, check_period_horizon
 from dqhybrid.streams import counter as _crng
-from dqhybrid.streams import check_noise_source, trial_rng
+from dqhybrid.streams import check_noise_source, fill_counter, trial_rng
 
 __all__ = ["run_batch", "KernelSummary", "measurement_code", "KERNEL_MEASUREMENTS", "SUBNORMAL_FLUSH", "warmup"]
 
@@ -472,90 +472,6 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     return oob
 
 
-_MASK32 = np.uint64(0xFFFFFFFF)
-_U32 = np.uint64(32)
-_U0 = np.uint64(0)
-
-
-def _fill_counter_py(k0s, k1s, n0, count, z):
-    """Counter-stream normals ``n0 .. n0 + count - 1`` of every lane into ``z`` ``(count + 2, L)``.
-
-    Normal ``n`` lands in row ``n - n0 + b`` with ``b = n0 & 1`` (returned):
-    one Philox block gives the two normals ``2j, 2j + 1``
-    (:func:`~dqhybrid.hybrid.counter_rng.pair_bits`, written out here
-    because a nested inlined call stops LLVM's vectoriser). A vectorised pass
-    makes every first ziggurat try, NaN marking the rejected ones (~0.4 %),
-    counting them per pair of rows and keeping the first and last lane with a
-    rejection (integer reductions, which keep the pass vectorised); a scalar
-    pass over those lanes of the pairs of rows with rejections collects them
-    and a last loop completes them with
-    :func:`~dqhybrid.hybrid.counter_rng.standard_normal`.
-    Measured on the 2-core AVX-512 Xeon (128 lanes): ~1.85 ns per normal, of
-    which ~0.85 ns Philox (bound by the one port that does 512-bit integer
-    products and shifts) and ~0.5 ns the ziggurat's first tries (256-layer
-    ziggurat, every row scanned: ~3.1 ns).
-    """
-    prefer_wide_vectors()
-    nl = k0s.size
-    b = n0 & 1
-    j0 = n0 >> 1
-    npairs = (b + count + 1) >> 1
-    nrej = np.zeros(npairs, dtype=np.int64)
-    span = np.empty((npairs, 2), dtype=np.int64)
-    for p in range(npairs):
-        j = np.uint64(j0 + p)
-        c0 = j & _MASK32
-        c1 = j >> _U32
-        ze_row = z[2 * p]
-        zo_row = z[2 * p + 1]
-        r = 0
-        lo = nl
-        hi = -1
-        for i in range(nl):
-            o0, o1, o2, o3 = _crng.philox4x32_10(c0, c1, _U0, _U0, k0s[i], k1s[i])
-            ze, _le, oke = _crng.ziggurat_first((o0 << _U32) | o1)
-            zo, _lo, oko = _crng.ziggurat_first((o2 << _U32) | o3)
-            ze_row[i] = ze if oke else np.nan
-            zo_row[i] = zo if oko else np.nan
-            r += (0 if oke else 1) + (0 if oko else 1)
-            ok = oke & oko
-            lo = min(lo, nl if ok else i)
-            hi = max(hi, -1 if ok else i)
-        nrej[p] = r
-        span[p, 0] = lo
-        span[p, 1] = hi
-    # Collect the rejected entries first, then complete them in one loop:
-    # independent completions overlap in the CPU (each is ~100 ns of latency).
-    tot = 0
-    for p in range(npairs):
-        tot += nrej[p]
-    rq = np.empty(tot, dtype=np.int64)
-    ri = np.empty(tot, dtype=np.int64)
-    c = 0
-    for p in range(npairs):
-        want = c + nrej[p]  # (a third of the pairs of rows have no rejection)
-        if c == want:
-            continue
-        ze_row = z[2 * p]
-        zo_row = z[2 * p + 1]
-        for i in range(span[p, 0], span[p, 1] + 1):  # lane order, first to last rejected lane
-            if ze_row[i] != ze_row[i]:
-                rq[c] = 2 * p
-                ri[c] = i
-                c += 1
-            if zo_row[i] != zo_row[i]:
-                rq[c] = 2 * p + 1
-                ri[c] = i
-                c += 1
-            if c == want:
-                break
-    for t in range(c):
-        q = rq[t]
-        i = ri[t]
-        z[q, i] = _crng.standard_normal(k0s[i], k1s[i], np.uint64(n0 - b + q))
-    return b
-
-
 def _block_buffers_py(nl, zrows):
     """A block's arrays of the hot loops, in one allocation at chosen cache-line offsets.
 
@@ -617,7 +533,6 @@ def _fast_variant(series_fn, bound, name):
 _fast_short_entry = _fast_variant(_JF["exp_series_short"], _K.EXP_SHORT_BOUND, "_advance_fast_short")
 _fast_long_entry = _fast_variant(_JF["exp_series"], _K.EXP_SERIES_BOUND, "_advance_fast_long")
 _general_entry = cached_entry(_advance_py, _TAG)
-_fill_entry = cached_entry(_fill_counter_py, _TAG)
 _final_bad = cached_entry(_final_bad_py.py_func, _TAG)
 _finish = cached_entry(_finish_py, _TAG)
 
@@ -873,7 +788,7 @@ def run_batch(
             if counter:
                 z = z_all
                 if nz:
-                    zoff = _fill_entry(kb0, kb1, k0 * nz, steps * nz, z)
+                    zoff = fill_counter(kb0, kb1, k0 * nz, steps * nz, z)
             else:
                 zc = zbuf[:, :steps * max(nz, 1)]
                 if nz:
