@@ -3,6 +3,7 @@
 import importlib.util
 import math
 import sys
+import types
 
 import numba
 import numpy as np
@@ -93,6 +94,15 @@ def test_functions_call_each_other_compiled_and_inline_into_callers():
 def test_a_function_name_defined_twice_is_refused():
     with pytest.raises(ValueError, match="distinct function names, got 'qmul' in both"):
         jit.compile_functions(K, K)
+
+
+def test_constants_of_one_name_must_agree():
+    a, b = types.ModuleType("a"), types.ModuleType("b")
+    a.BOUND, b.BOUND = 1e-2, 5e-4
+    with pytest.raises(ValueError, match="constants to agree, got 'BOUND' = 0.01 and, in b, 0.0005"):
+        jit.compile_functions(a, b)
+    b.BOUND = 1e-2
+    assert jit.compile_functions(a, b) == {}
 
 
 def test_scalar_numpy_stand_in():

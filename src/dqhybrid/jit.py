@@ -107,7 +107,9 @@ def compile_functions(*modules, fastmath=False, inline="never"):
     Raises
     ------
     ValueError
-        If two of the modules define a function of the same name.
+        If two of the modules define a function of the same name, or a
+        numeric constant of the same name with different values (they share
+        one namespace).
 
     Examples
     --------
@@ -120,6 +122,11 @@ def compile_functions(*modules, fastmath=False, inline="never"):
     for mod in modules:
         for name, value in vars(mod).items():
             if isinstance(value, (int, float)) and not isinstance(value, bool):
+                if name in g and g[name] != value:
+                    raise ValueError(
+                        f"Expected the modules' constants to agree, got {name!r} = {g[name]!r} and, "
+                        f"in {mod.__name__}, {value!r}"
+                    )
                 g[name] = value
     jitted = {}
     owner = {}

@@ -22,7 +22,7 @@ from dqhybrid.control import (
 )
 from dqhybrid.hybrid.sampled import simulate_sampled_batch
 from dqhybrid.montecarlo import run_batch
-from dqhybrid.montecarlo.kernel import V_INCREASE_TOL
+from dqhybrid.systems.compiled import V_INCREASE_TOL
 
 CONTROLLERS = [HybridHysteresis(1.0, 0.8, 0.3), Discontinuous(0.7), Continuous(1.0, 0.8), ContinuousLog(0.7),
                HybridAttitude(1.2, 0.2)]
@@ -193,25 +193,6 @@ def test_errors_name_the_argument(x0):
         run_batch(HybridHysteresis(1, 1, 0.3), NoNoise(), x0[:3], 1.0, 0.1, seed=0, trial_ids=[1, 2])
     with pytest.raises(ValueError, match="threads"):
         run_batch(HybridHysteresis(1, 1, 0.3), NoNoise(), x0, 1.0, 0.1, seed=0, threads=0)
-
-
-@pytest.mark.parametrize("nl,zrows", [(128, 514), (7, 33), (300, 10)])
-def test_block_buffers_layout(nl, zrows):
-    # performance-only layout (no 4K aliasing between the hot loops' loads and stores): check it
-    from dqhybrid.montecarlo import kernel as K
-
-    k0, k1, z, S = K._block_buffers_py(nl, zrows)
-    assert k0.dtype == k1.dtype == np.uint64 and z.dtype == S.dtype == np.float64
-    assert k0.shape == k1.shape == (nl,) and z.shape == (zrows, nl) and S.shape == (K._NF * K.LANES,)
-    assert all(a.flags.c_contiguous for a in (k0, k1, z, S))
-    addr = {n: a.ctypes.data for n, a in dict(k0=k0, k1=k1, z=z, S=S).items()}
-    assert addr["z"] % 64 == 0  # on a cache line
-    for n in ("k0", "k1", "S"):  # half a 1 KiB row from z, mod 1 KiB
-        assert (addr[n] - addr["z"]) % 1024 == 512
-    spans = sorted((addr[n], addr[n] + a.nbytes) for n, a in dict(k0=k0, k1=k1, z=z, S=S).items())
-    assert all(e <= s for (_, e), (s, _) in zip(spans, spans[1:]))  # disjoint
-    z[:] = 1.0
-    assert np.all(S == 0.0) and np.all(k0 == 0) and np.all(k1 == 0)
 
 
 @pytest.mark.parametrize("controller", [HybridHysteresis(1.0, 0.8, 0.3), Discontinuous(0.7)])  # fast and general

@@ -5,8 +5,9 @@ broadcastable arrays; ``y0 = eta``, ``y1..y3 = mu``, ``y4 = eta'``,
 ``y5..y7 = mu'``), the controller's memory and its gains, and returns either
 the new memory or the body twist as six components ``(w_r, w_d)``, the pure
 dual quaternion ``w_r + e w_d``. They use only arithmetic and numba-supported
-ufuncs so that :mod:`dqhybrid.montecarlo.kernel` compiles these very functions:
-one definition of each law for every execution path.
+ufuncs so that the compiled loops (:mod:`dqhybrid.systems.compiled`, through
+:func:`dqhybrid.jit.compile_functions`) compile these very functions: one
+definition of each law for every execution path.
 
 Written by hand: these are the paper's equations, which no library provides.
 See ``docs/conventions.md``.

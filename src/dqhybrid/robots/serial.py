@@ -303,7 +303,9 @@ def _fkm_jac_parallel_py(u, v, coef_c, coef_s, revolute, base, eff, modified, x_
         _fkm_jac_row(u[b], v[b], coef_c, coef_s, revolute, base, eff, modified, x_out[b], jac[b])
 
 
-_TAG = source_tag(_K, __file__)
+#: Every file whose code the loops compile (with ``jit.py``): their cache-name tag.
+_SOURCES = (_K, __file__)
+_TAG = source_tag(*_SOURCES)
 _chain_serial = cached_entry(_chain_serial_py, _TAG, fastmath=_JIT["fastmath"], name="_chain_serial")
 _fkm_serial = cached_entry(_fkm_serial_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_serial")
 _fkm_parallel = cached_entry(_fkm_parallel_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_parallel", parallel=True)
