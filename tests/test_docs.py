@@ -28,6 +28,8 @@ DOCTEST_MODULES = [
     "dqhybrid.algebra.value",
     "dqhybrid.algebra._kernels",
     "dqhybrid.algebra._validation",
+    "dqhybrid.streams.sources",
+    "dqhybrid.jit",
     "dqhybrid.testing",
 ]
 
