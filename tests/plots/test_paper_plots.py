@@ -17,7 +17,7 @@ def _close_figures():
 
 def test_robot_named_looks_the_model_up_by_name():
     assert pp.robot_named("kuka_lwr4").n_joints == kuka_lwr4().n_joints
-    with pytest.raises(ValueError, match="Expected the name of a robot model in dqhybrid.robots, got 'nope'"):
+    with pytest.raises(ValueError, match=r"Expected the name of a registered robot \(one of \[.comau_smart_six.*, got .nope."):
         pp.robot_named("nope")
 
 

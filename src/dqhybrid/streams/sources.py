@@ -12,7 +12,7 @@ import numpy as np
 
 from dqhybrid.streams import counter as _counter
 
-__all__ = ["NOISE_SOURCES", "check_noise_source", "counter_normals"]
+__all__ = ["NOISE_SOURCES", "check_noise_source", "counter_normals", "TrialNormals"]
 
 #: Names of the noise sources (``noise_source=`` of the simulations).
 NOISE_SOURCES = ("pcg64", "counter")
@@ -57,3 +57,61 @@ def counter_normals(keys, k, steps, nz):
     """
     n = (np.uint64(k) * np.uint64(nz) + np.arange(steps * nz, dtype=np.uint64)).reshape(steps, *(1,) * (keys.ndim - 1), nz)
     return _counter.standard_normals(keys[..., 0, None], keys[..., 1, None], n)
+
+
+class TrialNormals:
+    """The standard normals of a batch of trials, sample by sample, from either source.
+
+    Trajectory ``b`` of a batch of shape ``B`` is trial ``trial_ids[b]``: its
+    normals are those of its own stream (``"pcg64"``: the generator
+    :func:`~dqhybrid.streams.pcg.trial_rng` ``(seed, trial)`` drawn in time
+    order; ``"counter"``: normal ``k n + c`` of the trial's counter-stream key),
+    whatever the batch, the chunks or the order they are asked for in.
+
+    Parameters
+    ----------
+    seed : int or sequence of int
+        Root seed.
+    trial_ids : array_like of int, shape B
+    n : int
+        Normals per sample (``n_normals`` of the measurement model), ``>= 1``.
+    source : {"pcg64", "counter"}
+
+    Examples
+    --------
+    >>> a = TrialNormals(7, [[0, 1, 2]], 2, "counter").chunk(0, 4)
+    >>> a.shape
+    (4, 1, 3, 2)
+    >>> bool((TrialNormals(7, [2], 2, "counter").chunk(0, 4)[:, 0] == a[:, 0, 2]).all())
+    True
+    """
+
+    def __init__(self, seed, trial_ids, n, source="pcg64"):
+        from dqhybrid.streams.counter import trial_keys
+        from dqhybrid.streams.pcg import trial_rng
+
+        check_noise_source(source)
+        ids = np.asarray(trial_ids, dtype=np.int64)
+        self.batch = ids.shape
+        self.n = int(n)
+        self.source = source
+        self._next = 0  # pcg64: the next sample the generators will give (they only go forward)
+        flat = ids.reshape(-1)
+        if source == "counter":
+            self._keys = trial_keys(seed, flat)
+        else:
+            self._rngs = [trial_rng(seed, int(i)) for i in flat]
+
+    def chunk(self, k0, steps):
+        """Normals of samples ``k0 .. k0 + steps - 1``: shape ``(steps, *B, n)``.
+
+        The PCG64 source is sequential: ``k0`` must be the sample after the last one drawn.
+        """
+        if self.source == "counter":
+            z = counter_normals(self._keys, k0, steps, self.n)
+        else:
+            if k0 != self._next:
+                raise ValueError(f"the pcg64 streams are sequential: expected k0 = {self._next}, got {k0}")
+            z = np.stack([g.standard_normal((steps, self.n)) for g in self._rngs], axis=1)
+            self._next = k0 + steps
+        return z.reshape((steps,) + self.batch + (self.n,))

@@ -35,6 +35,7 @@ import warnings
 import numpy as np
 
 from dqhybrid.hybrid import TerminationCause
+from dqhybrid.streams import NOISE_SOURCES, TrialNormals
 from dqhybrid.systems.reference import ConstantPose
 from dqhybrid.systems.solution import Solution
 
@@ -42,7 +43,6 @@ __all__ = ["simulate", "check_period_horizon", "CompiledBackendUnavailable", "BA
 
 BACKENDS = ("auto", "numpy", "compiled", "continuous")
 SAVE = ("all", "summary")
-NOISE_SOURCES = ("pcg64", "counter")
 
 
 class CompiledBackendUnavailable(UserWarning):
@@ -118,23 +118,7 @@ def _normals_source(seed, ids, nz, noise_source):
     """``normals(k0, steps) -> (steps, *B, nz)`` of the per-trial streams (None without noise)."""
     if not nz:
         return None
-    from dqhybrid.hybrid import sampled as _streams  # the per-trial streams (moving to dqhybrid.streams)
-
-    batch = ids.shape
-    flat = ids.reshape(-1)
-    if noise_source == "counter":
-        keys = _streams._crng.trial_keys(seed, flat)
-
-        def normals(k0, steps):
-            z = _streams._counter_normals(keys, k0, steps, nz)  # (steps, N, nz)
-            return z.reshape((steps,) + batch + (nz,))
-        return normals
-    rngs = [_streams.trial_rng(seed, int(i)) for i in flat]
-
-    def normals(k0, steps):
-        z = np.stack([g.standard_normal((steps, nz)) for g in rngs], axis=1)  # (steps, N, nz)
-        return z.reshape((steps,) + batch + (nz,))
-    return normals
+    return TrialNormals(seed, ids, nz, noise_source).chunk
 
 
 def _memory0(memory0, batch, n_memory):
