@@ -78,7 +78,7 @@ def compile_functions(*modules, fastmath=False, inline="never"):
     """``numba.njit`` of every function defined in ``modules``, as the same code objects.
 
     The functions share one global namespace: ``np`` is :func:`scalar_numpy`,
-    the numeric (non-boolean) module constants of every module are there
+    ``math`` the standard module (scalar kernels may call it directly), the numeric (non-boolean) module constants of every module are there
     (numba freezes them as compile-time constants), and every function name
     refers to its compiled version, so that the functions call each other
     compiled with the same flags. Each dispatcher compiles on its first use
@@ -118,7 +118,7 @@ def compile_functions(*modules, fastmath=False, inline="never"):
     >>> J["qmul"](0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)  # i j = k
     (0.0, 0.0, 0.0, 1.0)
     """
-    g = {"np": scalar_numpy(), "__builtins__": builtins}
+    g = {"np": scalar_numpy(), "math": math, "__builtins__": builtins}
     for mod in modules:
         for name, value in vars(mod).items():
             if isinstance(value, (int, float)) and not isinstance(value, bool):

@@ -1,6 +1,8 @@
 """The compiled kernel against the numpy reference path (dqhybrid.hybrid.sampled)."""
 
 import tracemalloc
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -16,6 +18,7 @@ from dqhybrid.control import (
     HybridAttitude,
     HybridHysteresis,
     ManifoldGaussian,
+    MeasurementModel,
     NoNoise,
     NormalizedRandom,
     OrnsteinUhlenbeckEta,
@@ -27,7 +30,7 @@ from dqhybrid.systems.compiled import V_INCREASE_TOL
 CONTROLLERS = [HybridHysteresis(1.0, 0.8, 0.3), Discontinuous(0.7), Continuous(1.0, 0.8), ContinuousLog(0.7),
                HybridAttitude(1.2, 0.2)]
 MEASUREMENTS = [EtaGaussian(0.3), NoNoise(), EtaGaussian(0.2, renormalize=True), ManifoldGaussian(0.2, 0.1),
-                NormalizedRandom(0.1), OrnsteinUhlenbeckEta(0.3, 0.05), AdversarialTrap(0.1)]
+                NormalizedRandom(0.1), OrnsteinUhlenbeckEta(0.3, 0.05), AdversarialTrap(0.1), EtaSinusoid(0.2, 3.0)]
 
 
 @pytest.fixture(scope="module")
@@ -180,9 +183,19 @@ def test_peak_memory_is_O_N_not_O_N_steps():
     assert many / few < 100
 
 
+@dataclass(frozen=True)
+class NumpyOnly(MeasurementModel):
+    """A measurement model without a compiled kernel."""
+
+    kind: ClassVar[str] = "numpy_only"
+
+    def measure(self, t, x, z=None, state=None, dt=None):
+        return x, state
+
+
 def test_errors_name_the_argument(x0):
-    with pytest.raises(TypeError, match="EtaSinusoid"):
-        run_batch(HybridHysteresis(1, 1, 0.3), EtaSinusoid(0.1, 1.0), x0, 1.0, 0.1, seed=0)
+    with pytest.raises(ValueError, match="the measurement NumpyOnly has no compiled kernels"):
+        run_batch(HybridHysteresis(1, 1, 0.3), NumpyOnly(), x0, 1.0, 0.1, seed=0)
     with pytest.raises(TypeError, match="controller"):
         run_batch(object(), NoNoise(), x0, 1.0, 0.1, seed=0)
     with pytest.raises(ValueError, match="h0"):

@@ -159,7 +159,7 @@ BAD = [
     (SWEEP.replace("[0.0, 0.3]", "[0.0, nan]"), r"grid\.noise\.std = nan: expected a finite number"),
     (SWEEP.replace("std = 0.1", 'std = "big"'), r"base\.noise\.std = 'big': expected a number"),
     (SWEEP.replace('"hybrid"', '"pid"'), r"base\.controller\.kind = 'pid': allowed: hybrid"),
-    (SWEEP.replace('"eta_gaussian"', '"eta_sinusoid"'), r"base\.noise\.kind = 'eta_sinusoid': allowed:"),
+    (SWEEP.replace('"eta_gaussian"', '"pink"'), r"base\.noise\.kind = 'pink': allowed: none, eta_gaussian"),
     (SWEEP.replace('"noise.std"', '"noise.tau"'), r"grid\.noise\.tau = .*unknown key; allowed: period"),
     (SWEEP.replace("trials = 6", "trials = 0"), r"trials = 0: expected an integer >= 1"),
     (SWEEP.replace("seed = 7", 'seed = 7\nnoise_source = "philox"'), r"noise_source = 'philox': allowed: pcg64, counter"),
@@ -198,3 +198,27 @@ def test_shipped_sweep_files_are_valid():
     assert files
     for p in files:
         assert S.parse_sweep(p.read_text(), source=p.name).n_cells >= 2
+
+
+def test_a_sweep_refuses_a_model_without_a_compiled_kernel(tmp_path):
+    # sweeps run on the compiled backend: a registered model without kernels is not offered
+    from dataclasses import dataclass
+    from typing import ClassVar
+
+    from dqhybrid.control import MEASUREMENTS, MeasurementModel
+
+    @MEASUREMENTS.register
+    @dataclass(frozen=True)
+    class NumpyOnly(MeasurementModel):
+        kind: ClassVar[str] = "numpy_only"
+
+        def measure(self, t, x, z=None, state=None, dt=None):
+            return x, state
+
+    try:
+        f = tmp_path / "bad.toml"
+        f.write_text(SWEEP.replace('"eta_gaussian", std = 0.1', '"numpy_only"').replace('"noise.std" = [0.0, 0.3]\n', ""))
+        with pytest.raises(S.SweepError, match=r"base\.noise\.kind = 'numpy_only': allowed: none, eta_gaussian"):
+            S.load_sweep(f)
+    finally:
+        MEASUREMENTS.unregister("numpy_only")

@@ -15,7 +15,7 @@ import dqhybrid
 from dqhybrid import jit
 from dqhybrid.robots import serial
 from dqhybrid.streams import fill
-from dqhybrid.systems.compiled import LANES, common, fast, general
+from dqhybrid.systems.compiled import LANES, common, fast, generic
 
 SRC = Path(dqhybrid.__file__).resolve().parent
 
@@ -85,7 +85,8 @@ def _path(source):
 
 
 ENTRIES = [
-    (common, "final_bad"), (common, "finish"), (general, "general_entry"), (fast, "fast_short_entry"),
+    (common, "final_bad"), (common, "finish"), (generic, "generic_entry"), (generic, "finish_entry"),
+    (fast, "fast_short_entry"),
     (fast, "fast_long_entry"), (fill, "fill_counter"), (serial, "_chain_serial"), (serial, "_fkm_serial"),
     (serial, "_fkm_parallel"), (serial, "_fkm_jac_serial"), (serial, "_fkm_jac_parallel"),
 ]
@@ -105,8 +106,38 @@ def test_cache_tag_covers_every_file_the_entry_point_compiles(module, name):
 
 
 def test_the_reach_of_an_entry_point_is_followed():
-    # the checker itself: the general loop reaches the laws (through the compiled J) and the scalar numpy
-    reached = _files_reached(general.general_entry.py_func)
+    # the checker itself: the fast loop reaches the laws (through the compiled JF) and the scalar numpy,
+    # the generic loop the convergence test (its kernels are called through pointers, tagged apart)
+    reached = _files_reached(fast.fast_short_entry.py_func)
     for f in ("algebra/_kernels.py", "control/_laws.py", "systems/compiled/common.py", "jit.py"):
         assert SRC / f in reached, f
+    reached = _files_reached(generic.generic_entry.py_func)
+    for f in ("algebra/_kernels.py", "systems/compiled/common.py", "systems/compiled/generic.py"):
+        assert SRC / f in reached, f
     assert SRC / "streams/counter.py" in _files_reached(fill.fill_counter.py_func)
+
+
+def _shipped_kernels():
+    from dqhybrid.control import CONTROLLERS, MEASUREMENTS
+    from dqhybrid.systems import PLANTS, REFERENCES
+
+    out = []
+    for component, registry in (("controller", CONTROLLERS), ("measurement", MEASUREMENTS), ("plant", PLANTS),
+                                ("reference", REFERENCES)):
+        for name, cls in registry.items():
+            for role, fn in (getattr(cls, "kernels", None) or {}).items():
+                out.append((component, name, role, fn))
+    return out
+
+
+@pytest.mark.parametrize("component, name, role, fn", _shipped_kernels(),
+                         ids=[f"{c}.{n}.{r}" for c, n, r, _ in _shipped_kernels()])
+def test_every_shipped_kernel_is_cached_under_the_tag_of_the_files_it_compiles(component, name, role, fn):
+    compiled = generic.compile_kernel(fn, component, role)
+    assert isinstance(compiled._cache, numba.core.caching.FunctionCache)
+    assert compiled.py_func.__qualname__.endswith("_" + generic._KERNEL_TAG)
+    assert generic._KERNEL_TAG == jit.source_tag(*generic.SCALAR_KERNEL_MODULES)
+    tagged = {_path(m) for m in generic.SCALAR_KERNEL_MODULES} | {_path(jit)}
+    missing = sorted(str(p.relative_to(SRC)) for p in _files_reached(compiled.py_func) - tagged)
+    assert not missing, f"the {component} kernel {name}.{role} compiles code of {missing}, outside its tag"
+    assert len(compiled.signatures) == 1  # one explicit signature: what the generic loop's pointers take

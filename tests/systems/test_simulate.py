@@ -95,15 +95,14 @@ def test_batch_shapes_broadcast_and_nest():
     np.testing.assert_array_equal(sol[1, 2].x, sol.x[:, 1, 2])
 
 
-def test_summary_mode_keeps_the_ends_and_the_same_summary():
+def test_summary_mode_keeps_the_same_summary_and_no_samples():
     c, m = Discontinuous(1.0), EtaGaussian(0.1)
     x0 = random_unit_dual_quaternions(np.random.default_rng(2), (3,))
     full = run(c, x0, 3.0, measurement=m, seed=1)
     ends = run(c, x0, 3.0, measurement=m, seed=1, save="summary")
-    np.testing.assert_array_equal(ends.t, [0.0, full.t[-1]])
-    np.testing.assert_array_equal(ends.x, full.x[[0, -1]])
-    np.testing.assert_array_equal(ends.memory, full.memory[[0, -1]])
+    assert ends.t.shape == (0,) and ends.x.shape == (0, 3, 8) and ends.memory.shape == (0, 3, 1)
     assert ends.u.shape == (0, 3, 6) and ends.y.shape == (0, 3, 8)
+    np.testing.assert_array_equal(ends.n_switches, full.n_switches)
     for f in ("n_switches", "first_switch_time", "last_switch_time", "convergence_time", "effort",
               "rotation_travelled", "final_x", "final_memory"):
         np.testing.assert_array_equal(getattr(ends.summary, f), getattr(full.summary, f))

@@ -23,14 +23,8 @@ except ImportError:  # pragma: no cover
     def _jitable(fn):
         return fn
 
-from dqhybrid.algebra._kernels import dq_log_unit
+from dqhybrid.algebra._kernels import dq_log_unit, dq_normalize
 
-#: Law identifiers used by the compiled kernel.
-LAW_HYBRID = 0
-LAW_DISCONTINUOUS = 1
-LAW_CONTINUOUS = 2
-LAW_CONTINUOUS_LOG = 3
-LAW_HYBRID_ATTITUDE = 4
 
 
 @_jitable
@@ -139,3 +133,85 @@ def log_twist(y0, y1, y2, y3, y4, y5, y6, y7, k):
     a1, a2, a3, b1, b2, b3 = dq_log_unit(y0, y1, y2, y3, y4, y5, y6, y7)
     g = -2.0 * k
     return g * a1, g * a2, g * a3, g * b1, g * b2, g * b3
+
+
+# ---------------------------------------------------------------------------
+# Per-element kernels of the controllers for the compiled backend
+# (dqhybrid.systems.compiled): the same laws, on one trajectory's arrays.
+# ABI: init(t, y, r, prm, m_out), update(t, y, m, r, prm, m_out),
+# output(t, y, m, r, prm, u_out), lyapunov(e, m, prm) -> float; prm is the
+# controller's dqhybrid.params.kernel_parameters (declaration order), r the
+# reference sample [x_d, xi_d, dxi_d]. Compiled through dqhybrid.jit, so the
+# calls below run the compiled laws above.
+# ---------------------------------------------------------------------------
+
+
+def paper_lyapunov_kernel(e, m, prm):
+    """The paper's ``V = 2 (1 - h eta) + eta'^2 + |mu'|^2`` of the true error ``e`` under memory ``h = m[0]``."""
+    return 2.0 * (1.0 - m[0] * e[0]) + (e[4] * e[4] + e[5] * e[5] + e[6] * e[6] + e[7] * e[7])
+
+
+def hybrid_init_kernel(t, y, r, prm, m):
+    """h0 (prm[3]) if given, else sgn(eta) of the measurement."""
+    m[0] = prm[3] if prm[3] == prm[3] else sgn_bar(y[0])
+
+
+def hybrid_update_kernel(t, y, m, r, prm, mn):
+    mn[0] = hysteresis_update(y[0], m[0], prm[2])
+
+
+def hybrid_output_kernel(t, y, m, r, prm, u):
+    w = hybrid_twist(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], m[0], prm[0], prm[1])
+    for c in range(6):
+        u[c] = w[c]
+
+
+def attitude_init_kernel(t, y, r, prm, m):
+    """h0 (prm[2]) if given, else sgn(eta) of the measurement."""
+    m[0] = prm[2] if prm[2] == prm[2] else sgn_bar(y[0])
+
+
+def attitude_update_kernel(t, y, m, r, prm, mn):
+    mn[0] = hysteresis_update(y[0], m[0], prm[1])
+
+
+def attitude_output_kernel(t, y, m, r, prm, u):
+    w = attitude_twist(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], m[0], prm[0])
+    for c in range(6):
+        u[c] = w[c]
+
+
+def branch_init_kernel(t, y, r, prm, m):
+    m[0] = branch_update(y[0])
+
+
+def branch_update_kernel(t, y, m, r, prm, mn):
+    mn[0] = branch_update(y[0])
+
+
+def discontinuous_output_kernel(t, y, m, r, prm, u):
+    w = discontinuous_twist(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], m[0], prm[0])
+    for c in range(6):
+        u[c] = w[c]
+
+
+def constant_init_kernel(t, y, r, prm, m):
+    """Memory 1 (laws without a memory of their own)."""
+    m[0] = 1.0
+
+
+def constant_update_kernel(t, y, m, r, prm, mn):
+    mn[0] = m[0]
+
+
+def continuous_output_kernel(t, y, m, r, prm, u):
+    w = hybrid_twist(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], 1.0, prm[0], prm[1])
+    for c in range(6):
+        u[c] = w[c]
+
+
+def log_output_kernel(t, y, m, r, prm, u):
+    n = dq_normalize(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7])
+    w = log_twist(n[0], n[1], n[2], n[3], n[4], n[5], n[6], n[7], prm[0])
+    for c in range(6):
+        u[c] = w[c]

@@ -209,8 +209,9 @@ class HybridHysteresis(_Hysteresis, RigidBodyLaw):
     h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
 
     kind: ClassVar[str] = "hybrid"
+    kernels: ClassVar[dict] = {"init": L.hybrid_init_kernel, "update": L.hybrid_update_kernel,
+                               "output": L.hybrid_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
     shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
-    law_id: ClassVar[int] = L.LAW_HYBRID
 
     def twist(self, y, h):
         y = as_dq(y, "y")
@@ -232,7 +233,8 @@ class HybridAttitude(_Hysteresis, RigidBodyLaw):
     h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
 
     kind: ClassVar[str] = "hybrid_attitude"
-    law_id: ClassVar[int] = L.LAW_HYBRID_ATTITUDE
+    kernels: ClassVar[dict] = {"init": L.attitude_init_kernel, "update": L.attitude_update_kernel,
+                               "output": L.attitude_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
 
     def twist(self, y, h):
         y = as_dq(y, "y")
@@ -259,7 +261,8 @@ class Discontinuous(RigidBodyLaw):
     k: float = param(doc="gain (the law is -2k [angle mu/|mu| + e v])", **_GAIN)
 
     kind: ClassVar[str] = "discontinuous"
-    law_id: ClassVar[int] = L.LAW_DISCONTINUOUS
+    kernels: ClassVar[dict] = {"init": L.branch_init_kernel, "update": L.branch_update_kernel,
+                               "output": L.discontinuous_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
 
     def twist(self, y, h):
         y = as_dq(y, "y")
@@ -299,8 +302,9 @@ class Continuous(RigidBodyLaw):
     k2: float = param(doc="gain on the translation part", **_GAIN)
 
     kind: ClassVar[str] = "continuous"
+    kernels: ClassVar[dict] = {"init": L.constant_init_kernel, "update": L.constant_update_kernel,
+                               "output": L.continuous_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
     shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
-    law_id: ClassVar[int] = L.LAW_CONTINUOUS
 
     def twist(self, y, h):
         y = as_dq(y, "y")
@@ -320,7 +324,8 @@ class ContinuousLog(RigidBodyLaw):
     k: float = param(doc="gain (w = -2k log y)", **_GAIN)
 
     kind: ClassVar[str] = "continuous_log"
-    law_id: ClassVar[int] = L.LAW_CONTINUOUS_LOG
+    kernels: ClassVar[dict] = {"init": L.constant_init_kernel, "update": L.constant_update_kernel,
+                               "output": L.log_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
 
     def twist(self, y, h):
         y = normalize(as_dq(y, "y"))

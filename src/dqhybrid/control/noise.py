@@ -23,6 +23,7 @@ import numpy as np
 from dqhybrid.algebra import exp as dq_exp
 from dqhybrid.algebra import mul, normalize
 from dqhybrid.algebra._validation import as_dq
+from dqhybrid.control import _measure as _M
 from dqhybrid.params import Component, Registry, param
 
 __all__ = [
@@ -54,6 +55,8 @@ class MeasurementModel(Component, ABC):
     n_normals: ClassVar[int] = 0
     #: Size of the model's own state per trajectory.
     n_state: ClassVar[int] = 0
+    #: Per-element kernel for the compiled backend (``{"measure": fn}``), or None: numpy only.
+    kernels: ClassVar[dict | None] = None
 
     @property
     def stochastic(self) -> bool:
@@ -86,6 +89,7 @@ class NoNoise(MeasurementModel):
     """The true error is measured: ``y = x``."""
 
     kind: ClassVar[str] = "none"
+    kernels: ClassVar[dict] = {"measure": _M.none_kernel}
 
     def measure(self, t, x, z=None, state=None, dt=None):
         return as_dq(x).copy(), state
@@ -113,6 +117,7 @@ class EtaGaussian(MeasurementModel):
     renormalize: bool = param(False, kind="bool", doc="project the perturbed measurement back with normalize")
 
     kind: ClassVar[str] = "eta_gaussian"
+    kernels: ClassVar[dict] = {"measure": _M.eta_gaussian_kernel}
     n_normals: ClassVar[int] = 1
 
     def measure(self, t, x, z=None, state=None, dt=None):
@@ -136,6 +141,7 @@ class ManifoldGaussian(MeasurementModel):
     std_translation: float = param(0.0, ge=0, unit="m", doc="standard deviation of each body translation component")
 
     kind: ClassVar[str] = "manifold_gaussian"
+    kernels: ClassVar[dict] = {"measure": _M.manifold_gaussian_kernel}
     n_normals: ClassVar[int] = 6
 
     def measure(self, t, x, z=None, state=None, dt=None):
@@ -157,6 +163,7 @@ class NormalizedRandom(MeasurementModel):
     magnitude: float = param(ge=0, doc="length m of the perturbation m e before normalising")
 
     kind: ClassVar[str] = "normalized_random"
+    kernels: ClassVar[dict] = {"measure": _M.normalized_random_kernel}
     n_normals: ClassVar[int] = 8
 
     def measure(self, t, x, z=None, state=None, dt=None):
@@ -183,6 +190,7 @@ class OrnsteinUhlenbeckEta(MeasurementModel):
     tau: float = param(gt=0, unit="s", doc="correlation time")
 
     kind: ClassVar[str] = "ou_eta"
+    kernels: ClassVar[dict] = {"measure": _M.ou_eta_kernel}
     n_normals: ClassVar[int] = 1
     n_state: ClassVar[int] = 1
 
@@ -214,6 +222,7 @@ class AdversarialTrap(MeasurementModel):
     alpha: float = param(ge=0, doc="size of the bounded noise -alpha sgn(eta)")
 
     kind: ClassVar[str] = "adversarial_trap"
+    kernels: ClassVar[dict] = {"measure": _M.adversarial_trap_kernel}
 
     def measure(self, t, x, z=None, state=None, dt=None):
         y = as_dq(x).copy()
@@ -234,6 +243,7 @@ class EtaSinusoid(MeasurementModel):
     phase: float = param(0.0, unit="rad", doc="phase at t = 0")
 
     kind: ClassVar[str] = "eta_sinusoid"
+    kernels: ClassVar[dict] = {"measure": _M.eta_sinusoid_kernel}
 
     def measure(self, t, x, z=None, state=None, dt=None):
         y = as_dq(x).copy()

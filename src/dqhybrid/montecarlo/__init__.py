@@ -6,6 +6,6 @@ chunks, distributes them (in-process, processes or Dask) and writes Parquet.
 See ``docs/conventions.md``.
 """
 
-from dqhybrid.montecarlo.kernel import KernelSummary, run_batch
+from dqhybrid.montecarlo.kernel import run_batch
 
-__all__ = ["run_batch", "KernelSummary"]
+__all__ = ["run_batch"]

@@ -70,7 +70,7 @@ import pyarrow.parquet as pq
 
 from dqhybrid.control.controllers import CONTROLLERS
 from dqhybrid.control.noise import MEASUREMENTS
-from dqhybrid.montecarlo.kernel import KERNEL_MEASUREMENTS, run_batch
+from dqhybrid.montecarlo.kernel import run_batch
 from dqhybrid.streams import NOISE_SOURCES
 
 __all__ = [
@@ -93,7 +93,6 @@ _TOP_KEYS = {"seed", "trials", "chunk_trials", "chattering_threshold", "angle_to
 _BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
 
 
-_KERNEL_NOISES = tuple(k for k, cls in MEASUREMENTS.items() if issubclass(cls, KERNEL_MEASUREMENTS))
 
 
 class SweepError(ValueError):
@@ -230,8 +229,10 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     def check_param(key, name, value, table_kind):
         return declared[name].check_file_value(key, value, expected)
 
-    controller = table("controller", base_in["controller"], CONTROLLERS, tuple(CONTROLLERS))
-    noise = table("noise", base_in["noise"], MEASUREMENTS, _KERNEL_NOISES)
+    controller = table("controller", base_in["controller"], CONTROLLERS,
+                       tuple(k for k, c in CONTROLLERS.items() if c.kernels and c.output_kind == "body_twist"))
+    # a sweep runs on the compiled backend: the models with a compiled kernel
+    noise = table("noise", base_in["noise"], MEASUREMENTS, tuple(k for k, m in MEASUREMENTS.items() if m.kernels))
     for prefix, registry, kind in (("controller", CONTROLLERS, controller["kind"]),
                                    ("noise", MEASUREMENTS, noise["kind"])):
         for p in registry.schema(kind):

@@ -48,7 +48,6 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
     v_inc = np.zeros(batch, dtype=np.int64) if lyapunov is not None else np.full(batch, -1, dtype=np.int64)
     last_bad = np.full(batch, -1, dtype=np.int64)  # last sample index not within tolerance
     rec = {"x": [], "error": [], "memory": [], "u": [], "y": []} if save_all else None
-    first = {}
     m = None
     zbuf, zk0 = None, 0
     chunk = 4096
@@ -72,7 +71,6 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
             else:
                 m = memory0
             m = np.array(np.broadcast_to(m, batch + m.shape[-1:]))
-            first = {"x": x, "error": e, "memory": m}
             if save_all:
                 rec["memory"].append(m)
         m_new = np.asarray(controller.update(t[k], y, m, ref), dtype=np.float64)
@@ -112,9 +110,8 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
         rec["x"].append(x)
         rec["error"].append(e)
         arrays = {k: np.stack(v) for k, v in rec.items()}
-    else:
-        arrays = {"x": np.stack([first["x"], x]), "error": np.stack([first["error"], e]),
-                  "memory": np.stack([first["memory"], m]),
-                  "u": np.empty((0,) + batch + (controller.n_output,)),
-                  "y": np.empty((0,) + batch + (e.shape[-1],))}
+    else:  # no samples are kept
+        arrays = {"x": np.empty((0,) + x.shape), "error": np.empty((0,) + e.shape),
+                  "memory": np.empty((0,) + m.shape), "u": np.empty((0,) + batch + (controller.n_output,)),
+                  "y": np.empty((0,) + e.shape)}
     return arrays, summary

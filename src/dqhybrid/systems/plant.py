@@ -31,6 +31,7 @@ from dqhybrid.algebra import _kernels as K
 from dqhybrid.algebra import normalize
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.params import Component, Registry
+from dqhybrid.systems import _kernels as _SK
 from dqhybrid.systems.reference import ReferenceSample, pose_error
 
 __all__ = ["Plant", "RigidBodyKinematics", "PLANTS", "rigid_body_step", "pure_from_vec6", "DQ_NAMES"]
@@ -128,29 +129,6 @@ class Plant(Component, ABC):
         raise ValueError(f"the {self.kind} plant takes {self.input_kind} inputs, not {kind}")
 
 
-def _rigid_body_output_kernel(x, r, prm, e):
-    # e = x_d* x, exactly x for the identity reference (as pose_error)
-    if r[0] == 1.0 and r[1] == 0.0 and r[2] == 0.0 and r[3] == 0.0 and r[4] == 0.0 and r[5] == 0.0 \
-            and r[6] == 0.0 and r[7] == 0.0:
-        for c in range(8):
-            e[c] = x[c]
-        return
-    o = K.dqmul(r[0], -r[1], -r[2], -r[3], r[4], -r[5], -r[6], -r[7], x[0], x[1], x[2], x[3], x[4], x[5], x[6],
-                x[7])
-    for c in range(8):
-        e[c] = o[c]
-
-
-def _rigid_body_step_kernel(x, u, period, prm, xn):
-    hp = 0.5 * period
-    ex = K.dq_exp_pure(hp * u[0], hp * u[1], hp * u[2], hp * u[3], hp * u[4], hp * u[5])
-    o = K.dqmul(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], ex[0], ex[1], ex[2], ex[3], ex[4], ex[5], ex[6],
-                ex[7])
-    o = K.dq_renormalize(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7])
-    for c in range(8):
-        xn[c] = o[c]
-
-
 @PLANTS.register
 @dataclass(frozen=True)
 class RigidBodyKinematics(Plant):
@@ -172,7 +150,7 @@ class RigidBodyKinematics(Plant):
     kind: ClassVar[str] = "rigid_body"
     input_kind: ClassVar[str] = "body_twist"
     n_input: ClassVar[int] = 6
-    kernels: ClassVar[dict] = {"output": _rigid_body_output_kernel, "step": _rigid_body_step_kernel}
+    kernels: ClassVar[dict] = {"output": _SK.rigid_body_output_kernel, "step": _SK.rigid_body_step_kernel}
 
     @property
     def n_state(self) -> int:

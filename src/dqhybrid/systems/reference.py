@@ -26,6 +26,7 @@ import numpy as np
 from dqhybrid.algebra import IDENTITY, conj, mul
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.params import Component, Registry, param
+from dqhybrid.systems import _kernels as _SK
 
 __all__ = ["ReferenceSample", "Reference", "ConstantPose", "REFERENCES", "pose_error", "REFERENCE_SIZE"]
 
@@ -119,13 +120,6 @@ class Reference(Component, ABC):
         return self.sample(t).dxi_d
 
 
-def _constant_pose_kernel(t, prm, r):
-    for c in range(8):
-        r[c] = prm[c]
-    for c in range(8, 20):
-        r[c] = 0.0
-
-
 @REFERENCES.register
 @dataclass(frozen=True)
 class ConstantPose(Reference):
@@ -144,7 +138,7 @@ class ConstantPose(Reference):
                         doc="desired pose x_d [w, x, y, z, w', x', y', z'] (a unit dual quaternion)")
 
     kind: ClassVar[str] = "constant"
-    kernels: ClassVar[dict] = {"sample": _constant_pose_kernel}
+    kernels: ClassVar[dict] = {"sample": _SK.constant_pose_kernel}
     constant: ClassVar[bool] = True
 
     def check(self):

@@ -144,8 +144,8 @@ def _kernel_ready(plant, controller, measurement, reference):
 
 def simulate(plant, controller, x0, horizon, *, period=None, measurement=None, reference=None, seed=None,
              trial_ids=None, noise_source="pcg64", save="all", backend="auto", memory0=None, angle_tol=1e-2,
-             translation_tol=1e-2, threads=None, rtol=1e-9, atol=1e-12, max_step=math.inf,
-             max_jumps=100_000) -> Solution:
+             translation_tol=1e-2, threads=None, block=128, chunk_steps=None, rtol=1e-9, atol=1e-12,
+             max_step=math.inf, max_jumps=100_000) -> Solution:
     r"""Simulate a closed loop: plant, controller, measurement model, reference.
 
     Parameters
@@ -173,15 +173,17 @@ def simulate(plant, controller, x0, horizon, *, period=None, measurement=None, r
     noise_source : {"pcg64", "counter"}
         Per-trial PCG64 generators, or the counter-based stream (:mod:`dqhybrid.streams`).
     save : {"all", "summary"}
-        Every sample, or the first and last instants plus the streaming :class:`~dqhybrid.systems.Summary`.
+        Every sample, or none (the arrays are empty): the streaming :class:`~dqhybrid.systems.Summary`
+        (which every sampled run has) is then all that is kept, ``O(N)`` memory.
     backend : {"auto", "numpy", "compiled", "continuous"}
         See the module docstring.
     memory0 : array_like, optional
         Initial memory ``(*B, n_memory)`` (broadcast), overriding the controller's choice.
     angle_tol, translation_tol : float
         Convergence thresholds of the summary (rad, length units).
-    threads : int, optional
-        Threads of the compiled backend (default: the CPUs available).
+    threads, block, chunk_steps : int, optional
+        The compiled backend's worker threads (default: the CPUs available), lanes per block and
+        samples per noise chunk: performance only, the results do not depend on them.
     rtol, atol, max_step, max_jumps
         Options of the continuous-time solver (:func:`dqhybrid.hybrid.simulate`).
 
@@ -260,12 +262,12 @@ def simulate(plant, controller, x0, horizon, *, period=None, measurement=None, r
     normals = _normals_source(seed, ids, nz, noise_source)
     lyap = getattr(controller, "lyapunov", None)
     if use == "compiled":
-        from dqhybrid.systems.compiled import run_compiled
+        from dqhybrid.systems.compiled.run import run_compiled
 
         arrays, summary = run_compiled(plant, controller, measurement, reference, x0, n, period, seed=seed,
                                        trial_ids=ids, noise_source=noise_source, save_all=(save == "all"),
                                        memory0=m0, angle_tol=angle_tol, translation_tol=translation_tol,
-                                       threads=threads)
+                                       threads=threads, block=block, chunk_steps=chunk_steps)
     else:
         from dqhybrid.systems._numpy import run_numpy
 
@@ -273,8 +275,8 @@ def simulate(plant, controller, x0, horizon, *, period=None, measurement=None, r
                                     save_all=(save == "all"), memory0=m0, angle_tol=angle_tol,
                                     translation_tol=translation_tol, lyapunov=lyap)
     summary = type(summary)(**{**vars(summary), "trial_ids": ids})
-    t = period * np.arange(n + 1) if save == "all" else np.array([0.0, period * n])
-    j = np.arange(n + 1) if save == "all" else np.array([0, n])
+    t = period * np.arange(n + 1) if save == "all" else np.empty(0)
+    j = np.arange(n + 1) if save == "all" else np.empty(0, dtype=np.int64)
     finite = bool(np.all(np.isfinite(summary.final_x)))
     return Solution(t=t, j=j, x=arrays["x"], error=arrays["error"], memory=arrays["memory"], u=arrays["u"],
                     y=arrays["y"], termination=TerminationCause.T_END if finite else TerminationCause.NONFINITE,

@@ -16,9 +16,9 @@ field       shape                   meaning
 ``y``       ``(K, *B, n_y)``        the measurement used at sample ``k``
 =========== ======================= ==========================================
 
-With ``save="summary"`` only the first and last instants are kept (``t``,
-``j``, ``x``, ``error``, ``memory`` have 2 rows; ``u`` and ``y`` none) and
-:attr:`Solution.summary` holds the streaming per-trajectory summaries.
+Every sampled run also has :attr:`Solution.summary`, the streaming
+per-trajectory summaries; with ``save="summary"`` they are all that is kept
+(the sample arrays have no rows), in ``O(N)`` memory.
 
 A continuous-time run (backend ``"continuous"``) is a hybrid arc of the
 closed loop: ``t``, ``j`` ``(N,)`` on its hybrid time domain, and ``x``,
@@ -161,6 +161,8 @@ class Solution:
     @property
     def n_switches(self):
         """Memory changes over the run (``B``)."""
+        if self.memory.shape[0] == 0:
+            return self.summary.n_switches
         return self.switches[-1]
 
     @property

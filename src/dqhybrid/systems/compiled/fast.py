@@ -88,7 +88,7 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
                      last_bad, v_inc, S, angle_tol, translation_tol):
     """The general path specialised to the hybrid twist, eta-Gaussian noise and ``k0 >= 1``.
 
-    Same laws as :func:`~dqhybrid.systems.compiled.general._advance_py` (laws
+    Same laws as :func:`~dqhybrid.systems.compiled.generic._advance_py` (laws
     0 and 2; law 2 is law 0 with ``delta = inf``), written as one branch- and
     call-free loop over
     :data:`LANES` lanes per step, which LLVM vectorises (FMA contraction,

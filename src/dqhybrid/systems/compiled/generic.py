@@ -1,0 +1,256 @@
+r"""The generic compiled loop: any plant, controller, measurement model and reference with kernels (numba).
+
+One loop, compiled once (and cached on disk), runs every combination of
+components: it takes the components' per-element kernels as *first-class
+functions* (``numba`` function pointers, :data:`SIGNATURES`), so a new
+component, even one defined in a user's file, runs compiled without a new
+branch here and without recompiling the loop. Each step of a lane is the
+step of :mod:`dqhybrid.systems._numpy` on one trajectory: reference sample,
+plant output and convergence test, measurement, memory update, output,
+metrics, plant step, subnormal flush.
+
+A component declares its kernels as plain Python functions (``kernels =
+{"output": fn, ...}``, the ABI in :data:`SIGNATURES`); :func:`compile_kernel`
+compiles each with its explicit signature. The kernels of the shipped
+components live in the scalar-kernel modules (:data:`SCALAR_KERNEL_MODULES`)
+and are compiled through :func:`dqhybrid.jit.compile_functions`, so they call
+the same compiled laws and algebra as every other compiled path; a user's
+kernels are compiled with plain ``numba.njit``. See ``docs/conventions.md``
+and ``docs/architecture.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import types as _pytypes
+
+import numba
+import numpy as np
+from numba import types as nt
+
+from dqhybrid.algebra import _kernels as _K
+from dqhybrid.control import _laws as _L
+from dqhybrid.control import _measure as _M
+from dqhybrid.jit import compile_functions, source_tag
+from dqhybrid.systems import _kernels as _SK
+from dqhybrid.systems.compiled import common
+from dqhybrid.systems.compiled.common import V_INCREASE_TOL, _flush, _is_bad
+
+__all__ = ["SIGNATURES", "SCALAR_KERNEL_MODULES", "compile_kernel", "generic_entry", "finish_entry",
+           "nan_lyapunov_kernel"]
+
+_A = nt.float64[::1]
+_A2 = nt.float64[:, ::1]
+_A3 = nt.float64[:, :, ::1]
+_I = nt.int64[::1]
+
+#: The kernel ABI: ``(component, role) -> numba signature``. Arrays are float64, C-contiguous.
+SIGNATURES = {
+    ("reference", "sample"): nt.void(nt.float64, _A, _A),  # (t, prm, r_out)
+    ("plant", "output"): nt.void(_A, _A, _A, _A),  # (x, r, prm, e_out)
+    ("plant", "step"): nt.void(_A, _A, nt.float64, _A, _A),  # (x, u, T, prm, x_out)
+    ("measurement", "measure"): nt.void(nt.float64, _A, _A, _A, _A, nt.float64, _A),  # (t, e, z, s, prm, dt, y_out)
+    ("controller", "init"): nt.void(nt.float64, _A, _A, _A, _A),  # (t, y, r, prm, m_out)
+    ("controller", "update"): nt.void(nt.float64, _A, _A, _A, _A, _A),  # (t, y, m, r, prm, m_out)
+    ("controller", "output"): nt.void(nt.float64, _A, _A, _A, _A, _A),  # (t, y, m, r, prm, u_out)
+    ("controller", "lyapunov"): nt.float64(_A, _A, _A),  # (e, m, prm) -> V
+}
+
+#: Modules of the shipped per-element kernels: compiled together through :func:`dqhybrid.jit.compile_functions`.
+SCALAR_KERNEL_MODULES = (_K, _L, _M, _SK)
+_KERNEL_TAG = source_tag(*SCALAR_KERNEL_MODULES)
+_SHARED = None  # the namespace of the compiled scalar-kernel modules, made on first use
+_COMPILED: dict = {}
+
+
+def nan_lyapunov_kernel(e, m, prm):
+    """The Lyapunov kernel of a controller without one: NaN (no increase is ever counted)."""
+    return math.nan
+
+
+def _shared_globals():
+    global _SHARED
+    if _SHARED is None:
+        jitted = compile_functions(*SCALAR_KERNEL_MODULES)
+        _SHARED = next(iter(jitted.values())).py_func.__globals__
+    return _SHARED
+
+
+def compile_kernel(fn, component, role):
+    """``fn`` compiled with the signature of ``(component, role)`` in :data:`SIGNATURES` (memoised).
+
+    A kernel of a shipped scalar-kernel module is cached on disk under a name
+    carrying the :func:`~dqhybrid.jit.source_tag` of those modules; any other
+    kernel is compiled in memory with plain ``numba.njit``. Both with
+    ``nogil=True, error_model="numpy"`` (IEEE division, as numpy).
+    """
+    key = (fn, component, role)
+    if key in _COMPILED:
+        return _COMPILED[key]
+    sig = SIGNATURES[(component, role)]
+    shipped = {m.__name__ for m in SCALAR_KERNEL_MODULES}
+    if getattr(fn, "__module__", None) in shipped:
+        # the shared namespace, named after the kernel's module (numba's cache rebuilds it by that name)
+        g = dict(_shared_globals(), __name__=fn.__module__)
+        clone = _pytypes.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__)
+        clone.__qualname__ = f"{fn.__name__}_{_KERNEL_TAG}"
+        compiled = numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
+    else:
+        try:
+            compiled = numba.njit(sig, nogil=True, error_model="numpy")(fn)
+        except Exception as exc:  # noqa: BLE001 - numba's many error types: name the kernel that failed
+            raise TypeError(f"the {component} kernel {role!r} ({getattr(fn, '__qualname__', fn)!r}) does not "
+                            f"compile with the signature {sig}: {type(exc).__name__}: "
+                            f"{str(exc).strip().splitlines()[0][:200]}") from None
+    _COMPILED[key] = compiled
+    return compiled
+
+
+def _advance_py(ref_k, out_k, step_k, meas_k, init_k, upd_k, ctrl_k, lyap_k, rprm, pprm, mprm, cprm,
+                has_lyap, body_twist, save, period, k0, nsteps, z, nz, x, m, ms, m0, minit, n_sw, first_sw, last_sw,
+                effort, rot, last_bad, v_inc, v_before, sw_prev, sx, se, sm, su, sy, r, e, y, zi, mn, u, xn,
+                angle_tol, translation_tol):
+    """Advance a block of lanes by ``nsteps`` samples from sample ``k0``.
+
+    Lane-major arrays: ``x (L, n_x)`` states, ``m (L, n_m)`` memories,
+    ``ms (L, n_s)`` measurement states, ``m0 (L, n_m)`` initial memories
+    (NaN: the controller's), ``minit (L, n_m)`` receives the initial memory
+    chosen at sample 0, ``z (L, rows)`` normals (normal ``c`` of step
+    ``kk`` at ``[i, kk nz + c]``). Metrics per lane, updated in place;
+    ``v_before``/``sw_prev`` carry the Lyapunov value and the switch flag of
+    the previous step over chunk boundaries. With ``save`` the sample ``k``
+    is written at index ``k`` of the block's ``sx, se, sm`` (``(n + 1, L, .)``;
+    ``sm[0]`` the initial memory) and ``su, sy`` (``(n, L, .)``). The rest is
+    scratch.
+    """
+    nl = x.shape[0]
+    nm = m.shape[1]
+    half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
+    for kk in range(nsteps):
+        k = k0 + kk
+        tk = period * k
+        ref_k(tk, rprm, r)
+        for i in range(nl):
+            xi = x[i]
+            out_k(xi, r, pprm, e)
+            if _is_bad(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], half_tan, angle_tol, translation_tol):
+                last_bad[i] = k
+            mi = m[i]
+            if has_lyap and k > 0 and sw_prev[i] == 0 and lyap_k(e, mi, cprm) - v_before[i] > V_INCREASE_TOL:
+                v_inc[i] += 1
+            for c in range(nz):
+                zi[c] = z[i, kk * nz + c]
+            meas_k(tk, e, zi, ms[i], mprm, period, y)
+            if k == 0:
+                if m0[i, 0] == m0[i, 0]:
+                    for c in range(nm):
+                        mi[c] = m0[i, c]
+                else:
+                    init_k(tk, y, r, cprm, mi)
+                for c in range(nm):
+                    minit[i, c] = mi[c]
+                if save:
+                    for c in range(nm):
+                        sm[0, i, c] = mi[c]
+            upd_k(tk, y, mi, r, cprm, mn)
+            sw = False
+            for c in range(nm):
+                if mn[c] != mi[c]:
+                    sw = True
+            if sw:
+                n_sw[i] += 1
+                if first_sw[i] != first_sw[i]:
+                    first_sw[i] = tk
+                last_sw[i] = tk
+            ctrl_k(tk, y, mn, r, cprm, u)
+            uu = 0.0
+            for c in range(u.shape[0]):
+                uu += u[c] * u[c]
+            effort[i] += period * math.sqrt(uu)
+            if body_twist:
+                rot[i] += period * math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+            if has_lyap:
+                v_before[i] = lyap_k(e, mn, cprm)
+                sw_prev[i] = 1 if sw else 0
+            if save:
+                for c in range(xi.shape[0]):
+                    sx[k, i, c] = xi[c]
+                for c in range(e.shape[0]):
+                    se[k, i, c] = e[c]
+                for c in range(nm):
+                    sm[k + 1, i, c] = mn[c]
+                for c in range(u.shape[0]):
+                    su[k, i, c] = u[c]
+                for c in range(y.shape[0]):
+                    sy[k, i, c] = y[c]
+            step_k(xi, u, period, pprm, xn)
+            for c in range(xi.shape[0]):
+                xi[c] = _flush(xn[c])
+            for c in range(nm):
+                mi[c] = mn[c]
+
+
+def _finish_py(ref_k, out_k, lyap_k, rprm, pprm, cprm, has_lyap, save, period, k, x, m, last_bad, v_inc, v_before,
+               sw_prev, sx, se, r, e, angle_tol, translation_tol):
+    """The state of sample ``k`` (the end of a run, or the fast loop's first state): its convergence test,
+    the Lyapunov increase of the step into it, and (``save``) its state and output at index ``k``."""
+    half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
+    ref_k(period * k, rprm, r)
+    for i in range(x.shape[0]):
+        xi = x[i]
+        out_k(xi, r, pprm, e)
+        if _is_bad(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], half_tan, angle_tol, translation_tol):
+            last_bad[i] = k
+        if has_lyap and k > 0 and sw_prev[i] == 0 and lyap_k(e, m[i], cprm) - v_before[i] > V_INCREASE_TOL:
+            v_inc[i] += 1
+            sw_prev[i] = 1  # counted: a later call at the same k must not count it again
+        if save:
+            for c in range(xi.shape[0]):
+                sx[k, i, c] = xi[c]
+            for c in range(e.shape[0]):
+                se[k, i, c] = e[c]
+
+
+def _fn(component, role):
+    return nt.FunctionType(SIGNATURES[(component, role)])
+
+
+_ADVANCE_SIG = nt.void(
+    _fn("reference", "sample"), _fn("plant", "output"), _fn("plant", "step"), _fn("measurement", "measure"),
+    _fn("controller", "init"), _fn("controller", "update"), _fn("controller", "output"),
+    _fn("controller", "lyapunov"),
+    _A, _A, _A, _A,  # rprm, pprm, mprm, cprm
+    nt.boolean, nt.boolean, nt.boolean,  # has_lyap, body_twist, save
+    nt.float64, nt.int64, nt.int64,  # period, k0, nsteps
+    _A2, nt.int64,  # z, nz
+    _A2, _A2, _A2, _A2, _A2,  # x, m, ms, m0, minit
+    _I, _A, _A, _A, _A, _I, _I, _A, _I,  # n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, v_before, sw_prev
+    _A3, _A3, _A3, _A3, _A3,  # sx, se, sm, su, sy
+    _A, _A, _A, _A, _A, _A, _A,  # r, e, y, zi, mn, u, xn
+    nt.float64, nt.float64,
+)
+_FINISH_SIG = nt.void(
+    _fn("reference", "sample"), _fn("plant", "output"), _fn("controller", "lyapunov"),
+    _A, _A, _A, nt.boolean, nt.boolean, nt.float64, nt.int64,
+    _A2, _A2, _I, _I, _A, _I, _A3, _A3, _A, _A, nt.float64, nt.float64,
+)
+
+#: Every file whose code the entry points compile (with ``jit.py``): their cache-name tag.
+_SOURCES = (*common.SHARED_MODULES, common, __file__)
+_TAG = source_tag(*_SOURCES)
+
+
+def _entry(fn, sig):
+    clone = _pytypes.FunctionType(fn.__code__, fn.__globals__, fn.__name__.strip("_"), fn.__defaults__)
+    clone.__qualname__ = f"generic{fn.__name__}_{_TAG}"
+    return numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
+
+
+#: The generic loop and the end of a run, compiled once for every combination of components.
+generic_entry = _entry(_advance_py, _ADVANCE_SIG)
+finish_entry = _entry(_finish_py, _FINISH_SIG)
+
+
+def empty(shape):
+    """A float64 array of ``shape`` (C-contiguous), the dummy of an unused argument."""
+    return np.zeros(shape)

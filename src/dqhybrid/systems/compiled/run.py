@@ -1,0 +1,281 @@
+r"""The compiled backend of :func:`dqhybrid.systems.simulate`: blocks of lanes, threads, noise chunks.
+
+:func:`run_compiled` runs a batch of trajectories on the generic loop
+(:mod:`~dqhybrid.systems.compiled.generic`) with the components' compiled
+kernels, or on a registered special case (:data:`SPECIAL_CASES`) where one
+applies: a faster loop for a particular combination, which must give the
+generic loop's results up to round-off. The one shipped today is the packed,
+vectorised loop of the paper's common case (:mod:`~dqhybrid.systems.compiled.fast`:
+the kinematic rigid body at the identity reference, the hybrid or continuous
+law, eta-Gaussian noise, streaming summaries only).
+
+* **Noise per trial.** Trajectory ``b`` draws its normals from its own stream
+  of ``(seed, trial_ids[b])`` (:mod:`dqhybrid.streams`): PCG64 generators
+  drawn by numpy chunk by chunk (numpy's fills release the GIL), or the
+  counter stream filled by :data:`dqhybrid.streams.fill_counter`. Results do
+  not depend on the batch, the threads, the block size or the chunk length.
+* **Lanes.** Trajectories run in blocks of ``block`` lanes; the blocks run on
+  ``threads`` Python threads calling the ``nogil`` entry points chunk by chunk.
+* **Streaming metrics**: memory is ``O(N + threads x block x chunk_steps)``
+  unless every sample is saved.
+
+See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from dqhybrid.params import Registry, kernel_parameters
+from dqhybrid.streams import fill_counter, trial_keys, trial_rng
+from dqhybrid.systems.compiled import generic as G
+from dqhybrid.systems.solution import Summary
+
+__all__ = ["run_compiled", "component_kernels", "SPECIAL_CASES", "Kernels", "default_threads"]
+
+#: Faster loops for particular combinations, tried in registration order: objects with ``kind``,
+#: ``plan(plant, controller, measurement, reference, period, save_all, block)`` (None if it does not
+#: apply) and ``run(plan, job)``.
+SPECIAL_CASES = Registry("compiled special case")
+
+
+def default_threads():
+    """The CPUs this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+@dataclass(frozen=True)
+class Kernels:
+    """The compiled kernels and parameter vectors of one combination of components."""
+
+    ref: object
+    out: object
+    step: object
+    meas: object
+    init: object
+    update: object
+    output: object
+    lyap: object
+    has_lyap: bool
+    rprm: np.ndarray
+    pprm: np.ndarray
+    mprm: np.ndarray
+    cprm: np.ndarray
+
+
+def _kernel(obj, component, role, required=True):
+    fn = (getattr(obj, "kernels", None) or {}).get(role)
+    if fn is None:
+        if required:
+            raise ValueError(f"the {component} {type(obj).__name__} has no compiled {role!r} kernel")
+        return None
+    return G.compile_kernel(fn, component, role)
+
+
+def component_kernels(plant, controller, measurement, reference) -> Kernels:
+    """Compile (or fetch) every kernel of a combination; ``ValueError`` naming the first one missing."""
+    lyap = _kernel(controller, "controller", "lyapunov", required=False)
+    return Kernels(
+        ref=_kernel(reference, "reference", "sample"), out=_kernel(plant, "plant", "output"),
+        step=_kernel(plant, "plant", "step"), meas=_kernel(measurement, "measurement", "measure"),
+        init=_kernel(controller, "controller", "init"), update=_kernel(controller, "controller", "update"),
+        output=_kernel(controller, "controller", "output"),
+        lyap=lyap if lyap is not None else G.compile_kernel(G.nan_lyapunov_kernel, "controller", "lyapunov"),
+        has_lyap=lyap is not None,
+        rprm=kernel_parameters(reference), pprm=kernel_parameters(plant), mprm=kernel_parameters(measurement),
+        cprm=kernel_parameters(controller),
+    )
+
+
+@dataclass
+class Job:
+    """One call of :func:`run_compiled`, flattened to ``N`` lanes (what a special case's ``run`` gets)."""
+
+    plant: object
+    controller: object
+    measurement: object
+    reference: object
+    kernels: Kernels
+    x0: np.ndarray  # (N, n_x)
+    m0: np.ndarray  # (N, n_m), NaN: the controller's initial memory
+    n: int
+    period: float
+    seed: object
+    trial_ids: np.ndarray  # (N,)
+    counter: bool
+    save_all: bool
+    angle_tol: float
+    translation_tol: float
+    threads: int
+    block: int
+    chunk_steps: int
+
+    @property
+    def nz(self) -> int:
+        return int(self.measurement.n_normals)
+
+    def blocks(self):
+        return list(range(0, self.x0.shape[0], self.block))
+
+    def map(self, work):
+        starts = self.blocks()
+        if self.threads == 1 or len(starts) == 1:
+            for s in starts:
+                work(s)
+        else:
+            with concurrent.futures.ThreadPoolExecutor(max_workers=self.threads) as pool:
+                list(pool.map(work, starts))
+
+
+class _Normals:
+    """A block's normals, chunk by chunk, lane-major ``(L, steps n_z)`` (the generic loop's layout)."""
+
+    def __init__(self, job, s, e, rows):
+        self.nz = job.nz
+        self.counter = job.counter
+        nl = e - s
+        self.z = np.zeros((nl, rows))
+        if not self.nz:
+            return
+        if self.counter:
+            keys = trial_keys(job.seed, job.trial_ids[s:e])
+            self.k0s = np.ascontiguousarray(keys[:, 0])
+            self.k1s = np.ascontiguousarray(keys[:, 1])
+            self.zc = np.zeros((rows + 2, nl))  # the fill may start one row late
+        else:
+            self.rngs = [trial_rng(job.seed, int(t)) for t in job.trial_ids[s:e]]
+
+    def chunk(self, k0, steps):
+        if self.nz:
+            width = steps * self.nz
+            if self.counter:
+                zoff = fill_counter(self.k0s, self.k1s, k0 * self.nz, width, self.zc)
+                self.z[:, :width] = self.zc[zoff:zoff + width].T
+            else:
+                for i, g in enumerate(self.rngs):
+                    g.standard_normal(out=self.z[i, :width])
+        return self.z
+
+
+def _run_generic(job):
+    k = job.kernels
+    N, nx = job.x0.shape
+    nm = job.controller.n_memory
+    nu = job.controller.n_output
+    ne = job.plant.n_output
+    n = job.n
+    body_twist = job.controller.output_kind == "body_twist"
+    x_all = job.x0.copy()
+    out = {"m": np.zeros((N, nm)), "n_sw": np.zeros(N, np.int64), "first_sw": np.full(N, np.nan),
+           "last_sw": np.full(N, np.nan), "effort": np.zeros(N), "rot": np.zeros(N),
+           "last_bad": np.full(N, -1, np.int64), "v_inc": np.zeros(N, np.int64)}
+    if job.save_all:
+        saved = {"x": np.empty((n + 1, N, nx)), "error": np.empty((n + 1, N, ne)), "memory": np.empty((n + 1, N, nm)),
+                 "u": np.empty((n, N, nu)), "y": np.empty((n, N, ne))}
+    rows = min(job.chunk_steps, n) * max(job.nz, 1)
+
+    def work(s):
+        e_ = min(s + job.block, N)
+        nl = e_ - s
+        x = np.ascontiguousarray(x_all[s:e_])
+        m = np.zeros((nl, nm))
+        ms = np.ascontiguousarray(job.measurement.initial_state((nl,)), dtype=np.float64)
+        m0 = np.ascontiguousarray(job.m0[s:e_])
+        sl = {name: np.array(v[s:e_]) for name, v in out.items() if name != "m"}
+        v_before = np.zeros(nl)
+        sw_prev = np.zeros(nl, np.int64)
+        if job.save_all:
+            sx, se, sm = np.empty((n + 1, nl, nx)), np.empty((n + 1, nl, ne)), np.empty((n + 1, nl, nm))
+            su, sy = np.empty((n, nl, nu)), np.empty((n, nl, ne))
+        else:  # unused (the ends of the run are kept apart)
+            sx, se, sm = np.empty((0, nl, nx)), np.empty((0, nl, ne)), np.empty((0, nl, nm))
+            su, sy = np.empty((0, nl, nu)), np.empty((0, nl, ne))
+        r, e, y = np.empty(20), np.empty(ne), np.empty(ne)
+        zi, mn, u, xn = np.empty(max(job.nz, 1)), np.empty(nm), np.empty(nu), np.empty(nx)
+        normals = _Normals(job, s, e_, rows)
+        minit = np.empty((nl, nm))
+        for k0 in range(0, n, job.chunk_steps):
+            steps = min(job.chunk_steps, n - k0)
+            z = normals.chunk(k0, steps)
+            G.generic_entry(k.ref, k.out, k.step, k.meas, k.init, k.update, k.output, k.lyap, k.rprm, k.pprm,
+                            k.mprm, k.cprm, k.has_lyap, body_twist, job.save_all, job.period, k0, steps, z, job.nz,
+                            x, m, ms, m0, minit, sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
+                            sl["rot"], sl["last_bad"], sl["v_inc"], v_before, sw_prev, sx, se, sm, su, sy, r, e, y,
+                            zi, mn, u, xn, job.angle_tol, job.translation_tol)
+        G.finish_entry(k.ref, k.out, k.lyap, k.rprm, k.pprm, k.cprm, k.has_lyap, job.save_all, job.period, n, x, m,
+                       sl["last_bad"], sl["v_inc"], v_before, sw_prev, sx, se, r, e, job.angle_tol,
+                       job.translation_tol)
+        x_all[s:e_] = x
+        out["m"][s:e_] = m
+        for name, v in sl.items():
+            out[name][s:e_] = v
+        if job.save_all:
+            for name, a in (("x", sx), ("error", se), ("memory", sm), ("u", su), ("y", sy)):
+                saved[name][:, s:e_] = a
+
+    job.map(work)
+    summary = _summary(job, out, x_all, body_twist)
+    return (saved if job.save_all else no_samples(N, nx, ne, nm, nu)), summary
+
+
+def no_samples(N, nx, ne, nm, nu):
+    """The (empty) sample arrays of a ``save="summary"`` run."""
+    return {"x": np.empty((0, N, nx)), "error": np.empty((0, N, ne)), "memory": np.empty((0, N, nm)),
+            "u": np.empty((0, N, nu)), "y": np.empty((0, N, ne))}
+
+
+def _summary(job, out, x_all, body_twist):
+    n = job.n
+    last_bad = out["last_bad"]
+    conv = np.where(last_bad >= n, np.nan, job.period * np.minimum(last_bad + 1, n).astype(np.float64))
+    return Summary(
+        n_switches=out["n_sw"], first_switch_time=out["first_sw"], last_switch_time=out["last_sw"],
+        final_x=x_all, final_memory=out["m"][:, 0], convergence_time=conv, effort=out["effort"],
+        rotation_travelled=out["rot"] if body_twist else np.full(x_all.shape[0], np.nan),
+        trial_ids=job.trial_ids, v_increases=out["v_inc"] if job.kernels.has_lyap else np.full(x_all.shape[0], -1),
+    )
+
+
+def run_compiled(plant, controller, measurement, reference, x0, n, period, *, seed, trial_ids, noise_source,
+                 save_all, memory0, angle_tol, translation_tol, threads=None, block=128, chunk_steps=None):
+    """Run ``n`` samples of the loop for the batch ``x0 (*B, n_x)``; returns ``(arrays, summary)`` as the
+    numpy backend does (:func:`dqhybrid.systems._numpy.run_numpy`)."""
+    batch = x0.shape[:-1]
+    N = int(np.prod(batch)) if batch else 1
+    kernels = component_kernels(plant, controller, measurement, reference)
+    threads = default_threads() if threads is None else int(threads)
+    if threads < 1:
+        raise ValueError(f"Expected threads >= 1, got {threads}")
+    counter = noise_source == "counter"
+    chunk_steps = (512 if counter else 1024) if chunk_steps is None else int(chunk_steps)
+    block = int(block)
+    if block < 1 or chunk_steps < 1:
+        raise ValueError(f"Expected block >= 1 and chunk_steps >= 1, got {block}, {chunk_steps}")
+    nm = controller.n_memory
+    m0 = np.full((N, nm), np.nan) if memory0 is None else np.ascontiguousarray(np.reshape(memory0, (N, nm)))
+    job = Job(plant, controller, measurement, reference, kernels, np.ascontiguousarray(x0.reshape(N, -1)), m0, n,
+              float(period), seed, np.asarray(trial_ids).reshape(-1), counter, bool(save_all), float(angle_tol),
+              float(translation_tol), threads, block, chunk_steps)
+    result = None
+    for special in SPECIAL_CASES.values():
+        plan = special.plan(plant, controller, measurement, reference, period, save_all, block)
+        if plan is not None:
+            result = special.run(plan, job)
+            break
+    arrays, summary = result if result is not None else _run_generic(job)
+    shaped = {name: a.reshape(a.shape[:1] + batch + a.shape[2:]) for name, a in arrays.items()}
+    fields = {f: getattr(summary, f) for f in vars(summary)}
+    for f, v in fields.items():
+        if isinstance(v, np.ndarray) and v.shape[:1] == (N,) and f != "trial_ids":
+            fields[f] = v.reshape(batch + v.shape[1:])
+    return shaped, Summary(**fields)
+
+
+from dqhybrid.systems.compiled import special as _special  # noqa: E402,F401 - registers the fast loop
