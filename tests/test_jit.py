@@ -175,3 +175,26 @@ def test_prefer_wide_vectors_sets_the_llvm_attribute():
     add(a, a, out)
     np.testing.assert_array_equal(out, 2 * a)
     assert '"prefer-vector-width"="512"' in add.inspect_llvm(add.signatures[0])
+
+
+def test_borrowed_arrays_are_views_without_reference_counts():
+    import numba
+    import numpy as np
+
+    from dqhybrid.jit import borrowed, borrowed_row
+
+    @numba.njit
+    def fill(a, v):
+        for i in range(a.shape[0]):
+            a[i] = v
+
+    @numba.njit
+    def use(x, r):
+        rb = borrowed(r)
+        for i in range(x.shape[0]):
+            fill(borrowed_row(x, i), rb[0] + i)  # writes through the view
+        return borrowed_row(x, 2)[1]
+
+    x, r = np.zeros((4, 3)), np.array([10.0])
+    assert use(x, r) == 12.0
+    np.testing.assert_array_equal(x, [[10.0] * 3, [11.0] * 3, [12.0] * 3, [13.0] * 3])

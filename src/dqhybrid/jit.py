@@ -24,6 +24,10 @@ compiled loops (:mod:`dqhybrid.systems.compiled`, :mod:`dqhybrid.streams.fill`,
   new cache name instead of silently running stale code.
 * :func:`prefer_wide_vectors`, called at the top of a compiled function, lets
   LLVM vectorise it with 512-bit registers.
+* :func:`borrowed` and :func:`borrowed_row` give arrays without reference
+  counting, so that a loop calling small compiled kernels with array
+  arguments (the generic loop of :mod:`dqhybrid.systems.compiled`) does not
+  spend most of its time in atomic reference counts.
 
 Hand-written because numba offers none of this: no way to compile a module's
 numpy-style functions on scalars under a chosen ``fastmath``, and a disk cache
@@ -41,7 +45,8 @@ from pathlib import Path
 import numba
 import numba.extending
 
-__all__ = ["scalar_numpy", "compile_functions", "source_tag", "cached_entry", "prefer_wide_vectors"]
+__all__ = ["scalar_numpy", "compile_functions", "source_tag", "cached_entry", "prefer_wide_vectors", "borrowed",
+           "borrowed_row"]
 
 
 def _where(c, a, b):
@@ -244,3 +249,56 @@ def prefer_wide_vectors(typingctx):
         return context.get_dummy_value()
 
     return numba.types.none(), codegen
+
+
+def _borrowed_codegen(context, builder, arr_type, out_type, data, shape, strides):
+    from numba.np.arrayobj import make_array, populate_array
+
+    out = make_array(out_type)(context, builder)
+    populate_array(out, data=data, shape=shape, strides=strides,
+                   itemsize=context.get_constant(numba.types.intp, context.get_abi_sizeof(
+                       context.get_data_type(arr_type.dtype))), meminfo=None)
+    return out._getvalue()
+
+
+@numba.extending.intrinsic
+def borrowed(typingctx, arr):
+    """``arr`` as an array without a memory-info pointer: passing it to a compiled call costs no reference count.
+
+    Numba counts references to an array's memory with atomic operations on
+    every array argument of a call it does not inline (~20 ns per array
+    argument, measured: most of a small kernel's time). A borrowed array
+    carries no memory-info, so those operations do nothing. It must not outlive
+    ``arr`` (use it only within the function that holds ``arr``).
+    """
+    if not isinstance(arr, numba.types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        from numba.np.arrayobj import make_array
+
+        a = make_array(arr)(context, builder, args[0])
+        return _borrowed_codegen(context, builder, arr, arr, a.data, a.shape, a.strides)
+
+    return arr(arr), codegen
+
+
+@numba.extending.intrinsic
+def borrowed_row(typingctx, arr, i):
+    """Row ``i`` of a C-contiguous 2-D array as a 1-D C array without a memory-info (see :func:`borrowed`)."""
+    if not (isinstance(arr, numba.types.Array) and arr.ndim == 2 and arr.layout == "C"):
+        return None
+    row_type = numba.types.Array(arr.dtype, 1, "C")
+
+    def codegen(context, builder, signature, args):
+        from numba.core import cgutils
+        from numba.np.arrayobj import make_array
+
+        a = make_array(arr)(context, builder, args[0])
+        ncols = builder.extract_value(a.shape, 1)
+        data = builder.gep(a.data, [builder.mul(args[1], ncols)])
+        step = builder.extract_value(a.strides, 1)
+        return _borrowed_codegen(context, builder, arr, row_type, data, cgutils.pack_array(builder, [ncols]),
+                                 cgutils.pack_array(builder, [step]))
+
+    return row_type(arr, numba.types.intp), codegen

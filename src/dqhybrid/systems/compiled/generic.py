@@ -31,7 +31,7 @@ from numba import types as nt
 from dqhybrid.algebra import _kernels as _K
 from dqhybrid.control import _laws as _L
 from dqhybrid.control import _measure as _M
-from dqhybrid.jit import compile_functions, source_tag
+from dqhybrid.jit import borrowed, borrowed_row, compile_functions, source_tag
 from dqhybrid.systems import _kernels as _SK
 from dqhybrid.systems.compiled import common
 from dqhybrid.systems.compiled.common import V_INCREASE_TOL, _flush, _is_bad
@@ -126,21 +126,24 @@ def _advance_py(ref_k, out_k, step_k, meas_k, init_k, upd_k, ctrl_k, lyap_k, rpr
     nl = x.shape[0]
     nm = m.shape[1]
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
+    # arrays without reference counting for the kernel calls (see dqhybrid.jit.borrowed)
+    rprm, pprm, mprm, cprm = borrowed(rprm), borrowed(pprm), borrowed(mprm), borrowed(cprm)
+    r, e, y, zi, mn, u, xn = borrowed(r), borrowed(e), borrowed(y), borrowed(zi), borrowed(mn), borrowed(u), borrowed(xn)
     for kk in range(nsteps):
         k = k0 + kk
         tk = period * k
         ref_k(tk, rprm, r)
         for i in range(nl):
-            xi = x[i]
+            xi = borrowed_row(x, i)
             out_k(xi, r, pprm, e)
             if _is_bad(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], half_tan, angle_tol, translation_tol):
                 last_bad[i] = k
-            mi = m[i]
+            mi = borrowed_row(m, i)
             if has_lyap and k > 0 and sw_prev[i] == 0 and lyap_k(e, mi, cprm) - v_before[i] > V_INCREASE_TOL:
                 v_inc[i] += 1
             for c in range(nz):
                 zi[c] = z[i, kk * nz + c]
-            meas_k(tk, e, zi, ms[i], mprm, period, y)
+            meas_k(tk, e, zi, borrowed_row(ms, i), mprm, period, y)
             if k == 0:
                 if m0[i, 0] == m0[i, 0]:
                     for c in range(nm):
@@ -195,13 +198,14 @@ def _finish_py(ref_k, out_k, lyap_k, rprm, pprm, cprm, has_lyap, save, period, k
     """The state of sample ``k`` (the end of a run, or the fast loop's first state): its convergence test,
     the Lyapunov increase of the step into it, and (``save``) its state and output at index ``k``."""
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
+    rprm, pprm, cprm, r, e = borrowed(rprm), borrowed(pprm), borrowed(cprm), borrowed(r), borrowed(e)
     ref_k(period * k, rprm, r)
     for i in range(x.shape[0]):
-        xi = x[i]
+        xi = borrowed_row(x, i)
         out_k(xi, r, pprm, e)
         if _is_bad(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], half_tan, angle_tol, translation_tol):
             last_bad[i] = k
-        if has_lyap and k > 0 and sw_prev[i] == 0 and lyap_k(e, m[i], cprm) - v_before[i] > V_INCREASE_TOL:
+        if has_lyap and k > 0 and sw_prev[i] == 0 and lyap_k(e, borrowed_row(m, i), cprm) - v_before[i] > V_INCREASE_TOL:
             v_inc[i] += 1
             sw_prev[i] = 1  # counted: a later call at the same k must not count it again
         if save:
