@@ -25,9 +25,8 @@ from scipy.integrate import solve_ivp
 
 from dqhybrid import algebra as A
 from dqhybrid.control import EtaGaussian, HybridHysteresis
-from dqhybrid.control.closed_loop import closed_loop_system, initial_state
-from dqhybrid.hybrid import simulate
-from dqhybrid.hybrid.sampled import simulate_sampled_batch
+from dqhybrid.hybrid import simulate as hybrid_simulate
+from dqhybrid.systems import RigidBodyKinematics, closed_loop_system, simulate
 
 K1 = K2 = 1.0
 DELTA = 0.3
@@ -64,10 +63,12 @@ def main(argv=None):
     args = parser.parse_args(argv)
     c = HybridHysteresis(K1, K2, DELTA)
     x0 = _x0()
-    system = closed_loop_system(c)
-    s0 = initial_state(c, x0, h0=1.0)
+    body = RigidBodyKinematics()
+    system = closed_loop_system(body, c)
+    s0 = np.concatenate([x0, [1.0]])  # h0 = 1
 
-    t_ours, arc = _best_time(lambda: simulate(system, s0, (0.0, HORIZON), (0, 10), rtol=1e-10, atol=1e-12), 3)
+    t_ours, arc = _best_time(lambda: hybrid_simulate(system, s0, (0.0, HORIZON), (0, 10), rtol=1e-10, atol=1e-12),
+                             3)
     e_ours, d_ours = _errors(arc.t, arc.x)
 
     H = A.hamiplus8
@@ -79,16 +80,14 @@ def main(argv=None):
     t_ivp, sol = _best_time(lambda: solve_ivp(rhs, (0.0, HORIZON), x0, method="DOP853", rtol=1e-10, atol=1e-12), 3)
     e_ivp, d_ivp = _errors(sol.t, sol.y.T)
 
-    from dqhybrid.hybrid.sampled import simulate_sampled
-
-    t_samp, tr = _best_time(lambda: simulate_sampled(c, x0, HORIZON, 1e-3, h0=1.0), 1)
+    t_samp, tr = _best_time(lambda: simulate(body, c, x0, HORIZON, period=1e-3, memory0=1.0, backend="numpy"), 1)
     e_samp, d_samp = _errors(tr.t, tr.x)
 
     n = 1000 if args.quick else 10_000
     steps = 100 if args.quick else 600
     t_batch, _ = _best_time(
-        lambda: simulate_sampled_batch(c, x0, steps * 0.01, 0.01, measurement=EtaGaussian(0.1), seed=0,
-                                       trial_ids=np.arange(n), summaries_only=True),
+        lambda: simulate(body, c, np.broadcast_to(x0, (n, 8)), steps * 0.01, period=0.01,
+                         measurement=EtaGaussian(0.1), seed=0, save="summary", backend="numpy"),
         1,
     )
     out = {

@@ -11,8 +11,8 @@ from dqhybrid.control import (
     HybridAttitude,
     HybridHysteresis,
 )
-from dqhybrid.hybrid.sampled import simulate_sampled
 from dqhybrid.testing import random_unit_dual_quaternions
+from helpers import simulate_sampled
 
 ALL = [
     HybridHysteresis(1.0, 2.0, 0.3),

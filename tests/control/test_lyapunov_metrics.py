@@ -6,9 +6,8 @@ import pytest
 from dqhybrid import algebra as A
 from dqhybrid.analysis import chattering_windows, convergence_time, lyapunov, lyapunov_monitor, lyapunov_rate, metrics
 from dqhybrid.control import Continuous, EtaGaussian, HybridHysteresis
-from dqhybrid.hybrid.sampled import simulate_sampled
-from dqhybrid.streams import trial_rng
 from dqhybrid.testing import random_unit_dual_quaternions
+from helpers import simulate_sampled
 
 
 def pose(eta0, p=(1.0, -2.0, 0.5)):
@@ -51,7 +50,7 @@ def test_V_nonincreasing_on_noise_free_sampled_runs_and_jumps_match_prediction()
 
 def test_monitor_detects_increases_under_noise():
     c = HybridHysteresis(2.0, 2.0, 0.05)
-    tr = simulate_sampled(c, pose(0.01), 3.0, 0.01, measurement=EtaGaussian(0.3), rng=trial_rng(0, 0))
+    tr = simulate_sampled(c, pose(0.01), 3.0, 0.01, measurement=EtaGaussian(0.3), seed=0)
     rep = lyapunov_monitor(tr.x, tr.memory)
     # a switch triggered by noise (true h eta > -delta) raises V: V+ - V = 4 h eta > 0 possible
     assert rep.V.shape == tr.t.shape

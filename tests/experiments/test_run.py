@@ -11,8 +11,7 @@ from dqhybrid.cli.main import main
 from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir
 from dqhybrid.experiments.run import run_scenario
 from dqhybrid.experiments.scenario import builtin_scenario_path, load_scenario, loads_scenario
-from dqhybrid.hybrid.sampled import simulate_sampled
-from dqhybrid.streams import trial_rng
+from helpers import simulate_sampled
 
 SMALL = """
 [scenario]
@@ -51,11 +50,11 @@ def test_run_matches_the_sampled_loop(small):
     s = load_scenario(small)
     r = run_scenario(s)
     ref = simulate_sampled(s.controller.build(), np.array(s.plant.initial_pose), 2.0, 0.05,
-                           measurement=s.noise.build(), rng=trial_rng(3, 0))
+                           measurement=s.noise.build(), seed=3)
     np.testing.assert_array_equal(r.arrays["x"], ref.x)
     np.testing.assert_array_equal(r.arrays["h"], ref.memory)
     np.testing.assert_array_equal(r.arrays["eta_measured"][:-1], ref.y[:, 0])
-    assert r.metrics["n_switches"] == int(ref.j[-1])
+    assert r.metrics["n_switches"] == ref.n_switches
 
 
 def test_cli_run_writes_all_files(small, tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""The compiled kernel against the numpy reference path (dqhybrid.hybrid.sampled)."""
+"""The compiled backend (run_batch) against the numpy reference path (simulate(..., backend="numpy"))."""
 
 import tracemalloc
 from dataclasses import dataclass
@@ -23,9 +23,9 @@ from dqhybrid.control import (
     NormalizedRandom,
     OrnsteinUhlenbeckEta,
 )
-from dqhybrid.hybrid.sampled import simulate_sampled_batch
 from dqhybrid.montecarlo import run_batch
 from dqhybrid.systems.compiled import V_INCREASE_TOL
+from helpers import numpy_batch
 
 CONTROLLERS = [HybridHysteresis(1.0, 0.8, 0.3), Discontinuous(0.7), Continuous(1.0, 0.8), ContinuousLog(0.7),
                HybridAttitude(1.2, 0.2)]
@@ -52,7 +52,7 @@ def _same(a, b):
 @pytest.mark.parametrize("measurement", MEASUREMENTS, ids=lambda m: type(m).__name__ + str(m.parameters()))
 @pytest.mark.parametrize("controller", CONTROLLERS, ids=lambda c: c.kind)
 def test_kernel_matches_numpy_path_on_the_same_noise(controller, measurement, x0):
-    ref = simulate_sampled_batch(controller, x0, 2.0, 0.01, measurement=measurement, seed=11, summaries_only=True)
+    ref = numpy_batch(controller, x0, 2.0, 0.01, measurement=measurement, seed=11, summaries_only=True)
     got = run_batch(controller, measurement, x0, 2.0, 0.01, seed=11, block=7, chunk_steps=33)
     _same(ref, got)
     np.testing.assert_array_equal(got.trial_ids, np.arange(24))
@@ -67,7 +67,7 @@ def test_switches_happen_in_the_comparison(x0):
 def test_h0_and_trial_ids_match_numpy_path(x0):
     c = HybridHysteresis(1.0, 1.0, 0.2)
     ids = np.array([5, 900, 3, 17])
-    ref = simulate_sampled_batch(c, x0[:4], 1.0, 0.02, measurement=EtaGaussian(0.4), seed=(1, 2), trial_ids=ids,
+    ref = numpy_batch(c, x0[:4], 1.0, 0.02, measurement=EtaGaussian(0.4), seed=(1, 2), trial_ids=ids,
                                  h0=-1.0, summaries_only=True)
     got = run_batch(c, EtaGaussian(0.4), x0[:4], 1.0, 0.02, seed=(1, 2), trial_ids=ids, h0=-1.0)
     _same(ref, got)
@@ -76,7 +76,7 @@ def test_h0_and_trial_ids_match_numpy_path(x0):
 def test_metrics_match_a_full_trajectory(x0):
     c = HybridHysteresis(1.0, 1.0, 0.25)
     meas = EtaGaussian(0.3)
-    traj, _ = simulate_sampled_batch(c, x0, 3.0, 0.01, measurement=meas, seed=4)
+    traj, _ = numpy_batch(c, x0, 3.0, 0.01, measurement=meas, seed=4)
     got = run_batch(c, meas, x0, 3.0, 0.01, seed=4, threads=2, block=5)
     np.testing.assert_array_equal(got.n_switches, traj.j[-1])
     for i in range(x0.shape[0]):
@@ -155,7 +155,7 @@ def test_fast_path_convergence_at_zero_translation_tolerance():
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     x0 = np.concatenate([q, np.zeros((12, 4))], axis=1)
     c, m = HybridHysteresis(2.0, 0.8, 0.3), EtaGaussian(0.2)
-    ref = simulate_sampled_batch(c, x0, 10.0, 0.01, measurement=m, seed=2, summaries_only=True, translation_tol=0.0)
+    ref = numpy_batch(c, x0, 10.0, 0.01, measurement=m, seed=2, summaries_only=True, translation_tol=0.0)
     got = run_batch(c, m, x0, 10.0, 0.01, seed=2, translation_tol=0.0)
     assert np.any(np.isfinite(ref.convergence_time))
     np.testing.assert_array_equal(got.convergence_time, ref.convergence_time)
@@ -213,7 +213,7 @@ def test_angle_tolerance_at_or_beyond_pi_ignores_rotation(controller):
     # a half turn (eta = 0) is not "bad" for angle_tol >= pi: no rotation angle exceeds pi
     x0 = np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.6, 0.8, 0.0, 0.0, 0.0, 0.0, 0.0]])
     for tol in (np.pi, np.inf):
-        ref = simulate_sampled_batch(controller, x0, 0.3, 0.01, measurement=EtaGaussian(0.1), seed=3,
+        ref = numpy_batch(controller, x0, 0.3, 0.01, measurement=EtaGaussian(0.1), seed=3,
                                      summaries_only=True, angle_tol=tol, translation_tol=np.inf)
         got = run_batch(controller, EtaGaussian(0.1), x0, 0.3, 0.01, seed=3, angle_tol=tol, translation_tol=np.inf)
         np.testing.assert_array_equal(ref.convergence_time, [0.0, 0.0])
@@ -234,7 +234,7 @@ def test_full_blocks_read_their_normals_in_place(noise_source):
         for f in ("n_switches", "first_switch_time", "last_switch_time", "final_x", "effort",
                   "rotation_travelled", "convergence_time", "v_increases"):
             np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
-    ref = simulate_sampled_batch(c, x0, 0.8, 0.01, measurement=m, seed=4, summaries_only=True,
+    ref = numpy_batch(c, x0, 0.8, 0.01, measurement=m, seed=4, summaries_only=True,
                                  noise_source=noise_source)
     np.testing.assert_array_equal(a.n_switches, ref.n_switches)
     np.testing.assert_array_equal(a.convergence_time, ref.convergence_time)

@@ -6,8 +6,8 @@ import pytest
 from dqhybrid.algebra import _kernels as K
 from dqhybrid.algebra import normalize
 from dqhybrid.control import Continuous, EtaGaussian, HybridHysteresis, ManifoldGaussian
-from dqhybrid.hybrid.sampled import simulate_sampled, simulate_sampled_batch
 from dqhybrid.montecarlo import run_batch
+from helpers import numpy_batch
 
 
 def test_exp_series_accuracy():
@@ -39,7 +39,7 @@ def test_dq_exp_uses_series_bit_identically():
                                                     (HybridHysteresis(1.0, 0.8, 0.3), ManifoldGaussian(0.2, 0.1))])
 def test_kernel_matches_numpy_on_counter_stream(controller, measurement):
     x0 = normalize(np.random.default_rng(3).standard_normal((24, 8)))
-    ref = simulate_sampled_batch(controller, x0, 2.0, 0.01, measurement=measurement, seed=11, summaries_only=True,
+    ref = numpy_batch(controller, x0, 2.0, 0.01, measurement=measurement, seed=11, summaries_only=True,
                                  noise_source="counter")
     got = run_batch(controller, measurement, x0, 2.0, 0.01, seed=11, block=7, chunk_steps=33,
                     noise_source="counter")
@@ -52,23 +52,28 @@ def test_kernel_matches_numpy_on_counter_stream(controller, measurement):
         np.testing.assert_array_equal(getattr(got, f), getattr(other, f))
 
 
-def test_simulate_sampled_counter_matches_batch():
+def test_simulate_counter_matches_batch():
+    from dqhybrid.systems import RigidBodyKinematics, simulate
+
     x0 = normalize(np.random.default_rng(1).standard_normal((3, 8)))
     c, m = HybridHysteresis(1.0, 1.0, 0.2), EtaGaussian(0.4)
-    traj = simulate_sampled(c, x0, 0.5, 0.01, measurement=m, seed=4, trial_ids=[5, 6, 7], noise_source="counter")
-    s = simulate_sampled_batch(c, x0, 0.5, 0.01, measurement=m, seed=4, trial_ids=[5, 6, 7], summaries_only=True,
-                               noise_source="counter", chunk_steps=9)
+    traj = simulate(RigidBodyKinematics(), c, x0, 0.5, period=0.01, measurement=m, seed=4, trial_ids=[5, 6, 7],
+                    noise_source="counter", backend="numpy")
+    s = numpy_batch(c, x0, 0.5, 0.01, measurement=m, seed=4, trial_ids=[5, 6, 7], summaries_only=True,
+                    noise_source="counter", chunk_steps=9)
     np.testing.assert_array_equal(traj.x[-1], s.final_x)
 
 
 def test_noise_source_errors():
     x0 = np.eye(8)[0]
     with pytest.raises(ValueError, match="noise_source"):
-        simulate_sampled_batch(HybridHysteresis(1, 1, 0.3), x0, 1.0, 0.1, measurement=EtaGaussian(0.1), noise_source="x")
+        numpy_batch(HybridHysteresis(1, 1, 0.3), x0, 1.0, 0.1, measurement=EtaGaussian(0.1), noise_source="x")
     with pytest.raises(ValueError, match="noise_source"):
         run_batch(HybridHysteresis(1, 1, 0.3), EtaGaussian(0.1), x0, 1.0, 0.1, seed=0, noise_source="mt")
-    with pytest.raises(TypeError, match="seed"):
-        simulate_sampled(HybridHysteresis(1, 1, 0.3), x0, 1.0, 0.1, measurement=EtaGaussian(0.1), noise_source="counter")
+    from dqhybrid.streams import TrialNormals
+
+    with pytest.raises(ValueError, match="noise_source"):
+        TrialNormals(0, [1], 1, "philox")
 
 
 def _exact_series(s):
@@ -116,7 +121,7 @@ def test_dq_exp_uses_short_series_bit_identically():
 def test_fast_path_series_choices_match_numpy(period, noise_source):
     x0 = normalize(np.random.default_rng(8).standard_normal((16, 8)))
     c, m = HybridHysteresis(1.0, 0.8, 0.3), EtaGaussian(0.3)
-    ref = simulate_sampled_batch(c, x0, 1.2, period, measurement=m, seed=2, summaries_only=True,
+    ref = numpy_batch(c, x0, 1.2, period, measurement=m, seed=2, summaries_only=True,
                                  noise_source=noise_source)
     got = run_batch(c, m, x0, 1.2, period, seed=2, noise_source=noise_source)
     assert got.n_switches.sum() > 0

@@ -20,7 +20,7 @@ def test_trial_rng_is_the_seed_tree_of_the_trial():
     a = streams.trial_rng(7, 3).standard_normal(5)
     b = np.random.default_rng(np.random.SeedSequence(7, spawn_key=(3,))).standard_normal(5)
     np.testing.assert_array_equal(a, b)
-    assert dqhybrid.hybrid.trial_rng is streams.trial_rng  # still public where it was
+    assert not hasattr(dqhybrid.hybrid, "trial_rng")  # hybrid is pure HyEQ: the streams live in streams
 
 
 @pytest.mark.parametrize("batch", [(3,), (2, 2)])

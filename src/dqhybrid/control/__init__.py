@@ -1,16 +1,21 @@
 """Pose controllers, measurement models and the Lyapunov function (layer 2).
 
-See ``docs/conventions.md``.
+:class:`Controller` and :class:`MeasurementModel` are two of the protocols of
+:mod:`dqhybrid.systems`; :data:`CONTROLLERS` and :data:`MEASUREMENTS` register
+them by the ``kind`` scenario and sweep files use. See ``docs/conventions.md``
+and ``docs/architecture.md``.
 """
 
 from dqhybrid.control.controllers import (
     CONTROLLERS,
+    OUTPUT_KINDS,
     Continuous,
     ContinuousLog,
     Controller,
     Discontinuous,
     HybridAttitude,
     HybridHysteresis,
+    RigidBodyLaw,
 )
 from dqhybrid.control.noise import (
     MEASUREMENTS,
@@ -23,6 +28,24 @@ from dqhybrid.control.noise import (
     NormalizedRandom,
     OrnsteinUhlenbeckEta,
 )
-from dqhybrid.hybrid.sampled import RigidBody
 
-__all__ = [name for name in dir() if not name.startswith("_")]
+__all__ = [
+    "Controller",
+    "RigidBodyLaw",
+    "OUTPUT_KINDS",
+    "CONTROLLERS",
+    "HybridHysteresis",
+    "HybridAttitude",
+    "Discontinuous",
+    "Continuous",
+    "ContinuousLog",
+    "MeasurementModel",
+    "MEASUREMENTS",
+    "NoNoise",
+    "EtaGaussian",
+    "ManifoldGaussian",
+    "NormalizedRandom",
+    "OrnsteinUhlenbeckEta",
+    "AdversarialTrap",
+    "EtaSinusoid",
+]

@@ -5,23 +5,14 @@ sets given by margins (``>= 0`` inside), all with the callback signature
 ``(t, j, x)``. :func:`simulate` computes a :class:`HybridArc` (samples
 ``(t, j, x)`` on a hybrid time domain with a :class:`TerminationCause`),
 resolving ``C \\cap D`` by a :class:`Priority`; :func:`check_hybrid_arc`
-validates an arc against its system. The sampled-data loop with the exact
-Lie-group step lives in :mod:`dqhybrid.hybrid.sampled`.
+validates an arc against its system. Closed loops of plants and controllers,
+sampled or in continuous time, are built on it in :mod:`dqhybrid.systems`.
 See ``docs/conventions.md``.
 """
 
 from dqhybrid.hybrid.arc import HybridArc, TerminationCause
 from dqhybrid.hybrid.solver import simulate
 from dqhybrid.hybrid.system import HybridSystem, Priority
-from dqhybrid.hybrid.sampled import (
-    RigidBody,
-    SampledSummary,
-    SampledTrajectory,
-    rigid_body_step,
-    simulate_sampled,
-    simulate_sampled_batch,
-    trial_rng,
-)
 from dqhybrid.hybrid.validate import HybridArcError, check_hybrid_arc
 
 __all__ = [
@@ -32,11 +23,4 @@ __all__ = [
     "TerminationCause",
     "check_hybrid_arc",
     "HybridArcError",
-    "RigidBody",
-    "SampledTrajectory",
-    "SampledSummary",
-    "simulate_sampled",
-    "simulate_sampled_batch",
-    "trial_rng",
-    "rigid_body_step",
 ]

@@ -19,7 +19,7 @@ Which step is used when
 * For a rigid body driven by a twist held constant between samples
   (a digital controller with zero-order hold), the exact Lie-group step
   ``q <- q exp(1/2 w T)`` of the sampled-data loop
-  (:mod:`dqhybrid.hybrid.sampled`) keeps the unit constraints to round-off
+  (:mod:`dqhybrid.systems`) keeps the unit constraints to round-off
   over any number of steps and involves no integrator; prefer it there.
   :func:`simulate` is for continuous-time closed loops (a controller evaluated
   continuously, as in the paper's analysis).

@@ -8,7 +8,7 @@ compilation excluded) of the hybrid law with per-step Gaussian noise on
   with ``noise_source="counter"`` (normals generated inside the kernel), the
   headline ``kernel_traj_steps_per_s``;
 * ``kernel_pcg64``: the same kernel fed per-trial PCG64 normals drawn by numpy;
-* ``numpy``: :func:`dqhybrid.hybrid.sampled.simulate_sampled_batch`;
+* ``numpy``: :func:`dqhybrid.systems.simulate` on its numpy backend (summaries only);
 * ``dqrobotics_loop``: a per-trajectory Python loop on ``dqrobotics.DQ``
   objects (when dqrobotics is importable). It steps with DQ Robotics' own
   ``exp``, which is not the group exponential, so it measures cost, not the
@@ -82,12 +82,12 @@ def _bench_kernel(n, steps, threads=None, noise_source="counter", runs=None):
 
 def _bench_numpy(n, steps):
     from dqhybrid.control import EtaGaussian
-    from dqhybrid.hybrid.sampled import simulate_sampled_batch
+    from dqhybrid.systems import RigidBodyKinematics, simulate
 
     x0 = _x0(n)
     t = time.perf_counter()
-    simulate_sampled_batch(_controller(), x0, steps * _PERIOD, _PERIOD, measurement=EtaGaussian(_STD), seed=0,
-                           summaries_only=True)
+    simulate(RigidBodyKinematics(), _controller(), x0, steps * _PERIOD, period=_PERIOD, measurement=EtaGaussian(_STD),
+             seed=0, save="summary", backend="numpy")
     return n * steps / (time.perf_counter() - t)
 
 

@@ -353,7 +353,7 @@ def trial_normals(seed, trial_ids, start_step, steps, n_normals):
     ndarray, shape (N, steps, n_normals)
         Entry ``[i, s, c]`` is normal ``n = (start_step + s) n_normals + c`` of
         trial ``trial_ids[i]``: the counter stream of
-        ``simulate_sampled_batch(..., noise_source="counter")``.
+        ``dqhybrid.systems.simulate(..., noise_source="counter")``.
     """
     keys = trial_keys(seed, trial_ids)
     n = (np.uint64(start_step) * np.uint64(n_normals)

@@ -11,6 +11,7 @@ and the backends that run it (numpy, compiled, continuous time). See
 
 from dqhybrid.control.controllers import Controller
 from dqhybrid.control.noise import MeasurementModel
+from dqhybrid.systems._continuous import closed_loop_system
 from dqhybrid.systems.plant import PLANTS, Plant, RigidBodyKinematics, rigid_body_step
 from dqhybrid.systems.reference import REFERENCES, ConstantPose, Reference, ReferenceSample, pose_error
 from dqhybrid.systems.simulate import CompiledBackendUnavailable, check_period_horizon, simulate
@@ -27,6 +28,7 @@ __all__ = [
     "PLANTS",
     "REFERENCES",
     "simulate",
+    "closed_loop_system",
     "Solution",
     "Summary",
     "CompiledBackendUnavailable",

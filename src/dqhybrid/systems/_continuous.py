@@ -27,13 +27,22 @@ def _sampler(reference):
     return reference.sample
 
 
-def closed_loop_system(plant, controller, measurement, reference, *, project=True) -> HybridSystem:
+def closed_loop_system(plant, controller, measurement=None, reference=None, *, project=True) -> HybridSystem:
     """The closed loop as a hybrid system (state ``[x, m]``, size ``n_state + n_memory``).
 
-    ``measurement`` must be deterministic (``n_normals == 0``): a continuous-time
-    ODE has no noise stream. ``project``: put accepted flow steps back on the
-    plant's manifold (:meth:`~dqhybrid.systems.Plant.project`).
+    ``measurement`` (default: the true output) must be deterministic
+    (``n_normals == 0``): a continuous-time ODE has no noise stream;
+    ``reference`` defaults to the identity. ``project``: put accepted flow
+    steps back on the plant's manifold (:meth:`~dqhybrid.systems.Plant.project`).
     """
+    if measurement is None:
+        from dqhybrid.control.noise import NoNoise
+
+        measurement = NoNoise()
+    if reference is None:
+        from dqhybrid.systems.reference import ConstantPose
+
+        reference = ConstantPose()
     if getattr(measurement, "n_normals", 0):
         raise ValueError(
             f"the continuous-time loop needs a deterministic measurement model, got {type(measurement).__name__} "

@@ -2,11 +2,11 @@ r"""Every simulation the paper's experiments run, in one place.
 
 * :func:`monte_carlo_cell`: ``N`` seeded sampled-data trajectories of one law,
   one measurement model and one sample period, summaries only, by the
-  compiled kernel :func:`dqhybrid.montecarlo.kernel.run_batch` (trial ``i``
-  draws from ``trial_rng(seed, i)``);
+  compiled backend, :func:`dqhybrid.montecarlo.kernel.run_batch` (trial ``i``
+  draws from its own stream of the seed, :mod:`dqhybrid.streams`);
 * :func:`noise_free`: a law's convergence time without noise, same criterion;
 * :func:`trajectories`: full trajectories of ``N`` seeds (experiment 3's
-  switches over time), by :func:`dqhybrid.hybrid.sampled.simulate_sampled_batch`;
+  switches over time), by :func:`dqhybrid.systems.simulate` on its numpy backend;
 * :func:`run_scenario`: one scenario file's run (re-exported from
   :mod:`dqhybrid.experiments.run`).
 
@@ -93,15 +93,15 @@ def noise_free(controller, x0, horizon, period, *, seed, h0, angle_tol, translat
 
 
 def trajectories(controller, measurement, x0, horizon, period, *, seed, n):
-    """Full trajectories of trials ``0 ... n-1`` (arrays time first, trials second).
+    """Full trajectories of trials ``0 ... n-1`` from ``x0`` (numpy backend: the reference path).
 
     Returns
     -------
-    (SampledTrajectory, SampledSummary)
-        As :func:`dqhybrid.hybrid.sampled.simulate_sampled_batch` returns them:
-        ``trajectory.t (K+1,)``, ``trajectory.x (K+1, n, 8)``, ``trajectory.j (K+1, n)``, ...
+    dqhybrid.systems.Solution
+        ``t (K+1,)``, ``x (K+1, n, 8)``, ``switches (K+1, n)``, ...
     """
-    from dqhybrid.hybrid.sampled import simulate_sampled_batch
+    from dqhybrid.systems import RigidBodyKinematics, simulate
 
-    return simulate_sampled_batch(controller, x0, horizon, period, measurement=measurement, seed=seed,
-                                  trial_ids=np.arange(n))
+    x = np.broadcast_to(np.asarray(x0, dtype=np.float64), (n, 8))
+    return simulate(RigidBodyKinematics(), controller, x, horizon, period=period, measurement=measurement, seed=seed,
+                    backend="numpy")

@@ -86,9 +86,9 @@ class Exp3(Experiment):
             tick()
             curves = {}
             for d in TIME_CURVE_DELTAS:
-                traj, _ = _runs.trajectories(replace(law, delta=d), measurement, x0, H, settings.period,
-                                             seed=settings.seed, n=settings.n_time_seeds)
-                j = np.asarray(traj.j, dtype=np.float64).mean(axis=1)
+                traj = _runs.trajectories(replace(law, delta=d), measurement, x0, H, settings.period,
+                                          seed=settings.seed, n=settings.n_time_seeds)
+                j = np.asarray(traj.switches, dtype=np.float64).mean(axis=1)
                 curves[f"{d:g}"] = {"t": np.asarray(traj.t), "mean_switches": j,
                                          "mean_eta": np.asarray(traj.x)[..., 0].mean(axis=1)}
             time_curves[reading] = curves

@@ -1,13 +1,19 @@
-"""The sampled-data loop: exact propagation, reproducibility, batching."""
+"""The sampled-data loop of dqhybrid.systems.simulate (numpy backend): exact propagation, reproducibility, batching."""
 
 import numpy as np
 import pytest
 
 from dqhybrid import algebra as A
 from dqhybrid.control import Discontinuous, EtaGaussian, HybridHysteresis, NormalizedRandom
-from dqhybrid.hybrid.sampled import rigid_body_step, simulate_sampled, simulate_sampled_batch
-from dqhybrid.streams import trial_rng
+from dqhybrid.systems import RigidBodyKinematics, rigid_body_step, simulate
 from dqhybrid.testing import random_unit_dual_quaternions
+from helpers import numpy_batch
+
+
+def simulate_sampled(controller, x0, horizon, period, *, measurement=None, seed=None, trial=0):
+    """One trajectory on the numpy backend, trial ``trial`` of ``seed``."""
+    return simulate(RigidBodyKinematics(), controller, x0, horizon, period=period, measurement=measurement,
+                    seed=seed, trial_ids=trial, backend="numpy")
 
 
 def _compiled_constant_twist_run():
@@ -56,12 +62,12 @@ def test_batch_equals_single_trajectory_trial_by_trial(controller, noise):
     rng = np.random.default_rng(5)
     x0 = random_unit_dual_quaternions(rng, (7,))
     ids = np.arange(10, 17)
-    traj, summary = simulate_sampled_batch(controller, x0, 1.0, 0.01, measurement=noise, seed=42, trial_ids=ids,
-                                           chunk_steps=13)
+    traj, summary = numpy_batch(controller, x0, 1.0, 0.01, measurement=noise, seed=42, trial_ids=ids,
+                                chunk_steps=13)
     for i, trial in enumerate(ids):
-        one = simulate_sampled(controller, x0[i], 1.0, 0.01, measurement=noise, rng=trial_rng(42, trial))
+        one = simulate_sampled(controller, x0[i], 1.0, 0.01, measurement=noise, seed=42, trial=trial)
         np.testing.assert_allclose(one.x, traj.x[:, i], atol=1e-12, rtol=0)
-        np.testing.assert_array_equal(one.memory, traj.memory[:, i])
+        np.testing.assert_array_equal(one.memory[:, 0], traj.memory[:, i])
         assert one.n_switches == summary.n_switches[i]
 
 
@@ -72,7 +78,7 @@ def test_same_trial_same_result_in_batches_of_1_7_64():
     results = {}
     for size in (1, 7, 64):
         ids = np.arange(3, 3 + size)
-        s = simulate_sampled_batch(c, x0, 2.0, 0.01, measurement=noise, seed=9, trial_ids=ids, summaries_only=True)
+        s = numpy_batch(c, x0, 2.0, 0.01, measurement=noise, seed=9, trial_ids=ids, summaries_only=True)
         results[size] = (s.final_x[0], s.n_switches[0])
     for size in (7, 64):
         np.testing.assert_array_equal(results[size][0], results[1][0])
@@ -82,9 +88,9 @@ def test_same_trial_same_result_in_batches_of_1_7_64():
 def test_streaming_summary_matches_full_record():
     c = Discontinuous(1.0)
     x0 = A.normalize(np.array([0.01, 0.7, 0.1, 0.7, 0.3, -0.2, 0.1, 0.4]))
-    traj, s = simulate_sampled_batch(c, x0, 3.0, 0.01, measurement=EtaGaussian(0.1), seed=1, trial_ids=[0, 1, 2])
-    s2 = simulate_sampled_batch(c, x0, 3.0, 0.01, measurement=EtaGaussian(0.1), seed=1, trial_ids=[0, 1, 2],
-                                summaries_only=True)
+    traj, s = numpy_batch(c, x0, 3.0, 0.01, measurement=EtaGaussian(0.1), seed=1, trial_ids=[0, 1, 2])
+    s2 = numpy_batch(c, x0, 3.0, 0.01, measurement=EtaGaussian(0.1), seed=1, trial_ids=[0, 1, 2],
+                     summaries_only=True)
     np.testing.assert_array_equal(s.n_switches, s2.n_switches)
     np.testing.assert_array_equal(s.n_switches, traj.j[-1])
     np.testing.assert_array_equal(s.final_x, traj.x[-1])
@@ -96,7 +102,9 @@ def test_bad_arguments():
         simulate_sampled(c, A.IDENTITY, 1.0, 0.0)
     with pytest.raises(ValueError, match="horizon > 0"):
         simulate_sampled(c, A.IDENTITY, -1.0, 0.1)
-    with pytest.raises(TypeError, match="rng=numpy.random.Generator"):
-        simulate_sampled(c, A.IDENTITY, 1.0, 0.1, measurement=EtaGaussian(0.1))
+    # a stochastic measurement without a seed draws fresh entropy, recorded for a rerun
+    run = simulate_sampled(c, A.IDENTITY, 1.0, 0.1, measurement=EtaGaussian(0.1))
+    np.testing.assert_array_equal(simulate_sampled(c, A.IDENTITY, 1.0, 0.1, measurement=EtaGaussian(0.1),
+                                                   seed=run.seed).y, run.y)
     with pytest.raises(ValueError, match="unit dual quaternion"):
         simulate_sampled(c, 2 * A.IDENTITY, 1.0, 0.1)

@@ -1,4 +1,4 @@
-"""The continuous-time hybrid closed loop (event-located solver) against closed forms."""
+"""The continuous-time backend of simulate (the closed loop as a hybrid system, event located) against closed forms."""
 
 import numpy as np
 import pytest
@@ -6,8 +6,8 @@ import pytest
 from dqhybrid import algebra as A
 from dqhybrid.analysis import lyapunov, lyapunov_monitor
 from dqhybrid.control import AdversarialTrap, Continuous, EtaGaussian, EtaSinusoid, HybridHysteresis
-from dqhybrid.control.closed_loop import closed_loop_system, initial_state
-from dqhybrid.hybrid import TerminationCause, check_hybrid_arc, simulate
+from dqhybrid.hybrid import TerminationCause, check_hybrid_arc
+from dqhybrid.systems import RigidBodyKinematics, closed_loop_system, simulate
 
 
 def pose(eta0, p=(1.0, 2.0, 3.0)):
@@ -15,9 +15,9 @@ def pose(eta0, p=(1.0, 2.0, 3.0)):
 
 
 def run(controller, eta0, h0, horizon, measurement=None, **kw):
-    system = closed_loop_system(controller, measurement)
-    arc = simulate(system, initial_state(controller, pose(eta0), h0, measurement), (0.0, horizon), (0, 50),
-                   rtol=1e-12, atol=1e-13, **kw)
+    sol = simulate(RigidBodyKinematics(), controller, pose(eta0), horizon, measurement=measurement, memory0=h0,
+                   rtol=1e-12, atol=1e-13, max_jumps=50, **kw)
+    system, arc = sol.hybrid_system(), sol.hybrid_arc()
     check_hybrid_arc(arc, system)
     return system, arc
 
@@ -86,4 +86,4 @@ def test_adversarial_trap_continuous_time_hybrid_escapes():
 
 def test_stochastic_noise_is_refused_in_continuous_time():
     with pytest.raises(ValueError, match="deterministic measurement model"):
-        closed_loop_system(HybridHysteresis(1.0, 1.0, 0.3), EtaGaussian(0.1))
+        closed_loop_system(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), EtaGaussian(0.1))

@@ -1,0 +1,42 @@
+"""Helpers shared by several test modules (on the test path: ``pythonpath = ["tests"]`` in pyproject.toml)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def numpy_batch(controller, x0, horizon, period, *, measurement=None, seed=0, trial_ids=None, h0=None,
+                summaries_only=False, noise_source="pcg64", angle_tol=1e-2, translation_tol=1e-2, chunk_steps=None):
+    """The numpy reference path, ``simulate(..., backend="numpy")``, for a batch of trials from ``x0``.
+
+    Returns the summary (``summaries_only``) or ``(trajectory, summary)`` with the trajectory's ``t``,
+    ``x``, ``j`` (switches so far), ``memory`` (its one component), ``y`` and ``twist``. ``chunk_steps``
+    is accepted and ignored (the numpy path's results do not depend on chunks).
+    """
+    from types import SimpleNamespace
+
+    from dqhybrid.systems import RigidBodyKinematics, simulate
+
+    x0 = np.asarray(x0, dtype=np.float64)
+    ids = np.arange(x0.shape[0] if x0.ndim == 2 else 1) if trial_ids is None else np.asarray(trial_ids)
+    sol = simulate(RigidBodyKinematics(), controller, np.broadcast_to(x0, (ids.size, 8)), horizon, period=period,
+                   measurement=measurement, seed=seed, trial_ids=ids, memory0=h0, noise_source=noise_source,
+                   angle_tol=angle_tol, translation_tol=translation_tol, backend="numpy",
+                   save="summary" if summaries_only else "all")
+    if summaries_only:
+        return sol.summary
+    traj = SimpleNamespace(t=sol.t, x=sol.x, j=sol.switches, memory=sol.memory[..., 0], y=sol.y, twist=sol.u)
+    return traj, sol.summary
+
+
+def simulate_sampled(controller, x0, horizon, period, *, measurement=None, h0=None, seed=None, trial=0):
+    """One rigid-body trajectory on the numpy backend, with the memory's one component as ``memory`` and the
+    output as ``twist`` (the layout the control tests read)."""
+    from types import SimpleNamespace
+
+    from dqhybrid.systems import RigidBodyKinematics, simulate
+
+    sol = simulate(RigidBodyKinematics(), controller, x0, horizon, period=period, measurement=measurement, seed=seed,
+                   trial_ids=trial, memory0=h0, backend="numpy")
+    return SimpleNamespace(t=sol.t, x=sol.x, memory=sol.memory[:, 0], twist=sol.u, y=sol.y, period=sol.period,
+                           n_switches=int(sol.n_switches), solution=sol)
