@@ -20,17 +20,28 @@ SRC = Path(dqhybrid.__file__).resolve().parent
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "conventions.md"
 FLAGS = doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS
 
-DOCTEST_MODULES = [
-    "dqhybrid.algebra",
-    "dqhybrid.algebra.dualquat",
-    "dqhybrid.algebra.quaternion",
-    "dqhybrid.algebra.interop",
-    "dqhybrid.algebra.value",
-    "dqhybrid.algebra._kernels",
-    "dqhybrid.algebra._validation",
-    "dqhybrid.streams.sources",
-    "dqhybrid.jit",
-    "dqhybrid.testing",
+def _module_names():
+    """Every module of the package (its examples are run), by dotted name."""
+    out = []
+    for path in sorted(SRC.rglob("*.py")):
+        parts = ["dqhybrid", *path.relative_to(SRC).with_suffix("").parts]
+        if parts[-1] == "__init__":
+            parts.pop()
+        if parts[-1] != "__main__":
+            out.append(".".join(parts))
+    return out
+
+
+#: Every module's docstring examples run (a module with none passes trivially; the list below must have some).
+DOCTEST_MODULES = _module_names()
+#: Modules of the public API whose examples are the first a user reads: each must have some.
+EXAMPLE_MODULES = [
+    "dqhybrid.algebra.dualquat", "dqhybrid.algebra.quaternion", "dqhybrid.algebra.value", "dqhybrid.params",
+    "dqhybrid.streams.sources", "dqhybrid.jit", "dqhybrid.control.controllers", "dqhybrid.control.noise",
+    "dqhybrid.control.lyapunov", "dqhybrid.analysis.metrics", "dqhybrid.systems.simulate",
+    "dqhybrid.systems.solution", "dqhybrid.systems.plant", "dqhybrid.systems.reference", "dqhybrid.robots.plant",
+    "dqhybrid.robots.control", "dqhybrid.robots.ik", "dqhybrid.experiments.scenario", "dqhybrid.montecarlo.kernel",
+    "dqhybrid.montecarlo.sweep", "dqhybrid.testing",
 ]
 
 
@@ -41,10 +52,10 @@ def test_docstring_examples_run(name):
     assert result.failed == 0, f"{result.failed} docstring example(s) of {name} failed (run doctest on it)"
 
 
-def test_the_main_modules_have_examples():
-    for name in ("dqhybrid.algebra.dualquat", "dqhybrid.algebra.quaternion", "dqhybrid.algebra.value"):
-        tests = doctest.DocTestFinder().find(importlib.import_module(name))
-        assert sum(len(t.examples) for t in tests) > 0, name
+@pytest.mark.parametrize("name", EXAMPLE_MODULES)
+def test_the_public_modules_have_examples(name):
+    tests = doctest.DocTestFinder().find(importlib.import_module(name))
+    assert sum(len(t.examples) for t in tests) > 0, f"{name} has no docstring example"
 
 
 @pytest.mark.skipif(not DOCS.is_file(), reason="docs/ not shipped with this copy")
@@ -79,3 +90,12 @@ def test_public_algebra_functions_are_documented(name):
     assert len(doc) > 20, f"dqhybrid.algebra.{name} has no real docstring"
     if inspect.isfunction(obj) and name not in ("check_unit_dq",):
         assert "(..." in doc or "(...)" in doc, f"dqhybrid.algebra.{name}: docstring does not state the array shapes"
+
+
+@pytest.mark.parametrize("name", [n for n in DOCTEST_MODULES if "__all__" in vars(importlib.import_module(n))])
+def test_all_lists_only_public_objects_that_exist(name):
+    module = importlib.import_module(name)
+    for attr in module.__all__:
+        assert hasattr(module, attr), f"{name}.__all__ names {attr!r}, which does not exist"
+        assert not inspect.ismodule(getattr(module, attr)), f"{name}.__all__ leaks the module {attr!r}"
+        assert not attr.startswith("_"), f"{name}.__all__ names the private {attr!r}"

@@ -17,6 +17,12 @@ def assert_dq_close(actual, desired, *, up_to_sign=False, atol=1e-12, rtol=0.0, 
 
     With ``up_to_sign=True`` each entry may equal ``desired`` or ``-desired``
     (the same pose): the closer of the two is compared.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = random_unit_dual_quaternions(np.random.default_rng(0), (3,))
+    >>> assert_dq_close(-x, x, up_to_sign=True)  # -x is the same pose
     """
     a = np.asarray(actual, dtype=np.float64)
     d = np.asarray(desired, dtype=np.float64)

@@ -13,4 +13,14 @@ from dqhybrid.analysis.metrics import (
 )
 from dqhybrid.control.lyapunov import lyapunov, lyapunov_monitor, lyapunov_rate
 
-__all__ = [name for name in dir() if not name.startswith("_")]
+__all__ = [
+    "chattering_windows",
+    "convergence_time",
+    "equilibrium_reached",
+    "lyapunov",
+    "lyapunov_monitor",
+    "lyapunov_rate",
+    "metrics",
+    "rotation_angle_error",
+    "translation_error",
+]

@@ -98,7 +98,31 @@ def equilibrium_reached(x_final, converged=True):
 
 
 def metrics(t, x, memory, twist, *, angle_tol=1e-2, translation_tol=1e-2, max_gap=0.5):
-    """All the metrics of the module docstring for one trajectory, as a JSON-ready dict."""
+    """All the metrics of the module docstring for one trajectory, as a JSON-ready dict.
+
+    Parameters
+    ----------
+    t : array_like (K + 1,)
+        Sample instants.
+    x : array_like (K + 1, 8)
+        True pose error.
+    memory : array_like (K + 1,)
+        The controller's memory (``memory[k + 1]`` after the update at sample ``k``).
+    twist : array_like (K, 6)
+        Applied body twist over each period.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dqhybrid.control import HybridHysteresis
+    >>> from dqhybrid.systems import RigidBodyKinematics, simulate
+    >>> x0 = np.array([-0.6, 0.8, 0, 0, 0, 0, 0, 0])
+    >>> sol = simulate(RigidBodyKinematics(), HybridHysteresis(3.0, 3.0, 0.3), x0, 6.0, period=0.01,
+    ...                backend="numpy")
+    >>> m = metrics(sol.t, sol.x, sol.memory[:, 0], sol.u)
+    >>> m["equilibrium"], m["n_switches"], m["converged"]  # the nearer of +-1, no switch
+    (-1, 0, True)
+    """
     t = np.asarray(t, dtype=np.float64)
     x = as_dq(x, "x")
     twist = np.asarray(twist, dtype=np.float64)

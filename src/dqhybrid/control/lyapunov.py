@@ -23,7 +23,13 @@ __all__ = ["lyapunov", "lyapunov_rate", "LyapunovReport", "lyapunov_monitor"]
 
 
 def lyapunov(x, h):
-    """``V(x, h)`` for unit dual quaternions ``x (..., 8)`` and memory ``h (...)``; shape ``(...)``."""
+    """``V(x, h)`` for unit dual quaternions ``x (..., 8)`` and memory ``h (...)``; shape ``(...)``.
+
+    Examples
+    --------
+    >>> lyapunov([-1.0, 0, 0, 0, 0, 0, 0, 0], [1.0, -1.0])  # at -1: V = 4 under h = 1, 0 under h = -1
+    array([4., 0.])
+    """
     x = as_dq(x)
     h = np.asarray(h, dtype=np.float64)
     return 2.0 * (1.0 - h * x[..., 0]) + x[..., 4] ** 2 + np.sum(x[..., 5:8] ** 2, -1)
@@ -83,6 +89,17 @@ def lyapunov_monitor(x, h, *, jump_indices=None, tol=1e-10):
         at the sample).
     tol : float
         Rises below ``tol`` are integration round-off.
+
+    Examples
+    --------
+    >>> from dqhybrid.control import HybridHysteresis
+    >>> from dqhybrid.systems import RigidBodyKinematics, simulate
+    >>> x0 = np.array([-0.5, 0.8660254, 0, 0, 0, 0, 0, 0])
+    >>> sol = simulate(RigidBodyKinematics(), HybridHysteresis(2.0, 2.0, 0.3, h0=1), x0, 3.0, period=0.01,
+    ...                backend="numpy")
+    >>> rep = lyapunov_monitor(sol.x, sol.memory[:, 0])
+    >>> rep.flow_increases, bool(np.allclose(rep.jump_deltas, rep.jump_predicted))  # V+ - V = 4 h eta
+    (0, True)
     """
     x = as_dq(x)
     h = np.asarray(h, dtype=np.float64)

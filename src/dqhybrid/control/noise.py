@@ -111,6 +111,13 @@ class EtaGaussian(MeasurementModel):
     std : float
         Standard deviation (``>= 0``). The paper's "N(0, 0.16)" read as a
         variance is ``std = 0.4``; read as a standard deviation, ``0.16``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> y, _ = EtaGaussian(0.1).measure(0.0, np.eye(8)[0], z=np.array([2.0]))
+    >>> y  # only eta is perturbed: 1 + 0.1 * 2
+    array([1.2, 0. , 0. , 0. , 0. , 0. , 0. , 0. ])
     """
 
     std: float = param(ge=0, doc="standard deviation of the noise on eta")

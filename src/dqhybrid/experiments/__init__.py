@@ -22,4 +22,19 @@ from dqhybrid.experiments.scenario import (
     project_initial_pose,
 )
 
-__all__ = [name for name in dir() if not name.startswith("_")]
+__all__ = [
+    "MissingComponentError",
+    "OutputExistsError",
+    "RunResult",
+    "Scenario",
+    "ScenarioError",
+    "atomic_output_dir",
+    "builtin_scenario_path",
+    "builtin_scenarios",
+    "load_scenario",
+    "loads_scenario",
+    "parse_scenario",
+    "project_initial_pose",
+    "run_scenario",
+    "write_run",
+]

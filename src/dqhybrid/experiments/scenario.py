@@ -442,7 +442,30 @@ def load_scenario(path) -> Scenario:
 
 
 def loads_scenario(text: str, source: str = "<string>") -> Scenario:
-    """Parse and validate scenario TOML text (see :func:`load_scenario`)."""
+    """Parse and validate scenario TOML text (see :func:`load_scenario`).
+
+    Examples
+    --------
+    >>> s = loads_scenario('''
+    ... [scenario]
+    ... name = "tiny"
+    ... horizon = 1.0
+    ... [plant]
+    ... kind = "rigid_body"
+    ... initial_pose = [0.6, 0.8, 0, 0, 0, 0, 0, 0]
+    ... [controller]
+    ... kind = "hybrid"
+    ... k = 2.0
+    ... delta = 0.3
+    ... ''', "tiny.toml")
+    >>> s.controller.build()
+    HybridHysteresis(k1=2.0, k2=2.0, delta=0.3, h0=None)
+    >>> loads_scenario('''[scenario]
+    ... name = "bad"
+    ... horizon = -1.0''', "bad.toml")
+    Traceback (most recent call last):
+    ...
+    dqhybrid.experiments.scenario.ScenarioError: bad.toml: scenario.horizon = -1.0: expected a number > 0"""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

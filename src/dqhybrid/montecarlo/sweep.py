@@ -152,7 +152,23 @@ def load_sweep(path) -> SweepSpec:
 
 
 def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
-    """Validate the TOML text of a sweep file (see :func:`load_sweep`)."""
+    """Validate the TOML text of a sweep file (see :func:`load_sweep`).
+
+    Examples
+    --------
+    >>> spec = parse_sweep('''
+    ... trials = 10
+    ... [base]
+    ... controller = { kind = "hybrid", k = 1.0, delta = 0.3 }
+    ... noise = { kind = "eta_gaussian", std = 0.1 }
+    ... period = 0.01
+    ... horizon = 1.0
+    ... initial = { kind = "uniform_random" }
+    ... [grid]
+    ... "controller.delta" = [0.1, 0.3, 0.5]
+    ... ''')
+    >>> spec.n_cells, cell_parameters(spec, 2)["controller.delta"]
+    (3, 0.5)"""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

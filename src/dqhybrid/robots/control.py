@@ -43,6 +43,18 @@ class PseudoinverseControl(Controller):
     pseudoinverse. Continuous in ``x_m`` and blind to the double cover: asked
     to reach ``x_d = -x_m`` (the same pose) it turns the end effector through
     ``2 pi``. Its memory is a constant 1 (it never switches).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dqhybrid.robots import ManipulatorKinematics
+    >>> from dqhybrid.systems import ConstantPose, simulate
+    >>> arm = ManipulatorKinematics("comau_smart_six")
+    >>> theta0 = np.array([0.1, -0.3, 0.2, 0.4, 0.5, -0.2])
+    >>> x_d = arm.model.fkm(theta0 + 0.1)
+    >>> sol = simulate(arm, PseudoinverseControl(5.0), theta0, 3.0, period=0.01, reference=ConstantPose(tuple(x_d)))
+    >>> sol.plant.input_kind, bool(np.abs(np.abs(sol.error[-1, 0]) - 1.0) < 1e-6)
+    ('pose_rate', True)
     """
 
     k: float = param(gt=0, unit="1/s", noun="a gain", doc="gain K = k I of the task-space law")

@@ -195,6 +195,17 @@ class Solution:
 
         A batched solution has a ``trajectory`` column (the flat batch index) and ``trial`` (its
         trial id).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from dqhybrid.control import HybridHysteresis
+        >>> from dqhybrid.systems import RigidBodyKinematics, simulate
+        >>> sol = simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), np.eye(8)[0], 0.05,
+        ...                period=0.01, backend="numpy")
+        >>> df = sol.to_pandas()
+        >>> df.shape, list(df.columns[:4])
+        ((6, 33), ['t', 'j', 'eta', 'mu_x'])
         """
         import pandas as pd
 
