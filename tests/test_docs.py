@@ -99,3 +99,14 @@ def test_all_lists_only_public_objects_that_exist(name):
         assert hasattr(module, attr), f"{name}.__all__ names {attr!r}, which does not exist"
         assert not inspect.ismodule(getattr(module, attr)), f"{name}.__all__ leaks the module {attr!r}"
         assert not attr.startswith("_"), f"{name}.__all__ names the private {attr!r}"
+
+
+COMPONENTS = Path(__file__).resolve().parents[1] / "docs" / "components.md"
+
+
+@pytest.mark.skipif(not COMPONENTS.is_file(), reason="docs/ not shipped with this copy")
+def test_the_components_page_is_the_one_the_declarations_render():
+    from dqhybrid.experiments.components import components_markdown
+
+    assert COMPONENTS.read_text(encoding="utf-8") == components_markdown(), (
+        "docs/components.md is out of date: python -m dqhybrid.experiments.components > docs/components.md")

@@ -477,7 +477,8 @@ class Registry(Mapping):
             out.append("|---|---|---|---|---|")
             for p in ps:
                 default = "required" if p.required else ("none" if p.default is None else f"`{p.default!r}`")
-                out.append(f"| `{p.name}` | {p.describe()} | {p.unit or '–'} | {default} | {p.doc} |")
+                doc_cell = p.doc.replace("|", "\\|")  # a pipe would end the cell
+                out.append(f"| `{p.name}` | {p.describe()} | {p.unit or '–'} | {default} | {doc_cell} |")
             short = getattr(cls, "shorthands", {}) or {}
             for s, t in short.items():
                 out.append(f"| `{s}` | shorthand | | | sets {' = '.join(f'`{x}`' for x in t)} = `{s}` in files |")

@@ -134,7 +134,7 @@ class ConstantPose(Reference):
     array([0., 0., 0., 0., 0., 0.])
     """
 
-    pose: tuple = param(tuple(IDENTITY), kind="vector", size=8,
+    pose: tuple = param(tuple(float(v) for v in IDENTITY), kind="vector", size=8,
                         doc="desired pose x_d [w, x, y, z, w', x', y', z'] (a unit dual quaternion)")
 
     kind: ClassVar[str] = "constant"
