@@ -2,15 +2,17 @@ r"""The numpy backend of :func:`dqhybrid.systems.simulate`: the sampled-data loo
 
 At every sample ``t_k = k T``, for every trajectory at once:
 
-1. the reference sample ``ref_k`` and the plant's true output ``e_k = output(x_k, ref_k)``
-   (its pose error is checked against the convergence tolerances);
+1. the reference sample ``ref_k`` and the plant's true output ``e_k = output(x_k, ref_k)``;
 2. the measurement ``y_k = measure(t_k, e_k, z_k)`` with ``z_k`` the trajectory's own normals;
 3. the memory update ``m_{k+1} = update(t_k, y_k, m_k, ref_k)`` (``m_0`` the initial memory);
 4. the output ``u_k = output(t_k, y_k, m_{k+1}, ref_k)``, held over ``[t_k, t_{k+1})``;
 5. the plant's step ``x_{k+1} = step(x_k, u_k, T)``.
 
-It calls the components' numpy methods only, so every component runs here.
-See ``docs/conventions.md``.
+The summaries (switches, convergence of the pose error, effort, Lyapunov
+increases) are streamed when no sample is kept, and computed from the samples
+in one vectorised pass otherwise (the same definitions, in the same order of
+summation). It calls the components' numpy methods only, so every component
+runs here. See ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -22,6 +24,20 @@ from dqhybrid.systems.solution import Summary
 
 __all__ = ["run_numpy"]
 
+#: V increases smaller than this are round-off, not counted (as in the compiled loops).
+V_INCREASE_TOL = 1e-12
+
+
+def _bad(pe, angle_tol, translation_tol):
+    return (geodesic_angle(pe) > angle_tol) | (translation_norm(pe) > translation_tol)
+
+
+def _sampler(reference):
+    if getattr(reference, "constant", False):
+        fixed = reference.sample(0.0)
+        return lambda t: fixed
+    return reference.sample
+
 
 def run_numpy(plant, controller, measurement, reference, x0, n, period, normals, *, save_all, memory0,
               angle_tol, translation_tol, lyapunov=None):
@@ -30,40 +46,43 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
     ``normals(k0, steps)`` gives the standard normals of samples ``k0 .. k0 + steps - 1``,
     ``(steps, *B, n_normals)`` (``None`` for a deterministic measurement); ``memory0`` the initial
     memory ``(*B, n_m)`` or None (the controller's); ``lyapunov(e, m)`` the controller's Lyapunov
-    function or None. ``arrays`` holds ``x``, ``error``, ``memory``, ``u``, ``y`` (all samples if
-    ``save_all``, else the first and last instants).
+    function or None. ``arrays`` holds ``x``, ``error``, ``memory``, ``u``, ``y`` (every sample if
+    ``save_all``, else none).
     """
     batch = x0.shape[:-1]
     x = x0
     t = period * np.arange(n + 1)
+    sample = _sampler(reference)
     ms = measurement.initial_state(batch)
     nz = int(getattr(measurement, "n_normals", 0))
     body_twist = getattr(controller, "output_kind", None) == "body_twist"
+    stream = not save_all  # streaming summaries; with every sample kept they are computed at the end
 
-    n_sw = np.zeros(batch, dtype=np.int64)
-    first_sw = np.full(batch, np.nan)
-    last_sw = np.full(batch, np.nan)
-    effort = np.zeros(batch)
-    rot = np.zeros(batch) if body_twist else np.full(batch, np.nan)
-    v_inc = np.zeros(batch, dtype=np.int64) if lyapunov is not None else np.full(batch, -1, dtype=np.int64)
-    last_bad = np.full(batch, -1, dtype=np.int64)  # last sample index not within tolerance
-    rec = {"x": [], "error": [], "memory": [], "u": [], "y": []} if save_all else None
+    if stream:
+        n_sw = np.zeros(batch, dtype=np.int64)
+        first_sw = np.full(batch, np.nan)
+        last_sw = np.full(batch, np.nan)
+        effort = np.zeros(batch)
+        rot = np.zeros(batch) if body_twist else np.full(batch, np.nan)
+        v_inc = np.zeros(batch, dtype=np.int64) if lyapunov is not None else np.full(batch, -1, dtype=np.int64)
+        last_bad = np.full(batch, -1, dtype=np.int64)  # last sample index not within tolerance
+    rec = {"x": [], "error": [], "memory": [], "u": [], "y": []}
     m = None
     zbuf, zk0 = None, 0
     chunk = 4096
-    e = None
+    sw = None
     for k in range(n):
         if nz and (zbuf is None or k - zk0 >= zbuf.shape[0]):
             zk0 = k
             zbuf = normals(k, min(chunk, n - k))
         z = zbuf[k - zk0] if nz else None
-        ref = reference.sample(t[k])
+        ref = sample(t[k])
         e = plant.output(x, ref)
-        pe = e[..., :8]
-        bad = (geodesic_angle(pe) > angle_tol) | (translation_norm(pe) > translation_tol)
-        last_bad = np.where(bad, k, last_bad)
-        if lyapunov is not None and k:  # V(e_k) under the memory held since sample k - 1
-            v_inc += (~sw) & (lyapunov(pe, m) - v_before > 1e-12)
+        if stream:
+            pe = e[..., :8]
+            last_bad = np.where(_bad(pe, angle_tol, translation_tol), k, last_bad)
+            if lyapunov is not None and k:  # V(e_k) under the memory held since sample k - 1
+                v_inc += (~sw) & (lyapunov(pe, m) - v_before > V_INCREASE_TOL)
         y, ms = measurement.measure(t[k], e, z, ms, period)
         if m is None:
             if memory0 is None:
@@ -71,47 +90,69 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
             else:
                 m = memory0
             m = np.array(np.broadcast_to(m, batch + m.shape[-1:]))
-            if save_all:
-                rec["memory"].append(m)
+            rec["memory"].append(m)
         m_new = np.asarray(controller.update(t[k], y, m, ref), dtype=np.float64)
-        sw = np.any(m_new != m, axis=-1)
-        if np.any(sw):
-            n_sw += sw
-            first_sw = np.where(sw & np.isnan(first_sw), t[k], first_sw)
-            last_sw = np.where(sw, t[k], last_sw)
         u = np.asarray(controller.output(t[k], y, m_new, ref), dtype=np.float64)
-        effort += period * np.linalg.norm(u, axis=-1)
-        if body_twist:
-            rot += period * np.linalg.norm(u[..., :3], axis=-1)
-        if save_all:
+        if stream:
+            sw = np.any(m_new != m, axis=-1)
+            if np.any(sw):
+                n_sw += sw
+                first_sw = np.where(sw & np.isnan(first_sw), t[k], first_sw)
+                last_sw = np.where(sw, t[k], last_sw)
+            effort += period * np.linalg.norm(u, axis=-1)
+            if body_twist:
+                rot += period * np.linalg.norm(u[..., :3], axis=-1)
+            if lyapunov is not None:
+                v_before = lyapunov(pe, m_new)
+        else:
             rec["x"].append(x)
             rec["error"].append(e)
             rec["y"].append(y)
             rec["memory"].append(m_new)
             rec["u"].append(u)
-        if lyapunov is not None:
-            v_before = lyapunov(pe, m_new)
         x = plant.step(x, u, period)
         m = m_new
-    ref = reference.sample(t[n])
-    e = plant.output(x, ref)
+    e = plant.output(x, sample(t[n]))
+    if not stream:
+        rec["x"].append(x)
+        rec["error"].append(e)
+        arrays = {name: np.stack(v) for name, v in rec.items()}
+        return arrays, _summary_of_samples(t, arrays, period, body_twist, angle_tol, translation_tol, lyapunov)
     pe = e[..., :8]
     if lyapunov is not None:
-        v_inc += (~sw) & (lyapunov(pe, m) - v_before > 1e-12)
-    bad = (geodesic_angle(pe) > angle_tol) | (translation_norm(pe) > translation_tol)
-    last_bad = np.where(bad, n, last_bad)
+        v_inc += (~sw) & (lyapunov(pe, m) - v_before > V_INCREASE_TOL)
+    last_bad = np.where(_bad(pe, angle_tol, translation_tol), n, last_bad)
     conv = np.where(last_bad >= n, np.nan, t[np.minimum(last_bad + 1, n)])
     summary = Summary(
         n_switches=n_sw, first_switch_time=first_sw, last_switch_time=last_sw, final_x=x,
         final_memory=m[..., 0], convergence_time=conv, effort=effort, rotation_travelled=rot,
         trial_ids=None, v_increases=v_inc,
     )
-    if save_all:
-        rec["x"].append(x)
-        rec["error"].append(e)
-        arrays = {k: np.stack(v) for k, v in rec.items()}
-    else:  # no samples are kept
-        arrays = {"x": np.empty((0,) + x.shape), "error": np.empty((0,) + e.shape),
-                  "memory": np.empty((0,) + m.shape), "u": np.empty((0,) + batch + (controller.n_output,)),
-                  "y": np.empty((0,) + e.shape)}
+    arrays = {"x": np.empty((0,) + x.shape), "error": np.empty((0,) + e.shape), "memory": np.empty((0,) + m.shape),
+              "u": np.empty((0,) + batch + (controller.n_output,)), "y": np.empty((0,) + e.shape)}
     return arrays, summary
+
+
+def _summary_of_samples(t, a, period, body_twist, angle_tol, translation_tol, lyapunov):
+    """The streaming summaries, from the saved samples in one pass (sums in time order, as streamed)."""
+    n = t.shape[0] - 1
+    mem, u, pe = a["memory"], a["u"], a["error"][..., :8]
+    sw = np.any(mem[1:] != mem[:-1], axis=-1)  # (n, *B): switch at sample k
+    any_sw = np.any(sw, axis=0)
+    first = np.where(any_sw, t[np.argmax(sw, axis=0)], np.nan)
+    last = np.where(any_sw, t[n - 1 - np.argmax(sw[::-1], axis=0)], np.nan)
+    bad = _bad(pe, angle_tol, translation_tol)  # (n + 1, *B)
+    last_bad = np.max(np.where(bad, np.arange(n + 1).reshape((n + 1,) + (1,) * (bad.ndim - 1)), -1), axis=0)
+    conv = np.where(last_bad >= n, np.nan, t[np.minimum(last_bad + 1, n)])
+    # np.add.accumulate adds in time order, as the streaming loop does (a plain sum would pair them)
+    effort = np.add.accumulate(period * np.linalg.norm(u, axis=-1), axis=0)[-1]
+    rot = (np.add.accumulate(period * np.linalg.norm(u[..., :3], axis=-1), axis=0)[-1] if body_twist
+           else np.full(effort.shape, np.nan))
+    if lyapunov is None:
+        v_inc = np.full(effort.shape, -1, dtype=np.int64)
+    else:  # V(e_k, m_{k+1}) -> V(e_{k+1}, m_{k+1}) over the steps without a switch
+        rise = lyapunov(pe[1:], mem[1:]) - lyapunov(pe[:-1], mem[1:]) > V_INCREASE_TOL
+        v_inc = np.sum(rise & ~sw, axis=0).astype(np.int64)
+    return Summary(n_switches=np.sum(sw, axis=0).astype(np.int64), first_switch_time=first, last_switch_time=last,
+                   final_x=a["x"][-1], final_memory=mem[-1][..., 0], convergence_time=conv, effort=effort,
+                   rotation_travelled=rot, trial_ids=None, v_increases=v_inc)
