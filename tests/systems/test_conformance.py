@@ -1,0 +1,131 @@
+"""One conformance suite over every registered controller, measurement model, plant and reference.
+
+A new component joins these checks by being registered (components registered by other tests
+are unregistered again, so this runs over the shipped ones plus whatever a user registered).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from dqhybrid import algebra as A
+from dqhybrid.control import CONTROLLERS, MEASUREMENTS, EtaGaussian, HybridHysteresis
+from dqhybrid.hybrid import check_hybrid_arc
+from dqhybrid.params import REQUIRED, schema
+from dqhybrid.systems import PLANTS, REFERENCES, ConstantPose, RigidBodyKinematics, simulate
+from dqhybrid.testing import random_unit_dual_quaternions
+
+RNG = np.random.default_rng(17)
+
+
+def _example(cls):
+    """An instance built from its declaration: required reals at a value inside their range."""
+    kw = {}
+    for p in schema(cls):
+        if p.default is not REQUIRED:
+            continue
+        if p.kind in ("real", "int"):
+            lo = p.gt if p.gt is not None else p.ge if p.ge is not None else 0.0
+            hi = p.lt if p.lt is not None else p.le if p.le is not None else lo + 2.0
+            v = lo + 0.3 * (hi - lo)
+            kw[p.name] = int(round(v)) if p.kind == "int" else v
+        elif p.kind == "choice":
+            kw[p.name] = next(iter(p.choices))
+        elif p.kind == "bool":
+            kw[p.name] = False
+        else:
+            pytest.skip(f"cannot build an example of {cls.__name__}: required {p.kind} parameter {p.name}")
+    return cls(**kw)
+
+
+BODY_TWIST_LAWS = sorted(k for k, c in CONTROLLERS.items() if c.output_kind == "body_twist")
+
+
+@pytest.mark.parametrize("kind", BODY_TWIST_LAWS)
+def test_controller_shapes_and_jump_logic(kind):
+    c = _example(CONTROLLERS[kind])
+    y = random_unit_dual_quaternions(RNG, (4, 3))
+    m = c.initial_memory(0.0, y, None)
+    assert m.shape == (4, 3, c.n_memory)
+    assert c.update(0.0, y, m, None).shape == m.shape
+    u = c.output(0.0, y, m, None)
+    assert u.shape == (4, 3, c.n_output) and np.all(np.isfinite(u))
+    # the sampled update is the jump map where y is strictly inside D, and no change strictly outside
+    for mem in (np.ones_like(m), -np.ones_like(m)):
+        jm = np.asarray(c.jump_margin(0.0, y, mem, None))
+        upd = c.update(0.0, y, mem, None)
+        inside, outside = jm > 1e-12, jm < -1e-12
+        np.testing.assert_array_equal(upd[inside], np.asarray(c.jump(0.0, y, mem, None))[inside])
+        np.testing.assert_array_equal(upd[outside], mem[outside])
+
+
+@pytest.mark.parametrize("kind", BODY_TWIST_LAWS)
+def test_controller_runs_alike_on_every_backend_it_has(kind):
+    c = _example(CONTROLLERS[kind])
+    x0 = random_unit_dual_quaternions(RNG, (5,))
+    a = simulate(RigidBodyKinematics(), c, x0, 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2, backend="numpy")
+    check_hybrid_arc(a[0].hybrid_arc(), a[0].hybrid_system())
+    if not c.kernels:
+        return
+    b = simulate(RigidBodyKinematics(), c, x0, 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2,
+                 backend="compiled")
+    np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(b.memory, a.memory)
+
+
+@pytest.mark.parametrize("kind", sorted(MEASUREMENTS))
+def test_measurement_shapes_draws_and_backends(kind):
+    m = _example(MEASUREMENTS[kind])
+    x = random_unit_dual_quaternions(RNG, (6,))
+    z = RNG.standard_normal((6, m.n_normals)) if m.n_normals else None
+    y, state = m.measure(0.3, x, z, m.initial_state((6,)), 0.01)
+    assert y.shape == x.shape and np.all(np.isfinite(y))
+    assert m.initial_state((6,)).shape == (6, m.n_state)
+    if not m.n_normals:  # deterministic: a second call gives the same
+        np.testing.assert_array_equal(m.measure(0.3, x, None, m.initial_state((6,)), 0.01)[0], y)
+    if m.kernels:
+        law = HybridHysteresis(1.0, 1.0, 0.3)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            a = simulate(RigidBodyKinematics(), law, x, 0.3, period=0.01, measurement=m, seed=3, backend="numpy")
+            b = simulate(RigidBodyKinematics(), law, x, 0.3, period=0.01, measurement=m, seed=3, backend="compiled")
+        np.testing.assert_allclose(b.y, a.y, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", sorted(PLANTS))
+def test_plant_step_is_the_flow_over_a_short_period(kind):
+    plant = _example(PLANTS[kind])
+    n = plant.n_state
+    if plant.state_kind == "pose":
+        x = random_unit_dual_quaternions(RNG, ())
+    else:
+        x = RNG.uniform(-1.0, 1.0, n)
+    x = plant.check_state(x)
+    u = 0.3 * RNG.standard_normal(plant.n_input)
+    errs = []
+    for T in (1e-3, 5e-4):
+        errs.append(np.max(np.abs((plant.step(x, u, T) - x) / T - plant.flow(0.0, x, u))))
+    assert errs[1] < 0.6 * errs[0] + 1e-12  # the step is the flow to first order (or exactly)
+    ref = ConstantPose().sample(0.0)
+    e = plant.output(x, ref)
+    assert e.shape == (plant.n_output,)
+    np.testing.assert_allclose(e[:8], plant.pose(x), atol=1e-15)  # identity reference: the error is the pose
+    assert plant.with_input(plant.input_kind).input_kind == plant.input_kind
+    with pytest.raises(ValueError):
+        plant.check_state(np.zeros(n + 1))
+
+
+@pytest.mark.parametrize("kind", sorted(REFERENCES))
+def test_reference_is_unit_and_consistent_with_its_twist(kind):
+    ref = _example(REFERENCES[kind])
+    h = 1e-6
+    for t in (0.0, 0.7, 2.3):
+        s = ref.sample(t)
+        assert s.x_d.shape == (8,) and s.xi_d.shape == (6,) and s.dxi_d.shape == (6,)
+        assert bool(A.is_unit(s.x_d))
+        dx = (ref.x_d(t + h) - ref.x_d(t - h)) / (2 * h)
+        np.testing.assert_allclose(dx, 0.5 * A.mul(s.x_d, A.from_vec6(s.xi_d)), atol=1e-7)
+        np.testing.assert_allclose((ref.xi_d(t + h) - ref.xi_d(t - h)) / (2 * h), s.dxi_d, atol=1e-5)
