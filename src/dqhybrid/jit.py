@@ -40,7 +40,9 @@ import builtins
 import hashlib
 import math
 import types
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, Literal
 
 import numba
 import numba.extending
@@ -49,11 +51,11 @@ __all__ = ["scalar_numpy", "compile_functions", "source_tag", "cached_entry", "p
            "borrowed_row"]
 
 
-def _where(c, a, b):
+def _where(c: Any, a: Any, b: Any) -> Any:
     return a if c else b
 
 
-def scalar_numpy():
+def scalar_numpy() -> types.ModuleType:
     """A stand-in for ``numpy`` inside the per-component kernels: scalar numba functions.
 
     Returns
@@ -70,16 +72,17 @@ def scalar_numpy():
     (True, 2.0)
     """
     mod = types.ModuleType("dqhybrid_scalar_np")
-    mod.where = numba.njit(inline="always")(_where)
-    mod.sqrt = math.sqrt
-    mod.sin = math.sin
-    mod.cos = math.cos
-    mod.arctan2 = math.atan2
-    mod.abs = abs
+    setattr(mod, "where", numba.njit(inline="always")(_where))  # setattr: a module has no declared attributes
+    setattr(mod, "sqrt", math.sqrt)
+    setattr(mod, "sin", math.sin)
+    setattr(mod, "cos", math.cos)
+    setattr(mod, "arctan2", math.atan2)
+    setattr(mod, "abs", abs)
     return mod
 
 
-def compile_functions(*modules, fastmath=False, inline="never"):
+def compile_functions(*modules: types.ModuleType, fastmath: bool | set[str] = False,
+                      inline: Literal["never", "always"] = "never") -> dict[str, Any]:
     """``numba.njit`` of every function defined in ``modules``, as the same code objects.
 
     The functions share one global namespace: ``np`` is :func:`scalar_numpy`,
@@ -123,7 +126,7 @@ def compile_functions(*modules, fastmath=False, inline="never"):
     >>> J["qmul"](0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)  # i j = k
     (0.0, 0.0, 0.0, 1.0)
     """
-    g = {"np": scalar_numpy(), "math": math, "__builtins__": builtins}
+    g: dict[str, Any] = {"np": scalar_numpy(), "math": math, "__builtins__": builtins}
     for mod in modules:
         for name, value in vars(mod).items():
             if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -133,8 +136,8 @@ def compile_functions(*modules, fastmath=False, inline="never"):
                         f"in {mod.__name__}, {value!r}"
                     )
                 g[name] = value
-    jitted = {}
-    owner = {}
+    jitted: dict[str, Any] = {}
+    owner: dict[str, str] = {}
     for mod in modules:
         for name, fn in vars(mod).items():
             if isinstance(fn, types.FunctionType) and fn.__module__ == mod.__name__:
@@ -146,12 +149,13 @@ def compile_functions(*modules, fastmath=False, inline="never"):
                 owner[name] = mod.__name__
                 clone = types.FunctionType(fn.__code__, g, name, fn.__defaults__, fn.__closure__)
                 clone.__qualname__ = fn.__qualname__
-                jitted[name] = numba.njit(clone, fastmath=fastmath, **({} if inline == "never" else {"inline": inline}))
+                options: dict[str, Any] = {} if inline == "never" else {"inline": inline}
+                jitted[name] = numba.njit(clone, fastmath=fastmath, **options)
     g.update(jitted)
     return jitted
 
 
-def _source_path(source):
+def _source_path(source: types.ModuleType | str | Path) -> Path:
     if isinstance(source, types.ModuleType):
         path = getattr(source, "__file__", None)
         if path is None:
@@ -162,7 +166,7 @@ def _source_path(source):
     raise TypeError(f"Expected a module or a path, got {type(source).__name__}")
 
 
-def source_tag(*sources):
+def source_tag(*sources: types.ModuleType | str | Path) -> str:
     """A hash of the source files whose code an entry point compiles, for its cache name.
 
     Parameters
@@ -193,7 +197,8 @@ def source_tag(*sources):
     return h.hexdigest()[:12]
 
 
-def cached_entry(fn, tag, globals_=None, fastmath=False, name=None, parallel=False):
+def cached_entry(fn: Callable[..., Any], tag: str, globals_: dict[str, Any] | None = None,
+                 fastmath: bool | set[str] = False, name: str | None = None, parallel: bool = False) -> Any:
     """A compiled entry point of ``fn`` (called from Python): ``nogil``, cached on disk as ``name_tag``.
 
     Parameters
@@ -225,12 +230,12 @@ def cached_entry(fn, tag, globals_=None, fastmath=False, name=None, parallel=Fal
     clone = types.FunctionType(fn.__code__, fn.__globals__ if globals_ is None else globals_, name,
                                fn.__defaults__)
     clone.__qualname__ = f"{name}_{tag}"
-    options = {"parallel": True} if parallel else {}  # the default flags otherwise, as before this option
+    options: dict[str, Any] = {"parallel": True} if parallel else {}  # the default flags otherwise, as before
     return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=fastmath, **options)(clone)
 
 
 @numba.extending.intrinsic
-def prefer_wide_vectors(typingctx):
+def prefer_wide_vectors(typingctx: Any) -> Any:
     """Let LLVM vectorise the calling function with 512-bit registers where the CPU has them.
 
     Call it (no arguments) at the top of a compiled function. It adds the LLVM
@@ -241,7 +246,7 @@ def prefer_wide_vectors(typingctx):
     vectorised, so the results are the same bit for bit (llvmlite's attribute
     set only knows a fixed list of names, hence the ``set.add``).
     """
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         try:
             set.add(builder.function.attributes, '"prefer-vector-width"="512"')
         except TypeError:  # pragma: no cover - a future llvmlite without a set of attributes: 256 bits
@@ -251,7 +256,8 @@ def prefer_wide_vectors(typingctx):
     return numba.types.none(), codegen
 
 
-def _borrowed_codegen(context, builder, arr_type, out_type, data, shape, strides):
+def _borrowed_codegen(context: Any, builder: Any, arr_type: Any, out_type: Any, data: Any, shape: Any,
+                      strides: Any) -> Any:
     from numba.np.arrayobj import make_array, populate_array
 
     out = make_array(out_type)(context, builder)
@@ -262,7 +268,7 @@ def _borrowed_codegen(context, builder, arr_type, out_type, data, shape, strides
 
 
 @numba.extending.intrinsic
-def borrowed(typingctx, arr):
+def borrowed(typingctx: Any, arr: Any) -> Any:
     """``arr`` as an array without a memory-info pointer: passing it to a compiled call costs no reference count.
 
     Numba counts references to an array's memory with atomic operations on
@@ -274,7 +280,7 @@ def borrowed(typingctx, arr):
     if not isinstance(arr, numba.types.Array):
         return None
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         from numba.np.arrayobj import make_array
 
         a = make_array(arr)(context, builder, args[0])
@@ -284,13 +290,13 @@ def borrowed(typingctx, arr):
 
 
 @numba.extending.intrinsic
-def borrowed_row(typingctx, arr, i):
+def borrowed_row(typingctx: Any, arr: Any, i: Any) -> Any:
     """Row ``i`` of a C-contiguous 2-D array as a 1-D C array without a memory-info (see :func:`borrowed`)."""
     if not (isinstance(arr, numba.types.Array) and arr.ndim == 2 and arr.layout == "C"):
         return None
     row_type = numba.types.Array(arr.dtype, 1, "C")
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         from numba.core import cgutils
         from numba.np.arrayobj import make_array
 

@@ -32,10 +32,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Iterator, Mapping
-from typing import Any, ClassVar, NoReturn
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import Any, ClassVar, NoReturn, TypeVar, overload
 
 import numpy as np
+from numpy.typing import NDArray
 
 __all__ = [
     "REQUIRED",
@@ -64,8 +65,10 @@ REQUIRED: Any = _Required()
 #: ``fail(key, value, expected)`` raises the caller's one-line file error; it never returns.
 FileFail = Callable[[str, object, str], NoReturn]
 
+_T = TypeVar("_T")
 
-def _hashable(value) -> bool:
+
+def _hashable(value: object) -> bool:
     try:
         hash(value)
     except TypeError:
@@ -73,7 +76,7 @@ def _hashable(value) -> bool:
     return True
 
 
-def _is_real(value) -> bool:
+def _is_real(value: object) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
@@ -117,11 +120,11 @@ class Param:
     ge: float | None = None
     lt: float | None = None
     le: float | None = None
-    choices: tuple | None = None
+    choices: tuple[Any, ...] | Mapping[Any, Any] | None = None
     size: int | None = None
     noun: str | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"Expected kind in {KINDS}, got {self.kind!r}")
         if self.kind == "choice" and self.choices is None:
@@ -130,6 +133,11 @@ class Param:
             raise ValueError(f"Expected a size > 0 for the vector parameter {self.name!r}")
 
     # ------------------------------------------------------------ descriptions
+    @property
+    def _options(self) -> tuple[Any, ...] | Mapping[Any, Any]:
+        """``choices`` of a choice parameter (never None there: checked on construction)."""
+        return () if self.choices is None else self.choices
+
     @property
     def required(self) -> bool:
         return self.default is REQUIRED
@@ -156,10 +164,10 @@ class Param:
         if self.kind == "bool":
             return "true or false"
         if self.kind == "choice":
-            if len(self.choices) == 2 and not isinstance(self.choices, Mapping):
-                return f"{self.choices[0]!r} or {self.choices[1]!r}".replace("'", "") \
-                    if all(_is_real(c) for c in self.choices) else f"one of {list(self.choices)}"
-            return f"one of {list(self.choices)}"
+            if len(self._options) == 2 and not isinstance(self._options, Mapping):
+                return f"{self._options[0]!r} or {self._options[1]!r}".replace("'", "") \
+                    if all(_is_real(c) for c in self._options) else f"one of {list(self._options)}"
+            return f"one of {list(self._options)}"
         if self.kind == "vector":
             return f"a list of {self.size} numbers"
         if self.kind == "str":
@@ -174,19 +182,19 @@ class Param:
             iv = self.interval()
             return f"{self.kind} {iv}".strip()
         if self.kind == "choice":
-            if isinstance(self.choices, Registry):
-                return f"a registered {self.choices.what}: " + ", ".join(f"`{c}`" for c in self.choices)
-            return " \\| ".join(repr(c) if isinstance(c, str) else f"{c:g}" for c in self.choices)
+            if isinstance(self._options, Registry):
+                return f"a registered {self._options.what}: " + ", ".join(f"`{c}`" for c in self._options)
+            return " \\| ".join(repr(c) if isinstance(c, str) else f"{c:g}" for c in self._options)
         if self.kind == "vector":
             return f"{self.size} reals"
         return self.kind
 
     # ------------------------------------------------------------ checking
-    def _in_range(self, v) -> bool:
+    def _in_range(self, v: float) -> bool:
         return ((self.gt is None or v > self.gt) and (self.ge is None or v >= self.ge)
                 and (self.lt is None or v < self.lt) and (self.le is None or v <= self.le))
 
-    def coerce(self, value):
+    def coerce(self, value: Any) -> Any:
         """The value converted to the parameter's type, or a ``TypeError``/``ValueError`` (API style).
 
         Messages follow scipy: ``Expected k1 > 0 and finite, got -1.0``.
@@ -216,9 +224,9 @@ class Param:
                 raise TypeError(f"Expected {n} to be True or False, got {value!r}")
             return bool(value)
         if self.kind == "choice":
-            if isinstance(value, (bool, np.bool_)) or not _hashable(value) or value not in self.choices:
-                raise ValueError(f"Expected {n} in {{{', '.join(map(str, self.choices))}}}, got {value!r}")
-            return next(c for c in self.choices if c == value)
+            if isinstance(value, (bool, np.bool_)) or not _hashable(value) or value not in self._options:
+                raise ValueError(f"Expected {n} in {{{', '.join(map(str, self._options))}}}, got {value!r}")
+            return next(c for c in self._options if c == value)
         if self.kind == "vector":
             arr = np.asarray(value, dtype=np.float64) if not isinstance(value, str) else None
             if arr is None or arr.shape != (self.size,) or not np.all(np.isfinite(arr)):
@@ -228,7 +236,7 @@ class Param:
             raise TypeError(f"Expected {n} to be a string, got {type(value).__name__}")
         return value
 
-    def check_file_value(self, key: str, value, fail: FileFail):
+    def check_file_value(self, key: str, value: Any, fail: FileFail) -> Any:
         """Validate a value read from a TOML file; ``fail(key, value, expected)`` on a mistake."""
         if self.kind in ("real", "int"):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -243,9 +251,9 @@ class Param:
                 fail(key, value, "true or false")
             return value
         if self.kind == "choice":
-            if isinstance(value, bool) or not _hashable(value) or value not in self.choices:
+            if isinstance(value, bool) or not _hashable(value) or value not in self._options:
                 fail(key, value, self.expected())
-            return next(c for c in self.choices if c == value)
+            return next(c for c in self._options if c == value)
         if self.kind == "vector":
             if not isinstance(value, list) or len(value) != self.size:
                 fail(key, value, self.expected())
@@ -263,8 +271,17 @@ class Param:
 
 
 
-def param(default: Any = REQUIRED, *, kind: str = "real", doc: str = "", unit: str = "", gt=None, ge=None,
-          lt=None, le=None, choices=None, size=None, noun=None):
+@overload
+def param(*, kind: str = "real", doc: str = "", unit: str = "", gt: float | None = None, ge: float | None = None,
+          lt: float | None = None, le: float | None = None, choices: Iterable[Any] | None = None,
+          size: int | None = None, noun: str | None = None) -> Any: ...
+@overload
+def param(default: _T, *, kind: str = "real", doc: str = "", unit: str = "", gt: float | None = None,
+          ge: float | None = None, lt: float | None = None, le: float | None = None,
+          choices: Iterable[Any] | None = None, size: int | None = None, noun: str | None = None) -> _T: ...
+def param(default: Any = REQUIRED, *, kind: str = "real", doc: str = "", unit: str = "", gt: float | None = None,
+          ge: float | None = None, lt: float | None = None, le: float | None = None,
+          choices: Iterable[Any] | None = None, size: int | None = None, noun: str | None = None) -> Any:
     """A dataclass field that declares a parameter (see :class:`Param`).
 
     ``default`` is :data:`REQUIRED` for a parameter that must be given.
@@ -278,7 +295,7 @@ def param(default: Any = REQUIRED, *, kind: str = "real", doc: str = "", unit: s
     return dataclasses.field(default=default, metadata={"param": p})
 
 
-def schema(cls) -> tuple[Param, ...]:
+def schema(cls: Any) -> tuple[Param, ...]:
     """The declared parameters of a component class (or instance), in declaration order."""
     if not dataclasses.is_dataclass(cls):
         return tuple(getattr(cls, "__params__", ()))
@@ -303,7 +320,7 @@ class Component:
     #: File shorthands: ``{"k": ("k1", "k2")}`` lets a file set ``k1 = k2 = k``.
     shorthands: ClassVar[dict[str, tuple[str, ...]]] = {}
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for p in schema(type(self)):
             object.__setattr__(self, p.name, p.coerce(getattr(self, p.name)))
         self.check()
@@ -311,12 +328,12 @@ class Component:
     def check(self) -> None:
         """Checks across parameters (none by default)."""
 
-    def parameters(self) -> dict:
+    def parameters(self) -> dict[str, Any]:
         """The declared parameters and their values (for manifests)."""
         return {p.name: getattr(self, p.name) for p in schema(type(self))}
 
 
-def kernel_parameters(component) -> np.ndarray:
+def kernel_parameters(component: Any) -> NDArray[np.float64]:
     """The numeric parameters in declaration order as float64 (``None`` -> NaN, bools -> 0/1).
 
     This is the parameter vector ``prm`` a compiled per-element kernel reads;
@@ -325,14 +342,14 @@ def kernel_parameters(component) -> np.ndarray:
     vals = []
     for p in schema(type(component)):
         v = getattr(component, p.name)
-        if p.kind in ("real", "int", "bool") or (p.kind == "choice" and all(_is_real(c) for c in p.choices)):
+        if p.kind in ("real", "int", "bool") or (p.kind == "choice" and all(_is_real(c) for c in p._options)):
             vals.append(np.nan if v is None else float(v))
         elif p.kind == "vector":
             vals.extend(np.nan if v is None else float(x) for x in (v or ()))
     return np.array(vals, dtype=np.float64)
 
 
-class Registry(Mapping):
+class Registry(Mapping[str, Any]):
     """Components of one sort (``"controller"``, ``"noise"``, ...) by their ``kind``.
 
     Parameters
@@ -357,13 +374,17 @@ class Registry(Mapping):
     ValueError: Expected stiffness > 0 and finite, got -1.0
     """
 
-    def __init__(self, what: str):
+    def __init__(self, what: str) -> None:
         self.what = what
         self._items: dict[str, Any] = {}
 
-    def register(self, obj=None, *, name: str | None = None):
+    @overload
+    def register(self, obj: _T, *, name: str | None = None) -> _T: ...
+    @overload
+    def register(self, obj: None = None, *, name: str | None = None) -> Callable[[_T], _T]: ...
+    def register(self, obj: _T | None = None, *, name: str | None = None) -> _T | Callable[[_T], _T]:
         """Register ``obj`` under ``name`` (default ``obj.kind``); usable as a decorator. Returns ``obj``."""
-        def deco(o):
+        def deco(o: _T) -> _T:
             key = name if name is not None else getattr(o, "kind", None)
             if not isinstance(key, str) or not key:
                 raise TypeError(f"Expected a {self.what} with a kind (a non-empty str) or name=, got {o!r}")
@@ -380,7 +401,7 @@ class Registry(Mapping):
         """Remove a registration (tests register toy components and remove them again)."""
         self._items.pop(name, None)
 
-    def __getitem__(self, name):
+    def __getitem__(self, name: str) -> Any:
         try:
             return self._items[name]
         except (KeyError, TypeError):
@@ -400,14 +421,15 @@ class Registry(Mapping):
         return schema(self[name])
 
     # ------------------------------------------------------------ files
-    def check_kind(self, key: str, value, fail: FileFail, allowed=None) -> str:
+    def check_kind(self, key: str, value: Any, fail: FileFail, allowed: Iterable[str] | None = None) -> str:
         """``value`` if it names a registered component (of ``allowed``, if given), else ``fail``."""
         names = list(self._items) if allowed is None else list(allowed)
         if not isinstance(value, str) or value not in names:
             fail(key, value, f"one of {names}")
         return value
 
-    def check_table(self, kind: str, table: Mapping, prefix: str, fail: FileFail, *, skip=()) -> dict:
+    def check_table(self, kind: str, table: Mapping[str, Any], prefix: str, fail: FileFail, *,
+                    skip: Iterable[str] = ()) -> dict[str, Any]:
         """Validate a file table's parameters of component ``kind``: ``{name: value}`` as given.
 
         Unknown keys, wrong types, out-of-range values and missing required
@@ -444,11 +466,11 @@ class Registry(Mapping):
                 fail(f"{prefix}.{p.name}", None, p.expected() + extra)
         return out
 
-    def build(self, kind: str, values: Mapping):
+    def build(self, kind: str, values: Mapping[str, Any]) -> Any:
         """The component ``kind`` built from file values (shorthands expanded), as :meth:`check_table` returns."""
         cls = self[kind]
         short = dict(getattr(cls, "shorthands", {}) or {})
-        kw = {}
+        kw: dict[str, Any] = {}
         for key, value in values.items():
             if key in short:
                 for t in short[key]:

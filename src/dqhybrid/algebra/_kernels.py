@@ -23,7 +23,7 @@ import numpy as np
 try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
     from numba.extending import register_jitable as _jitable
 except ImportError:  # pragma: no cover
-    def _jitable(fn):
+    def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
         return fn
 
 #: Below this squared angle the Taylor branches are used. At 1e-6 the

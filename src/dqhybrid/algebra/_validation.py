@@ -7,13 +7,16 @@ expected and what arrived. Conventions: ``docs/conventions.md``.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
+
+from dqhybrid.algebra._typing import RealArrayLike
 
 #: Tolerance on ``| |r| - 1 |`` and ``|r . d|`` when a unit dual quaternion is
 #: required. Values further from the manifold raise; use ``normalize`` first.
 UNIT_ATOL = 1e-6
 
 
-def as_components(value, name: str, size: int) -> np.ndarray:
+def as_components(value: RealArrayLike, name: str, size: int) -> NDArray[np.float64]:
     """Return ``value`` as a float64 array with last axis ``size``, all finite."""
     try:
         arr = np.asarray(value, dtype=np.float64)
@@ -29,29 +32,29 @@ def as_components(value, name: str, size: int) -> np.ndarray:
     return arr
 
 
-def as_dq(value, name: str = "x") -> np.ndarray:
+def as_dq(value: RealArrayLike, name: str = "x") -> NDArray[np.float64]:
     """A dual-quaternion array ``(..., 8)``."""
     return as_components(value, name, 8)
 
 
-def as_quat(value, name: str = "q") -> np.ndarray:
+def as_quat(value: RealArrayLike, name: str = "q") -> NDArray[np.float64]:
     """A quaternion array ``(..., 4)``."""
     return as_components(value, name, 4)
 
 
-def as_vec3(value, name: str = "v") -> np.ndarray:
+def as_vec3(value: RealArrayLike, name: str = "v") -> NDArray[np.float64]:
     """A 3-vector array ``(..., 3)``."""
     return as_components(value, name, 3)
 
 
-def unit_violation(x: np.ndarray) -> np.ndarray:
+def unit_violation(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Largest of ``| |r|^2 - 1 |`` and ``2 |r . d|`` per dual quaternion."""
     r = x[..., :4]
     d = x[..., 4:]
     return np.maximum(np.abs(np.sum(r * r, axis=-1) - 1.0), 2.0 * np.abs(np.sum(r * d, axis=-1)))
 
 
-def check_unit_dq(x: np.ndarray, name: str = "x", atol: float = UNIT_ATOL) -> None:
+def check_unit_dq(x: NDArray[np.float64], name: str = "x", atol: float = UNIT_ATOL) -> None:
     """Raise ``ValueError`` unless every entry of ``x`` is a unit dual quaternion."""
     viol = unit_violation(x)
     if viol.size and np.max(viol) > atol:
@@ -62,7 +65,7 @@ def check_unit_dq(x: np.ndarray, name: str = "x", atol: float = UNIT_ATOL) -> No
         )
 
 
-def check_unit_quat(q: np.ndarray, name: str = "q", atol: float = UNIT_ATOL) -> None:
+def check_unit_quat(q: NDArray[np.float64], name: str = "q", atol: float = UNIT_ATOL) -> None:
     """Raise ``ValueError`` unless every entry of ``q`` is a unit quaternion."""
     viol = np.abs(np.sum(q * q, axis=-1) - 1.0)
     if viol.size and np.max(viol) > atol:

@@ -12,9 +12,13 @@ pose). Translation conventions, twists and the log/exp pairs are described in
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as K
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import (
     UNIT_ATOL,
     as_components,
@@ -67,15 +71,15 @@ IDENTITY.setflags(write=False)
 _CONJ_SIGNS = np.array([1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
 
 
-def _split(x):
+def _split(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
     return tuple(x[..., i] for i in range(x.shape[-1]))
 
 
-def _pack(components):
+def _pack(components: Iterable[RealArrayLike]) -> NDArray[np.float64]:
     return np.stack(np.broadcast_arrays(*components), axis=-1)
 
 
-def mul(a, b):
+def mul(a: RealArrayLike, b: RealArrayLike) -> NDArray[np.float64]:
     r"""Dual-quaternion product ``a b``.
 
     .. math:: (r_a + \varepsilon d_a)(r_b + \varepsilon d_b)
@@ -105,29 +109,29 @@ def mul(a, b):
     return _pack(K.dqmul(*_split(a), *_split(b)))
 
 
-def conj(x):
+def conj(x: RealArrayLike) -> NDArray[np.float64]:
     """Conjugate ``x* = r* + e d*``, shape ``(..., 8)``; ``(a b)* = b* a*``."""
     return as_dq(x) * _CONJ_SIGNS
 
 
-def primary(x):
+def primary(x: RealArrayLike) -> NDArray[np.float64]:
     """Primary part ``r``, shape ``(..., 4)``."""
     return as_dq(x)[..., :4].copy()
 
 
-def dual(x):
+def dual(x: RealArrayLike) -> NDArray[np.float64]:
     """Dual part ``d``, shape ``(..., 4)``."""
     return as_dq(x)[..., 4:].copy()
 
 
-def squared_norm(x):
+def squared_norm(x: RealArrayLike) -> NDArray[np.float64]:
     r"""Dual number ``x x* = |r|^2 + e 2 r.d`` as ``(..., 2)``."""
     x = as_dq(x)
     r, d = x[..., :4], x[..., 4:]
     return np.stack([np.sum(r * r, -1), 2.0 * np.sum(r * d, -1)], axis=-1)
 
 
-def norm(x):
+def norm(x: RealArrayLike) -> NDArray[np.float64]:
     r"""Dual-number norm ``|x| = sqrt(x x*) = |r| + e (r.d)/|r|``.
 
     Parameters
@@ -149,14 +153,14 @@ def norm(x):
     return np.stack([nr, np.sum(r * d, -1) / nr], axis=-1)
 
 
-def _check_nonzero_primary(x, name):
+def _check_nonzero_primary(x: NDArray[np.float64], name: str) -> NDArray[np.float64]:
     n2 = np.sum(x[..., :4] ** 2, -1)
     if np.any(n2 == 0.0):
         raise ValueError(f"Expected {name} to have a non-zero primary part, got |r| = 0")
     return n2
 
 
-def inv(x):
+def inv(x: RealArrayLike) -> NDArray[np.float64]:
     r"""Inverse ``x^{-1} = x* (x x*)^{-1}`` (a dual-number division).
 
     Parameters
@@ -180,7 +184,7 @@ def inv(x):
     return out
 
 
-def normalize(x):
+def normalize(x: RealArrayLike) -> NDArray[np.float64]:
     r"""Project onto the unit dual quaternions: ``x / |x|`` (dual-number division).
 
     With ``|x| = n_0 + e n_1`` (see :func:`norm`)::
@@ -214,14 +218,14 @@ def normalize(x):
     return np.concatenate([r / n0, d / n0 - r * n1 / (n0 * n0)], axis=-1)
 
 
-def is_unit(x, atol=1e-9):
+def is_unit(x: RealArrayLike, atol: float = 1e-9) -> NDArray[np.bool_]:
     """Boolean ``(...)``: ``| |r|^2 - 1 | <= atol`` and ``2 |r.d| <= atol``."""
     from dqhybrid.algebra._validation import unit_violation
 
     return unit_violation(as_dq(x)) <= atol
 
 
-def exp(xi):
+def exp(xi: RealArrayLike) -> NDArray[np.float64]:
     r"""Group exponential of a pure dual quaternion.
 
     ``exp(xi)`` solves ``q' = q xi`` from the identity over unit time, so the
@@ -255,7 +259,7 @@ def exp(xi):
     return _pack(K.dq_exp_pure(*_split(v)))
 
 
-def _as_twist6(xi, name):
+def _as_twist6(xi: RealArrayLike, name: str) -> NDArray[np.float64]:
     try:
         arr = np.asarray(xi, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -275,7 +279,7 @@ def _as_twist6(xi, name):
     return arr[..., [1, 2, 3, 5, 6, 7]]
 
 
-def log(x):
+def log(x: RealArrayLike) -> NDArray[np.float64]:
     r"""Sign-preserving group logarithm of a unit dual quaternion.
 
     The inverse of :func:`exp`: ``exp(log(x)) == x`` and
@@ -318,7 +322,7 @@ def log(x):
     return _pack((z, a1, a2, a3, z, b1, b2, b3))
 
 
-def log_shortest(x):
+def log_shortest(x: RealArrayLike) -> NDArray[np.float64]:
     """``log`` of whichever of ``x``, ``-x`` has ``r_w >= 0`` (rotation angle ``<= pi``).
 
     ``x`` : unit dual quaternions ``(..., 8)``; returns pure ``(..., 8)``. The result describes the same pose with the shortest rotation; ``exp`` of
@@ -328,7 +332,7 @@ def log_shortest(x):
     return log(np.where(x[..., :1] < 0.0, -x, x))
 
 
-def pow(x, t):
+def pow(x: RealArrayLike, t: RealArrayLike) -> NDArray[np.float64]:
     """``x^t = exp(t log(x))`` for unit ``x`` and real ``t`` (broadcast over ``(...)``)."""
     t = np.asarray(t, dtype=np.float64)
     if not np.all(np.isfinite(t)):
@@ -336,7 +340,7 @@ def pow(x, t):
     return exp(t[..., None] * log(x))
 
 
-def sclerp(a, b, t, *, shortest=False):
+def sclerp(a: RealArrayLike, b: RealArrayLike, t: RealArrayLike, *, shortest: bool = False) -> NDArray[np.float64]:
     r"""Screw linear interpolation ``a (a* b)^t``.
 
     Parameters
@@ -357,7 +361,7 @@ def sclerp(a, b, t, *, shortest=False):
     return mul(a, pow(rel, t))
 
 
-def log_decoupled(x):
+def log_decoupled(x: RealArrayLike) -> NDArray[np.float64]:
     r"""DQ Robotics' ``log``: ``(theta/2) n + e p/2``, ``p`` the reference-frame translation.
 
     Not the group logarithm (its dual part is half the translation, decoupled
@@ -379,7 +383,7 @@ def log_decoupled(x):
     return out
 
 
-def exp_decoupled(xi):
+def exp_decoupled(xi: RealArrayLike) -> NDArray[np.float64]:
     r"""DQ Robotics' ``exp``: ``exp(a + e b) = r + e b r`` with ``r = exp(a)``.
 
     The inverse of :func:`log_decoupled`. Not the group exponential.
@@ -398,7 +402,7 @@ def exp_decoupled(xi):
     return np.concatenate([r, quat_mul(bq, r)], -1)
 
 
-def hamiplus4(q):
+def hamiplus4(q: RealArrayLike) -> NDArray[np.float64]:
     """Left Hamilton matrix ``(..., 4, 4)``: ``quat_mul(a, b) = H4+(a) b``."""
     q = as_quat(q)
     w, x, y, z = (q[..., i] for i in range(4))
@@ -413,7 +417,7 @@ def hamiplus4(q):
     )
 
 
-def haminus4(q):
+def haminus4(q: RealArrayLike) -> NDArray[np.float64]:
     """Right Hamilton matrix ``(..., 4, 4)``: ``quat_mul(a, b) = H4-(b) a``."""
     q = as_quat(q)
     w, x, y, z = (q[..., i] for i in range(4))
@@ -428,7 +432,7 @@ def haminus4(q):
     )
 
 
-def _block8(hr, hd):
+def _block8(hr: NDArray[np.float64], hd: NDArray[np.float64]) -> NDArray[np.float64]:
     out = np.zeros(hr.shape[:-2] + (8, 8))
     out[..., :4, :4] = hr
     out[..., 4:, 4:] = hr
@@ -436,7 +440,7 @@ def _block8(hr, hd):
     return out
 
 
-def hamiplus8(x):
+def hamiplus8(x: RealArrayLike) -> NDArray[np.float64]:
     r"""Left Hamilton operator ``H+(x)``, shape ``(..., 8, 8)``.
 
     ``vec8(a b) = H+(a) vec8(b)`` (the paper's eq. ``hamilton_operator``)::
@@ -447,20 +451,20 @@ def hamiplus8(x):
     return _block8(hamiplus4(x[..., :4]), hamiplus4(x[..., 4:]))
 
 
-def haminus8(x):
+def haminus8(x: RealArrayLike) -> NDArray[np.float64]:
     r"""Right Hamilton operator ``H-(x)``, shape ``(..., 8, 8)``: ``vec8(a b) = H-(b) vec8(a)``."""
     x = as_dq(x)
     return _block8(haminus4(x[..., :4]), haminus4(x[..., 4:]))
 
 
-def rotation(x):
+def rotation(x: RealArrayLike) -> NDArray[np.float64]:
     """Rotation quaternion ``r`` (the primary part) of a unit dual quaternion, ``(..., 4)``."""
     x = as_dq(x)
     check_unit_dq(x)
     return x[..., :4].copy()
 
 
-def translation(x, frame="reference"):
+def translation(x: RealArrayLike, frame: str = "reference") -> NDArray[np.float64]:
     r"""Translation of a unit dual quaternion, shape ``(..., 3)``.
 
     Parameters
@@ -483,7 +487,7 @@ def translation(x, frame="reference"):
     return 2.0 * np.stack(p[1:], -1)
 
 
-def from_rotation_translation(r, p, frame="reference"):
+def from_rotation_translation(r: RealArrayLike, p: RealArrayLike, frame: str = "reference") -> NDArray[np.float64]:
     """Unit dual quaternion from a unit quaternion ``r (..., 4)`` and a translation ``p (..., 3)``.
 
     ``frame="reference"`` builds ``r + e 1/2 p r``; ``frame="body"`` builds
@@ -503,17 +507,17 @@ def from_rotation_translation(r, p, frame="reference"):
     r = np.broadcast_to(r, batch + (4,))
     p = np.broadcast_to(p, batch + (3,))
     pq = (np.zeros(p.shape[:-1]), p[..., 0], p[..., 1], p[..., 2])
-    rq = tuple(r[..., i] for i in range(4))
+    rq = (r[..., 0], r[..., 1], r[..., 2], r[..., 3])
     d = K.qmul(*pq, *rq) if frame == "reference" else K.qmul(*rq, *pq)
     return np.concatenate([r, 0.5 * np.stack(d, -1)], -1)
 
 
-def vec6(xi):
+def vec6(xi: RealArrayLike) -> NDArray[np.float64]:
     """``[a_x, a_y, a_z, b_x, b_y, b_z]`` of a pure dual quaternion ``a + e b``, ``(..., 6)``."""
     return _as_twist6(xi, "xi").copy()
 
 
-def from_vec6(v):
+def from_vec6(v: RealArrayLike) -> NDArray[np.float64]:
     """Pure dual quaternion ``(..., 8)`` from ``[a_x, a_y, a_z, b_x, b_y, b_z]``."""
     v = as_components(v, "v", 6)
     out = np.zeros(v.shape[:-1] + (8,))
@@ -522,7 +526,7 @@ def from_vec6(v):
     return out
 
 
-def as_matrix(x):
+def as_matrix(x: RealArrayLike) -> NDArray[np.float64]:
     """4x4 homogeneous transform ``(..., 4, 4)`` ``[[R, p], [0, 1]]``, ``p`` in the reference frame.
 
     ``x`` and ``-x`` give the same matrix: the sign is lost here.
@@ -536,7 +540,7 @@ def as_matrix(x):
     return out
 
 
-def from_matrix(matrix):
+def from_matrix(matrix: RealArrayLike) -> NDArray[np.float64]:
     """Unit dual quaternion from a 4x4 homogeneous transform ``(..., 4, 4)``; ``r_w >= 0``."""
     m = np.asarray(matrix, dtype=np.float64)
     if m.ndim < 2 or m.shape[-2:] != (4, 4):
@@ -561,7 +565,7 @@ def from_matrix(matrix):
     return from_rotation_translation(quat_from_matrix(m[..., :3, :3]), m[..., :3, 3])
 
 
-def geodesic_angle(x):
+def geodesic_angle(x: RealArrayLike) -> NDArray[np.float64]:
     """Rotation angle ``(...)`` in ``[0, pi]`` of the shortest rotation that ``x`` represents.
 
     ``2 atan2(|r_v|, |r_w|)``: the same for ``x`` and ``-x``, so it is the
@@ -573,7 +577,7 @@ def geodesic_angle(x):
     return 2.0 * np.arctan2(np.linalg.norm(x[..., 1:4], axis=-1), np.abs(x[..., 0]))
 
 
-def translation_norm(x):
+def translation_norm(x: RealArrayLike) -> NDArray[np.float64]:
     """``|p|`` ``(...)`` of a unit dual quaternion: ``2 |d r*|`` (the same in either frame)."""
     x = as_dq(x)
     r, d = x[..., :4], x[..., 4:]

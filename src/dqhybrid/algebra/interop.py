@@ -13,14 +13,22 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
+from numpy.typing import NDArray
+
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
+
+if TYPE_CHECKING:
+    from dqrobotics import DQ
+    from scipy.spatial.transform import RigidTransform
 
 __all__ = ["to_rigid_transform", "from_rigid_transform", "to_dqrobotics", "from_dqrobotics"]
 
 
-def to_rigid_transform(x):
+def to_rigid_transform(x: RealArrayLike) -> RigidTransform:
     """A scipy ``RigidTransform`` (single or stacked) from unit dual quaternions ``(8,)`` or ``(N, 8)``.
 
     Only these two shapes (``(...)`` batches of more axes raise), as scipy's
@@ -37,7 +45,7 @@ def to_rigid_transform(x):
     return RigidTransform.from_dual_quat(x, scalar_first=True)
 
 
-def from_rigid_transform(transform):
+def from_rigid_transform(transform: RigidTransform) -> NDArray[np.float64]:
     """Unit dual quaternions ``(8,)`` or ``(N, 8)`` from a scipy ``RigidTransform``, ``r_w >= 0``.
 
     The layout is ours, ``(..., 8)`` = ``[w, x, y, z, w', x', y', z']`` with the
@@ -47,7 +55,7 @@ def from_rigid_transform(transform):
     return np.where(x[..., :1] < 0.0, -x, x)
 
 
-def to_dqrobotics(x):
+def to_dqrobotics(x: RealArrayLike) -> DQ | list[Any]:
     """``dqrobotics.DQ`` for a single ``(8,)`` array, or a nested list of them for a batch ``(..., 8)``."""
     from dqrobotics import DQ
 
@@ -57,7 +65,7 @@ def to_dqrobotics(x):
     return [to_dqrobotics(row) for row in x]
 
 
-def from_dqrobotics(value):
+def from_dqrobotics(value: DQ | list[Any] | tuple[Any, ...]) -> NDArray[np.float64]:
     """Array ``(..., 8)`` from a ``dqrobotics.DQ`` or a (nested) sequence of them."""
     from dqrobotics import vec8
 

@@ -8,8 +8,10 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as K
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_quat, as_vec3, check_unit_quat
 
 __all__ = [
@@ -28,11 +30,11 @@ __all__ = [
 ]
 
 
-def _unpack(q):
+def _unpack(q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
     return q[..., 0], q[..., 1], q[..., 2], q[..., 3]
 
 
-def quat_mul(a, b):
+def quat_mul(a: RealArrayLike, b: RealArrayLike) -> NDArray[np.float64]:
     """Hamilton product ``a b``.
 
     Parameters
@@ -54,24 +56,24 @@ def quat_mul(a, b):
     return np.stack(K.qmul(*_unpack(a), *_unpack(b)), axis=-1)
 
 
-def quat_conj(q):
+def quat_conj(q: RealArrayLike) -> NDArray[np.float64]:
     """Conjugate ``q* = w - x i - y j - z k``, shape ``(..., 4)``."""
     q = as_quat(q)
     return q * np.array([1.0, -1.0, -1.0, -1.0])
 
 
-def quat_squared_norm(q):
+def quat_squared_norm(q: RealArrayLike) -> NDArray[np.float64]:
     """``|q|^2 = q q*``, shape ``(...)``."""
     q = as_quat(q)
     return np.sum(q * q, axis=-1)
 
 
-def quat_norm(q):
+def quat_norm(q: RealArrayLike) -> NDArray[np.float64]:
     """``|q|``, shape ``(...)``."""
     return np.sqrt(quat_squared_norm(q))
 
 
-def quat_inv(q):
+def quat_inv(q: RealArrayLike) -> NDArray[np.float64]:
     """Inverse ``q* / |q|^2`` of quaternions ``(..., 4)``, shape ``(..., 4)``; raises ``ValueError`` for a zero quaternion."""
     q = as_quat(q)
     n2 = np.sum(q * q, axis=-1, keepdims=True)
@@ -80,7 +82,7 @@ def quat_inv(q):
     return q * np.array([1.0, -1.0, -1.0, -1.0]) / n2
 
 
-def quat_exp(v):
+def quat_exp(v: RealArrayLike) -> NDArray[np.float64]:
     """Exponential of a pure quaternion ``v`` given as a 3-vector ``(..., 3)``.
 
     ``exp(phi n) = cos(phi) + n sin(phi)`` with ``phi = |v|``; NaN-free at 0.
@@ -101,7 +103,7 @@ def quat_exp(v):
     return np.concatenate([K.cos_of_sqrt(phi_sq)[..., None], v * sinc[..., None]], axis=-1)
 
 
-def quat_log(q):
+def quat_log(q: RealArrayLike) -> NDArray[np.float64]:
     """Sign-preserving logarithm of a unit quaternion, as a 3-vector ``(..., 3)``.
 
     Returns ``phi n`` with ``phi = atan2(|q_v|, q_w) in [0, pi]``, so that
@@ -125,7 +127,7 @@ def quat_log(q):
     return v * isinc[..., None]
 
 
-def quat_rotate(q, v):
+def quat_rotate(q: RealArrayLike, v: RealArrayLike) -> NDArray[np.float64]:
     """Rotate vectors: ``v' = q v q*`` for a unit quaternion ``q``.
 
     Parameters
@@ -151,7 +153,7 @@ def quat_rotate(q, v):
     return v + w * t + np.cross(u, t)
 
 
-def quat_from_axis_angle(axis, angle_radians):
+def quat_from_axis_angle(axis: RealArrayLike, angle_radians: RealArrayLike) -> NDArray[np.float64]:
     """Unit quaternion ``cos(angle/2) + n sin(angle/2)``.
 
     Parameters
@@ -172,7 +174,7 @@ def quat_from_axis_angle(axis, angle_radians):
     return np.concatenate([np.cos(half), np.sin(half) * axis / n], axis=-1)
 
 
-def quat_as_axis_angle(q):
+def quat_as_axis_angle(q: RealArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Axis and angle of a unit quaternion, sign preserved: angle in ``[0, 2 pi]``.
 
     Returns
@@ -192,7 +194,7 @@ def quat_as_axis_angle(q):
     return axis, angle
 
 
-def quat_as_matrix(q):
+def quat_as_matrix(q: RealArrayLike) -> NDArray[np.float64]:
     """Rotation matrix ``(..., 3, 3)`` of a unit quaternion (``R v = q v q*``)."""
     q = as_quat(q)
     check_unit_quat(q)
@@ -207,7 +209,7 @@ def quat_as_matrix(q):
     )
 
 
-def quat_from_matrix(matrix):
+def quat_from_matrix(matrix: RealArrayLike) -> NDArray[np.float64]:
     """Unit quaternion of a rotation matrix ``(..., 3, 3)``, returned with ``w >= 0``.
 
     A matrix carries no sign: of the two quaternions ``±q`` the one with

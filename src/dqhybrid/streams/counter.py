@@ -50,13 +50,16 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import Any, TypeAlias
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
     from numba.extending import register_jitable as _register_jitable
 except ImportError:  # pragma: no cover
-    def _register_jitable(**kwargs):
+    def _register_jitable(**kwargs: object) -> Any:  # type: ignore[no-redef]  # fallback of the import above
         return lambda fn: fn
 
 # Inlined at numba's IR level: LLVM's own inliner gives up on the ten Philox
@@ -74,6 +77,10 @@ __all__ = [
     "ZIGGURAT_R",
     "ZIGGURAT_LAYERS",
 ]
+
+#: ``uint64`` words (or float64 values) of the per-element functions: numpy scalars or arrays,
+#: element by element; numba compiles the same functions on scalars.
+_Words: TypeAlias = Any
 
 _M0 = np.uint64(0xD2511F53)
 _M1 = np.uint64(0xCD9E8D57)
@@ -96,17 +103,18 @@ _ZERO = np.uint64(0)
 ZIGGURAT_R = 4.038849846109504
 
 
-def _ziggurat_tables():
+def _ziggurat_tables() -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                     NDArray[np.float64], float, float]:
     """Layer edges ``x_i`` (``x_0 = v/f(r)``, ``x_1 = r``, ``x_1024 = 0``) and derived tables."""
     r = ZIGGURAT_R
     f = lambda x: math.exp(-0.5 * x * x)  # noqa: E731
     v = r * f(r) + math.sqrt(0.5 * math.pi) * math.erfc(r / math.sqrt(2.0))
-    x = [v / f(r), r]
+    edges = [v / f(r), r]
     nl = ZIGGURAT_LAYERS
     for _ in range(2, nl):
-        x.append(math.sqrt(-2.0 * math.log(v / x[-1] + f(x[-1]))))
-    x.append(0.0)
-    x = np.array(x)
+        edges.append(math.sqrt(-2.0 * math.log(v / edges[-1] + f(edges[-1]))))
+    edges.append(0.0)
+    x = np.array(edges)
     w = x[:nl] * 2.0**-52  # z = u * w_i for the 52-bit integer u
     k = np.floor(x[1:] / x[:nl] * 2.0**52)  # accept at once when u < k_i (then z < x_{i+1})
     fx = np.exp(-0.5 * x * x)
@@ -120,7 +128,8 @@ _ZX, _ZW, _ZK, _ZF, _ZV, _ZCLOSURE = _ziggurat_tables()
 
 
 @_jitable
-def philox4x32_10(c0, c1, c2, c3, k0, k1):
+def philox4x32_10(c0: _Words, c1: _Words, c2: _Words, c3: _Words, k0: _Words, k1: _Words) -> tuple[_Words, _Words,
+                  _Words, _Words]:
     """Philox4x32-10 block of the 128-bit counter ``(c0..c3)`` under key ``(k0, k1)``.
 
     Every argument and result is a ``uint64`` (scalar or array) holding a
@@ -183,7 +192,7 @@ def philox4x32_10(c0, c1, c2, c3, k0, k1):
 
 
 @_jitable
-def pair_bits(k0, k1, j, m):
+def pair_bits(k0: _Words, k1: _Words, j: _Words, m: _Words) -> tuple[_Words, _Words]:
     """Draw ``m`` of normals ``2j`` and ``2j + 1``: Philox at counter ``(lo32(j), hi32(j), m, 0)``.
 
     Returns the two ``uint64`` words ``(o0 << 32 | o1, o2 << 32 | o3)``.
@@ -193,7 +202,7 @@ def pair_bits(k0, k1, j, m):
 
 
 @_jitable
-def random_bits(k0, k1, n, m):
+def random_bits(k0: _Words, k1: _Words, n: _Words, m: _Words) -> _Words:
     """Draw ``m`` of normal ``n`` (``uint64``): half ``n & 1`` of :func:`pair_bits` ``(n >> 1, m)``."""
     even_bits, odd_bits = pair_bits(k0, k1, n >> _S1, m)
     odd = n & _S1
@@ -201,13 +210,13 @@ def random_bits(k0, k1, n, m):
 
 
 @_jitable
-def uniform_open(bits):
+def uniform_open(bits: _Words) -> _Words:
     """Uniform in the open interval ``(0, 1)`` from the top 53 bits: ``((bits >> 11) + 1/2) 2^-53``."""
     return (np.float64(bits >> _S11) + 0.5) * 1.1102230246251565e-16
 
 
 @_jitable
-def ziggurat_first(bits):
+def ziggurat_first(bits: _Words) -> tuple[_Words, _Words, _Words]:
     """First ziggurat try from one 64-bit draw.
 
     Returns ``(z, layer, accepted)``: the signed candidate ``z = ±u w_layer``
@@ -220,7 +229,7 @@ def ziggurat_first(bits):
 
 
 @_jitable
-def ziggurat_wedge_accepts(z, layer, bits):
+def ziggurat_wedge_accepts(z: _Words, layer: _Words, bits: _Words) -> _Words:
     """Wedge test of layer ``layer >= 1``: ``f(x_i) + U (f(x_{i+1}) - f(x_i)) < exp(-z^2/2)``."""
     f0 = _ZF[layer]
     f1 = _ZF[layer + _S1]
@@ -228,7 +237,7 @@ def ziggurat_wedge_accepts(z, layer, bits):
 
 
 @_jitable
-def ziggurat_tail_try(bits_a, bits_b):
+def ziggurat_tail_try(bits_a: _Words, bits_b: _Words) -> tuple[_Words, _Words]:
     """One try of Marsaglia's tail method: ``x = -log(U1)/r``, accepted when ``-2 log(U2) > x^2``.
 
     Returns ``(r + x, accepted)``.
@@ -239,7 +248,7 @@ def ziggurat_tail_try(bits_a, bits_b):
 
 
 @_jitable
-def standard_normal(k0, k1, n):
+def standard_normal(k0: np.uint64, k1: np.uint64, n: np.uint64) -> float:
     """Normal ``n`` of the stream with key ``(k0, k1)`` (scalar version, compiled by numba).
 
     ``k0, k1, n`` are ``uint64``. The sequential ziggurat: draw ``m = 0``
@@ -264,7 +273,7 @@ def standard_normal(k0, k1, n):
             return z
 
 
-def standard_normals(k0, k1, n):
+def standard_normals(k0: ArrayLike, k1: ArrayLike, n: ArrayLike) -> NDArray[np.float64]:
     """Vectorised :func:`standard_normal`: normals ``n`` of keys ``(k0, k1)`` (broadcast, numpy).
 
     Parameters
@@ -324,7 +333,7 @@ def standard_normals(k0, k1, n):
     return out.reshape(shape)
 
 
-def trial_keys(seed, trial_ids):
+def trial_keys(seed: int | Sequence[int] | None, trial_ids: ArrayLike) -> NDArray[np.uint64]:
     """Philox keys of trials: ``SeedSequence(seed, spawn_key=(t,)).generate_state(2, uint32)``.
 
     Parameters
@@ -345,7 +354,8 @@ def trial_keys(seed, trial_ids):
     return out
 
 
-def trial_normals(seed, trial_ids, start_step, steps, n_normals):
+def trial_normals(seed: int | Sequence[int] | None, trial_ids: ArrayLike, start_step: int, steps: int,
+                  n_normals: int) -> NDArray[np.float64]:
     """Normals of samples ``start_step .. start_step + steps - 1`` of the given trials.
 
     Returns

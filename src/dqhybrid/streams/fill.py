@@ -13,7 +13,10 @@ one ulp of ``exp``/``log`` in the rare rejection branches, see
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.jit import cached_entry, prefer_wide_vectors, source_tag
 from dqhybrid.streams import counter as _crng
@@ -109,4 +112,5 @@ _SOURCES = (_crng, __file__)
 _TAG = source_tag(*_SOURCES)
 
 #: The compiled entry point of :func:`_fill_counter_py` (``nogil``, cached on disk; compiled on first use).
-fill_counter = cached_entry(_fill_counter_py, _TAG)
+fill_counter: Callable[[NDArray[np.uint64], NDArray[np.uint64], int, int, NDArray[np.float64]], int] = cached_entry(
+    _fill_counter_py, _TAG)

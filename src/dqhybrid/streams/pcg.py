@@ -10,11 +10,13 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 __all__ = ["trial_rng"]
 
 
-def trial_rng(seed, trial: int) -> np.random.Generator:
+def trial_rng(seed: int | Sequence[int] | None, trial: int) -> np.random.Generator:
     """The noise stream of trial ``trial``: ``default_rng(SeedSequence(seed, spawn_key=(trial,)))``."""
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(int(trial),)))

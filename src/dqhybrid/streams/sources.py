@@ -8,7 +8,10 @@ time order; ``noise_source="counter"`` is the counter-based stream of
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.streams import counter as _counter
 
@@ -18,7 +21,7 @@ __all__ = ["NOISE_SOURCES", "check_noise_source", "counter_normals", "TrialNorma
 NOISE_SOURCES = ("pcg64", "counter")
 
 
-def check_noise_source(noise_source):
+def check_noise_source(noise_source: str) -> None:
     """Raise ``ValueError`` unless ``noise_source`` is one of :data:`NOISE_SOURCES`.
 
     >>> check_noise_source("mt")
@@ -30,7 +33,7 @@ def check_noise_source(noise_source):
         raise ValueError(f"Expected noise_source to be one of {NOISE_SOURCES}, got {noise_source!r}")
 
 
-def counter_normals(keys, k, steps, nz):
+def counter_normals(keys: NDArray[np.uint64], k: int, steps: int, nz: int) -> NDArray[np.float64]:
     """Counter-stream normals of samples ``k .. k + steps - 1`` of a batch of keys.
 
     Parameters
@@ -86,13 +89,14 @@ class TrialNormals:
     True
     """
 
-    def __init__(self, seed, trial_ids, n, source="pcg64"):
+    def __init__(self, seed: int | Sequence[int] | None, trial_ids: ArrayLike, n: int,
+                 source: str = "pcg64") -> None:
         from dqhybrid.streams.counter import trial_keys
         from dqhybrid.streams.pcg import trial_rng
 
         check_noise_source(source)
         ids = np.asarray(trial_ids, dtype=np.int64)
-        self.batch = ids.shape
+        self.batch: tuple[int, ...] = ids.shape
         self.n = int(n)
         self.source = source
         self._next = 0  # pcg64: the next sample the generators will give (they only go forward)
@@ -102,7 +106,7 @@ class TrialNormals:
         else:
             self._rngs = [trial_rng(seed, int(i)) for i in flat]
 
-    def chunk(self, k0, steps):
+    def chunk(self, k0: int, steps: int) -> NDArray[np.float64]:
         """Normals of samples ``k0 .. k0 + steps - 1``: shape ``(steps, *B, n)``.
 
         The PCG64 source is sequential: ``k0`` must be the sample after the last one drawn.
