@@ -6,13 +6,16 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import from_rotation_translation
+from dqhybrid.algebra._typing import RealArrayLike
 
 __all__ = ["assert_dq_close", "random_unit_quaternions", "random_unit_dual_quaternions"]
 
 
-def assert_dq_close(actual, desired, *, up_to_sign=False, atol=1e-12, rtol=0.0, err_msg=""):
+def assert_dq_close(actual: RealArrayLike, desired: RealArrayLike, *, up_to_sign: bool = False,
+                    atol: float = 1e-12, rtol: float = 0.0, err_msg: str = "") -> None:
     """Assert that dual quaternions ``(..., 8)`` are equal within ``atol + rtol |desired|``.
 
     With ``up_to_sign=True`` each entry may equal ``desired`` or ``-desired``
@@ -33,7 +36,7 @@ def assert_dq_close(actual, desired, *, up_to_sign=False, atol=1e-12, rtol=0.0, 
     np.testing.assert_allclose(a, d, atol=atol, rtol=rtol, err_msg=err_msg)
 
 
-def random_unit_quaternions(rng: np.random.Generator, shape=()):
+def random_unit_quaternions(rng: np.random.Generator, shape: int | tuple[int, ...] = ()) -> NDArray[np.float64]:
     """Uniformly distributed unit quaternions ``shape + (4,)`` (both signs) from ``rng``."""
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"Expected rng to be a numpy.random.Generator, got {type(rng).__name__}")
@@ -42,7 +45,8 @@ def random_unit_quaternions(rng: np.random.Generator, shape=()):
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
-def random_unit_dual_quaternions(rng: np.random.Generator, shape=(), *, translation_scale=1.0):
+def random_unit_dual_quaternions(rng: np.random.Generator, shape: int | tuple[int, ...] = (), *,
+                                 translation_scale: float = 1.0) -> NDArray[np.float64]:
     """Random unit dual quaternions ``shape + (8,)``: uniform rotation, Gaussian translation.
 
     The translation (reference frame) has independent ``N(0, translation_scale^2)``

@@ -2,10 +2,14 @@
 
 ``numpy.typing.ArrayLike`` admits strings and bytes (``np.asarray("x")`` is a
 valid array), so a checker would accept ``mul(1, "x")``. Our functions take
-real numbers only: :data:`RealArrayLike` is ``ArrayLike`` narrowed to bools,
-integers and floats (numpy's own ``_ArrayLikeFloat_co``, restated here with
-public names so that no private numpy module is imported). Outputs are
-``numpy.typing.NDArray[np.float64]``. See ``docs/conventions.md``.
+real numbers only: :data:`RealArrayLike` is ``ArrayLike`` narrowed to Python
+bools, ints and floats and (nested) sequences of them, or any object with
+``__array__`` (an ndarray, a numpy scalar, a ``DualQuaternion``; the dtype of
+an array is not checked, as numpy's stubs often leave it ``Any``, and a
+narrower one would make ``np.asarray(x, dtype=np.float64)`` lose its dtype).
+It is modelled on numpy's private ``_ArrayLikeFloat_co``, restated here with
+public names. Outputs are ``numpy.typing.NDArray[np.float64]``.
+See ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -39,13 +43,13 @@ class _NestedSequence(Protocol[_T_co]):
 
 
 class _SupportsRealArray(Protocol):
-    """An object numpy converts to a real array (an ndarray, a numpy scalar, a ``DualQuaternion``)."""
+    """An object numpy converts to an array (an ndarray, a numpy scalar, a ``DualQuaternion``)."""
 
-    def __array__(self) -> np.ndarray[Any, np.dtype[np.bool_ | np.integer[Any] | np.floating[Any]]]: ...
+    def __array__(self) -> np.ndarray[Any, np.dtype[Any]]: ...
 
 
-#: Anything ``np.asarray(value, dtype=np.float64)`` reads as real numbers: a float, an int or a bool,
-#: a real ndarray or numpy scalar, or (nested) sequences of them. Not a str, bytes or complex.
+#: What ``np.asarray(value, dtype=np.float64)`` reads as real numbers: a float, an int or a bool,
+#: an ndarray or numpy scalar, or (nested) sequences of them. Not a str, bytes, complex or None.
 RealArrayLike: TypeAlias = Union[
     _SupportsRealArray, _NestedSequence[_SupportsRealArray], float, _NestedSequence[float]
 ]

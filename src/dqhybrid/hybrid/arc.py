@@ -11,11 +11,17 @@ jump. Time first, components last. See ``docs/conventions.md``.
 from __future__ import annotations
 
 import enum
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.hybrid.system import Priority
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["HybridArc", "TerminationCause"]
 
@@ -58,7 +64,7 @@ class TerminationCause(enum.Enum):
     MAX_POINTS = "max_points"
 
 
-def _readonly(arr):
+def _readonly(arr: ArrayLike) -> NDArray[Any]:
     arr = np.array(arr, copy=True)
     arr.setflags(write=False)
     return arr
@@ -116,16 +122,16 @@ class HybridArc:
     (array([1]), ((0, 2), (2, 3)), 1)
     """
 
-    t: np.ndarray
-    j: np.ndarray
-    x: np.ndarray
+    t: NDArray[np.float64]
+    j: NDArray[np.int64]
+    x: NDArray[np.float64]
     termination: TerminationCause
     message: str = ""
     priority: Priority = Priority.JUMP
-    jump_indices: np.ndarray = field(init=False, repr=False)
-    flow_intervals: tuple = field(init=False, repr=False)
+    jump_indices: NDArray[np.intp] = field(init=False, repr=False)
+    flow_intervals: tuple[tuple[int, int], ...] = field(init=False, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         try:
             t = np.asarray(self.t, dtype=np.float64)
             x = np.asarray(self.x, dtype=np.float64)
@@ -165,30 +171,30 @@ class HybridArc:
             self, "flow_intervals", tuple((a, b) for a, b in zip(bounds[:-1], bounds[1:]))
         )
 
-    def __len__(self):
+    def __len__(self) -> int:
         return self.t.shape[0]
 
     @property
-    def state_size(self):
+    def state_size(self) -> int:
         """``n``, the length of each state."""
         return self.x.shape[1]
 
     @property
-    def n_jumps(self):
+    def n_jumps(self) -> int:
         """Number of jumps in the arc (``len(jump_indices)``)."""
         return int(self.jump_indices.size)
 
     @property
-    def final_state(self):
+    def final_state(self) -> NDArray[np.float64]:
         """The last sample's state, ``(n,)`` (read-only)."""
         return self.x[-1]
 
     @property
-    def final_time(self):
+    def final_time(self) -> tuple[float, int]:
         """The last sample's hybrid time ``(t, j)`` as ``(float, int)``."""
         return float(self.t[-1]), int(self.j[-1])
 
-    def _subset(self, index):
+    def _subset(self, index: Any) -> HybridArc:
         return HybridArc(
             t=self.t[index],
             j=self.j[index],
@@ -198,7 +204,7 @@ class HybridArc:
             priority=self.priority,
         )
 
-    def at_j(self, j):
+    def at_j(self, j: int) -> HybridArc:
         """The samples of the flow with jump count ``j``, as a new arc.
 
         Parameters
@@ -224,7 +230,7 @@ class HybridArc:
             )
         return self._subset(mask)
 
-    def slice_t(self, t_start, t_stop):
+    def slice_t(self, t_start: float, t_stop: float) -> HybridArc:
         """The samples with ``t_start <= t <= t_stop``, as a new arc.
 
         Both ends of any jump at a time inside the window are kept, so jumps
@@ -257,7 +263,7 @@ class HybridArc:
             )
         return self._subset(mask)
 
-    def to_pandas(self, state_names=None):
+    def to_pandas(self, state_names: Sequence[str] | None = None) -> pd.DataFrame:
         """The arc as a ``pandas.DataFrame`` with columns ``t``, ``j`` and the states.
 
         Parameters

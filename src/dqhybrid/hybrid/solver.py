@@ -30,9 +30,14 @@ from __future__ import annotations
 import collections
 import math
 import numbers
+from collections.abc import Callable
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.integrate import OdeSolver, solve_ivp
+
+from dqhybrid.algebra._typing import RealArrayLike
 
 from dqhybrid.hybrid.arc import HybridArc, TerminationCause
 from dqhybrid.hybrid.system import HybridSystem, Priority
@@ -42,7 +47,7 @@ __all__ = ["simulate"]
 _METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
-def _positive_float(value, name, allow_zero=False, allow_inf=False):
+def _positive_float(value: object, name: str, allow_zero: bool = False, allow_inf: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"Expected {name} to be a real number, got {type(value).__name__}")
     value = float(value)
@@ -54,14 +59,17 @@ def _positive_float(value, name, allow_zero=False, allow_inf=False):
     return value
 
 
-def _int(value, name):
+def _int(value: object, name: str) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Integral,)):
         raise TypeError(f"Expected {name} to be an int, got {type(value).__name__} {value!r}")
     return int(value)
 
 
-def _validate(system, x0, t_span, j_span, priority, rng, rtol, atol, max_step, method,
-              set_atol, zeno_max_jumps, zeno_min_interval, max_points):
+def _validate(system: HybridSystem, x0: RealArrayLike, t_span: tuple[float, float], j_span: tuple[int, int],
+              priority: Priority, rng: np.random.Generator | None, rtol: float, atol: float, max_step: float,
+              method: str | type[OdeSolver], set_atol: float, zeno_max_jumps: int | None,
+              zeno_min_interval: float, max_points: int) -> tuple[NDArray[np.float64], float, float, int, int,
+              float, float, float, float, int | None, float, int]:
     if not isinstance(system, HybridSystem):
         raise TypeError(f"Expected system to be a HybridSystem, got {type(system).__name__}")
     n = system.state_size
@@ -130,15 +138,17 @@ def _validate(system, x0, t_span, j_span, priority, rng, rtol, atol, max_step, m
 class _Recorder:
     """Accumulates samples of the arc in chunks (appending to lists is O(1))."""
 
-    def __init__(self, max_points):
-        self.t, self.j, self.x = [], [], []
+    def __init__(self, max_points: int) -> None:
+        self.t: list[NDArray[np.float64]] = []
+        self.j: list[NDArray[np.int64]] = []
+        self.x: list[NDArray[np.float64]] = []
         self.count = 0
         self.max_points = max_points
 
-    def room(self):
+    def room(self) -> int:
         return self.max_points - self.count
 
-    def add(self, t, j, x):
+    def add(self, t: RealArrayLike, j: int, x: RealArrayLike) -> None:
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
         x = np.asarray(x, dtype=np.float64).reshape(t.size, -1)
         self.t.append(t)
@@ -148,22 +158,22 @@ class _Recorder:
 
 
 def simulate(
-    system,
-    x0,
-    t_span,
-    j_span,
+    system: HybridSystem,
+    x0: RealArrayLike,
+    t_span: tuple[float, float],
+    j_span: tuple[int, int],
     *,
-    priority=Priority.JUMP,
-    rtol=1e-9,
-    atol=1e-12,
-    max_step=math.inf,
-    method="DOP853",
-    rng=None,
-    set_atol=1e-10,
-    zeno_max_jumps=100,
-    zeno_min_interval=1e-9,
-    max_points=1_000_000,
-):
+    priority: Priority = Priority.JUMP,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
+    max_step: float = math.inf,
+    method: str | type[OdeSolver] = "DOP853",
+    rng: np.random.Generator | None = None,
+    set_atol: float = 1e-10,
+    zeno_max_jumps: int | None = 100,
+    zeno_min_interval: float = 1e-9,
+    max_points: int = 1_000_000,
+) -> HybridArc:
     r"""Simulate a hybrid system: a solution ``(t, j, x)`` from ``(t0, j0, x0)``.
 
     At every *decision point* (the initial point, the end of each flow, the
@@ -293,13 +303,14 @@ def simulate(
 
     rec = _Recorder(max_points)
     rec.add(t, j, x)
-    jump_times = collections.deque(maxlen=zeno_max_jumps or 1)
+    jump_times: collections.deque[float] = collections.deque(maxlen=zeno_max_jumps or 1)
     blocked_flow = False  # the last flow stopped by leaving C: it cannot restart here
     forced_in_d = False  # the last flow stopped by entering D: count the end as in D
     keep_flowing = False  # the last flow stopped only to drop a boundary shift
     progressed = False
     stalls = 0  # consecutive flows that did not advance t (a guard against a stuck loop)
-    cause, message = None, ""
+    cause: TerminationCause | None = None
+    message = ""
 
     while cause is None:
         if t >= t_end:
@@ -323,8 +334,8 @@ def simulate(
                 do_jump = True
             elif priority is Priority.FLOW:
                 do_jump = False
-            else:
-                do_jump = bool(rng.random() < 0.5)
+            else:  # Priority.RANDOM, for which _validate requires an rng
+                do_jump = bool(cast(np.random.Generator, rng).random() < 0.5)
         elif in_d:
             do_jump = True
         elif in_c:
@@ -433,19 +444,29 @@ def simulate(
 class _Segment:
     __slots__ = ("t", "y", "status", "message", "event", "nonfinite", "bad_margin_t",
                  "started_on_c_boundary")
+    t: NDArray[np.float64]
+    y: NDArray[np.float64]
+    status: int
+    message: str
+    event: str | None
+    nonfinite: bool
+    bad_margin_t: float | None
+    started_on_c_boundary: bool
 
 
-def _flow(system, t0, j, x0, t_end, fm0, jm0, priority, rtol, atol, max_step, method, set_atol):
+def _flow(system: HybridSystem, t0: float, j: int, x0: NDArray[np.float64], t_end: float, fm0: float, jm0: float,
+          priority: Priority, rtol: float, atol: float, max_step: float, method: str | type[OdeSolver],
+          set_atol: float) -> _Segment:
     """One flow from ``(t0, j, x0)`` with terminal events; see simulate's Notes."""
-    flags = {"nonfinite": False, "bad_margin_t": None}
+    flags: dict[str, Any] = {"nonfinite": False, "bad_margin_t": None}
 
-    def rhs(s, y):
+    def rhs(s: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
         dy = system.evaluate_flow_map(s, j, y)
         if not np.all(np.isfinite(dy)):
             flags["nonfinite"] = True
         return dy
 
-    def guarded(margin, s, y):
+    def guarded(margin: float, s: float, y: NDArray[np.float64]) -> float:
         if not math.isfinite(margin):
             if flags["bad_margin_t"] is None or s < flags["bad_margin_t"]:
                 flags["bad_margin_t"] = s
@@ -457,17 +478,18 @@ def _flow(system, t0, j, x0, t_end, fm0, jm0, priority, rtol, atol, max_step, me
     # "escape" event that ends the flow once the margin reaches +set_atol; the next
     # flow then starts strictly inside C with an unshifted event, so shifts never
     # accumulate. The same for "enter D" when a (random-priority) flow starts in D.
-    events, names = [], []
+    events: list[Callable[[float, NDArray[np.float64]], float]] = []
+    names: list[str] = []
     offset_c = 0.0 if fm0 > 0 else -fm0 + 0.5 * set_atol
 
-    def leave_c(s, y):
+    def leave_c(s: float, y: NDArray[np.float64]) -> float:
         return guarded(system.flow_margin(s, j, y), s, y) + offset_c
 
     events.append(_event(leave_c, -1))
     names.append("leave_c")
     if offset_c:
 
-        def inside_c(s, y):
+        def inside_c(s: float, y: NDArray[np.float64]) -> float:
             return system.flow_margin(s, j, y) - set_atol
 
         events.append(_event(inside_c, 1))
@@ -475,14 +497,14 @@ def _flow(system, t0, j, x0, t_end, fm0, jm0, priority, rtol, atol, max_step, me
     if priority is not Priority.FLOW:
         offset_d = 0.0 if (jm0 > 0 or jm0 < -set_atol) else -jm0 + 0.5 * set_atol
 
-        def enter_d(s, y):
+        def enter_d(s: float, y: NDArray[np.float64]) -> float:
             return guarded(system.jump_margin(s, j, y), s, y) + offset_d
 
         events.append(_event(enter_d, 1))
         names.append("enter_d")
         if offset_d:
 
-            def outside_d(s, y):
+            def outside_d(s: float, y: NDArray[np.float64]) -> float:
                 return system.jump_margin(s, j, y) + 2.0 * set_atol
 
             events.append(_event(outside_d, -1))
@@ -505,7 +527,7 @@ def _flow(system, t0, j, x0, t_end, fm0, jm0, priority, rtol, atol, max_step, me
     return seg
 
 
-def _event(func, direction):
+def _event(func: Any, direction: int) -> Any:
     func.terminal = True
     func.direction = direction
     return func

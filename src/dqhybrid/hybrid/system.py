@@ -19,11 +19,18 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
+from typing import TypeAlias
 
 import numpy as np
+from numpy.typing import NDArray
+
+from dqhybrid.algebra._typing import RealArrayLike
 
 __all__ = ["HybridSystem", "Priority"]
+
+#: A callback ``(t, j, x)`` of a hybrid system: ordinary time, jump count, state ``(n,)``.
+_Callback: TypeAlias = Callable[[float, int, NDArray[np.float64]], RealArrayLike]
 
 
 class Priority(enum.Enum):
@@ -50,7 +57,7 @@ class Priority(enum.Enum):
     RANDOM = 3
 
 
-def _check_callable(value, name):
+def _check_callable(value: object, name: str) -> None:
     if not callable(value):
         raise TypeError(
             f"Expected {name} to be a callable with signature (t, j, x), got "
@@ -114,15 +121,15 @@ class HybridSystem:
     2
     """
 
-    flow_map: Callable
-    jump_map: Callable
-    flow_set: Callable
-    jump_set: Callable
+    flow_map: _Callback
+    jump_map: _Callback
+    flow_set: _Callback
+    jump_set: _Callback
     state_size: int
-    project: Callable | None = None
+    project: Callable[[NDArray[np.float64]], RealArrayLike] | None = None
     name: str = "hybrid system"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("flow_map", "jump_map", "flow_set", "jump_set"):
             _check_callable(getattr(self, name), name)
         if self.project is not None and not callable(self.project):
@@ -144,30 +151,30 @@ class HybridSystem:
     # Evaluation helpers shared by the solver and the validator. They convert and
     # check what the user's callbacks return, naming the callback in errors.
 
-    def evaluate_flow_map(self, t, j, x):
+    def evaluate_flow_map(self, t: float, j: int, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """``F(t, j, x)`` as float64 ``(state_size,)``; ``ValueError`` on a wrong shape."""
         return _as_state(self.flow_map(t, j, x), "flow_map", self.state_size)
 
-    def evaluate_jump_map(self, t, j, x):
+    def evaluate_jump_map(self, t: float, j: int, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """``G(t, j, x)`` as float64 ``(state_size,)``; ``ValueError`` on a wrong shape."""
         return _as_state(self.jump_map(t, j, x), "jump_map", self.state_size)
 
-    def flow_margin(self, t, j, x):
+    def flow_margin(self, t: float, j: int, x: NDArray[np.float64]) -> float:
         """The flow-set margin as a float (``>= 0`` inside ``C``)."""
         return _as_margin(self.flow_set(t, j, x), "flow_set")
 
-    def jump_margin(self, t, j, x):
+    def jump_margin(self, t: float, j: int, x: NDArray[np.float64]) -> float:
         """The jump-set margin as a float (``>= 0`` inside ``D``)."""
         return _as_margin(self.jump_set(t, j, x), "jump_set")
 
-    def evaluate_project(self, x):
+    def evaluate_project(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """``project(x)`` (identity when ``project`` is ``None``) as float64 ``(state_size,)``."""
         if self.project is None:
             return x
         return _as_state(self.project(x), "project", self.state_size)
 
 
-def _as_state(value, name, size):
+def _as_state(value: object, name: str, size: int) -> NDArray[np.float64]:
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -185,7 +192,7 @@ def _as_state(value, name, size):
     return arr
 
 
-def _as_margin(value, name):
+def _as_margin(value: object, name: str) -> float:
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:

@@ -43,14 +43,15 @@ class HybridArcError(ValueError):
         The sample (or, for a step, its first sample) where the rule fails.
     """
 
-    def __init__(self, rule, index, detail):
+    def __init__(self, rule: str, index: int | None, detail: str) -> None:
         self.rule = rule
         self.index = index
         where = "" if index is None else f" at sample {index}"
         super().__init__(f"hybrid arc breaks rule '{rule}'{where}: {detail}")
 
 
-def check_hybrid_arc(arc, system, *, atol=1e-8, priority=None):
+def check_hybrid_arc(arc: HybridArc, system: HybridSystem, *, atol: float = 1e-8,
+                     priority: Priority | None = None) -> None:
     r"""Check that ``arc`` is a solution of ``system`` on a hybrid time domain.
 
     Rules, checked in this order (each failure names the rule and sample):
@@ -165,14 +166,14 @@ def check_hybrid_arc(arc, system, *, atol=1e-8, priority=None):
     flow_steps = np.nonzero(is_flow)[0]
     jump_steps = np.nonzero(is_jump)[0]
     flow_samples = np.union1d(flow_steps, flow_steps + 1)
-    fm_cache = {}
+    fm_cache: dict[int, float] = {}
 
-    def fm(k):
+    def fm(k: int) -> float:
         if k not in fm_cache:
             fm_cache[k] = system.flow_margin(float(t[k]), int(j[k]), x[k])
         return fm_cache[k]
 
-    def jm(k):
+    def jm(k: int) -> float:
         return system.jump_margin(float(t[k]), int(j[k]), x[k])
 
     for k in flow_samples.tolist():
@@ -182,7 +183,7 @@ def check_hybrid_arc(arc, system, *, atol=1e-8, priority=None):
                 "flow-in-C", k,
                 f"a flow passes through a point outside C (flow_set = {m:.6g} < -atol = {-atol:g})",
             )
-    jm_at_jumps = {}
+    jm_at_jumps: dict[int, float] = {}
     for k in jump_steps.tolist():
         m = jm(k)
         jm_at_jumps[k] = m
