@@ -34,9 +34,13 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import geodesic_angle, translation_norm
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq
 from dqhybrid.control.lyapunov import lyapunov_monitor
 
@@ -50,7 +54,7 @@ __all__ = [
 ]
 
 
-def rotation_angle_error(x):
+def rotation_angle_error(x: RealArrayLike) -> NDArray[np.float64]:
     """Rotation angle ``(...)`` in ``[0, pi]`` between the error's rotation and the identity.
 
     :func:`dqhybrid.algebra.geodesic_angle` under the name used by the metrics.
@@ -58,12 +62,13 @@ def rotation_angle_error(x):
     return geodesic_angle(x)
 
 
-def translation_error(x):
+def translation_error(x: RealArrayLike) -> NDArray[np.float64]:
     """``|p|`` of the error ``(...)``: :func:`dqhybrid.algebra.translation_norm`."""
     return translation_norm(x)
 
 
-def convergence_time(t, x, *, angle_tol=1e-2, translation_tol=1e-2):
+def convergence_time(t: RealArrayLike, x: RealArrayLike, *, angle_tol: float = 1e-2,
+                     translation_tol: float = 1e-2) -> float:
     """See the module docstring; ``t (K+1,)``, ``x (K+1, 8)``; returns a float (NaN if never)."""
     t = np.asarray(t, dtype=np.float64)
     bad = (rotation_angle_error(x) > angle_tol) | (translation_error(x) > translation_tol)
@@ -73,13 +78,13 @@ def convergence_time(t, x, *, angle_tol=1e-2, translation_tol=1e-2):
     return float(t[0] if idx.size == 0 else t[idx[-1] + 1])
 
 
-def _switch_times(t, memory):
+def _switch_times(t: RealArrayLike, memory: RealArrayLike) -> NDArray[np.float64]:
     memory = np.asarray(memory)
     idx = np.nonzero(memory[1:] != memory[:-1])[0]
     return np.asarray(t, dtype=np.float64)[idx]
 
 
-def chattering_windows(switch_times, *, max_gap=0.5):
+def chattering_windows(switch_times: RealArrayLike, *, max_gap: float = 0.5) -> list[tuple[float, float, int]]:
     """Maximal runs of switches at most ``max_gap`` s apart: list of ``(start, end, n_switches)``."""
     s = np.asarray(switch_times, dtype=np.float64)
     if s.size == 0:
@@ -90,14 +95,15 @@ def chattering_windows(switch_times, *, max_gap=0.5):
     return [(float(s[a]), float(s[b]), int(b - a + 1)) for a, b in zip(starts, ends)]
 
 
-def equilibrium_reached(x_final, converged=True):
+def equilibrium_reached(x_final: RealArrayLike, converged: bool = True) -> int:
     """``+1`` or ``-1`` (the sign of the final ``eta``) if converged, else ``0``."""
     if not converged:
         return 0
     return 1 if as_dq(x_final)[..., 0] >= 0.0 else -1
 
 
-def metrics(t, x, memory, twist, *, angle_tol=1e-2, translation_tol=1e-2, max_gap=0.5):
+def metrics(t: RealArrayLike, x: RealArrayLike, memory: RealArrayLike, twist: RealArrayLike, *,
+            angle_tol: float = 1e-2, translation_tol: float = 1e-2, max_gap: float = 0.5) -> dict[str, Any]:
     """All the metrics of the module docstring for one trajectory, as a JSON-ready dict.
 
     Parameters

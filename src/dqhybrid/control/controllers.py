@@ -16,12 +16,15 @@ shared with the compiled Monte Carlo kernel. See ``docs/conventions.md``.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import normalize
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq
 from dqhybrid.control import _laws as L
 from dqhybrid.params import Component, Registry, param
@@ -39,11 +42,14 @@ __all__ = [
 ]
 
 
-def _components(y):
-    return tuple(y[..., i] for i in range(8))
+_A = NDArray[np.float64]
 
 
-def _pure(w6):
+def _components(y: NDArray[np.float64]) -> tuple[_A, _A, _A, _A, _A, _A, _A, _A]:
+    return y[..., 0], y[..., 1], y[..., 2], y[..., 3], y[..., 4], y[..., 5], y[..., 6], y[..., 7]
+
+
+def _pure(w6: tuple[RealArrayLike, ...]) -> NDArray[np.float64]:
     w = np.broadcast_arrays(*w6)
     z = np.zeros(w[0].shape)
     return np.stack([z, w[0], w[1], w[2], z, w[3], w[4], w[5]], axis=-1)
@@ -53,7 +59,7 @@ def _pure(w6):
 CONTROLLERS = Registry("controller")
 
 #: The gain declarations shared by the laws (``1/s``: the laws are rates).
-_GAIN = {"gt": 0, "unit": "1/s", "noun": "a gain"}
+_GAIN: dict[str, Any] = {"gt": 0, "unit": "1/s", "noun": "a gain"}
 _DELTA_DOC = "hysteresis width delta of the jump set h eta <= -delta"
 _H0_DOC = "initial memory h; none: sgn(eta) of the first measurement"
 
@@ -64,7 +70,7 @@ _H0_DOC = "initial memory h; none: sgn(eta) of the first measurement"
 OUTPUT_KINDS = ("body_twist", "pose_rate", "wrench", "joint_velocities", "joint_torques")
 
 
-def _memory(m, n=1):
+def _memory(m: RealArrayLike, n: int = 1) -> NDArray[np.float64]:
     m = np.asarray(m, dtype=np.float64)
     if m.ndim == 0 or m.shape[-1] != n:
         raise ValueError(f"Expected the memory m to have shape (..., {n}), got {m.shape}")
@@ -105,33 +111,33 @@ class Controller(Component, ABC):
     n_memory: ClassVar[int] = 1
     #: Per-element kernels for the compiled backend (``{"init": fn, "update": fn, "output": fn,
     #: "lyapunov": fn}``), or None: the numpy backend only.
-    kernels: ClassVar[dict | None] = None
+    kernels: ClassVar[dict[str, Callable[..., Any]] | None] = None
 
-    def initial_memory(self, t, y, ref=None):
+    def initial_memory(self, t: float, y: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         """Memory ``(..., n_memory)`` before the first sample. Default: ones."""
         y = np.asarray(y, dtype=np.float64)
         return np.ones(y.shape[:-1] + (self.n_memory,))
 
-    def update(self, t, y, m, ref=None):
+    def update(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         """Memory after a sample of the sampled-data loop: the jump map where in D. Default: unchanged."""
         m = _memory(m, self.n_memory)
         return m + 0.0 * np.asarray(y, dtype=np.float64)[..., :1]
 
     @abstractmethod
-    def output(self, t, y, m, ref=None):
+    def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         """The command ``(..., n_output)`` of kind :attr:`output_kind` for measurement ``y`` and memory ``m``."""
 
-    def flow_margin(self, t, y, m, ref=None):
+    def flow_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         """Flow-set margin ``(...)``, ``>= 0`` where the controller may flow. Default: always."""
         m = _memory(m, self.n_memory)
         return np.ones(np.broadcast_shapes(np.shape(y)[:-1], m.shape[:-1]))
 
-    def jump_margin(self, t, y, m, ref=None):
+    def jump_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         """Jump-set margin ``(...)``, ``>= 0`` where the memory must jump. Default: never."""
         m = _memory(m, self.n_memory)
         return -np.ones(np.broadcast_shapes(np.shape(y)[:-1], m.shape[:-1]))
 
-    def jump(self, t, y, m, ref=None):
+    def jump(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         """Memory after a jump of the continuous-time loop. Default: unchanged."""
         return self.update(t, y, m, ref)
 
@@ -144,10 +150,10 @@ class RigidBodyLaw(Controller):
     """
 
     @abstractmethod
-    def twist(self, y, h):
+    def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         """Body twist ``(..., 8)`` (pure dual quaternion) for the measured error ``y`` and memory ``h (...)``."""
 
-    def output(self, t, y, m, ref=None):
+    def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         y = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")
         return self.twist(y, _memory(m)[..., 0])[..., [1, 2, 3, 5, 6, 7]]
 
@@ -155,23 +161,27 @@ class RigidBodyLaw(Controller):
 class _Hysteresis:
     """The hysteresis logic on ``h eta`` shared by :class:`HybridHysteresis` and :class:`HybridAttitude`."""
 
-    def update(self, t, y, m, ref=None):
+    # Declared (as fields) by the dataclasses that mix this in.
+    delta: float
+    h0: int | None
+
+    def update(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
         return L.hysteresis_update(eta, _memory(m)[..., 0], self.delta)[..., None]
 
-    def flow_margin(self, t, y, m, ref=None):
+    def flow_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
         return L.hysteresis_flow_margin(eta, _memory(m)[..., 0], self.delta)
 
-    def jump_margin(self, t, y, m, ref=None):
+    def jump_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
         return L.hysteresis_jump_margin(eta, _memory(m)[..., 0], self.delta)
 
-    def jump(self, t, y, m, ref=None):
+    def jump(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
         return (L.sgn_bar(eta) + 0.0 * _memory(m)[..., 0])[..., None]
 
-    def initial_memory(self, t, y, ref=None):
+    def initial_memory(self, t: float, y: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         eta = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
         if self.h0 is None:
             return L.sgn_bar(eta)[..., None]
@@ -213,7 +223,7 @@ class HybridHysteresis(_Hysteresis, RigidBodyLaw):
                                "output": L.hybrid_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
     shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
 
-    def twist(self, y, h):
+    def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         y = as_dq(y, "y")
         return _pure(L.hybrid_twist(*_components(y), np.asarray(h, dtype=np.float64), self.k1, self.k2))
 
@@ -236,7 +246,7 @@ class HybridAttitude(_Hysteresis, RigidBodyLaw):
     kernels: ClassVar[dict] = {"init": L.attitude_init_kernel, "update": L.attitude_update_kernel,
                                "output": L.attitude_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
 
-    def twist(self, y, h):
+    def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         y = as_dq(y, "y")
         return _pure(L.attitude_twist(*_components(y), np.asarray(h, dtype=np.float64), self.k))
 
@@ -264,28 +274,28 @@ class Discontinuous(RigidBodyLaw):
     kernels: ClassVar[dict] = {"init": L.branch_init_kernel, "update": L.branch_update_kernel,
                                "output": L.discontinuous_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
 
-    def twist(self, y, h):
+    def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         y = as_dq(y, "y")
         return _pure(L.discontinuous_twist(*_components(y), np.asarray(h, dtype=np.float64), self.k))
 
-    def _eta(self, y):
+    def _eta(self, y: RealArrayLike) -> NDArray[np.float64]:
         return as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
 
-    def flow_margin(self, t, y, m, ref=None):
+    def flow_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         return _memory(m)[..., 0] * self._eta(y)
 
-    def jump_margin(self, t, y, m, ref=None):
+    def jump_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         return -_memory(m)[..., 0] * self._eta(y)
 
-    def jump(self, t, y, m, ref=None):
+    def jump(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         eta = self._eta(y)
         h = _memory(m)[..., 0]
         return np.where(eta == 0.0, -h, L.sgn_bar(eta))[..., None]
 
-    def update(self, t, y, m, ref=None):
+    def update(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         return (L.branch_update(self._eta(y)) + 0.0 * _memory(m)[..., 0])[..., None]
 
-    def initial_memory(self, t, y, ref=None):
+    def initial_memory(self, t: float, y: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         return L.branch_update(self._eta(y))[..., None]
 
 
@@ -306,7 +316,7 @@ class Continuous(RigidBodyLaw):
                                "output": L.continuous_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
     shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
 
-    def twist(self, y, h):
+    def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         y = as_dq(y, "y")
         return _pure(L.hybrid_twist(*_components(y), 1.0, self.k1, self.k2))
 
@@ -327,7 +337,7 @@ class ContinuousLog(RigidBodyLaw):
     kernels: ClassVar[dict] = {"init": L.constant_init_kernel, "update": L.constant_update_kernel,
                                "output": L.log_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
 
-    def twist(self, y, h):
+    def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         y = normalize(as_dq(y, "y"))
         if np.any((y[..., 0] == -1.0)):
             raise ValueError("ContinuousLog is undefined at eta = -1 exactly (log of -1)")

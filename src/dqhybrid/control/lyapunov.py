@@ -16,13 +16,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq
 
 __all__ = ["lyapunov", "lyapunov_rate", "LyapunovReport", "lyapunov_monitor"]
 
 
-def lyapunov(x, h):
+def lyapunov(x: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
     """``V(x, h)`` for unit dual quaternions ``x (..., 8)`` and memory ``h (...)``; shape ``(...)``.
 
     Examples
@@ -35,7 +37,7 @@ def lyapunov(x, h):
     return 2.0 * (1.0 - h * x[..., 0]) + x[..., 4] ** 2 + np.sum(x[..., 5:8] ** 2, -1)
 
 
-def lyapunov_rate(x, h, k1, k2):
+def lyapunov_rate(x: RealArrayLike, h: RealArrayLike, k1: float, k2: float) -> NDArray[np.float64]:
     """Closed-form ``dV/dt = -k1 |mu|^2 - k2 eta^2 (eta'^2 + |mu'|^2)`` (noise-free hybrid flow)."""
     x = as_dq(x)
     h = np.asarray(h, dtype=np.float64)
@@ -62,18 +64,19 @@ class LyapunovReport:
         The paper's ``4 h eta`` at each jump (``h`` before the jump).
     """
 
-    V: np.ndarray
+    V: NDArray[np.float64]
     flow_increases: int
     max_flow_increase: float
-    jump_deltas: np.ndarray
-    jump_predicted: np.ndarray
+    jump_deltas: NDArray[np.float64]
+    jump_predicted: NDArray[np.float64]
 
     @property
     def nonincreasing(self) -> bool:
         return self.flow_increases == 0 and bool(np.all(self.jump_deltas <= 0.0))
 
 
-def lyapunov_monitor(x, h, *, jump_indices=None, tol=1e-10):
+def lyapunov_monitor(x: RealArrayLike, h: RealArrayLike, *, jump_indices: RealArrayLike | None = None,
+                     tol: float = 1e-10) -> LyapunovReport:
     r"""Record how ``V`` behaves along a solution.
 
     Parameters

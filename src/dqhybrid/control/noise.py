@@ -15,13 +15,16 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import exp as dq_exp
 from dqhybrid.algebra import mul, normalize
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq
 from dqhybrid.control import _measure as _M
 from dqhybrid.params import Component, Registry, param
@@ -56,21 +59,23 @@ class MeasurementModel(Component, ABC):
     #: Size of the model's own state per trajectory.
     n_state: ClassVar[int] = 0
     #: Per-element kernel for the compiled backend (``{"measure": fn}``), or None: numpy only.
-    kernels: ClassVar[dict | None] = None
+    kernels: ClassVar[dict[str, Callable[..., Any]] | None] = None
 
     @property
     def stochastic(self) -> bool:
         return self.n_normals > 0
 
-    def initial_state(self, batch_shape=()):
+    def initial_state(self, batch_shape: tuple[int, ...] = ()) -> NDArray[np.float64]:
         """The model's state before the first sample, ``batch_shape + (n_state,)``."""
         return np.zeros(tuple(batch_shape) + (self.n_state,))
 
     @abstractmethod
-    def measure(self, t, x, z=None, state=None, dt=None):
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """Return ``(y, state)``: the measurement ``(..., 8)`` and the updated state."""
 
-    def _need_z(self, z, x):
+    def _need_z(self, z: RealArrayLike | None, x: NDArray[np.float64]) -> NDArray[np.float64]:
         if z is None:
             raise ValueError(
                 f"{type(self).__name__} is stochastic and needs standard normal draws z of shape "
@@ -91,7 +96,9 @@ class NoNoise(MeasurementModel):
     kind: ClassVar[str] = "none"
     kernels: ClassVar[dict] = {"measure": _M.none_kernel}
 
-    def measure(self, t, x, z=None, state=None, dt=None):
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         return as_dq(x).copy(), state
 
 
@@ -127,7 +134,9 @@ class EtaGaussian(MeasurementModel):
     kernels: ClassVar[dict] = {"measure": _M.eta_gaussian_kernel}
     n_normals: ClassVar[int] = 1
 
-    def measure(self, t, x, z=None, state=None, dt=None):
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = as_dq(x)
         z = self._need_z(z, x)
         y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, z.shape[:-1] + (8,))))
@@ -151,7 +160,9 @@ class ManifoldGaussian(MeasurementModel):
     kernels: ClassVar[dict] = {"measure": _M.manifold_gaussian_kernel}
     n_normals: ClassVar[int] = 6
 
-    def measure(self, t, x, z=None, state=None, dt=None):
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = as_dq(x)
         z = self._need_z(z, x)
         scale = 0.5 * np.array([self.std_rotation] * 3 + [self.std_translation] * 3)
@@ -173,7 +184,9 @@ class NormalizedRandom(MeasurementModel):
     kernels: ClassVar[dict] = {"measure": _M.normalized_random_kernel}
     n_normals: ClassVar[int] = 8
 
-    def measure(self, t, x, z=None, state=None, dt=None):
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = as_dq(x)
         z = self._need_z(z, x)
         e = z / np.linalg.norm(z, axis=-1, keepdims=True)
@@ -201,7 +214,9 @@ class OrnsteinUhlenbeckEta(MeasurementModel):
     n_normals: ClassVar[int] = 1
     n_state: ClassVar[int] = 1
 
-    def measure(self, t, x, z=None, state=None, dt=None):
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = as_dq(x)
         z = self._need_z(z, x)
         if dt is None or not dt > 0:
@@ -231,7 +246,9 @@ class AdversarialTrap(MeasurementModel):
     kind: ClassVar[str] = "adversarial_trap"
     kernels: ClassVar[dict] = {"measure": _M.adversarial_trap_kernel}
 
-    def measure(self, t, x, z=None, state=None, dt=None):
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         y = as_dq(x).copy()
         y[..., 0] -= self.alpha * np.where(y[..., 0] >= 0.0, 1.0, -1.0)
         return y, state
@@ -252,7 +269,9 @@ class EtaSinusoid(MeasurementModel):
     kind: ClassVar[str] = "eta_sinusoid"
     kernels: ClassVar[dict] = {"measure": _M.eta_sinusoid_kernel}
 
-    def measure(self, t, x, z=None, state=None, dt=None):
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         y = as_dq(x).copy()
         y[..., 0] += self.amplitude * np.sin(2.0 * np.pi * self.frequency_hz * np.asarray(t) + self.phase)
         return y, state
