@@ -12,22 +12,33 @@ location, so hysteresis jumps are located exactly. See ``docs/conventions.md``.
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
-from dqhybrid.hybrid import HybridSystem
+import numpy as np
+from numpy.typing import NDArray
+
+from dqhybrid.hybrid import HybridArc, HybridSystem
 from dqhybrid.hybrid import simulate as hybrid_simulate
+
+if TYPE_CHECKING:
+    from dqhybrid.control.controllers import Controller
+    from dqhybrid.control.noise import MeasurementModel
+    from dqhybrid.systems.plant import Plant
+    from dqhybrid.systems.reference import Reference, ReferenceSample
 
 __all__ = ["closed_loop_system", "run_continuous"]
 
 
-def _sampler(reference):
+def _sampler(reference: Reference) -> Callable[[float], ReferenceSample]:
     if getattr(reference, "constant", False):
         fixed = reference.sample(0.0)
         return lambda t: fixed
     return reference.sample
 
 
-def closed_loop_system(plant, controller, measurement=None, reference=None, *, project=True) -> HybridSystem:
+def closed_loop_system(plant: Plant, controller: Controller, measurement: MeasurementModel | None = None,
+                       reference: Reference | None = None, *, project: bool = True) -> HybridSystem:
     """The closed loop as a hybrid system (state ``[x, m]``, size ``n_state + n_memory``).
 
     ``measurement`` (default: the true output) must be deterministic
@@ -51,29 +62,29 @@ def closed_loop_system(plant, controller, measurement=None, reference=None, *, p
     nx = plant.n_state
     sample = _sampler(reference)
 
-    def measured(t, s):
+    def measured(t: float, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], ReferenceSample]:
         ref = sample(t)
         y, _ = measurement.measure(t, plant.output(s[:nx], ref))
         return y, ref
 
-    def flow_map(t, j, s):
+    def flow_map(t: float, j: int, s: NDArray[np.float64]) -> NDArray[np.float64]:
         y, ref = measured(t, s)
         u = controller.output(t, y, s[nx:], ref)
         return np.concatenate([plant.flow(t, s[:nx], u), np.zeros(s.shape[0] - nx)])
 
-    def jump_map(t, j, s):
+    def jump_map(t: float, j: int, s: NDArray[np.float64]) -> NDArray[np.float64]:
         y, ref = measured(t, s)
         return np.concatenate([s[:nx], np.asarray(controller.jump(t, y, s[nx:], ref), dtype=np.float64)])
 
-    def flow_set(t, j, s):
+    def flow_set(t: float, j: int, s: NDArray[np.float64]) -> float:
         y, ref = measured(t, s)
         return float(controller.flow_margin(t, y, s[nx:], ref))
 
-    def jump_set(t, j, s):
+    def jump_set(t: float, j: int, s: NDArray[np.float64]) -> float:
         y, ref = measured(t, s)
         return float(controller.jump_margin(t, y, s[nx:], ref))
 
-    def proj(s):
+    def proj(s: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.concatenate([plant.project(s[:nx]), s[nx:]])
 
     return HybridSystem(flow_map=flow_map, jump_map=jump_map, flow_set=flow_set, jump_set=jump_set,
@@ -81,8 +92,10 @@ def closed_loop_system(plant, controller, measurement=None, reference=None, *, p
                         name=f"{type(plant).__name__} + {type(controller).__name__}")
 
 
-def run_continuous(plant, controller, measurement, reference, x0, horizon, *, memory0, rtol, atol, max_step,
-                   max_jumps):
+def run_continuous(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
+                   x0: NDArray[np.float64], horizon: float, *, memory0: NDArray[np.float64] | None, rtol: float,
+                   atol: float, max_step: float, max_jumps: int) -> tuple[dict[str, NDArray[Any]], HybridArc,
+                   HybridSystem]:
     """Solve the closed loop from ``x0``; returns ``(arrays, arc, system)``."""
     system = closed_loop_system(plant, controller, measurement, reference)
     sample = _sampler(reference)

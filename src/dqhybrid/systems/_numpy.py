@@ -15,16 +15,30 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, cast
+
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import geodesic_angle, translation_norm
 from dqhybrid.systems.solution import Summary
 
+if TYPE_CHECKING:
+    from dqhybrid.control.controllers import Controller
+    from dqhybrid.control.noise import MeasurementModel
+    from dqhybrid.systems.plant import Plant
+    from dqhybrid.systems.reference import Reference
+
 __all__ = ["run_numpy"]
 
 
-def run_numpy(plant, controller, measurement, reference, x0, n, period, normals, *, save_all, memory0,
-              angle_tol, translation_tol, lyapunov=None):
+def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
+              x0: NDArray[np.float64], n: int, period: float, normals: Callable[[int, int],
+              NDArray[np.float64]] | None, *, save_all: bool, memory0: NDArray[np.float64] | None,
+              angle_tol: float, translation_tol: float, lyapunov: Callable[[NDArray[np.float64],
+              NDArray[np.float64]], NDArray[np.float64]] | None = None) -> tuple[dict[str, NDArray[np.float64]],
+              Summary]:
     """Run ``n`` samples of the loop; returns ``(arrays, summary)``.
 
     ``normals(k0, steps)`` gives the standard normals of samples ``k0 .. k0 + steps - 1``,
@@ -36,7 +50,7 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
     batch = x0.shape[:-1]
     x = x0
     t = period * np.arange(n + 1)
-    ms = measurement.initial_state(batch)
+    ms: NDArray[np.float64] | None = measurement.initial_state(batch)
     nz = int(getattr(measurement, "n_normals", 0))
     body_twist = getattr(controller, "output_kind", None) == "body_twist"
 
@@ -47,15 +61,19 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
     rot = np.zeros(batch) if body_twist else np.full(batch, np.nan)
     v_inc = np.zeros(batch, dtype=np.int64) if lyapunov is not None else np.full(batch, -1, dtype=np.int64)
     last_bad = np.full(batch, -1, dtype=np.int64)  # last sample index not within tolerance
-    rec = {"x": [], "error": [], "memory": [], "u": [], "y": []} if save_all else None
-    m = None
-    zbuf, zk0 = None, 0
+    # Set on the first sample (m, and z where the measurement draws normals) or only with save_all (rec).
+    rec: Any = {"x": [], "error": [], "memory": [], "u": [], "y": []} if save_all else None
+    m: Any = None
+    zbuf: Any = None
+    zk0 = 0
+    sw: Any
+    v_before: Any
     chunk = 4096
     e = None
     for k in range(n):
         if nz and (zbuf is None or k - zk0 >= zbuf.shape[0]):
             zk0 = k
-            zbuf = normals(k, min(chunk, n - k))
+            zbuf = cast("Callable[[int, int], NDArray[np.float64]]", normals)(k, min(chunk, n - k))  # nz: not None
         z = zbuf[k - zk0] if nz else None
         ref = reference.sample(t[k])
         e = plant.output(x, ref)

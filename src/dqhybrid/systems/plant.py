@@ -23,12 +23,15 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from collections.abc import Callable
+from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as K
 from dqhybrid.algebra import normalize
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.params import Component, Registry
 from dqhybrid.systems import _kernels as _SK
@@ -43,7 +46,7 @@ PLANTS = Registry("plant")
 DQ_NAMES = ("eta", "mu_x", "mu_y", "mu_z", "eta'", "mu'_x", "mu'_y", "mu'_z")
 
 
-def pure_from_vec6(v):
+def pure_from_vec6(v: RealArrayLike) -> NDArray[np.float64]:
     """The pure dual quaternion ``(..., 8)`` of a vec6 ``[a, b]`` ``(..., 6)`` (zeros as ``+0.0``)."""
     v = np.asarray(v, dtype=np.float64)
     out = np.zeros(v.shape[:-1] + (8,))
@@ -52,7 +55,7 @@ def pure_from_vec6(v):
     return out
 
 
-def rigid_body_step(q, twist6, period):
+def rigid_body_step(q: NDArray[np.float64], twist6: NDArray[np.float64], period: float) -> NDArray[np.float64]:
     """Exact rigid-body step ``q exp(1/2 w T)`` for a held body twist ``w`` (vec6 ``(..., 6)``).
 
     The product is followed by :func:`dqhybrid.algebra._kernels.dq_renormalize`
@@ -83,7 +86,7 @@ class Plant(Component, ABC):
     #: Components of :meth:`output` (the first 8 are the pose error).
     n_output: ClassVar[int] = 8
     #: Per-element kernels for the compiled backend, or None.
-    kernels: ClassVar[dict | None] = None
+    kernels: ClassVar[dict[str, Callable[..., Any]] | None] = None
     #: How a scenario file gives the initial state: ``"pose"`` (``initial_pose``, the state is a pose)
     #: or ``"joints"`` (``initial_joints``, or an ``initial_pose`` reached by inverse kinematics).
     state_kind: ClassVar[str] = "pose"
@@ -95,34 +98,34 @@ class Plant(Component, ABC):
 
     @property
     @abstractmethod
-    def state_names(self) -> tuple:
+    def state_names(self) -> tuple[str, ...]:
         """Names of the state's components (for tables)."""
 
     @abstractmethod
-    def check_state(self, x0, name="x0") -> np.ndarray:
+    def check_state(self, x0: RealArrayLike, name: str = "x0") -> NDArray[np.float64]:
         """``x0 (..., n_state)`` as float64 if it is a valid state, else ``ValueError``."""
 
     @abstractmethod
-    def pose(self, x) -> np.ndarray:
+    def pose(self, x: RealArrayLike) -> NDArray[np.float64]:
         """The pose ``(..., 8)`` of state ``x``."""
 
-    def output(self, x, ref: ReferenceSample) -> np.ndarray:
+    def output(self, x: RealArrayLike, ref: ReferenceSample) -> NDArray[np.float64]:
         """``(..., n_output)``: the pose error ``x_d^* pose(x)`` (and, for richer plants, more)."""
         return pose_error(ref.x_d, self.pose(x))
 
     @abstractmethod
-    def step(self, x, u, period) -> np.ndarray:
+    def step(self, x: RealArrayLike, u: RealArrayLike, period: float) -> NDArray[np.float64]:
         """The state after ``period`` with input ``u`` held (zero-order hold)."""
 
     @abstractmethod
-    def flow(self, t, x, u) -> np.ndarray:
+    def flow(self, t: float, x: NDArray[np.float64], u: RealArrayLike) -> NDArray[np.float64]:
         """``dx/dt`` at ``(t, x)`` under input ``u``."""
 
-    def project(self, x) -> np.ndarray:
+    def project(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """``x`` put back on the state manifold (after an integrator step). Default: unchanged."""
         return x
 
-    def with_input(self, kind: str) -> "Plant":
+    def with_input(self, kind: str) -> Plant:
         """This plant driven by inputs of ``kind`` (itself if it takes them), else ``ValueError``."""
         if kind == self.input_kind:
             return self
@@ -157,21 +160,21 @@ class RigidBodyKinematics(Plant):
         return 8
 
     @property
-    def state_names(self) -> tuple:
+    def state_names(self) -> tuple[str, ...]:
         return DQ_NAMES
 
-    def check_state(self, x0, name="x0"):
+    def check_state(self, x0: RealArrayLike, name: str = "x0") -> NDArray[np.float64]:
         x0 = as_dq(x0, name)
         check_unit_dq(x0, name)
         return x0
 
-    def pose(self, x):
+    def pose(self, x: RealArrayLike) -> NDArray[np.float64]:
         return np.asarray(x, dtype=np.float64)
 
-    def step(self, x, u, period):
+    def step(self, x: RealArrayLike, u: RealArrayLike, period: float) -> NDArray[np.float64]:
         return rigid_body_step(np.asarray(x, dtype=np.float64), np.asarray(u, dtype=np.float64), period)
 
-    def flow(self, t, x, u):
+    def flow(self, t: float, x: NDArray[np.float64], u: RealArrayLike) -> NDArray[np.float64]:
         # x' = 1/2 x w, with the unvalidated kernel: this runs at every stage of every ODE step
         w = pure_from_vec6(u)
         out = np.stack(np.broadcast_arrays(*K.dqmul(*(x[..., i] for i in range(8)),
@@ -179,5 +182,5 @@ class RigidBodyKinematics(Plant):
         out *= 0.5
         return out
 
-    def project(self, x):
+    def project(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         return normalize(x)

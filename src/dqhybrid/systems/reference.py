@@ -19,11 +19,14 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from collections.abc import Callable
+from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import IDENTITY, conj, mul
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.params import Component, Registry, param
 from dqhybrid.systems import _kernels as _SK
@@ -51,21 +54,21 @@ class ReferenceSample:
         The twist's time derivative.
     """
 
-    x_d: np.ndarray
-    xi_d: np.ndarray
-    dxi_d: np.ndarray
+    x_d: NDArray[np.float64]
+    xi_d: NDArray[np.float64]
+    dxi_d: NDArray[np.float64]
 
     @property
     def is_identity(self) -> bool:
         """``x_d`` is exactly ``1`` (the error then is the pose itself)."""
         return bool(np.all(self.x_d == IDENTITY))
 
-    def as_vector(self) -> np.ndarray:
+    def as_vector(self) -> NDArray[np.float64]:
         """``[x_d, xi_d, dxi_d]`` ``(20,)``: the layout the compiled kernels read."""
         return np.concatenate([self.x_d, self.xi_d, self.dxi_d])
 
 
-def pose_error(x_d, x):
+def pose_error(x_d: RealArrayLike, x: RealArrayLike) -> NDArray[np.float64]:
     r"""The pose error ``x_e = x_d^* x`` ``(..., 8)`` (see the module docstring).
 
     Exactly ``x`` when ``x_d`` is exactly the identity (no rounding).
@@ -99,23 +102,23 @@ class Reference(Component, ABC):
 
     kind: ClassVar[str]
     #: Per-element kernels for the compiled backend, or None.
-    kernels: ClassVar[dict | None] = None
+    kernels: ClassVar[dict[str, Callable[..., Any]] | None] = None
     #: True when the reference does not move (every sample is the same).
     constant: ClassVar[bool] = False
 
     @abstractmethod
-    def sample(self, t) -> ReferenceSample:
+    def sample(self, t: float) -> ReferenceSample:
         """The reference at time ``t`` (a float)."""
 
-    def x_d(self, t):
+    def x_d(self, t: float) -> NDArray[np.float64]:
         """Desired pose ``(8,)`` at ``t``."""
         return self.sample(t).x_d
 
-    def xi_d(self, t):
+    def xi_d(self, t: float) -> NDArray[np.float64]:
         """Desired body twist ``(6,)`` at ``t``."""
         return self.sample(t).xi_d
 
-    def dxi_d(self, t):
+    def dxi_d(self, t: float) -> NDArray[np.float64]:
         """Derivative of the desired body twist ``(6,)`` at ``t``."""
         return self.sample(t).dxi_d
 
@@ -134,16 +137,16 @@ class ConstantPose(Reference):
     array([0., 0., 0., 0., 0., 0.])
     """
 
-    pose: tuple = param(tuple(IDENTITY), kind="vector", size=8,
+    pose: tuple[float, ...] = param(tuple(IDENTITY), kind="vector", size=8,
                         doc="desired pose x_d [w, x, y, z, w', x', y', z'] (a unit dual quaternion)")
 
     kind: ClassVar[str] = "constant"
     kernels: ClassVar[dict] = {"sample": _SK.constant_pose_kernel}
     constant: ClassVar[bool] = True
 
-    def check(self):
+    def check(self) -> None:
         check_unit_dq(as_dq(np.array(self.pose), "pose"), "pose")
 
-    def sample(self, t) -> ReferenceSample:
+    def sample(self, t: float) -> ReferenceSample:
         z = np.zeros(6)
         return ReferenceSample(np.array(self.pose), z, z.copy())

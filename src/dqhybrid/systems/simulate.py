@@ -31,13 +31,24 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from dqhybrid.algebra._typing import RealArrayLike
 
 from dqhybrid.hybrid import TerminationCause
 from dqhybrid.streams import NOISE_SOURCES, TrialNormals
 from dqhybrid.systems.reference import ConstantPose
 from dqhybrid.systems.solution import Solution
+
+if TYPE_CHECKING:
+    from dqhybrid.control.controllers import Controller
+    from dqhybrid.control.noise import MeasurementModel, NoNoise
+    from dqhybrid.systems.plant import Plant
+    from dqhybrid.systems.reference import Reference
 
 __all__ = ["simulate", "check_period_horizon", "CompiledBackendUnavailable", "BACKENDS", "SAVE", "NOISE_SOURCES"]
 
@@ -49,10 +60,10 @@ class CompiledBackendUnavailable(UserWarning):
     """``backend="auto"`` ran a combination on numpy because a component has no compiled kernel."""
 
 
-_WARNED: set = set()
+_WARNED: set[tuple[type, ...]] = set()
 
 
-def check_period_horizon(period, horizon):
+def check_period_horizon(period: float, horizon: float) -> tuple[float, float, int]:
     """Validate a sample period and a horizon; returns ``(period, horizon, n_samples)``."""
     try:
         period = float(period)
@@ -69,7 +80,7 @@ def check_period_horizon(period, horizon):
     return period, horizon, n
 
 
-def _check_horizon(horizon):
+def _check_horizon(horizon: float) -> float:
     try:
         h = float(horizon)
     except (TypeError, ValueError):
@@ -79,13 +90,14 @@ def _check_horizon(horizon):
     return h
 
 
-def _default_measurement():
+def _default_measurement() -> NoNoise:
     from dqhybrid.control.noise import NoNoise
 
     return NoNoise()
 
 
-def _check_components(plant, controller, measurement, reference):
+def _check_components(plant: Plant, controller: Controller, measurement: MeasurementModel,
+                      reference: Reference) -> Plant:
     for name, obj, attrs in (("plant", plant, ("n_state", "input_kind", "output", "step", "check_state")),
                              ("controller", controller, ("output_kind", "n_memory", "n_output", "initial_memory",
                                                          "update", "output")),
@@ -103,7 +115,7 @@ def _check_components(plant, controller, measurement, reference):
     return plant
 
 
-def _trial_ids(trial_ids, batch):
+def _trial_ids(trial_ids: ArrayLike | None, batch: tuple[int, ...]) -> NDArray[np.int64]:
     size = int(np.prod(batch)) if batch else 1
     if trial_ids is None:
         return np.arange(size, dtype=np.int64).reshape(batch)
@@ -114,14 +126,15 @@ def _trial_ids(trial_ids, batch):
     return ids.astype(np.int64).reshape(batch)
 
 
-def _normals_source(seed, ids, nz, noise_source):
+def _normals_source(seed: int | Sequence[int] | None, ids: NDArray[np.int64], nz: int,
+                    noise_source: str) -> Callable[[int, int], NDArray[np.float64]] | None:
     """``normals(k0, steps) -> (steps, *B, nz)`` of the per-trial streams (None without noise)."""
     if not nz:
         return None
     return TrialNormals(seed, ids, nz, noise_source).chunk
 
 
-def _memory0(memory0, batch, n_memory):
+def _memory0(memory0: RealArrayLike | None, batch: tuple[int, ...], n_memory: int) -> NDArray[np.float64] | None:
     if memory0 is None:
         return None
     m = np.asarray(memory0, dtype=np.float64)
@@ -133,7 +146,8 @@ def _memory0(memory0, batch, n_memory):
         raise ValueError(f"Expected memory0 to broadcast to {batch + (n_memory,)}, got {np.shape(memory0)}") from None
 
 
-def _kernel_ready(plant, controller, measurement, reference):
+def _kernel_ready(plant: Plant, controller: Controller, measurement: MeasurementModel,
+                  reference: Reference) -> str | None:
     """The component without compiled kernels, or None if every one has them."""
     for name, obj in (("plant", plant), ("controller", controller), ("measurement", measurement),
                       ("reference", reference)):
@@ -142,10 +156,13 @@ def _kernel_ready(plant, controller, measurement, reference):
     return None
 
 
-def simulate(plant, controller, x0, horizon, *, period=None, measurement=None, reference=None, seed=None,
-             trial_ids=None, noise_source="pcg64", save="all", backend="auto", memory0=None, angle_tol=1e-2,
-             translation_tol=1e-2, threads=None, block=128, chunk_steps=None, rtol=1e-9, atol=1e-12,
-             max_step=math.inf, max_jumps=100_000) -> Solution:
+def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: float, *, period: float | None = None,
+             measurement: MeasurementModel | None = None, reference: Reference | None = None,
+             seed: int | Sequence[int] | None = None, trial_ids: ArrayLike | None = None, noise_source: str = "pcg64",
+             save: str = "all", backend: str = "auto", memory0: RealArrayLike | None = None, angle_tol: float = 1e-2,
+             translation_tol: float = 1e-2, threads: int | None = None, block: int = 128,
+             chunk_steps: int | None = None, rtol: float = 1e-9, atol: float = 1e-12, max_step: float = math.inf,
+             max_jumps: int = 100_000) -> Solution:
     r"""Simulate a closed loop: plant, controller, measurement model, reference.
 
     Parameters
@@ -219,7 +236,7 @@ def simulate(plant, controller, x0, horizon, *, period=None, measurement=None, r
     m0 = _memory0(memory0, batch, controller.n_memory)
     nz = int(measurement.n_normals)
     if nz and seed is None:
-        seed = int(np.random.SeedSequence().entropy)
+        seed = int(cast(int, np.random.SeedSequence().entropy))  # fresh entropy is an int
 
     if period is None or backend == "continuous":
         if backend not in ("auto", "continuous"):
@@ -275,7 +292,7 @@ def simulate(plant, controller, x0, horizon, *, period=None, measurement=None, r
                                     save_all=(save == "all"), memory0=m0, angle_tol=angle_tol,
                                     translation_tol=translation_tol, lyapunov=lyap)
     summary = type(summary)(**{**vars(summary), "trial_ids": ids})
-    t = period * np.arange(n + 1) if save == "all" else np.empty(0)
+    t: NDArray[np.float64] = cast("NDArray[np.float64]", period * np.arange(n + 1)) if save == "all" else np.empty(0)
     j = np.arange(n + 1) if save == "all" else np.empty(0, dtype=np.int64)
     finite = bool(np.all(np.isfinite(summary.final_x)))
     return Solution(t=t, j=j, x=arrays["x"], error=arrays["error"], memory=arrays["memory"], u=arrays["u"],

@@ -35,11 +35,17 @@ every solution. See ``docs/conventions.md``.
 from __future__ import annotations
 
 import importlib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.hybrid import HybridArc, HybridSystem, TerminationCause
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["Solution", "Summary"]
 
@@ -66,19 +72,19 @@ class Summary:
     trial_ids : the trajectories' trial ids (their noise streams).
     """
 
-    n_switches: np.ndarray
-    first_switch_time: np.ndarray
-    last_switch_time: np.ndarray
-    final_x: np.ndarray
-    final_memory: np.ndarray
-    convergence_time: np.ndarray
-    effort: np.ndarray
-    rotation_travelled: np.ndarray
-    trial_ids: np.ndarray
-    v_increases: np.ndarray = None
+    n_switches: NDArray[np.int64]
+    first_switch_time: NDArray[np.float64]
+    last_switch_time: NDArray[np.float64]
+    final_x: NDArray[np.float64]
+    final_memory: NDArray[np.float64]
+    convergence_time: NDArray[np.float64]
+    effort: NDArray[np.float64]
+    rotation_travelled: NDArray[np.float64]
+    trial_ids: NDArray[np.int64] | None
+    v_increases: NDArray[np.int64] | None = None
 
 
-def _readonly(a):
+def _readonly(a: ArrayLike | None) -> NDArray[Any] | None:
     if a is None:
         return None
     a = np.asarray(a)
@@ -111,29 +117,30 @@ class Solution:
         Why the backend differs from the one asked for, if it does.
     """
 
-    t: np.ndarray
-    j: np.ndarray
-    x: np.ndarray
-    error: np.ndarray
-    memory: np.ndarray
-    u: np.ndarray
-    y: np.ndarray
+    t: NDArray[np.float64]
+    j: NDArray[np.int64]
+    x: NDArray[np.float64]
+    error: NDArray[np.float64]
+    memory: NDArray[np.float64]
+    u: NDArray[np.float64]
+    y: NDArray[np.float64]
     termination: TerminationCause
     period: float | None
     backend: str
-    seed: object = None
-    trial_ids: np.ndarray = None
+    seed: int | Sequence[int] | None = None
+    trial_ids: NDArray[np.int64] | None = None
     noise_source: str = "pcg64"
     summary: Summary | None = None
     note: str = ""
-    plant: object = field(default=None, repr=False)
-    controller: object = field(default=None, repr=False)
-    measurement: object = field(default=None, repr=False)
-    reference: object = field(default=None, repr=False)
+    # The run's components (any objects following the protocols; None only in a hand-made solution).
+    plant: Any = field(default=None, repr=False)
+    controller: Any = field(default=None, repr=False)
+    measurement: Any = field(default=None, repr=False)
+    reference: Any = field(default=None, repr=False)
     arc: HybridArc | None = field(default=None, repr=False)
     system: HybridSystem | None = field(default=None, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("t", "j", "x", "error", "memory", "u", "y", "trial_ids"):
             object.__setattr__(self, name, _readonly(getattr(self, name)))
 
@@ -143,44 +150,45 @@ class Solution:
         return self.period is not None
 
     @property
-    def batch_shape(self) -> tuple:
+    def batch_shape(self) -> tuple[int, ...]:
         return self.x.shape[1:-1]
 
     @property
-    def pose(self) -> np.ndarray:
+    def pose(self) -> NDArray[np.float64]:
         """The plant's pose ``(len(t), *B, 8)``."""
         return self.plant.pose(self.x)
 
     @property
-    def switches(self) -> np.ndarray:
+    def switches(self) -> NDArray[np.int64]:
         """Memory changes so far ``(len(t), *B)`` (integers): the controller's switches."""
         changed = np.any(self.memory[1:] != self.memory[:-1], axis=-1)
         return np.concatenate([np.zeros((1,) + changed.shape[1:], dtype=np.int64),
                                np.cumsum(changed, axis=0)])
 
     @property
-    def n_switches(self):
+    def n_switches(self) -> NDArray[np.int64]:
         """Memory changes over the run (``B``)."""
-        if self.memory.shape[0] == 0:
-            return self.summary.n_switches
+        if self.memory.shape[0] == 0:  # save="summary": a sampled run, which always has its summary
+            return cast(Summary, self.summary).n_switches
         return self.switches[-1]
 
     @property
-    def switch_times(self) -> np.ndarray:
+    def switch_times(self) -> NDArray[np.float64]:
         """Times of the memory changes of a single trajectory ``(n_switches,)``."""
         if self.batch_shape != ():
             raise ValueError("switch_times is defined for a single trajectory; index the batch first")
         idx = np.nonzero(np.any(self.memory[1:] != self.memory[:-1], axis=-1))[0]
         return self.t[idx] if self.sampled else self.t[idx + 1]
 
-    def __getitem__(self, index):
+    def __getitem__(self, index: Any) -> Solution:
         """One trajectory (or a sub-batch) of a batched solution: ``sol[3]``."""
         if self.batch_shape == ():
             raise IndexError("this solution has no batch axis")
         idx = (slice(None),) + (index if isinstance(index, tuple) else (index,))
         s = self.summary
         if s is not None:
-            s = Summary(**{k: (None if v is None else np.asarray(v)[index]) for k, v in vars(s).items()})
+            entries: dict[str, Any] = {k: (None if v is None else np.asarray(v)[index]) for k, v in vars(s).items()}
+            s = Summary(**entries)
         return Solution(
             t=self.t, j=self.j, x=self.x[idx], error=self.error[idx], memory=self.memory[idx], u=self.u[idx],
             y=self.y[idx], termination=self.termination, period=self.period, backend=self.backend, seed=self.seed,
@@ -189,7 +197,7 @@ class Solution:
         )
 
     # ------------------------------------------------------------ tables and plots
-    def to_pandas(self):
+    def to_pandas(self) -> pd.DataFrame:
         """A long table: one row per instant (and trajectory), columns ``t``, ``j``, the state, error,
         memory, output and measurement components (``u`` and ``y`` NaN where nothing was applied).
 
@@ -212,7 +220,7 @@ class Solution:
         n = len(self.t)
         B = int(np.prod(self.batch_shape)) if self.batch_shape else 1
 
-        def flat(a, width):
+        def flat(a: ArrayLike, width: int) -> NDArray[np.float64]:
             a = np.asarray(a, dtype=np.float64)
             if a.shape[0] < n:  # per-sample arrays (K rows): nothing is applied at the final instant
                 a = np.concatenate([a, np.full((n - a.shape[0],) + a.shape[1:], np.nan)])
@@ -235,21 +243,21 @@ class Solution:
             cols[f"y{i}"] = v
         return pd.DataFrame(cols)
 
-    def plot(self, **kwargs):
+    def plot(self, **kwargs: Any) -> Any:
         """Plot the run (:func:`dqhybrid.plots.plot_solution`; matplotlib is imported only then)."""
         # The one sanctioned upward hook of this layer (see tests/test_layers.py): plots live above.
         return importlib.import_module("dqhybrid.plots.solution").plot_solution(self, **kwargs)
 
     # ------------------------------------------------------------ hybrid view
-    def hybrid_arc(self, index=()) -> HybridArc:
+    def hybrid_arc(self, index: Any = ()) -> HybridArc:
         """The solution of one trajectory as a :class:`~dqhybrid.hybrid.HybridArc`.
 
         For a sampled run the arc's state is ``[x, m, u, tau]``: at each sample ``t_k`` a jump from
         ``(x_k, m_k, u_{k-1}, T)`` to ``(x_k, m_{k+1}, u_k, 0)``, then a flow to ``t_{k+1}``
         (``u_{-1} = 0``). Check it with ``check_hybrid_arc(sol.hybrid_arc(), sol.hybrid_system())``.
         """
-        if not self.sampled:
-            return self.arc
+        if not self.sampled:  # a continuous-time run carries its arc
+            return cast(HybridArc, self.arc)
         if self.u.shape[0] != self.t.shape[0] - 1:
             raise ValueError("the hybrid arc needs every sample: simulate with save='all'")
         idx = index if isinstance(index, tuple) else (index,)
@@ -260,7 +268,9 @@ class Solution:
             raise ValueError(f"Expected index to select one trajectory of batch shape {self.batch_shape}")
         K = u.shape[0]
         nu = u.shape[-1]
-        t, j, s = [], [], []
+        t: list[Any] = []
+        j: list[int] = []
+        s: list[NDArray[np.float64]] = []
         u_prev = np.zeros(nu)
         for k in range(K):
             tau = self.t[k] - self.t[k - 1] if k else self.period
@@ -273,25 +283,25 @@ class Solution:
         s.append(np.concatenate([x[K], m[K], u_prev, [self.t[K] - self.t[K - 1]]]))
         return HybridArc(np.array(t), np.array(j), np.array(s), TerminationCause.T_END)
 
-    def hybrid_system(self, index=()) -> HybridSystem:
+    def hybrid_system(self, index: Any = ()) -> HybridSystem:
         """The closed loop as a :class:`~dqhybrid.hybrid.HybridSystem` (for :meth:`hybrid_arc`).
 
         Sampled: state ``[x, m, u, tau]``, flow ``(plant.flow(t, x, u), 0, 0, 1)`` on ``tau <= T``,
         jump on ``tau >= T`` to ``(x, update(t, y_j, m), output(t, y_j, m+), 0)``, where ``y_j`` is the
         ``j``-th recorded measurement (the noise is an input indexed by the sample count).
         """
-        if not self.sampled:
-            return self.system
+        if not self.sampled:  # a continuous-time run carries its system
+            return cast(HybridSystem, self.system)
         idx = index if isinstance(index, tuple) else (index,)
         ys = self.y[(slice(None),) + idx]
         nx, nm, nu = self.x.shape[-1], self.memory.shape[-1], self.u.shape[-1]
         T = self.period
         plant, controller, reference = self.plant, self.controller, self.reference
 
-        def flow_map(t, j, s):
+        def flow_map(t: float, j: int, s: NDArray[np.float64]) -> NDArray[np.float64]:
             return np.concatenate([plant.flow(t, s[:nx], s[nx + nm:nx + nm + nu]), np.zeros(nm + nu), [1.0]])
 
-        def jump_map(t, j, s):
+        def jump_map(t: float, j: int, s: NDArray[np.float64]) -> NDArray[np.float64]:
             ref = reference.sample(t)
             y = ys[min(int(j), ys.shape[0] - 1)]
             m = np.asarray(controller.update(t, y, s[nx:nx + nm], ref), dtype=np.float64)

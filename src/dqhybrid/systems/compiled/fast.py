@@ -33,8 +33,11 @@ the one it uses. See ``docs/conventions.md``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as _K
 from dqhybrid.jit import cached_entry, prefer_wide_vectors, source_tag
@@ -242,7 +245,8 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     return oob
 
 
-def block_buffers(nl, zrows):
+def block_buffers(nl: int, zrows: int) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.float64],
+                  NDArray[np.float64]]:
     """A block's arrays of the hot loops, in one allocation at chosen cache-line offsets.
 
     Returns ``(k0s, k1s, z, S)``: the lanes' key words (``uint64``, ``nl``
@@ -274,7 +278,7 @@ _SOURCES = (*SHARED_MODULES, common, __file__)
 _TAG = source_tag(*_SOURCES)
 
 
-def _fast_variant(series_fn, bound, name):
+def _fast_variant(series_fn: Callable[..., Any], bound: float, name: str) -> Any:
     """The cached entry point of the fast loop with ``series_fn`` as its angle functions and ``bound`` as their bound."""
     g = dict(_advance_fast_py.__globals__, _series_fast=series_fn, _EXP_FAST_BOUND=bound)
     return cached_entry(_advance_fast_py, _TAG, g, FASTMATH, name)

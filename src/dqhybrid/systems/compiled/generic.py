@@ -23,10 +23,13 @@ from __future__ import annotations
 
 import math
 import types as _pytypes
+from collections.abc import Callable
+from typing import Any, cast
 
 import numba
 import numpy as np
 from numba import types as nt
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as _K
 from dqhybrid.control import _laws as _L
@@ -60,15 +63,15 @@ SIGNATURES = {
 SCALAR_KERNEL_MODULES = (_K, _L, _M, _SK)
 _KERNEL_TAG = source_tag(*SCALAR_KERNEL_MODULES)
 _SHARED = None  # the namespace of the compiled scalar-kernel modules, made on first use
-_COMPILED: dict = {}
+_COMPILED: dict[tuple[Any, str, str], Any] = {}
 
 
-def nan_lyapunov_kernel(e, m, prm):
+def nan_lyapunov_kernel(e: NDArray[np.float64], m: NDArray[np.float64], prm: NDArray[np.float64]) -> float:
     """The Lyapunov kernel of a controller without one: NaN (no increase is ever counted)."""
     return math.nan
 
 
-def _shared_globals():
+def _shared_globals() -> dict[str, Any]:
     global _SHARED
     if _SHARED is None:
         jitted = compile_functions(*SCALAR_KERNEL_MODULES)
@@ -76,7 +79,7 @@ def _shared_globals():
     return _SHARED
 
 
-def compile_kernel(fn, component, role):
+def compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
     """``fn`` compiled with the signature of ``(component, role)`` in :data:`SIGNATURES` (memoised).
 
     A kernel of a shipped scalar-kernel module is cached on disk under a name
@@ -97,7 +100,7 @@ def compile_kernel(fn, component, role):
         compiled = numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
     else:
         try:
-            compiled = numba.njit(sig, nogil=True, error_model="numpy")(fn)
+            compiled = numba.njit(sig, nogil=True, error_model="numpy")(cast(_pytypes.FunctionType, fn))  # stubs: a def
         except Exception as exc:  # noqa: BLE001 - numba's many error types: name the kernel that failed
             raise TypeError(f"the {component} kernel {role!r} ({getattr(fn, '__qualname__', fn)!r}) does not "
                             f"compile with the signature {sig}: {type(exc).__name__}: "
@@ -215,7 +218,7 @@ def _finish_py(ref_k, out_k, lyap_k, rprm, pprm, cprm, has_lyap, save, period, k
                 se[k, i, c] = e[c]
 
 
-def _fn(component, role):
+def _fn(component: str, role: str) -> Any:
     return nt.FunctionType(SIGNATURES[(component, role)])
 
 
@@ -244,7 +247,7 @@ _SOURCES = (*common.SHARED_MODULES, common, __file__)
 _TAG = source_tag(*_SOURCES)
 
 
-def _entry(fn, sig):
+def _entry(fn: Callable[..., Any], sig: Any) -> Any:
     clone = _pytypes.FunctionType(fn.__code__, fn.__globals__, fn.__name__.strip("_"), fn.__defaults__)
     clone.__qualname__ = f"generic{fn.__name__}_{_TAG}"
     return numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
@@ -255,6 +258,6 @@ generic_entry = _entry(_advance_py, _ADVANCE_SIG)
 finish_entry = _entry(_finish_py, _FINISH_SIG)
 
 
-def empty(shape):
+def empty(shape: int | tuple[int, ...]) -> NDArray[np.float64]:
     """A float64 array of ``shape`` (C-contiguous), the dummy of an unused argument."""
     return np.zeros(shape)

@@ -26,14 +26,23 @@ from __future__ import annotations
 
 import concurrent.futures
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.params import Registry, kernel_parameters
 from dqhybrid.streams import fill_counter, trial_keys, trial_rng
 from dqhybrid.systems.compiled import generic as G
 from dqhybrid.systems.solution import Summary
+
+if TYPE_CHECKING:
+    from dqhybrid.control.controllers import Controller
+    from dqhybrid.control.noise import MeasurementModel
+    from dqhybrid.systems.plant import Plant
+    from dqhybrid.systems.reference import Reference
 
 __all__ = ["run_compiled", "component_kernels", "SPECIAL_CASES", "Kernels", "default_threads"]
 
@@ -43,7 +52,7 @@ __all__ = ["run_compiled", "component_kernels", "SPECIAL_CASES", "Kernels", "def
 SPECIAL_CASES = Registry("compiled special case")
 
 
-def default_threads():
+def default_threads() -> int:
     """The CPUs this process may run on."""
     try:
         return len(os.sched_getaffinity(0))
@@ -55,22 +64,22 @@ def default_threads():
 class Kernels:
     """The compiled kernels and parameter vectors of one combination of components."""
 
-    ref: object
-    out: object
-    step: object
-    meas: object
-    init: object
-    update: object
-    output: object
-    lyap: object
+    ref: Any  # numba dispatchers
+    out: Any
+    step: Any
+    meas: Any
+    init: Any
+    update: Any
+    output: Any
+    lyap: Any
     has_lyap: bool
-    rprm: np.ndarray
-    pprm: np.ndarray
-    mprm: np.ndarray
-    cprm: np.ndarray
+    rprm: NDArray[np.float64]
+    pprm: NDArray[np.float64]
+    mprm: NDArray[np.float64]
+    cprm: NDArray[np.float64]
 
 
-def _kernel(obj, component, role, required=True):
+def _kernel(obj: Any, component: str, role: str, required: bool = True) -> Any:
     fn = (getattr(obj, "kernels", None) or {}).get(role)
     if fn is None:
         if required:
@@ -79,7 +88,8 @@ def _kernel(obj, component, role, required=True):
     return G.compile_kernel(fn, component, role)
 
 
-def component_kernels(plant, controller, measurement, reference) -> Kernels:
+def component_kernels(plant: Plant, controller: Controller, measurement: MeasurementModel,
+                      reference: Reference) -> Kernels:
     """Compile (or fetch) every kernel of a combination; ``ValueError`` naming the first one missing."""
     lyap = _kernel(controller, "controller", "lyapunov", required=False)
     return Kernels(
@@ -98,17 +108,17 @@ def component_kernels(plant, controller, measurement, reference) -> Kernels:
 class Job:
     """One call of :func:`run_compiled`, flattened to ``N`` lanes (what a special case's ``run`` gets)."""
 
-    plant: object
-    controller: object
-    measurement: object
-    reference: object
+    plant: Plant
+    controller: Controller
+    measurement: MeasurementModel
+    reference: Reference
     kernels: Kernels
-    x0: np.ndarray  # (N, n_x)
-    m0: np.ndarray  # (N, n_m), NaN: the controller's initial memory
+    x0: NDArray[np.float64]  # (N, n_x)
+    m0: NDArray[np.float64]  # (N, n_m), NaN: the controller's initial memory
     n: int
     period: float
-    seed: object
-    trial_ids: np.ndarray  # (N,)
+    seed: int | Sequence[int] | None
+    trial_ids: NDArray[np.int64]  # (N,)
     counter: bool
     save_all: bool
     angle_tol: float
@@ -121,10 +131,10 @@ class Job:
     def nz(self) -> int:
         return int(self.measurement.n_normals)
 
-    def blocks(self):
+    def blocks(self) -> list[int]:
         return list(range(0, self.x0.shape[0], self.block))
 
-    def map(self, work):
+    def map(self, work: Callable[[int], object]) -> None:
         starts = self.blocks()
         if self.threads == 1 or len(starts) == 1:
             for s in starts:
@@ -137,7 +147,7 @@ class Job:
 class _Normals:
     """A block's normals, chunk by chunk, lane-major ``(L, steps n_z)`` (the generic loop's layout)."""
 
-    def __init__(self, job, s, e, rows):
+    def __init__(self, job: Job, s: int, e: int, rows: int) -> None:
         self.nz = job.nz
         self.counter = job.counter
         nl = e - s
@@ -152,7 +162,7 @@ class _Normals:
         else:
             self.rngs = [trial_rng(job.seed, int(t)) for t in job.trial_ids[s:e]]
 
-    def chunk(self, k0, steps):
+    def chunk(self, k0: int, steps: int) -> NDArray[np.float64]:
         if self.nz:
             width = steps * self.nz
             if self.counter:
@@ -164,7 +174,7 @@ class _Normals:
         return self.z
 
 
-def _run_generic(job):
+def _run_generic(job: Job) -> tuple[dict[str, NDArray[np.float64]], Summary]:
     k = job.kernels
     N, nx = job.x0.shape
     nm = job.controller.n_memory
@@ -181,7 +191,7 @@ def _run_generic(job):
                  "u": np.empty((n, N, nu)), "y": np.empty((n, N, ne))}
     rows = min(job.chunk_steps, n) * max(job.nz, 1)
 
-    def work(s):
+    def work(s: int) -> None:
         e_ = min(s + job.block, N)
         nl = e_ - s
         x = np.ascontiguousarray(x_all[s:e_])
@@ -225,13 +235,13 @@ def _run_generic(job):
     return (saved if job.save_all else no_samples(N, nx, ne, nm, nu)), summary
 
 
-def no_samples(N, nx, ne, nm, nu):
+def no_samples(N: int, nx: int, ne: int, nm: int, nu: int) -> dict[str, NDArray[np.float64]]:
     """The (empty) sample arrays of a ``save="summary"`` run."""
     return {"x": np.empty((0, N, nx)), "error": np.empty((0, N, ne)), "memory": np.empty((0, N, nm)),
             "u": np.empty((0, N, nu)), "y": np.empty((0, N, ne))}
 
 
-def _summary(job, out, x_all, body_twist):
+def _summary(job: Job, out: dict[str, NDArray[Any]], x_all: NDArray[np.float64], body_twist: bool) -> Summary:
     n = job.n
     last_bad = out["last_bad"]
     conv = np.where(last_bad >= n, np.nan, job.period * np.minimum(last_bad + 1, n).astype(np.float64))
@@ -243,8 +253,11 @@ def _summary(job, out, x_all, body_twist):
     )
 
 
-def run_compiled(plant, controller, measurement, reference, x0, n, period, *, seed, trial_ids, noise_source,
-                 save_all, memory0, angle_tol, translation_tol, threads=None, block=128, chunk_steps=None):
+def run_compiled(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
+                 x0: NDArray[np.float64], n: int, period: float, *, seed: int | Sequence[int] | None,
+                 trial_ids: ArrayLike, noise_source: str, save_all: bool, memory0: NDArray[np.float64] | None,
+                 angle_tol: float, translation_tol: float, threads: int | None = None, block: int = 128,
+                 chunk_steps: int | None = None) -> tuple[dict[str, NDArray[np.float64]], Summary]:
     """Run ``n`` samples of the loop for the batch ``x0 (*B, n_x)``; returns ``(arrays, summary)`` as the
     numpy backend does (:func:`dqhybrid.systems._numpy.run_numpy`)."""
     batch = x0.shape[:-1]
@@ -263,7 +276,7 @@ def run_compiled(plant, controller, measurement, reference, x0, n, period, *, se
     job = Job(plant, controller, measurement, reference, kernels, np.ascontiguousarray(x0.reshape(N, -1)), m0, n,
               float(period), seed, np.asarray(trial_ids).reshape(-1), counter, bool(save_all), float(angle_tol),
               float(translation_tol), threads, block, chunk_steps)
-    result = None
+    result: tuple[dict[str, NDArray[np.float64]], Summary] | None = None
     for special in SPECIAL_CASES.values():
         plan = special.plan(plant, controller, measurement, reference, period, save_all, block)
         if plan is not None:

@@ -15,7 +15,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING, Any, ClassVar, cast
+
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as _K
 from dqhybrid.control.controllers import Continuous, HybridHysteresis
@@ -27,13 +30,21 @@ from dqhybrid.systems.compiled.fast import block_buffers, fast_long_entry, fast_
 from dqhybrid.systems.compiled.run import SPECIAL_CASES, _summary, no_samples
 from dqhybrid.systems.plant import RigidBodyKinematics
 
+if TYPE_CHECKING:
+    from dqhybrid.control.controllers import Controller
+    from dqhybrid.control.noise import MeasurementModel
+    from dqhybrid.systems.compiled.run import Job, Kernels
+    from dqhybrid.systems.plant import Plant
+    from dqhybrid.systems.reference import Reference
+    from dqhybrid.systems.solution import Summary
+
 __all__ = ["FastRigidBody"]
 
 
 @dataclass(frozen=True)
 class _Plan:
-    entry: object
-    prm: np.ndarray  # [k1, k2, delta] (delta = inf: the continuous law never jumps)
+    entry: Any  # a numba dispatcher
+    prm: NDArray[np.float64]  # [k1, k2, delta] (delta = inf: the continuous law never jumps)
     std: float
 
 
@@ -41,18 +52,20 @@ class _Plan:
 class FastRigidBody:
     """The fast loop of the kinematic rigid body under the hybrid or continuous law and eta-Gaussian noise."""
 
-    kind = "fast_rigid_body"
+    kind: ClassVar[str] = "fast_rigid_body"
 
     @staticmethod
-    def plan(plant, controller, measurement, reference, period, save_all, block):
+    def plan(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
+             period: float, save_all: bool, block: int) -> _Plan | None:
         if (save_all or block > LANES or type(plant) is not RigidBodyKinematics
                 or type(controller) not in (HybridHysteresis, Continuous)
                 or type(measurement) is not EtaGaussian or measurement.renormalize
                 or not getattr(reference, "constant", False) or not reference.sample(0.0).is_identity):
             return None
+        law = cast("HybridHysteresis | Continuous", controller)  # its type is one of the two (checked above)
         # |mu| <= |r| = 1 (renormalised every step) bounds the rotation angle: the short series when
         # (T/2 k1)^2 (with margin) is within its bound
-        phi2 = (0.5 * period * controller.k1) ** 2 * 1.01
+        phi2 = (0.5 * period * law.k1) ** 2 * 1.01
         if phi2 <= _K.EXP_SHORT_BOUND:
             entry = fast_short_entry
         elif phi2 <= _K.EXP_SERIES_BOUND:
@@ -60,10 +73,10 @@ class FastRigidBody:
         else:
             return None
         delta = controller.delta if type(controller) is HybridHysteresis else np.inf
-        return _Plan(entry, np.array([controller.k1, controller.k2, delta]), float(measurement.std))
+        return _Plan(entry, np.array([law.k1, law.k2, delta]), float(measurement.std))
 
     @staticmethod
-    def run(plan, job):
+    def run(plan: _Plan, job: Job) -> tuple[dict[str, NDArray[np.float64]], Summary]:
         k = job.kernels
         N = job.x0.shape[0]
         n, nz = job.n, job.nz
@@ -73,7 +86,7 @@ class FastRigidBody:
                "last_bad": np.full(N, -1, np.int64), "v_inc": np.zeros(N, np.int64)}
         keys = trial_keys(job.seed, job.trial_ids) if job.counter else None
 
-        def work(s):
+        def work(s: int) -> None:
             e_ = min(s + job.block, N)
             nl = e_ - s
             x = np.array(x_all[:, s:e_], order="C")
@@ -82,8 +95,8 @@ class FastRigidBody:
             rows = min(job.chunk_steps, n) * nz + (2 if job.counter else 0)
             kb0, kb1, z_all, S = block_buffers(nl, rows)  # S: the fast loop's packed state, kept over the chunks
             if job.counter:
-                kb0[:] = keys[s:e_, 0]
-                kb1[:] = keys[s:e_, 1]
+                kb0[:] = cast("NDArray[np.uint64]", keys)[s:e_, 0]  # the counter source has keys
+                kb1[:] = cast("NDArray[np.uint64]", keys)[s:e_, 1]
             else:
                 rngs = [trial_rng(job.seed, t) for t in job.trial_ids[s:e_]]
                 zbuf = np.empty((nl, rows))
@@ -124,7 +137,8 @@ class FastRigidBody:
         return no_samples(N, 8, 8, 1, 6), summary
 
 
-def _step0(k, job, x, sl, z0, s, e_):
+def _step0(k: Kernels, job: Job, x: NDArray[np.float64], sl: dict[str, NDArray[Any]], z0: NDArray[np.float64],
+           s: int, e_: int) -> None:
     """Sample 0 of a block on the generic loop (lane-major), then the test of ``x_1`` and the Lyapunov
     increase of step 0 (the fast loop checks every later state and step itself)."""
     nl = x.shape[1]
