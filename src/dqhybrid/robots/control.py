@@ -19,15 +19,20 @@ measures it. See ``docs/conventions.md``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import conj, mul
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
 from dqhybrid.control.controllers import CONTROLLERS, Controller
 from dqhybrid.params import param
 from dqhybrid.robots.plant import damped_pseudoinverse
+
+if TYPE_CHECKING:
+    from dqhybrid.systems import Solution
 
 __all__ = ["PseudoinverseControl", "damped_pseudoinverse", "manipulator_metrics"]
 
@@ -63,13 +68,14 @@ class PseudoinverseControl(Controller):
     output_kind: ClassVar[str] = "pose_rate"
     n_output: ClassVar[int] = 8
 
-    def output(self, t, y, m, ref=None):
+    def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         x_d = np.eye(8)[0] if ref is None else ref.x_d
         x_meas = mul(x_d, np.asarray(y, dtype=np.float64)[..., :8])
         return self.k * (x_d - x_meas)
 
 
-def manipulator_metrics(solution, *, angle_tol=1e-2, translation_tol=1e-2) -> dict:
+def manipulator_metrics(solution: Solution, *, angle_tol: float = 1e-2,
+                        translation_tol: float = 1e-2) -> dict[str, Any]:
     """Joint-space path length and excursion, end-effector rotation travelled, final error, switches.
 
     ``solution`` is a :class:`~dqhybrid.systems.Solution` of one trajectory of a

@@ -11,9 +11,12 @@ against a golden copy); see ``docs/conventions.md`` for the pose convention.
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
+from numpy.typing import NDArray
 
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import UNIT_ATOL, as_dq, check_unit_dq
 from dqhybrid.robots.protocol import Manipulator
 
@@ -23,7 +26,7 @@ __all__ = ["inverse_kinematics"]
 FOUND_RESIDUAL = 1e-8
 
 
-def _check_count(value, name):
+def _check_count(value: object, name: str) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"Expected {name} to be an int >= 1, got {type(value).__name__} {value!r}")
     if value < 1:
@@ -31,7 +34,7 @@ def _check_count(value, name):
     return int(value)
 
 
-def _check_positive(value, name):
+def _check_positive(value: object, name: str) -> float:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"Expected {name} to be a real number > 0, got {type(value).__name__} {value!r}")
     if not (math.isfinite(value) and value > 0):
@@ -39,7 +42,9 @@ def _check_positive(value, name):
     return float(value)
 
 
-def inverse_kinematics(robot, pose, rng, *, starts=20, iters=200, tol=1e-10, unit_atol=UNIT_ATOL):
+def inverse_kinematics(robot: Manipulator, pose: RealArrayLike, rng: np.random.Generator, *, starts: int = 20,
+                       iters: int = 200, tol: float = 1e-10,
+                       unit_atol: float = UNIT_ATOL) -> tuple[NDArray[np.float64], float]:
     r"""Joint angles whose forward kinematics is ``pose`` (or ``-pose``: the same pose).
 
     From each of up to ``starts`` joint vectors drawn uniformly in
@@ -130,10 +135,11 @@ def inverse_kinematics(robot, pose, rng, *, starts=20, iters=200, tol=1e-10, uni
     return _search(robot, pose, rng, starts, iters, tol)
 
 
-def _search(robot, pose, rng, starts, iters, tol):
+def _search(robot: Manipulator, pose: NDArray[np.float64], rng: np.random.Generator, starts: int, iters: int,
+            tol: float) -> tuple[NDArray[np.float64], float]:
     # The algorithm as first written in dqhybrid.experiments.run (kept line for
     # line: experiment 6's initial joints, and so its numbers, come from it).
-    best = (None, np.inf)
+    best: tuple[NDArray[np.float64] | None, float] = (None, np.inf)
     n = robot.n_joints
     for _ in range(starts):
         theta = rng.uniform(-np.pi, np.pi, n)
@@ -151,4 +157,4 @@ def _search(robot, pose, rng, starts, iters, tol):
             best = (np.array(theta), float(res))
         if res < FOUND_RESIDUAL:
             break
-    return best
+    return cast("tuple[NDArray[np.float64], float]", best)  # set by the first start (finite residual, < inf)

@@ -23,7 +23,9 @@ translation; see ``docs/conventions.md``.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.robots.protocol import ROBOTS
 from dqhybrid.robots.serial import SerialManipulator
 
@@ -44,7 +46,7 @@ _PI = np.pi
 _PI2 = np.pi / 2
 
 
-def _frozen(rows):
+def _frozen(rows: RealArrayLike) -> NDArray[np.float64]:
     arr = np.array(rows, dtype=np.float64)
     arr.setflags(write=False)
     return arr

@@ -26,12 +26,15 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import conj, hamiplus8, mul
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.params import param
-from dqhybrid.robots.protocol import ROBOTS
+from dqhybrid.robots.protocol import ROBOTS, Manipulator
 from dqhybrid.systems import PLANTS, Plant, pose_error
 from dqhybrid.systems.plant import pure_from_vec6
+from dqhybrid.systems.reference import ReferenceSample
 
 __all__ = ["ManipulatorKinematics", "damped_pseudoinverse", "MANIPULATOR_INPUTS"]
 
@@ -39,7 +42,7 @@ __all__ = ["ManipulatorKinematics", "damped_pseudoinverse", "MANIPULATOR_INPUTS"
 MANIPULATOR_INPUTS = ("body_twist", "pose_rate", "joint_velocities")
 
 
-def damped_pseudoinverse(J, damping):
+def damped_pseudoinverse(J: RealArrayLike, damping: float) -> NDArray[np.float64]:
     r"""``J^T (J J^T + damping^2 I)^{-1}`` for ``J (..., m, n)``, shape ``(..., n, m)``.
 
     With ``damping = 0`` and a full-row-rank ``J`` this is the Moore-Penrose
@@ -54,7 +57,7 @@ def damped_pseudoinverse(J, damping):
     return np.swapaxes(np.linalg.solve(JJt, J), -1, -2)
 
 
-def _apply(A, v):
+def _apply(A: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
     """``A @ v`` for one matrix (BLAS, as a single call) or a batch of them."""
     return A @ v if A.ndim == 2 else (A @ v[..., None])[..., 0]
 
@@ -79,12 +82,13 @@ class ManipulatorKinematics(Plant):
     damping: float = param(1e-3, ge=0, doc="damping lambda of the damped pseudoinverse (0: Moore-Penrose)")
     input: str = param("body_twist", kind="choice", choices=MANIPULATOR_INPUTS,
                        doc="what the controller commands: an end-effector body twist, a pose rate, joint rates")
-    model: object = field(default=None, init=False, repr=False, compare=False)
+    model: Manipulator = field(  # type: ignore[assignment]  # None: set in check()
+        default=None, init=False, repr=False, compare=False)
 
     kind: ClassVar[str] = "manipulator"
     state_kind: ClassVar[str] = "joints"
 
-    def check(self):
+    def check(self) -> None:
         object.__setattr__(self, "model", ROBOTS[self.robot]())
 
     @property
@@ -100,27 +104,27 @@ class ManipulatorKinematics(Plant):
         return self.model.n_joints
 
     @property
-    def state_names(self) -> tuple:
+    def state_names(self) -> tuple[str, ...]:
         return tuple(f"theta{i + 1}" for i in range(self.model.n_joints))
 
-    def with_input(self, kind):
+    def with_input(self, kind: str) -> ManipulatorKinematics:
         if kind not in MANIPULATOR_INPUTS:
             raise ValueError(f"the manipulator plant takes one of {list(MANIPULATOR_INPUTS)}, not {kind}")
         return ManipulatorKinematics(self.robot, self.damping, kind)
 
-    def check_state(self, x0, name="x0"):
+    def check_state(self, x0: RealArrayLike, name: str = "x0") -> NDArray[np.float64]:
         theta = self.model.check_joints(x0, name).astype(np.float64)
         if theta.ndim == 0 or theta.shape[-1] != self.model.n_joints:
             raise ValueError(f"Expected {name} to have shape (..., {self.model.n_joints}), got {theta.shape}")
         return theta
 
-    def pose(self, x):
+    def pose(self, x: RealArrayLike) -> NDArray[np.float64]:
         return self.model.fkm_and_pose_jacobian(x)[0]
 
-    def output(self, x, ref):
+    def output(self, x: RealArrayLike, ref: ReferenceSample) -> NDArray[np.float64]:
         return pose_error(ref.x_d, self.model.fkm_and_pose_jacobian(x)[0])
 
-    def joint_rates(self, x, u):
+    def joint_rates(self, x: RealArrayLike, u: RealArrayLike) -> NDArray[np.float64]:
         """``theta_dot (..., n)`` that input ``u`` commands at joints ``x``."""
         if self.input == "joint_velocities":
             return np.asarray(u, dtype=np.float64)
@@ -130,14 +134,14 @@ class ManipulatorKinematics(Plant):
             return _apply(Jp, np.asarray(u, dtype=np.float64))
         return _apply(Jp, 0.5 * _apply(hamiplus8(x_m), pure_from_vec6(u)))
 
-    def realized_twist(self, x, u):
+    def realized_twist(self, x: RealArrayLike, u: RealArrayLike) -> NDArray[np.float64]:
         """The end-effector body twist vec6 ``(..., 6)`` the joint rates of ``u`` produce: ``2 x_m^* J theta_dot``."""
         x_m, J = self.model.fkm_and_pose_jacobian(x)
         w = 2.0 * mul(conj(x_m), _apply(J, self.joint_rates(x, u)))
         return w[..., [1, 2, 3, 5, 6, 7]]
 
-    def step(self, x, u, period):
+    def step(self, x: RealArrayLike, u: RealArrayLike, period: float) -> NDArray[np.float64]:
         return x + period * self.joint_rates(x, u)
 
-    def flow(self, t, x, u):
+    def flow(self, t: float, x: NDArray[np.float64], u: RealArrayLike) -> NDArray[np.float64]:
         return self.joint_rates(x, u)

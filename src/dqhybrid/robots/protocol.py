@@ -26,11 +26,16 @@ from __future__ import annotations
 
 import functools
 import inspect
-from typing import Protocol, runtime_checkable
+from collections.abc import Callable
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
+from numpy.typing import NDArray
 
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.params import Param, Registry
+
+_T = TypeVar("_T")
 
 __all__ = ["Manipulator", "ROBOTS", "MANIPULATOR_ATTRIBUTES", "declare_parameters"]
 
@@ -107,20 +112,20 @@ class Manipulator(Protocol):
     def n_joints(self) -> int: ...
 
     @property
-    def lower_joint_limits(self) -> np.ndarray: ...
+    def lower_joint_limits(self) -> NDArray[np.float64]: ...
 
     @property
-    def upper_joint_limits(self) -> np.ndarray: ...
+    def upper_joint_limits(self) -> NDArray[np.float64]: ...
 
-    def check_joints(self, theta, name: str = "theta") -> np.ndarray: ...
+    def check_joints(self, theta: RealArrayLike, name: str = "theta") -> NDArray[np.float64]: ...
 
-    def fkm(self, theta) -> np.ndarray: ...
+    def fkm(self, theta: RealArrayLike) -> NDArray[np.float64]: ...
 
-    def pose_jacobian(self, theta) -> np.ndarray: ...
+    def pose_jacobian(self, theta: RealArrayLike) -> NDArray[np.float64]: ...
 
-    def fkm_and_pose_jacobian(self, theta) -> tuple[np.ndarray, np.ndarray]: ...
+    def fkm_and_pose_jacobian(self, theta: RealArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 
-    def chain_poses(self, theta) -> np.ndarray: ...
+    def chain_poses(self, theta: RealArrayLike) -> NDArray[np.float64]: ...
 
 
 #: The robots by name: ``ROBOTS["comau_smart_six"]()`` builds the Comau SMART
@@ -129,7 +134,7 @@ class Manipulator(Protocol):
 ROBOTS = Registry("robot")
 
 
-def declare_parameters(*params: Param):
+def declare_parameters(*params: Param) -> Callable[[Callable[..., _T]], Callable[..., _T]]:
     """Declare a robot factory's keyword parameters once (a decorator).
 
     The factory is called with keyword arguments only; each is converted and
@@ -168,20 +173,20 @@ def declare_parameters(*params: Param):
             raise ValueError(f"Expected a robot parameter with a name and a default, got {p!r}")
     names = [p.name for p in params]
 
-    def deco(factory):
+    def deco(factory: Callable[..., _T]) -> Callable[..., _T]:
         accepted = inspect.signature(factory).parameters
         missing = [n for n in names if n not in accepted]
         if missing:
             raise TypeError(f"{factory.__name__}() declares {missing} but takes no such parameter")
 
         @functools.wraps(factory)
-        def build(**kwargs):
+        def build(**kwargs: Any) -> _T:
             unknown = sorted(set(kwargs) - set(names))
             if unknown:
                 raise TypeError(f"{factory.__name__}() got unknown parameter(s) {unknown}; expected some of {names}")
             return factory(**{p.name: p.coerce(kwargs.get(p.name, p.default)) for p in params})
 
-        build.__params__ = tuple(params)
+        setattr(build, "__params__", tuple(params))  # read by dqhybrid.params.schema
         return build
 
     return deco

@@ -51,13 +51,17 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numba
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as _K
 from dqhybrid.algebra import mul
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.jit import cached_entry, compile_functions, source_tag
 
@@ -83,7 +87,9 @@ _PARALLEL_LOCK = threading.Lock()
 # Compiled per-row kernels
 # ---------------------------------------------------------------------------
 
-_JIT = {"nogil": True, "cache": True, "error_model": "numpy", "fastmath": {"contract"}}
+_JIT: dict[str, Any] = {"nogil": True, "cache": True, "error_model": "numpy", "fastmath": {"contract"}}
+_F = NDArray[np.float64]
+_Dq = tuple[float, float, float, float, float, float, float, float]
 
 # The algebra's component kernels, compiled by the one compile helper (one
 # definition of the product) and inlined into the row kernels at numba's IR
@@ -115,7 +121,7 @@ _C2, _C4, _C6, _C8, _C10, _C12, _C14, _C16, _C18 = (
 
 
 @numba.njit(**_JIT)
-def _half_angle_cos_sin(theta, c_out, s_out):
+def _half_angle_cos_sin(theta: _F, c_out: _F, s_out: _F) -> None:
     """``c_out = cos(theta / 2)``, ``s_out = sin(theta / 2)`` elementwise on flat arrays."""
     for i in range(theta.shape[0]):
         x = 0.5 * theta[i]
@@ -141,7 +147,7 @@ def _half_angle_cos_sin(theta, c_out, s_out):
 
 
 @numba.njit(inline="always")
-def _joint(coef_c, coef_s, i, u, v):
+def _joint(coef_c: _F, coef_s: _F, i: int, u: float, v: float) -> _Dq:
     """Joint ``i``'s dual quaternion ``coef_c u + coef_s v``."""
     return (
         coef_c[i, 0] * u + coef_s[i, 0] * v,
@@ -156,7 +162,8 @@ def _joint(coef_c, coef_s, i, u, v):
 
 
 @numba.njit(inline="always")
-def _store(out, p0, p1, p2, p3, p4, p5, p6, p7):
+def _store(out: _F, p0: float, p1: float, p2: float, p3: float, p4: float, p5: float, p6: float,
+           p7: float) -> None:
     out[0] = p0
     out[1] = p1
     out[2] = p2
@@ -168,7 +175,7 @@ def _store(out, p0, p1, p2, p3, p4, p5, p6, p7):
 
 
 @numba.njit(inline="always")
-def _chain_row(u, v, coef_c, coef_s, base, eff, out):
+def _chain_row(u: _F, v: _F, coef_c: _F, coef_s: _F, base: _F, eff: _F, out: _F) -> None:
     """Frames ``out[0] = b``, ``out[k] = b A_1 .. A_k``, ``out[n+1] = out[n] e``; ``out (n+2, 8)``."""
     n = u.shape[0]
     _store(out[0], base[0], base[1], base[2], base[3], base[4], base[5], base[6], base[7])
@@ -187,7 +194,7 @@ def _chain_row(u, v, coef_c, coef_s, base, eff, out):
 
 
 @numba.njit(inline="always")
-def _fkm_row(u, v, coef_c, coef_s, eff, upto, apply_eff, out):
+def _fkm_row(u: _F, v: _F, coef_c: _F, coef_s: _F, eff: _F, upto: int, apply_eff: bool, out: _F) -> None:
     """``out = b A_1 .. A_upto [e]`` for ``upto >= 1``; ``out (8,)``."""
     p0, p1, p2, p3, p4, p5, p6, p7 = _joint(coef_c, coef_s, 0, u[0], v[0])
     for i in range(1, upto):
@@ -203,7 +210,8 @@ def _fkm_row(u, v, coef_c, coef_s, eff, upto, apply_eff, out):
 
 
 @numba.njit(inline="always")
-def _fkm_jac_row(u, v, coef_c, coef_s, revolute, base, eff, modified, x_out, jac):
+def _fkm_jac_row(u: _F, v: _F, coef_c: _F, coef_s: _F, revolute: NDArray[np.bool_], base: _F, eff: _F,
+                 modified: bool, x_out: _F, jac: _F) -> None:
     """``x_out (8,) = fkm``; ``jac (8, n)`` its pose Jacobian. ``jac`` also holds scratch frames."""
     n = u.shape[0]
     # Pass 1: prefix products. Column i of ``jac`` temporarily holds the frame
@@ -278,27 +286,29 @@ def _fkm_jac_row(u, v, coef_c, coef_s, revolute, base, eff, modified, x_out, jac
 # mixes the two). They compile the algebra's product into themselves, so their
 # cache names carry the hash of both files (numba's cache notices edits of
 # this file only).
-def _chain_serial_py(u, v, coef_c, coef_s, base, eff, out):
+def _chain_serial_py(u: _F, v: _F, coef_c: _F, coef_s: _F, base: _F, eff: _F, out: _F) -> None:
     for b in range(u.shape[0]):
         _chain_row(u[b], v[b], coef_c, coef_s, base, eff, out[b])
 
 
-def _fkm_serial_py(u, v, coef_c, coef_s, eff, upto, apply_eff, out):
+def _fkm_serial_py(u: _F, v: _F, coef_c: _F, coef_s: _F, eff: _F, upto: int, apply_eff: bool, out: _F) -> None:
     for b in range(u.shape[0]):
         _fkm_row(u[b], v[b], coef_c, coef_s, eff, upto, apply_eff, out[b])
 
 
-def _fkm_parallel_py(u, v, coef_c, coef_s, eff, upto, apply_eff, out):
+def _fkm_parallel_py(u: _F, v: _F, coef_c: _F, coef_s: _F, eff: _F, upto: int, apply_eff: bool, out: _F) -> None:
     for b in numba.prange(u.shape[0]):
         _fkm_row(u[b], v[b], coef_c, coef_s, eff, upto, apply_eff, out[b])
 
 
-def _fkm_jac_serial_py(u, v, coef_c, coef_s, revolute, base, eff, modified, x_out, jac):
+def _fkm_jac_serial_py(u: _F, v: _F, coef_c: _F, coef_s: _F, revolute: NDArray[np.bool_], base: _F, eff: _F,
+                       modified: bool, x_out: _F, jac: _F) -> None:
     for b in range(u.shape[0]):
         _fkm_jac_row(u[b], v[b], coef_c, coef_s, revolute, base, eff, modified, x_out[b], jac[b])
 
 
-def _fkm_jac_parallel_py(u, v, coef_c, coef_s, revolute, base, eff, modified, x_out, jac):
+def _fkm_jac_parallel_py(u: _F, v: _F, coef_c: _F, coef_s: _F, revolute: NDArray[np.bool_], base: _F, eff: _F,
+                         modified: bool, x_out: _F, jac: _F) -> None:
     for b in numba.prange(u.shape[0]):
         _fkm_jac_row(u[b], v[b], coef_c, coef_s, revolute, base, eff, modified, x_out[b], jac[b])
 
@@ -314,7 +324,7 @@ _fkm_jac_parallel = cached_entry(_fkm_jac_parallel_py, _TAG, fastmath=_JIT["fast
                                  parallel=True)
 
 
-def _run(serial, parallel, n_rows, *args):
+def _run(serial: Callable[..., None], parallel: Callable[..., None], n_rows: int, *args: Any) -> None:
     if n_rows >= PARALLEL_MIN_BATCH and _PARALLEL_LOCK.acquire(blocking=False):
         try:
             parallel(*args)
@@ -329,19 +339,20 @@ def _run(serial, parallel, n_rows, *args):
 # ---------------------------------------------------------------------------
 
 
-def _dq_rot_z(angle):
+def _dq_rot_z(angle: float) -> NDArray[np.float64]:
     return np.array([np.cos(angle / 2), 0, 0, np.sin(angle / 2), 0, 0, 0, 0])
 
 
-def _dq_rot_x(angle):
+def _dq_rot_x(angle: float) -> NDArray[np.float64]:
     return np.array([np.cos(angle / 2), np.sin(angle / 2), 0, 0, 0, 0, 0, 0])
 
 
-def _dq_trans(x, y, z):
+def _dq_trans(x: float, y: float, z: float) -> NDArray[np.float64]:
     return np.array([1.0, 0, 0, 0, 0, x / 2, y / 2, z / 2])
 
 
-def _joint_coefficients(theta0, d, a, alpha, joint_type, convention, left):
+def _joint_coefficients(theta0: float, d: float, a: float, alpha: float, joint_type: str, convention: str,
+                        left: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(coef_c, coef_s)`` with ``A(q) = coef_c u + coef_s v``.
 
     ``u, v = cos(q/2), sin(q/2)`` (revolute) or ``1, q`` (prismatic). The
@@ -368,13 +379,13 @@ def _joint_coefficients(theta0, d, a, alpha, joint_type, convention, left):
     return mul(left, coef_c), mul(left, coef_s)
 
 
-def _read_only(arr):
+def _read_only(arr: RealArrayLike) -> NDArray[np.float64]:
     arr = np.array(arr, dtype=np.float64)
     arr.setflags(write=False)
     return arr
 
 
-def _as_row(value, name, n):
+def _as_row(value: RealArrayLike, name: str, n: int | None) -> NDArray[np.float64]:
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -387,7 +398,7 @@ def _as_row(value, name, n):
     return arr
 
 
-def _as_joint_types(joint_types, n):
+def _as_joint_types(joint_types: Sequence[str | int | float] | NDArray[Any] | None, n: int) -> tuple[str, ...]:
     if joint_types is None:
         return (REVOLUTE,) * n
     if isinstance(joint_types, str):
@@ -411,7 +422,7 @@ def _as_joint_types(joint_types, n):
     return tuple(out)
 
 
-def _as_pose(value, name):
+def _as_pose(value: RealArrayLike | None, name: str) -> NDArray[np.float64]:
     if value is None:
         return np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
     x = as_dq(value, name)
@@ -465,21 +476,21 @@ class SerialManipulator:
            0.      , 0.      ])
     """
 
-    theta_offset: np.ndarray
-    d: np.ndarray
-    a: np.ndarray
-    alpha: np.ndarray
-    joint_types: tuple = None
+    theta_offset: NDArray[np.float64]
+    d: NDArray[np.float64]
+    a: NDArray[np.float64]
+    alpha: NDArray[np.float64]
+    joint_types: tuple[str, ...] = None  # type: ignore[assignment]  # None: set in __post_init__
     convention: str = "standard"
-    base: np.ndarray = None
-    effector: np.ndarray = None
-    joint_limits: np.ndarray = None
+    base: NDArray[np.float64] = None  # type: ignore[assignment]  # None: set in __post_init__
+    effector: NDArray[np.float64] = None  # type: ignore[assignment]  # None: set in __post_init__
+    joint_limits: NDArray[np.float64] | None = None
     name: str = "serial manipulator"
-    _coef_c: np.ndarray = field(init=False, repr=False)
-    _coef_s: np.ndarray = field(init=False, repr=False)
-    _revolute: np.ndarray = field(init=False, repr=False)
+    _coef_c: NDArray[np.float64] = field(init=False, repr=False)
+    _coef_s: NDArray[np.float64] = field(init=False, repr=False)
+    _revolute: NDArray[np.bool_] = field(init=False, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.convention not in ("standard", "modified"):
             raise ValueError(f"Expected convention to be 'standard' or 'modified', got {self.convention!r}")
         theta_offset = _as_row(self.theta_offset, "theta_offset", None)
@@ -520,7 +531,7 @@ class SerialManipulator:
         object.__setattr__(self, "joint_limits", limits)
 
     @staticmethod
-    def _check_limits(limits, n):
+    def _check_limits(limits: RealArrayLike | None, n: int) -> NDArray[np.float64] | None:
         if limits is None:
             return None
         try:
@@ -547,18 +558,18 @@ class SerialManipulator:
     @classmethod
     def from_dh(
         cls,
-        theta_offset,
-        d,
-        a,
-        alpha,
-        joint_types=None,
+        theta_offset: RealArrayLike,
+        d: RealArrayLike,
+        a: RealArrayLike,
+        alpha: RealArrayLike,
+        joint_types: Sequence[str | int | float] | NDArray[Any] | None = None,
         *,
-        convention="standard",
-        base=None,
-        effector=None,
-        joint_limits=None,
-        name="serial manipulator",
-    ):
+        convention: str = "standard",
+        base: RealArrayLike | None = None,
+        effector: RealArrayLike | None = None,
+        joint_limits: RealArrayLike | None = None,
+        name: str = "serial manipulator",
+    ) -> SerialManipulator:
         """A manipulator from the columns of a DH table.
 
         Parameters
@@ -578,7 +589,7 @@ class SerialManipulator:
             ``[lower, upper]``.
         name : str
         """
-        return cls(
+        given: dict[str, Any] = dict(  # array-likes, which __post_init__ checks and converts
             theta_offset=theta_offset,
             d=d,
             a=a,
@@ -590,9 +601,10 @@ class SerialManipulator:
             joint_limits=joint_limits,
             name=name,
         )
+        return cls(**given)
 
     @classmethod
-    def from_dh_table(cls, table, *, convention="standard", **kwargs):
+    def from_dh_table(cls, table: RealArrayLike, *, convention: str = "standard", **kwargs: Any) -> SerialManipulator:
         """A manipulator from a DQ Robotics-style table of shape ``(4, n)`` or ``(5, n)``.
 
         Rows: ``theta_offset, d, a, alpha`` and optionally the joint types
@@ -607,7 +619,7 @@ class SerialManipulator:
         if arr.ndim != 2 or arr.shape[0] not in (4, 5):
             raise ValueError(f"Expected table to have shape (4, n) or (5, n), got {arr.shape}")
         types = arr[4] if arr.shape[0] == 5 else None
-        return cls.from_dh(*arr[:4], types, convention=convention, **kwargs)
+        return cls.from_dh(arr[0], arr[1], arr[2], arr[3], types, convention=convention, **kwargs)
 
     # -- properties -------------------------------------------------------
 
@@ -617,22 +629,22 @@ class SerialManipulator:
         return int(self.theta_offset.shape[0])
 
     @property
-    def dh_table(self) -> np.ndarray:
+    def dh_table(self) -> NDArray[np.float64]:
         """The table ``(5, n)``: rows ``theta_offset, d, a, alpha, type`` (0 revolute, 1 prismatic)."""
         types = np.array([0.0 if t == REVOLUTE else 1.0 for t in self.joint_types])
         return np.stack([self.theta_offset, self.d, self.a, self.alpha, types])
 
     @property
-    def lower_joint_limits(self) -> np.ndarray:
+    def lower_joint_limits(self) -> NDArray[np.float64]:
         """Lower joint limits ``(n,)``, read-only: ``joint_limits[0]``, or ``-inf`` without limits."""
         return self._limit_row(0, -np.inf)
 
     @property
-    def upper_joint_limits(self) -> np.ndarray:
+    def upper_joint_limits(self) -> NDArray[np.float64]:
         """Upper joint limits ``(n,)``, read-only: ``joint_limits[1]``, or ``+inf`` without limits."""
         return self._limit_row(1, np.inf)
 
-    def _limit_row(self, row, unbounded):
+    def _limit_row(self, row: int, unbounded: float) -> NDArray[np.float64]:
         if self.joint_limits is None:
             out = np.full(self.n_joints, unbounded)
             out.setflags(write=False)
@@ -641,7 +653,7 @@ class SerialManipulator:
 
     # -- validation -------------------------------------------------------
 
-    def check_joints(self, theta, name="theta") -> np.ndarray:
+    def check_joints(self, theta: RealArrayLike, name: str = "theta") -> NDArray[np.float64]:
         """Return ``theta`` as a float64 array ``(..., n)``, or raise.
 
         Raises
@@ -664,7 +676,7 @@ class SerialManipulator:
             raise ValueError(f"Expected {name} to contain only finite values, got NaN or inf")
         return arr
 
-    def within_joint_limits(self, theta, *, atol=0.0) -> np.ndarray:
+    def within_joint_limits(self, theta: RealArrayLike, *, atol: float = 0.0) -> NDArray[np.bool_]:
         """Boolean ``(...)``: every joint within ``[lower - atol, upper + atol]`` (all True without limits)."""
         theta = self.check_joints(theta)
         if self.joint_limits is None:
@@ -672,7 +684,7 @@ class SerialManipulator:
         lo, hi = self.joint_limits
         return np.all((theta >= lo - atol) & (theta <= hi + atol), axis=-1)
 
-    def check_joint_limits(self, theta, name="theta") -> np.ndarray:
+    def check_joint_limits(self, theta: RealArrayLike, name: str = "theta") -> NDArray[np.float64]:
         """Return validated ``theta (..., n)``; ``ValueError`` naming the first joint out of its limits."""
         theta = self.check_joints(theta, name)
         if self.joint_limits is None:
@@ -688,7 +700,7 @@ class SerialManipulator:
             )
         return theta
 
-    def clip_to_joint_limits(self, theta) -> np.ndarray:
+    def clip_to_joint_limits(self, theta: RealArrayLike) -> NDArray[np.float64]:
         """``theta (..., n)`` clipped into the joint limits (a copy; unchanged without limits)."""
         theta = self.check_joints(theta)
         if self.joint_limits is None:
@@ -697,7 +709,7 @@ class SerialManipulator:
 
     # -- kinematics -------------------------------------------------------
 
-    def _rows(self, theta):
+    def _rows(self, theta: RealArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[int, ...]]:
         """``(u, v, batch)``: the joint transforms' weights ``(N, n)`` (see ``_joint_coefficients``)."""
         theta = self.check_joints(theta)
         batch = theta.shape[:-1]
@@ -711,7 +723,7 @@ class SerialManipulator:
             v[:, prismatic] = rows[:, prismatic]
         return u, v, batch
 
-    def fkm(self, theta, upto=None) -> np.ndarray:
+    def fkm(self, theta: RealArrayLike, upto: int | None = None) -> NDArray[np.float64]:
         r"""Forward kinematics: end-effector poses ``x = b A_1 .. A_n e``.
 
         Parameters
@@ -749,7 +761,7 @@ class SerialManipulator:
         )
         return out.reshape(batch + (8,))
 
-    def chain_poses(self, theta) -> np.ndarray:
+    def chain_poses(self, theta: RealArrayLike) -> NDArray[np.float64]:
         """Every frame along the chain, shape ``(..., n + 2, 8)``.
 
         Index ``0`` is the base ``b``, index ``k`` (``1..n``) the frame of link
@@ -762,7 +774,7 @@ class SerialManipulator:
         _chain_serial(u, v, self._coef_c, self._coef_s, self.base, self.effector, out)
         return out.reshape(batch + (n + 2, 8))
 
-    def fkm_and_pose_jacobian(self, theta):
+    def fkm_and_pose_jacobian(self, theta: RealArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         r"""``fkm(theta)`` and ``pose_jacobian(theta)`` from one pass over the chain.
 
         Returns
@@ -781,7 +793,7 @@ class SerialManipulator:
         )
         return x.reshape(batch + (8,)), jac.reshape(batch + (8, n))
 
-    def pose_jacobian(self, theta) -> np.ndarray:
+    def pose_jacobian(self, theta: RealArrayLike) -> NDArray[np.float64]:
         r"""Analytic pose Jacobian ``J`` with ``vec8(x_dot) = J theta_dot`` (DQ Robotics' definition).
 
         Column ``i`` is ``1/2 vec8(l_i x)``, ``l_i`` the Plücker line of joint
