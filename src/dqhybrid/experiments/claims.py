@@ -17,10 +17,17 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from dqhybrid.experiments.output import to_jsonable
+
+if TYPE_CHECKING:
+    from dqhybrid.experiments.paper import ExperimentResult
+
+#: A rule: conditions ``{"left": NAME, "op": OP, "right": NAME_OR_NUMBER}`` or ``{"any": [conditions]}``.
+_Rule = Sequence[Mapping[str, Any]]
 
 __all__ = ["OPS", "evaluate_rule", "rule_text", "claim", "not_run", "MonteCarloClaim", "monte_carlo_claims"]
 
@@ -28,7 +35,7 @@ __all__ = ["OPS", "evaluate_rule", "rule_text", "claim", "not_run", "MonteCarloC
 OPS = {">=": operator.ge, ">": operator.gt, "<=": operator.le, "<": operator.lt, "==": operator.eq}
 
 
-def _condition(c, measured) -> bool:
+def _condition(c: Mapping[str, Any], measured: Mapping[str, Any]) -> bool:
     if "any" in c:
         return any(_condition(d, measured) for d in c["any"])
     left = measured.get(c["left"])
@@ -40,7 +47,7 @@ def _condition(c, measured) -> bool:
     return bool(OPS[c["op"]](left, right))
 
 
-def evaluate_rule(rule, measured) -> bool:
+def evaluate_rule(rule: _Rule, measured: Mapping[str, Any]) -> bool:
     """``True`` iff every condition of ``rule`` holds on ``measured`` (missing/None numbers fail).
 
     Parameters
@@ -58,18 +65,19 @@ def evaluate_rule(rule, measured) -> bool:
     return all(_condition(c, measured) for c in rule)
 
 
-def _cond_text(c):
+def _cond_text(c: Mapping[str, Any]) -> str:
     if "any" in c:
         return "(" + " or ".join(_cond_text(d) for d in c["any"]) + ")"
     return f"{c['left']} {c['op']} {c['right']}"
 
 
-def rule_text(rule) -> str:
+def rule_text(rule: _Rule) -> str:
     """A rule as one line: ``"a >= 0.95 and (b < a or b <= 0.5)"``."""
     return " and ".join(_cond_text(c) for c in rule)
 
 
-def claim(cid, experiment, statement, measured, rule, reading=None, period=None, main=True) -> dict:
+def claim(cid: str, experiment: str, statement: str, measured: Mapping[str, Any], rule: _Rule,
+          reading: str | None = None, period: float | None = None, main: bool = True) -> dict[str, Any]:
     """One claim entry, its ``holds`` computed from ``rule`` and ``measured``.
 
     Parameters
@@ -102,7 +110,7 @@ def claim(cid, experiment, statement, measured, rule, reading=None, period=None,
             "holds": evaluate_rule(rule, measured)}
 
 
-def not_run(cid, experiment, statement, status) -> dict:
+def not_run(cid: str, experiment: str, statement: str, status: str) -> dict[str, Any]:
     """The entry of a claim whose experiment did not run (``holds`` is ``None``, ``status`` says why)."""
     return {"id": cid, "experiment": experiment, "statement": statement, "reading": None, "period": None,
             "main": True, "measured": {}, "rule": [], "rule_text": "", "holds": None, "status": status}
@@ -126,20 +134,20 @@ class MonteCarloClaim:
 
     id: str
     statement: str
-    keys: tuple
-    rule: list
-    extra: Callable | None = None
+    keys: tuple[str, ...]
+    rule: list[dict[str, Any]]
+    extra: Callable[[dict[str, Any]], dict[str, Any]] | None = None
 
 
-def _flat(cells, keys):
-    out = {}
+def _flat(cells: Mapping[str, Mapping[str, Any]], keys: Iterable[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
     for ctrl, st in cells.items():
         for k in keys:
             out[f"{ctrl}.{k}"] = st[k]
     return out
 
 
-def monte_carlo_claims(result, specs) -> list:
+def monte_carlo_claims(result: ExperimentResult, specs: Iterable[MonteCarloClaim]) -> list[dict[str, Any]]:
     """One entry per (claim, reading, period) of ``result.measured["sensitivity"]``.
 
     Parameters
@@ -156,7 +164,7 @@ def monte_carlo_claims(result, specs) -> list:
     """
     sens = result.measured["sensitivity"]
     default = result.measured["default_period"]
-    out = []
+    out: list[dict[str, Any]] = []
     for spec in specs:
         for reading, by_period in sens.items():
             for period, cells in by_period.items():

@@ -14,7 +14,9 @@ import json
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +27,7 @@ class OutputExistsError(FileExistsError):
     """The output directory exists and ``force`` was not given."""
 
 
-def check_output_dir(out, force: bool = False) -> Path:
+def check_output_dir(out: str | Path, force: bool = False) -> Path:
     """Raise :class:`OutputExistsError` if ``out`` exists (and is not to be replaced)."""
     out = Path(out)
     if out.exists() and not force:
@@ -36,7 +38,7 @@ def check_output_dir(out, force: bool = False) -> Path:
 
 
 @contextlib.contextmanager
-def atomic_output_dir(out, *, force: bool = False):
+def atomic_output_dir(out: str | Path, *, force: bool = False) -> Iterator[Path]:
     """Context manager yielding a temporary directory that becomes ``out`` on success.
 
     The temporary directory is created next to ``out`` (same file system, so
@@ -61,7 +63,7 @@ def atomic_output_dir(out, *, force: bool = False):
         shutil.rmtree(old, ignore_errors=True)
 
 
-def to_jsonable(obj):
+def to_jsonable(obj: Any) -> Any:
     """Convert numpy scalars/arrays and non-finite floats (-> None) for JSON."""
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
@@ -79,6 +81,6 @@ def to_jsonable(obj):
     return obj
 
 
-def write_json(path, obj) -> None:
+def write_json(path: str | Path, obj: Any) -> None:
     """Write ``obj`` as indented JSON (NaN/inf become ``null``)."""
     Path(path).write_text(json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n", encoding="utf-8")

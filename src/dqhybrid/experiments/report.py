@@ -26,7 +26,9 @@ Conventions: ``docs/conventions.md``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,11 +37,14 @@ from dqhybrid.experiments.output import to_jsonable, write_json
 from dqhybrid.experiments.paper import EXPERIMENTS
 from dqhybrid.experiments.paper import _shared as rules
 
+if TYPE_CHECKING:
+    from dqhybrid.experiments.paper import ExperimentResult, PaperSettings
+
 __all__ = ["OPS", "evaluate_rule", "build_claims", "aggregate_verdicts", "write_report", "AMBIGUITIES",
            "ambiguities"]
 
 
-def build_claims(results) -> list:
+def build_claims(results: Mapping[str, ExperimentResult]) -> list[dict[str, Any]]:
     """The claim entries of every experiment in ``results`` (``{name: ExperimentResult}``), in report order.
 
     Each registered experiment judges its own result (``Experiment.claims``).
@@ -47,13 +52,13 @@ def build_claims(results) -> list:
     return [c for name, exp in EXPERIMENTS.items() if name in results for c in exp.claims(results[name])]
 
 
-def _condition_label(c):
+def _condition_label(c: Mapping[str, Any]) -> str:
     """Where an entry was evaluated: its reading and, for noise claims, its sample period."""
     rd = c["reading"] or "as run"
     return f"{rd} reading at T = {c['period']:g} s" if c["period"] is not None and c["reading"] else rd
 
 
-def aggregate_verdicts(claims) -> list:
+def aggregate_verdicts(claims: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     """One verdict per claim id from its entries (see the module docstring).
 
     Each verdict also lists ``held_under`` (the conditions, reading and sample
@@ -61,13 +66,14 @@ def aggregate_verdicts(claims) -> list:
     (``{reading: {period or "-": holds}}``, with ``"main"`` naming the main
     period's key).
     """
-    order, by_id = [], {}
+    order: list[str] = []
+    by_id: dict[str, list[dict[str, Any]]] = {}
     for c in claims:
         if c["id"] not in by_id:
             order.append(c["id"])
             by_id[c["id"]] = []
         by_id[c["id"]].append(c)
-    out = []
+    out: list[dict[str, Any]] = []
     for cid in order:
         entries = by_id[cid]
         main = [c for c in entries if c["main"]]
@@ -83,10 +89,10 @@ def aggregate_verdicts(claims) -> list:
             if held_main[0]["period"] is not None:
                 verdict += f" (at the main period T = {held_main[0]['period']:g} s)"
         elif held_other:
-            by_rd = {}
+            by_rd: dict[str, list[float | None]] = {}
             for c in held_other:
                 by_rd.setdefault(c["reading"], []).append(c["period"])
-            by_set = {}  # readings grouped by the sample periods at which they hold
+            by_set: dict[str, list[str]] = {}  # readings grouped by the sample periods at which they hold
             for rd, ps in by_rd.items():
                 pp = ", ".join(f"{p:g}" for p in ps if p is not None)
                 by_set.setdefault(pp, []).append(rd)
@@ -97,7 +103,7 @@ def aggregate_verdicts(claims) -> list:
             verdict = "holds only " + "; ".join(parts)
         else:
             verdict = "does not hold"
-        periods = {}
+        periods: dict[str, dict[str, bool]] = {}
         for c in entries:
             if c["holds"] is None:
                 continue
@@ -167,12 +173,13 @@ AMBIGUITIES = [
 ]
 
 
-def _grouped(items, text=lambda labels, value: f"{labels} {value}") -> str:
+def _grouped(items: Iterable[tuple[str, Any]],
+             text: Callable[[str, Any], str] = lambda labels, value: f"{labels} {value}") -> str:
     """``[("#2", "10 s"), ("#3", "10 s"), ("#4", "5 s")] -> "#2/#3 10 s, #4 5 s"``: consecutive equal values merged.
 
     ``text(labels, value)`` writes one group (``labels`` joined by ``/``).
     """
-    groups = []
+    groups: list[tuple[list[str], Any]] = []
     for label, value in items:
         if groups and groups[-1][1] == value:
             groups[-1][0].append(label)
@@ -181,12 +188,13 @@ def _grouped(items, text=lambda labels, value: f"{labels} {value}") -> str:
     return ", ".join(text("/".join(labels), value) for labels, value in groups)
 
 
-def _ambiguity_values(settings) -> dict:
+def _ambiguity_values(settings: PaperSettings) -> dict[str, Any]:
     """The numbers :data:`AMBIGUITIES` shows: the rules' constants and the registered experiments' scenario files."""
     from dqhybrid.algebra import translation
     from dqhybrid.experiments.paper import exp5
 
-    noise, horizons = [], []
+    noise: list[tuple[float, str, str]] = []
+    horizons: list[tuple[str, str]] = []
     for exp in EXPERIMENTS.values():
         pn = exp.printed_noise
         if pn is not None:  # "0.1 in #2/#3 'a standard deviation'"
@@ -215,7 +223,7 @@ def _ambiguity_values(settings) -> dict:
     }
 
 
-def ambiguities(settings) -> list:
+def ambiguities(settings: PaperSettings) -> list[tuple[str, str]]:
     """:data:`AMBIGUITIES` with their numbers filled in: ``[(title, text)]``.
 
     Parameters
@@ -227,7 +235,7 @@ def ambiguities(settings) -> list:
     return [(title, text.format(**values)) for title, text in AMBIGUITIES]
 
 
-def _fmt(v, nd=3):
+def _fmt(v: object, nd: int = 3) -> str:
     if v is None:
         return "–"
     if isinstance(v, bool):
@@ -241,7 +249,7 @@ def _fmt(v, nd=3):
     return str(v)
 
 
-def _sensitivity_table(res):
+def _sensitivity_table(res: ExperimentResult) -> list[str]:
     sens = res.measured.get("sensitivity")
     if not sens:
         return []
@@ -264,7 +272,7 @@ def _sensitivity_table(res):
     return lines
 
 
-def _projection_rows(results):
+def _projection_rows(results: Mapping[str, ExperimentResult]) -> list[tuple[str, dict[str, Any]]]:
     rows = []
     for name, res in results.items():
         init = res.settings.get("initial_state") if res.settings else None
@@ -273,7 +281,9 @@ def _projection_rows(results):
     return rows
 
 
-def write_report(out_dir, results, settings, figures, *, timing=None, backend=None) -> dict:
+def write_report(out_dir: str | Path, results: Mapping[str, ExperimentResult], settings: PaperSettings,
+                 figures: Mapping[str, list[str]], *, timing: dict[str, Any] | None = None,
+                 backend: dict[str, Any] | None = None) -> dict[str, Any]:
     """Write ``report.md`` and ``report.json`` into ``out_dir``; returns the JSON document.
 
     Parameters
@@ -314,7 +324,7 @@ def write_report(out_dir, results, settings, figures, *, timing=None, backend=No
          "in bold.", "",
          "| claim | experiment | statement | verdict | holds under (reading: T in s) |", "|---|---|---|---|---|"]
     for v in verdicts:
-        def cell(p, h, mp=v["main_period"]):
+        def cell(p: str, h: bool, mp: str | None = v["main_period"]) -> str:
             txt = f"{p}{'✓' if h else '✗'}" if p != "-" else ('✓' if h else '✗')
             return f"**{txt}**" if p == mp else txt
         per = "; ".join(f"{rd}: " + ", ".join(cell(p, h) for p, h in ps.items())

@@ -26,13 +26,21 @@ import importlib.metadata
 import platform
 import subprocess
 import sys
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.experiments.output import write_json
 from dqhybrid.experiments.scenario import Scenario
+
+if TYPE_CHECKING:
+    from dqhybrid.control import Controller, MeasurementModel
+    from dqhybrid.robots import ManipulatorKinematics
+    from dqhybrid.systems import Plant, Reference
 
 __all__ = ["RunResult", "MissingComponentError", "run_scenario", "write_run", "manifest",
            "build_controller", "build_measurement", "initial_state", "reference_of"]
@@ -58,33 +66,35 @@ class RunResult:
     """
 
     scenario: Scenario
-    arrays: dict
-    metrics: dict
-    info: dict = field(default_factory=dict)
+    arrays: dict[str, NDArray[Any]]
+    metrics: dict[str, Any]
+    info: dict[str, Any] = field(default_factory=dict)
 
 
-def build_controller(scenario: Scenario):
+def build_controller(scenario: Scenario) -> Controller:
     """The controller object of a scenario."""
     return scenario.controller.build()
 
 
-def build_measurement(scenario: Scenario):
+def build_measurement(scenario: Scenario) -> MeasurementModel:
     """The measurement model of a scenario."""
     return scenario.noise.build()
 
 
-def _metrics(t, x, memory, twist):
+def _metrics(t: NDArray[np.float64], x: NDArray[np.float64], memory: NDArray[np.float64],
+             twist: NDArray[np.float64]) -> dict[str, Any]:
     from dqhybrid.analysis import metrics
 
     return metrics(t, x, memory, twist)
 
 
-def _pad(a, fill=np.nan):
+def _pad(a: NDArray[np.float64], fill: float = np.nan) -> NDArray[np.float64]:
     """Append one row of ``fill`` so a per-sample array ``(K, ...)`` lines up with ``t (K+1,)``."""
     return np.concatenate([a, np.full((1,) + a.shape[1:], fill)], axis=0)
 
 
-def initial_state(scn: Scenario, plant, seed):
+def initial_state(scn: Scenario, plant: Plant,
+                  seed: int | Sequence[int] | None) -> tuple[NDArray[np.float64], dict[str, Any]]:
     """The plant's initial state of a scenario, and facts about how it was found.
 
     A pose plant starts at ``plant.initial_pose``. A joint plant starts at
@@ -103,11 +113,12 @@ def initial_state(scn: Scenario, plant, seed):
         return np.array(p.initial_joints), {}
     if p.initial_joints == "random":
         return setup_rng.uniform(-np.pi, np.pi, plant.n_state), {}
-    theta0, res = inverse_kinematics(plant.model, np.array(p.initial_pose), setup_rng)
+    robot = cast("ManipulatorKinematics", plant).model  # the plant of a joint state
+    theta0, res = inverse_kinematics(robot, np.array(p.initial_pose), setup_rng)
     return theta0, {"inverse_kinematics_residual": res}
 
 
-def reference_of(scn: Scenario, plant, x0):
+def reference_of(scn: Scenario, plant: Plant, x0: NDArray[np.float64]) -> Reference:
     """The scenario's reference: ``plant.desired_pose`` (or ``"negated_initial"``), else ``[reference]``."""
     from dqhybrid.algebra import mul
     from dqhybrid.systems import ConstantPose
@@ -116,7 +127,7 @@ def reference_of(scn: Scenario, plant, x0):
     if p.desired_pose is None:
         return scn.reference.build()
     if p.desired_pose != "negated_initial":
-        return ConstantPose(tuple(p.desired_pose))
+        return ConstantPose(tuple(cast("tuple[float, ...]", p.desired_pose)))  # not the one str allowed
     # x_d = -x_m(0): the same pose, the other sign (the paper's experiment 5). Exactly there the
     # error is -1 (mu = 0): the rigid-body laws' twists vanish (for the hybrid law with h frozen
     # at 1 an unstable equilibrium), while DQ Robotics' pseudoinverse law
@@ -129,7 +140,8 @@ def reference_of(scn: Scenario, plant, x0):
     return ConstantPose(tuple(-mul(x_m0, np.array([np.cos(a), np.sin(a), 0, 0, 0, 0, 0, 0]))))
 
 
-def _run_sampled(scn, controller, measurement, seed):
+def _run_sampled(scn: Scenario, controller: Controller, measurement: MeasurementModel,
+                 seed: int) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
     from dqhybrid.algebra import conj, mul
     from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
     from dqhybrid.systems import simulate
@@ -149,8 +161,9 @@ def _run_sampled(scn, controller, measurement, seed):
         twist = np.asarray(sol.u)
     else:  # the body twist the joint rates produce (one configuration at a time, as they were applied)
         twist = np.stack([plant.realized_twist(xk, uk) for xk, uk in zip(sol.x[:-1], sol.u)])
-    arrays = {"t": np.asarray(sol.t), "j": np.asarray(sol.switches), "x": np.asarray(sol.error)[..., :8],
-              "h": np.asarray(sol.memory)[..., 0], "eta_measured": _pad(y[:, 0]), "twist": _pad(twist)}
+    arrays: dict[str, NDArray[Any]] = {
+        "t": np.asarray(sol.t), "j": np.asarray(sol.switches), "x": np.asarray(sol.error)[..., :8],
+        "h": np.asarray(sol.memory)[..., 0], "eta_measured": _pad(y[:, 0]), "twist": _pad(twist)}
     m = _metrics(sol.t, arrays["x"], arrays["h"], twist)
     if plant.state_kind == "pose":
         arrays["measured"] = _pad(y)
@@ -170,7 +183,8 @@ def _run_sampled(scn, controller, measurement, seed):
     return arrays, m, info
 
 
-def _run_continuous(scn, controller, measurement):
+def _run_continuous(scn: Scenario, controller: Controller, measurement: MeasurementModel) -> tuple[dict[str,
+                    NDArray[Any]], dict[str, Any], dict[str, Any]]:
     from dqhybrid.systems import simulate
 
     plant = scn.plant.build(controller.output_kind)
@@ -186,7 +200,7 @@ def _run_continuous(scn, controller, measurement):
                        "backend": sol.backend}
 
 
-def run_scenario(scenario: Scenario, *, seed=None) -> RunResult:
+def run_scenario(scenario: Scenario, *, seed: int | None = None) -> RunResult:
     """Simulate ``scenario`` (``seed`` overrides ``scenario.seed``) with :func:`dqhybrid.systems.simulate`."""
     seed = scenario.seed if seed is None else int(seed)
     controller = build_controller(scenario)
@@ -199,7 +213,7 @@ def run_scenario(scenario: Scenario, *, seed=None) -> RunResult:
     return RunResult(scenario, arrays, m, info)
 
 
-def _git_revision():
+def _git_revision() -> str | None:
     try:
         root = Path(__file__).resolve().parents[3]
         out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=5)
@@ -208,8 +222,8 @@ def _git_revision():
         return None
 
 
-def _versions():
-    out = {"python": sys.version.split()[0]}
+def _versions() -> dict[str, str | None]:
+    out: dict[str, str | None] = {"python": sys.version.split()[0]}
     for name in ("dqhybrid", "numpy", "scipy", "numba", "matplotlib", "tqdm"):
         try:
             out[name] = importlib.metadata.version(name)
@@ -218,7 +232,8 @@ def _versions():
     return out
 
 
-def manifest(config: dict, seed=None, extra=None) -> dict:
+def manifest(config: dict[str, Any], seed: int | Sequence[int] | None = None,
+             extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Provenance record: configuration, seed, versions, git revision, platform."""
     return {
         "config": config,
@@ -232,14 +247,16 @@ def manifest(config: dict, seed=None, extra=None) -> dict:
     }
 
 
-def write_run(result: RunResult, directory, *, figures=None) -> list:
+def write_run(result: RunResult, directory: str | Path, *,
+              figures: Callable[[RunResult, Path], Iterable[Path]] | None = None) -> list[Path]:
     """Write a run's files into ``directory`` (which must exist); returns the paths written.
 
     ``figures(result, figure_dir) -> list of paths`` draws the figures
     (supplied by the plots layer).
     """
     d = Path(directory)
-    np.savez_compressed(d / "trajectory.npz", **result.arrays)
+    # numpy's stub lets **arrays bind allow_pickle (a bool), hence the ignore
+    np.savez_compressed(d / "trajectory.npz", **result.arrays)  # type: ignore[arg-type]
     write_json(d / "metrics.json", result.metrics)
     write_json(d / "manifest.json", manifest(result.scenario.to_dict(), result.info.get("seed"),
                                              {"info": result.info}))

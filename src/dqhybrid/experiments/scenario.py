@@ -39,11 +39,14 @@ import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid import robots as _robots  # noqa: F401 - registers the manipulator laws in CONTROLLERS
 from dqhybrid.algebra import normalize
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import unit_violation
 from dqhybrid.control import CONTROLLERS, MEASUREMENTS
 from dqhybrid.systems import PLANTS, REFERENCES
@@ -91,19 +94,20 @@ class PlantSpec:
     """
 
     kind: str
-    initial_pose: tuple | None = None
-    printed_initial_pose: tuple | None = None
+    initial_pose: tuple[float, ...] | None = None
+    printed_initial_pose: tuple[float, ...] | None = None
     project_initial_pose: bool = False
     projection_distance: float = 0.0
     unit_violation: float = 0.0
     robot: str | None = None
-    initial_joints: tuple | str | None = None  # n_joints angles (rad) or "random" (drawn from the seed)
-    desired_pose: tuple | str | None = None
+    initial_joints: tuple[float, ...] | str | None = None  # n_joints angles (rad) or "random" (drawn from the seed)
+    desired_pose: tuple[float, ...] | str | None = None
     damping: float = DEFAULT_DAMPING
     desired_offset_angle: float = 0.0  # rad; x_d = -x_m(0) exp(1/2 angle i) for "negated_initial"
-    params: tuple = ()  # the plant's declared parameters as given in the file, sorted (key, value) pairs
+    #: The plant's declared parameters as given in the file, sorted (key, value) pairs.
+    params: tuple[tuple[str, Any], ...] = ()
 
-    def build(self, input_kind=None):
+    def build(self, input_kind: str | None = None) -> Any:
         """The plant object (from :data:`dqhybrid.systems.PLANTS`), driven by ``input_kind`` if given."""
         plant = PLANTS.build(self.kind, dict(self.params))
         return plant if input_kind is None else plant.with_input(input_kind)
@@ -112,10 +116,10 @@ class PlantSpec:
 @dataclass(frozen=True)
 class ControllerSpec:
     kind: str
-    params: tuple  # sorted (key, value) pairs as given in the file
+    params: tuple[tuple[str, Any], ...]  # sorted (key, value) pairs as given in the file
     h0: int | None = None
 
-    def build(self):
+    def build(self) -> Any:
         """The controller object (from :data:`dqhybrid.control.CONTROLLERS`)."""
         return CONTROLLERS.build(self.kind, dict(self.params))
 
@@ -123,9 +127,9 @@ class ControllerSpec:
 @dataclass(frozen=True)
 class ReferenceSpec:
     kind: str = "constant"
-    params: tuple = ()  # sorted (key, value) pairs as given in the file
+    params: tuple[tuple[str, Any], ...] = ()  # sorted (key, value) pairs as given in the file
 
-    def build(self):
+    def build(self) -> Any:
         """The reference object (from :data:`dqhybrid.systems.REFERENCES`)."""
         return REFERENCES.build(self.kind, dict(self.params))
 
@@ -140,9 +144,9 @@ class SamplingSpec:
 @dataclass(frozen=True)
 class NoiseSpec:
     kind: str = "none"
-    params: tuple = ()
+    params: tuple[tuple[str, Any], ...] = ()
 
-    def build(self):
+    def build(self) -> Any:
         """The measurement model (from :data:`dqhybrid.control.MEASUREMENTS`)."""
         return MEASUREMENTS.build(self.kind, dict(self.params))
 
@@ -160,10 +164,10 @@ class Scenario:
     noise: NoiseSpec
     description: str = ""
     source: str = "<string>"
-    raw: dict = field(default=None, repr=False, compare=False, hash=False)
-    reference: "ReferenceSpec" = None
+    raw: dict[str, Any] | None = field(default=None, repr=False, compare=False, hash=False)
+    reference: ReferenceSpec = None  # type: ignore[assignment]  # None only if built by hand: parse_scenario sets it
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The resolved configuration, JSON-ready (for manifests)."""
         p = self.plant
         return {
@@ -192,7 +196,7 @@ class Scenario:
         }
 
 
-def project_initial_pose(x):
+def project_initial_pose(x: RealArrayLike) -> tuple[NDArray[np.float64], float]:
     """Project a (rounded) pose onto the unit dual quaternions.
 
     Parameters
@@ -214,19 +218,19 @@ def project_initial_pose(x):
 
 # --------------------------------------------------------------------- parsing
 class _Ctx:
-    def __init__(self, source):
+    def __init__(self, source: str) -> None:
         self.source = source
 
-    def fail(self, key, value, expected):
+    def fail(self, key: str, value: object, expected: str) -> NoReturn:
         raise ScenarioError(f"{self.source}: {key} = {_show(value)}: expected {expected}")
 
 
-def _show(value):
+def _show(value: object) -> str:
     s = repr(value)
     return s if len(s) <= 80 else s[:77] + "..."
 
 
-def _number(ctx, key, value):
+def _number(ctx: _Ctx, key: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         ctx.fail(key, value, "a number")
     v = float(value)
@@ -235,7 +239,7 @@ def _number(ctx, key, value):
     return v
 
 
-def _checked(ctx, key, value, role):
+def _checked(ctx: _Ctx, key: str, value: Any, role: str) -> Any:
     if role == "bool":
         if not isinstance(value, bool):
             ctx.fail(key, value, "true or false")
@@ -256,19 +260,19 @@ def _checked(ctx, key, value, role):
     return v
 
 
-def _vector(ctx, key, value, size):
+def _vector(ctx: _Ctx, key: str, value: object, size: int) -> tuple[float, ...]:
     if not isinstance(value, list) or len(value) != size:
         ctx.fail(key, value, f"a list of {size} numbers")
     return tuple(_number(ctx, f"{key}[{i}]", v) for i, v in enumerate(value))
 
 
-def _unknown(ctx, section, table, allowed):
+def _unknown(ctx: _Ctx, section: str, table: dict[str, Any], allowed: set[str]) -> None:
     for key in table:
         if key not in allowed:
             ctx.fail(f"{section}.{key}", table[key], f"one of the keys {sorted(allowed)} (unknown key)")
 
 
-def _table(ctx, data, name, required=True):
+def _table(ctx: _Ctx, data: dict[str, Any], name: str, required: bool = True) -> dict[str, Any]:
     if name not in data:
         if required:
             raise ScenarioError(f"{ctx.source}: [{name}]: missing section; expected one of {list(_SECTIONS)}")
@@ -279,13 +283,14 @@ def _table(ctx, data, name, required=True):
     return t
 
 
-def _choice(ctx, key, value, allowed):
+def _choice(ctx: _Ctx, key: str, value: object, allowed: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in allowed:
         ctx.fail(key, value, f"one of {list(allowed)}")
     return value
 
 
-def _parse_pose(ctx, plant, key, project, tol):
+def _parse_pose(ctx: _Ctx, plant: dict[str, Any], key: str, project: bool, tol: float) -> tuple[tuple[float, ...],
+                tuple[float, ...], float, float]:
     printed = _vector(ctx, f"plant.{key}", plant[key], 8)
     arr = np.array(printed)
     if np.linalg.norm(arr[:4]) == 0.0:
@@ -303,7 +308,7 @@ def _parse_pose(ctx, plant, key, project, tol):
     return printed, printed, 0.0, viol
 
 
-def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
+def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     """Validate a parsed TOML document (a dict) into a :class:`Scenario`.
 
     Raises
@@ -355,7 +360,7 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
         plant = PlantSpec(kind, pose, printed, project, dist, viol, params=declared)
     else:
         n = plant_obj.n_state
-        joints = None
+        joints: tuple[float, ...] | str | None = None
         if "initial_joints" in pl:
             v = pl["initial_joints"]
             if v == "random":
@@ -366,7 +371,7 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
             ctx.fail("plant.initial_joints", None, f"{n} joint angles (rad), \"random\", or plant.initial_pose")
         if "desired_pose" not in pl and "reference" not in data:
             ctx.fail("plant.desired_pose", None, "8 numbers or \"negated_initial\" (missing)")
-        desired = None
+        desired: tuple[float, ...] | str | None = None
         if "desired_pose" in pl:
             if "reference" in data:
                 ctx.fail("plant.desired_pose", pl["desired_pose"], "either plant.desired_pose or a [reference], not both")
@@ -424,7 +429,7 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
 _LINE_RE = re.compile(r"\(at line (\d+), column (\d+)\)")
 
 
-def load_scenario(path) -> Scenario:
+def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file.
 
     Raises
@@ -477,7 +482,7 @@ def loads_scenario(text: str, source: str = "<string>") -> Scenario:
     return parse_scenario(data, source)
 
 
-def builtin_scenarios() -> dict:
+def builtin_scenarios() -> dict[str, Path]:
     """Shipped scenario files: ``{name: path}`` (file stem), sorted."""
     root = resources.files("dqhybrid.experiments") / "scenarios"
     out = {}

@@ -12,13 +12,15 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import multiprocessing
+from collections.abc import Sequence
+from multiprocessing.process import BaseProcess
 
 import numpy as np
 
 __all__ = ["start_robot_warmup"]
 
 
-def _warm_robots(names):  # pragma: no cover - runs in a child process
+def _warm_robots(names: tuple[str, ...]) -> None:  # pragma: no cover - runs in a child process
     # Import the Monte Carlo kernel first, as the main process has: numba keys
     # its disk cache by the code generator's state, which that import touches.
     import dqhybrid.montecarlo.kernel  # noqa: F401
@@ -36,7 +38,7 @@ def _warm_robots(names):  # pragma: no cover - runs in a child process
         robot.chain_poses(np.zeros((3, robot.n_joints)))
 
 
-def start_robot_warmup(names=("comau_smart_six",)):
+def start_robot_warmup(names: Sequence[str] = ("comau_smart_six",)) -> BaseProcess | None:
     """Start compiling the kernels of the robots ``names`` in a daemon child process; returns it (or None).
 
     Parameters

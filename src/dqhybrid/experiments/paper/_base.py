@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import abc
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar, cast
 
 from dqhybrid.experiments.claims import not_run
 from dqhybrid.experiments.paper import _runs
@@ -22,6 +23,9 @@ from dqhybrid.experiments.run import MissingComponentError
 from dqhybrid.experiments.scenario import Scenario, builtin_scenario_path, builtin_scenarios, load_scenario, \
     parse_scenario
 from dqhybrid.params import Registry
+
+if TYPE_CHECKING:
+    from dqhybrid.experiments.paper._shared import PrintedNoise
 
 __all__ = ["PaperSettings", "paper_settings", "ExperimentResult", "Experiment", "EXPERIMENTS",
            "register_experiment", "run_experiment", "run_all", "n_ticks"]
@@ -59,16 +63,16 @@ class PaperSettings:
 
     quick: bool = False
     n_seeds: int = 100
-    periods: tuple = (0.1, 0.01, 0.001)
+    periods: tuple[float, ...] = (0.1, 0.01, 0.001)
     period: float = 0.01
-    delta_grid: tuple = (0.01, 0.03, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
+    delta_grid: tuple[float, ...] = (0.01, 0.03, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
     manipulator_period: float = 0.01
     exp5_period: float = 0.001
     n_time_seeds: int = 50
     animations: bool = True
     seed: int = 20170128
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The settings as a plain dict (for manifests and ``report.json``)."""
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
@@ -106,9 +110,9 @@ class ExperimentResult:
     name: str
     title: str
     status: str
-    settings: dict = field(default_factory=dict)
-    measured: dict = field(default_factory=dict)
-    series: dict = field(default_factory=dict)
+    settings: dict[str, Any] = field(default_factory=dict)
+    measured: dict[str, Any] = field(default_factory=dict)
+    series: dict[str, Any] = field(default_factory=dict)
     elapsed_s: float = 0.0
 
 
@@ -140,8 +144,8 @@ class Experiment(abc.ABC):
     name: ClassVar[str]
     title: ClassVar[str]
     label: ClassVar[str] = ""
-    scenarios: ClassVar[tuple] = ()
-    printed_noise: ClassVar[object] = None
+    scenarios: ClassVar[tuple[str, ...]] = ()
+    printed_noise: ClassVar[PrintedNoise | None] = None
     horizon_note: ClassVar[str] = ""
 
     # ------------------------------------------------------------ interface
@@ -150,18 +154,18 @@ class Experiment(abc.ABC):
         """How many times :meth:`run` calls ``tick`` under ``settings`` (the progress bar's share)."""
 
     @abc.abstractmethod
-    def run(self, settings: PaperSettings, tick) -> ExperimentResult:
+    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
         """Run the experiment; call ``tick()`` after each unit of work (:meth:`n_ticks` in all).
 
         Every simulation goes through :mod:`dqhybrid.experiments.paper._runs`.
         """
 
     @abc.abstractmethod
-    def statements(self) -> dict:
+    def statements(self) -> dict[str, str]:
         """``{claim id: statement}`` of every claim the experiment answers, in report order."""
 
     @abc.abstractmethod
-    def judge(self, result: ExperimentResult) -> list:
+    def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         """The claim entries (:func:`dqhybrid.experiments.claims.claim`) of a result that can be judged."""
 
     # ------------------------------------------------------------ shared behaviour
@@ -169,13 +173,13 @@ class Experiment(abc.ABC):
         """Whether ``result`` holds what :meth:`judge` needs (default: it ran, status ``"ok"``)."""
         return result.status == "ok"
 
-    def claims(self, result: ExperimentResult) -> list:
+    def claims(self, result: ExperimentResult) -> list[dict[str, Any]]:
         """The claim entries of ``result``: judged, or "not run" entries naming its status."""
         if not self.judgeable(result):
             return [not_run(cid, self.name, st, result.status) for cid, st in self.statements().items()]
         return self.judge(result)
 
-    def load(self, name: str, **overrides) -> Scenario:
+    def load(self, name: str, **overrides: Any) -> Scenario:
         """One of :attr:`scenarios`, with ``{"section.key": value}`` or ``{"section": table}`` overrides.
 
         The overridden document is validated again like a file.
@@ -190,7 +194,7 @@ class Experiment(abc.ABC):
         base = load_scenario(builtin_scenario_path(name))
         if not overrides:
             return base
-        data = {k: dict(v) for k, v in base.raw.items()}
+        data = {k: dict(v) for k, v in cast("dict[str, Any]", base.raw).items()}  # a parsed file has its raw
         for dotted, value in overrides.items():
             if "." not in dotted:  # a whole section, e.g. {"noise": {"kind": "none"}}
                 data[dotted] = dict(value)
@@ -199,16 +203,17 @@ class Experiment(abc.ABC):
             data.setdefault(sec, {})[key] = value
         return parse_scenario(data, source=f"{base.source} (+ overrides {sorted(overrides)})")
 
-    def horizons(self) -> list:
+    def horizons(self) -> list[float]:
         """The distinct horizons (s) of its scenario files, in file order."""
         return list(dict.fromkeys(self.load(n).horizon for n in self.scenarios))
 
-    def robots(self) -> list:
+    def robots(self) -> list[str | None]:
         """The robots (names in :mod:`dqhybrid.robots`) of its manipulator scenarios."""
         plants = [self.load(n).plant for n in self.scenarios]
         return list(dict.fromkeys(p.robot for p in plants if p.kind == "manipulator"))
 
-    def result(self, status="ok", settings=None, measured=None, series=None) -> ExperimentResult:
+    def result(self, status: str = "ok", settings: dict[str, Any] | None = None,
+               measured: dict[str, Any] | None = None, series: dict[str, Any] | None = None) -> ExperimentResult:
         """An :class:`ExperimentResult` with this experiment's name and title."""
         return ExperimentResult(self.name, self.title, status, settings or {}, measured or {}, series or {})
 
@@ -216,11 +221,13 @@ class Experiment(abc.ABC):
         return f"{type(self).__name__}(name={self.name!r})"
 
 
+_E = TypeVar("_E", bound="Experiment")
+
 #: The registered experiments by name, in report order.
 EXPERIMENTS = Registry("experiment")
 
 
-def register_experiment(cls):
+def register_experiment(cls: type[_E]) -> type[_E]:
     """Class decorator: register one instance of an :class:`Experiment` subclass under its ``name``.
 
     Returns the class. Remove a registration with ``EXPERIMENTS.unregister(name)``.
@@ -250,7 +257,7 @@ def n_ticks(settings: PaperSettings, name: str) -> int:
     return EXPERIMENTS[name].n_ticks(settings)
 
 
-def run_experiment(name, settings, tick=None) -> ExperimentResult:
+def run_experiment(name: str, settings: PaperSettings, tick: Callable[[], object] | None = None) -> ExperimentResult:
     """Run one registered experiment; a missing library component gives status "not run (...)"."""
     exp = EXPERIMENTS[name]
     tick = (lambda: None) if tick is None else tick
@@ -262,7 +269,8 @@ def run_experiment(name, settings, tick=None) -> ExperimentResult:
     return replace(res, elapsed_s=time.perf_counter() - t0)
 
 
-def run_all(settings, only=None, tick=None, on_start=None):
+def run_all(settings: PaperSettings, only: Iterable[str] | None = None, tick: Callable[[], object] | None = None,
+            on_start: Callable[[str], object] | None = None) -> tuple[dict[str, ExperimentResult], dict[str, str]]:
     """Run the experiments (all registered, or those named in ``only``); returns ``(results, backend_info)``.
 
     ``tick()`` is called after each unit of work (progress bars), ``on_start(name)``
@@ -277,7 +285,7 @@ def run_all(settings, only=None, tick=None, on_start=None):
 
         # the second core compiles the robot kernels while the first runs the other experiments
         warm = start_robot_warmup(sorted({r for rs in robots.values() for r in rs}))
-    results = {}
+    results: dict[str, ExperimentResult] = {}
     with _runs.backend_log() as used:
         for n in names:
             if robots[n] and warm is not None:

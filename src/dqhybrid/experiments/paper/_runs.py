@@ -21,24 +21,31 @@ from __future__ import annotations
 
 import contextlib
 import math
+from collections.abc import Iterator
 from contextvars import ContextVar
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dqhybrid.experiments.run import run_scenario
+
+if TYPE_CHECKING:
+    from dqhybrid.algebra._typing import RealArrayLike
+    from dqhybrid.control import Controller, MeasurementModel
+    from dqhybrid.systems import Solution, Summary
 
 __all__ = ["MONTE_CARLO_BACKEND", "monte_carlo_cell", "noise_free", "trajectories", "run_scenario", "backend_log"]
 
 #: How the report names the backend of :func:`monte_carlo_cell`.
 MONTE_CARLO_BACKEND = "kernel"
 
-_LOG: ContextVar = ContextVar("dqhybrid_monte_carlo_log", default=None)
+_LOG: ContextVar[list[str] | None] = ContextVar("dqhybrid_monte_carlo_log", default=None)
 
 
 @contextlib.contextmanager
-def backend_log():
+def backend_log() -> Iterator[list[str]]:
     """Context manager yielding a list to which each Monte Carlo cell run inside appends its backend's name."""
-    log = []
+    log: list[str] = []
     token = _LOG.set(log)
     try:
         yield log
@@ -46,7 +53,9 @@ def backend_log():
         _LOG.reset(token)
 
 
-def monte_carlo_cell(controller, measurement, x0, horizon, period, *, seed, n, h0, angle_tol, translation_tol):
+def monte_carlo_cell(controller: Controller, measurement: MeasurementModel, x0: RealArrayLike, horizon: float,
+                     period: float, *, seed: int, n: int, h0: int | None, angle_tol: float,
+                     translation_tol: float) -> Summary:
     """Summaries of ``n`` seeded trajectories (trials ``0 ... n-1``) of one closed loop.
 
     Parameters
@@ -82,7 +91,8 @@ def monte_carlo_cell(controller, measurement, x0, horizon, period, *, seed, n, h
                      angle_tol=angle_tol, translation_tol=translation_tol)
 
 
-def noise_free(controller, x0, horizon, period, *, seed, h0, angle_tol, translation_tol) -> float:
+def noise_free(controller: Controller, x0: RealArrayLike, horizon: float, period: float, *, seed: int,
+               h0: int | None, angle_tol: float, translation_tol: float) -> float:
     """Convergence time (s) of one law without noise (not converged: ``horizon``); see :func:`monte_carlo_cell`."""
     from dqhybrid.control import NoNoise
 
@@ -92,7 +102,8 @@ def noise_free(controller, x0, horizon, period, *, seed, h0, angle_tol, translat
     return c if math.isfinite(c) else float(horizon)
 
 
-def trajectories(controller, measurement, x0, horizon, period, *, seed, n):
+def trajectories(controller: Controller, measurement: MeasurementModel, x0: RealArrayLike, horizon: float,
+                 period: float, *, seed: int, n: int) -> Solution:
     """Full trajectories of trials ``0 ... n-1`` from ``x0`` (numpy backend: the reference path).
 
     Returns

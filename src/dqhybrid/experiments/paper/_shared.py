@@ -18,11 +18,22 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.experiments.paper import _runs
+
+if TYPE_CHECKING:
+    from dqhybrid.experiments.paper._base import Experiment, PaperSettings
+    from dqhybrid.experiments.run import RunResult
+    from dqhybrid.experiments.scenario import Scenario
+    from dqhybrid.systems import Summary
+
+_T = TypeVar("_T")
 
 __all__ = [
     "CHATTER_MIN_SWITCHES", "CALM_MAX_SWITCHES", "FRACTION", "ETA_CONVERGED", "ETA_CONVERGED_ANGLE",
@@ -95,7 +106,7 @@ class PrintedNoise:
     printed: float
     wording: str
     called: str | None
-    files: tuple = ()
+    files: tuple[tuple[str, str], ...] = ()
 
     @property
     def text(self) -> str:
@@ -106,11 +117,11 @@ class PrintedNoise:
         """The standard deviation under ``reading``."""
         return reading_std(self.printed, reading)
 
-    def std_by_reading(self) -> dict:
+    def std_by_reading(self) -> dict[str, float]:
         """``{reading: std}`` for both readings."""
         return {r: self.std(r) for r in READINGS}
 
-    def check(self, experiment) -> None:
+    def check(self, experiment: Experiment) -> None:
         """Raise ``ValueError`` if one of :attr:`files` (loaded by ``experiment``) disagrees with the number."""
         for name, reading in self.files:
             std = dict(experiment.load(name).noise.params).get("std")
@@ -119,7 +130,7 @@ class PrintedNoise:
                                  f"{self.printed:g} under the {reading} reading")
 
 
-def gain_of(scn) -> float:
+def gain_of(scn: Scenario) -> float:
     """The one gain ``k`` (``k``, or ``k1 = k2``) of a scenario's controller; ``ValueError`` if they differ."""
     p = dict(scn.controller.params)
     gains = sorted({p[k] for k in ("k", "k1", "k2") if k in p})
@@ -128,7 +139,7 @@ def gain_of(scn) -> float:
     return gains[0]
 
 
-def agreed(values, what: str):
+def agreed(values: Iterable[_T], what: str) -> _T:
     """The one value of ``values`` (every scenario gives the same), else ``ValueError`` naming ``what``."""
     distinct = list(dict.fromkeys(values))
     if len(distinct) != 1:
@@ -137,7 +148,7 @@ def agreed(values, what: str):
 
 
 # ------------------------------------------------------------------ statistics
-def _ci95(v):
+def _ci95(v: NDArray[np.float64]) -> tuple[float | None, list[float | None]]:
     v = np.asarray(v, dtype=np.float64)
     v = v[np.isfinite(v)]
     if v.size == 0:
@@ -147,7 +158,7 @@ def _ci95(v):
     return m, [m - half, m + half]
 
 
-def _median_ci95(v):
+def _median_ci95(v: NDArray[np.float64]) -> list[float | None]:
     """Distribution-free interval of the median (order statistics, scipy's quantile_test)."""
     from scipy.stats import quantile_test
 
@@ -159,7 +170,7 @@ def _median_ci95(v):
     return [lo if math.isfinite(lo) else float(v.min()), hi if math.isfinite(hi) else float(v.max())]
 
 
-def cell_statistics(summary, horizon) -> dict:
+def cell_statistics(summary: Summary, horizon: float) -> dict[str, Any]:
     """Switch counts and convergence times of one Monte Carlo cell.
 
     Returns mean, the 95% confidence interval of the mean (normal
@@ -211,22 +222,23 @@ def cell_statistics(summary, horizon) -> dict:
     }
 
 
-def period_key(period) -> str:
+def period_key(period: float) -> str:
     """The key of a sample period in tables (``0.01 -> "0.01"``)."""
     return f"{period:g}"
 
 
-def sensitivity_periods(settings) -> list:
+def sensitivity_periods(settings: PaperSettings) -> list[float]:
     """The sample periods of the sensitivity study, longest first (the default period included)."""
     return sorted(set(settings.periods) | {settings.period}, reverse=True)
 
 
-def sensitivity_ticks(settings, n_laws: int) -> int:
+def sensitivity_ticks(settings: PaperSettings, n_laws: int) -> int:
     """Progress ticks of :func:`sensitivity` over ``n_laws`` laws: one per (reading, period, law)."""
     return len(READINGS) * len(sensitivity_periods(settings)) * n_laws
 
 
-def _cell(scn, settings, period, std, angle_tol, translation_tol, horizon, noise_free_time):
+def _cell(scn: Scenario, settings: PaperSettings, period: float, std: float, angle_tol: float,
+          translation_tol: float, horizon: float, noise_free_time: float) -> dict[str, Any]:
     """Statistics of one Monte Carlo cell and its delay against the law's noise-free time.
 
     Delay: median under noise (not converged = horizon) minus noise-free, with the 95% interval of
@@ -245,7 +257,10 @@ def _cell(scn, settings, period, std, angle_tol, translation_tol, horizon, noise
     return st
 
 
-def sensitivity(scenarios, printed_noise, settings, tick, angle_tol, translation_tol, x0=None, horizon=None):
+def sensitivity(scenarios: Mapping[str, Scenario], printed_noise: PrintedNoise, settings: PaperSettings,
+                tick: Callable[[], object], angle_tol: float, translation_tol: float,
+                x0: NDArray[np.float64] | Sequence[float] | None = None,
+                horizon: float | None = None) -> dict[str, dict[str, dict[str, dict[str, Any]]]]:
     """``{reading: {period: {law: stats}}}`` over both readings and every sensitivity period.
 
     Parameters
@@ -273,19 +288,19 @@ def sensitivity(scenarios, printed_noise, settings, tick, angle_tol, translation
     if x0 is not None:
         scenarios = {k: replace(v, plant=replace(v.plant, initial_pose=tuple(x0))) for k, v in scenarios.items()}
     periods = sensitivity_periods(settings)
-    free = {}
+    free: dict[tuple[str, float], float] = {}
     for label, scn in scenarios.items():
         for p in periods:
             free[(label, p)] = _runs.noise_free(scn.controller.build(), np.array(scn.plant.initial_pose),
                                                 scn.horizon if horizon is None else horizon, p, seed=settings.seed,
                                                 h0=scn.controller.h0, angle_tol=angle_tol,
                                                 translation_tol=translation_tol)
-    out = {}
+    out: dict[str, dict[str, dict[str, dict[str, Any]]]] = {}
     for reading in READINGS:
         std = printed_noise.std(reading)
         out[reading] = {}
         for period in periods:
-            row = {}
+            row: dict[str, dict[str, Any]] = {}
             for label, scn in scenarios.items():
                 row[label] = _cell(scn, settings, period, std, angle_tol, translation_tol,
                                    scn.horizon if horizon is None else horizon, free[(label, period)])
@@ -304,7 +319,7 @@ DELAY_ONLY_DISCONTINUOUS = {"any": [{"left": "hybrid.delay", "op": "<", "right":
                                     {"left": "hybrid.delay", "op": "<=", "right": "hybrid.delay_ci95_half"}]}
 
 
-def cross_law(cells) -> dict:
+def cross_law(cells: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
     """The cross-law comparison, kept as a measured number (not judged: it measures the gains)."""
     d, h = cells["discontinuous"], cells["hybrid"]
     return {"cross_law.discontinuous_minus_hybrid_median":
@@ -312,12 +327,12 @@ def cross_law(cells) -> dict:
 
 
 # ------------------------------------------------------------------ runs for figures and settings
-def series_of(result, extra=()) -> dict:
+def series_of(result: RunResult, extra: Iterable[str] = ()) -> dict[str, Any]:
     """Arrays of a run for plotting: ``t, x, h, eta_measured, j, twist``, ``translation_body`` and ``extra``."""
     from dqhybrid.algebra import translation
 
     a = result.arrays
-    out = {k: np.asarray(a[k]) for k in ("t", "x", "h", "eta_measured", "j", "twist") if k in a}
+    out: dict[str, Any] = {k: np.asarray(a[k]) for k in ("t", "x", "h", "eta_measured", "j", "twist") if k in a}
     out["translation_body"] = translation(out["x"], frame="body")
     for k in extra:
         if k in a:
@@ -325,7 +340,7 @@ def series_of(result, extra=()) -> dict:
     return out
 
 
-def initial_state_info(scn) -> dict:
+def initial_state_info(scn: Scenario) -> dict[str, Any] | None:
     """The printed and projected initial pose of a scenario, the projection distance and the unit defects."""
     p = scn.plant
     return {"printed": list(p.printed_initial_pose) if p.printed_initial_pose else None,

@@ -14,12 +14,14 @@ See ``docs/reproduction.md`` and ``docs/conventions.md``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 from dqhybrid.experiments.claims import MonteCarloClaim, claim, monte_carlo_claims
 from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, register_experiment
+from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import (
     CALM,
     CHATTERING,
@@ -55,7 +57,7 @@ LAST_SWITCH_WINDOW_S = (10.0, 30.0)
 TRANSLATION_EXCESS_MIN = 0.05
 
 
-def _specs():
+def _specs() -> list[MonteCarloClaim]:
     lo, hi = LAST_SWITCH_WINDOW_S
     of_seeds = f">= {percent(FRACTION)} of seeds"
     return [
@@ -97,10 +99,10 @@ class Exp1(Experiment):
     printed_noise = PRINTED_NOISE
     horizon_note = "stated"
 
-    def n_ticks(self, settings):
+    def n_ticks(self, settings: PaperSettings) -> int:
         return len(READINGS) + sensitivity_ticks(settings, len(LAWS))
 
-    def run(self, settings, tick):
+    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
         PRINTED_NOISE.check(self)
         scen = {label: self.load(name) for label, name in LAWS.items()}
         series = {}
@@ -111,7 +113,7 @@ class Exp1(Experiment):
                 series[f"{label}/{reading}"] = series_of(r)
             tick()
         sens = sensitivity(scen, PRINTED_NOISE, settings, tick, ETA_CONVERGED_ANGLE, math.inf)
-        measured = {"sensitivity": sens, "default_period": period_key(settings.period)}
+        measured: dict[str, Any] = {"sensitivity": sens, "default_period": period_key(settings.period)}
         # translation disturbance: from the representative runs (one seed per law and reading),
         # against the same law's noise-free run
         for label, scn in scen.items():
@@ -135,10 +137,10 @@ class Exp1(Experiment):
                                      f"(k = {gain_of(hybrid):g})",
             "representative_seed": hybrid.seed, "period_s": settings.period}, measured, series)
 
-    def statements(self):
+    def statements(self) -> dict[str, str]:
         return {**{s.id: s.statement for s in _specs()}, "C1e": _C1E}
 
-    def judge(self, result):
+    def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         out = monte_carlo_claims(result, _specs())
         for reading in READINGS:
             m = {f"{law}.{k}": result.measured[f"translation_path_{law}_{rd}"]

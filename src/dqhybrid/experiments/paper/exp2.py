@@ -9,9 +9,12 @@ See ``docs/reproduction.md`` and ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 from dqhybrid.experiments.claims import MonteCarloClaim, monte_carlo_claims
 from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, register_experiment
+from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import (
     ANGLE_TOL,
     CALM,
@@ -37,7 +40,7 @@ PRINTED_NOISE = PrintedNoise(0.1, "standard deviation {printed:g}", "a standard 
 LAWS = {"discontinuous": "exp2_discontinuous", "hybrid": "exp2_hybrid"}
 
 
-def _specs():
+def _specs() -> list[MonteCarloClaim]:
     of_seeds = f">= {percent(FRACTION)} of seeds"
     return [
         MonteCarloClaim(
@@ -63,10 +66,10 @@ class Exp2(Experiment):
     scenarios = tuple(LAWS.values())
     printed_noise = PRINTED_NOISE
 
-    def n_ticks(self, settings):
+    def n_ticks(self, settings: PaperSettings) -> int:
         return 1 + sensitivity_ticks(settings, len(LAWS))
 
-    def run(self, settings, tick):
+    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
         PRINTED_NOISE.check(self)
         scen = {label: self.load(name) for label, name in LAWS.items()}
         series = {}
@@ -87,8 +90,8 @@ class Exp2(Experiment):
             "period_s": settings.period},
             {"sensitivity": sens, "default_period": period_key(settings.period)}, series)
 
-    def statements(self):
+    def statements(self) -> dict[str, str]:
         return {s.id: s.statement for s in _specs()}
 
-    def judge(self, result):
+    def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         return monte_carlo_claims(result, _specs())

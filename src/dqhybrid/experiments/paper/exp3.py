@@ -12,13 +12,15 @@ See ``docs/reproduction.md`` and ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, register_experiment
+from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import (
     ANGLE_TOL,
     READINGS,
@@ -62,21 +64,21 @@ class Exp3(Experiment):
     scenarios = (SCENARIO,)
     printed_noise = PRINTED_NOISE
 
-    def n_ticks(self, settings):
+    def n_ticks(self, settings: PaperSettings) -> int:
         return 2 * len(READINGS) + sensitivity_ticks(settings, 1)
 
-    def run(self, settings, tick):
+    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
         PRINTED_NOISE.check(self)
         base = self.load(SCENARIO)
         law = base.controller.build()
         noise = base.noise.build()
         x0 = np.array(base.plant.initial_pose)
         H = base.horizon
-        vs_delta = {}
-        time_curves = {}
+        vs_delta: dict[str, list[dict[str, Any]]] = {}
+        time_curves: dict[str, dict[str, dict[str, Any]]] = {}
         for reading in READINGS:
             measurement = replace(noise, std=PRINTED_NOISE.std(reading))
-            rows = []
+            rows: list[dict[str, Any]] = []
             for d in settings.delta_grid:
                 summary = _runs.monte_carlo_cell(replace(law, delta=d), measurement, x0, H, settings.period,
                                                  seed=settings.seed, n=settings.n_seeds, h0=base.controller.h0,
@@ -84,7 +86,7 @@ class Exp3(Experiment):
                 rows.append({"delta": d, **cell_statistics(summary, H)})
             vs_delta[reading] = rows
             tick()
-            curves = {}
+            curves: dict[str, dict[str, Any]] = {}
             for d in TIME_CURVE_DELTAS:
                 traj = _runs.trajectories(replace(law, delta=d), measurement, x0, H, settings.period,
                                           seed=settings.seed, n=settings.n_time_seeds)
@@ -94,17 +96,17 @@ class Exp3(Experiment):
             time_curves[reading] = curves
             tick()
         sens = sensitivity({"hybrid": base}, PRINTED_NOISE, settings, tick, ANGLE_TOL, TRANSLATION_TOL)
-        measured = {"sensitivity": sens, "default_period": period_key(settings.period),
+        measured: dict[str, Any] = {"sensitivity": sens, "default_period": period_key(settings.period),
                     "vs_delta": {r: [{k: row[k] for k in ("delta", "switches_mean", "switches_ci95",
                                                           "switches_median")}
                                      for row in rows] for r, rows in vs_delta.items()}}
         for reading, curves in time_curves.items():
-            for d, c in curves.items():
+            for key, c in curves.items():
                 total = float(c["mean_switches"][-1])
                 half = float(np.interp(H / 2, c["t"], c["mean_switches"]))
-                measured.setdefault("second_half_fraction", {}).setdefault(reading, {})[d] = (
+                measured.setdefault("second_half_fraction", {}).setdefault(reading, {})[key] = (
                     (total - half) / total if total > 0 else 0.0)
-                measured.setdefault("total_switches_time_seeds", {}).setdefault(reading, {})[d] = total
+                measured.setdefault("total_switches_time_seeds", {}).setdefault(reading, {})[key] = total
         gains = {k: v for k, v in base.controller.params if k != "delta"}
         return self.result("ok", {
             "controller": {"kind": base.controller.kind, **gains}, "delta_grid": list(settings.delta_grid),
@@ -114,10 +116,10 @@ class Exp3(Experiment):
             "note": "delta = 0 is excluded (the law needs delta in (0, 1)); the smallest delta approximates it"},
             measured, {"vs_delta": vs_delta, "time_curves": time_curves})
 
-    def statements(self):
+    def statements(self) -> dict[str, str]:
         return {"C3a": _C3A, "C3b": _C3B}
 
-    def judge(self, result):
+    def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         from scipy.stats import spearmanr
 
         out = []

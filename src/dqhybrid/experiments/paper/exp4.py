@@ -10,11 +10,17 @@ See ``docs/reproduction.md`` and ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, cast
+
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, register_experiment
+from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import FINAL_ETA, agreed, initial_state_info, series_of
 from dqhybrid.experiments.run import MissingComponentError
+
+if TYPE_CHECKING:
+    from dqhybrid.experiments.scenario import Scenario
 
 __all__ = ["Exp4", "SMALL_DELTA", "LARGE_DELTA", "LARGE_DELTA_CONTINUOUS", "UNWINDING_MIN_RATIO",
            "NO_UNWINDING_MAX_RATIO"]
@@ -31,11 +37,15 @@ _METRICS = ("rotation_travelled", "initial_geodesic_angle", "unwinding_ratio", "
             "effort")
 
 
-def _delta(scn):
+def _delta(scn: Scenario) -> float:
     return dict(scn.controller.params)["delta"]
 
 
-def _label(scn):
+def _initial_eta(scn: Scenario) -> float:
+    return float(cast("tuple[float, ...]", scn.plant.initial_pose)[0])  # a rigid-body scenario has its pose
+
+
+def _label(scn: Scenario) -> str:
     return f"delta_{_delta(scn):g}"
 
 
@@ -48,11 +58,12 @@ class Exp4(Experiment):
     label = "#4"
     scenarios = (SMALL_DELTA, LARGE_DELTA, LARGE_DELTA_CONTINUOUS)
 
-    def n_ticks(self, settings):
+    def n_ticks(self, settings: PaperSettings) -> int:
         return 1
 
-    def run(self, settings, tick):
-        series, measured = {}, {}
+    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+        series: dict[str, Any] = {}
+        measured: dict[str, Any] = {}
         for name in (SMALL_DELTA, LARGE_DELTA):
             scn = self.load(name, **{"sampling.period": settings.period})
             r = _runs.run_scenario(scn)
@@ -74,24 +85,24 @@ class Exp4(Experiment):
                         for s in (small, large)], "the gains")
         return self.result("ok", {
             "controller": {"kind": small.controller.kind, **dict(gains), "h0": memory},
-            "deltas": [_delta(small), _delta(large)], "initial_eta": float(small.plant.initial_pose[0]),
+            "deltas": [_delta(small), _delta(large)], "initial_eta": _initial_eta(small),
             "initial_state": initial_state_info(small), "noise": small.noise.kind,
             "horizon_s": small.horizon, "period_s": settings.period}, measured, series)
 
-    def statements(self):
+    def statements(self) -> dict[str, str]:
         small, large = self.load(SMALL_DELTA), self.load(LARGE_DELTA)
         ds, dl = _delta(small), _delta(large)
         return {
             "C4a": (f"\"Very large values of delta may induce the stabilization to eta = 1, which leads to needless "
                     f"motions and control efforts compared to the case of delta = {ds:g}\": from eta0 = "
-                    f"{small.plant.initial_pose[0]:g}, h = {large.controller.h0}, delta = {dl:g} ends at eta >= "
+                    f"{_initial_eta(small):g}, h = {large.controller.h0}, delta = {dl:g} ends at eta >= "
                     f"{FINAL_ETA:g} with rotation travelled >= {UNWINDING_MIN_RATIO:g}x the initial geodesic angle, "
                     f"and both rotation travelled and control effort exceed delta = {ds:g}'s"),
             "C4b": (f"delta = {ds:g}: converges to eta = -1 (final eta <= {-FINAL_ETA:g}) without unwinding "
                     f"(ratio <= {NO_UNWINDING_MAX_RATIO:g})"),
         }
 
-    def judge(self, result):
+    def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         small, large = (f"delta_{d:g}" for d in result.settings["deltas"])
         st = self.statements()
         m = dict(result.measured[large])

@@ -14,10 +14,12 @@ See ``docs/reproduction.md`` and ``docs/conventions.md``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, register_experiment
+from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import FINAL_ETA, agreed, gain_of, number, series_of
 
 __all__ = ["Exp5", "LAWS", "OFFSET_ANGLE", "FULL_TURN_SLACK", "MAX_STEP_ROTATION", "HOLD_TOL"]
@@ -55,10 +57,10 @@ class Exp5(Experiment):
     label = "#5"
     scenarios = tuple(LAWS.values())
 
-    def n_ticks(self, settings):
+    def n_ticks(self, settings: PaperSettings) -> int:
         return 1
 
-    def run(self, settings, tick):
+    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
         period = {"sampling.period": settings.exp5_period}
         runs = {label: _runs.run_scenario(self.load(name, **period)) for label, name in LAWS.items()}
         for label, name in LAWS.items():
@@ -86,10 +88,10 @@ class Exp5(Experiment):
             "period_s": settings.exp5_period, "noise": agreed([s.noise.kind for s in scen], "noise.kind"),
             "damping": agreed([s.plant.damping for s in scen], "plant.damping")}, measured, series)
 
-    def statements(self):
+    def statements(self) -> dict[str, str]:
         return {"C5a": _C5A, "C5b": _C5B}
 
-    def judge(self, result):
+    def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         me = result.measured
         out = []
         offset = result.settings["desired_offset_angle_rad"]

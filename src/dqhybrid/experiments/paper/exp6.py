@@ -12,12 +12,14 @@ See ``docs/reproduction.md`` and ``docs/conventions.md``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 from dqhybrid.experiments.claims import MonteCarloClaim, monte_carlo_claims
 from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, register_experiment
+from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import (
     CALM,
     CHATTERING,
@@ -52,7 +54,7 @@ LAWS = {"discontinuous": "exp6_discontinuous", "hybrid": "exp6_hybrid"}
 MANIPULATOR_READING = "variance"
 
 
-def _specs():
+def _specs() -> list[MonteCarloClaim]:
     return [
         MonteCarloClaim(
             "C6a", "\"The problematic noise influence is restricted to the discontinuous controller, resulting in "
@@ -80,10 +82,10 @@ class Exp6(Experiment):
     scenarios = tuple(LAWS.values())
     printed_noise = PRINTED_NOISE
 
-    def n_ticks(self, settings):
+    def n_ticks(self, settings: PaperSettings) -> int:
         return 1 + sensitivity_ticks(settings, len(LAWS))
 
-    def run(self, settings, tick):
+    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
         from dqhybrid.algebra import conj, mul
 
         PRINTED_NOISE.check(self)
@@ -91,7 +93,8 @@ class Exp6(Experiment):
         x0 = np.array(agreed([s.plant.initial_pose for s in scen.values()], "plant.initial_pose"))
         xd = np.array(agreed([s.plant.desired_pose for s in scen.values()], "plant.desired_pose"))
         e0 = mul(conj(xd), x0)  # the error's kinematics are those of a rigid body (exact kinematic control)
-        measured, series = {}, {}
+        measured: dict[str, Any] = {}
+        series: dict[str, Any] = {}
         status = "ok"
         try:
             for label, scn in scen.items():
@@ -123,12 +126,12 @@ class Exp6(Experiment):
                                      f"(k = {gain_of(hybrid):g} is slow)"},
             measured, series)
 
-    def judgeable(self, result):
+    def judgeable(self, result: ExperimentResult) -> bool:
         """The claims need only the Monte Carlo study (the manipulator runs are for Fig. 9)."""
         return "sensitivity" in result.measured
 
-    def statements(self):
+    def statements(self) -> dict[str, str]:
         return {s.id: s.statement for s in _specs()}
 
-    def judge(self, result):
+    def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         return monte_carlo_claims(result, _specs())

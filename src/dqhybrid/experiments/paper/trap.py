@@ -9,11 +9,14 @@ See ``docs/reproduction.md`` and ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, cast
+
 import numpy as np
 
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, register_experiment
+from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import FINAL_ETA, agreed, gain_of, series_of
 
 __all__ = ["Trap", "LAWS"]
@@ -31,17 +34,18 @@ class Trap(Experiment):
     label = "trap"
     scenarios = tuple(LAWS.values())
 
-    def n_ticks(self, settings):
+    def n_ticks(self, settings: PaperSettings) -> int:
         return 1
 
-    def _alpha(self):
+    def _alpha(self) -> float:
         return agreed([dict(self.load(n).noise.params)["alpha"] for n in LAWS.values()], "noise.alpha")
 
-    def _delta(self):
+    def _delta(self) -> float:
         return dict(self.load(LAWS["hybrid"]).controller.params)["delta"]
 
-    def run(self, settings, tick):
-        series, measured = {}, {}
+    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+        series: dict[str, Any] = {}
+        measured: dict[str, Any] = {}
         for label, name in LAWS.items():
             r = _runs.run_scenario(self.load(name, **{"sampling.period": settings.period}))
             series[label] = series_of(r)
@@ -55,15 +59,15 @@ class Trap(Experiment):
         return self.result("ok", {
             "alpha": self._alpha(), "delta": self._delta(),
             "k": agreed([gain_of(self.load(n)) for n in LAWS.values()], "the gain k"),
-            "initial_eta": float(hybrid.plant.initial_pose[0]), "horizon_s": hybrid.horizon,
+            "initial_eta": float(cast("tuple[float, ...]", hybrid.plant.initial_pose)[0]), "horizon_s": hybrid.horizon,
             "period_s": settings.period}, measured, series)
 
-    def statements(self):
+    def statements(self) -> dict[str, str]:
         return {"CT": f"Adversarial trap e = -alpha sgn(eta), alpha = {self._alpha():g}: the discontinuous law stays "
                       f"trapped (|eta| <= alpha over the second half), the hybrid law (delta = {self._delta():g}) "
                       f"escapes (final |eta| >= {FINAL_ETA:g})"}
 
-    def judge(self, result):
+    def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         m = {"discontinuous.max_abs_eta_second_half": result.measured["discontinuous"]["max_abs_eta_second_half"],
              "hybrid.final_abs_eta": result.measured["hybrid"]["final_abs_eta"], "alpha": result.settings["alpha"]}
         return [claim("CT", self.name, self.statements()["CT"], m,
