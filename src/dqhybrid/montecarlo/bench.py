@@ -26,13 +26,19 @@ from __future__ import annotations
 import os
 import platform
 import time
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from dqhybrid.control import HybridHysteresis
 
 __all__ = ["run_bench", "format_table", "SIZES"]
 
 #: (trajectories, steps) per measurement, full and quick.
-SIZES = {
+SIZES: dict[str, dict[str, tuple[int, int]]] = {
     "full": {"kernel": (10_000, 60_000), "kernel_pcg64": (10_000, 6000), "numpy": (1000, 1000), "dqrobotics_loop": (4, 500),
              "solve_ivp_restart": (2, 200)},
     "quick": {"kernel": (2048, 2000), "kernel_pcg64": (2048, 2000), "numpy": (256, 200), "dqrobotics_loop": (2, 200),
@@ -43,13 +49,13 @@ _PERIOD = 1e-3
 _STD = 0.1
 
 
-def _controller():
+def _controller() -> HybridHysteresis:
     from dqhybrid.control import HybridHysteresis
 
     return HybridHysteresis(k1=1.0, k2=1.0, delta=0.3)
 
 
-def _x0(n, seed=1):
+def _x0(n: int, seed: int = 1) -> NDArray[np.float64]:
     from dqhybrid.algebra import from_rotation_translation
 
     g = np.random.default_rng(seed)
@@ -63,7 +69,8 @@ def _x0(n, seed=1):
 _REPEATS = 3
 
 
-def _bench_kernel(n, steps, threads=None, noise_source="counter", runs=None):
+def _bench_kernel(n: int, steps: int, threads: int | None = None, noise_source: str = "counter",
+                  runs: list[float] | None = None) -> float:
     from dqhybrid.control import EtaGaussian
     from dqhybrid.montecarlo.kernel import run_batch, warmup
 
@@ -80,7 +87,7 @@ def _bench_kernel(n, steps, threads=None, noise_source="counter", runs=None):
     return max(rates)
 
 
-def _bench_numpy(n, steps):
+def _bench_numpy(n: int, steps: int) -> float:
     from dqhybrid.control import EtaGaussian
     from dqhybrid.systems import RigidBodyKinematics, simulate
 
@@ -91,7 +98,7 @@ def _bench_numpy(n, steps):
     return n * steps / (time.perf_counter() - t)
 
 
-def _bench_dqrobotics(n, steps):
+def _bench_dqrobotics(n: int, steps: int) -> float:
     from dqrobotics import DQ, exp
 
     from dqhybrid.streams import trial_rng
@@ -114,7 +121,7 @@ def _bench_dqrobotics(n, steps):
     return n * steps / (time.perf_counter() - t)
 
 
-def _bench_solve_ivp(n, steps):
+def _bench_solve_ivp(n: int, steps: int) -> float:
     from scipy.integrate import solve_ivp
 
     from dqhybrid.algebra import mul
@@ -140,7 +147,7 @@ def _bench_solve_ivp(n, steps):
     return n * steps / (time.perf_counter() - t0)
 
 
-def _machine():
+def _machine() -> dict[str, Any]:
     import numba
 
     cpu = platform.processor() or ""
@@ -149,6 +156,7 @@ def _machine():
             cpu = next((ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")), cpu)
     except OSError:
         pass
+    ncpu: int | None
     try:
         ncpu = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover
@@ -158,7 +166,8 @@ def _machine():
             "loadavg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
 
 
-def run_bench(quick=False, sizes=None, progress=None):
+def run_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None = None, progress: Callable[[str],
+              object] | None = None) -> dict[str, Any]:
     """Run every measurement and return the JSON-ready result dict.
 
     Keys: ``kernel_traj_steps_per_s``, ``numpy_traj_steps_per_s``, ``baselines``
@@ -169,8 +178,8 @@ def run_bench(quick=False, sizes=None, progress=None):
     """
     sizes = dict(SIZES["quick" if quick else "full"] if sizes is None else sizes)
     say = progress or (lambda msg: None)
-    results = {}
-    runs = {"kernel": [], "kernel_pcg64": []}
+    results: dict[str, float] = {}
+    runs: dict[str, list[float]] = {"kernel": [], "kernel_pcg64": []}
     say("kernel")
     results["kernel"] = _bench_kernel(*sizes["kernel"], runs=runs["kernel"])
     if "kernel_pcg64" in sizes:
@@ -203,7 +212,7 @@ def run_bench(quick=False, sizes=None, progress=None):
     }
 
 
-def format_table(result) -> str:
+def format_table(result: Mapping[str, Any]) -> str:
     """A plain-text table of traj-steps/s and the kernel's speed-up over each path."""
     lines = [f"{'path':<20} {'trajectories x steps':>22} {'traj-steps/s':>14} {'kernel / path':>14}"]
     k = result["kernel_traj_steps_per_s"]

@@ -11,19 +11,30 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, cast
 
+import numpy as np
+from numpy.typing import ArrayLike
+
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.control import noise as _noise
 from dqhybrid.systems import RigidBodyKinematics, Summary, simulate
 from dqhybrid.systems.compiled.common import SUBNORMAL_FLUSH, V_INCREASE_TOL
 
+if TYPE_CHECKING:
+    from dqhybrid.control import Controller, MeasurementModel
+
 # SUBNORMAL_FLUSH and V_INCREASE_TOL are the loops' constants, re-exported: the results are defined by them.
 __all__ = ["run_batch", "SUBNORMAL_FLUSH", "V_INCREASE_TOL", "warmup"]
 
 
-def run_batch(controller, measurement, x0, horizon, period, *, seed, trial_ids=None, h0=None, threads=None,
-              block=128, chunk_steps=None, angle_tol=1e-2, translation_tol=1e-2, noise_source="pcg64") -> Summary:
+def run_batch(controller: Controller, measurement: MeasurementModel | None, x0: RealArrayLike, horizon: float,
+              period: float, *, seed: int | Sequence[int] | None, trial_ids: ArrayLike | None = None,
+              h0: RealArrayLike | None = None, threads: int | None = None, block: int = 128,
+              chunk_steps: int | None = None, angle_tol: float = 1e-2, translation_tol: float = 1e-2,
+              noise_source: str = "pcg64") -> Summary:
     r"""Simulate ``N`` sampled-data rigid-body trajectories on the compiled backend; their summaries.
 
     Parameters
@@ -87,10 +98,10 @@ def run_batch(controller, measurement, x0, horizon, period, *, seed, trial_ids=N
                    trial_ids=trial_ids, noise_source=noise_source, save="summary", backend="compiled",
                    memory0=memory0, angle_tol=angle_tol, translation_tol=translation_tol, threads=threads,
                    block=block, chunk_steps=chunk_steps)
-    return sol.summary
+    return cast(Summary, sol.summary)  # a sampled run has its summary
 
 
-def warmup(noise_source="pcg64"):
+def warmup(noise_source: str = "pcg64") -> None:
     """Compile (or load from the on-disk cache) the entry points of the common case.
 
     That is the hybrid law with eta-Gaussian noise at a small period (the

@@ -61,17 +61,24 @@ import re
 import sys
 import time
 import tomllib
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.control.controllers import CONTROLLERS
 from dqhybrid.control.noise import MEASUREMENTS
 from dqhybrid.montecarlo.kernel import run_batch
+from dqhybrid.params import Param, Registry
 from dqhybrid.streams import NOISE_SOURCES
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "SweepError",
@@ -110,8 +117,8 @@ class SweepSpec:
     chattering_threshold: int
     angle_tol: float
     translation_tol: float
-    base: dict
-    grid: tuple  # ((key, (values...)), ...)
+    base: dict[str, Any]
+    grid: tuple[tuple[str, tuple[Any, ...]], ...]  # ((key, (values...)), ...)
     noise_source: str = "pcg64"
 
     @property
@@ -134,7 +141,7 @@ class SweepSpec:
 # ---------------------------------------------------------------------------
 
 
-def load_sweep(path) -> SweepSpec:
+def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file.
 
     Raises
@@ -178,15 +185,15 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         msg = re.sub(r"\s*\(at line \d+, column \d+\)", "", msg).strip()
         raise SweepError(f"{source}:{line}: malformed TOML: {msg}") from None
 
-    def fail(key, value, allowed):
+    def fail(key: str, value: object, allowed: str) -> NoReturn:
         raise SweepError(f"{source}: {key} = {value!r}: {allowed}")
 
-    def unknown(prefix, d, allowed):
+    def unknown(prefix: str, d: dict[str, Any], allowed: Iterable[str]) -> None:
         for k in d:
             if k not in allowed:
                 fail(f"{prefix}{k}", d[k], f"unknown key; allowed: {', '.join(sorted(allowed))}")
 
-    def num(key, value):
+    def num(key: str, value: object) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             fail(key, value, "expected a number")
         v = float(value)
@@ -194,7 +201,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
             fail(key, value, "expected a finite number")
         return v
 
-    def integer(key, value, lo):
+    def integer(key: str, value: object, lo: int) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             fail(key, value, f"expected an integer >= {lo}")
         if value < lo:
@@ -227,10 +234,10 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         if req not in base_in:
             fail(f"base.{req}", None, "missing required key")
 
-    def expected(key, value, what):
+    def expected(key: str, value: object, what: str) -> NoReturn:
         fail(key, value, f"expected {what}")
 
-    def table(key, value, registry, kinds):
+    def table(key: str, value: object, registry: Registry, kinds: tuple[str, ...]) -> dict[str, Any]:
         if not isinstance(value, dict):
             fail(f"base.{key}", value, "expected an inline table with a kind")
         kind = value.get("kind")
@@ -240,9 +247,9 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         built = registry.build(kind, given)  # the declared defaults filled in, shorthands expanded
         return {"kind": kind, **built.parameters()}
 
-    declared = {}  # "controller.<p>" / "noise.<p>" -> Param, for the grid
+    declared: dict[str, Param] = {}  # "controller.<p>" / "noise.<p>" -> Param, for the grid
 
-    def check_param(key, name, value, table_kind):
+    def check_param(key: str, name: str, value: object, table_kind: object) -> Any:
         return declared[name].check_file_value(key, value, expected)
 
     controller = table("controller", base_in["controller"], CONTROLLERS,
@@ -274,7 +281,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
 
         if not bool(is_unit(np.array(pose), atol=1e-9)):
             fail("base.initial.pose", pose, "expected a unit dual quaternion (|r| = 1, r.d = 0 to 1e-9)")
-        initial = {"kind": "fixed", "pose": pose}
+        initial: dict[str, Any] = {"kind": "fixed", "pose": pose}
     else:
         unknown("base.initial.", {k: v for k, v in init.items() if k != "kind"}, {"translation_scale"})
         ts = num("base.initial.translation_scale", init.get("translation_scale", 1.0))
@@ -292,14 +299,14 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     grid_in = doc.get("grid", {})
     if not isinstance(grid_in, dict):
         fail("grid", grid_in, "expected a table")
-    grid = []
+    grid: list[tuple[str, tuple[Any, ...]]] = []
     allowed = ["period", "horizon"] + list(declared)
     for key, values in grid_in.items():
         if key not in allowed:
             fail(f"grid.{key}", values, f"unknown key; allowed: {', '.join(allowed)}")
         if not isinstance(values, list) or not values:
             fail(f"grid.{key}", values, "expected a non-empty list")
-        checked = []
+        checked: list[Any] = []
         for v in values:
             if key in ("period", "horizon"):
                 f = num(f"grid.{key}", v)
@@ -313,9 +320,9 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
                      chattering_threshold=thr, angle_tol=angle_tol, translation_tol=translation_tol,
                      base=base, grid=tuple(grid), noise_source=noise_source)
     for c in range(spec.n_cells):
-        p = cell_parameters(spec, c)
-        if p["horizon"] < p["period"]:
-            fail("base.horizon", p["horizon"], f"expected horizon >= period ({p['period']}) in every cell")
+        cell = cell_parameters(spec, c)
+        if cell["horizon"] < cell["period"]:
+            fail("base.horizon", cell["horizon"], f"expected horizon >= period ({cell['period']}) in every cell")
     return spec
 
 
@@ -324,7 +331,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
 # ---------------------------------------------------------------------------
 
 
-def cell_parameters(spec: SweepSpec, cell_index: int) -> dict:
+def cell_parameters(spec: SweepSpec, cell_index: int) -> dict[str, Any]:
     """Flat parameters of a cell: ``controller.kind``, ``controller.<p>``, ``noise.*``, ``period``, ``horizon``."""
     if not 0 <= cell_index < spec.n_cells:
         raise ValueError(f"Expected cell_index in [0, {spec.n_cells}), got {cell_index}")
@@ -339,7 +346,7 @@ def cell_parameters(spec: SweepSpec, cell_index: int) -> dict:
     return flat
 
 
-def chunk_plan(spec: SweepSpec, chunk_trials=None):
+def chunk_plan(spec: SweepSpec, chunk_trials: int | None = None) -> list[tuple[int, int, int]]:
     """All chunks as ``(cell_index, start, stop)`` (trial ids ``start..stop-1``)."""
     size = spec.chunk_trials if chunk_trials is None else int(chunk_trials)
     if size < 1:
@@ -347,7 +354,7 @@ def chunk_plan(spec: SweepSpec, chunk_trials=None):
     return [(c, s, min(s + size, spec.trials)) for c in range(spec.n_cells) for s in range(0, spec.trials, size)]
 
 
-def _initial_states(spec, root_seed, trial_ids):
+def _initial_states(spec: SweepSpec, root_seed: int, trial_ids: NDArray[np.int64]) -> NDArray[np.float64]:
     init = spec.base["initial"]
     if init["kind"] == "fixed":
         return np.broadcast_to(np.array(init["pose"]), (len(trial_ids), 8)).copy()
@@ -362,7 +369,8 @@ def _initial_states(spec, root_seed, trial_ids):
     return out
 
 
-def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids, *, threads=None) -> pa.Table:
+def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids: ArrayLike, *,
+              threads: int | None = None) -> pa.Table:
     """Simulate trials ``trial_ids`` of cell ``cell_index``; one row per trial.
 
     Pure: the table depends only on the arguments (not on ``threads``). Columns:
@@ -406,33 +414,34 @@ def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids, *, th
 # ---------------------------------------------------------------------------
 
 
-def _chunk_name(cell, start, stop):
+def _chunk_name(cell: int, start: int, stop: int) -> str:
     return f"cell{cell:05d}_trials{start:08d}-{stop:08d}.parquet"
 
 
-def _write_atomic(table, path: Path):
+def _write_atomic(table: pa.Table, path: Path) -> None:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     pq.write_table(table, tmp)
     os.replace(tmp, path)
 
 
-def _run_chunk_job(spec, cell, start, stop, threads):
+def _run_chunk_job(spec: SweepSpec, cell: int, start: int, stop: int, threads: int | None) -> tuple[int, int, int,
+                   pa.Table]:
     return cell, start, stop, run_chunk(spec, spec.seed, cell, np.arange(start, stop), threads=threads)
 
 
 def run_sweep(
     spec: SweepSpec,
-    out_dir,
+    out_dir: str | Path,
     *,
-    backend="local",
-    workers=None,
-    scheduler=None,
-    resume=False,
-    chunk_trials=None,
-    quiet=True,
-    on_chunk_done=None,
-    write_summary=True,
-):
+    backend: str = "local",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    chunk_trials: int | None = None,
+    quiet: bool = True,
+    on_chunk_done: Callable[[int, int, int], object] | None = None,
+    write_summary: bool = True,
+) -> pd.DataFrame | None:
     """Run every chunk not yet on disk and write the summary.
 
     Parameters
@@ -492,7 +501,7 @@ def run_sweep(
     t0 = time.perf_counter()
     steps_done = 0
 
-    def finished(cell, start, stop, table):
+    def finished(cell: int, start: int, stop: int, table: pa.Table) -> None:
         nonlocal steps_done
         _write_atomic(table, chunks_dir / _chunk_name(cell, start, stop))
         p = cell_parameters(spec, cell)
@@ -529,9 +538,9 @@ def run_sweep(
                                        dashboard_address=None)
                 client = Client(cluster)
             try:
-                futs = [client.submit(_run_chunk_job, spec, c, s, e, 1, pure=False) for c, s, e in todo]
-                for f in as_completed(futs):
-                    finished(*f.result())
+                dask_futs = [client.submit(_run_chunk_job, spec, c, s, e, 1, pure=False) for c, s, e in todo]
+                for fut in as_completed(dask_futs):
+                    finished(*fut.result())
             finally:
                 client.close()
                 if cluster is not None:
@@ -547,7 +556,7 @@ def run_sweep(
     return summary
 
 
-def read_results(out_dir) -> pa.Table:
+def read_results(out_dir: str | Path) -> pa.Table:
     """All chunk tables of a result directory, sorted by ``(cell, trial)``."""
     files = sorted((Path(out_dir) / "chunks").glob("*.parquet"))
     if not files:
@@ -556,7 +565,7 @@ def read_results(out_dir) -> pa.Table:
     return table.sort_by([("cell", "ascending"), ("trial", "ascending")])
 
 
-def summarize(table: pa.Table, spec: SweepSpec):
+def summarize(table: pa.Table, spec: SweepSpec) -> pd.DataFrame:
     """Per-cell summary as a pandas DataFrame (one row per cell; see the module docstring)."""
     from scipy import stats
 
