@@ -5,11 +5,12 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
 
-def add_parser(sub):
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="measure trajectory-steps/s of the kernel, numpy path and baselines")
     p.add_argument("--quick", action="store_true", help="small sizes (a few seconds)")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
@@ -17,7 +18,7 @@ def add_parser(sub):
     return p
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from dqhybrid.cli.main import UsageError
     from dqhybrid.montecarlo.bench import format_table, run_bench
 

@@ -5,16 +5,18 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 
-def add_parser(sub):
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="print a small demo of the dual-quaternion algebra")
     p.set_defaults(command="demo")
     return p
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from dqhybrid import algebra as A
 
     x = A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 1], 3.0), [1.0, 2.0, 3.0])

@@ -10,13 +10,14 @@ Conventions: ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 
 from dqhybrid.cli.main import UsageError
 
 
-def add_parser(sub):
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="run the paper's experiments and write the claims-vs-measurements report",
                        description="Run experiments 1-6 of Kussaba et al. (2017), the adversarial trap and the "
                                    "sensitivity study; write report.md, report.json and the figures into --out.")
@@ -31,7 +32,7 @@ def add_parser(sub):
     return p
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from dqhybrid.experiments import paper

@@ -9,13 +9,19 @@ Conventions: ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from dqhybrid.cli.main import UsageError
 
+if TYPE_CHECKING:
+    from dqhybrid.experiments import Scenario
 
-def add_parser(sub):
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="simulate one scenario file and write its results",
                        description="Simulate one scenario (a TOML file, or the name of a shipped one: "
                                    "see `dqhybrid scenarios`) and write trajectory.npz, metrics.json, "
@@ -30,7 +36,7 @@ def add_parser(sub):
     return p
 
 
-def resolve_scenario(spec):
+def resolve_scenario(spec: str) -> Scenario:
     """Load a scenario from a path or a shipped name; user errors become :class:`UsageError`."""
     from dqhybrid.experiments.scenario import ScenarioError, builtin_scenario_path, builtin_scenarios, load_scenario
 
@@ -46,7 +52,7 @@ def resolve_scenario(spec):
         raise UsageError(str(exc)) from None
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir, check_output_dir
     from dqhybrid.experiments.run import MissingComponentError, run_scenario, write_run
 
@@ -62,7 +68,7 @@ def run(args) -> int:
     except MissingComponentError as exc:
         print(f"dqhybrid run: cannot run {scenario.name}: {exc}", file=sys.stderr)
         return 1
-    figures = None
+    figures: Callable[..., Any] | None = None
     if not args.no_figures:
         from dqhybrid.plots.paper import render_run as figures
     try:

@@ -5,10 +5,11 @@ Conventions: ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import argparse
 from dqhybrid.cli.main import UsageError
 
 
-def add_parser(sub):
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser("scenarios", help="list the shipped scenario files (or print one with --show)",
                        description="List the scenario files shipped with dqhybrid; "
                                    "`dqhybrid run NAME --out DIR` runs one.")
@@ -18,7 +19,7 @@ def add_parser(sub):
     return p
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from dqhybrid.experiments.scenario import ScenarioError, builtin_scenario_path, builtin_scenarios, load_scenario
 
     if args.show:

@@ -5,10 +5,15 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import argparse
 import sys
+from typing import TYPE_CHECKING, cast
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
-def add_parser(sub):
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="run a Monte Carlo parameter sweep from a TOML file")
     p.add_argument("sweep_file", metavar="SWEEP.toml")
     p.add_argument("--out", required=True, metavar="DIR", help="result directory (chunks/, summary.*, heat maps)")
@@ -23,7 +28,7 @@ def add_parser(sub):
     return p
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from dqhybrid.cli.main import UsageError
     from dqhybrid.montecarlo import sweep as S
 
@@ -38,9 +43,9 @@ def run(args) -> int:
     except S.SweepError as exc:
         raise UsageError(str(exc)) from None
     try:
-        summary = S.run_sweep(spec, args.out, backend=args.backend, workers=args.workers,
-                              scheduler=args.scheduler, resume=args.resume, chunk_trials=args.chunk_trials,
-                              quiet=args.quiet)
+        summary = cast("pd.DataFrame", S.run_sweep(  # write_summary=True: a summary, not None
+            spec, args.out, backend=args.backend, workers=args.workers, scheduler=args.scheduler,
+            resume=args.resume, chunk_trials=args.chunk_trials, quiet=args.quiet))
     except (FileExistsError, ValueError) as exc:
         raise UsageError(str(exc)) from None
     paths = []

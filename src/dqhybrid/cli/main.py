@@ -14,6 +14,9 @@ import argparse
 import importlib
 import sys
 import warnings
+from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
 
 __all__ = ["main", "UsageError", "COMMANDS"]
 
@@ -25,7 +28,7 @@ class UsageError(Exception):
     """A mistake in what the user asked for; printed as one line, exit status 2."""
 
 
-def _load(name):
+def _load(name: str) -> ModuleType:
     return importlib.import_module(f"dqhybrid.cli.cmd_{name}")
 
 
@@ -54,13 +57,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 
-def _notes_as_one_line(command):
+def _notes_as_one_line(command: str) -> None:
     """Print the library's notices (e.g. "ran on numpy") as one line, not as a Python warning."""
     from dqhybrid.systems import CompiledBackendUnavailable
 
     shown = warnings.showwarning
 
-    def show(message, category, filename, lineno, file=None, line=None):
+    def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None,
+             line: str | None = None) -> None:
         if issubclass(category, CompiledBackendUnavailable):
             print(f"dqhybrid {command}: note: {str(message).removeprefix('simulate: ')}", file=sys.stderr)
         else:
@@ -69,7 +73,7 @@ def _notes_as_one_line(command):
     warnings.showwarning = show
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

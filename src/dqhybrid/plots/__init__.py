@@ -13,6 +13,7 @@ See ``docs/conventions.md``.
 """
 
 import importlib
+from typing import Any
 
 # name -> submodule that defines it (re-exported lazily, PEP 562).
 _EXPORTS = {
@@ -30,7 +31,7 @@ _EXPORTS = {
 __all__ = list(_EXPORTS)
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> Any:
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'dqhybrid.plots' has no attribute {name!r}")
@@ -39,5 +40,5 @@ def __getattr__(name):
     return value
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))

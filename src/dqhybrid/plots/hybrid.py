@@ -11,20 +11,23 @@ lands. See ``docs/conventions.md``.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.hybrid.arc import HybridArc
 
 __all__ = ["plot_flows", "plot_jumps", "plot_hybrid_arc", "plot_hybrid_time_domain"]
 
 
-def _check_arc(arc):
+def _check_arc(arc: HybridArc) -> None:
     if not isinstance(arc, HybridArc):
         raise TypeError(f"Expected arc to be a dqhybrid.hybrid.HybridArc, got {type(arc).__name__}")
 
 
-def _axes(ax, three_d=False):
+def _axes(ax: Any, three_d: bool = False) -> Any:
     from matplotlib.axes import Axes
 
     if ax is None:
@@ -42,7 +45,7 @@ def _axes(ax, three_d=False):
     return ax
 
 
-def _components(arc, components):
+def _components(arc: HybridArc, components: Any) -> list[int]:
     n = arc.state_size
     if components is None:
         return list(range(n))
@@ -62,9 +65,9 @@ def _components(arc, components):
     return comps
 
 
-def _broken(arc, columns):
+def _broken(arc: HybridArc, columns: Sequence[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
     """Concatenate the flow intervals of ``columns`` with a NaN row between them."""
-    pieces = []
+    pieces: list[NDArray[np.float64]] = []
     for start, stop in arc.flow_intervals:
         if pieces:
             pieces.append(np.full((1, len(columns)), np.nan))
@@ -73,7 +76,7 @@ def _broken(arc, columns):
     return [data[:, i] for i in range(len(columns))]
 
 
-def _label_if_empty(ax, xlabel, ylabel, zlabel=None):
+def _label_if_empty(ax: Any, xlabel: str, ylabel: str, zlabel: str | None = None) -> None:
     if not ax.get_xlabel():
         ax.set_xlabel(xlabel)
     if not ax.get_ylabel():
@@ -82,7 +85,8 @@ def _label_if_empty(ax, xlabel, ylabel, zlabel=None):
         ax.set_zlabel(zlabel)
 
 
-def plot_flows(arc, ax=None, components=None, *, jump_markers=True, labels=None, **line_kwargs):
+def plot_flows(arc: HybridArc, ax: Any = None, components: Any = None, *, jump_markers: bool = True,
+               labels: Sequence[str] | None = None, **line_kwargs: Any) -> dict[str, Any]:
     r"""Plot state components against ordinary time ``t`` (HyEQ's ``plotFlows``).
 
     Each component is one line broken at every jump (NaN between flow
@@ -124,7 +128,7 @@ def plot_flows(arc, ax=None, components=None, *, jump_markers=True, labels=None,
             raise ValueError(f"Expected {len(comps)} labels (one per component), got {len(labels)}")
     else:
         labels = [f"x{c}" for c in comps]
-    out = {"flows": [], "jumps_from": [], "jumps_to": []}
+    out: dict[str, Any] = {"flows": [], "jumps_from": [], "jumps_to": []}
     k = arc.jump_indices
     for c, label in zip(comps, labels):
         t_b, x_b = _broken(arc, [arc.t, arc.x[:, c]])
@@ -142,7 +146,8 @@ def plot_flows(arc, ax=None, components=None, *, jump_markers=True, labels=None,
     return out
 
 
-def plot_jumps(arc, ax=None, components=None, *, jump_lines=True, **line_kwargs):
+def plot_jumps(arc: HybridArc, ax: Any = None, components: Any = None, *, jump_lines: bool = True,
+               **line_kwargs: Any) -> dict[str, Any]:
     r"""Plot state components against the jump count ``j`` (HyEQ's ``plotJumps``).
 
     A flow keeps ``j`` fixed, so it is drawn at abscissa ``j`` over the values
@@ -171,7 +176,7 @@ def plot_jumps(arc, ax=None, components=None, *, jump_lines=True, **line_kwargs)
     _check_arc(arc)
     ax = _axes(ax)
     comps = _components(arc, components)
-    out = {"flows": [], "jumps_from": [], "jumps_to": [], "jump_lines": []}
+    out: dict[str, Any] = {"flows": [], "jumps_from": [], "jumps_to": [], "jump_lines": []}
     k = arc.jump_indices
     j_float = arc.j.astype(np.float64)
     for c in comps:
@@ -195,7 +200,8 @@ def plot_jumps(arc, ax=None, components=None, *, jump_lines=True, **line_kwargs)
     return out
 
 
-def plot_hybrid_arc(arc, component=0, ax=None, *, jump_lines=True, **line_kwargs):
+def plot_hybrid_arc(arc: HybridArc, component: int = 0, ax: Any = None, *, jump_lines: bool = True,
+                    **line_kwargs: Any) -> dict[str, Any]:
     r"""Plot one component over the hybrid time domain in 3D: ``(t, j, x)``.
 
     Parameters
@@ -251,7 +257,8 @@ def plot_hybrid_arc(arc, component=0, ax=None, *, jump_lines=True, **line_kwargs
     return out
 
 
-def plot_hybrid_time_domain(arc, ax=None, *, jump_lines=True, **line_kwargs):
+def plot_hybrid_time_domain(arc: HybridArc, ax: Any = None, *, jump_lines: bool = True,
+                            **line_kwargs: Any) -> dict[str, Any]:
     r"""Plot the hybrid time domain :math:`E = \bigcup_j [t_j, t_{j+1}] \times \{j\}`.
 
     Each flow interval is a horizontal segment at height ``j`` with markers at

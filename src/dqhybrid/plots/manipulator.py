@@ -16,11 +16,17 @@ from __future__ import annotations
 import numbers
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import as_matrix
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
+
+if TYPE_CHECKING:
+    from dqhybrid.robots import SerialManipulator
 
 __all__ = ["plot_manipulator", "plot_manipulator_snapshots", "animate_manipulator", "ManipulatorAnimation"]
 
@@ -29,7 +35,7 @@ START_COLOR = "#f08080"
 _AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")
 
 
-def _check_robot(robot):
+def _check_robot(robot: SerialManipulator) -> None:
     for attr in ("chain_poses", "fkm", "n_joints"):
         if not hasattr(robot, attr):
             raise TypeError(
@@ -38,7 +44,7 @@ def _check_robot(robot):
             )
 
 
-def _axes3d(ax):
+def _axes3d(ax: Any) -> tuple[Any, bool]:
     from matplotlib.axes import Axes
 
     if ax is None:
@@ -55,7 +61,8 @@ def _axes3d(ax):
     return ax, False
 
 
-def _trajectory(robot, thetas, times, desired_pose):
+def _trajectory(robot: SerialManipulator, thetas: RealArrayLike, times: RealArrayLike | None,
+                desired_pose: RealArrayLike | None) -> Any:
     """Unpack ``thetas`` (array or result object) into ``(theta (T, n), t (T,) | None, x_d (8,) | None)``."""
     if hasattr(thetas, "theta"):
         if times is None:
@@ -75,7 +82,7 @@ def _trajectory(robot, thetas, times, desired_pose):
     return theta, times, _desired(desired_pose)
 
 
-def _desired(desired_pose):
+def _desired(desired_pose: RealArrayLike | None) -> Any:
     if desired_pose is None:
         return None
     x = as_dq(desired_pose, "desired_pose")
@@ -85,20 +92,21 @@ def _desired(desired_pose):
     return x
 
 
-def _reach(robot):
+def _reach(robot: SerialManipulator) -> float:
     """A length scale of the robot: the sum of its link offsets and lengths (at least 0.1)."""
     base_eff = np.linalg.norm(as_matrix(robot.effector)[:3, 3])
     return max(0.1, float(np.sum(np.abs(robot.a)) + np.sum(np.abs(robot.d)) + base_eff))
 
 
-def _frame_segments(x, scale):
+def _frame_segments(x: Any, scale: float) -> Any:
     """Three segments ``(3, 2, 3)`` (axis, end, xyz) of the frame of unit dual quaternion ``x``."""
     m = as_matrix(x)
     origin = m[:3, 3]
     return np.stack([np.stack([origin, origin + scale * m[:3, k]]) for k in range(3)])
 
 
-def _draw_frame(ax, x, scale, *, linestyle="-", alpha=1.0, linewidth=1.5, label=None):
+def _draw_frame(ax: Any, x: Any, scale: float, *, linestyle: str = "-", alpha: float = 1.0, linewidth: float = 1.5,
+                label: str | None = None) -> Any:
     lines = []
     for k, seg in enumerate(_frame_segments(x, scale)):
         (line,) = ax.plot(
@@ -109,12 +117,12 @@ def _draw_frame(ax, x, scale, *, linestyle="-", alpha=1.0, linewidth=1.5, label=
     return lines
 
 
-def _set_frame(lines, x, scale):
+def _set_frame(lines: Any, x: Any, scale: float) -> None:
     for line, seg in zip(lines, _frame_segments(x, scale)):
         line.set_data_3d(seg[:, 0], seg[:, 1], seg[:, 2])
 
 
-def _set_limits(ax, points):
+def _set_limits(ax: Any, points: Any) -> None:
     pts = np.asarray(points).reshape(-1, 3)
     lo, hi = pts.min(0), pts.max(0)
     center = 0.5 * (lo + hi)
@@ -128,13 +136,13 @@ def _set_limits(ax, points):
     ax.set_zlabel("z (m)")
 
 
-def _check_frames(frames):
+def _check_frames(frames: Any) -> Any:
     if frames not in (True, False, "ends", "all", "effector"):
         raise ValueError(f"Expected frames to be True, False, 'effector', 'ends' or 'all', got {frames!r}")
     return {True: "ends", False: "none"}.get(frames, frames)
 
 
-def _frame_indices(frames, n_poses):
+def _frame_indices(frames: bool | str, n_poses: int) -> Any:
     mode = _check_frames(frames)
     return {
         "none": [],
@@ -145,18 +153,18 @@ def _frame_indices(frames, n_poses):
 
 
 def plot_manipulator(
-    robot,
-    theta,
-    ax=None,
+    robot: SerialManipulator,
+    theta: RealArrayLike,
+    ax: Any = None,
     *,
-    frames=True,
-    frame_scale=None,
-    desired_pose=None,
-    color="0.25",
-    alpha=1.0,
-    linewidth=3.0,
-    label=None,
-):
+    frames: bool | str = True,
+    frame_scale: float | None = None,
+    desired_pose: RealArrayLike | None = None,
+    color: str = "0.25",
+    alpha: float = 1.0,
+    linewidth: float = 3.0,
+    label: str | None = None,
+) -> dict[str, Any]:
     """Draw one configuration: links, joints and frames in 3D.
 
     Parameters
@@ -209,7 +217,7 @@ def plot_manipulator(
     return {"links": links, "joints": joints, "frames": frame_lines, "desired": desired}
 
 
-def _scale(robot, frame_scale):
+def _scale(robot: SerialManipulator, frame_scale: float | None) -> float:
     if frame_scale is None:
         return 0.1 * _reach(robot)
     if isinstance(frame_scale, bool) or not isinstance(frame_scale, numbers.Real) or not frame_scale > 0:
@@ -217,25 +225,25 @@ def _scale(robot, frame_scale):
     return float(frame_scale)
 
 
-def _snapshot_indices(n_steps, n_snapshots):
+def _snapshot_indices(n_steps: int, n_snapshots: int) -> NDArray[np.intp]:
     if isinstance(n_snapshots, bool) or not isinstance(n_snapshots, numbers.Integral) or n_snapshots < 1:
         raise ValueError(f"Expected n_snapshots to be a positive int, got {n_snapshots!r}")
     return np.unique(np.linspace(0, n_steps - 1, min(int(n_snapshots), n_steps)).round().astype(int))
 
 
 def plot_manipulator_snapshots(
-    robot,
-    thetas,
-    ax=None,
+    robot: SerialManipulator,
+    thetas: RealArrayLike,
+    ax: Any = None,
     *,
-    n_snapshots=5,
-    desired_pose=None,
-    frames="effector",
-    frame_scale=None,
-    color="0.25",
-    start_color=START_COLOR,
-    path=True,
-):
+    n_snapshots: int = 5,
+    desired_pose: RealArrayLike | None = None,
+    frames: bool | str = "effector",
+    frame_scale: float | None = None,
+    color: str = "0.25",
+    start_color: str = START_COLOR,
+    path: Any = True,
+) -> dict[str, Any]:
     """Draw a motion as overlaid configurations, the start one shaded light red.
 
     Parameters
@@ -274,7 +282,7 @@ def plot_manipulator_snapshots(
     snapshots = []
     for rank, k in enumerate(idx):
         if rank == 0:
-            style = {"color": start_color, "alpha": 0.6, "label": "start"}
+            style: dict[str, Any] = {"color": start_color, "alpha": 0.6, "label": "start"}
         elif rank == len(idx) - 1:
             style = {"color": color, "alpha": 1.0, "label": "end"}
         else:
@@ -303,11 +311,11 @@ class ManipulatorAnimation:
 
     path: Path
     n_frames: int
-    fps: float
-    indices: np.ndarray
+    fps: int
+    indices: NDArray[np.intp]
 
 
-def _writer(path, fps):
+def _writer(path: Any, fps: int) -> Any:
     from matplotlib import animation
 
     suffix = path.suffix.lower()
@@ -324,19 +332,19 @@ def _writer(path, fps):
 
 
 def animate_manipulator(
-    robot,
-    thetas,
-    path,
+    robot: SerialManipulator,
+    thetas: RealArrayLike,
+    path: Any,
     *,
-    times=None,
-    desired_pose=None,
-    fps=20,
-    max_frames=200,
-    frame_scale=None,
-    dpi=80,
-    figsize=(5.0, 5.0),
-    title=None,
-):
+    times: RealArrayLike | None = None,
+    desired_pose: RealArrayLike | None = None,
+    fps: int = 20,
+    max_frames: int = 200,
+    frame_scale: float | None = None,
+    dpi: float = 80,
+    figsize: tuple[float, float] = (5.0, 5.0),
+    title: str | None = None,
+) -> ManipulatorAnimation:
     """Write an animation of a joint trajectory: GIF (Pillow) or MP4 (ffmpeg).
 
     Each frame shows the links, the end-effector frame (solid) and the desired

@@ -16,14 +16,21 @@ is lost). See ``docs/reproduction.md`` and ``docs/conventions.md``.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from matplotlib.figure import Figure
+from numpy.typing import NDArray
 
 from dqhybrid.params import Registry
+
+if TYPE_CHECKING:
+    from dqhybrid.experiments.paper import ExperimentResult
+    from dqhybrid.experiments.run import RunResult
+    from dqhybrid.robots import SerialManipulator
 
 __all__ = [
     "fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig_trap", "fig_sensitivity",
@@ -36,7 +43,7 @@ LAW_COLORS = {"discontinuous": "tab:red", "hybrid": "tab:blue", "continuous": "t
               "pseudoinverse": "tab:purple"}
 
 
-def robot_named(name: str):
+def robot_named(name: str) -> SerialManipulator:
     """The model of the robot ``name`` (a scenario's ``plant.robot``): ``dqhybrid.robots.ROBOTS[name]()``.
 
     Raises
@@ -51,7 +58,7 @@ def robot_named(name: str):
     return ROBOTS[name]()
 
 
-def _thin(t, *ys):
+def _thin(t: Any, *ys: Any) -> tuple[Any, ...]:
     n = len(t)
     if n <= MAX_POINTS:
         return (t,) + ys
@@ -59,7 +66,7 @@ def _thin(t, *ys):
     return (t[idx],) + tuple(y[idx] for y in ys)
 
 
-def _switch_steps(t, h):
+def _switch_steps(t: Any, h: Any) -> tuple[Any, Any]:
     """Step-plot points of a switching signal: every change kept, whatever the length."""
     h = np.asarray(h)
     change = np.nonzero(h[1:] != h[:-1])[0] + 1
@@ -67,13 +74,14 @@ def _switch_steps(t, h):
     return t[idx], h[idx]
 
 
-def _new(fig, nrows, ncols=1, figsize=(7.0, 6.0), **kw):
+def _new(fig: Figure | None, nrows: int, ncols: int = 1, figsize: tuple[float, float] = (7.0, 6.0),
+         **kw: Any) -> tuple[Figure, Any]:
     fig = Figure(figsize=figsize, constrained_layout=True) if fig is None else fig
     axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
     return fig, axes
 
 
-def _pose_panels(ser, fig, title):
+def _pose_panels(ser: dict[str, Any], fig: Figure | None, title: str) -> tuple[Figure, list[Any]]:
     """eta (true, measured), mu, switching signal, body-frame translation of one run."""
     fig, axes = _new(fig, 4, 1, figsize=(7.0, 8.0), sharex=True)
     t = ser["t"]
@@ -109,7 +117,8 @@ def _pose_panels(ser, fig, title):
     return fig, arts
 
 
-def fig1(res, fig=None, reading="variance"):
+def fig1(res: ExperimentResult, fig: Figure | None = None,
+         reading: str = "variance") -> tuple[Figure, list[Any]]:
     """Fig. 1: discontinuous law under noise: eta, mu, switching signal and translation."""
     k = res.settings["controllers"]["discontinuous"]["k"]
     return _pose_panels(res.series[f"discontinuous/{reading}"], fig,
@@ -117,7 +126,8 @@ def fig1(res, fig=None, reading="variance"):
                         f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)")
 
 
-def fig2(res, fig=None, reading="variance"):
+def fig2(res: ExperimentResult, fig: Figure | None = None,
+         reading: str = "variance") -> tuple[Figure, list[Any]]:
     """Fig. 2: the same for the hybrid law."""
     c = res.settings["controllers"]["hybrid"]
     return _pose_panels(res.series[f"hybrid/{reading}"], fig,
@@ -125,7 +135,7 @@ def fig2(res, fig=None, reading="variance"):
                         f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)")
 
 
-def fig3(res, fig=None):
+def fig3(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """Fig. 3: eta over time for both laws, both noise readings."""
     fig, axes = _new(fig, 2, 1, figsize=(7.0, 5.5), sharex=True)
     arts = []
@@ -143,7 +153,7 @@ def fig3(res, fig=None):
     return fig, arts
 
 
-def fig4(res, fig=None):
+def fig4(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """Fig. 4: switches vs delta (mean, 95% CI) and mean switches over time for several delta."""
     fig, axes = _new(fig, 2, 2, figsize=(10.0, 7.0))
     arts = []
@@ -169,7 +179,7 @@ def fig4(res, fig=None):
     return fig, arts
 
 
-def fig5(res, fig=None):
+def fig5(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """Fig. 5: eta for the small vs the large delta (0.15 vs 0.95) from eta0 = -0.9, h0 = 1 (unwinding)."""
     fig, axes = _new(fig, 2, 1, figsize=(7.0, 5.5), sharex=True)
     arts = []
@@ -201,18 +211,18 @@ _EXP5_LABELS = {"pseudoinverse": "pseudoinverse law (DQ Robotics)", "continuous"
                 "discontinuous_offset": "discontinuous, offset (variant)", "hybrid_offset": "hybrid, offset (variant)"}
 
 
-def _exp5_label(res, law):
+def _exp5_label(res: ExperimentResult, law: str) -> str:
     return _EXP5_LABELS.get(law, law).format(offset=res.settings["desired_offset_angle_rad"])
 
 
-def _exp5_style(res, law):
+def _exp5_style(res: ExperimentResult, law: str) -> dict[str, Any]:
     base = law.replace("_offset", "")
     offset = law.endswith("_offset")
     return {"color": LAW_COLORS.get(base), "ls": "--" if offset else "-", "lw": 1.0 if offset else 1.6,
             "label": _exp5_label(res, law)}
 
 
-def _ee_rotation_so_far(ser):
+def _ee_rotation_so_far(ser: dict[str, Any]) -> NDArray[np.float64]:
     """Cumulative end-effector rotation (rad) from consecutive poses x_m."""
     from dqhybrid.algebra import conj, mul
     from dqhybrid.analysis.metrics import rotation_angle_error
@@ -222,7 +232,7 @@ def _ee_rotation_so_far(ser):
     return np.concatenate([[0.0], np.cumsum(step)])
 
 
-def fig6(res, fig=None):
+def fig6(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """Fig. 6: rotation of the end effector under x_d = -x_m: eta of the error and rotation travelled."""
     fig, axes = _new(fig, 2, 1, figsize=(7.5, 6.0), sharex=True)
     arts = []
@@ -246,7 +256,7 @@ def fig6(res, fig=None):
     return fig, arts
 
 
-def fig7(res, fig=None):
+def fig7(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """Fig. 7: the end effector's displacement under x_d = -x_m, and the largest joint excursion."""
     from dqhybrid.algebra import translation
 
@@ -268,7 +278,7 @@ def fig7(res, fig=None):
     return fig, arts
 
 
-def _moving_part(theta, n_samples=240):
+def _moving_part(theta: Any, n_samples: int = 240) -> Any:
     """Sample indices spread evenly along the joint-space path (the moving part of a run).
 
     A run that does not move gives its first and last samples.
@@ -281,7 +291,7 @@ def _moving_part(theta, n_samples=240):
     return np.unique(np.clip(idx, 0, len(theta) - 1))
 
 
-def fig8(res, fig=None):
+def fig8(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """Fig. 8: snapshots of the manipulator for each law (start light red, intermediate ones shaded).
 
     Snapshots are spread along the joint-space path, so a law that moves
@@ -312,7 +322,7 @@ def fig8(res, fig=None):
     return fig, arts
 
 
-def fig9(res, fig=None):
+def fig9(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """Fig. 9: the manipulator under noise: eta for both laws, and each law's switching signal."""
     fig, axes = _new(fig, 3, 1, figsize=(7.0, 7.0), sharex=True)
     arts = []
@@ -336,7 +346,7 @@ def fig9(res, fig=None):
     return fig, arts
 
 
-def fig_trap(res, fig=None):
+def fig_trap(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """The adversarial trap: eta of both laws under e = -alpha sgn(eta)."""
     fig, axes = _new(fig, 1, 1, figsize=(7.0, 3.5))
     ax = axes[0, 0]
@@ -353,7 +363,7 @@ def fig_trap(res, fig=None):
     return fig, arts
 
 
-def fig_sensitivity(res, fig=None):
+def fig_sensitivity(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """Switch counts (mean, 95% CI) and convergence delay (median under noise minus noise-free, 95% CI)
     against the sample period, per reading and law."""
     sens = res.measured["sensitivity"]
@@ -408,15 +418,16 @@ class FigureSet:
     """
 
     experiment: str
-    figures: tuple
-    animate: Callable | None = None
+    figures: tuple[tuple[str, Callable[..., tuple[Figure, Any]]], ...]
+    animate: Callable[[ExperimentResult, Path], list[Path]] | None = None
 
 
 #: The figures of each experiment, by the experiment's registered name.
 FIGURES = Registry("figure set")
 
 
-def register_figures(experiment: str, *figures, animate=None) -> FigureSet:
+def register_figures(experiment: str, *figures: tuple[str, Callable[..., tuple[Figure, Any]]],
+                     animate: Callable[[ExperimentResult, Path], list[Path]] | None = None) -> FigureSet:
     """Register the figures of ``experiment`` once: ``(stem, draw)`` pairs, and an optional ``animate``.
 
     Returns the :class:`FigureSet`; ``FIGURES.unregister(experiment)`` removes it.
@@ -434,12 +445,12 @@ def register_figures(experiment: str, *figures, animate=None) -> FigureSet:
     return FIGURES.register(FigureSet(experiment, tuple(figures), animate), name=experiment)
 
 
-def n_figures(names) -> int:
+def n_figures(names: Iterable[str]) -> int:
     """How many figures :func:`render_all` draws at most for the experiments ``names`` (progress bars)."""
     return sum(len(FIGURES[n].figures) for n in names if n in FIGURES)
 
 
-def _animate(res, out_dir, skip=()):
+def _animate(res: ExperimentResult, out_dir: str | Path, skip: Iterable[str] = ()) -> list[Path]:
     """A GIF of each manipulator run of ``res`` (series with ``theta``), but those in ``skip``."""
     from dqhybrid.plots.manipulator import animate_manipulator
 
@@ -470,7 +481,8 @@ register_figures("exp6", ("fig9_manipulator_noise", fig9), ("sensitivity_exp6", 
 register_figures("trap", ("fig_trap", fig_trap))
 
 
-def save_figure(fig, out_dir, stem, formats=("png", "svg"), dpi=110):
+def save_figure(fig: Figure, out_dir: str | Path, stem: str, formats: Sequence[str] = ("png", "svg"),
+                dpi: float = 110) -> list[Path]:
     """Save ``fig`` as ``out_dir/stem.<fmt>`` for each format; returns the paths."""
     out_dir = Path(out_dir)
     paths = []
@@ -481,7 +493,9 @@ def save_figure(fig, out_dir, stem, formats=("png", "svg"), dpi=110):
     return paths
 
 
-def render_all(results, out_dir, *, animations=False, root=None, on_figure=None, formats=("png", "svg")):
+def render_all(results: Mapping[str, ExperimentResult], out_dir: str | Path, *, animations: bool = False,
+               root: str | Path | None = None, on_figure: Callable[[], object] | None = None,
+               formats: Sequence[str] = ("png", "svg")) -> dict[str, list[str]]:
     """Draw and save every figure of a reproduction.
 
     Returns ``{experiment: [paths relative to root]}`` (``root`` defaults to
@@ -513,7 +527,7 @@ def render_all(results, out_dir, *, animations=False, root=None, on_figure=None,
     return made
 
 
-def render_run(result, fig_dir):
+def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
     """Figures of one ``dqhybrid run``: pose panels (eta, mu, switching, translation) as PNG and SVG."""
     from dqhybrid.algebra import translation
 
@@ -527,7 +541,7 @@ def render_run(result, fig_dir):
 
         fig = Figure(figsize=(5, 5), constrained_layout=True)
         ax = fig.add_subplot(1, 1, 1, projection="3d")
-        plot_manipulator_snapshots(robot_named(result.scenario.plant.robot), a["theta"], ax=ax,
+        plot_manipulator_snapshots(robot_named(cast(str, result.scenario.plant.robot)), a["theta"], ax=ax,
                                    desired_pose=a.get("x_d"))
         paths += save_figure(fig, fig_dir, "snapshots")
     return paths

@@ -8,12 +8,18 @@ python-control pattern of a result that plots itself. See
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from dqhybrid.systems import Solution
 
 __all__ = ["plot_solution"]
 
 
-def plot_solution(solution, ax=None, *, trajectory=None, label=None):
+def plot_solution(solution: Solution, ax: Any = None, *, trajectory: Any = None,
+                  label: str | None = None) -> dict[str, Any]:
     """Plot ``eta`` of the pose error and the memory of a solution over time.
 
     Parameters

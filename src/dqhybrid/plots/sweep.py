@@ -6,14 +6,19 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["plot_sweep_heatmap", "heatmap_axes", "write_sweep_heatmaps"]
 
 
-def heatmap_axes(grid_keys):
+def heatmap_axes(grid_keys: Sequence[str]) -> tuple[str, str, list[str]] | None:
     """Choose ``(x, y, facets)`` for a grid: ``controller.delta`` x the noise level, one map per other key.
 
     Falls back to the first two grid keys. Returns None for grids of fewer than two keys.
@@ -27,7 +32,8 @@ def heatmap_axes(grid_keys):
     return x, y, [k for k in keys if k not in (x, y)]
 
 
-def plot_sweep_heatmap(summary, x, y, value="switches_mean", ax=None, **imshow_kw):
+def plot_sweep_heatmap(summary: pd.DataFrame, x: str, y: str, value: str = "switches_mean", ax: Any = None,
+                       **imshow_kw: Any) -> Any:
     """Draw ``value`` of a summary table over ``x`` (columns) and ``y`` (rows).
 
     Parameters
@@ -58,7 +64,8 @@ def plot_sweep_heatmap(summary, x, y, value="switches_mean", ax=None, **imshow_k
     return im
 
 
-def write_sweep_heatmaps(summary, grid_keys, out_dir, value="switches_mean"):
+def write_sweep_heatmaps(summary: pd.DataFrame, grid_keys: Sequence[str], out_dir: str | Path,
+                         value: str = "switches_mean") -> list[Path]:
     """Write one PNG per facet (e.g. per sample period) under ``out_dir``; return the paths."""
     import matplotlib
 
