@@ -92,11 +92,11 @@ class ManipulatorKinematics(Plant):
         object.__setattr__(self, "model", ROBOTS[self.robot]())
 
     @property
-    def input_kind(self) -> str:  # type: ignore[override]
+    def input_kind(self) -> str:  # type: ignore[override]  # a property where Plant has a ClassVar
         return self.input
 
     @property
-    def n_input(self) -> int:  # type: ignore[override]
+    def n_input(self) -> int:  # type: ignore[override]  # a property where Plant has a ClassVar
         return {"body_twist": 6, "pose_rate": 8}.get(self.input, self.model.n_joints)
 
     @property
