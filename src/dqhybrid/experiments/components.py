@@ -14,11 +14,15 @@ See ``docs/conventions.md`` and ``docs/architecture.md``.
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from dqhybrid.params import Registry
 
 __all__ = ["components_markdown"]
 
 
-def _registries():
+def _registries() -> tuple[tuple[str, str, Registry], ...]:
     """``(title, where files name it, registry)`` of every sort of component, in page order."""
     from dqhybrid.control import CONTROLLERS, MEASUREMENTS
     from dqhybrid.robots import ROBOTS

@@ -17,10 +17,20 @@ runs here. See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, cast
+
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import geodesic_angle, translation_norm
 from dqhybrid.systems.solution import Summary
+
+if TYPE_CHECKING:
+    from dqhybrid.control.controllers import Controller
+    from dqhybrid.control.noise import MeasurementModel
+    from dqhybrid.systems.plant import Plant
+    from dqhybrid.systems.reference import Reference
 
 __all__ = ["run_numpy"]
 
@@ -28,19 +38,23 @@ __all__ = ["run_numpy"]
 V_INCREASE_TOL = 1e-12
 
 
-def _bad(pe, angle_tol, translation_tol):
+def _bad(pe: NDArray[np.float64], angle_tol: float, translation_tol: float) -> NDArray[np.bool_]:
     return (geodesic_angle(pe) > angle_tol) | (translation_norm(pe) > translation_tol)
 
 
-def _sampler(reference):
+def _sampler(reference: Reference) -> Callable[[float], Any]:
     if getattr(reference, "constant", False):
         fixed = reference.sample(0.0)
         return lambda t: fixed
     return reference.sample
 
 
-def run_numpy(plant, controller, measurement, reference, x0, n, period, normals, *, save_all, memory0,
-              angle_tol, translation_tol, lyapunov=None):
+def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
+              x0: NDArray[np.float64], n: int, period: float, normals: Callable[[int, int],
+              NDArray[np.float64]] | None, *, save_all: bool, memory0: NDArray[np.float64] | None,
+              angle_tol: float, translation_tol: float, lyapunov: Callable[[NDArray[np.float64],
+              NDArray[np.float64]], NDArray[np.float64]] | None = None) -> tuple[dict[str, NDArray[np.float64]],
+              Summary]:
     """Run ``n`` samples of the loop; returns ``(arrays, summary)``.
 
     ``normals(k0, steps)`` gives the standard normals of samples ``k0 .. k0 + steps - 1``,
@@ -51,9 +65,9 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
     """
     batch = x0.shape[:-1]
     x = x0
-    t = period * np.arange(n + 1)
+    t: NDArray[np.float64] = period * np.arange(n + 1, dtype=np.float64)
     sample = _sampler(reference)
-    ms = measurement.initial_state(batch)
+    ms: NDArray[np.float64] | None = measurement.initial_state(batch)
     nz = int(getattr(measurement, "n_normals", 0))
     body_twist = getattr(controller, "output_kind", None) == "body_twist"
     stream = not save_all  # streaming summaries; with every sample kept they are computed at the end
@@ -66,15 +80,18 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
         rot = np.zeros(batch) if body_twist else np.full(batch, np.nan)
         v_inc = np.zeros(batch, dtype=np.int64) if lyapunov is not None else np.full(batch, -1, dtype=np.int64)
         last_bad = np.full(batch, -1, dtype=np.int64)  # last sample index not within tolerance
-    rec = {"x": [], "error": [], "memory": [], "u": [], "y": []}
-    m = None
-    zbuf, zk0 = None, 0
+    rec: dict[str, list[Any]] = {"x": [], "error": [], "memory": [], "u": [], "y": []}
+    # set on the first sample (m, and z where the measurement draws normals)
+    m: Any = None
+    zbuf: Any = None
+    zk0 = 0
+    sw: Any = None
+    v_before: Any = None
     chunk = 4096
-    sw = None
     for k in range(n):
         if nz and (zbuf is None or k - zk0 >= zbuf.shape[0]):
             zk0 = k
-            zbuf = normals(k, min(chunk, n - k))
+            zbuf = cast("Callable[[int, int], NDArray[np.float64]]", normals)(k, min(chunk, n - k))  # nz: not None
         z = zbuf[k - zk0] if nz else None
         ref = sample(t[k])
         e = plant.output(x, ref)
@@ -133,7 +150,10 @@ def run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
     return arrays, summary
 
 
-def _summary_of_samples(t, a, period, body_twist, angle_tol, translation_tol, lyapunov):
+def _summary_of_samples(t: NDArray[np.float64], a: dict[str, NDArray[np.float64]], period: float, body_twist: bool,
+                        angle_tol: float, translation_tol: float,
+                        lyapunov: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]] | None,
+                        ) -> Summary:
     """The streaming summaries, from the saved samples in one pass (sums in time order, as streamed)."""
     n = t.shape[0] - 1
     mem, u, pe = a["memory"], a["u"], a["error"][..., :8]
