@@ -276,7 +276,6 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
             if key not in _WARNED:
                 _WARNED.add(key)
                 warnings.warn(f"simulate: {note}", CompiledBackendUnavailable, stacklevel=2)
-    normals = _normals_source(seed, ids, nz, noise_source)
     lyap = getattr(controller, "lyapunov", None)
     if use == "compiled":
         from dqhybrid.systems.compiled.run import run_compiled
@@ -288,7 +287,8 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
     else:
         from dqhybrid.systems._numpy import run_numpy
 
-        arrays, summary = run_numpy(plant, controller, measurement, reference, x0, n, period, normals,
+        arrays, summary = run_numpy(plant, controller, measurement, reference, x0, n, period,
+                                    _normals_source(seed, ids, nz, noise_source),
                                     save_all=(save == "all"), memory0=m0, angle_tol=angle_tol,
                                     translation_tol=translation_tol, lyapunov=lyap)
     summary = type(summary)(**{**vars(summary), "trial_ids": ids})
