@@ -23,12 +23,14 @@ from __future__ import annotations
 
 import math
 import types as _pytypes
+import warnings
 from collections.abc import Callable
 from typing import Any, cast
 
 import numba
 import numpy as np
 from numba import types as nt
+from numba.core.errors import NumbaExperimentalFeatureWarning
 from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as _K
@@ -39,7 +41,7 @@ from dqhybrid.systems import _kernels as _SK
 from dqhybrid.systems.compiled import common
 from dqhybrid.systems.compiled.common import V_INCREASE_TOL, _flush, _is_bad
 
-__all__ = ["SIGNATURES", "SCALAR_KERNEL_MODULES", "compile_kernel", "generic_entry", "finish_entry",
+__all__ = ["SIGNATURES", "SCALAR_KERNEL_MODULES", "compile_kernel", "as_argument", "generic_entry", "finish_entry",
            "nan_lyapunov_kernel"]
 
 _A = nt.float64[::1]
@@ -109,7 +111,7 @@ def compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
     return compiled
 
 
-def _advance_py(ref_k, out_k, step_k, meas_k, init_k, upd_k, ctrl_k, lyap_k, rprm, pprm, mprm, cprm,
+def _advance_py(ref_l, out_l, step_l, meas_l, init_l, upd_l, ctrl_l, lyap_l, rprm, pprm, mprm, cprm,
                 has_lyap, body_twist, save, period, k0, nsteps, z, nz, x, m, ms, m0, minit, n_sw, first_sw, last_sw,
                 effort, rot, last_bad, v_inc, v_before, sw_prev, sx, se, sm, su, sy, r, e, y, zi, mn, u, xn,
                 angle_tol, translation_tol):
@@ -126,6 +128,10 @@ def _advance_py(ref_k, out_k, step_k, meas_k, init_k, upd_k, ctrl_k, lyap_k, rpr
     ``sm[0]`` the initial memory) and ``su, sy`` (``(n, L, .)``). The rest is
     scratch.
     """
+    # the kernels: one-element typed lists of function pointers (a list unboxes in ~0.1 us, a
+    # function-typed argument in ~30 us: the lists make a call of this entry cheap)
+    ref_k, out_k, step_k, meas_k = ref_l[0], out_l[0], step_l[0], meas_l[0]
+    init_k, upd_k, ctrl_k, lyap_k = init_l[0], upd_l[0], ctrl_l[0], lyap_l[0]
     nl = x.shape[0]
     nm = m.shape[1]
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
@@ -196,10 +202,11 @@ def _advance_py(ref_k, out_k, step_k, meas_k, init_k, upd_k, ctrl_k, lyap_k, rpr
                 mi[c] = mn[c]
 
 
-def _finish_py(ref_k, out_k, lyap_k, rprm, pprm, cprm, has_lyap, save, period, k, x, m, last_bad, v_inc, v_before,
+def _finish_py(ref_l, out_l, lyap_l, rprm, pprm, cprm, has_lyap, save, period, k, x, m, last_bad, v_inc, v_before,
                sw_prev, sx, se, r, e, angle_tol, translation_tol):
     """The state of sample ``k`` (the end of a run, or the fast loop's first state): its convergence test,
     the Lyapunov increase of the step into it, and (``save``) its state and output at index ``k``."""
+    ref_k, out_k, lyap_k = ref_l[0], out_l[0], lyap_l[0]
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
     rprm, pprm, cprm, r, e = borrowed(rprm), borrowed(pprm), borrowed(cprm), borrowed(r), borrowed(e)
     ref_k(period * k, rprm, r)
@@ -219,7 +226,23 @@ def _finish_py(ref_k, out_k, lyap_k, rprm, pprm, cprm, has_lyap, save, period, k
 
 
 def _fn(component: str, role: str) -> Any:
-    return nt.FunctionType(SIGNATURES[(component, role)])
+    """The argument type of a kernel: a typed list of (one) function pointer of its signature."""
+    return nt.ListType(nt.FunctionType(SIGNATURES[(component, role)]))
+
+
+_ARGUMENTS: dict[Any, Any] = {}
+
+
+def as_argument(compiled: Any, component: str, role: str) -> Any:
+    """A compiled kernel as the generic loop takes it: a one-element ``numba.typed.List`` (memoised)."""
+    key = (compiled, component, role)
+    if key not in _ARGUMENTS:
+        from numba.typed import List
+
+        lst = List.empty_list(nt.FunctionType(SIGNATURES[(component, role)]))
+        lst.append(compiled)
+        _ARGUMENTS[key] = lst
+    return _ARGUMENTS[key]
 
 
 _ADVANCE_SIG = nt.void(
@@ -250,7 +273,11 @@ _TAG = source_tag(*_SOURCES)
 def _entry(fn: Callable[..., Any], sig: Any) -> Any:
     clone = _pytypes.FunctionType(fn.__code__, fn.__globals__, fn.__name__.strip("_"), fn.__defaults__)
     clone.__qualname__ = f"generic{fn.__name__}_{_TAG}"
-    return numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
+    # numba calls its first-class functions experimental (they are, since numba 0.49; every backend
+    # and combination here is tested against the numpy path): not a message for every user's first run
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
+        return numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
 
 
 #: The generic loop and the end of a run, compiled once for every combination of components.

@@ -85,7 +85,7 @@ def _kernel(obj: Any, component: str, role: str, required: bool = True) -> Any:
         if required:
             raise ValueError(f"the {component} {type(obj).__name__} has no compiled {role!r} kernel")
         return None
-    return G.compile_kernel(fn, component, role)
+    return G.as_argument(G.compile_kernel(fn, component, role), component, role)
 
 
 def component_kernels(plant: Plant, controller: Controller, measurement: MeasurementModel,
@@ -97,7 +97,8 @@ def component_kernels(plant: Plant, controller: Controller, measurement: Measure
         step=_kernel(plant, "plant", "step"), meas=_kernel(measurement, "measurement", "measure"),
         init=_kernel(controller, "controller", "init"), update=_kernel(controller, "controller", "update"),
         output=_kernel(controller, "controller", "output"),
-        lyap=lyap if lyap is not None else G.compile_kernel(G.nan_lyapunov_kernel, "controller", "lyapunov"),
+        lyap=lyap if lyap is not None else G.as_argument(G.compile_kernel(G.nan_lyapunov_kernel, "controller",
+                                                                          "lyapunov"), "controller", "lyapunov"),
         has_lyap=lyap is not None,
         rprm=kernel_parameters(reference), pprm=kernel_parameters(plant), mprm=kernel_parameters(measurement),
         cprm=kernel_parameters(controller),
