@@ -23,7 +23,7 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -84,6 +84,8 @@ class ManipulatorKinematics(Plant):
                        doc="what the controller commands: an end-effector body twist, a pose rate, joint rates")
     model: Manipulator = field(  # type: ignore[assignment]  # None: set in check()
         default=None, init=False, repr=False, compare=False)
+    #: The last (x, fkm, pose Jacobian), see _kinematics; not part of the value.
+    _last: list[Any] = field(default_factory=list, init=False, repr=False, compare=False)
 
     kind: ClassVar[str] = "manipulator"
     state_kind: ClassVar[str] = "joints"
@@ -118,17 +120,28 @@ class ManipulatorKinematics(Plant):
             raise ValueError(f"Expected {name} to have shape (..., {self.model.n_joints}), got {theta.shape}")
         return theta
 
+    def _kinematics(self, x: RealArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``fkm_and_pose_jacobian(x)``, remembered for the last ``x`` (a sample asks for it twice: the
+        output, then the step). The cache holds copies and is exact: the same ``x`` bit for bit."""
+        xa = np.asarray(x, dtype=np.float64)
+        last = self._last
+        if last and last[0].shape == xa.shape and np.array_equal(last[0], xa):
+            return last[1], last[2]
+        x_m, J = self.model.fkm_and_pose_jacobian(xa)
+        last[:] = [xa.copy(), x_m, J]
+        return x_m, J
+
     def pose(self, x: RealArrayLike) -> NDArray[np.float64]:
-        return self.model.fkm_and_pose_jacobian(x)[0]
+        return self._kinematics(x)[0]
 
     def output(self, x: RealArrayLike, ref: ReferenceSample) -> NDArray[np.float64]:
-        return pose_error(ref.x_d, self.model.fkm_and_pose_jacobian(x)[0])
+        return pose_error(ref.x_d, self._kinematics(x)[0])
 
     def joint_rates(self, x: RealArrayLike, u: RealArrayLike) -> NDArray[np.float64]:
         """``theta_dot (..., n)`` that input ``u`` commands at joints ``x``."""
         if self.input == "joint_velocities":
             return np.asarray(u, dtype=np.float64)
-        x_m, J = self.model.fkm_and_pose_jacobian(x)
+        x_m, J = self._kinematics(x)
         Jp = damped_pseudoinverse(J, self.damping)
         if self.input == "pose_rate":
             return _apply(Jp, np.asarray(u, dtype=np.float64))
@@ -136,7 +149,7 @@ class ManipulatorKinematics(Plant):
 
     def realized_twist(self, x: RealArrayLike, u: RealArrayLike) -> NDArray[np.float64]:
         """The end-effector body twist vec6 ``(..., 6)`` the joint rates of ``u`` produce: ``2 x_m^* J theta_dot``."""
-        x_m, J = self.model.fkm_and_pose_jacobian(x)
+        x_m, J = self._kinematics(x)
         w = 2.0 * mul(conj(x_m), _apply(J, self.joint_rates(x, u)))
         return w[..., [1, 2, 3, 5, 6, 7]]
 

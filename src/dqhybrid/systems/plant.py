@@ -111,7 +111,8 @@ class Plant(Component, ABC):
 
     def output(self, x: RealArrayLike, ref: ReferenceSample) -> NDArray[np.float64]:
         """``(..., n_output)``: the pose error ``x_d^* pose(x)`` (and, for richer plants, more)."""
-        return pose_error(ref.x_d, self.pose(x))
+        pose = self.pose(x)
+        return np.asarray(pose, dtype=np.float64) if ref.is_identity else pose_error(ref.x_d, pose)
 
     @abstractmethod
     def step(self, x: RealArrayLike, u: RealArrayLike, period: float) -> NDArray[np.float64]:
@@ -176,9 +177,14 @@ class RigidBodyKinematics(Plant):
 
     def flow(self, t: float, x: NDArray[np.float64], u: RealArrayLike) -> NDArray[np.float64]:
         # x' = 1/2 x w, with the unvalidated kernel: this runs at every stage of every ODE step
-        w = pure_from_vec6(u)
-        out = np.stack(np.broadcast_arrays(*K.dqmul(*(x[..., i] for i in range(8)),
-                                                    *(w[..., i] for i in range(8)))), axis=-1)
+        u = np.asarray(u, dtype=np.float64)
+        if x.ndim == 1:  # one state (the continuous-time solver): scalars, no broadcasting
+            out = np.array(K.dqmul(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7],
+                                   0.0, u[0], u[1], u[2], 0.0, u[3], u[4], u[5]))
+        else:
+            w = pure_from_vec6(u)
+            out = np.stack(np.broadcast_arrays(*K.dqmul(*(x[..., i] for i in range(8)),
+                                                        *(w[..., i] for i in range(8)))), axis=-1)
         out *= 0.5
         return out
 

@@ -18,7 +18,7 @@ hysteresis decisions and Lyapunov value), vector parts negated. See
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -57,11 +57,11 @@ class ReferenceSample:
     x_d: NDArray[np.float64]
     xi_d: NDArray[np.float64]
     dxi_d: NDArray[np.float64]
+    #: ``x_d`` is exactly ``1`` (the error then is the pose itself); computed on construction.
+    is_identity: bool = field(init=False, repr=False, compare=False)
 
-    @property
-    def is_identity(self) -> bool:
-        """``x_d`` is exactly ``1`` (the error then is the pose itself)."""
-        return bool(np.all(self.x_d == IDENTITY))
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "is_identity", bool(np.all(np.asarray(self.x_d) == IDENTITY)))
 
     def as_vector(self) -> NDArray[np.float64]:
         """``[x_d, xi_d, dxi_d]`` ``(20,)``: the layout the compiled kernels read."""

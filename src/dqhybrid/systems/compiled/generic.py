@@ -31,6 +31,7 @@ import numba
 import numpy as np
 from numba import types as nt
 from numba.core.errors import NumbaExperimentalFeatureWarning
+from numba.typed import List
 from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as _K
@@ -41,7 +42,7 @@ from dqhybrid.systems import _kernels as _SK
 from dqhybrid.systems.compiled import common
 from dqhybrid.systems.compiled.common import V_INCREASE_TOL, _flush, _is_bad
 
-__all__ = ["SIGNATURES", "SCALAR_KERNEL_MODULES", "compile_kernel", "as_argument", "generic_entry", "finish_entry",
+__all__ = ["SIGNATURES", "SCALAR_KERNEL_MODULES", "compile_kernel", "as_arguments", "generic_entry", "finish_entry",
            "nan_lyapunov_kernel"]
 
 _A = nt.float64[::1]
@@ -230,18 +231,41 @@ def _fn(component: str, role: str) -> Any:
     return nt.ListType(nt.FunctionType(SIGNATURES[(component, role)]))
 
 
+_ROLES = (("reference", "sample"), ("plant", "output"), ("plant", "step"), ("measurement", "measure"),
+          ("controller", "init"), ("controller", "update"), ("controller", "output"), ("controller", "lyapunov"))
+
+
+def _make_arguments_py(ref_k, out_k, step_k, meas_k, init_k, upd_k, ctrl_k, lyap_k):
+    lists = (List.empty_list(_FT[0]), List.empty_list(_FT[1]), List.empty_list(_FT[2]), List.empty_list(_FT[3]),
+             List.empty_list(_FT[4]), List.empty_list(_FT[5]), List.empty_list(_FT[6]), List.empty_list(_FT[7]))
+    lists[0].append(ref_k)
+    lists[1].append(out_k)
+    lists[2].append(step_k)
+    lists[3].append(meas_k)
+    lists[4].append(init_k)
+    lists[5].append(upd_k)
+    lists[6].append(ctrl_k)
+    lists[7].append(lyap_k)
+    return lists
+
+
+_FT = tuple(nt.FunctionType(SIGNATURES[r]) for r in _ROLES)
 _ARGUMENTS: dict[Any, Any] = {}
 
 
-def as_argument(compiled: Any, component: str, role: str) -> Any:
-    """A compiled kernel as the generic loop takes it: a one-element ``numba.typed.List`` (memoised)."""
-    key = (compiled, component, role)
-    if key not in _ARGUMENTS:
-        from numba.typed import List
+def as_arguments(kernels: tuple[Any, ...]) -> tuple[Any, ...]:
+    """The eight compiled kernels (in the order of the generic loop's arguments) as it takes them:
+    one-element ``numba.typed.List`` s of function pointers, made in compiled code (memoised).
 
-        lst = List.empty_list(nt.FunctionType(SIGNATURES[(component, role)]))
-        lst.append(compiled)
-        _ARGUMENTS[key] = lst
+    A typed list unboxes in ~0.1 us where a function-typed argument takes ~30 us, so a call of the
+    loop costs ~1 us; making the lists in compiled code (one cached entry) avoids compiling the
+    typed-list methods in every process (~0.15 s per list made from Python).
+    """
+    key = tuple(kernels)
+    if key not in _ARGUMENTS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
+            _ARGUMENTS[key] = _make_arguments(*kernels)
     return _ARGUMENTS[key]
 
 
@@ -279,6 +303,9 @@ def _entry(fn: Callable[..., Any], sig: Any) -> Any:
         warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
         return numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
 
+
+_MAKE_SIG = nt.Tuple(tuple(nt.ListType(ft) for ft in _FT))(*_FT)
+_make_arguments = _entry(_make_arguments_py, _MAKE_SIG)
 
 #: The generic loop and the end of a run, compiled once for every combination of components.
 generic_entry = _entry(_advance_py, _ADVANCE_SIG)

@@ -85,20 +85,21 @@ def _kernel(obj: Any, component: str, role: str, required: bool = True) -> Any:
         if required:
             raise ValueError(f"the {component} {type(obj).__name__} has no compiled {role!r} kernel")
         return None
-    return G.as_argument(G.compile_kernel(fn, component, role), component, role)
+    return G.compile_kernel(fn, component, role)
 
 
 def component_kernels(plant: Plant, controller: Controller, measurement: MeasurementModel,
                       reference: Reference) -> Kernels:
     """Compile (or fetch) every kernel of a combination; ``ValueError`` naming the first one missing."""
     lyap = _kernel(controller, "controller", "lyapunov", required=False)
+    compiled = (_kernel(reference, "reference", "sample"), _kernel(plant, "plant", "output"),
+                _kernel(plant, "plant", "step"), _kernel(measurement, "measurement", "measure"),
+                _kernel(controller, "controller", "init"), _kernel(controller, "controller", "update"),
+                _kernel(controller, "controller", "output"),
+                lyap if lyap is not None else G.compile_kernel(G.nan_lyapunov_kernel, "controller", "lyapunov"))
+    ref, out, step, meas, init, update, output, lyap_arg = G.as_arguments(compiled)
     return Kernels(
-        ref=_kernel(reference, "reference", "sample"), out=_kernel(plant, "plant", "output"),
-        step=_kernel(plant, "plant", "step"), meas=_kernel(measurement, "measurement", "measure"),
-        init=_kernel(controller, "controller", "init"), update=_kernel(controller, "controller", "update"),
-        output=_kernel(controller, "controller", "output"),
-        lyap=lyap if lyap is not None else G.as_argument(G.compile_kernel(G.nan_lyapunov_kernel, "controller",
-                                                                          "lyapunov"), "controller", "lyapunov"),
+        ref=ref, out=out, step=step, meas=meas, init=init, update=update, output=output, lyap=lyap_arg,
         has_lyap=lyap is not None,
         rprm=kernel_parameters(reference), pprm=kernel_parameters(plant), mprm=kernel_parameters(measurement),
         cprm=kernel_parameters(controller),
