@@ -142,3 +142,40 @@ def test_param_rejects_bad_declarations():
     with pytest.raises(ValueError, match="size"):
         Param(name="x", kind="vector")
     assert repr(REQUIRED) == "REQUIRED"
+
+
+@dataclass(frozen=True)
+class Body(Component):
+    """A body with a matrix parameter."""
+
+    kind: ClassVar[str] = "body"
+    inertia: tuple = param(((1.0, 0.0), (0.0, 2.0)), kind="matrix", size=2, unit="kg m^2", doc="inertia")
+
+
+def test_matrix_parameters_are_row_tuples_and_flatten_row_major():
+    b = Body(np.array([[1, 2], [3, 4]]))
+    assert b.inertia == ((1.0, 2.0), (3.0, 4.0))
+    np.testing.assert_array_equal(kernel_parameters(b), [1.0, 2.0, 3.0, 4.0])
+    hash(b)  # frozen and hashable, like every component
+    for bad in ([1.0, 2.0], [[1.0, np.nan], [0.0, 1.0]], "eye", np.eye(3)):
+        with pytest.raises(ValueError, match=r"Expected inertia to be a 2x2 matrix of finite numbers"):
+            Body(bad)
+    p = schema(Body)[0]
+    assert p.describe() == "2x2 reals" and "a list of 2 rows of 2 numbers" in p.expected()
+
+
+@pytest.mark.parametrize(
+    "value, match",
+    [
+        ([1.0, 2.0, 3.0], r"body\.inertia = \[1\.0, 2\.0, 3\.0\]: expected a 2x2 matrix"),
+        ([[1.0, 0.0], [0.0]], r"body\.inertia\[1\] = \[0\.0\]: expected a row of 2 numbers$"),
+        ([[1.0, "a"], [0.0, 1.0]], r"body\.inertia\[0\]\[1\] = 'a': expected a number$"),
+        ([[1.0, 0.0], [float("inf"), 1.0]], r"body\.inertia\[1\]\[0\] = inf: expected a finite number$"),
+    ],
+)
+def test_matrix_file_values_get_one_line_errors(value, match):
+    reg = Registry("body")
+    reg.register(Body)
+    with pytest.raises(FileProblem, match=r"^f\.toml: " + match):
+        reg.check_table("body", {"inertia": value}, "body", fail)
+    assert reg.check_table("body", {"inertia": [[1, 0], [0, 3]]}, "body", fail) == {"inertia": ((1.0, 0.0), (0.0, 3.0))}

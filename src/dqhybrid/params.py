@@ -49,7 +49,7 @@ __all__ = [
     "FileFail",
 ]
 
-KINDS = ("real", "int", "bool", "choice", "vector", "str")
+KINDS = ("real", "int", "bool", "choice", "vector", "matrix", "str")
 
 
 class _Required:
@@ -105,7 +105,7 @@ class Param:
         the names registered at the time of the check (a robot registered later
         is accepted too).
     size : int or None
-        Length of a ``"vector"`` parameter.
+        Length of a ``"vector"`` parameter, rows (= columns) of a ``"matrix"``.
     noun : str
         How file messages name a value: ``"a number"`` (default for reals),
         ``"a gain"``, ``"an integer"``.
@@ -129,8 +129,8 @@ class Param:
             raise ValueError(f"Expected kind in {KINDS}, got {self.kind!r}")
         if self.kind == "choice" and self.choices is None:
             raise ValueError(f"Expected choices for the choice parameter {self.name!r}")
-        if self.kind == "vector" and not (isinstance(self.size, int) and self.size > 0):
-            raise ValueError(f"Expected a size > 0 for the vector parameter {self.name!r}")
+        if self.kind in ("vector", "matrix") and not (isinstance(self.size, int) and self.size > 0):
+            raise ValueError(f"Expected a size > 0 for the {self.kind} parameter {self.name!r}")
 
     # ------------------------------------------------------------ descriptions
     @property
@@ -170,6 +170,8 @@ class Param:
             return f"one of {list(self._options)}"
         if self.kind == "vector":
             return f"a list of {self.size} numbers"
+        if self.kind == "matrix":
+            return f"a {self.size}x{self.size} matrix (a list of {self.size} rows of {self.size} numbers)"
         if self.kind == "str":
             return "a string"
         noun = self.noun or ("an integer" if self.kind == "int" else "a number")
@@ -187,6 +189,8 @@ class Param:
             return " \\| ".join(repr(c) if isinstance(c, str) else f"{c:g}" for c in self._options)
         if self.kind == "vector":
             return f"{self.size} reals"
+        if self.kind == "matrix":
+            return f"{self.size}x{self.size} reals"
         return self.kind
 
     # ------------------------------------------------------------ checking
@@ -232,6 +236,15 @@ class Param:
             if arr is None or arr.shape != (self.size,) or not np.all(np.isfinite(arr)):
                 raise ValueError(f"Expected {n} to be {self.size} finite numbers, got {value!r}")
             return tuple(float(x) for x in arr)
+        if self.kind == "matrix":
+            try:
+                arr = None if isinstance(value, str) else np.asarray(value, dtype=np.float64)
+            except (TypeError, ValueError):
+                arr = None
+            k = self.size
+            if arr is None or arr.shape != (k, k) or not np.all(np.isfinite(arr)):
+                raise ValueError(f"Expected {n} to be a {k}x{k} matrix of finite numbers, got {value!r}")
+            return tuple(tuple(float(x) for x in row) for row in arr)
         if not isinstance(value, str):
             raise TypeError(f"Expected {n} to be a string, got {type(value).__name__}")
         return value
@@ -265,6 +278,22 @@ class Param:
                     fail(f"{key}[{i}]", v, "a finite number")
                 out.append(float(v))
             return tuple(out)
+        if self.kind == "matrix":
+            if not isinstance(value, list) or len(value) != self.size:
+                fail(key, value, self.expected())
+            rows = []
+            for i, row in enumerate(value):
+                if not isinstance(row, list) or len(row) != self.size:
+                    fail(f"{key}[{i}]", row, f"a row of {self.size} numbers")
+                out_row = []
+                for j, v in enumerate(row):
+                    if isinstance(v, bool) or not isinstance(v, (int, float)):
+                        fail(f"{key}[{i}][{j}]", v, "a number")
+                    if not math.isfinite(float(v)):
+                        fail(f"{key}[{i}][{j}]", v, "a finite number")
+                    out_row.append(float(v))
+                rows.append(tuple(out_row))
+            return tuple(rows)
         if not isinstance(value, str):
             fail(key, value, "a string")
         return value
@@ -346,6 +375,8 @@ def kernel_parameters(component: Any) -> NDArray[np.float64]:
             vals.append(np.nan if v is None else float(v))
         elif p.kind == "vector":
             vals.extend(np.nan if v is None else float(x) for x in (v or ()))
+        elif p.kind == "matrix":  # row-major
+            vals.extend([np.nan] * (p.size or 0) ** 2 if v is None else [float(x) for row in v for x in row])
     return np.array(vals, dtype=np.float64)
 
 
