@@ -101,6 +101,8 @@ def test_plant_step_is_the_flow_over_a_short_period(kind):
     n = plant.n_state
     if plant.state_kind == "pose":
         x = random_unit_dual_quaternions(RNG, ())
+    elif plant.state_kind == "pose_twist":  # a pose, then n - 8 velocities
+        x = np.concatenate([random_unit_dual_quaternions(RNG, ()), RNG.uniform(-1.0, 1.0, n - 8)])
     else:
         x = RNG.uniform(-1.0, 1.0, n)
     x = plant.check_state(x)

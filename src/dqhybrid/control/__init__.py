@@ -17,6 +17,13 @@ from dqhybrid.control.controllers import (
     HybridHysteresis,
     RigidBodyLaw,
 )
+from dqhybrid.control.wrench import (
+    ConstantWrench,
+    FilipeTsiotras,
+    HybridPoseWrench,
+    MayhewSanfeliceTeel,
+    WrenchLaw,
+)
 from dqhybrid.control.noise import (
     MEASUREMENTS,
     AdversarialTrap,
@@ -39,6 +46,11 @@ __all__ = [
     "Discontinuous",
     "Continuous",
     "ContinuousLog",
+    "WrenchLaw",
+    "ConstantWrench",
+    "MayhewSanfeliceTeel",
+    "HybridPoseWrench",
+    "FilipeTsiotras",
     "MeasurementModel",
     "MEASUREMENTS",
     "NoNoise",

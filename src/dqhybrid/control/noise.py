@@ -1,7 +1,12 @@
 r"""Measurement models: what the controller sees instead of the true error.
 
-Every model maps the true error ``x (..., 8)`` at sample time ``t`` to a
-measurement ``y (..., 8)``. Stochastic models consume ``n_normals`` standard
+Every model maps the plant's true output ``x (..., n)`` at sample time ``t``
+to a measurement ``y (..., n)``. The output starts with the pose error (8
+components); a torque-driven body adds its twist error (6 more,
+:class:`dqhybrid.systems.RigidBodyDynamics`). A *pose* model perturbs the first
+8 components and passes the rest through; a *twist* model
+(:attr:`MeasurementModel.acts_on` ``== "twist"``) perturbs components 8..13;
+:class:`Sensors` chains models (e.g. a pose model and a twist model). Stochastic models consume ``n_normals`` standard
 normal draws per sample, handed to them by the simulation loop as
 ``z (..., n_normals)``; the loop draws them from explicit
 :class:`numpy.random.Generator` streams (one per trial), so a model never
@@ -25,7 +30,6 @@ from numpy.typing import NDArray
 from dqhybrid.algebra import exp as dq_exp
 from dqhybrid.algebra import mul, normalize
 from dqhybrid.algebra._typing import RealArrayLike
-from dqhybrid.algebra._validation import as_dq
 from dqhybrid.control import _measure as _M
 from dqhybrid.params import Component, Registry, param
 
@@ -60,6 +64,13 @@ class MeasurementModel(Component, ABC):
     n_state: ClassVar[int] = 0
     #: Per-element kernel for the compiled backend (``{"measure": fn}``), or None: numpy only.
     kernels: ClassVar[dict[str, Callable[..., Any]] | None] = None
+    #: What the model perturbs: ``"pose"`` (components 0..7) or ``"twist"`` (8..13, a torque-driven plant).
+    acts_on: ClassVar[str] = "pose"
+
+    @property
+    def min_output(self) -> int:
+        """Components the plant's output must have for this model (8, or 14 for a twist model)."""
+        return 14 if self.acts_on == "twist" else 8
 
     @property
     def stochastic(self) -> bool:
@@ -74,6 +85,15 @@ class MeasurementModel(Component, ABC):
                 state: NDArray[np.float64] | None = None,
                 dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """Return ``(y, state)``: the measurement ``(..., 8)`` and the updated state."""
+
+    def _output(self, x: RealArrayLike) -> NDArray[np.float64]:
+        """The true output ``(..., n >= min_output)`` as float64, else ``ValueError``."""
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim == 0 or x.shape[-1] < self.min_output:
+            what = "the pose error (..., 8)" if self.min_output == 8 else "the pose and twist errors (..., 14)"
+            raise ValueError(f"{type(self).__name__} measures {what}: expected x of shape (..., >= "
+                             f"{self.min_output}), got {x.shape}")
+        return x
 
     def _need_z(self, z: RealArrayLike | None, x: NDArray[np.float64]) -> NDArray[np.float64]:
         if z is None:
@@ -99,7 +119,16 @@ class NoNoise(MeasurementModel):
     def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
                 state: NDArray[np.float64] | None = None,
                 dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-        return as_dq(x).copy(), state
+        return self._output(x).copy(), state
+
+
+def _with_pose(x: NDArray[np.float64], pose: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``[pose, x[..., 8:]]``: a new pose part with the rest of the output passed through (broadcast)."""
+    if x.shape[-1] == 8:
+        return pose
+    shape = np.broadcast_shapes(pose.shape[:-1], x.shape[:-1])
+    rest = np.broadcast_to(x[..., 8:], shape + (x.shape[-1] - 8,))
+    return np.concatenate([np.broadcast_to(pose, shape + (8,)), rest], axis=-1)
 
 
 @MEASUREMENTS.register
@@ -137,11 +166,13 @@ class EtaGaussian(MeasurementModel):
     def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
                 state: NDArray[np.float64] | None = None,
                 dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-        x = as_dq(x)
+        x = self._output(x)
         z = self._need_z(z, x)
-        y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, z.shape[:-1] + (8,))))
+        y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, z.shape[:-1] + x.shape[-1:])))
         y[..., 0] = y[..., 0] + self.std * z[..., 0]
-        return (normalize(y) if self.renormalize else y), state
+        if self.renormalize:
+            y[..., :8] = normalize(y[..., :8])
+        return y, state
 
 
 @MEASUREMENTS.register
@@ -163,10 +194,10 @@ class ManifoldGaussian(MeasurementModel):
     def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
                 state: NDArray[np.float64] | None = None,
                 dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-        x = as_dq(x)
+        x = self._output(x)
         z = self._need_z(z, x)
         scale = 0.5 * np.array([self.std_rotation] * 3 + [self.std_translation] * 3)
-        return mul(x, dq_exp(z * scale)), state
+        return _with_pose(x, mul(x[..., :8], dq_exp(z * scale))), state
 
 
 @MEASUREMENTS.register
@@ -187,10 +218,10 @@ class NormalizedRandom(MeasurementModel):
     def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
                 state: NDArray[np.float64] | None = None,
                 dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-        x = as_dq(x)
+        x = self._output(x)
         z = self._need_z(z, x)
         e = z / np.linalg.norm(z, axis=-1, keepdims=True)
-        return normalize(x + self.magnitude * e), state
+        return _with_pose(x, normalize(x[..., :8] + self.magnitude * e)), state
 
 
 @MEASUREMENTS.register
@@ -217,7 +248,7 @@ class OrnsteinUhlenbeckEta(MeasurementModel):
     def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
                 state: NDArray[np.float64] | None = None,
                 dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-        x = as_dq(x)
+        x = self._output(x)
         z = self._need_z(z, x)
         if dt is None or not dt > 0:
             raise ValueError(f"OrnsteinUhlenbeckEta needs the sample period dt > 0, got {dt!r}")
@@ -225,7 +256,7 @@ class OrnsteinUhlenbeckEta(MeasurementModel):
             state = self.initial_state(x.shape[:-1])
         a = math.exp(-dt / self.tau)
         n = a * state[..., 0] + self.std * math.sqrt(1.0 - a * a) * z[..., 0]
-        y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, n.shape + (8,))))
+        y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, n.shape + x.shape[-1:])))
         y[..., 0] += n
         return y, n[..., None]
 
@@ -249,7 +280,7 @@ class AdversarialTrap(MeasurementModel):
     def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
                 state: NDArray[np.float64] | None = None,
                 dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-        y = as_dq(x).copy()
+        y = self._output(x).copy()
         y[..., 0] -= self.alpha * np.where(y[..., 0] >= 0.0, 1.0, -1.0)
         return y, state
 
@@ -272,6 +303,6 @@ class EtaSinusoid(MeasurementModel):
     def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
                 state: NDArray[np.float64] | None = None,
                 dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-        y = as_dq(x).copy()
+        y = self._output(x).copy()
         y[..., 0] += self.amplitude * np.sin(2.0 * np.pi * self.frequency_hz * np.asarray(t) + self.phase)
         return y, state

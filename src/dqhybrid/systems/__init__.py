@@ -3,7 +3,8 @@
 The four protocols every component follows -- :class:`Plant` (here),
 :class:`Controller` and :class:`MeasurementModel` (defined in
 :mod:`dqhybrid.control`, re-exported here), :class:`Reference` (here) --,
-the plant of the paper (:class:`RigidBodyKinematics`), the references
+the plant of the paper (:class:`RigidBodyKinematics`), the torque-driven
+rigid body of the dynamic level (:class:`RigidBodyDynamics`), the references
 (:class:`ConstantPose`), one :func:`simulate` and its :class:`Solution`,
 and the backends that run it (numpy, compiled, continuous time). See
 ``docs/conventions.md`` and ``docs/architecture.md``.
@@ -12,6 +13,7 @@ and the backends that run it (numpy, compiled, continuous time). See
 from dqhybrid.control.controllers import Controller
 from dqhybrid.control.noise import MeasurementModel
 from dqhybrid.systems._continuous import closed_loop_system
+from dqhybrid.systems.dynamics import RigidBodyDynamics, dual_inertia_acceleration
 from dqhybrid.systems.plant import PLANTS, Plant, RigidBodyKinematics, rigid_body_step
 from dqhybrid.systems.reference import REFERENCES, ConstantPose, Reference, ReferenceSample, pose_error
 from dqhybrid.systems.simulate import CompiledBackendUnavailable, check_period_horizon, simulate
@@ -24,6 +26,8 @@ __all__ = [
     "Reference",
     "ReferenceSample",
     "RigidBodyKinematics",
+    "RigidBodyDynamics",
+    "dual_inertia_acceleration",
     "ConstantPose",
     "PLANTS",
     "REFERENCES",

@@ -10,6 +10,7 @@ below are the compiled algebra kernels). See ``docs/conventions.md``.
 from __future__ import annotations
 
 from dqhybrid.algebra._kernels import dq_exp_pure, dq_renormalize, dqmul
+from dqhybrid.systems._dynamics import cf4_step, inertia_inverse, twist_error
 
 __all__ = []
 
@@ -42,3 +43,31 @@ def constant_pose_kernel(t, prm, r):
         r[c] = prm[c]
     for c in range(8, 20):
         r[c] = 0.0
+
+
+def rigid_body_dynamics_output_kernel(x, r, prm, e):
+    """e = [x_d* x, xi - x_e* xi_d x_e] (:meth:`dqhybrid.systems.RigidBodyDynamics.output`)."""
+    rigid_body_output_kernel(x, r, prm, e)
+    if r[8] == 0.0 and r[9] == 0.0 and r[10] == 0.0 and r[11] == 0.0 and r[12] == 0.0 and r[13] == 0.0:
+        for c in range(8, 14):
+            e[c] = x[c]
+        return
+    o = twist_error(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], x[8], x[9], x[10], x[11], x[12], x[13],
+                    r[8], r[9], r[10], r[11], r[12], r[13])
+    for c in range(6):
+        e[8 + c] = o[c]
+
+
+def rigid_body_dynamics_step_kernel(x, u, period, prm, xn):
+    """prm = [mass, inertia (9, row-major), substeps]: ``substeps`` CF4 steps with the wrench u = [f, tau] held."""
+    J = (prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7], prm[8], prm[9])
+    Ji = inertia_inverse(prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7], prm[8], prm[9])
+    inv_m = 1.0 / prm[0]
+    n = int(prm[10])
+    h = period / n
+    s = (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13])
+    for _ in range(n):
+        s = cf4_step(s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], s[13],
+                     u[0], u[1], u[2], u[3], u[4], u[5], h, inv_m, J, Ji)
+    for c in range(14):
+        xn[c] = s[c]

@@ -107,6 +107,10 @@ def _check_components(plant: Plant, controller: Controller, measurement: Measure
         if missing:
             raise TypeError(f"Expected {name} to follow the {name} protocol (docs/architecture.md), got "
                             f"{type(obj).__name__} without {', '.join(missing)}")
+    need = int(getattr(measurement, "min_output", 8))
+    if need > int(getattr(plant, "n_output", 8)):
+        raise ValueError(f"measurement {type(measurement).__name__} needs a plant output of >= {need} components "
+                         f"(pose and twist errors), but the {type(plant).__name__} plant gives {plant.n_output}")
     if controller.output_kind != plant.input_kind:
         try:
             plant = plant.with_input(controller.output_kind)

@@ -37,7 +37,9 @@ from numpy.typing import NDArray
 from dqhybrid.algebra import _kernels as _K
 from dqhybrid.control import _laws as _L
 from dqhybrid.control import _measure as _M
+from dqhybrid.control import _wrench as _W
 from dqhybrid.jit import borrowed, borrowed_row, compile_functions, source_tag
+from dqhybrid.systems import _dynamics as _SD
 from dqhybrid.systems import _kernels as _SK
 from dqhybrid.systems.compiled import common
 from dqhybrid.systems.compiled.common import V_INCREASE_TOL, _flush, _is_bad
@@ -63,7 +65,7 @@ SIGNATURES = {
 }
 
 #: Modules of the shipped per-element kernels: compiled together through :func:`dqhybrid.jit.compile_functions`.
-SCALAR_KERNEL_MODULES = (_K, _L, _M, _SK)
+SCALAR_KERNEL_MODULES = (_K, _L, _M, _W, _SD, _SK)
 _KERNEL_TAG = source_tag(*SCALAR_KERNEL_MODULES)
 _SHARED = None  # the namespace of the compiled scalar-kernel modules, made on first use
 _COMPILED: dict[tuple[Any, str, str], Any] = {}

@@ -1,0 +1,170 @@
+r"""Wrench-level control laws on components, shared by the numpy classes and the compiled kernels.
+
+Each law takes the *measured* output of a torque-driven rigid body
+(:class:`dqhybrid.systems.RigidBodyDynamics`): the pose error ``y0..y7``
+(``eta = y0``, ``mu = y1..y3``, dual part ``y4..y7``) and the body twist
+error ``y8..y13`` (``w``, then ``v``, body axes), and returns the body wrench
+``(f, tau)`` as six components, force first. One definition for every path,
+as in :mod:`dqhybrid.control._laws`. See ``docs/conventions.md`` and
+``docs/dynamics.md``.
+
+Written by hand: these are the equations of Mayhew, Sanfelice and Teel (2011),
+of Filipe and Tsiotras (2015) and our synthesis of the two, which no library
+provides.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
+    from numba.extending import register_jitable as _jitable
+except ImportError:  # pragma: no cover
+    def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
+        return fn
+
+from dqhybrid.algebra._kernels import qmul
+from dqhybrid.control._laws import hysteresis_update, sgn_bar
+
+__all__ = []
+
+
+@_jitable
+def body_position(y0, y1, y2, y3, y4, y5, y6, y7):
+    """``p_b = 2 r^* d``: the translation in body axes of the pose ``r + e d`` (vector part)."""
+    p = qmul(y0, -y1, -y2, -y3, y4, y5, y6, y7)
+    return 2.0 * p[1], 2.0 * p[2], 2.0 * p[3]
+
+
+@_jitable
+def clip_axis(u, limit):
+    """``u`` clipped to ``[-limit, limit]``; ``limit`` NaN (none) leaves it."""
+    return np.where(limit == limit, np.where(u > limit, limit, np.where(u < -limit, -limit, u)), u)
+
+
+@_jitable
+def mst_torque(y0, y1, y2, y3, w1, w2, w3, h, c, k_omega):
+    """Mayhew-Sanfelice-Teel (2011), at a set point: ``tau = -c h eps - K_w w``."""
+    a = -c * h
+    return a * y1 - k_omega * w1, a * y2 - k_omega * w2, a * y3 - k_omega * w3
+
+
+@_jitable
+def hybrid_wrench(y0, y1, y2, y3, y4, y5, y6, y7, w1, w2, w3, v1, v2, v3, h, c, k_p, k_omega, k_v):
+    """The dual-quaternion hybrid pose law: ``f = -1/2 k_p p_b - K_v v``, ``tau = -c h mu - K_w w``."""
+    p1, p2, p3 = body_position(y0, y1, y2, y3, y4, y5, y6, y7)
+    t1, t2, t3 = mst_torque(y0, y1, y2, y3, w1, w2, w3, h, c, k_omega)
+    g = -0.5 * k_p
+    return g * p1 - k_v * v1, g * p2 - k_v * v2, g * p3 - k_v * v3, t1, t2, t3
+
+
+@_jitable
+def filipe_tsiotras_wrench(y0, y1, y2, y3, y4, y5, y6, y7, w1, w2, w3, v1, v2, v3, k_r, k_q, k_v, k_omega, m, J):
+    r"""Filipe and Tsiotras (2015), eq. 35 at a set point (no orbit, no disturbance, model known).
+
+    With ``s_w = w + K_q mu``, ``s_v = v + 1/2 K_r p_b`` (their ``s^``)::
+
+        f   = -1/2 p_b - K_v s_v + m w x v - 1/2 m K_r (v - w x p_b)
+        tau = -mu - K_w s_w + w x J w - 1/2 K_q J (eta w + mu x w)
+
+    so that ``M d/dt s^s = -vec(x_e^*(x_e^s - 1^s)) - K_d * s^s``; ``J`` row-major 9-tuple.
+    """
+    p1, p2, p3 = body_position(y0, y1, y2, y3, y4, y5, y6, y7)
+    sv1 = v1 + 0.5 * k_r * p1
+    sv2 = v2 + 0.5 * k_r * p2
+    sv3 = v3 + 0.5 * k_r * p3
+    sw1 = w1 + k_q * y1
+    sw2 = w2 + k_q * y2
+    sw3 = w3 + k_q * y3
+    # p_b' = v - w x p_b and mu' = 1/2 (eta w + mu x w)
+    pd1 = v1 - (w2 * p3 - w3 * p2)
+    pd2 = v2 - (w3 * p1 - w1 * p3)
+    pd3 = v3 - (w1 * p2 - w2 * p1)
+    md1 = 0.5 * (y0 * w1 + y2 * w3 - y3 * w2)
+    md2 = 0.5 * (y0 * w2 + y3 * w1 - y1 * w3)
+    md3 = 0.5 * (y0 * w3 + y1 * w2 - y2 * w1)
+    a1 = J[0] * w1 + J[1] * w2 + J[2] * w3
+    a2 = J[3] * w1 + J[4] * w2 + J[5] * w3
+    a3 = J[6] * w1 + J[7] * w2 + J[8] * w3
+    b1 = J[0] * md1 + J[1] * md2 + J[2] * md3
+    b2 = J[3] * md1 + J[4] * md2 + J[5] * md3
+    b3 = J[6] * md1 + J[7] * md2 + J[8] * md3
+    hm = 0.5 * m * k_r
+    return (-0.5 * p1 - k_v * sv1 + m * (w2 * v3 - w3 * v2) - hm * pd1,
+            -0.5 * p2 - k_v * sv2 + m * (w3 * v1 - w1 * v3) - hm * pd2,
+            -0.5 * p3 - k_v * sv3 + m * (w1 * v2 - w2 * v1) - hm * pd3,
+            -y1 - k_omega * sw1 + (w2 * a3 - w3 * a2) - k_q * b1,
+            -y2 - k_omega * sw2 + (w3 * a1 - w1 * a3) - k_q * b2,
+            -y3 - k_omega * sw3 + (w1 * a2 - w2 * a1) - k_q * b3)
+
+
+# ---------------------------------------------------------------------------
+# Per-element kernels (ABI of dqhybrid.systems.compiled): the same laws on one
+# trajectory's arrays; prm is the controller's kernel_parameters.
+# ---------------------------------------------------------------------------
+
+
+def _saturate(u, f_lim, t_lim):
+    for c in range(3):
+        u[c] = clip_axis(u[c], f_lim)
+        u[3 + c] = clip_axis(u[3 + c], t_lim)
+
+
+def wrench_hysteresis_init_kernel(t, y, r, prm, m):
+    """h0 (prm[5]) if given, else sgn(eta)."""
+    m[0] = prm[5] if prm[5] == prm[5] else sgn_bar(y[0])
+
+
+def wrench_hysteresis_update_kernel(t, y, m, r, prm, mn):
+    mn[0] = hysteresis_update(y[0], m[0], prm[4])
+
+
+def mst_init_kernel(t, y, r, prm, m):
+    """h0 (prm[3]) if given, else sgn(eta)."""
+    m[0] = prm[3] if prm[3] == prm[3] else sgn_bar(y[0])
+
+
+def mst_update_kernel(t, y, m, r, prm, mn):
+    mn[0] = hysteresis_update(y[0], m[0], prm[2])
+
+
+def mst_output_kernel(t, y, m, r, prm, u):
+    """prm = [c, k_omega, delta, h0, force_limit, torque_limit]."""
+    w = mst_torque(y[0], y[1], y[2], y[3], y[8], y[9], y[10], m[0], prm[0], prm[1])
+    for c in range(3):
+        u[c] = 0.0
+        u[3 + c] = w[c]
+    _saturate(u, prm[4], prm[5])
+
+
+def hybrid_wrench_output_kernel(t, y, m, r, prm, u):
+    """prm = [c, k_p, k_omega, k_v, delta, h0, force_limit, torque_limit]."""
+    w = hybrid_wrench(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12], y[13],
+                      m[0], prm[0], prm[1], prm[2], prm[3])
+    for c in range(6):
+        u[c] = w[c]
+    _saturate(u, prm[6], prm[7])
+
+
+def no_memory_init_kernel(t, y, r, prm, m):
+    m[0] = 1.0
+
+
+def no_memory_update_kernel(t, y, m, r, prm, mn):
+    mn[0] = m[0]
+
+
+def filipe_tsiotras_output_kernel(t, y, m, r, prm, u):
+    """prm = [k_r, k_q, k_v, k_omega, mass, inertia (9), force_limit, torque_limit]."""
+    J = (prm[5], prm[6], prm[7], prm[8], prm[9], prm[10], prm[11], prm[12], prm[13])
+    w = filipe_tsiotras_wrench(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12],
+                               y[13], prm[0], prm[1], prm[2], prm[3], prm[4], J)
+    for c in range(6):
+        u[c] = w[c]
+    _saturate(u, prm[14], prm[15])
+
+
+def constant_wrench_output_kernel(t, y, m, r, prm, u):
+    """prm = [wrench (6)]."""
+    for c in range(6):
+        u[c] = prm[c]
