@@ -366,8 +366,12 @@ def kernel_parameters(component: Any) -> NDArray[np.float64]:
     """The numeric parameters in declaration order as float64 (``None`` -> NaN, bools -> 0/1).
 
     This is the parameter vector ``prm`` a compiled per-element kernel reads;
-    non-numeric parameters are skipped.
+    non-numeric parameters are skipped. A component that is not a flat declaration (a chain of
+    measurement models) gives its own vector by a ``kernel_vector()`` method.
     """
+    custom = getattr(component, "kernel_vector", None)
+    if callable(custom):
+        return np.asarray(custom(), dtype=np.float64)
     vals = []
     for p in schema(type(component)):
         v = getattr(component, p.name)

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from dqhybrid import algebra as A
-from dqhybrid.control import CONTROLLERS, MEASUREMENTS, EtaGaussian, HybridHysteresis
+from dqhybrid.control import CONTROLLERS, MEASUREMENTS, EtaGaussian, HybridHysteresis, HybridPoseWrench
 from dqhybrid.hybrid import check_hybrid_arc
 from dqhybrid.params import REQUIRED, schema
-from dqhybrid.systems import PLANTS, REFERENCES, ConstantPose, RigidBodyKinematics, simulate
+from dqhybrid.systems import PLANTS, REFERENCES, ConstantPose, RigidBodyDynamics, RigidBodyKinematics, simulate
 from dqhybrid.testing import random_unit_dual_quaternions
 
 RNG = np.random.default_rng(17)
@@ -36,6 +36,8 @@ def _example(cls):
             kw[p.name] = next(iter(p.choices))
         elif p.kind == "bool":
             kw[p.name] = False
+        elif p.kind == "matrix":  # an inertia-like matrix: symmetric positive definite
+            kw[p.name] = np.diag(np.linspace(1.0, 1.5, p.size))
         else:
             pytest.skip(f"cannot build an example of {cls.__name__}: required {p.kind} parameter {p.name}")
     return cls(**kw)
@@ -76,22 +78,60 @@ def test_controller_runs_alike_on_every_backend_it_has(kind):
     np.testing.assert_array_equal(b.memory, a.memory)
 
 
+WRENCH_LAWS = sorted(k for k, c in CONTROLLERS.items() if c.output_kind == "wrench")
+
+
+@pytest.mark.parametrize("kind", WRENCH_LAWS)
+def test_wrench_laws_shapes_jump_logic_and_backends(kind):
+    c = _example(CONTROLLERS[kind])
+    plant = RigidBodyDynamics(mass=2.0, inertia=np.diag([1.0, 1.2, 1.5]))
+    x = np.concatenate([random_unit_dual_quaternions(RNG, (4, 3)), RNG.uniform(-1, 1, (4, 3, 6))], axis=-1)
+    y = plant.output(x, ConstantPose().sample(0.0))
+    m = c.initial_memory(0.0, y, None)
+    assert m.shape == (4, 3, c.n_memory)
+    u = c.output(0.0, y, m, None)
+    assert u.shape == (4, 3, 6) and np.all(np.isfinite(u))
+    for mem in (np.ones_like(m), -np.ones_like(m)):
+        jm = np.asarray(c.jump_margin(0.0, y, mem, None))
+        upd = c.update(0.0, y, mem, None)
+        inside, outside = jm > 1e-12, jm < -1e-12
+        np.testing.assert_array_equal(upd[inside], np.asarray(c.jump(0.0, y, mem, None))[inside])
+        np.testing.assert_array_equal(upd[outside], mem[outside])
+    a = simulate(plant, c, x[0], 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2, backend="numpy")
+    check_hybrid_arc(a[0].hybrid_arc(), a[0].hybrid_system())
+    if c.kernels:
+        b = simulate(plant, c, x[0], 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2, backend="compiled")
+        np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(b.memory, a.memory)
+
+
 @pytest.mark.parametrize("kind", sorted(MEASUREMENTS))
 def test_measurement_shapes_draws_and_backends(kind):
     m = _example(MEASUREMENTS[kind])
     x = random_unit_dual_quaternions(RNG, (6,))
+    plant, law = RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3)
+    if m.min_output > 8:  # a twist model: the output of a torque-driven body, [pose, twist]
+        plant, law = RigidBodyDynamics(), HybridPoseWrench(1.0, 1.0, 1.0, 1.0, 0.3)
+        x = np.concatenate([x, RNG.uniform(-1.0, 1.0, (6, 6))], axis=-1)
+        with pytest.raises(ValueError, match=r"expected x of shape \(\.\.\., >= 14\)"):
+            m.measure(0.0, x[:, :8], np.zeros((6, m.n_normals)) if m.n_normals else None)
     z = RNG.standard_normal((6, m.n_normals)) if m.n_normals else None
     y, state = m.measure(0.3, x, z, m.initial_state((6,)), 0.01)
     assert y.shape == x.shape and np.all(np.isfinite(y))
     assert m.initial_state((6,)).shape == (6, m.n_state)
     if not m.n_normals:  # deterministic: a second call gives the same
         np.testing.assert_array_equal(m.measure(0.3, x, None, m.initial_state((6,)), 0.01)[0], y)
+    if m.min_output == 8:  # a pose model passes the rest of a longer output through
+        xl = np.concatenate([x, RNG.uniform(-1.0, 1.0, (6, 6))], axis=-1)
+        yl, _ = m.measure(0.3, xl, z, m.initial_state((6,)), 0.01)
+        np.testing.assert_array_equal(yl[:, 8:], xl[:, 8:])
+        np.testing.assert_allclose(yl[:, :8], y, rtol=0, atol=1e-15)
     if m.kernels:
-        law = HybridHysteresis(1.0, 1.0, 0.3)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            a = simulate(RigidBodyKinematics(), law, x, 0.3, period=0.01, measurement=m, seed=3, backend="numpy")
-            b = simulate(RigidBodyKinematics(), law, x, 0.3, period=0.01, measurement=m, seed=3, backend="compiled")
+            a = simulate(plant, law, plant.check_state(x) if m.min_output > 8 else x, 0.3, period=0.01,
+                         measurement=m, seed=3, backend="numpy")
+            b = simulate(plant, law, x, 0.3, period=0.01, measurement=m, seed=3, backend="compiled")
         np.testing.assert_allclose(b.y, a.y, rtol=0, atol=1e-12)
 
 

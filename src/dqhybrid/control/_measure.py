@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from dqhybrid.algebra._kernels import dq_exp_pure, dq_normalize, dqmul
+from dqhybrid.algebra._kernels import dq_exp_pure, dq_normalize, dqmul, qmul
 
 __all__ = []
 
@@ -86,3 +86,30 @@ def eta_sinusoid_kernel(t, e, z, s, prm, dt, y):
     for c in range(y.shape[0]):
         y[c] = e[c]
     y[0] = e[0] + prm[0] * math.sin(2.0 * math.pi * prm[1] * t + prm[2])
+
+
+def twist_gaussian_kernel(t, e, z, s, prm, dt, y):
+    """prm = [std_omega, std_v, bias_omega (3), bias_v (3)]: y[8:11] = w + b_w + s_w z, y[11:14] = v + b_v + s_v z."""
+    for c in range(y.shape[0]):
+        y[c] = e[c]
+    for c in range(3):
+        y[8 + c] = e[8 + c] + prm[2 + c] + prm[0] * z[c]
+        y[11 + c] = e[11 + c] + prm[5 + c] + prm[1] * z[3 + c]
+
+
+def mst_quaternion_kernel(t, e, z, s, prm, dt, y):
+    """prm = [m_max]: r_m = normalize(r + m e), e = z[:4] / |z[:4]|, m = m_max Phi(z[4]); 1/2 p = x' r* kept."""
+    zn = math.sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2] + z[3] * z[3])
+    m = prm[0] * 0.5 * math.erfc(-z[4] / math.sqrt(2.0))
+    r0 = e[0] + m * (z[0] / zn)
+    r1 = e[1] + m * (z[1] / zn)
+    r2 = e[2] + m * (z[2] / zn)
+    r3 = e[3] + m * (z[3] / zn)
+    rn = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2 + r3 * r3)
+    r0, r1, r2, r3 = r0 / rn, r1 / rn, r2 / rn, r3 / rn
+    hp = qmul(e[4], e[5], e[6], e[7], e[0], -e[1], -e[2], -e[3])
+    d = qmul(hp[0], hp[1], hp[2], hp[3], r0, r1, r2, r3)
+    for c in range(8, y.shape[0]):
+        y[c] = e[c]
+    y[0], y[1], y[2], y[3] = r0, r1, r2, r3
+    y[4], y[5], y[6], y[7] = d[0], d[1], d[2], d[3]

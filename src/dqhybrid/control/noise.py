@@ -26,8 +26,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.special import erfc as _erfc
 
 from dqhybrid.algebra import exp as dq_exp
+from dqhybrid.algebra._kernels import qmul as _qmul
 from dqhybrid.algebra import mul, normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.control import _measure as _M
@@ -42,6 +44,9 @@ __all__ = [
     "OrnsteinUhlenbeckEta",
     "AdversarialTrap",
     "EtaSinusoid",
+    "TwistGaussian",
+    "MSTQuaternion",
+    "Sensors",
     "MEASUREMENTS",
 ]
 
@@ -306,3 +311,169 @@ class EtaSinusoid(MeasurementModel):
         y = self._output(x).copy()
         y[..., 0] += self.amplitude * np.sin(2.0 * np.pi * self.frequency_hz * np.asarray(t) + self.phase)
         return y, state
+
+
+@MEASUREMENTS.register
+@dataclass(frozen=True)
+class TwistGaussian(MeasurementModel):
+    r"""Gyro and velocity noise on the measured body twist: ``w_m = w + b_w + s_w z``, ``v_m = v + b_v + s_v z``.
+
+    White Gaussian noise, drawn fresh at each sample (six normals), plus an
+    optional constant bias. Acts on components 8..13 of the output of a
+    torque-driven plant (:class:`dqhybrid.systems.RigidBodyDynamics`); chain it
+    with a pose model in :class:`Sensors`.
+
+    Examples
+    --------
+    >>> y, _ = TwistGaussian(0.1, bias_omega=(0.01, 0.0, 0.0)).measure(0.0, np.r_[1.0, np.zeros(13)],
+    ...                                                                  z=np.ones(6))
+    >>> y[8:]  # w + b + 0.1 z; v has no noise by default
+    array([0.11, 0.1 , 0.1 , 0.  , 0.  , 0.  ])
+    """
+
+    std_omega: float = param(ge=0, unit="rad/s", doc="standard deviation of each angular-velocity component")
+    std_v: float = param(0.0, ge=0, unit="m/s", doc="standard deviation of each linear-velocity component")
+    bias_omega: tuple[float, ...] = param((0.0, 0.0, 0.0), kind="vector", size=3, unit="rad/s",
+                                          doc="constant gyro bias (body axes)")
+    bias_v: tuple[float, ...] = param((0.0, 0.0, 0.0), kind="vector", size=3, unit="m/s",
+                                      doc="constant velocity bias (body axes)")
+
+    kind: ClassVar[str] = "twist_gaussian"
+    kernels: ClassVar[dict] = {"measure": _M.twist_gaussian_kernel}
+    n_normals: ClassVar[int] = 6
+    acts_on: ClassVar[str] = "twist"
+
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        x = self._output(x)
+        z = self._need_z(z, x)
+        y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, z.shape[:-1] + x.shape[-1:])))
+        y[..., 8:11] += np.array(self.bias_omega) + self.std_omega * z[..., 0:3]
+        y[..., 11:14] += np.array(self.bias_v) + self.std_v * z[..., 3:6]
+        return y, state
+
+
+@MEASUREMENTS.register
+@dataclass(frozen=True)
+class MSTQuaternion(MeasurementModel):
+    r"""Mayhew-Sanfelice-Teel (2011) attitude noise: ``r_m = (r + m e) / |r + m e|``.
+
+    ``e`` uniform on the unit sphere S^3 (four normals, normalised) and
+    ``m ~ U[0, m_max]`` (``m = m_max Phi(z_5)``, ``Phi`` the normal CDF of a
+    fifth normal), drawn fresh at each sample. The position in the reference
+    frame ``p = 2 x' r^*`` is kept (a separate sensor measures it): the
+    measured pose is ``r_m + e 1/2 p r_m``.
+    """
+
+    m_max: float = param(ge=0, doc="largest size m of the perturbation m e before normalising")
+
+    kind: ClassVar[str] = "mst_quaternion"
+    kernels: ClassVar[dict] = {"measure": _M.mst_quaternion_kernel}
+    n_normals: ClassVar[int] = 5
+
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        x = self._output(x)
+        z = self._need_z(z, x)
+        pose = np.array(np.broadcast_to(x[..., :8], np.broadcast_shapes(x.shape[:-1], z.shape[:-1]) + (8,)))
+        r = pose[..., :4]
+        e = z[..., :4] / np.linalg.norm(z[..., :4], axis=-1, keepdims=True)
+        m = self.m_max * 0.5 * _erfc(-z[..., 4] / math.sqrt(2.0))
+        rm = r + m[..., None] * e
+        rm = rm / np.linalg.norm(rm, axis=-1, keepdims=True)
+        a: list[Any] = [pose[..., 4 + i] for i in range(4)] + [r[..., 0], -r[..., 1], -r[..., 2], -r[..., 3]]
+        half_p = np.stack(_qmul(*a), axis=-1)  # 1/2 p = x' r^*
+        b: list[Any] = [half_p[..., i] for i in range(4)] + [rm[..., i] for i in range(4)]
+        dm = np.stack(_qmul(*b), axis=-1)
+        return _with_pose(x, np.concatenate([rm, dm], axis=-1)), state
+
+
+@dataclass(frozen=True)
+class Sensors(MeasurementModel):
+    r"""Several measurement models applied in turn: e.g. a pose model, then a twist model.
+
+    ``Sensors(EtaGaussian(0.1), TwistGaussian(0.01))``: each model draws its
+    own normals (the sample's normals are split in order) and keeps its own
+    state. A scenario file writes one ``[[noise]]`` table per model.
+
+    Examples
+    --------
+    >>> s = Sensors(EtaGaussian(0.1), TwistGaussian(0.2))
+    >>> s.n_normals, s.min_output
+    (7, 14)
+    >>> y, _ = s.measure(0.0, np.r_[1.0, np.zeros(13)], z=np.ones(7))
+    >>> y[[0, 8, 13]]
+    array([1.1, 0.2, 0. ])
+    """
+
+    models: tuple[MeasurementModel, ...] = ()
+
+    kind: ClassVar[str] = "sensors"
+
+    def __init__(self, *models: MeasurementModel) -> None:
+        if len(models) == 1 and isinstance(models[0], (tuple, list)):
+            models = tuple(models[0])
+        for m in models:
+            if not isinstance(m, MeasurementModel) or isinstance(m, Sensors):
+                raise TypeError(f"Expected Sensors of measurement models (not nested Sensors), got {m!r}")
+        if not models:
+            raise ValueError("Expected at least one measurement model in Sensors")
+        object.__setattr__(self, "models", tuple(models))
+
+    @property  # per instance: the sum over the models
+    def n_normals(self) -> int:  # type: ignore[override]
+        return sum(m.n_normals for m in self.models)
+
+    @property
+    def n_state(self) -> int:  # type: ignore[override]
+        return sum(m.n_state for m in self.models)
+
+    @property
+    def min_output(self) -> int:
+        return max(m.min_output for m in self.models)
+
+    @property
+    def kernels(self) -> dict[str, Any] | None:  # type: ignore[override]
+        """``{"stages": (measure kernel of each model, ...)}`` if every model has one (the compiled
+        backend chains them), else None."""
+        ks = [(m.kernels or {}).get("measure") for m in self.models]
+        return None if any(k is None for k in ks) else {"stages": tuple(ks)}
+
+    def kernel_vector(self) -> NDArray[np.float64]:
+        """The models' kernel parameters, concatenated in order (:func:`dqhybrid.params.kernel_parameters`)."""
+        from dqhybrid.params import kernel_parameters
+
+        return np.concatenate([kernel_parameters(m) for m in self.models] + [np.zeros(0)])
+
+    def stage_sizes(self) -> tuple[tuple[int, int, int], ...]:
+        """``(n_normals, n_state, n_parameters)`` of each model, in order."""
+        from dqhybrid.params import kernel_parameters
+
+        return tuple((m.n_normals, m.n_state, kernel_parameters(m).size) for m in self.models)
+
+    def parameters(self) -> dict[str, Any]:
+        return {"models": [{"kind": m.kind, **m.parameters()} for m in self.models]}
+
+    def initial_state(self, batch_shape: tuple[int, ...] = ()) -> NDArray[np.float64]:
+        return np.concatenate([m.initial_state(batch_shape) for m in self.models], axis=-1)
+
+    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
+                state: NDArray[np.float64] | None = None,
+                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        y = self._output(x)
+        if self.n_normals:
+            z = self._need_z(z, y)
+        states = []
+        iz = js = 0
+        for m in self.models:
+            zm = None if not m.n_normals else np.asarray(z)[..., iz:iz + m.n_normals]
+            sm = None if state is None else state[..., js:js + m.n_state]
+            y, sm = m.measure(t, y, zm, sm, dt)
+            iz += m.n_normals
+            js += m.n_state
+            if sm is not None:
+                states.append(sm)
+        new_state = np.concatenate(states, axis=-1) if state is not None and states else state
+        return y, new_state

@@ -44,7 +44,7 @@ from dqhybrid.systems import _kernels as _SK
 from dqhybrid.systems.compiled import common
 from dqhybrid.systems.compiled.common import V_INCREASE_TOL, _flush, _is_bad
 
-__all__ = ["SIGNATURES", "SCALAR_KERNEL_MODULES", "compile_kernel", "as_arguments", "generic_entry", "finish_entry",
+__all__ = ["SIGNATURES", "SCALAR_KERNEL_MODULES", "compile_kernel", "chain_kernel", "as_arguments", "generic_entry", "finish_entry",
            "nan_lyapunov_kernel"]
 
 _A = nt.float64[::1]
@@ -111,6 +111,34 @@ def compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
                             f"compile with the signature {sig}: {type(exc).__name__}: "
                             f"{str(exc).strip().splitlines()[0][:200]}") from None
     _COMPILED[key] = compiled
+    return compiled
+
+
+_CHAINS: dict[tuple[Any, ...], Any] = {}
+
+
+def chain_kernel(stages: tuple[Callable[..., Any], ...], sizes: tuple[tuple[int, int, int], ...]) -> Any:
+    """One compiled ``measure`` kernel that applies the ``stages`` in turn (:class:`dqhybrid.control.Sensors`).
+
+    ``sizes`` gives each stage's ``(n_normals, n_state, n_parameters)``: stage ``i`` reads its slices of
+    ``z``, ``s`` and ``prm``. The first stage reads ``e`` and writes ``y``; every later one reads and
+    writes ``y`` in place (the measure ABI allows ``e`` and ``y`` to be one array: a kernel reads
+    component ``c`` of ``e`` before it writes component ``c`` of ``y``). Memoised per chain.
+    """
+    key = (tuple(stages), tuple(sizes))
+    if key in _CHAINS:
+        return _CHAINS[key]
+    names = {f"stage{i}": compile_kernel(fn, "measurement", "measure") for i, fn in enumerate(stages)}
+    lines = ["def chain(t, e, z, s, prm, dt, y):"]
+    iz = js = kp = 0
+    for i, (nz, ns, npar) in enumerate(sizes):
+        src = "e" if i == 0 else "y"
+        lines.append(f"    stage{i}(t, {src}, z[{iz}:{iz + nz}], s[{js}:{js + ns}], prm[{kp}:{kp + npar}], dt, y)")
+        iz, js, kp = iz + nz, js + ns, kp + npar
+    scope: dict[str, Any] = dict(names)
+    exec(compile("\n".join(lines), f"<measurement chain {len(stages)}>", "exec"), scope)  # noqa: S102 - our own source
+    compiled = numba.njit(SIGNATURES[("measurement", "measure")], nogil=True, error_model="numpy")(scope["chain"])
+    _CHAINS[key] = compiled
     return compiled
 
 

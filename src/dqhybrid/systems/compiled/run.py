@@ -80,7 +80,10 @@ class Kernels:
 
 
 def _kernel(obj: Any, component: str, role: str, required: bool = True) -> Any:
-    fn = (getattr(obj, "kernels", None) or {}).get(role)
+    table = getattr(obj, "kernels", None) or {}
+    if component == "measurement" and "stages" in table:  # a chain of models (dqhybrid.control.Sensors)
+        return G.chain_kernel(tuple(table["stages"]), tuple(obj.stage_sizes()))
+    fn = table.get(role)
     if fn is None:
         if required:
             raise ValueError(f"the {component} {type(obj).__name__} has no compiled {role!r} kernel")
