@@ -8,12 +8,16 @@ Along flows of the hybrid closed loop (eq. ``closed_loop_with_hybrid_control_law
 
     dV/dt = -k1 |mu|^2 - k2 eta^2 (eta'^2 + |mu'|^2)  <= 0
 
-and at a jump ``V(q, h+) - V(q, h) = 4 h eta < 0``. See ``docs/conventions.md``.
+and at a jump ``V(q, h+) - V(q, h) = 4 h eta < 0``. At the wrench level,
+:func:`wrench_lyapunov` and :func:`wrench_lyapunov_monitor` check the candidate
+function of :class:`~dqhybrid.control.HybridPoseWrench` (``docs/dynamics.md``).
+See ``docs/conventions.md``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,7 +25,8 @@ from numpy.typing import NDArray
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq
 
-__all__ = ["lyapunov", "lyapunov_rate", "LyapunovReport", "lyapunov_monitor"]
+__all__ = ["lyapunov", "lyapunov_rate", "LyapunovReport", "lyapunov_monitor", "wrench_lyapunov",
+           "wrench_lyapunov_rate", "WrenchLyapunovReport", "wrench_lyapunov_monitor"]
 
 
 def lyapunov(x: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
@@ -125,4 +130,106 @@ def lyapunov_monitor(x: RealArrayLike, h: RealArrayLike, *, jump_indices: RealAr
         max_flow_increase=float(np.max(all_flow)) if all_flow.size else 0.0,
         jump_deltas=jd,
         jump_predicted=4.0 * h[jump_indices] * x[jump_indices, 0],
+    )
+
+
+# ---------------------------------------------------------------------------
+# The wrench level (dqhybrid.control.wrench): a synthesis, checked numerically
+# ---------------------------------------------------------------------------
+
+
+def wrench_lyapunov(e: RealArrayLike, h: RealArrayLike, *, c: float, k_p: float, mass: float,
+                    inertia: RealArrayLike) -> NDArray[np.float64]:
+    r"""``V = 2c(1 - h eta) + k_p/4 |p_b|^2 + 1/2 w^T J w + 1/2 m |v|^2`` of the true output ``e (..., 14)``.
+
+    The candidate Lyapunov function of :class:`~dqhybrid.control.HybridPoseWrench`
+    (``k_p = 0`` for :class:`~dqhybrid.control.MayhewSanfeliceTeel`, whose force is zero),
+    with the plant's ``mass`` and ``inertia``. A synthesis, not a published theorem
+    (``docs/dynamics.md``).
+
+    Examples
+    --------
+    >>> e = np.r_[-1.0, np.zeros(7), 1.0, 0, 0, 0, 0, 0]  # at -1, spinning at 1 rad/s about x
+    >>> wrench_lyapunov(e, [1.0, -1.0], c=1.0, k_p=1.0, mass=1.0, inertia=np.diag([2.0, 1, 1]))
+    array([5., 1.])
+    """
+    e = np.asarray(e, dtype=np.float64)
+    if e.ndim == 0 or e.shape[-1] < 14:
+        raise ValueError(f"Expected e of shape (..., 14) (pose error and twist), got {e.shape}")
+    h = np.asarray(h, dtype=np.float64)
+    J = np.asarray(inertia, dtype=np.float64)
+    r, d = e[..., :4], e[..., 4:8]
+    p2 = 4.0 * np.sum(d * d, axis=-1) / np.maximum(np.sum(r * r, axis=-1), 1e-300)  # |p_b|^2 = 4 |x'|^2 / |r|^2
+    w, v = e[..., 8:11], e[..., 11:14]
+    kinetic = 0.5 * np.einsum("...i,ij,...j->...", w, J, w) + 0.5 * mass * np.sum(v * v, axis=-1)
+    return 2.0 * c * (1.0 - h * e[..., 0]) + 0.25 * k_p * p2 + kinetic
+
+
+def wrench_lyapunov_rate(e: RealArrayLike, *, k_omega: float, k_v: float) -> NDArray[np.float64]:
+    """The claimed flow rate ``dV/dt = -k_omega |w|^2 - k_v |v|^2`` (noise-free, no saturation)."""
+    e = np.asarray(e, dtype=np.float64)
+    return -k_omega * np.sum(e[..., 8:11] ** 2, axis=-1) - k_v * np.sum(e[..., 11:14] ** 2, axis=-1)
+
+
+@dataclass(frozen=True)
+class WrenchLyapunovReport:
+    """What :func:`wrench_lyapunov_monitor` found along a continuous-time solution.
+
+    Attributes
+    ----------
+    V : ndarray (N,)
+        ``V`` at every sample of the arc.
+    rate_error : float
+        The largest ``|dV/dt - claimed rate|`` over the flow samples, ``dV/dt`` by central
+        differences of ``V`` along the closed-loop flow, relative to ``max(1, |claimed|)``.
+    flow_increases : int
+        Flow steps of the solver on which ``V`` rose by more than ``tol``.
+    max_flow_increase : float
+    jump_deltas, jump_predicted : ndarray (n_jumps,)
+        ``V+ - V`` at each jump, and the claimed ``4 c h eta`` (``h`` before the jump).
+    """
+
+    V: NDArray[np.float64]
+    rate_error: float
+    flow_increases: int
+    max_flow_increase: float
+    jump_deltas: NDArray[np.float64]
+    jump_predicted: NDArray[np.float64]
+
+
+def wrench_lyapunov_monitor(sol: Any, *, c: float, k_p: float, k_omega: float, k_v: float,
+                            tol: float = 1e-9, fd_step: float = 1e-6) -> WrenchLyapunovReport:
+    """Check the wrench-level Lyapunov claims along a continuous-time :class:`~dqhybrid.systems.Solution`.
+
+    ``sol`` is a noise-free run at the identity reference of a torque-driven plant
+    (``sol.plant``: ``mass``, ``inertia``, ``flow``, ``output``) under a wrench law
+    (``sol.controller``). On flows ``dV/dt`` is compared with
+    :func:`wrench_lyapunov_rate` at every sample; at every jump ``V+ - V`` with ``4 c h eta``.
+    """
+    plant, law = sol.plant, sol.controller
+    J = np.asarray(plant.inertia, dtype=np.float64)
+    x = np.asarray(sol.x, dtype=np.float64)
+    h = np.asarray(sol.memory, dtype=np.float64)[:, 0]
+    jj = np.asarray(sol.j)
+
+    def V(xx: NDArray[np.float64], hh: RealArrayLike) -> NDArray[np.float64]:
+        return wrench_lyapunov(xx, hh, c=c, k_p=k_p, mass=plant.mass, inertia=J)
+
+    values = V(x, h)
+    errs = []
+    for k in range(len(x)):
+        u = law.output(sol.t[k], x[k], h[k:k + 1], None)
+        f = plant.flow(sol.t[k], x[k], u)
+        dv = (V(x[k] + fd_step * f, h[k]) - V(x[k] - fd_step * f, h[k])) / (2.0 * fd_step)
+        claim = float(wrench_lyapunov_rate(x[k], k_omega=k_omega, k_v=k_v))
+        errs.append(abs(float(dv) - claim) / max(1.0, abs(claim)))
+    is_jump = jj[1:] != jj[:-1]
+    dV = np.diff(values)
+    flow_dV = dV[~is_jump]
+    idx = np.nonzero(is_jump)[0]
+    return WrenchLyapunovReport(
+        V=values, rate_error=float(max(errs)) if errs else 0.0,
+        flow_increases=int(np.sum(flow_dV > tol)),
+        max_flow_increase=float(np.max(flow_dV)) if flow_dV.size else 0.0,
+        jump_deltas=values[idx + 1] - values[idx], jump_predicted=4.0 * c * h[idx] * x[idx, 0],
     )
