@@ -33,11 +33,11 @@ def check_inertia(inertia: RealArrayLike, name: str = "inertia") -> NDArray[np.f
         raise ValueError(f"Expected {name} to be a 3x3 matrix of finite numbers, got {inertia!r}")
     scale = float(np.max(np.abs(J)))
     if scale == 0.0 or float(np.max(np.abs(J - J.T))) > 1e-12 * scale:
-        raise ValueError(f"Expected {name} to be symmetric, got {J.tolist()}")
+        raise ValueError(f"Expected {name} to be a symmetric matrix, got {J.tolist()}")
     moments = np.linalg.eigvalsh(J)
     shown = ", ".join(f"{v:.6g}" for v in moments)
     if moments[0] <= 0.0:
-        raise ValueError(f"Expected {name} to be positive definite, got principal moments ({shown})")
+        raise ValueError(f"Expected {name} to be a positive definite matrix, got principal moments ({shown})")
     if moments[0] + moments[1] < moments[2] * (1.0 - 1e-12):
         raise ValueError(f"Expected {name} with principal moments satisfying I1 + I2 >= I3 (no rigid body has "
                          f"others), got principal moments ({shown})")

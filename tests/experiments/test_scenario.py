@@ -111,7 +111,7 @@ BAD = [
      .replace("2.0, 0.72", "0.72"), r"plant\.initial_pose = \[.*\]: expected a list of 8 numbers"),
     (_with('mode = "sampled"', 'mode = "continuous"'), r"noise\.kind = 'eta_gaussian': expected a deterministic"),
     (_with('kind = "hybrid"', 'kind = "pseudoinverse"').replace("k1 = 0.08\nk2 = 0.08\ndelta = 0.3\nh0 = 1", "k = 1.0"),
-     r"controller\.kind = 'pseudoinverse': expected a rigid-body law"),
+     r"controller\.kind = 'pseudoinverse': expected a controller whose output the plant 'rigid_body' takes \(one of \['hybrid'"),
 ]
 
 

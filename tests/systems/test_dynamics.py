@@ -221,8 +221,8 @@ def test_the_output_is_the_pose_error_and_the_relative_twist():
     [
         ({"mass": 0.0}, r"Expected mass > 0 and finite, got 0\.0"),
         ({"mass": -1.0}, r"Expected mass > 0"),
-        ({"inertia": [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, r"Expected inertia to be symmetric"),
-        ({"inertia": np.diag([1.0, -1.0, 1.0])}, r"Expected inertia to be positive definite, got principal moments"),
+        ({"inertia": [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, r"Expected inertia to be a symmetric matrix"),
+        ({"inertia": np.diag([1.0, -1.0, 1.0])}, r"Expected inertia to be a positive definite matrix, got principal moments"),
         ({"inertia": np.diag([1.0, 1.0, 3.0])}, r"I1 \+ I2 >= I3"),
         ({"inertia": np.eye(2)}, r"Expected inertia to be a 3x3 matrix"),
         ({"substeps": 0}, r"Expected substeps to be an integer >= 1"),

@@ -33,7 +33,10 @@ from dqhybrid.control.noise import (
     MeasurementModel,
     NoNoise,
     NormalizedRandom,
+    MSTQuaternion,
     OrnsteinUhlenbeckEta,
+    Sensors,
+    TwistGaussian,
 )
 
 __all__ = [
@@ -60,4 +63,7 @@ __all__ = [
     "OrnsteinUhlenbeckEta",
     "AdversarialTrap",
     "EtaSinusoid",
+    "TwistGaussian",
+    "MSTQuaternion",
+    "Sensors",
 ]

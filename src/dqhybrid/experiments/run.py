@@ -106,6 +106,9 @@ def initial_state(scn: Scenario, plant: Plant,
     p = scn.plant
     if plant.state_kind == "pose":
         return np.array(p.initial_pose), {}
+    if plant.state_kind == "pose_twist":
+        twist = p.initial_twist if p.initial_twist is not None else (0.0,) * (plant.n_state - 8)
+        return np.concatenate([np.array(p.initial_pose), np.array(twist)]), {}
     from dqhybrid.robots import inverse_kinematics
 
     setup_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2**31,)))
@@ -159,15 +162,22 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
     y = np.asarray(sol.y)
     if controller.output_kind == "body_twist":
         twist = np.asarray(sol.u)
+    elif plant.state_kind == "pose_twist":  # the body's own twist at each sample (the wrench drives it)
+        twist = np.asarray(sol.x)[:-1, 8:14]
     else:  # the body twist the joint rates produce (one configuration at a time, as they were applied)
         twist = np.stack([plant.realized_twist(xk, uk) for xk, uk in zip(sol.x[:-1], sol.u)])
     arrays: dict[str, NDArray[Any]] = {
         "t": np.asarray(sol.t), "j": np.asarray(sol.switches), "x": np.asarray(sol.error)[..., :8],
         "h": np.asarray(sol.memory)[..., 0], "eta_measured": _pad(y[:, 0]), "twist": _pad(twist)}
     m = _metrics(sol.t, arrays["x"], arrays["h"], twist)
-    if plant.state_kind == "pose":
+    if plant.state_kind in ("pose", "pose_twist"):
         arrays["measured"] = _pad(y)
         info["trial"] = 0
+        if plant.state_kind == "pose_twist":
+            arrays["state"] = np.asarray(sol.x)
+            arrays["wrench"] = _pad(np.asarray(sol.u))
+            m.update(_wrench_metrics(sol.t, np.asarray(sol.u)))
+            m["lyapunov_flow_increases"] = None  # the paper's kinematic V is not one at the wrench level
         return arrays, m, info
     theta = np.asarray(sol.x)
     x_m = np.asarray(sol.pose)
@@ -183,6 +193,13 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
     return arrays, m, info
 
 
+def _wrench_metrics(t: NDArray[np.float64], u: NDArray[np.float64]) -> dict[str, float]:
+    """``sqrt(int |f|^2 dt)`` and ``sqrt(int |tau|^2 dt)`` of a held wrench ``u (K, 6)`` over ``t (K+1,)``."""
+    dt = np.diff(t)[: len(u)]
+    return {"force_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, :3] ** 2, axis=-1)))),
+            "torque_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, 3:] ** 2, axis=-1))))}
+
+
 def _run_continuous(scn: Scenario, controller: Controller, measurement: MeasurementModel) -> tuple[dict[str,
                     NDArray[Any]], dict[str, Any], dict[str, Any]]:
     from dqhybrid.systems import simulate
@@ -192,9 +209,15 @@ def _run_continuous(scn: Scenario, controller: Controller, measurement: Measurem
     sol = simulate(plant, controller, x0, scn.horizon, measurement=measurement,
                    reference=reference_of(scn, plant, x0), max_step=scn.sampling.period)
     t, x, h, w, y = sol.t, sol.error[:, :8], sol.memory[:, 0], sol.u, sol.y
+    wrench = None
+    if plant.state_kind == "pose_twist":
+        wrench, w = w, np.asarray(sol.x)[:, 8:14]
     arrays = {"t": t, "j": np.asarray(sol.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w, "measured": y}
     # metrics integrate the twist over [t_k, t_k+1): drop the last sample's twist.
     m = _metrics(t, x, h, w[:-1])
+    if wrench is not None:
+        arrays.update({"state": np.asarray(sol.x), "wrench": wrench})
+        m.update(_wrench_metrics(t, wrench[:-1]))
     m["termination"] = str(sol.termination.name)
     return arrays, m, {**info, "termination": sol.termination.name, "message": getattr(sol.arc, "message", ""),
                        "backend": sol.backend}

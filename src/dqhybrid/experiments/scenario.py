@@ -10,6 +10,8 @@ siblings; see ``docs/reproduction.md``)::
                  damping (>= 0, default 1e-3; 0 is the undamped pseudoinverse)), and its initial state:
                  initial_pose (8 numbers, [w,x,y,z,w',x',y',z'], body-frame translation),
                  project_initial_pose (bool), unit_tolerance (> 0);
+                 rigid_body_dynamics: mass, inertia (3x3 rows), substeps, and initial_twist
+                 (6 numbers [w, v], body axes, default at rest);
                  manipulator only: initial_joints (n_joints angles, rad, or "random") or
                  initial_pose (reached by inverse kinematics), desired_pose (8 numbers) or
                  "negated_initial", desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i))
@@ -19,7 +21,9 @@ siblings; see ``docs/reproduction.md``)::
                  (:data:`dqhybrid.control.CONTROLLERS`; e.g. hybrid: k | k1, k2, delta, h0)
     [sampling]   mode = "sampled" | "continuous", period (s, > 0),
                  backend = "auto" | "numpy" | "compiled" (of :func:`dqhybrid.systems.simulate`)
-    [noise]      kind, and that model's declared parameters (:data:`dqhybrid.control.MEASUREMENTS`)
+    [noise]      kind, and that model's declared parameters (:data:`dqhybrid.control.MEASUREMENTS`);
+                 or several ``[[noise]]`` tables, applied in turn (:class:`dqhybrid.control.Sensors`:
+                 e.g. a pose model and a twist model)
 
 The keys and ranges of ``[plant]``, ``[reference]``, ``[controller]`` and
 ``[noise]`` are those the components declare (:mod:`dqhybrid.params`); a component registered by the
@@ -48,7 +52,7 @@ from dqhybrid import robots as _robots  # noqa: F401 - registers the manipulator
 from dqhybrid.algebra import normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import unit_violation
-from dqhybrid.control import CONTROLLERS, MEASUREMENTS
+from dqhybrid.control import CONTROLLERS, MEASUREMENTS, Sensors
 from dqhybrid.systems import PLANTS, REFERENCES
 
 __all__ = [
@@ -106,6 +110,8 @@ class PlantSpec:
     desired_offset_angle: float = 0.0  # rad; x_d = -x_m(0) exp(1/2 angle i) for "negated_initial"
     #: The plant's declared parameters as given in the file, sorted (key, value) pairs.
     params: tuple[tuple[str, Any], ...] = ()
+    #: A torque-driven body's initial body twist [w, v] (None for other plants).
+    initial_twist: tuple[float, ...] | None = None
 
     def build(self, input_kind: str | None = None) -> Any:
         """The plant object (from :data:`dqhybrid.systems.PLANTS`), driven by ``input_kind`` if given."""
@@ -145,10 +151,19 @@ class SamplingSpec:
 class NoiseSpec:
     kind: str = "none"
     params: tuple[tuple[str, Any], ...] = ()
+    #: The models of a ``[[noise]]`` chain, in order (``kind`` is then ``"sensors"``).
+    chain: tuple[NoiseSpec, ...] = ()
 
     def build(self) -> Any:
-        """The measurement model (from :data:`dqhybrid.control.MEASUREMENTS`)."""
+        """The measurement model (from :data:`dqhybrid.control.MEASUREMENTS`, or a :class:`~dqhybrid.control.Sensors`)."""
+        if self.chain:
+            return Sensors(*(n.build() for n in self.chain))
         return MEASUREMENTS.build(self.kind, dict(self.params))
+
+    def to_dict(self) -> dict[str, Any]:
+        if self.chain:
+            return {"kind": "sensors", "models": [n.to_dict() for n in self.chain]}
+        return {"kind": self.kind, **{k: list(v) if isinstance(v, tuple) else v for k, v in self.params}}
 
 
 @dataclass(frozen=True)
@@ -185,14 +200,16 @@ class Scenario:
                 "desired_pose": (list(p.desired_pose) if isinstance(p.desired_pose, tuple) else p.desired_pose),
                 "damping": p.damping,
                 "desired_offset_angle": p.desired_offset_angle,
-                **{k: v for k, v in p.params if k not in ("robot", "damping")},
+                "initial_twist": list(p.initial_twist) if p.initial_twist is not None else None,
+                **{k: [list(r) for r in v] if isinstance(v, tuple) and v and isinstance(v[0], tuple) else
+                   (list(v) if isinstance(v, tuple) else v) for k, v in p.params if k not in ("robot", "damping")},
             },
             "reference": {"kind": self.reference.kind, **{k: list(v) if isinstance(v, tuple) else v
                                                           for k, v in self.reference.params}},
             "controller": {"kind": self.controller.kind, **dict(self.controller.params)},
             "sampling": {"mode": self.sampling.mode, "period": self.sampling.period,
                          "backend": self.sampling.backend},
-            "noise": {"kind": self.noise.kind, **dict(self.noise.params)},
+            "noise": self.noise.to_dict(),
         }
 
 
@@ -339,14 +356,17 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     pl = _table(ctx, data, "plant")
     kind = PLANTS.check_kind("plant.kind", pl.get("kind"), ctx.fail)
     joints_state = PLANTS[kind].state_kind == "joints"
+    twist_state = PLANTS[kind].state_kind == "pose_twist"
     state_keys = {"initial_pose", "project_initial_pose", "unit_tolerance"}
     if joints_state:
         state_keys |= {"initial_joints", "desired_pose", "desired_offset_angle"}
+    if twist_state:
+        state_keys |= {"initial_twist"}
     pparams = PLANTS.check_table(kind, pl, "plant", ctx.fail, skip=state_keys)
     try:
         plant_obj = PLANTS.build(kind, pparams)
     except (TypeError, ValueError) as exc:  # a check across parameters of the plant
-        ctx.fail("plant", {k: v for k, v in pl.items() if k not in state_keys}, str(exc))
+        _component_failure(ctx, "plant", {k: v for k, v in pl.items() if k not in state_keys}, exc)
     project = _checked(ctx, "plant.project_initial_pose", pl.get("project_initial_pose", False), "bool")
     tol = _checked(ctx, "plant.unit_tolerance", pl.get("unit_tolerance", DEFAULT_UNIT_TOLERANCE), "pos")
     pose = printed = None
@@ -357,7 +377,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     if not joints_state:
         if pose is None:
             ctx.fail("plant.initial_pose", None, "8 numbers (missing)")
-        plant = PlantSpec(kind, pose, printed, project, dist, viol, params=declared)
+        twist = _vector(ctx, "plant.initial_twist", pl.get("initial_twist", [0.0] * 6), 6) if twist_state else None
+        plant = PlantSpec(kind, pose, printed, project, dist, viol, params=declared, initial_twist=twist)
     else:
         n = plant_obj.n_state
         joints: tuple[float, ...] | str | None = None
@@ -392,16 +413,23 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     try:
         REFERENCES.build(rkind, rparams)
     except (TypeError, ValueError) as exc:
-        ctx.fail("reference", rf, str(exc))
+        _component_failure(ctx, "reference", rf, exc)
     reference = ReferenceSpec(rkind, tuple(sorted(rparams.items())))
 
     # controller
     ct = _table(ctx, data, "controller")
     ckind = CONTROLLERS.check_kind("controller.kind", ct.get("kind"), ctx.fail)
+    try:  # the plant must take what the controller outputs
+        plant_obj.with_input(CONTROLLERS[ckind].output_kind)
+    except ValueError:
+        fits = [k for k, c in CONTROLLERS.items() if _takes(plant_obj, c.output_kind)]
+        ctx.fail("controller.kind", ckind, f"a controller whose output the plant {plant.kind!r} takes "
+                 f"(one of {fits})")
     params = CONTROLLERS.check_table(ckind, ct, "controller", ctx.fail)
-    if ckind == "pseudoinverse" and plant.kind != "manipulator":
-        ctx.fail("controller.kind", ckind, "a rigid-body law with plant.kind = 'rigid_body' "
-                 f"(one of {[k for k in CONTROLLERS if k != 'pseudoinverse']})")
+    try:
+        CONTROLLERS.build(ckind, params)
+    except (TypeError, ValueError) as exc:  # a check across parameters of the controller
+        _component_failure(ctx, "controller", ct, exc)
     controller = ControllerSpec(ckind, tuple(sorted(params.items())), params.get("h0"))
 
     # sampling
@@ -413,17 +441,53 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     if period > horizon:
         ctx.fail("sampling.period", period, f"a period <= scenario.horizon = {horizon:g}")
 
-    # noise
-    no = _table(ctx, data, "noise", required=False)
-    nkind = MEASUREMENTS.check_kind("noise.kind", no.get("kind", "none"), ctx.fail)
-    nparams = MEASUREMENTS.check_table(nkind, no, "noise", ctx.fail)
-    if mode == "continuous" and MEASUREMENTS[nkind].n_normals:
-        ctx.fail("noise.kind", nkind, "a deterministic model with sampling.mode = 'continuous' "
-                 f"({', '.join(k for k, m in MEASUREMENTS.items() if not m.n_normals)})")
-    noise = NoiseSpec(nkind, tuple(sorted(nparams.items())))
+    # noise: one [noise] table, or a chain of [[noise]] tables
+    tables = data.get("noise", {})
+    chained = isinstance(tables, list)
+    if chained and not tables:
+        ctx.fail("noise", tables, "a [noise] table or one or more [[noise]] tables")
+    specs = []
+    for i, no in enumerate(tables if chained else [_table(ctx, data, "noise", required=False)]):
+        key = f"noise[{i}]" if chained else "noise"
+        if not isinstance(no, dict):
+            ctx.fail(key, no, "a table")
+        nkind = MEASUREMENTS.check_kind(f"{key}.kind", no.get("kind", "none"), ctx.fail)
+        nparams = MEASUREMENTS.check_table(nkind, no, key, ctx.fail)
+        model = MEASUREMENTS[nkind]
+        if mode == "continuous" and model.n_normals:
+            ctx.fail(f"{key}.kind", nkind, "a deterministic model with sampling.mode = 'continuous' "
+                     f"({', '.join(k for k, m in MEASUREMENTS.items() if not m.n_normals)})")
+        if model.acts_on == "twist" and plant_obj.n_output < 14:
+            ctx.fail(f"{key}.kind", nkind, f"a pose model: the plant {plant.kind!r} has no twist output "
+                     f"({', '.join(k for k, m in MEASUREMENTS.items() if m.acts_on == 'pose')})")
+        specs.append(NoiseSpec(nkind, tuple(sorted(nparams.items()))))
+    noise = NoiseSpec("sensors", (), tuple(specs)) if chained else specs[0]
 
     return Scenario(name, horizon, int(seed), plant, controller, SamplingSpec(mode, period, backend), noise,
                     description, source, data, reference)
+
+
+def _component_failure(ctx: _Ctx, section: str, table: dict[str, Any], exc: Exception) -> NoReturn:
+    """A component's own check failed (one across its parameters): one line naming the parameter.
+
+    The components' messages read ``Expected NAME ...`` (:meth:`dqhybrid.params.Param.coerce`,
+    :func:`dqhybrid.mechanics.check_inertia`): the key becomes ``section.NAME`` with its value.
+    """
+    msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    m = re.match(r"Expected (\w+) (.*)$", msg)
+    if m and m.group(1) in table:
+        rest = re.sub(r"^(to be|with) ", "", m.group(2))
+        rest = re.sub(r", got \[\[.*$", "", rest)  # the matrix itself is shown as the value
+        ctx.fail(f"{section}.{m.group(1)}", table[m.group(1)], rest)
+    ctx.fail(section, table, msg)
+
+
+def _takes(plant: Any, kind: str) -> bool:
+    try:
+        plant.with_input(kind)
+    except ValueError:
+        return False
+    return True
 
 
 _LINE_RE = re.compile(r"\(at line (\d+), column (\d+)\)")
