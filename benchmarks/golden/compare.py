@@ -4,7 +4,9 @@ The golden copies were written before the "one closed loop" redesign
 (``full/``: ``dqhybrid reproduce``; ``quick/``: ``dqhybrid reproduce --quick``)
 on the machine named in ``machine.json``. Every numeric leaf of ``report.json``
 and ``experiments/*.json`` must be identical (``==``, NaN equal to NaN), and so
-must every boolean; run times (``elapsed_s``, ``timing``) are skipped. Text
+must every boolean; run times (``elapsed_s``, ``timing``) are skipped, and so are
+the entries of experiments the golden copy does not have (those added since, e.g.
+the dynamic level beyond the paper: they have no golden numbers). Text
 that differs is listed separately: a changed wording is not a changed result,
 but it is shown so that a reviewer sees it.
 
@@ -66,6 +68,20 @@ def _has_numbers(v):
     return isinstance(v, (bool, int, float))
 
 
+def _only_golden_experiments(report, golden_report):
+    """``report`` without the claims, verdicts and settings of experiments the golden report lacks."""
+    known = set(golden_report["settings"].get("status", {}))
+    out = dict(report)
+    for key in ("claims", "verdicts"):
+        out[key] = [c for c in report.get(key, []) if c.get("experiment") in known]
+    settings = dict(report["settings"])
+    for key in ("experiments", "status", "elapsed_s"):
+        if isinstance(settings.get(key), dict):
+            settings[key] = {k: v for k, v in settings[key].items() if k in known}
+    out["settings"] = settings
+    return out
+
+
 def compare(results, golden=None):
     """``(number_differences, text_differences)``: lists of one-line descriptions."""
     results = Path(results)
@@ -79,8 +95,10 @@ def compare(results, golden=None):
         if not (results / name).is_file():
             numbers.append(f"{name}: missing from the results")
             continue
-        _walk(json.loads((golden / name).read_text()), json.loads((results / name).read_text()), name,
-              numbers, texts)
+        gold, res = json.loads((golden / name).read_text()), json.loads((results / name).read_text())
+        if name == "report.json":
+            res = _only_golden_experiments(res, gold)
+        _walk(gold, res, name, numbers, texts)
     return numbers, texts
 
 

@@ -90,7 +90,7 @@ def test_a_toy_experiment_runs_through_reproduce(toy, tmp_path):
 
 def test_registration_feeds_only_choices_progress_and_ticks(toy, tmp_path, capsys):
     assert main(["reproduce", "--only", "nope", "--out", str(tmp_path / "o")]) == 2
-    assert "'trap', 'toy']" in capsys.readouterr().err
+    assert "'trap', 'mst', 'spacecraft', 'dyn_robustness', 'toy']" in capsys.readouterr().err
     assert n_figures(["toy", "trap"]) == 2
     ticks = []
     results, backend = run_all(paper_settings(quick=True), ["toy"], tick=lambda: ticks.append(1))

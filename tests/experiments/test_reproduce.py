@@ -12,7 +12,9 @@ from dqhybrid.cli.main import main
 
 OPS = {">=": operator.ge, ">": operator.gt, "<=": operator.le, "<": operator.lt, "==": operator.eq}
 EXPECTED_CLAIMS = {"C1a", "C1b", "C1c", "C1d", "C1e", "C2a", "C2b", "C3a", "C3b", "C4a", "C4b", "C5a", "C5b",
-                   "C6a", "C6b", "CT"}
+                   "C6a", "C6b", "CT",
+                   # beyond the paper: the dynamic level (dqhybrid.experiments.dynamics)
+                   "MST1", "MST2", "FT1", "FT2", "DM1", "DM2"}
 
 
 @pytest.fixture(scope="module")
@@ -52,13 +54,20 @@ def test_report_structure(quick):
         if c["id"].startswith("C5a"):
             assert c["reading"] in EXP5_READINGS or "(variant)" in c["reading"]
             assert c["main"] == ("(variant)" not in c["reading"])
+        elif c["id"].startswith("MST"):  # the two published readings of MST's settings
+            assert c["reading"] in ("crassidis", "hsl")
         else:
             assert c["reading"] in (None, "variance", "std")
+    assert {c["reading"] for c in doc["claims"] if c["id"] == "MST1"} == {"crassidis", "hsl"}
     # both noise readings and every sensitivity period appear for the Monte Carlo claims
     c1a = [c for c in doc["claims"] if c["id"] == "C1a"]
     assert {c["reading"] for c in c1a} == {"variance", "std"}
     assert {c["period"] for c in c1a} == set(doc["settings"]["paper"]["periods"]) | {doc["settings"]["paper"]["period"]}
-    assert doc["settings"]["status"] == {n: "ok" for n in ("exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap")}
+    assert doc["settings"]["status"] == {n: "ok" for n in ("exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap",
+                                                           "mst", "spacecraft", "dyn_robustness")}
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert md.index("## Experiments") < md.index("## Beyond the paper: dynamics") < md.index("## Ambiguities")
+    assert "| continuous | -q0 |" in md  # the spacecraft's table: rotation, torque, force, settling time
 
 
 def test_every_verdict_follows_from_its_numbers(quick):
@@ -189,7 +198,7 @@ def test_bad_only_and_subprocess_one_line(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.strip().splitlines() == [
         "dqhybrid reproduce: error: --only 'exp9': expected one of "
-        "['exp1', 'exp2', 'exp3', 'exp4', 'exp5', 'exp6', 'trap']"]
+        "['exp1', 'exp2', 'exp3', 'exp4', 'exp5', 'exp6', 'trap', 'mst', 'spacecraft', 'dyn_robustness']"]
     assert not (tmp_path / "o").exists()
 
 

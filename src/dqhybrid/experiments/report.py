@@ -281,6 +281,51 @@ def _projection_rows(results: Mapping[str, ExperimentResult]) -> list[tuple[str,
     return rows
 
 
+_VERDICT_HEAD = ["| claim | experiment | statement | verdict | holds under (reading: T in s) |", "|---|---|---|---|---|"]
+
+
+def _verdict_rows(verdicts: Iterable[dict[str, Any]]) -> list[str]:
+    """The verdict table's rows."""
+    L = []
+    for v in verdicts:
+        def cell(p: str, h: bool, mp: str | None = v["main_period"]) -> str:
+            txt = f"{p}{'✓' if h else '✗'}" if p != "-" else ('✓' if h else '✗')
+            return f"**{txt}**" if p == mp else txt
+        per = "; ".join(f"{rd}: " + ", ".join(cell(p, h) for p, h in ps.items())
+                        for rd, ps in v["holds_by_reading_and_period"].items())
+        stmt = v["statement"].replace("|", "\\|")  # a bare | would end the table cell
+        L.append(f"| {v['id']} | {v['experiment']} | {stmt} | **{v['verdict']}** | {per or '–'} |")
+    return L
+
+
+def _experiment_sections(names: Iterable[str], results: Mapping[str, ExperimentResult],
+                         claims: list[dict[str, Any]], figures: Mapping[str, list[str]]) -> list[str]:
+    """One subsection per experiment: status, settings, its claims' main entries, tables, figures."""
+    L: list[str] = []
+    for name in names:
+        res = results[name]
+        L += [f"### {res.title}", "", f"Status: {res.status}. Time: {res.elapsed_s:.1f} s.", ""]
+        if res.settings:
+            L.append("Settings: " + "; ".join(f"{k} = {_fmt(v) if not isinstance(v, (dict, list)) else to_jsonable(v)}"
+                                              for k, v in res.settings.items() if k != "initial_state"))
+            L.append("")
+        for c in claims:
+            if c["experiment"] != name or not (c["main"] or c["period"] is None):
+                continue
+            rd = f" [{c['reading']} reading]" if c["reading"] else ""
+            meas = ", ".join(f"{k} = {_fmt(v)}" for k, v in c["measured"].items())
+            L.append(f"- **{c['id']}**{rd}: {c['statement']}. Measured: {meas}. Rule: `{c['rule_text']}` → "
+                     f"**{'holds' if c['holds'] else ('not run' if c['holds'] is None else 'does not hold')}**.")
+        L += _sensitivity_table(res)
+        if name in EXPERIMENTS and res.status == "ok":
+            L += EXPERIMENTS[name].tables(res)
+        for f in figures.get(name, []):
+            if f.endswith(".png"):
+                L += ["", f"![{name}: {Path(f).stem}]({f})"]
+        L.append("")
+    return L
+
+
 def write_report(out_dir: str | Path, results: Mapping[str, ExperimentResult], settings: PaperSettings,
                  figures: Mapping[str, list[str]], *, timing: dict[str, Any] | None = None,
                  backend: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -322,34 +367,24 @@ def write_report(out_dir: str | Path, results: Mapping[str, ExperimentResult], s
          "under / at ...* names the readings and sample periods under which it holds; *does not hold* = no entry "
          "holds. The last column lists every entry: reading, then sample period T (s) and ✓/✗; the main period is "
          "in bold.", "",
-         "| claim | experiment | statement | verdict | holds under (reading: T in s) |", "|---|---|---|---|---|"]
-    for v in verdicts:
-        def cell(p: str, h: bool, mp: str | None = v["main_period"]) -> str:
-            txt = f"{p}{'✓' if h else '✗'}" if p != "-" else ('✓' if h else '✗')
-            return f"**{txt}**" if p == mp else txt
-        per = "; ".join(f"{rd}: " + ", ".join(cell(p, h) for p, h in ps.items())
-                        for rd, ps in v["holds_by_reading_and_period"].items())
-        stmt = v["statement"].replace("|", "\\|")  # a bare | would end the table cell
-        L.append(f"| {v['id']} | {v['experiment']} | {stmt} | **{v['verdict']}** | {per or '–'} |")
+         *_VERDICT_HEAD]
+    section = {n: getattr(EXPERIMENTS[n], "section", "paper") if n in EXPERIMENTS else "paper" for n in results}
+    L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") == "paper"])
     L += ["", "## Experiments", ""]
-    for name, res in results.items():
-        L += [f"### {res.title}", "", f"Status: {res.status}. Time: {res.elapsed_s:.1f} s.", ""]
-        if res.settings:
-            L.append("Settings: " + "; ".join(f"{k} = {_fmt(v) if not isinstance(v, (dict, list)) else to_jsonable(v)}"
-                                              for k, v in res.settings.items() if k != "initial_state"))
-            L.append("")
-        for c in claims:
-            if c["experiment"] != name or not (c["main"] or c["period"] is None):
-                continue
-            rd = f" [{c['reading']} reading]" if c["reading"] else ""
-            meas = ", ".join(f"{k} = {_fmt(v)}" for k, v in c["measured"].items())
-            L.append(f"- **{c['id']}**{rd}: {c['statement']}. Measured: {meas}. Rule: `{c['rule_text']}` → "
-                     f"**{'holds' if c['holds'] else ('not run' if c['holds'] is None else 'does not hold')}**.")
-        L += _sensitivity_table(res)
-        for f in figures.get(name, []):
-            if f.endswith(".png"):
-                L += ["", f"![{name}: {Path(f).stem}]({f})"]
-        L.append("")
+    L += _experiment_sections([n for n in results if section[n] == "paper"], results, claims, figures)
+    beyond = [n for n in results if section[n] != "paper"]
+    if beyond:
+        from dqhybrid.experiments.dynamics import SECTION
+
+        L += [f"## {SECTION}", "",
+              "The paper names the dynamic level (torques, inertia) as its future work. These experiments run it with "
+              "the same claim, rule and verdict machinery: a torque-driven rigid body (Newton-Euler, checked against "
+              "MuJoCo), Mayhew-Sanfelice-Teel's hybrid attitude law, Filipe-Tsiotras's continuous pose law and a "
+              "dual-quaternion hybrid pose law that is our synthesis, not a published theorem (docs/dynamics.md). "
+              "Readings are the published readings of a source's settings.", "", *_VERDICT_HEAD]
+        L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") != "paper"])
+        L += [""]
+        L += _experiment_sections(beyond, results, claims, figures)
     L += ["## Ambiguities of the text and how they are resolved", ""]
     for i, (title, text) in enumerate(ambiguities(settings), 1):
         L.append(f"{i}. **{title}.** {text}")

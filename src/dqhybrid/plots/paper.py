@@ -545,3 +545,6 @@ def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
                                    desired_pose=a.get("x_d"))
         paths += save_figure(fig, fig_dir, "snapshots")
     return paths
+
+
+from dqhybrid.plots import dynamics as _dynamics  # noqa: E402,F401 - registers the figures beyond the paper

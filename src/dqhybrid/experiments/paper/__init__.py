@@ -70,6 +70,9 @@ __all__ = [
 for _module in sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_")):
     importlib.import_module(f"{__name__}.{_module}")
 
+# The experiments beyond the paper register after the paper's (the report's order).
+importlib.import_module("dqhybrid.experiments.dynamics")
+
 #: The printed noise number of each shipped experiment with Monte Carlo, and what the text says it is.
 NOISE_READINGS = {name: {"printed": e.printed_noise.printed, "text": e.printed_noise.text}
                   for name, e in EXPERIMENTS.items() if e.printed_noise is not None}

@@ -139,6 +139,9 @@ class Experiment(abc.ABC):
         The noise number the paper prints for it, if any (see :mod:`._shared`).
     horizon_note : str
         A word on its horizon in the report's notes (``"stated"``: the text gives it).
+    section : str
+        The report's section: ``"paper"`` (the paper's experiments) or ``"dynamics"``
+        (beyond the paper, :mod:`dqhybrid.experiments.dynamics`).
     """
 
     name: ClassVar[str]
@@ -147,6 +150,7 @@ class Experiment(abc.ABC):
     scenarios: ClassVar[tuple[str, ...]] = ()
     printed_noise: ClassVar[PrintedNoise | None] = None
     horizon_note: ClassVar[str] = ""
+    section: ClassVar[str] = "paper"
 
     # ------------------------------------------------------------ interface
     @abc.abstractmethod
@@ -167,6 +171,10 @@ class Experiment(abc.ABC):
     @abc.abstractmethod
     def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         """The claim entries (:func:`dqhybrid.experiments.claims.claim`) of a result that can be judged."""
+
+    def tables(self, result: ExperimentResult) -> list[str]:
+        """Markdown lines the report shows under the experiment's claims (default: none)."""
+        return []
 
     # ------------------------------------------------------------ shared behaviour
     def judgeable(self, result: ExperimentResult) -> bool:

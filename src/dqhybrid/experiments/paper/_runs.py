@@ -8,7 +8,9 @@ r"""Every simulation the paper's experiments run, in one place.
 * :func:`trajectories`: full trajectories of ``N`` seeds (experiment 3's
   switches over time), by :func:`dqhybrid.systems.simulate` on its numpy backend;
 * :func:`run_scenario`: one scenario file's run (re-exported from
-  :mod:`dqhybrid.experiments.run`).
+  :mod:`dqhybrid.experiments.run`);
+* :func:`batch` and :func:`wrench_cell`: seeded batches of any closed loop (the
+  dynamic level), summaries only, or per-trial metrics from full trajectories.
 
 Experiments call only these, so that the simulation entry point they use can
 change here alone. :func:`backend_log` records which backend ran the Monte
@@ -29,12 +31,15 @@ import numpy as np
 
 from dqhybrid.experiments.run import run_scenario
 
+from numpy.typing import NDArray
+
 if TYPE_CHECKING:
     from dqhybrid.algebra._typing import RealArrayLike
     from dqhybrid.control import Controller, MeasurementModel
-    from dqhybrid.systems import Solution, Summary
+    from dqhybrid.systems import Plant, Solution, Summary
 
-__all__ = ["MONTE_CARLO_BACKEND", "monte_carlo_cell", "noise_free", "trajectories", "run_scenario", "backend_log"]
+__all__ = ["MONTE_CARLO_BACKEND", "monte_carlo_cell", "noise_free", "trajectories", "run_scenario", "backend_log",
+           "batch", "summary_of", "wrench_cell"]
 
 #: How the report names the backend of :func:`monte_carlo_cell`.
 MONTE_CARLO_BACKEND = "kernel"
@@ -116,3 +121,58 @@ def trajectories(controller: Controller, measurement: MeasurementModel, x0: Real
     x = np.broadcast_to(np.asarray(x0, dtype=np.float64), (n, 8))
     return simulate(RigidBodyKinematics(), controller, x, horizon, period=period, measurement=measurement, seed=seed,
                     backend="numpy")
+
+
+def batch(plant: Plant, controller: Controller, measurement: MeasurementModel, x0: RealArrayLike, horizon: float,
+          period: float, *, seed: int, n: int, save: str = "summary", angle_tol: float = 1e-2,
+          translation_tol: float = 1e-2) -> Solution:
+    """``n`` seeded trajectories (trials ``0 ... n-1``) of any closed loop from one initial state, by
+    :func:`dqhybrid.systems.simulate` (compiled where every component has kernels)."""
+    from dqhybrid.systems import simulate
+
+    log = _LOG.get()
+    if log is not None:
+        log.append("simulate")
+    x = np.broadcast_to(np.asarray(x0, dtype=np.float64), (n, plant.n_state))
+    return simulate(plant, controller, x, horizon, period=period, measurement=measurement, seed=seed,
+                    trial_ids=np.arange(n), save=save, angle_tol=angle_tol, translation_tol=translation_tol)
+
+
+def summary_of(sol: Solution) -> Summary:
+    """The streaming summary of a sampled run (every sampled :class:`~dqhybrid.systems.Solution` has one)."""
+    if sol.summary is None:
+        raise RuntimeError("expected a sampled run with a summary, got a continuous-time solution")
+    return sol.summary
+
+
+def wrench_cell(plant: Plant, controller: Controller, measurement: MeasurementModel, x0: RealArrayLike,
+                horizon: float, period: float, *, seed: int, n: int, chunk: int = 8, angle_tol: float = 1e-2,
+                translation_tol: float = 1e-2) -> dict[str, NDArray[np.float64]]:
+    """Per-trial metrics of ``n`` seeded runs of a torque-driven body (trials ``0 ... n-1``), from their
+    full trajectories, ``chunk`` trials at a time (memory ``O(chunk x samples)``).
+
+    Returns ``n_switches``, ``rotation_travelled`` (``sum T |w_k|``, rad), ``torque_effort`` and
+    ``force_effort`` (``sqrt(sum T |tau_k|^2)``, ``sqrt(sum T |f_k|^2)``), ``convergence_time`` (NaN: not
+    converged) and ``final_eta``, each ``(n,)``. Trial ``i`` is the same whatever ``chunk``.
+    """
+    out: dict[str, list[NDArray[np.float64]]] = {k: [] for k in ("n_switches", "rotation_travelled", "torque_effort",
+                                                                  "force_effort", "convergence_time", "final_eta")}
+    from dqhybrid.systems import simulate
+
+    log = _LOG.get()
+    if log is not None:
+        log.append("simulate")
+    for s in range(0, n, chunk):
+        ids = np.arange(s, min(s + chunk, n))
+        x = np.broadcast_to(np.asarray(x0, dtype=np.float64), (ids.size, plant.n_state))
+        sol = simulate(plant, controller, x, horizon, period=period, measurement=measurement, seed=seed,
+                       trial_ids=ids, angle_tol=angle_tol, translation_tol=translation_tol)
+        w, u = np.asarray(sol.x)[:-1, :, 8:11], np.asarray(sol.u)
+        summary = summary_of(sol)
+        out["n_switches"].append(np.asarray(summary.n_switches, dtype=np.float64))
+        out["rotation_travelled"].append(period * np.sum(np.linalg.norm(w, axis=-1), axis=0))
+        out["torque_effort"].append(np.sqrt(period * np.sum(u[..., 3:] ** 2, axis=(0, 2))))
+        out["force_effort"].append(np.sqrt(period * np.sum(u[..., :3] ** 2, axis=(0, 2))))
+        out["convergence_time"].append(np.asarray(summary.convergence_time, dtype=np.float64))
+        out["final_eta"].append(np.asarray(sol.x)[-1, :, 0])
+    return {k: np.concatenate(v) for k, v in out.items()}

@@ -1,0 +1,31 @@
+r"""Beyond the paper: the dynamic level (a torque-driven rigid body, hybrid laws at the wrench level).
+
+The paper names the dynamic level as its future work; these experiments run
+it with the same claim, rule and verdict machinery as the paper's
+(:mod:`dqhybrid.experiments.paper`), and register into the same
+:data:`~dqhybrid.experiments.paper.EXPERIMENTS` after the paper's, so that
+``dqhybrid reproduce`` runs them (``--only mst`` ...) and its report shows
+them in a section of their own ("Beyond the paper: dynamics"):
+
+* :mod:`.mst`: Mayhew, Sanfelice and Teel (2011), examples 1 and 2, in both
+  published readings of their settings;
+* :mod:`.spacecraft`: Filipe and Tsiotras's (2015) spacecraft at a set point,
+  their continuous law against the hybrid pose law, from their attitude and
+  from its negation;
+* :mod:`.robustness`: a delta x noise map of the hybrid pose law, through the
+  compiled backend.
+
+See ``docs/dynamics.md``, ``docs/reproduction.md`` and ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+# each registers itself, in the report's order
+from dqhybrid.experiments.dynamics import mst  # noqa: F401, I001
+from dqhybrid.experiments.dynamics import spacecraft  # noqa: F401
+from dqhybrid.experiments.dynamics import robustness  # noqa: F401
+
+__all__: list[str] = []
+
+#: The report's section of these experiments.
+SECTION = "Beyond the paper: dynamics"
