@@ -7,7 +7,8 @@ import pytest
 from dqhybrid.cli.main import main
 from dqhybrid.montecarlo import bench
 
-TINY = {"kernel": (16, 20), "kernel_pcg64": (16, 20), "numpy": (4, 10), "dqrobotics_loop": (1, 5), "solve_ivp_restart": (1, 3)}
+TINY = {"kernel": (16, 20), "kernel_pcg64": (16, 20), "numpy": (4, 10), "dqrobotics_loop": (1, 5), "solve_ivp_restart": (1, 3),
+        "dynamics": (16, 20), "dynamics_physics": (16, 20), "dynamics_pcg64": (16, 20), "dynamics_numpy": (4, 10)}
 
 
 def test_run_bench_reports_every_path():
@@ -19,8 +20,17 @@ def test_run_bench_reports_every_path():
     # every timed run is kept and the best one is the reported throughput
     assert len(r["repeats"]["kernel"]) == bench._REPEATS
     assert r["kernel_traj_steps_per_s"] == max(r["repeats"]["kernel"])
+    d = r["dynamics"]
+    assert set(d["baselines"]) == set(bench.DYNAMICS) and r["dynamics_traj_steps_per_s"] == d["baselines"]["dynamics"]
+    assert set(d["ratios"]) == {f"dynamics/{k}" for k in bench.DYNAMICS if k != "dynamics"}
+    assert r["dynamics_traj_steps_per_s"] == max(d["repeats"]["dynamics"])
     table = bench.format_table(r)
-    assert "kernel" in table and "solve_ivp_restart" in table
+    assert "kernel" in table and "solve_ivp_restart" in table and "dynamics_numpy" in table
+
+
+def test_the_dynamic_level_is_left_out_when_not_asked_for():
+    r = bench.run_bench(sizes={k: v for k, v in TINY.items() if not k.startswith("dynamics")})
+    assert "dynamics" not in r and "dynamic level" not in bench.format_table(r)
 
 
 def test_cli_bench_writes_json(tmp_path, monkeypatch, capsys):
@@ -28,7 +38,8 @@ def test_cli_bench_writes_json(tmp_path, monkeypatch, capsys):
     out = tmp_path / "b.json"
     assert main(["bench", "--quick", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
-    for key in ("kernel_traj_steps_per_s", "numpy_traj_steps_per_s", "baselines", "ratios", "machine"):
+    for key in ("kernel_traj_steps_per_s", "numpy_traj_steps_per_s", "baselines", "ratios", "machine",
+                "dynamics_traj_steps_per_s", "dynamics"):
         assert key in data
     assert "traj-steps/s" in capsys.readouterr().out
 

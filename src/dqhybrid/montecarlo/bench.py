@@ -16,6 +16,18 @@ compilation excluded) of the hybrid law with per-step Gaussian noise on
 * ``solve_ivp_restart``: :func:`scipy.integrate.solve_ivp` restarted at every
   sample (the HyEQ-style way of simulating a sampled-data loop).
 
+and, at the dynamic level (the result's ``dynamics`` block; Filipe and
+Tsiotras's spacecraft, :class:`~dqhybrid.systems.RigidBodyDynamics` with one
+CF4 step per sample, under :class:`~dqhybrid.control.HybridPoseWrench`):
+
+* ``dynamics``: :func:`dqhybrid.systems.simulate` on the compiled backend
+  (its packed fast loop, all CPUs, ``noise_source="counter"``) with Gaussian
+  noise on the measured ``eta`` and on the measured body twist, the headline
+  ``dynamics_traj_steps_per_s``;
+* ``dynamics_physics``: the same without noise (the plant and the law only);
+* ``dynamics_pcg64``: the same noise drawn per trial by numpy's PCG64;
+* ``dynamics_numpy``: the noisy case on the numpy backend.
+
 The baselines run on fewer trajectories and steps (their throughput does not
 depend on the horizon). Other processes may load the machine: each compiled
 measurement is repeated (best kept, every run in the JSON) and the load average is reported. No plotting here. See ``docs/conventions.md``.
@@ -35,15 +47,20 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from dqhybrid.control import HybridHysteresis
 
-__all__ = ["run_bench", "format_table", "SIZES"]
+__all__ = ["machine", "run_bench", "run_dynamics_bench", "format_table", "format_dynamics_table", "SIZES", "DYNAMICS"]
 
 #: (trajectories, steps) per measurement, full and quick.
 SIZES: dict[str, dict[str, tuple[int, int]]] = {
     "full": {"kernel": (10_000, 60_000), "kernel_pcg64": (10_000, 6000), "numpy": (1000, 1000), "dqrobotics_loop": (4, 500),
-             "solve_ivp_restart": (2, 200)},
+             "solve_ivp_restart": (2, 200), "dynamics": (10_000, 20_000), "dynamics_physics": (10_000, 20_000),
+             "dynamics_pcg64": (4096, 4000), "dynamics_numpy": (1000, 1000)},
     "quick": {"kernel": (2048, 2000), "kernel_pcg64": (2048, 2000), "numpy": (256, 200), "dqrobotics_loop": (2, 200),
-              "solve_ivp_restart": (1, 50)},
+              "solve_ivp_restart": (1, 50), "dynamics": (2048, 2000), "dynamics_physics": (2048, 2000),
+              "dynamics_pcg64": (2048, 1000), "dynamics_numpy": (256, 200)},
 }
+
+#: The dynamic-level measurements (the result's ``dynamics`` block).
+DYNAMICS = ("dynamics", "dynamics_physics", "dynamics_pcg64", "dynamics_numpy")
 
 _PERIOD = 1e-3
 _STD = 0.1
@@ -147,7 +164,48 @@ def _bench_solve_ivp(n: int, steps: int) -> float:
     return n * steps / (time.perf_counter() - t0)
 
 
-def _machine() -> dict[str, Any]:
+_DYN_STD = (0.05, 0.01, 0.01)  # eta, body angular velocity (rad/s), body velocity (m/s)
+
+
+def _dynamics_case() -> tuple[Any, Any, Any]:
+    """The plant, the law and the noisy measurement (Filipe-Tsiotras's spacecraft, the reproduction's gains)."""
+    from dqhybrid.control import EtaGaussian, HybridPoseWrench
+    from dqhybrid.control.noise import Sensors, TwistGaussian
+    from dqhybrid.systems import RigidBodyDynamics
+
+    plant = RigidBodyDynamics(mass=100.0, inertia=((22.0, 0.2, 0.5), (0.2, 20.0, 0.4), (0.5, 0.4, 23.0)))
+    law = HybridPoseWrench(c=4.75, k_p=1.75, k_omega=15.0, k_v=17.5, delta=0.4)
+    return plant, law, Sensors(EtaGaussian(_DYN_STD[0]), TwistGaussian(_DYN_STD[1], _DYN_STD[2]))
+
+
+def _bench_dynamics(n: int, steps: int, name: str, runs: list[float] | None = None) -> float:
+    from dqhybrid.control.noise import NoNoise
+    from dqhybrid.systems import simulate
+
+    plant, law, meas = _dynamics_case()
+    if name == "dynamics_physics":
+        meas = NoNoise()
+    g = np.random.default_rng(2)
+    x0 = np.concatenate([_x0(n), 0.1 * g.standard_normal((n, 6))], axis=-1)
+    kw: dict[str, Any] = dict(period=_PERIOD, measurement=meas, seed=0, save="summary")
+    if name == "dynamics_numpy":
+        t = time.perf_counter()
+        simulate(plant, law, x0, steps * _PERIOD, backend="numpy", **kw)
+        return n * steps / (time.perf_counter() - t)
+    kw.update(backend="compiled", noise_source="pcg64" if name == "dynamics_pcg64" else "counter")
+    simulate(plant, law, x0[:4], 2 * _PERIOD, **kw)  # compile or load from the on-disk cache; not timed
+    rates = []
+    for _ in range(_REPEATS):
+        t = time.perf_counter()
+        simulate(plant, law, x0, steps * _PERIOD, **kw)
+        rates.append(n * steps / (time.perf_counter() - t))
+    if runs is not None:
+        runs.extend(rates)
+    return max(rates)
+
+
+def machine() -> dict[str, Any]:
+    """The CPU, the CPUs available, the platform, the versions and the load average (for a result's JSON)."""
     import numba
 
     cpu = platform.processor() or ""
@@ -174,7 +232,10 @@ def run_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None =
     (name -> traj-steps/s, including kernel and numpy), ``ratios`` (kernel over
     each other entry), ``sizes`` (name -> [trajectories, steps]), ``repeats``
     (name -> traj-steps/s of every timed run of the compiled paths; the best
-    is the one reported), ``machine``, ``case``.
+    is the one reported), ``machine``, ``case``; with any of :data:`DYNAMICS`
+    in ``sizes`` also ``dynamics_traj_steps_per_s`` and ``dynamics`` (the
+    same keys for the dynamic level: ``baselines``, ``ratios`` of
+    ``dynamics`` over each other entry, ``sizes``, ``repeats``, ``case``).
     """
     sizes = dict(SIZES["quick" if quick else "full"] if sizes is None else sizes)
     say = progress or (lambda msg: None)
@@ -198,18 +259,65 @@ def run_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None =
     say("solve_ivp_restart")
     results["solve_ivp_restart"] = _bench_solve_ivp(*sizes["solve_ivp_restart"])
     k = results["kernel"]
-    return {
+    dyn = run_dynamics_bench(sizes=sizes, progress=progress) if "dynamics" in sizes else None
+    out: dict[str, Any] = {
         "kernel_traj_steps_per_s": k,
         "numpy_traj_steps_per_s": results["numpy"],
         "baselines": results,
         "ratios": {f"kernel/{name}": k / v for name, v in results.items() if name != "kernel"},
         "sizes": {name: list(sizes[name]) for name in results},
         "repeats": {name: v for name, v in runs.items() if v},
-        "machine": _machine(),
+        "machine": machine(),
         "case": {"law": "hybrid (k1 = k2 = 1, delta = 0.3)", "noise": f"eta_gaussian std={_STD}",
                  "kernel_noise_source": "counter", "kernel_pcg64_noise_source": "pcg64",
                  "period": _PERIOD, "quick": bool(quick)},
     }
+    if dyn is not None:
+        out["dynamics_traj_steps_per_s"] = dyn["baselines"]["dynamics"]
+        out["dynamics"] = dyn
+    return out
+
+
+def run_dynamics_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None = None,
+                       progress: Callable[[str], object] | None = None) -> dict[str, Any]:
+    """The dynamic-level measurements (those of :data:`DYNAMICS` in ``sizes``; ``dynamics`` required).
+
+    Returns ``baselines`` (name -> traj-steps/s), ``ratios`` (``dynamics``
+    over each other entry), ``sizes``, ``repeats`` (every timed run of the
+    compiled paths) and ``case``.
+    """
+    sizes = dict(SIZES["quick" if quick else "full"] if sizes is None else sizes)
+    if "dynamics" not in sizes:
+        raise ValueError(f"Expected sizes for 'dynamics' (and any of {list(DYNAMICS[1:])}), got {sorted(sizes)}")
+    say = progress or (lambda msg: None)
+    dyn: dict[str, float] = {}
+    dyn_runs: dict[str, list[float]] = {}
+    for name in DYNAMICS:
+        if name in sizes:
+            say(name)
+            dyn_runs[name] = []
+            dyn[name] = _bench_dynamics(*sizes[name], name, runs=dyn_runs[name])
+    d = dyn["dynamics"]
+    return {
+        "baselines": dyn,
+        "ratios": {f"dynamics/{name}": d / v for name, v in dyn.items() if name != "dynamics"},
+        "sizes": {name: list(sizes[name]) for name in dyn},
+        "repeats": {name: v for name, v in dyn_runs.items() if v},
+        "case": {"plant": "rigid_body_dynamics (Filipe-Tsiotras spacecraft: m = 100 kg, their J), 1 CF4 step",
+                 "law": "hybrid_wrench (c = 4.75, k_p = 1.75, k_omega = 15, k_v = 17.5, delta = 0.4)",
+                 "noise": f"eta_gaussian std={_DYN_STD[0]} + twist_gaussian std_omega={_DYN_STD[1]} "
+                          f"std_v={_DYN_STD[2]}", "period": _PERIOD, "noise_source": "counter (dynamics_pcg64: pcg64)"},
+    }
+
+
+def format_dynamics_table(dyn: Mapping[str, Any]) -> str:
+    """The table of :func:`run_dynamics_bench`'s result: traj-steps/s and the speed-up of ``dynamics``."""
+    d = dyn["baselines"]["dynamics"]
+    lines = [f"{'dynamic level':<20} {'trajectories x steps':>22} {'traj-steps/s':>14} {'dynamics / path':>14}"]
+    for name, v in dyn["baselines"].items():
+        n, s = dyn["sizes"][name]
+        lines.append(f"{name:<20} {f'{n} x {s}':>22} {v:>14.3e} {d / v:>14.1f}")
+    return "\n".join(lines)
 
 
 def format_table(result: Mapping[str, Any]) -> str:
@@ -219,6 +327,8 @@ def format_table(result: Mapping[str, Any]) -> str:
     for name, v in result["baselines"].items():
         n, s = result["sizes"][name]
         lines.append(f"{name:<20} {f'{n} x {s}':>22} {v:>14.3e} {k / v:>14.1f}")
+    if result.get("dynamics"):
+        lines.append(format_dynamics_table(result["dynamics"]))
     m = result["machine"]
     lines.append(f"machine: {m['cpu']}, {m['cpus_available']} CPUs, numba {m['numba']}, numpy {m['numpy']}, "
                  f"load average {m.get('loadavg')}")

@@ -297,3 +297,4 @@ def run_compiled(plant: Plant, controller: Controller, measurement: MeasurementM
 
 
 from dqhybrid.systems.compiled import special as _special  # noqa: E402,F401 - registers the fast loop
+from dqhybrid.systems.compiled import special_dynamics as _special_dynamics  # noqa: E402,F401 - the dynamics loop
