@@ -19,8 +19,8 @@ from dqhybrid.cli.main import UsageError
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="run the paper's experiments and write the claims-vs-measurements report",
-                       description="Run experiments 1-6 of Kussaba et al. (2017), the adversarial trap and the "
-                                   "sensitivity study; write report.md, report.json and the figures into --out.")
+                       description="Run experiments 1-6 of Kussaba et al. (2017), the adversarial trap, the "
+                                   "sensitivity study and, beyond the paper, the dynamic level; write report.md, report.json and the figures into --out.")
     p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
     p.add_argument("--quick", action="store_true", help="fewer seeds and coarser sampling (about 30 s)")
     p.add_argument("--only", action="append", metavar="NAME",

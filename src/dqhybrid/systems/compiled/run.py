@@ -276,6 +276,8 @@ def run_compiled(plant: Plant, controller: Controller, measurement: MeasurementM
     block = int(block)
     if block < 1 or chunk_steps < 1:
         raise ValueError(f"Expected block >= 1 and chunk_steps >= 1, got {block}, {chunk_steps}")
+    if save_all:  # a small batch kept whole still uses every thread (results do not depend on the block)
+        block = min(block, max(1, -(-N // threads)))
     nm = controller.n_memory
     m0 = np.full((N, nm), np.nan) if memory0 is None else np.ascontiguousarray(np.reshape(memory0, (N, nm)))
     job = Job(plant, controller, measurement, reference, kernels, np.ascontiguousarray(x0.reshape(N, -1)), m0, n,
