@@ -28,13 +28,15 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.algebra import _kernels as _K
 from dqhybrid.control import _laws as _L
 from dqhybrid.jit import cached_entry, compile_functions, source_tag
 
 __all__ = ["SUBNORMAL_FLUSH", "V_INCREASE_TOL", "LANES", "FLUSH_EVERY", "SHARED_MODULES", "FASTMATH", "J", "JF",
-           "final_bad", "finish"]
+           "final_bad", "finish", "block_buffers"]
 
 #: Components smaller than this in magnitude are set to 0 after each step.
 SUBNORMAL_FLUSH = 1e-200
@@ -134,3 +136,31 @@ _final_bad_py = numba.njit(_final_bad_py)
 #: run (``finish(x, last_bad, n, angle_tol, translation_tol)``).
 final_bad = cached_entry(_final_bad_py.py_func, _TAG)
 finish = cached_entry(_finish_py, _TAG)
+
+
+def block_buffers(nl: int, zrows: int, n_fields: int) -> tuple[NDArray[np.uint64], NDArray[np.uint64],
+                                                             NDArray[np.float64], NDArray[np.float64]]:
+    """A block's arrays of the hot loops, in one allocation at chosen cache-line offsets.
+
+    Returns ``(k0s, k1s, z, S)``: the lanes' key words (``uint64``, ``nl``
+    each), the normals ``(zrows, nl)`` and a fast loop's packed state
+    (``n_fields * LANES``). Performance only: a load whose address equals that
+    of a store still in flight in its low 12 bits ("4K aliasing") waits for it,
+    and the hot loops store a row (1 KiB for 128 lanes) while loading another
+    array's row at the next cache line; at unlucky relative offsets of
+    separately allocated arrays that happened every iteration (measured on
+    the 2-core AVX-512 Xeon: 4.6 to 7.4 ns per lane-step, by offset alone).
+    Here the buffer starts on a cache line, and the keys and ``S`` lie half a
+    1 KiB row (8 cache lines mod 16) away from ``z``, the farthest from it.
+    """
+    r = -(-nl // LANES) * LANES  # whole 1 KiB rows (of 128 lanes)
+    zr = -(-(zrows * nl) // LANES) * LANES
+    z_at = 2 * r + 64
+    s_at = z_at + zr + 64
+    raw = np.zeros(s_at + n_fields * LANES + 8)
+    a = (raw.ctypes.data // 8) % 8
+    shift = (8 - a) % 8  # start on a 64-byte cache line
+    keys = raw[shift:shift + 2 * r].view(np.uint64)
+    z = raw[shift + z_at:shift + z_at + zrows * nl].reshape(zrows, nl)
+    S = raw[shift + s_at:shift + s_at + n_fields * LANES]
+    return keys[:nl], keys[r:r + nl], z, S

@@ -247,30 +247,9 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
 
 def block_buffers(nl: int, zrows: int) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.float64],
                   NDArray[np.float64]]:
-    """A block's arrays of the hot loops, in one allocation at chosen cache-line offsets.
-
-    Returns ``(k0s, k1s, z, S)``: the lanes' key words (``uint64``, ``nl``
-    each), the normals ``(zrows, nl)`` and the fast loop's packed state
-    (``N_FIELDS * LANES``). Performance only: a load whose address equals that
-    of a store still in flight in its low 12 bits ("4K aliasing") waits for it,
-    and the hot loops store a row (1 KiB for 128 lanes) while loading another
-    array's row at the next cache line; at unlucky relative offsets of
-    separately allocated arrays that happened every iteration (measured on
-    the 2-core AVX-512 Xeon: 4.6 to 7.4 ns per lane-step, by offset alone).
-    Here the buffer starts on a cache line, and the keys and ``S`` lie half a
-    1 KiB row (8 cache lines mod 16) away from ``z``, the farthest from it.
-    """
-    r = -(-nl // LANES) * LANES  # whole 1 KiB rows (of 128 lanes)
-    zr = -(-(zrows * nl) // LANES) * LANES
-    z_at = 2 * r + 64
-    s_at = z_at + zr + 64
-    raw = np.zeros(s_at + N_FIELDS * LANES + 8)
-    a = (raw.ctypes.data // 8) % 8
-    shift = (8 - a) % 8  # start on a 64-byte cache line
-    keys = raw[shift:shift + 2 * r].view(np.uint64)
-    z = raw[shift + z_at:shift + z_at + zrows * nl].reshape(zrows, nl)
-    S = raw[shift + s_at:shift + s_at + N_FIELDS * LANES]
-    return keys[:nl], keys[r:r + nl], z, S
+    """A block's arrays ``(k0s, k1s, z, S)`` with this loop's packed state ``S`` (``N_FIELDS * LANES``):
+    :func:`dqhybrid.systems.compiled.common.block_buffers`."""
+    return common.block_buffers(nl, zrows, N_FIELDS)
 
 
 #: Every file whose code the fast entry points compile (with ``jit.py``): their cache-name tag.

@@ -272,6 +272,20 @@ def _pose_step(x0, x1, x2, x3, x4, x5, x6, x7, e0, e1, e2, e3, e4, e5, e6, e7, e
 
 
 @numba.njit(inline="always")
+def _store_twist(S, i, r):
+    """Store lane ``i``'s new twist, its two CF4 exponents and its flag from :func:`_twist_step`'s ``r``;
+    1 if its exponent is beyond the series, else 0."""
+    S[F_W1 * LANES + i] = r[0]; S[F_W2 * LANES + i] = r[1]; S[F_W3 * LANES + i] = r[2]  # (a tuple of floats
+    S[F_V1 * LANES + i] = r[3]; S[F_V2 * LANES + i] = r[4]; S[F_V3 * LANES + i] = r[5]  # and a bool: literal
+    S[F_E0 * LANES + i] = r[6]; S[F_E1 * LANES + i] = r[7]; S[F_E2 * LANES + i] = r[8]  # indices only)
+    S[F_E3 * LANES + i] = r[9]; S[F_E4 * LANES + i] = r[10]; S[F_E5 * LANES + i] = r[11]
+    S[F_E6 * LANES + i] = r[12]; S[F_E7 * LANES + i] = r[13]; S[F_E8 * LANES + i] = r[14]
+    S[F_E9 * LANES + i] = r[15]; S[F_E10 * LANES + i] = r[16]; S[F_E11 * LANES + i] = r[17]
+    S[F_FLAG * LANES + i] = 3.0 if r[18] else 0.0
+    return 1 if r[18] else 0
+
+
+@numba.njit(inline="always")
 def _exact_pose(S, i):
     """The pose of lane ``i`` stepped exactly (:func:`~dqhybrid.algebra._kernels.dq_exp_pure`, every
     angle) from its old pose and its exponents in ``S``."""
@@ -455,14 +469,7 @@ def _advance_py(prm, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last
                 S[F_U0 * LANES + i] = f1; S[F_U1 * LANES + i] = f2; S[F_U2 * LANES + i] = f3
                 S[F_U3 * LANES + i] = t1; S[F_U4 * LANES + i] = t2; S[F_U5 * LANES + i] = t3
             r = _twist_step(w1, w2, w3, v1, v2, v3, f1, f2, f3, t1, t2, t3, h, inv_m, J, Ji)
-            S[F_W1 * LANES + i] = r[0]; S[F_W2 * LANES + i] = r[1]; S[F_W3 * LANES + i] = r[2]
-            S[F_V1 * LANES + i] = r[3]; S[F_V2 * LANES + i] = r[4]; S[F_V3 * LANES + i] = r[5]
-            S[F_E0 * LANES + i] = r[6]; S[F_E1 * LANES + i] = r[7]; S[F_E2 * LANES + i] = r[8]
-            S[F_E3 * LANES + i] = r[9]; S[F_E4 * LANES + i] = r[10]; S[F_E5 * LANES + i] = r[11]
-            S[F_E6 * LANES + i] = r[12]; S[F_E7 * LANES + i] = r[13]; S[F_E8 * LANES + i] = r[14]
-            S[F_E9 * LANES + i] = r[15]; S[F_E10 * LANES + i] = r[16]; S[F_E11 * LANES + i] = r[17]
-            S[F_FLAG * LANES + i] = 3.0 if r[18] else 0.0
-            nbeyond += 1 if r[18] else 0
+            nbeyond += _store_twist(S, i, r)
         for sub in range(nsub):
             if sub > 0:
                 nbeyond = 0
@@ -471,14 +478,7 @@ def _advance_py(prm, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last
                                     S[F_V1 * LANES + i], S[F_V2 * LANES + i], S[F_V3 * LANES + i],
                                     S[F_U0 * LANES + i], S[F_U1 * LANES + i], S[F_U2 * LANES + i],
                                     S[F_U3 * LANES + i], S[F_U4 * LANES + i], S[F_U5 * LANES + i], h, inv_m, J, Ji)
-                    S[F_W1 * LANES + i] = r[0]; S[F_W2 * LANES + i] = r[1]; S[F_W3 * LANES + i] = r[2]
-                    S[F_V1 * LANES + i] = r[3]; S[F_V2 * LANES + i] = r[4]; S[F_V3 * LANES + i] = r[5]
-                    S[F_E0 * LANES + i] = r[6]; S[F_E1 * LANES + i] = r[7]; S[F_E2 * LANES + i] = r[8]
-                    S[F_E3 * LANES + i] = r[9]; S[F_E4 * LANES + i] = r[10]; S[F_E5 * LANES + i] = r[11]
-                    S[F_E6 * LANES + i] = r[12]; S[F_E7 * LANES + i] = r[13]; S[F_E8 * LANES + i] = r[14]
-                    S[F_E9 * LANES + i] = r[15]; S[F_E10 * LANES + i] = r[16]; S[F_E11 * LANES + i] = r[17]
-                    S[F_FLAG * LANES + i] = 3.0 if r[18] else 0.0
-                    nbeyond += 1 if r[18] else 0
+                    nbeyond += _store_twist(S, i, r)
             last = sub == nsub - 1
             nflag = 0
             for i in range(LANES):  # the pose part; after the last substep, the test of x_{k+1}
@@ -519,22 +519,9 @@ def _advance_py(prm, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last
 
 def block_buffers(nl: int, zrows: int) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.float64],
                   NDArray[np.float64]]:
-    """A block's arrays ``(k0s, k1s, z, S)`` in one allocation at chosen cache-line offsets.
-
-    As :func:`dqhybrid.systems.compiled.fast.block_buffers` (performance only: no 4K aliasing between
-    the rows the hot loops store and load), with this loop's packed state (``N_FIELDS * LANES``).
-    """
-    r = -(-nl // LANES) * LANES  # whole 1 KiB rows (of 128 lanes)
-    zr = -(-(zrows * nl) // LANES) * LANES
-    z_at = 2 * r + 64
-    s_at = z_at + zr + 64
-    raw = np.zeros(s_at + N_FIELDS * LANES + 8)
-    a = (raw.ctypes.data // 8) % 8
-    shift = (8 - a) % 8  # start on a 64-byte cache line
-    keys = raw[shift:shift + 2 * r].view(np.uint64)
-    z = raw[shift + z_at:shift + z_at + zrows * nl].reshape(zrows, nl)
-    S = raw[shift + s_at:shift + s_at + N_FIELDS * LANES]
-    return keys[:nl], keys[r:r + nl], z, S
+    """A block's arrays ``(k0s, k1s, z, S)`` with this loop's packed state ``S`` (``N_FIELDS * LANES``):
+    :func:`dqhybrid.systems.compiled.common.block_buffers`."""
+    return common.block_buffers(nl, zrows, N_FIELDS)
 
 
 #: Every file whose code the entry points compile (with ``jit.py``): their cache-name tag.

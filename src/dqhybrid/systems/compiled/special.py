@@ -118,7 +118,7 @@ class FastRigidBody:
                 first = 0
                 if k0 == 0:  # step 0 on the generic loop: the initial memory is chosen there
                     first = 1
-                    _step0(k, job, x, sl, z[zoff:zoff + nz], s, e_)
+                    step0(k, job, x, sl, z[zoff:zoff + nz], s, e_)
                 if steps > first:
                     oob += plan.entry(plan.prm, plan.std, job.period, k0 + first, steps - first, z,
                                       zoff + first * nz, nz, x, sl["m"], sl["n_sw"], sl["first_sw"], sl["last_sw"],
@@ -137,25 +137,28 @@ class FastRigidBody:
         return no_samples(N, 8, 8, 1, 6), summary
 
 
-def _step0(k: Kernels, job: Job, x: NDArray[np.float64], sl: dict[str, NDArray[Any]], z0: NDArray[np.float64],
-           s: int, e_: int) -> None:
-    """Sample 0 of a block on the generic loop (lane-major), then the test of ``x_1`` and the Lyapunov
-    increase of step 0 (the fast loop checks every later state and step itself)."""
-    nl = x.shape[1]
+def step0(k: Kernels, job: Job, x: NDArray[np.float64], sl: dict[str, NDArray[Any]], z0: NDArray[np.float64],
+          s: int, e_: int) -> None:
+    """Sample 0 of a block of a fast loop (``x (n_state, nl)`` component-major, updated) on the generic
+    loop (lane-major): the initial memory, then the test of ``x_1`` and the Lyapunov increase of step 0
+    (a fast loop checks every later state and step itself)."""
+    nx, nl = x.shape
+    ne, nu = job.plant.n_output, job.controller.n_output
+    body_twist = job.controller.output_kind == "body_twist"
     xl = np.ascontiguousarray(x.T)
     m2 = np.zeros((nl, 1))
     minit = np.empty((nl, 1))
     v_before, sw_prev = np.zeros(nl), np.zeros(nl, np.int64)
-    none3 = np.empty((0, nl, 8))
+    none_x, none_e = np.empty((0, nl, nx)), np.empty((0, nl, ne))
     G.generic_entry(k.ref, k.out, k.step, k.meas, k.init, k.update, k.output, k.lyap, k.rprm, k.pprm, k.mprm, k.cprm,
-                    k.has_lyap, True, False, job.period, 0, 1, np.ascontiguousarray(z0.T), job.nz, xl, m2,
+                    k.has_lyap, body_twist, False, job.period, 0, 1, np.ascontiguousarray(z0.T), job.nz, xl, m2,
                     np.zeros((nl, 0)), np.ascontiguousarray(job.m0[s:e_]), minit, sl["n_sw"], sl["first_sw"],
-                    sl["last_sw"], sl["effort"], sl["rot"], sl["last_bad"], sl["v_inc"], v_before, sw_prev, none3,
-                    none3, np.empty((0, nl, 1)), np.empty((0, nl, 6)), none3, np.empty(20), np.empty(8),
-                    np.empty(8), np.empty(max(job.nz, 1)), np.empty(1), np.empty(6), np.empty(8), job.angle_tol,
+                    sl["last_sw"], sl["effort"], sl["rot"], sl["last_bad"], sl["v_inc"], v_before, sw_prev, none_x,
+                    none_e, np.empty((0, nl, 1)), np.empty((0, nl, nu)), none_e, np.empty(20), np.empty(ne),
+                    np.empty(ne), np.empty(max(job.nz, 1)), np.empty(1), np.empty(nu), np.empty(nx), job.angle_tol,
                     job.translation_tol)
     G.finish_entry(k.ref, k.out, k.lyap, k.rprm, k.pprm, k.cprm, k.has_lyap, False, job.period, 1, xl, m2,
-                   sl["last_bad"], sl["v_inc"], v_before, sw_prev, none3, none3, np.empty(20), np.empty(8),
+                   sl["last_bad"], sl["v_inc"], v_before, sw_prev, none_x, none_e, np.empty(20), np.empty(ne),
                    job.angle_tol, job.translation_tol)
     x[:] = xl.T
     sl["m"][:] = m2[:, 0]

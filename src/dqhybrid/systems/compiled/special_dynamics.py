@@ -29,16 +29,16 @@ from dqhybrid.control.noise import EtaGaussian, NoNoise, Sensors, TwistGaussian
 from dqhybrid.control.wrench import HybridPoseWrench
 from dqhybrid.streams import fill_counter, trial_keys, trial_rng
 from dqhybrid.systems import _dynamics as _SD
-from dqhybrid.systems.compiled import generic as G
 from dqhybrid.systems.compiled.common import LANES, SUBNORMAL_FLUSH, finish
 from dqhybrid.systems.compiled.fast_dynamics import block_buffers, entry, loop_parameters
 from dqhybrid.systems.compiled.run import SPECIAL_CASES, _summary, no_samples
+from dqhybrid.systems.compiled.special import step0
 from dqhybrid.systems.dynamics import RigidBodyDynamics
 
 if TYPE_CHECKING:
     from dqhybrid.control.controllers import Controller
     from dqhybrid.control.noise import MeasurementModel
-    from dqhybrid.systems.compiled.run import Job, Kernels
+    from dqhybrid.systems.compiled.run import Job
     from dqhybrid.systems.plant import Plant
     from dqhybrid.systems.reference import Reference
     from dqhybrid.systems.solution import Summary
@@ -138,7 +138,7 @@ class FastRigidBodyDynamics:
                     kb0[:] = keys[:, 0]
                     kb1[:] = keys[:, 1]
                     zoff = fill_counter(kb0, kb1, 0, min(chunk, n) * nz, z)
-                _step0(k, job, x, sl, z[zoff:zoff + nz], s, e_)  # on the generic loop: the initial memory
+                step0(k, job, x, sl, z[zoff:zoff + nz], s, e_)  # on the generic loop: the initial memory
                 plan.drive(plan.prm, job.period, n, chunk, kb0, kb1, z, zoff, nz, x, sl["m"], sl["n_sw"],
                            sl["first_sw"], sl["last_sw"], sl["effort"], sl["last_bad"], S, job.angle_tol,
                            job.translation_tol)
@@ -154,7 +154,7 @@ class FastRigidBodyDynamics:
                     first = 0
                     if k0 == 0:
                         first = 1
-                        _step0(k, job, x, sl, z[:nz], s, e_)
+                        step0(k, job, x, sl, z[:nz], s, e_)
                     if steps > first:
                         plan.advance(plan.prm, job.period, k0 + first, steps - first, z, first * nz, nz, x,
                                      sl["m"], sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
@@ -170,27 +170,3 @@ class FastRigidBodyDynamics:
         x_final = np.ascontiguousarray(x_all.T)
         summary = _summary(job, {**out, "m": out["m"][:, None]}, x_final, False)
         return no_samples(N, 14, 14, 1, 6), summary
-
-
-def _step0(k: Kernels, job: Job, x: NDArray[np.float64], sl: dict[str, NDArray[Any]], z0: NDArray[np.float64],
-           s: int, e_: int) -> None:
-    """Sample 0 of a block on the generic loop (lane-major), then the test of ``x_1`` (the fast loop
-    checks every later state itself)."""
-    nl = x.shape[1]
-    xl = np.ascontiguousarray(x.T)
-    m2 = np.zeros((nl, 1))
-    minit = np.empty((nl, 1))
-    v_before, sw_prev = np.zeros(nl), np.zeros(nl, np.int64)
-    none14 = np.empty((0, nl, 14))
-    G.generic_entry(k.ref, k.out, k.step, k.meas, k.init, k.update, k.output, k.lyap, k.rprm, k.pprm, k.mprm, k.cprm,
-                    k.has_lyap, False, False, job.period, 0, 1, np.ascontiguousarray(z0.T), job.nz, xl, m2,
-                    np.zeros((nl, 0)), np.ascontiguousarray(job.m0[s:e_]), minit, sl["n_sw"], sl["first_sw"],
-                    sl["last_sw"], sl["effort"], sl["rot"], sl["last_bad"], sl["v_inc"], v_before, sw_prev, none14,
-                    none14, np.empty((0, nl, 1)), np.empty((0, nl, 6)), none14, np.empty(20), np.empty(14),
-                    np.empty(14), np.empty(max(job.nz, 1)), np.empty(1), np.empty(6), np.empty(14), job.angle_tol,
-                    job.translation_tol)
-    G.finish_entry(k.ref, k.out, k.lyap, k.rprm, k.pprm, k.cprm, k.has_lyap, False, job.period, 1, xl, m2,
-                   sl["last_bad"], sl["v_inc"], v_before, sw_prev, none14, none14, np.empty(20), np.empty(14),
-                   job.angle_tol, job.translation_tol)
-    x[:] = xl.T
-    sl["m"][:] = m2[:, 0]
