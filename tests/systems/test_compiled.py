@@ -141,3 +141,17 @@ def test_every_shipped_kernel_is_cached_under_the_tag_of_the_files_it_compiles(c
     missing = sorted(str(p.relative_to(SRC)) for p in _files_reached(compiled.py_func) - tagged)
     assert not missing, f"the {component} kernel {name}.{role} compiles code of {missing}, outside its tag"
     assert len(compiled.signatures) == 1  # one explicit signature: what the generic loop's pointers take
+
+
+@pytest.mark.parametrize("key", [(True, True, True, False), (False, False, False, True)], ids=["all", "none-fused"])
+def test_cache_tag_covers_every_file_the_dynamics_loop_compiles(key):
+    from dqhybrid.systems.compiled import fast_dynamics as fd
+
+    tagged = {_path(s) for s in fd._SOURCES} | {_path(jit)}
+    for entry in fd.entry(*key):
+        assert isinstance(entry._cache, numba.core.caching.FunctionCache)
+        assert entry.py_func.__qualname__.endswith("_" + fd._TAG)
+        reached = _files_reached(entry.py_func)
+        assert _path(fd) in reached and SRC / "systems/_dynamics.py" in reached
+        missing = sorted(str(p.relative_to(SRC)) for p in reached - tagged)
+        assert not missing, f"fast_dynamics entry {key} compiles code of {missing}, which its cache tag does not hash"
