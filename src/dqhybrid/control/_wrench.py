@@ -50,6 +50,35 @@ def mst_torque(y0, y1, y2, y3, w1, w2, w3, h, c, k_omega):
 
 
 @_jitable
+def rotate_back(q0, q1, q2, q3, a1, a2, a3):
+    """``q* a q / |q|^2``: the vector ``a`` in the axes turned by ``q`` (``R(q)^T a``; ``q`` need not be unit)."""
+    t0, t1, t2, t3 = qmul(q0, -q1, -q2, -q3, 0.0, a1, a2, a3)
+    _, r1, r2, r3 = qmul(t0, t1, t2, t3, q0, q1, q2, q3)
+    s = 1.0 / (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+    return r1 * s, r2 * s, r3 * s
+
+
+@_jitable
+def mst_feedforward(y0, y1, y2, y3, wd1, wd2, wd3, dwd1, dwd2, dwd3, J):
+    """MST's ``Xi = J R~^T w_d' + (R~^T w_d) x J R~^T w_d`` for a moving attitude reference.
+
+    ``y0..y3`` the (measured) attitude error ``q~ = q_d* q``, ``w_d`` and ``w_d'`` the reference's
+    angular velocity and its rate in the reference's body axes, ``J`` row-major 9-tuple. With
+    ``tau = Xi - c h eps~ - K_w w~`` the error dynamics are ``J w~' = Sigma w~ - c h eps~ - K_w w~``
+    with ``Sigma`` skew-symmetric, so ``V = 2c(1 - h eta~) + 1/2 w~^T J w~`` has ``V' = -w~^T K_w w~``.
+    """
+    a1, a2, a3 = rotate_back(y0, y1, y2, y3, wd1, wd2, wd3)
+    b1, b2, b3 = rotate_back(y0, y1, y2, y3, dwd1, dwd2, dwd3)
+    ja1 = J[0] * a1 + J[1] * a2 + J[2] * a3
+    ja2 = J[3] * a1 + J[4] * a2 + J[5] * a3
+    ja3 = J[6] * a1 + J[7] * a2 + J[8] * a3
+    x1 = J[0] * b1 + J[1] * b2 + J[2] * b3 + (a2 * ja3 - a3 * ja2)
+    x2 = J[3] * b1 + J[4] * b2 + J[5] * b3 + (a3 * ja1 - a1 * ja3)
+    x3 = J[6] * b1 + J[7] * b2 + J[8] * b3 + (a1 * ja2 - a2 * ja1)
+    return x1, x2, x3
+
+
+@_jitable
 def hybrid_wrench(y0, y1, y2, y3, y4, y5, y6, y7, w1, w2, w3, v1, v2, v3, h, c, k_p, k_omega, k_v):
     """The dual-quaternion hybrid pose law: ``f = -1/2 k_p p_b - K_v v``, ``tau = -c h mu - K_w w``."""
     p1, p2, p3 = body_position(y0, y1, y2, y3, y4, y5, y6, y7)
@@ -129,11 +158,16 @@ def mst_update_kernel(t, y, m, r, prm, mn):
 
 
 def mst_output_kernel(t, y, m, r, prm, u):
-    """prm = [c, k_omega, delta, h0, force_limit, torque_limit]."""
+    """prm = [c, k_omega, delta, h0, force_limit, torque_limit, inertia (9; NaN: none)]; r = [x_d, xi_d, xi_d']."""
     w = mst_torque(y[0], y[1], y[2], y[3], y[8], y[9], y[10], m[0], prm[0], prm[1])
     for c in range(3):
         u[c] = 0.0
         u[3 + c] = w[c]
+    if prm[6] == prm[6]:  # the model's inertia given: the feed-forward of a moving attitude reference
+        J = (prm[6], prm[7], prm[8], prm[9], prm[10], prm[11], prm[12], prm[13], prm[14])
+        x = mst_feedforward(y[0], y[1], y[2], y[3], r[8], r[9], r[10], r[14], r[15], r[16], J)
+        for c in range(3):
+            u[3 + c] += x[c]
     _saturate(u, prm[4], prm[5])
 
 

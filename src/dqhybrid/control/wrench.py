@@ -99,11 +99,18 @@ class ConstantWrench(WrenchLaw):
 @CONTROLLERS.register
 @dataclass(frozen=True)
 class MayhewSanfeliceTeel(_Hysteresis, WrenchLaw):
-    r"""Mayhew, Sanfelice and Teel (2011) hybrid attitude law: ``tau = -c h eps - K_w w``, ``f = 0``.
+    r"""Mayhew, Sanfelice and Teel (2011) hybrid attitude law: ``tau = Xi - c h eps - K_w w``, ``f = 0``.
 
     Hysteresis as in the paper: ``C = {h eta >= -delta}``, ``D = {h eta <= -delta}``,
     ``h+ = sgn(eta)``. ``delta = 0``: the discontinuous law; ``delta > 1``: no jump ever
     (with ``h0 = 1``, the continuous law, which unwinds). The translation is not controlled.
+
+    ``eps`` and ``w`` are the attitude and angular-velocity errors of the plant's output
+    (``q~ = q_d* q``, ``w~ = w - R~^T w_d``). At a set point ``Xi = 0``. To track a moving
+    attitude reference give the model's ``inertia``: then
+    ``Xi = J R~^T w_d' + (R~^T w_d) x J R~^T w_d`` (MST's feed-forward, from the reference's
+    ``xi_d`` and ``xi_d'``), and ``V = 2c(1 - h eta~) + 1/2 w~^T J w~`` decreases along flows
+    as at a set point (``V' = -K_w |w~|^2``).
 
     Examples
     --------
@@ -119,6 +126,9 @@ class MayhewSanfeliceTeel(_Hysteresis, WrenchLaw):
     h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
     force_limit: float | None = _limit("N", "force")
     torque_limit: float | None = _limit("N m", "torque")
+    inertia: tuple[tuple[float, ...], ...] | None = param(
+        None, kind="matrix", size=3, unit="kg m^2",
+        doc="the model's inertia, for the feed-forward of a moving attitude reference; none: set-point law")
 
     kind: ClassVar[str] = "mst_attitude"
     kernels: ClassVar[dict] = {"init": W.mst_init_kernel, "update": W.mst_update_kernel,
@@ -128,8 +138,20 @@ class MayhewSanfeliceTeel(_Hysteresis, WrenchLaw):
         c = self._measured(y)
         h = np.asarray(m, dtype=np.float64)[..., 0]
         tau = W.mst_torque(c[0], c[1], c[2], c[3], c[8], c[9], c[10], h, self.c, self.k_omega)
+        if self.inertia is not None and ref is not None:
+            xi_d, dxi_d = np.asarray(ref.xi_d, dtype=np.float64), np.asarray(ref.dxi_d, dtype=np.float64)
+            if np.any(xi_d[:3]) or np.any(dxi_d[:3]):
+                J = tuple(float(v) for row in self.inertia for v in row)
+                xi = W.mst_feedforward(c[0], c[1], c[2], c[3], xi_d[0], xi_d[1], xi_d[2], dxi_d[0], dxi_d[1],
+                                      dxi_d[2], J)
+                tau = tuple(a + b for a, b in zip(tau, xi))
         z = 0.0 * (c[0] + h)
         return self._saturated((z, z, z), tau)
+
+    def check(self) -> None:
+        super().check()
+        if self.inertia is not None:
+            check_inertia(self.inertia)
 
 
 @CONTROLLERS.register
