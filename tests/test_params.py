@@ -179,3 +179,32 @@ def test_matrix_file_values_get_one_line_errors(value, match):
     with pytest.raises(FileProblem, match=r"^f\.toml: " + match):
         reg.check_table("body", {"inertia": value}, "body", fail)
     assert reg.check_table("body", {"inertia": [[1, 0], [0, 3]]}, "body", fail) == {"inertia": ((1.0, 0.0), (0.0, 3.0))}
+
+
+def test_list_and_rows_parameters_take_any_length_and_check_each_entry():
+    from dqhybrid.params import Param
+
+    times = Param(name="times", kind="list")
+    assert times.coerce([0, 1.5]) == (0.0, 1.5) and times.describe() == "list of reals"
+    rows = Param(name="poses", kind="rows", size=2)
+    assert rows.coerce([[1, 2], [3, 4], [5, 6]]) == ((1.0, 2.0), (3.0, 4.0), (5.0, 6.0))
+    for bad in ([], [[1, 2, 3]], [[1, float("nan")]], "ab"):
+        with pytest.raises(ValueError, match="Expected poses to be a non-empty list of rows of 2 numbers"):
+            rows.coerce(bad)
+    with pytest.raises(ValueError, match="Expected times to be a non-empty list of numbers"):
+        times.coerce([[1.0]])
+    seen = []
+
+    def fail(key, value, expected):
+        seen.append((key, expected))
+        raise ValueError
+
+    for value, want in (([], ("t", "a non-empty list of numbers")), ([1, True], ("t[1]", "a finite number"))):
+        with pytest.raises(ValueError):
+            times.check_file_value("t", value, fail)
+        assert seen[-1] == want
+    with pytest.raises(ValueError):
+        rows.check_file_value("p", [[1, 2], [3]], fail)
+    assert seen[-1] == ("p[1]", "a row of 2 numbers")
+    with pytest.raises(ValueError, match="size > 0"):
+        Param(name="x", kind="rows")

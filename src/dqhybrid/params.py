@@ -49,7 +49,7 @@ __all__ = [
     "FileFail",
 ]
 
-KINDS = ("real", "int", "bool", "choice", "vector", "matrix", "str")
+KINDS = ("real", "int", "bool", "choice", "vector", "matrix", "list", "rows", "str")
 
 
 class _Required:
@@ -105,7 +105,8 @@ class Param:
         the names registered at the time of the check (a robot registered later
         is accepted too).
     size : int or None
-        Length of a ``"vector"`` parameter, rows (= columns) of a ``"matrix"``.
+        Length of a ``"vector"`` parameter, rows (= columns) of a ``"matrix"``, the length of each
+        row of a ``"rows"`` parameter (a list of any number of rows; ``"list"``: of numbers).
     noun : str
         How file messages name a value: ``"a number"`` (default for reals),
         ``"a gain"``, ``"an integer"``.
@@ -129,7 +130,7 @@ class Param:
             raise ValueError(f"Expected kind in {KINDS}, got {self.kind!r}")
         if self.kind == "choice" and self.choices is None:
             raise ValueError(f"Expected choices for the choice parameter {self.name!r}")
-        if self.kind in ("vector", "matrix") and not (isinstance(self.size, int) and self.size > 0):
+        if self.kind in ("vector", "matrix", "rows") and not (isinstance(self.size, int) and self.size > 0):
             raise ValueError(f"Expected a size > 0 for the {self.kind} parameter {self.name!r}")
 
     # ------------------------------------------------------------ descriptions
@@ -172,6 +173,10 @@ class Param:
             return f"a list of {self.size} numbers"
         if self.kind == "matrix":
             return f"a {self.size}x{self.size} matrix (a list of {self.size} rows of {self.size} numbers)"
+        if self.kind == "list":
+            return "a non-empty list of numbers"
+        if self.kind == "rows":
+            return f"a non-empty list of rows of {self.size} numbers"
         if self.kind == "str":
             return "a string"
         noun = self.noun or ("an integer" if self.kind == "int" else "a number")
@@ -191,6 +196,10 @@ class Param:
             return f"{self.size} reals"
         if self.kind == "matrix":
             return f"{self.size}x{self.size} reals"
+        if self.kind == "list":
+            return "list of reals"
+        if self.kind == "rows":
+            return f"list of rows of {self.size} reals"
         return self.kind
 
     # ------------------------------------------------------------ checking
@@ -245,6 +254,18 @@ class Param:
             if arr is None or arr.shape != (k, k) or not np.all(np.isfinite(arr)):
                 raise ValueError(f"Expected {n} to be a {k}x{k} matrix of finite numbers, got {value!r}")
             return tuple(tuple(float(x) for x in row) for row in arr)
+        if self.kind in ("list", "rows"):
+            try:
+                arr = None if isinstance(value, str) else np.asarray(value, dtype=np.float64)
+            except (TypeError, ValueError):
+                arr = None
+            want = (1,) if self.kind == "list" else (2,)
+            if (arr is None or arr.ndim != want[0] or arr.shape[0] < 1 or not np.all(np.isfinite(arr))
+                    or (self.kind == "rows" and arr.shape[1] != self.size)):
+                raise ValueError(f"Expected {n} to be {self.expected()} (finite), got {value!r}")
+            if self.kind == "list":
+                return tuple(float(x) for x in arr)
+            return tuple(tuple(float(x) for x in row) for row in arr)
         if not isinstance(value, str):
             raise TypeError(f"Expected {n} to be a string, got {type(value).__name__}")
         return value
@@ -294,6 +315,25 @@ class Param:
                     out_row.append(float(v))
                 rows.append(tuple(out_row))
             return tuple(rows)
+        if self.kind == "list":
+            if not isinstance(value, list) or not value:
+                fail(key, value, self.expected())
+            for i, v in enumerate(value):
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+                    fail(f"{key}[{i}]", v, "a finite number")
+            return tuple(float(v) for v in value)
+        if self.kind == "rows":
+            if not isinstance(value, list) or not value:
+                fail(key, value, self.expected())
+            out_rows = []
+            for i, row in enumerate(value):
+                if not isinstance(row, list) or len(row) != self.size:
+                    fail(f"{key}[{i}]", row, f"a row of {self.size} numbers")
+                for j, v in enumerate(row):
+                    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+                        fail(f"{key}[{i}][{j}]", v, "a finite number")
+                out_rows.append(tuple(float(v) for v in row))
+            return tuple(out_rows)
         if not isinstance(value, str):
             fail(key, value, "a string")
         return value

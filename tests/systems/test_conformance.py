@@ -38,6 +38,12 @@ def _example(cls):
             kw[p.name] = False
         elif p.kind == "matrix":  # an inertia-like matrix: symmetric positive definite
             kw[p.name] = np.diag(np.linspace(1.0, 1.5, p.size))
+        elif p.kind == "vector":
+            kw[p.name] = tuple(np.linspace(0.1, 0.6, p.size))
+        elif p.kind == "list":  # times
+            kw[p.name] = (-1.0, 1.0, 2.5, 10.0)
+        elif p.kind == "rows" and p.size == 8:  # unit dual quaternions, one per time
+            kw[p.name] = tuple(tuple(A.normalize(np.arange(8.0) + k)) for k in range(4))
         else:
             pytest.skip(f"cannot build an example of {cls.__name__}: required {p.kind} parameter {p.name}")
     return cls(**kw)

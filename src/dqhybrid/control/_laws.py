@@ -23,7 +23,7 @@ except ImportError:  # pragma: no cover
     def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
         return fn
 
-from dqhybrid.algebra._kernels import dq_log_unit, dq_normalize
+from dqhybrid.algebra._kernels import dq_log_unit, dq_normalize, dqmul
 
 
 
@@ -160,10 +160,31 @@ def hybrid_update_kernel(t, y, m, r, prm, mn):
     mn[0] = hysteresis_update(y[0], m[0], prm[2])
 
 
+@_jitable
+def twist_feedforward(y0, y1, y2, y3, y4, y5, y6, y7, w1, w2, w3, v1, v2, v3):
+    """The reference's body twist in the body's axes, ``x_e^-1 xi_d x_e`` (vec6), for the measured error
+    ``x_e = y`` (normalised first): with ``xi = x_e^-1 xi_d x_e + u`` the error moves as ``x_e' = 1/2 x_e u``,
+    the regulation dynamics (tracking feed-forward)."""
+    n = dq_normalize(y0, y1, y2, y3, y4, y5, y6, y7)
+    a = dqmul(0.0, w1, w2, w3, 0.0, v1, v2, v3, n[0], n[1], n[2], n[3], n[4], n[5], n[6], n[7])
+    b = dqmul(n[0], -n[1], -n[2], -n[3], n[4], -n[5], -n[6], -n[7], a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7])
+    return b[1], b[2], b[3], b[5], b[6], b[7]
+
+
+@_jitable
+def add_feedforward(y, r, u):
+    """``u += x_e^-1 xi_d x_e`` where the reference moves (``r[8:14]``, its twist, not all zero)."""
+    if r[8] != 0.0 or r[9] != 0.0 or r[10] != 0.0 or r[11] != 0.0 or r[12] != 0.0 or r[13] != 0.0:
+        f = twist_feedforward(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], r[8], r[9], r[10], r[11], r[12], r[13])
+        for c in range(6):
+            u[c] += f[c]
+
+
 def hybrid_output_kernel(t, y, m, r, prm, u):
     w = hybrid_twist(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], m[0], prm[0], prm[1])
     for c in range(6):
         u[c] = w[c]
+    add_feedforward(y, r, u)
 
 
 def attitude_init_kernel(t, y, r, prm, m):
@@ -179,6 +200,7 @@ def attitude_output_kernel(t, y, m, r, prm, u):
     w = attitude_twist(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], m[0], prm[0])
     for c in range(6):
         u[c] = w[c]
+    add_feedforward(y, r, u)
 
 
 def branch_init_kernel(t, y, r, prm, m):
@@ -193,6 +215,7 @@ def discontinuous_output_kernel(t, y, m, r, prm, u):
     w = discontinuous_twist(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], m[0], prm[0])
     for c in range(6):
         u[c] = w[c]
+    add_feedforward(y, r, u)
 
 
 def constant_init_kernel(t, y, r, prm, m):
@@ -208,6 +231,7 @@ def continuous_output_kernel(t, y, m, r, prm, u):
     w = hybrid_twist(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], 1.0, prm[0], prm[1])
     for c in range(6):
         u[c] = w[c]
+    add_feedforward(y, r, u)
 
 
 def log_output_kernel(t, y, m, r, prm, u):
@@ -215,3 +239,4 @@ def log_output_kernel(t, y, m, r, prm, u):
     w = log_twist(n[0], n[1], n[2], n[3], n[4], n[5], n[6], n[7], prm[0])
     for c in range(6):
         u[c] = w[c]
+    add_feedforward(y, r, u)

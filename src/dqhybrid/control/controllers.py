@@ -154,8 +154,15 @@ class RigidBodyLaw(Controller):
         """Body twist ``(..., 8)`` (pure dual quaternion) for the measured error ``y`` and memory ``h (...)``."""
 
     def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
+        """The body twist vec6 ``[w_r, w_d]``; with a moving reference plus its feed-forward
+        ``x_e^-1 xi_d x_e``, so that the error moves as the regulation loop does (``docs/conventions.md``)."""
         y = as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")
-        return self.twist(y, _memory(m)[..., 0])[..., [1, 2, 3, 5, 6, 7]]
+        u = self.twist(y, _memory(m)[..., 0])[..., [1, 2, 3, 5, 6, 7]]
+        xi_d = None if ref is None else np.asarray(ref.xi_d, dtype=np.float64)
+        if xi_d is not None and np.any(xi_d):
+            f = L.twist_feedforward(*(y[..., i] for i in range(8)), *(xi_d[i] for i in range(6)))
+            u = u + np.stack(np.broadcast_arrays(*f), axis=-1)
+        return u
 
 
 class _Hysteresis:

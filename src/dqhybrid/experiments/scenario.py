@@ -411,9 +411,13 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     rkind = REFERENCES.check_kind("reference.kind", rf.get("kind", "constant"), ctx.fail)
     rparams = REFERENCES.check_table(rkind, rf, "reference", ctx.fail)
     try:
-        REFERENCES.build(rkind, rparams)
+        ref_obj = REFERENCES.build(rkind, rparams)
     except (TypeError, ValueError) as exc:
         _component_failure(ctx, "reference", rf, exc)
+    t0, t1 = ref_obj.span
+    if t0 > 0.0 or t1 < horizon * (1 - 1e-12):
+        ctx.fail("reference.times", [t0, t1], f"times covering the run's [0, {horizon:g}] s "
+                 f"(the reference spans [{t0:g}, {t1:g}] s)")
     reference = ReferenceSpec(rkind, tuple(sorted(rparams.items())))
 
     # controller

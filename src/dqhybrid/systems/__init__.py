@@ -5,7 +5,8 @@ The four protocols every component follows -- :class:`Plant` (here),
 :mod:`dqhybrid.control`, re-exported here), :class:`Reference` (here) --,
 the plant of the paper (:class:`RigidBodyKinematics`), the torque-driven
 rigid body of the dynamic level (:class:`RigidBodyDynamics`), the references
-(:class:`ConstantPose`), one :func:`simulate` and its :class:`Solution`,
+(:class:`ConstantPose`, :class:`ScrewMotion`, :class:`Waypoints`,
+:class:`SampledTrajectory`), one :func:`simulate` and its :class:`Solution`,
 and the backends that run it (numpy, compiled, continuous time). See
 ``docs/conventions.md`` and ``docs/architecture.md``.
 """
@@ -18,6 +19,7 @@ from dqhybrid.systems.plant import PLANTS, Plant, RigidBodyKinematics, rigid_bod
 from dqhybrid.systems.reference import REFERENCES, ConstantPose, Reference, ReferenceSample, pose_error
 from dqhybrid.systems.simulate import CompiledBackendUnavailable, check_period_horizon, simulate
 from dqhybrid.systems.solution import Solution, Summary
+from dqhybrid.systems.trajectories import SampledTrajectory, ScrewMotion, Waypoints
 
 __all__ = [
     "Plant",
@@ -29,6 +31,9 @@ __all__ = [
     "RigidBodyDynamics",
     "dual_inertia_acceleration",
     "ConstantPose",
+    "ScrewMotion",
+    "Waypoints",
+    "SampledTrajectory",
     "PLANTS",
     "REFERENCES",
     "simulate",

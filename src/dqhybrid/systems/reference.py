@@ -17,6 +17,7 @@ hysteresis decisions and Lyapunov value), vector parts negated. See
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from collections.abc import Callable
@@ -109,6 +110,11 @@ class Reference(Component, ABC):
     @abstractmethod
     def sample(self, t: float) -> ReferenceSample:
         """The reference at time ``t`` (a float)."""
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """``(t_first, t_last)``: the times the reference is defined on (default: all)."""
+        return -math.inf, math.inf
 
     def x_d(self, t: float) -> NDArray[np.float64]:
         """Desired pose ``(8,)`` at ``t``."""

@@ -160,6 +160,14 @@ def _kernel_ready(plant: Plant, controller: Controller, measurement: Measurement
     return None
 
 
+def _check_span(reference: Reference, horizon: float) -> None:
+    """A reference defined on ``[t0, t1]`` must cover ``[0, horizon]``."""
+    t0, t1 = reference.span
+    if t0 > 0.0 or t1 < horizon * (1 - 1e-12):
+        raise ValueError(f"the reference {type(reference).__name__} is defined on [{t0:g}, {t1:g}] s, which does not "
+                         f"cover the run's [0, {horizon:g}] s: extend it or shorten the horizon")
+
+
 def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: float, *, period: float | None = None,
              measurement: MeasurementModel | None = None, reference: Reference | None = None,
              seed: int | Sequence[int] | None = None, trial_ids: ArrayLike | None = None, noise_source: str = "pcg64",
@@ -254,6 +262,7 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
         if save != "all":
             raise ValueError("the continuous-time backend saves the whole arc: save='all'")
         horizon = _check_horizon(horizon)
+        _check_span(reference, horizon)
         from dqhybrid.systems._continuous import run_continuous
 
         arrays, arc, system = run_continuous(plant, controller, measurement, reference, x0, horizon,
@@ -266,6 +275,7 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
                         arc=arc, system=system)
 
     period, horizon, n = check_period_horizon(period, horizon)
+    _check_span(reference, n * period)
     note = ""
     missing = _kernel_ready(plant, controller, measurement, reference)
     if backend == "compiled" and missing:

@@ -41,6 +41,7 @@ from dqhybrid.control import _wrench as _W
 from dqhybrid.jit import borrowed, borrowed_row, compile_functions, source_tag
 from dqhybrid.systems import _dynamics as _SD
 from dqhybrid.systems import _kernels as _SK
+from dqhybrid.systems import _references as _SR
 from dqhybrid.systems.compiled import common
 from dqhybrid.systems.compiled.common import V_INCREASE_TOL, _flush, _is_bad
 
@@ -65,7 +66,7 @@ SIGNATURES = {
 }
 
 #: Modules of the shipped per-element kernels: compiled together through :func:`dqhybrid.jit.compile_functions`.
-SCALAR_KERNEL_MODULES = (_K, _L, _M, _W, _SD, _SK)
+SCALAR_KERNEL_MODULES = (_K, _L, _M, _W, _SD, _SK, _SR)
 _KERNEL_TAG = source_tag(*SCALAR_KERNEL_MODULES)
 _SHARED = None  # the namespace of the compiled scalar-kernel modules, made on first use
 _COMPILED: dict[tuple[Any, str, str], Any] = {}
