@@ -24,7 +24,7 @@ except ImportError:  # pragma: no cover
         return fn
 
 from dqhybrid.algebra._kernels import qmul
-from dqhybrid.control._laws import hysteresis_update, sgn_bar
+from dqhybrid.control._laws import hysteresis_update, sgn_bar, twist_feedforward
 
 __all__ = []
 
@@ -76,6 +76,64 @@ def mst_feedforward(y0, y1, y2, y3, wd1, wd2, wd3, dwd1, dwd2, dwd3, J):
     x2 = J[3] * b1 + J[4] * b2 + J[5] * b3 + (a3 * ja1 - a1 * ja3)
     x3 = J[6] * b1 + J[7] * b2 + J[8] * b3 + (a1 * ja2 - a2 * ja1)
     return x1, x2, x3
+
+
+@_jitable
+def _cross(a1, a2, a3, b1, b2, b3):
+    return a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1
+
+
+@_jitable
+def _jmul(J, a1, a2, a3):
+    return (J[0] * a1 + J[1] * a2 + J[2] * a3, J[3] * a1 + J[4] * a2 + J[5] * a3,
+            J[6] * a1 + J[7] * a2 + J[8] * a3)
+
+
+@_jitable
+def tracking_feedforward(y, r, m, J):
+    """The wrench that makes a moving reference's error system the regulation plant (model ``m``, ``J``).
+
+    With the measured error ``x_e = y[:8]``, ``xi_e = y[8:14] = [w_e, v_e]`` and the reference's
+    ``xi_d, xi_d'`` (``r[8:20]``): ``a = x_e^-1 xi_d x_e`` (the reference's twist in body axes),
+    ``a' = x_e^-1 xi_d' x_e + a x xi_e`` (dual cross product), ``w = w_e + a_w``, ``v = v_e + a_v``::
+
+        f   = m (w x v - w_e x v_e + a_v')
+        tau = w x J w - w_e x J w_e + J a_w'
+
+    so that, added to a regulation law's wrench ``u(x_e, xi_e)``, ``m (v_e' + w_e x v_e) = f_u`` and
+    ``J w_e' + w_e x J w_e = tau_u``: the error moves exactly as the regulated body does.
+    """
+    a = twist_feedforward(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], r[8], r[9], r[10], r[11], r[12], r[13])
+    b = twist_feedforward(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], r[14], r[15], r[16], r[17], r[18], r[19])
+    c1 = _cross(a[0], a[1], a[2], y[8], y[9], y[10])
+    c2 = _cross(a[0], a[1], a[2], y[11], y[12], y[13])
+    c3 = _cross(a[3], a[4], a[5], y[8], y[9], y[10])
+    dw = (b[0] + c1[0], b[1] + c1[1], b[2] + c1[2])
+    dv = (b[3] + c2[0] + c3[0], b[4] + c2[1] + c3[1], b[5] + c2[2] + c3[2])
+    w = (y[8] + a[0], y[9] + a[1], y[10] + a[2])
+    v = (y[11] + a[3], y[12] + a[4], y[13] + a[5])
+    wv = _cross(w[0], w[1], w[2], v[0], v[1], v[2])
+    ev = _cross(y[8], y[9], y[10], y[11], y[12], y[13])
+    jw = _jmul(J, w[0], w[1], w[2])
+    je = _jmul(J, y[8], y[9], y[10])
+    wjw = _cross(w[0], w[1], w[2], jw[0], jw[1], jw[2])
+    eje = _cross(y[8], y[9], y[10], je[0], je[1], je[2])
+    jd = _jmul(J, dw[0], dw[1], dw[2])
+    return (m * (wv[0] - ev[0] + dv[0]), m * (wv[1] - ev[1] + dv[1]), m * (wv[2] - ev[2] + dv[2]),
+            wjw[0] - eje[0] + jd[0], wjw[1] - eje[1] + jd[1], wjw[2] - eje[2] + jd[2])
+
+
+@_jitable
+def add_tracking_feedforward(y, r, m, J, u):
+    """``u += tracking_feedforward`` where the reference moves (its twist or its rate not all zero)."""
+    moving = False
+    for c in range(8, 20):
+        if r[c] != 0.0:
+            moving = True
+    if moving:
+        f = tracking_feedforward(y, r, m, J)
+        for c in range(6):
+            u[c] += f[c]
 
 
 @_jitable
@@ -172,11 +230,15 @@ def mst_output_kernel(t, y, m, r, prm, u):
 
 
 def hybrid_wrench_output_kernel(t, y, m, r, prm, u):
-    """prm = [c, k_p, k_omega, k_v, delta, h0, force_limit, torque_limit]."""
+    """prm = [c, k_p, k_omega, k_v, delta, h0, force_limit, torque_limit, mass, inertia (9)] (the model: NaN
+    when not given, the set-point law)."""
     w = hybrid_wrench(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12], y[13],
                       m[0], prm[0], prm[1], prm[2], prm[3])
     for c in range(6):
         u[c] = w[c]
+    if prm[8] == prm[8]:
+        J = (prm[9], prm[10], prm[11], prm[12], prm[13], prm[14], prm[15], prm[16], prm[17])
+        add_tracking_feedforward(y, r, prm[8], J, u)
     _saturate(u, prm[6], prm[7])
 
 
@@ -195,6 +257,7 @@ def filipe_tsiotras_output_kernel(t, y, m, r, prm, u):
                                y[13], prm[0], prm[1], prm[2], prm[3], prm[4], J)
     for c in range(6):
         u[c] = w[c]
+    add_tracking_feedforward(y, r, prm[4], J, u)
     _saturate(u, prm[14], prm[15])
 
 

@@ -201,27 +201,53 @@ def wrench_lyapunov_monitor(sol: Any, *, c: float, k_p: float, k_omega: float, k
                             tol: float = 1e-9, fd_step: float = 1e-6) -> WrenchLyapunovReport:
     """Check the wrench-level Lyapunov claims along a continuous-time :class:`~dqhybrid.systems.Solution`.
 
-    ``sol`` is a noise-free run at the identity reference of a torque-driven plant
-    (``sol.plant``: ``mass``, ``inertia``, ``flow``, ``output``) under a wrench law
-    (``sol.controller``). On flows ``dV/dt`` is compared with
-    :func:`wrench_lyapunov_rate` at every sample; at every jump ``V+ - V`` with ``4 c h eta``.
+    ``sol`` is a noise-free run of a torque-driven plant (``sol.plant``: ``mass``, ``inertia``,
+    ``flow``, ``output``) under a wrench law (``sol.controller``), at a set point or tracking a
+    moving reference (``sol.reference``): ``V`` is evaluated on the error ``[x_e, xi_e]``
+    (``sol.error``). On flows ``dV/dt`` (central differences along the closed-loop flow and the
+    reference's motion) is compared with :func:`wrench_lyapunov_rate` at every sample; at every jump
+    ``V+ - V`` with ``4 c h eta``.
     """
     plant, law = sol.plant, sol.controller
+    ref = getattr(sol, "reference", None)
     J = np.asarray(plant.inertia, dtype=np.float64)
     x = np.asarray(sol.x, dtype=np.float64)
+    e = np.asarray(sol.error, dtype=np.float64)
     h = np.asarray(sol.memory, dtype=np.float64)[:, 0]
     jj = np.asarray(sol.j)
 
     def V(xx: NDArray[np.float64], hh: RealArrayLike) -> NDArray[np.float64]:
         return wrench_lyapunov(xx, hh, c=c, k_p=k_p, mass=plant.mass, inertia=J)
 
-    values = V(x, h)
+    def sample(t: float) -> Any:
+        return None if ref is None else ref.sample(t)
+
+    def error(xx: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        r = sample(t)
+        return np.asarray(plant.output(xx, r) if r is not None else xx, dtype=np.float64)
+
+    t_first, t_last = (-np.inf, np.inf) if ref is None else ref.span
+    breaks = () if ref is None else tuple(ref.breakpoints)
+    values = V(e, h)
     errs = []
     for k in range(len(x)):
-        u = law.output(sol.t[k], x[k], h[k:k + 1], None)
-        f = plant.flow(sol.t[k], x[k], u)
-        dv = (V(x[k] + fd_step * f, h[k]) - V(x[k] - fd_step * f, h[k])) / (2.0 * fd_step)
-        claim = float(wrench_lyapunov_rate(x[k], k_omega=k_omega, k_v=k_v))
+        t = float(sol.t[k])
+        u = law.output(t, e[k], h[k:k + 1], sample(t))
+        f = plant.flow(t, x[k], u)
+        def along(s: float) -> float:
+            return float(V(error(x[k] + s * f, t + s), h[k]))
+
+        near = [b for b in breaks if abs(b - t) < 2.0 * fd_step]
+        if t - 2.0 * fd_step < t_first:
+            near.append(-np.inf)  # forward
+        if t + 2.0 * fd_step > t_last:
+            near.append(np.inf)  # backward
+        if not near:
+            dv = (along(fd_step) - along(-fd_step)) / (2.0 * fd_step)
+        else:  # by an end or a joint of the reference: one-sided (on the side of t's sample), second order
+            s = -fd_step if near[0] > t else fd_step
+            dv = (-3.0 * along(0.0) + 4.0 * along(s) - along(2.0 * s)) / (2.0 * s)
+        claim = float(wrench_lyapunov_rate(e[k], k_omega=k_omega, k_v=k_v))
         errs.append(abs(float(dv) - claim) / max(1.0, abs(claim)))
     is_jump = jj[1:] != jj[:-1]
     dV = np.diff(values)
@@ -231,5 +257,5 @@ def wrench_lyapunov_monitor(sol: Any, *, c: float, k_p: float, k_omega: float, k
         V=values, rate_error=float(max(errs)) if errs else 0.0,
         flow_increases=int(np.sum(flow_dV > tol)),
         max_flow_increase=float(np.max(flow_dV)) if flow_dV.size else 0.0,
-        jump_deltas=values[idx + 1] - values[idx], jump_predicted=4.0 * c * h[idx] * x[idx, 0],
+        jump_deltas=values[idx + 1] - values[idx], jump_predicted=4.0 * c * h[idx] * e[idx, 0],
     )

@@ -68,6 +68,22 @@ class WrenchLaw(Controller):
                              f"of a torque-driven plant (RigidBodyDynamics), got shape {y.shape}")
         return tuple(y[..., i] for i in range(14))
 
+    @staticmethod
+    def _tracked(y: RealArrayLike, ref: Any, u: tuple[Any, ...], mass: float,
+                 inertia: tuple[tuple[float, ...], ...]) -> tuple[Any, ...]:
+        """``u`` plus the tracking feed-forward of a moving reference
+        (:func:`dqhybrid.control._wrench.tracking_feedforward`); ``u`` itself at a set point."""
+        if ref is None:
+            return u
+        r = np.asarray(ref.as_vector(), dtype=np.float64)
+        if not np.any(r[8:]):
+            return u
+        y = np.asarray(y, dtype=np.float64)
+        J = tuple(float(v) for row in inertia for v in row)
+        yy = np.moveaxis(y, -1, 0)
+        f = W.tracking_feedforward(yy, r, mass, J)
+        return tuple(a + b for a, b in zip(u, f))
+
     def _saturated(self, f: tuple[Any, ...], tau: tuple[Any, ...]) -> NDArray[np.float64]:
         fl = np.nan if self.force_limit is None else self.force_limit
         tl = np.nan if self.torque_limit is None else self.torque_limit
@@ -179,6 +195,11 @@ class HybridPoseWrench(_Hysteresis, WrenchLaw):
     h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
     force_limit: float | None = _limit("N", "force")
     torque_limit: float | None = _limit("N m", "torque")
+    mass: float | None = param(None, gt=0, unit="kg",
+                               doc="the model's mass, for tracking a moving reference; none: set-point law")
+    inertia: tuple[tuple[float, ...], ...] | None = param(
+        None, kind="matrix", size=3, unit="kg m^2",
+        doc="the model's inertia, for tracking a moving reference; none: set-point law")
 
     kind: ClassVar[str] = "hybrid_wrench"
     kernels: ClassVar[dict] = {"init": W.wrench_hysteresis_init_kernel, "update": W.wrench_hysteresis_update_kernel,
@@ -189,7 +210,17 @@ class HybridPoseWrench(_Hysteresis, WrenchLaw):
         h = np.asarray(m, dtype=np.float64)[..., 0]
         args: list[Any] = [*c, h, self.c, self.k_p, self.k_omega, self.k_v]
         u = W.hybrid_wrench(*args)
+        if self.mass is not None and self.inertia is not None:
+            u = self._tracked(y, ref, u, self.mass, self.inertia)
         return self._saturated(u[:3], u[3:])
+
+    def check(self) -> None:
+        super().check()
+        if (self.mass is None) != (self.inertia is None):
+            raise ValueError("Expected mass and inertia both given (the model, for tracking) or neither, got "
+                             f"mass={self.mass!r}, inertia={self.inertia!r}")
+        if self.inertia is not None:
+            check_inertia(self.inertia)
 
 
 @CONTROLLERS.register
@@ -229,5 +260,5 @@ class FilipeTsiotras(WrenchLaw):
         c = self._measured(y)
         J = tuple(float(v) for row in self.inertia for v in row)
         args: list[Any] = [*c, self.k_r, self.k_q, self.k_v, self.k_omega, self.mass, J]
-        u = W.filipe_tsiotras_wrench(*args)
+        u = self._tracked(y, ref, W.filipe_tsiotras_wrench(*args), self.mass, self.inertia)
         return self._saturated(u[:3], u[3:])

@@ -116,6 +116,11 @@ class Reference(Component, ABC):
         """``(t_first, t_last)``: the times the reference is defined on (default: all)."""
         return -math.inf, math.inf
 
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Times inside the span where ``xi_d'`` may jump (the joints of a piecewise reference; default none)."""
+        return ()
+
     def x_d(self, t: float) -> NDArray[np.float64]:
         """Desired pose ``(8,)`` at ``t``."""
         return self.sample(t).x_d

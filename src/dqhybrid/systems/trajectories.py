@@ -104,6 +104,10 @@ class _Piecewise(Reference):
     def span(self) -> tuple[float, float]:
         return float(self.times[0]), float(self.times[-1])
 
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return tuple(float(t) for t in self.times[1:-1])
+
     def _segments(self, t: NDArray[np.float64], P: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
         raise NotImplementedError
 
