@@ -71,7 +71,11 @@ class PseudoinverseControl(Controller):
     def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         x_d = np.eye(8)[0] if ref is None else ref.x_d
         x_meas = mul(x_d, np.asarray(y, dtype=np.float64)[..., :8])
-        return self.k * (x_d - x_meas)
+        u = self.k * (x_d - x_meas)
+        xi_d = None if ref is None else np.asarray(ref.xi_d, dtype=np.float64)
+        if xi_d is not None and np.any(xi_d):  # tracking: plus the reference's own rate vec8(x_d') = 1/2 x_d xi_d
+            u = u + 0.5 * mul(x_d, np.array([0.0, *xi_d[:3], 0.0, *xi_d[3:]]))
+        return u
 
 
 def manipulator_metrics(solution: Solution, *, angle_tol: float = 1e-2,
