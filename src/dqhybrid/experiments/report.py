@@ -372,19 +372,16 @@ def write_report(out_dir: str | Path, results: Mapping[str, ExperimentResult], s
     L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") == "paper"])
     L += ["", "## Experiments", ""]
     L += _experiment_sections([n for n in results if section[n] == "paper"], results, claims, figures)
-    beyond = [n for n in results if section[n] != "paper"]
-    if beyond:
-        from dqhybrid.experiments.dynamics import SECTION
+    from dqhybrid.experiments.paper._base import SECTIONS
 
-        L += [f"## {SECTION}", "",
-              "The paper names the dynamic level (torques, inertia) as its future work. These experiments run it with "
-              "the same claim, rule and verdict machinery: a torque-driven rigid body (Newton-Euler, checked against "
-              "MuJoCo), Mayhew-Sanfelice-Teel's hybrid attitude law, Filipe-Tsiotras's continuous pose law and a "
-              "dual-quaternion hybrid pose law that is our synthesis, not a published theorem (docs/dynamics.md). "
-              "Readings are the published readings of a source's settings.", "", *_VERDICT_HEAD]
-        L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") != "paper"])
+    for key, (title, intro) in SECTIONS.items():
+        names = [n for n in results if section[n] == key]
+        if not names:
+            continue
+        L += [f"## {title}", "", intro, "", *_VERDICT_HEAD]
+        L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") == key])
         L += [""]
-        L += _experiment_sections(beyond, results, claims, figures)
+        L += _experiment_sections(names, results, claims, figures)
     L += ["## Ambiguities of the text and how they are resolved", ""]
     for i, (title, text) in enumerate(ambiguities(settings), 1):
         L.append(f"{i}. **{title}.** {text}")

@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     from dqhybrid.experiments.paper._shared import PrintedNoise
 
 __all__ = ["PaperSettings", "paper_settings", "ExperimentResult", "Experiment", "EXPERIMENTS",
-           "register_experiment", "run_experiment", "run_all", "n_ticks"]
+           "register_experiment", "run_experiment", "run_all", "n_ticks", "SECTIONS", "register_section"]
 
 
 @dataclass(frozen=True)
@@ -140,8 +140,8 @@ class Experiment(abc.ABC):
     horizon_note : str
         A word on its horizon in the report's notes (``"stated"``: the text gives it).
     section : str
-        The report's section: ``"paper"`` (the paper's experiments) or ``"dynamics"``
-        (beyond the paper, :mod:`dqhybrid.experiments.dynamics`).
+        The report's section: ``"paper"`` (the paper's experiments) or a key of :data:`SECTIONS`
+        (beyond the paper: ``"dynamics"``, ``"tracking"``).
     """
 
     name: ClassVar[str]
@@ -233,6 +233,16 @@ _E = TypeVar("_E", bound="Experiment")
 
 #: The registered experiments by name, in report order.
 EXPERIMENTS = Registry("experiment")
+
+#: The report's sections beyond the paper, in report order: key -> (title, introduction).
+SECTIONS: dict[str, tuple[str, str]] = {}
+
+
+def register_section(key: str, title: str, intro: str) -> None:
+    """Declare a report section beyond the paper (an experiment joins it with ``section = key``)."""
+    if key == "paper" or key in SECTIONS:
+        raise ValueError(f"Expected a new section key, got {key!r} (taken: {['paper', *SECTIONS]})")
+    SECTIONS[key] = (title, intro)
 
 
 def register_experiment(cls: type[_E]) -> type[_E]:
