@@ -472,6 +472,10 @@ class Registry(Mapping[str, Any]):
             return o
         return deco if obj is None else deco(obj)
 
+    def sort(self, key: Callable[[str, Any], Any]) -> None:
+        """Reorder the registrations by ``key(name, obj)`` (stable)."""
+        self._items = dict(sorted(self._items.items(), key=lambda kv: key(kv[0], kv[1])))
+
     def unregister(self, name: str) -> None:
         """Remove a registration (tests register toy components and remove them again)."""
         self._items.pop(name, None)

@@ -90,7 +90,10 @@ def test_a_toy_experiment_runs_through_reproduce(toy, tmp_path):
 
 def test_registration_feeds_only_choices_progress_and_ticks(toy, tmp_path, capsys):
     assert main(["reproduce", "--only", "nope", "--out", str(tmp_path / "o")]) == 2
-    assert "'trap', 'mst', 'spacecraft', 'dyn_robustness', 'toy']" in capsys.readouterr().err
+    names = list(EXPERIMENTS)
+    # the paper's experiments first (a toy of the paper's section after them), then the sections beyond it
+    assert names.index("trap") < names.index("toy") < names.index("mst") < names.index("tracking")
+    assert f"expected one of {names}" in capsys.readouterr().err
     assert n_figures(["toy", "trap"]) == 2
     ticks = []
     results, backend = run_all(paper_settings(quick=True), ["toy"], tick=lambda: ticks.append(1))
@@ -130,3 +133,16 @@ def test_registration_is_checked():
     with pytest.raises(TypeError, match=r"Expected \(file stem, draw function\) pairs"):
         register_figures("toy", "toy_eta")
     assert "toy" not in EXPERIMENTS and "toy" not in FIGURES
+
+
+@pytest.mark.parametrize("first", ["dqhybrid.experiments.dynamics.mst", "dqhybrid.experiments.tracking",
+                                   "dqhybrid.experiments.paper"])
+def test_the_report_order_does_not_depend_on_what_is_imported_first(first):
+    import subprocess
+    import sys
+
+    code = f"import {first}; from dqhybrid.experiments.paper import EXPERIMENTS; print(list(EXPERIMENTS))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    names = eval(out)  # noqa: S307 - a list of names printed by the line above
+    assert names[:7] == ["exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap"]
+    assert names[7:] == ["mst", "spacecraft", "dyn_robustness", "tracking"]

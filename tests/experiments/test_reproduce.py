@@ -8,13 +8,17 @@ import sys
 
 import pytest
 
+from dqhybrid.experiments.paper import EXPERIMENTS
+
 from dqhybrid.cli.main import main
 
 OPS = {">=": operator.ge, ">": operator.gt, "<=": operator.le, "<": operator.lt, "==": operator.eq}
 EXPECTED_CLAIMS = {"C1a", "C1b", "C1c", "C1d", "C1e", "C2a", "C2b", "C3a", "C3b", "C4a", "C4b", "C5a", "C5b",
                    "C6a", "C6b", "CT",
                    # beyond the paper: the dynamic level (dqhybrid.experiments.dynamics)
-                   "MST1", "MST2", "FT1", "FT2", "DM1", "DM2"}
+                   "MST1", "MST2", "FT1", "FT2", "DM1", "DM2",
+                   # beyond the paper: tracking (dqhybrid.experiments.tracking)
+                   "TK1", "TK2", "TK3"}
 
 
 @pytest.fixture(scope="module")
@@ -56,6 +60,10 @@ def test_report_structure(quick):
             assert c["main"] == ("(variant)" not in c["reading"])
         elif c["id"].startswith("MST"):  # the two published readings of MST's settings
             assert c["reading"] in ("crassidis", "hsl")
+        elif c["id"].startswith("TK"):  # the tracking experiment's two gain readings
+            from dqhybrid.experiments.tracking.kinematic import GAINS
+
+            assert c["reading"] in GAINS
         else:
             assert c["reading"] in (None, "variance", "std")
     assert {c["reading"] for c in doc["claims"] if c["id"] == "MST1"} == {"crassidis", "hsl"}
@@ -64,7 +72,7 @@ def test_report_structure(quick):
     assert {c["reading"] for c in c1a} == {"variance", "std"}
     assert {c["period"] for c in c1a} == set(doc["settings"]["paper"]["periods"]) | {doc["settings"]["paper"]["period"]}
     assert doc["settings"]["status"] == {n: "ok" for n in ("exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap",
-                                                           "mst", "spacecraft", "dyn_robustness")}
+                                                           "mst", "spacecraft", "dyn_robustness", "tracking")}
     md = (out / "report.md").read_text(encoding="utf-8")
     assert md.index("## Experiments") < md.index("## Beyond the paper: dynamics") < md.index("## Ambiguities")
     assert "| continuous | -q0 |" in md  # the spacecraft's table: rotation, torque, force, settling time
@@ -193,12 +201,12 @@ def test_existing_out_without_force_exits_2(quick, capsys):
 
 
 def test_bad_only_and_subprocess_one_line(tmp_path):
+    SHIPPED = [n for n, e in EXPERIMENTS.items() if type(e).__module__.startswith("dqhybrid.")]  # not the tests' toys
     proc = subprocess.run([sys.executable, "-m", "dqhybrid", "reproduce", "--only", "exp9", "--out",
                            str(tmp_path / "o")], capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.strip().splitlines() == [
-        "dqhybrid reproduce: error: --only 'exp9': expected one of "
-        "['exp1', 'exp2', 'exp3', 'exp4', 'exp5', 'exp6', 'trap', 'mst', 'spacecraft', 'dyn_robustness']"]
+        f"dqhybrid reproduce: error: --only 'exp9': expected one of {SHIPPED}"]
     assert not (tmp_path / "o").exists()
 
 

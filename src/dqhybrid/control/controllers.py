@@ -35,6 +35,7 @@ __all__ = [
     "OUTPUT_KINDS",
     "HybridHysteresis",
     "Discontinuous",
+    "ShortestPath",
     "Continuous",
     "ContinuousLog",
     "HybridAttitude",
@@ -258,9 +259,34 @@ class HybridAttitude(_Hysteresis, RigidBodyLaw):
         return _pure(L.attitude_twist(*_components(y), np.asarray(h, dtype=np.float64), self.k))
 
 
+class _Branch:
+    """A memoryless law's branch ``b = sgn(eta)`` of the measurement as its memory (every change counts as a
+    switch); in continuous time a memory state with flow set ``b eta >= 0`` and jump set ``b eta <= 0``."""
+
+    def _eta(self, y: RealArrayLike) -> NDArray[np.float64]:
+        return as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
+
+    def flow_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
+        return _memory(m)[..., 0] * self._eta(y)
+
+    def jump_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
+        return -_memory(m)[..., 0] * self._eta(y)
+
+    def jump(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
+        eta = self._eta(y)
+        h = _memory(m)[..., 0]
+        return np.where(eta == 0.0, -h, L.sgn_bar(eta))[..., None]
+
+    def update(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
+        return (L.branch_update(self._eta(y)) + 0.0 * _memory(m)[..., 0])[..., None]
+
+    def initial_memory(self, t: float, y: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
+        return L.branch_update(self._eta(y))[..., None]
+
+
 @CONTROLLERS.register
 @dataclass(frozen=True)
-class Discontinuous(RigidBodyLaw):
+class Discontinuous(_Branch, RigidBodyLaw):
     r"""The discontinuous law of Han, Wang and Li (eq. ``Han_controller``).
 
     ``w = -2k[(acos(eta) - pi [eta < 0]) mu/|mu| + e v]``,
@@ -285,25 +311,30 @@ class Discontinuous(RigidBodyLaw):
         y = as_dq(y, "y")
         return _pure(L.discontinuous_twist(*_components(y), np.asarray(h, dtype=np.float64), self.k))
 
-    def _eta(self, y: RealArrayLike) -> NDArray[np.float64]:
-        return as_dq(np.asarray(y, dtype=np.float64)[..., :8], "y")[..., 0]
 
-    def flow_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
-        return _memory(m)[..., 0] * self._eta(y)
+@CONTROLLERS.register
+@dataclass(frozen=True)
+class ShortestPath(_Branch, RigidBodyLaw):
+    r"""The memoryless shortest-path law: the hybrid law's feedback on the error taken to ``eta >= 0``.
 
-    def jump_margin(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
-        return -_memory(m)[..., 0] * self._eta(y)
+    ``w = -k1 b mu - e k2 eta mu'`` with ``b = sgn(eta)`` of each measurement: what a user gets by
+    flipping a quaternion difference to its shortest representative (``scipy``'s rotation
+    difference, MuJoCo's ``mju_subQuat``) before a continuous feedback. It never unwinds, but it
+    has no memory: near ``eta = 0`` noise flips ``b`` at every sample (chattering). ``b`` is its
+    memory only so that its switches are counted.
+    """
 
-    def jump(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
-        eta = self._eta(y)
-        h = _memory(m)[..., 0]
-        return np.where(eta == 0.0, -h, L.sgn_bar(eta))[..., None]
+    k1: float = param(doc="gain on the rotation part", **_GAIN)
+    k2: float = param(doc="gain on the translation part", **_GAIN)
 
-    def update(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
-        return (L.branch_update(self._eta(y)) + 0.0 * _memory(m)[..., 0])[..., None]
+    kind: ClassVar[str] = "shortest_path"
+    kernels: ClassVar[dict] = {"init": L.branch_init_kernel, "update": L.branch_update_kernel,
+                               "output": L.hybrid_output_kernel}
+    shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
 
-    def initial_memory(self, t: float, y: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
-        return L.branch_update(self._eta(y))[..., None]
+    def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
+        y = as_dq(y, "y")
+        return _pure(L.hybrid_twist(*_components(y), np.asarray(h, dtype=np.float64), self.k1, self.k2))
 
 
 @CONTROLLERS.register

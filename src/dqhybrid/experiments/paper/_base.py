@@ -12,6 +12,8 @@ See ``docs/reproduction.md`` ("How to add an experiment") and ``docs/conventions
 from __future__ import annotations
 
 import abc
+import itertools
+import math
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
@@ -234,15 +236,36 @@ _E = TypeVar("_E", bound="Experiment")
 #: The registered experiments by name, in report order.
 EXPERIMENTS = Registry("experiment")
 
-#: The report's sections beyond the paper, in report order: key -> (title, introduction).
+#: The report's sections beyond the paper, in report order (their rank): key -> (title, introduction).
 SECTIONS: dict[str, tuple[str, str]] = {}
+_SECTION_RANK: dict[str, float] = {"paper": 0.0}
+_SEQUENCE = itertools.count()
+_REGISTERED_AT: dict[str, int] = {}
 
 
-def register_section(key: str, title: str, intro: str) -> None:
-    """Declare a report section beyond the paper (an experiment joins it with ``section = key``)."""
-    if key == "paper" or key in SECTIONS:
-        raise ValueError(f"Expected a new section key, got {key!r} (taken: {['paper', *SECTIONS]})")
+def register_section(key: str, title: str, intro: str, rank: float) -> None:
+    """Declare a report section beyond the paper (an experiment joins it with ``section = key``).
+
+    ``rank`` (> 0; the paper's experiments are rank 0) orders the sections and their experiments in
+    :data:`EXPERIMENTS` and the report, whatever the order the packages are imported in.
+    """
+    if key in _SECTION_RANK:
+        raise ValueError(f"Expected a new section key, got {key!r} (taken: {list(_SECTION_RANK)})")
+    if not rank > 0:
+        raise ValueError(f"Expected a rank > 0 (the paper's is 0), got {rank!r}")
+    _SECTION_RANK[key] = float(rank)
     SECTIONS[key] = (title, intro)
+    ordered = sorted(SECTIONS, key=lambda k: _SECTION_RANK[k])
+    items = dict(SECTIONS)
+    SECTIONS.clear()
+    SECTIONS.update({k: items[k] for k in ordered})
+    _sort_experiments()
+
+
+def _sort_experiments() -> None:
+    """The registry in report order: by section rank, then in registration order within a section."""
+    EXPERIMENTS.sort(lambda name, exp: (_SECTION_RANK.get(getattr(exp, "section", "paper"), math.inf),
+                                        _REGISTERED_AT.get(name, math.inf)))
 
 
 def register_experiment(cls: type[_E]) -> type[_E]:
@@ -267,6 +290,8 @@ def register_experiment(cls: type[_E]) -> type[_E]:
     if unknown:
         raise ValueError(f"{cls.__name__}.scenarios: expected shipped scenario names, got {unknown}")
     EXPERIMENTS.register(cls(), name=name)
+    _REGISTERED_AT[name] = next(_SEQUENCE)
+    _sort_experiments()
     return cls
 
 

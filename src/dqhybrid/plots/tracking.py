@@ -1,0 +1,51 @@
+r"""Figures of the tracking experiments beyond the paper (:mod:`dqhybrid.experiments.tracking`).
+
+Registered in :data:`dqhybrid.plots.paper.FIGURES` like the paper's: the error's
+``eta_e`` and the memory ``h`` of one seed for each law and gain reading, and the
+rotation error. See ``docs/reproduction.md`` and ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from matplotlib.figure import Figure
+
+from dqhybrid.plots.paper import LAW_COLORS, _new, register_figures
+
+if TYPE_CHECKING:
+    from dqhybrid.experiments.paper import ExperimentResult
+
+__all__ = ["fig_tracking"]
+
+_COLORS = {**LAW_COLORS, "shortest_path": "tab:orange"}
+
+
+def fig_tracking(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
+    """Per gain reading: ``eta_e`` and ``h`` of seed 0 for every law (top), the rotation error (bottom, log)."""
+    readings = list(res.settings.get("readings", {})) or sorted({k.rsplit(".", 1)[0] for k in res.series})
+    fig, axes = _new(fig, 2, len(readings), figsize=(5.0 * len(readings), 6.0))
+    arts: list[Any] = []
+    for j, reading in enumerate(readings):
+        top, bottom = axes[0, j], axes[1, j]
+        for key, ser in res.series.items():
+            r, law = key.rsplit(".", 1)
+            if r != reading:
+                continue
+            color = _COLORS.get(law, "0.3")
+            arts += top.plot(ser["t"], ser["eta"], color=color, lw=1.1, label=f"{law}: η_e")
+            arts += top.step(ser["t"], ser["h"], color=color, lw=0.7, ls=":", where="post")
+            arts += bottom.semilogy(ser["t"], ser["angle"] + 1e-12, color=color, lw=1.1, label=law)
+        top.set_title(f"gains {reading}: η_e (solid) and h (dotted), seed 0, first quarter", fontsize=9)
+        top.set_ylim(-1.1, 1.1)
+        ends = [float(s["t"][-1]) for k, s in res.series.items() if k.rsplit(".", 1)[0] == reading]
+        if ends:
+            top.set_xlim(0.0, 0.25 * max(ends))
+        bottom.set_xlabel("t (s)")
+        bottom.set_ylabel("rotation error (rad)")
+    axes[0, 0].legend(fontsize=7, loc="lower right")
+    axes[1, 0].legend(fontsize=7)
+    return fig, arts
+
+
+register_figures("tracking", ("fig_tracking", fig_tracking))
