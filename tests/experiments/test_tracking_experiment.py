@@ -60,3 +60,38 @@ def test_the_experiment_runs_and_reports(tmp_path):
     assert res.measured["k=1.hybrid"]["switches_max"] <= 2
     rows = EXPERIMENTS["tracking"].tables(res)
     assert len(rows) == 3 + len(kinematic.GAINS) * len(kinematic.LAWS)
+
+
+def test_the_chaser_files_hold_the_target_and_the_negated_attitude():
+    from dqhybrid.experiments.tracking import chaser
+
+    exp = EXPERIMENTS["chaser"]
+    q = np.array([0.3320, 0.4618, 0.1917, 0.7999])
+    for law in chaser.LAWS:
+        scn = exp.load(f"chaser_{law}")
+        ref = scn.reference.build()
+        assert ref.twist == (0.03, -0.02, 0.05, 0.02, 0.0, 0.0)
+        pose = np.array(scn.plant.initial_pose)
+        np.testing.assert_allclose(pose[:4], -q / np.linalg.norm(q), atol=1e-15)
+        np.testing.assert_allclose(A.translation(pose, frame="body"), [2.0, 2.0, 2.0], atol=1e-12)
+        # the error twist is 0.1 in every component: the initial twist minus the target's in the chaser's axes
+        from dqhybrid.control._laws import twist_feedforward
+
+        a = np.array(twist_feedforward(*pose, *ref.twist))
+        np.testing.assert_allclose(np.array(scn.plant.initial_twist) - a, 0.1, atol=1e-14)
+        ctl = scn.controller.build()
+        assert ctl.mass == 100.0 and ctl.inertia[0] == (22.0, 0.2, 0.5)
+
+
+def test_the_chaser_rules_follow_the_numbers():
+    exp = EXPERIMENTS["chaser"]
+
+    def res(ratio_c, final_c, calm, final_h):
+        m = {"continuous": {"final_eta_median": final_c, "unwinding_ratio_median": ratio_c, "torque_effort_median": 1.0},
+             "hybrid": {"final_eta_median": final_h, "unwinding_ratio_median": 1.1, "torque_effort_median": 1.0,
+                        "frac_calm": calm, "switches_max": 0.0}}
+        return {c["id"]: c["holds"] for c in exp.judge(ExperimentResult("chaser", "TC", "ok", {}, m, {}))}
+
+    assert res(1.6, 1.0, 1.0, -1.0) == {"TC1": True, "TC2": True}
+    assert res(1.0, 1.0, 0.5, -1.0) == {"TC1": False, "TC2": False}
+    assert res(1.6, 0.5, 1.0, 0.2) == {"TC1": False, "TC2": False}

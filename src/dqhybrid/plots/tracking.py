@@ -16,7 +16,7 @@ from dqhybrid.plots.paper import LAW_COLORS, _new, register_figures
 if TYPE_CHECKING:
     from dqhybrid.experiments.paper import ExperimentResult
 
-__all__ = ["fig_tracking"]
+__all__ = ["fig_tracking", "fig_chaser"]
 
 _COLORS = {**LAW_COLORS, "shortest_path": "tab:orange"}
 
@@ -48,4 +48,21 @@ def fig_tracking(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figu
     return fig, arts
 
 
+def fig_chaser(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
+    """The chaser's ``eta_e`` and ``h`` (seed 0) for the hybrid pose law and Filipe-Tsiotras's continuous law."""
+    fig, axes = _new(fig, 1, 1, figsize=(7.0, 3.5))
+    ax = axes[0, 0]
+    arts: list[Any] = []
+    for law, ser in res.series.items():
+        color = _COLORS.get(law, "0.3")
+        arts += ax.plot(ser["t"], ser["eta"], color=color, lw=1.2, label=f"{law}: η_e")
+        arts += ax.step(ser["t"], ser["h"], color=color, lw=0.7, ls=":", where="post")
+    ax.set_ylim(-1.1, 1.1)
+    ax.set_xlabel("t (s)")
+    ax.set_title("chaser tracking a tumbling target from η_e0 < 0 (seed 0): η_e (solid), h (dotted)", fontsize=9)
+    ax.legend(fontsize=8)
+    return fig, arts
+
+
 register_figures("tracking", ("fig_tracking", fig_tracking))
+register_figures("chaser", ("fig_chaser", fig_chaser))

@@ -125,8 +125,8 @@ def trajectories(controller: Controller, measurement: MeasurementModel, x0: Real
 
 def batch(plant: Plant, controller: Controller, measurement: MeasurementModel, x0: RealArrayLike, horizon: float,
           period: float, *, seed: int, n: int, save: str = "summary", angle_tol: float = 1e-2,
-          translation_tol: float = 1e-2, reference: Any = None) -> Solution:
-    """``n`` seeded trajectories (trials ``0 ... n-1``) of any closed loop from one initial state, by
+          translation_tol: float = 1e-2, reference: Any = None, first: int = 0) -> Solution:
+    """``n`` seeded trajectories (trials ``first ... first + n - 1``) of any closed loop from one initial state, by
     :func:`dqhybrid.systems.simulate` (compiled where every component has kernels); ``reference``
     default: the identity."""
     from dqhybrid.systems import simulate
@@ -136,8 +136,8 @@ def batch(plant: Plant, controller: Controller, measurement: MeasurementModel, x
         log.append("simulate")
     x = np.broadcast_to(np.asarray(x0, dtype=np.float64), (n, plant.n_state))
     return simulate(plant, controller, x, horizon, period=period, measurement=measurement, seed=seed,
-                    trial_ids=np.arange(n), save=save, angle_tol=angle_tol, translation_tol=translation_tol,
-                    reference=reference)
+                    trial_ids=np.arange(first, first + n), save=save, angle_tol=angle_tol,
+                    translation_tol=translation_tol, reference=reference)
 
 
 def summary_of(sol: Solution) -> Summary:

@@ -6,7 +6,10 @@ the report ("Beyond the paper: tracking"):
 
 * :mod:`.kinematic`: a reference spinning through several turns, from an
   initial error near ``eta_e = 0`` under noise: the hybrid, discontinuous,
-  continuous and memoryless shortest-path laws.
+  continuous and memoryless shortest-path laws;
+* :mod:`.chaser`: a chaser tracking a tumbling target at the dynamic level,
+  from ``eta_e < 0`` under pose and twist noise: the hybrid pose law against
+  Filipe and Tsiotras's continuous law.
 
 See ``docs/reproduction.md`` and ``docs/conventions.md``.
 """
@@ -27,5 +30,6 @@ register_section(
 
 # each registers itself, in the report's order
 from dqhybrid.experiments.tracking import kinematic  # noqa: E402, F401
+from dqhybrid.experiments.tracking import chaser  # noqa: E402, F401
 
 __all__: list[str] = []
