@@ -145,4 +145,4 @@ def test_the_report_order_does_not_depend_on_what_is_imported_first(first):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     names = eval(out)  # noqa: S307 - a list of names printed by the line above
     assert names[:7] == ["exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap"]
-    assert names[7:] == ["mst", "spacecraft", "dyn_robustness", "tracking", "chaser"]
+    assert names[7:] == ["mst", "spacecraft", "dyn_robustness", "tracking", "chaser", "comau_waypoints"]

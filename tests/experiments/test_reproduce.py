@@ -18,7 +18,7 @@ EXPECTED_CLAIMS = {"C1a", "C1b", "C1c", "C1d", "C1e", "C2a", "C2b", "C3a", "C3b"
                    # beyond the paper: the dynamic level (dqhybrid.experiments.dynamics)
                    "MST1", "MST2", "FT1", "FT2", "DM1", "DM2",
                    # beyond the paper: tracking (dqhybrid.experiments.tracking)
-                   "TK1", "TK2", "TK3", "TC1", "TC2"}
+                   "TK1", "TK2", "TK3", "TC1", "TC2", "TW1"}
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +72,8 @@ def test_report_structure(quick):
     assert {c["reading"] for c in c1a} == {"variance", "std"}
     assert {c["period"] for c in c1a} == set(doc["settings"]["paper"]["periods"]) | {doc["settings"]["paper"]["period"]}
     assert doc["settings"]["status"] == {n: "ok" for n in ("exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap",
-                                                           "mst", "spacecraft", "dyn_robustness", "tracking", "chaser")}
+                                                           "mst", "spacecraft", "dyn_robustness", "tracking", "chaser",
+                                                           "comau_waypoints")}
     md = (out / "report.md").read_text(encoding="utf-8")
     assert md.index("## Experiments") < md.index("## Beyond the paper: dynamics") < md.index("## Ambiguities")
     assert "| continuous | -q0 |" in md  # the spacecraft's table: rotation, torque, force, settling time

@@ -95,3 +95,28 @@ def test_the_chaser_rules_follow_the_numbers():
     assert res(1.6, 1.0, 1.0, -1.0) == {"TC1": True, "TC2": True}
     assert res(1.0, 1.0, 0.5, -1.0) == {"TC1": False, "TC2": False}
     assert res(1.6, 0.5, 1.0, 0.2) == {"TC1": False, "TC2": False}
+
+
+def test_the_comau_waypoints_are_the_forward_kinematics_of_the_stated_joints_and_the_rule_can_fail():
+    from dqhybrid.experiments.tracking import waypoints
+    from dqhybrid.robots import ROBOTS
+
+    exp = EXPERIMENTS["comau_waypoints"]
+    comau = ROBOTS["comau_smart_six"]()
+    th0, d = np.array([0.1, -0.3, 0.2, 0.4, 0.5, -0.2]), np.array([0.2, 0.1, 0.1, 0.2, 0.15, 0.3])
+    for law in waypoints.LAWS:
+        scn = exp.load(f"track_comau_{law}")
+        ref = scn.reference.build()
+        assert ref.times == (0.0, 3.0, 6.0, 9.0) and scn.horizon == 9.0
+        for k, p in enumerate(ref.poses):
+            np.testing.assert_allclose(p, comau.fkm(th0 + k * d), atol=1e-11)
+        np.testing.assert_allclose(scn.plant.initial_joints, th0 + 0.05 * np.array([1, -1, 1, 1, -1, 1]), rtol=0,
+                                   atol=1e-15)
+    good = {f"{law}.{k}": 1e-3 for law in waypoints.LAWS for k in ("max_rotation_error", "max_translation_error")}
+
+    def holds(values):
+        m = {law: {k: values[f"{law}.{k}"] for k in ("max_rotation_error", "max_translation_error")}
+             for law in waypoints.LAWS}
+        return exp.judge(ExperimentResult("comau_waypoints", "TW", "ok", {}, m, {}))[0]["holds"]
+
+    assert holds(good) is True and holds({**good, "continuous.max_translation_error": 0.02}) is False

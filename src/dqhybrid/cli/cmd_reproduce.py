@@ -24,7 +24,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
     p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
     p.add_argument("--quick", action="store_true", help="fewer seeds and coarser sampling (about 30 s)")
     p.add_argument("--only", action="append", metavar="NAME",
-                   help="run only this registered experiment (repeatable): exp1 ... exp6, trap, and beyond the paper mst, spacecraft, dyn_robustness, tracking, chaser")
+                   help="run only this registered experiment (repeatable): exp1 ... exp6, trap, and beyond the paper mst, spacecraft, dyn_robustness, tracking, chaser, comau_waypoints")
     p.add_argument("--force", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-animations", action="store_true", help="skip the GIFs of the manipulator runs")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")

@@ -11,7 +11,7 @@ scenario's plant: the rigid body or any registered manipulator) and returns a
   instant of a sampled run, where nothing is measured), ``twist (N, 6)``
   (``[w_r, w_d]`` applied from ``t`` on; NaN at the final instant); for a
   manipulator also ``theta (N, n)`` joint angles (rad), ``x_m (N, 8)`` the
-  end-effector pose and ``x_d (8,)``;
+  end-effector pose and ``x_d (8,)`` (``(N, 8)`` for a moving reference);
 * ``metrics.json``: :func:`dqhybrid.analysis.metrics` of the run;
 * ``manifest.json``: resolved configuration, seed, package versions, git
   revision (when available) and platform.
@@ -181,6 +181,8 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
         return arrays, m, info
     theta = np.asarray(sol.x)
     x_m = np.asarray(sol.pose)
+    if not getattr(reference, "constant", False):  # a moving reference: x_d at every sample
+        x_d = np.stack([reference.x_d(float(t)) for t in np.asarray(sol.t)])
     arrays.update({"theta": theta, "x_m": x_m, "x_d": x_d})
     m["joint_travel"] = float(np.sum(np.abs(np.diff(theta, axis=0))))
     m["max_joint_excursion"] = float(np.max(np.abs(theta - theta[0])))

@@ -16,7 +16,7 @@ from dqhybrid.plots.paper import LAW_COLORS, _new, register_figures
 if TYPE_CHECKING:
     from dqhybrid.experiments.paper import ExperimentResult
 
-__all__ = ["fig_tracking", "fig_chaser"]
+__all__ = ["fig_tracking", "fig_chaser", "fig_comau_waypoints"]
 
 _COLORS = {**LAW_COLORS, "shortest_path": "tab:orange"}
 
@@ -64,5 +64,29 @@ def fig_chaser(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure
     return fig, arts
 
 
+def fig_comau_waypoints(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
+    """Reference and actual end-effector position over time (hybrid law), and every law's rotation error."""
+    fig, axes = _new(fig, 2, 1, figsize=(7.0, 6.0), sharex=True)
+    arts: list[Any] = []
+    ser = res.series.get("hybrid")
+    if ser is not None:
+        for c, color in zip(range(3), ("tab:red", "tab:green", "tab:blue")):
+            arts += axes[0, 0].plot(ser["t"], ser["p_d"][:, c], color=color, lw=1.0, ls="--", label=f"p_d,{'xyz'[c]}")
+            arts += axes[0, 0].plot(ser["t"], ser["p_m"][:, c], color=color, lw=1.4, label=f"p,{'xyz'[c]}")
+    for t in res.settings.get("waypoint_times_s", []):
+        arts += [axes[0, 0].axvline(t, color="0.7", lw=0.6)]
+    axes[0, 0].set_ylabel("position (reference frame)")
+    axes[0, 0].set_title("Comau following ScLERP waypoints: reference (dashed) and end effector (hybrid law)",
+                         fontsize=9)
+    axes[0, 0].legend(fontsize=7, ncol=3)
+    for law, s in res.series.items():
+        arts += axes[1, 0].semilogy(s["t"], s["angle"] + 1e-12, color=_COLORS.get(law, "0.3"), lw=1.1, label=law)
+    axes[1, 0].set_ylabel("rotation error (rad)")
+    axes[1, 0].set_xlabel("t (s)")
+    axes[1, 0].legend(fontsize=7)
+    return fig, arts
+
+
 register_figures("tracking", ("fig_tracking", fig_tracking))
+register_figures("comau_waypoints", ("fig_comau_waypoints", fig_comau_waypoints))
 register_figures("chaser", ("fig_chaser", fig_chaser))

@@ -9,7 +9,8 @@ the report ("Beyond the paper: tracking"):
   continuous and memoryless shortest-path laws;
 * :mod:`.chaser`: a chaser tracking a tumbling target at the dynamic level,
   from ``eta_e < 0`` under pose and twist noise: the hybrid pose law against
-  Filipe and Tsiotras's continuous law.
+  Filipe and Tsiotras's continuous law;
+* :mod:`.waypoints`: the Comau following ScLERP waypoints, four laws.
 
 See ``docs/reproduction.md`` and ``docs/conventions.md``.
 """
@@ -31,5 +32,6 @@ register_section(
 # each registers itself, in the report's order
 from dqhybrid.experiments.tracking import kinematic  # noqa: E402, F401
 from dqhybrid.experiments.tracking import chaser  # noqa: E402, F401
+from dqhybrid.experiments.tracking import waypoints  # noqa: E402, F401
 
 __all__: list[str] = []
