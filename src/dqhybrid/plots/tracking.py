@@ -16,7 +16,7 @@ from dqhybrid.plots.paper import LAW_COLORS, _new, register_figures
 if TYPE_CHECKING:
     from dqhybrid.experiments.paper import ExperimentResult
 
-__all__ = ["fig_tracking", "fig_chaser", "fig_comau_waypoints"]
+__all__ = ["fig_tracking", "fig_chaser", "fig_comau_waypoints", "fig_frames_3d"]
 
 _COLORS = {**LAW_COLORS, "shortest_path": "tab:orange"}
 
@@ -87,6 +87,43 @@ def fig_comau_waypoints(res: ExperimentResult, fig: Figure | None = None) -> tup
     return fig, arts
 
 
+def _axes_of(q: Any) -> Any:
+    """The rotation matrix of the unit quaternion ``q = (w, x, y, z)`` (columns: the frame's axes)."""
+    import numpy as np
+
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def fig_frames_3d(res: ExperimentResult, fig: Figure | None = None, n_frames: int = 7) -> tuple[Figure, list[Any]]:
+    """A 3-D view of the reference frame (thin) and the end-effector frame (thick) along the path (hybrid law)."""
+    import numpy as np
+
+    fig = Figure(figsize=(6.5, 6.0), constrained_layout=True) if fig is None else fig
+    ax = fig.add_subplot(projection="3d")
+    arts: list[Any] = []
+    ser = res.series.get("hybrid")
+    if ser is None:
+        return fig, arts
+    p_d, p_m = np.asarray(ser["p_d"]), np.asarray(ser["p_m"])
+    arts += ax.plot(*p_d.T, color="0.5", lw=1.0, ls="--", label="reference path")
+    arts += ax.plot(*p_m.T, color="k", lw=1.2, label="end effector")
+    size = 0.25 * max(float(np.ptp(np.concatenate([p_d, p_m]), axis=0).max()), 1e-3)
+    for k in np.linspace(0, len(p_d) - 1, n_frames).astype(int):
+        for p, q, lw in ((p_d[k], ser["r_d"][k], 0.8), (p_m[k], ser["r_m"][k], 2.0)):
+            R = _axes_of(q)
+            for c, color in enumerate(("tab:red", "tab:green", "tab:blue")):
+                arts += ax.plot(*np.stack([p, p + size * R[:, c]]).T, color=color, lw=lw)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    ax.set_title("reference frame (thin) and end-effector frame (thick) along the path", fontsize=9)
+    ax.legend(fontsize=7)
+    return fig, arts
+
+
 register_figures("tracking", ("fig_tracking", fig_tracking))
-register_figures("comau_waypoints", ("fig_comau_waypoints", fig_comau_waypoints))
+register_figures("comau_waypoints", ("fig_comau_waypoints", fig_comau_waypoints), ("fig_frames_3d", fig_frames_3d))
 register_figures("chaser", ("fig_chaser", fig_chaser))

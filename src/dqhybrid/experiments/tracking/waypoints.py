@@ -68,7 +68,8 @@ class ComauWaypoints(Experiment):
             step = max(1, len(t) // 900)
             series[law] = {"t": t[::step], "angle": angle[::step], "dist": dist[::step],
                            "p_d": translation(a["x_d"][::step], frame="reference"),
-                           "p_m": translation(a["x_m"][::step], frame="reference"), "theta": a["theta"][::step]}
+                           "p_m": translation(a["x_m"][::step], frame="reference"), "theta": a["theta"][::step],
+                           "r_d": a["x_d"][::step, :4], "r_m": a["x_m"][::step, :4]}
             tick()
         first = self.load(self.scenarios[0])
         return self.result("ok", {"robot": dict(first.plant.params).get("robot", "comau_smart_six"),
