@@ -127,3 +127,17 @@ def test_animation_mp4_when_ffmpeg_is_present(robot, motion, tmp_path):
         pytest.skip("ffmpeg not installed")
     out = mp.animate_manipulator(robot, motion, tmp_path / "a.mp4", max_frames=5)
     assert out.n_frames == 5 and out.path.stat().st_size > 0
+
+
+def test_animation_with_a_moving_desired_frame(robot, motion, tmp_path):
+    # a tracking run: one desired pose per sample; the dashed frame follows it
+    moving = robot.fkm(motion[::-1])
+    out = mp.animate_manipulator(robot, motion, tmp_path / "track.gif", desired_pose=moving, max_frames=6, fps=5)
+    with Image.open(out.path) as im:
+        im.seek(0)
+        first = np.asarray(im.convert("RGB"), dtype=float)
+        im.seek(out.n_frames - 1)
+        last = np.asarray(im.convert("RGB"), dtype=float)
+    assert out.n_frames == 6 and np.abs(first - last).sum() > 0
+    with pytest.raises(ValueError, match="one desired pose per sample"):
+        mp.animate_manipulator(robot, motion, tmp_path / "bad.gif", desired_pose=moving[:-1])

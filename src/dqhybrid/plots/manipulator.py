@@ -361,7 +361,8 @@ def animate_manipulator(
         Ends in ``.gif`` or ``.mp4``; parent folders are created.
     times : array_like, shape (T,), optional
         Sample times (s) written on each frame (else the sample index).
-    desired_pose : array_like, shape (8,), optional
+    desired_pose : array_like, shape (8,) or (T, 8), optional
+        The desired frame, fixed or one pose per sample (a moving reference).
     fps : float, keyword-only
         Frames per second of the file.
     max_frames : int
@@ -388,7 +389,14 @@ def animate_manipulator(
     from matplotlib.figure import Figure
 
     _check_robot(robot)
+    moving = None  # a desired frame that moves: one pose per sample
+    if desired_pose is not None and np.ndim(desired_pose) == 2:
+        moving = as_dq(desired_pose, "desired_pose")
+        check_unit_dq(moving, "desired_pose")
+        desired_pose = moving[0]
     theta, times, x_d = _trajectory(robot, thetas, times, desired_pose)
+    if moving is not None and moving.shape[0] != theta.shape[0]:
+        raise ValueError(f"Expected one desired pose per sample ({theta.shape[0]}), got {moving.shape[0]}")
     if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not fps > 0:
         raise ValueError(f"Expected fps to be a positive number, got {fps!r}")
     if isinstance(max_frames, bool) or not isinstance(max_frames, numbers.Integral) or max_frames < 1:
@@ -406,14 +414,15 @@ def animate_manipulator(
     ax = fig.add_subplot(projection="3d")
     limit_pts = [pts.reshape(-1, 3)]
     if x_d is not None:
-        limit_pts.append(as_matrix(x_d)[:3, 3][None])
+        limit_pts.append(as_matrix(x_d)[:3, 3][None] if moving is None else as_matrix(moving[idx])[:, :3, 3])
     _set_limits(ax, np.vstack(limit_pts))
     (links,) = ax.plot(*pts[0].T, color="0.25", linewidth=3.0)
     (joints,) = ax.plot(*pts[0, 1:-1].T, linestyle="", marker="o", markersize=4, color="0.25")
     ax.plot(*pts[0].T, color=START_COLOR, linewidth=2.0, alpha=0.6)  # the start, shaded
     effector = _draw_frame(ax, poses[0, -1], scale, label="end effector")
+    desired = None
     if x_d is not None:
-        _draw_frame(ax, x_d, scale, linestyle="--", linewidth=2.0, label="desired")
+        desired = _draw_frame(ax, x_d, scale, linestyle="--", linewidth=2.0, label="desired")
     text = ax.text2D(0.02, 0.95, "", transform=ax.transAxes)
     if title is not None:
         ax.set_title(str(title))
@@ -426,6 +435,8 @@ def animate_manipulator(
             links.set_data_3d(*pts[f].T)
             joints.set_data_3d(*pts[f, 1:-1].T)
             _set_frame(effector, poses[f, -1], scale)
+            if moving is not None and desired is not None:
+                _set_frame(desired, moving[k], scale)
             # The label always changes, so no two frames are identical (GIF
             # writers may merge identical consecutive frames).
             text.set_text(f"t = {times[k]:.3f} s" if times is not None else f"sample {k}")

@@ -124,6 +124,23 @@ def fig_frames_3d(res: ExperimentResult, fig: Figure | None = None, n_frames: in
     return fig, arts
 
 
+def _animate_waypoints(res: ExperimentResult, out_dir: Any) -> list[Any]:
+    """The robot GIF of the hybrid law's run with the moving reference frame (dashed)."""
+    from pathlib import Path
+
+    from dqhybrid.plots.manipulator import animate_manipulator
+    from dqhybrid.plots.paper import robot_named
+
+    ser = res.series.get("hybrid")
+    if ser is None or "theta" not in ser:
+        return []
+    p = Path(out_dir) / f"{res.name}_hybrid.gif"
+    animate_manipulator(robot_named(res.settings["robot"]), ser["theta"], p, times=ser["t"],
+                        desired_pose=ser["x_d"], max_frames=60, fps=12, title=f"{res.name}: hybrid")
+    return [p]
+
+
 register_figures("tracking", ("fig_tracking", fig_tracking))
-register_figures("comau_waypoints", ("fig_comau_waypoints", fig_comau_waypoints), ("fig_frames_3d", fig_frames_3d))
+register_figures("comau_waypoints", ("fig_comau_waypoints", fig_comau_waypoints), ("fig_frames_3d", fig_frames_3d),
+                 animate=_animate_waypoints)
 register_figures("chaser", ("fig_chaser", fig_chaser))

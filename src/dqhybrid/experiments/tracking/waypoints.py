@@ -69,7 +69,7 @@ class ComauWaypoints(Experiment):
             series[law] = {"t": t[::step], "angle": angle[::step], "dist": dist[::step],
                            "p_d": translation(a["x_d"][::step], frame="reference"),
                            "p_m": translation(a["x_m"][::step], frame="reference"), "theta": a["theta"][::step],
-                           "r_d": a["x_d"][::step, :4], "r_m": a["x_m"][::step, :4]}
+                           "r_d": a["x_d"][::step, :4], "r_m": a["x_m"][::step, :4], "x_d": a["x_d"][::step]}
             tick()
         first = self.load(self.scenarios[0])
         return self.result("ok", {"robot": dict(first.plant.params).get("robot", "comau_smart_six"),
