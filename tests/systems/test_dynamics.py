@@ -141,7 +141,7 @@ def test_the_intermediate_axis_flip_has_the_closed_form_period(w0):
     expected = dzhanibekov_period(I, np.array(w0))
     T = 1e-3
     x0 = body.initial_state(np.eye(8)[0], [*w0, 0.0, 0.0, 0.0])
-    sol = simulate(body, ConstantWrench(), x0, 2.2 * expected, period=T, backend="compiled")
+    sol = simulate(body, ConstantWrench(), x0, T * np.ceil(2.2 * expected / T), period=T, backend="compiled")
     w2 = sol.x[:, 9]
     dw2 = body.acceleration(sol.x, np.zeros(6))[:, 1]
     roots = []

@@ -53,6 +53,7 @@ from dqhybrid.algebra import normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import unit_violation
 from dqhybrid.control import CONTROLLERS, MEASUREMENTS, Sensors
+from dqhybrid.systems.simulate import PERIOD_TOLERANCE
 from dqhybrid.systems import PLANTS, REFERENCES
 
 __all__ = [
@@ -444,6 +445,10 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     period = _checked(ctx, "sampling.period", sa.get("period", 0.01), "pos")
     if period > horizon:
         ctx.fail("sampling.period", period, f"a period <= scenario.horizon = {horizon:g}")
+    ratio = horizon / period
+    if mode == "sampled" and abs(ratio - round(ratio)) > PERIOD_TOLERANCE * ratio:
+        ctx.fail("sampling.period", period, f"a period that divides scenario.horizon = {horizon:g} "
+                 f"(horizon / period = {ratio:.6g})")
 
     # noise: one [noise] table, or a chain of [[noise]] tables
     tables = data.get("noise", {})

@@ -75,6 +75,7 @@ from dqhybrid.control.controllers import CONTROLLERS
 from dqhybrid.control.noise import MEASUREMENTS
 from dqhybrid.montecarlo.kernel import run_batch
 from dqhybrid.params import Param, Registry
+from dqhybrid.systems.simulate import PERIOD_TOLERANCE
 from dqhybrid.streams import NOISE_SOURCES
 
 if TYPE_CHECKING:
@@ -323,6 +324,10 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         cell = cell_parameters(spec, c)
         if cell["horizon"] < cell["period"]:
             fail("base.horizon", cell["horizon"], f"expected horizon >= period ({cell['period']}) in every cell")
+        ratio = cell["horizon"] / cell["period"]
+        if abs(ratio - round(ratio)) > PERIOD_TOLERANCE * ratio:
+            fail("base.horizon", cell["horizon"], f"expected a whole number of periods in every cell, got horizon / "
+                 f"period = {ratio:.6g} (period {cell['period']:g})")
     return spec
 
 

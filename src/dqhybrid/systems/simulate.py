@@ -50,7 +50,8 @@ if TYPE_CHECKING:
     from dqhybrid.systems.plant import Plant
     from dqhybrid.systems.reference import Reference
 
-__all__ = ["simulate", "check_period_horizon", "CompiledBackendUnavailable", "BACKENDS", "SAVE", "NOISE_SOURCES"]
+__all__ = ["simulate", "check_period_horizon", "CompiledBackendUnavailable", "BACKENDS", "SAVE", "NOISE_SOURCES",
+           "PERIOD_TOLERANCE"]
 
 BACKENDS = ("auto", "numpy", "compiled", "continuous")
 SAVE = ("all", "summary")
@@ -61,6 +62,10 @@ class CompiledBackendUnavailable(UserWarning):
 
 
 _WARNED: set[tuple[type, ...]] = set()
+
+
+#: How far (relative) horizon / period may be from a whole number (round-off of decimal periods).
+PERIOD_TOLERANCE = 1e-9
 
 
 def check_period_horizon(period: float, horizon: float) -> tuple[float, float, int]:
@@ -74,9 +79,14 @@ def check_period_horizon(period: float, horizon: float) -> tuple[float, float, i
         raise ValueError(f"Expected period > 0 and finite, got {period!r}")
     if not np.isfinite(horizon) or horizon <= 0.0:
         raise ValueError(f"Expected horizon > 0 and finite, got {horizon!r}")
-    n = int(round(horizon / period))
+    ratio = horizon / period
+    n = int(round(ratio))
     if n < 1:
         raise ValueError(f"Expected horizon >= period, got horizon={horizon!r}, period={period!r}")
+    if abs(ratio - n) > PERIOD_TOLERANCE * ratio:
+        # a run takes whole periods: rounding would end it at n T, not at the horizon
+        raise ValueError(f"Expected the horizon to be a whole number of periods, got horizon / period = {ratio:.9g} "
+                         f"(horizon={horizon!r}, period={period!r}); choose a period that divides the horizon")
     return period, horizon, n
 
 
