@@ -439,3 +439,32 @@ def test_other_solve_ivp_methods_work():
                            atol=1e-12), ball)
     times, _, _ = ball_reference(10.0, 0.8, 3)
     assert np.max(np.abs(arc.t[arc.jump_indices] - times)) <= 1e-7
+
+
+def test_nan_from_the_first_evaluation_ends_at_once_instead_of_hanging():
+    # solve_ivp given NaN at its first evaluation shrinks its step for ever; run in a subprocess so that a
+    # regression fails (timeout) instead of hanging the suite
+    import subprocess
+    import sys
+
+    code = ("import numpy as np\n"
+            "from dqhybrid.hybrid import HybridSystem, simulate\n"
+            "s = HybridSystem(flow_map=lambda t, j, x: np.array([np.nan]), jump_map=lambda t, j, x: x,\n"
+            "                 flow_set=lambda t, j, x: 1.0, jump_set=lambda t, j, x: -1.0, state_size=1)\n"
+            "arc = simulate(s, [0.5], (0.0, 10.0), (0, 1))\n"
+            "print(arc.termination.name, arc.t[-1], bool(np.all(np.isfinite(arc.x))))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
+    assert out.split() == ["NONFINITE", "0.0", "True"]
+
+
+def test_a_state_dependent_nan_ends_the_arc_next_to_where_it_starts():
+    system = HybridSystem(
+        flow_map=lambda t, j, x: np.array([np.nan]) if x[0] > 1.0 else np.array([1.0]),
+        jump_map=lambda t, j, x: x,
+        flow_set=lambda t, j, x: 1.0,
+        jump_set=lambda t, j, x: -1.0,
+        state_size=1,
+    )
+    arc = checked(simulate(system, [0.5], (0.0, 10.0), (0, 1)), system)
+    assert arc.termination is TerminationCause.NONFINITE and "NaN" in arc.message
+    assert np.all(np.isfinite(arc.x)) and 0.49 < arc.t[-1] <= 0.5 and arc.x[-1, 0] <= 1.0

@@ -266,8 +266,11 @@ def simulate(
     recorded as returned (so :func:`check_hybrid_arc` can verify
     ``x+ = G(x)``), so ``G`` should map onto the manifold itself.
 
-    **Non-finite values.** A NaN/inf from the flow map makes the solver fail;
-    the arc then ends at the last accepted step with ``NONFINITE``. A NaN/inf
+    **Non-finite values.** A NaN/inf from the flow map stops the flow at once
+    (solve_ivp would shrink its step for ever); the flow is run again up to the
+    middle of the last interval known good and the first time a non-finite
+    value was seen (bisection, at most 60 runs), and the arc ends there, at a
+    finite state, with ``NONFINITE``. A NaN/inf
     margin or jump image ends the arc at the last finite sample.
 
     References
@@ -464,6 +467,8 @@ def _flow(system: HybridSystem, t0: float, j: int, x0: NDArray[np.float64], t_en
         dy = system.evaluate_flow_map(s, j, y)
         if not np.all(np.isfinite(dy)):
             flags["nonfinite"] = True
+            # solve_ivp given a NaN may shrink its step for ever (a NaN at the first evaluation never ends)
+            raise _NonFiniteFlow(s)
         return dy
 
     def guarded(margin: float, s: float, y: NDArray[np.float64]) -> float:
@@ -510,14 +515,41 @@ def _flow(system: HybridSystem, t0: float, j: int, x0: NDArray[np.float64], t_en
             events.append(_event(outside_d, -1))
             names.append("escape")
 
-    sol = solve_ivp(rhs, (t0, t_end), x0, method=method, rtol=rtol, atol=atol,
-                    max_step=max_step, events=events)
+    # A non-finite flow-map value stops solve_ivp at once. The flow is then run again to the middle of
+    # [last end reached, first time a non-finite value was seen] (bisection, a bounded number of runs), so the
+    # arc ends next to where the values stop being finite, at a finite state.
+    sol = None
+    truncated = False
+    good, bad = t0, t_end
+    t_stop = t_end
+    for _ in range(_NONFINITE_RETREATS):
+        try:
+            run = solve_ivp(rhs, (t0, t_stop), x0, method=method, rtol=rtol, atol=atol, max_step=max_step,
+                            events=events)
+        except _NonFiniteFlow as exc:
+            truncated = True
+            bad = min(bad, exc.t)
+        else:
+            sol = run
+            if run.status != 0 or not truncated:  # an event (or the end) before any non-finite value
+                break
+            good = t_stop
+        if bad - good <= 1e-9 * max(1.0, abs(bad)):
+            break
+        t_stop = 0.5 * (good + bad)
     seg = _Segment()
+    if sol is None:  # not finite from the start of the flow
+        seg.t, seg.y = np.empty(0), np.empty((0, x0.size))
+        seg.status, seg.message, seg.nonfinite = -1, "the flow map returned NaN or inf", True
+        seg.bad_margin_t, seg.event, seg.started_on_c_boundary = flags["bad_margin_t"], None, offset_c != 0.0
+        return seg
     seg.t = np.asarray(sol.t, dtype=np.float64)
     seg.y = np.asarray(sol.y, dtype=np.float64).T.reshape(seg.t.size, -1)
     seg.status = sol.status
     seg.message = sol.message
     seg.nonfinite = flags["nonfinite"]
+    if truncated and sol.status == 0:  # stopped short of the non-finite values, no event on the way
+        seg.status, seg.message = -1, "the flow map returned NaN or inf"
     seg.bad_margin_t = flags["bad_margin_t"]
     seg.event = None
     seg.started_on_c_boundary = offset_c != 0.0
@@ -525,6 +557,18 @@ def _flow(system: HybridSystem, t0: float, j: int, x0: NDArray[np.float64], t_en
         fired = [names[i] for i, te in enumerate(sol.t_events) if len(te)]
         seg.event = fired[-1] if fired else None
     return seg
+
+
+#: Times a flow is run again, each time up to half-way to where the flow map was not finite.
+_NONFINITE_RETREATS = 60
+
+
+class _NonFiniteFlow(Exception):
+    """The flow map returned NaN or inf at time ``t`` (raised inside solve_ivp's right-hand side)."""
+
+    def __init__(self, t: float) -> None:
+        super().__init__(t)
+        self.t = float(t)
 
 
 def _event(func: Any, direction: int) -> Any:
