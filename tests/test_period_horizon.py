@@ -80,3 +80,47 @@ def test_the_cli_says_one_line_and_exits_2(tmp_path):
                        capture_output=True, text=True)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
     assert "divides scenario.horizon" in p.stderr and not (tmp_path / "o").exists()
+
+
+MANIPULATOR = """
+[scenario]
+name = "arm"
+horizon = 1.0
+[plant]
+kind = "manipulator"
+robot = "comau_smart_six"
+initial_joints = [0.1, -0.3, 0.2, 0.4, 0.5, -0.2]
+desired_pose = [0.9, 0.1, 0.0, 0.4, 0.0, 0.1, 0.0, 0.0]
+project_initial_pose = true
+[controller]
+kind = "hybrid"
+k = 1.0
+delta = 0.3
+[sampling]
+period = 0.01
+"""
+
+
+def test_a_zero_desired_pose_gets_one_line_not_a_traceback(tmp_path):
+    bad = MANIPULATOR.replace("desired_pose = [0.9, 0.1, 0.0, 0.4, 0.0, 0.1, 0.0, 0.0]", "desired_pose = [0, 0, 0, 0, 0, 0, 0, 0]")
+    with pytest.raises(ScenarioError, match=r"^arm\.toml: plant\.desired_pose = \[0, 0, 0, 0, 0, 0, 0, 0\]: expected a "
+                                            r"dual quaternion with a nonzero primary part$"):
+        loads_scenario(bad, "arm.toml")
+    f = tmp_path / "arm.toml"
+    f.write_text(bad)
+    p = subprocess.run([sys.executable, "-m", "dqhybrid", "run", str(f), "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+
+
+def test_a_manipulator_scenario_in_continuous_mode_runs_in_continuous_time():
+    import warnings
+
+    from dqhybrid.experiments.run import run_scenario
+
+    scn = loads_scenario(MANIPULATOR.replace("period = 0.01", 'period = 0.01\nmode = "continuous"'), "arm.toml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run_scenario(scn)
+    assert r.info["backend"] == "continuous" and r.info["termination"] == "T_END"
+    assert r.arrays["t"][-1] == 1.0 and np.all(np.diff(r.arrays["t"]) <= 0.01 + 1e-12)

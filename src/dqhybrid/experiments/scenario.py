@@ -401,8 +401,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
             if dv == "negated_initial":
                 desired = "negated_initial"
             else:
-                desired = tuple(float(v) for v in project_initial_pose(_vector(ctx, "plant.desired_pose", dv, 8))[0]) \
-                    if project else _parse_pose(ctx, pl, "desired_pose", False, tol)[0]
+                desired = _parse_pose(ctx, pl, "desired_pose", project, tol)[0]
         offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "nonneg")
         plant = PlantSpec(kind, pose, printed, project, dist, viol, plant_obj.robot, joints, desired,
                           plant_obj.damping, offset, params=declared)
