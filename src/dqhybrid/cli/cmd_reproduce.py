@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from dqhybrid.experiments import paper
-    from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir, check_output_dir, write_json
+    from dqhybrid.experiments.output import OutputError, atomic_output_dir, check_output_dir, write_json
     from dqhybrid.experiments.report import write_report
     from dqhybrid.experiments.run import manifest
 
@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(f"--only {name!r}: expected one of {list(paper.EXPERIMENTS)}")
     try:
         check_output_dir(args.out, args.force)
-    except OutputExistsError as exc:
+    except OutputError as exc:
         raise UsageError(str(exc)) from None
     from dqhybrid.plots.paper import n_figures, render_all
 
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
                 doc = write_report(tmp, results, settings, figures, timing=timing, backend=backend_info)
                 write_json(tmp / "manifest.json", manifest({"paper_settings": settings.to_dict(), "only": only},
                                                            settings.seed, {"timing": timing}))
-        except OutputExistsError as exc:
+        except OutputError as exc:
             raise UsageError(str(exc)) from None
     if not args.quiet:
         print(f"report: {args.out}/report.md ({time.perf_counter() - t0:.1f} s)")

@@ -53,7 +53,7 @@ def resolve_scenario(spec: str) -> Scenario:
 
 
 def run(args: argparse.Namespace) -> int:
-    from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir, check_output_dir
+    from dqhybrid.experiments.output import OutputError, atomic_output_dir, check_output_dir
     from dqhybrid.experiments.run import MissingComponentError, run_scenario, write_run
 
     if args.seed is not None and args.seed < 0:
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = resolve_scenario(args.scenario)
     try:
         check_output_dir(args.out, args.force)
-    except OutputExistsError as exc:
+    except OutputError as exc:
         raise UsageError(str(exc)) from None
     try:
         result = run_scenario(scenario, seed=args.seed)
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         with atomic_output_dir(args.out, force=args.force) as tmp:
             write_run(result, tmp, figures=figures)
-    except OutputExistsError as exc:
+    except OutputError as exc:
         raise UsageError(str(exc)) from None
     if not args.quiet:
         m = result.metrics

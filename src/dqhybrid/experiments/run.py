@@ -13,8 +13,10 @@ scenario's plant: the rigid body or any registered manipulator) and returns a
   manipulator also ``theta (N, n)`` joint angles (rad), ``x_m (N, 8)`` the
   end-effector pose and ``x_d (8,)`` (``(N, 8)`` for a moving reference);
 * ``metrics.json``: :func:`dqhybrid.analysis.metrics` of the run;
-* ``manifest.json``: resolved configuration, seed, package versions, git
-  revision (when available) and platform.
+* ``manifest.json``: ``producer`` (``"dqhybrid"``: what ``--force`` recognises), the
+  package ``version``, resolved configuration, seed, package versions, the git
+  revision and whether the tree was dirty (only when running from this project's
+  checkout) and platform.
 
 Figures are drawn by the plots layer (a callback passed to :func:`write_run`),
 since nothing below ``plots`` imports matplotlib. See ``docs/conventions.md``.
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import platform
+import re
 import subprocess
 import sys
 from collections.abc import Callable, Iterable, Sequence
@@ -238,13 +241,36 @@ def run_scenario(scenario: Scenario, *, seed: int | None = None) -> RunResult:
     return RunResult(scenario, arrays, m, info)
 
 
-def _git_revision() -> str | None:
+def _git_revision() -> dict[str, Any]:
+    """``git_revision`` (and ``git_dirty``) of this project's checkout, only when the package runs from one.
+
+    The package runs from a checkout when the folder two levels above ``dqhybrid/``
+    (``src/dqhybrid`` -> the root) is a git work tree's top level holding dqhybrid's
+    ``pyproject.toml``. An installed copy (in ``site-packages``, perhaps inside some
+    other repository) records no revision: its ``version`` says what it is.
+    """
+    root = Path(__file__).resolve().parents[3]
+    none: dict[str, Any] = {"git_revision": None, "git_dirty": None}
     try:
-        root = Path(__file__).resolve().parents[3]
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=5)
-        return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else None
+        text = (root / "pyproject.toml").read_text(encoding="utf-8")
+    except OSError:
+        return none
+    if not re.search(r'^name\s*=\s*"dqhybrid"', text, flags=re.MULTILINE):
+        return none
+
+    def git(*cmd: str) -> str | None:
+        out = subprocess.run(["git", *cmd], cwd=root, capture_output=True, text=True, timeout=5)
+        return out.stdout.strip() if out.returncode == 0 else None
+
+    try:
+        top = git("rev-parse", "--show-toplevel")
+        if top is None or Path(top).resolve() != root:
+            return none
+        head = git("rev-parse", "HEAD")
+        status = git("status", "--porcelain", "--untracked-files=no")
     except (OSError, subprocess.SubprocessError):
-        return None
+        return none
+    return {"git_revision": head or None, "git_dirty": None if status is None else bool(status)}
 
 
 def _versions() -> dict[str, str | None]:
@@ -260,11 +286,16 @@ def _versions() -> dict[str, str | None]:
 def manifest(config: dict[str, Any], seed: int | Sequence[int] | None = None,
              extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Provenance record: configuration, seed, versions, git revision, platform."""
+    from dqhybrid.experiments.output import PRODUCER
+
+    versions = _versions()
     return {
+        "producer": PRODUCER,
+        "version": versions["dqhybrid"],
         "config": config,
         "seed": seed,
-        "versions": _versions(),
-        "git_revision": _git_revision(),
+        "versions": versions,
+        **_git_revision(),
         "platform": {"system": platform.system(), "release": platform.release(),
                      "machine": platform.machine(), "python": platform.python_implementation()},
         "command": sys.argv,
