@@ -47,9 +47,15 @@ __all__ = [
     "Registry",
     "kernel_parameters",
     "FileFail",
+    "MAGNITUDE_LIMIT",
 ]
 
 KINDS = ("real", "int", "bool", "choice", "vector", "matrix", "list", "rows", "str")
+
+#: The largest magnitude a ``real`` or ``int`` parameter may have. No gain, noise level, mass or
+#: length of a pose-control problem comes near it, and far larger values (``k1 = 1e300``,
+#: ``std = 1e200``) only overflow float64 within a few samples.
+MAGNITUDE_LIMIT = 1e12
 
 
 class _Required:
@@ -216,13 +222,17 @@ class Param:
             return None
         n = self.name
         if self.kind in ("real", "int"):
-            if isinstance(value, (bool, np.bool_)) or not _is_real(value):
+            if isinstance(value, (bool, np.bool_, str, bytes)):  # float("2") and float(True) would pass
+                raise TypeError(f"Expected {n} to be a real number, got {type(value).__name__} {value!r}")
+            if not _is_real(value):
                 try:
                     v = float(value)
                 except (TypeError, ValueError):
                     raise TypeError(f"Expected {n} to be a real number, got {type(value).__name__}") from None
             else:
                 v = float(value)
+            if math.isfinite(v) and abs(v) > MAGNITUDE_LIMIT:
+                raise ValueError(f"Expected {n} of magnitude at most {MAGNITUDE_LIMIT:g}, got {value!r}")
             iv = self.interval()
             if self.kind == "int":
                 if not (math.isfinite(v) and v == int(v) and self._in_range(v)):
@@ -277,6 +287,9 @@ class Param:
                 fail(key, value, "an integer" if self.kind == "int" else "a number")
             if not math.isfinite(float(value)):
                 fail(key, value, "a finite number")
+            if abs(float(value)) > MAGNITUDE_LIMIT:
+                fail(key, value, f"a number of magnitude at most {MAGNITUDE_LIMIT:g} (larger ones overflow "
+                                 "the simulation's float64 arithmetic)")
             if not self._in_range(float(value)) or (self.kind == "int" and not isinstance(value, int)):
                 fail(key, value, self.expected())
             return int(value) if self.kind == "int" else float(value)

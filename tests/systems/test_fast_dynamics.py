@@ -124,15 +124,18 @@ def test_saturation_substeps_and_fast_spins(spy):
 
 
 def test_diverging_lanes_are_flushed_and_the_others_unharmed(spy):
-    # lanes spinning at |w| T >> 2.8 (beyond RK4's stability) overflow within a few samples: the fast
-    # loop flushes them as the generic loop flushes every state (NaN -> 0); the other lanes run on
+    # lanes spinning at |w| T >> 2.8 (beyond RK4's stability) overflow within a few samples: they end
+    # NaN in both loops (a flush of subnormals must not turn a NaN into 0, a silent "at rest"), and
+    # the run is reported NONFINITE; the other lanes run on
     x0 = states(40, seed=4)
     x0[:5, 8:11] = 3000.0
     fast = run(x0, 1.0, 1e-2, meas=NoNoise())
     spy.off()
     ref = run(x0, 1.0, 1e-2, meas=NoNoise())
     assert spy.taken == [True]
-    assert np.all(np.isfinite(fast.final_x)) and np.all(fast.final_x[:5] == 0.0) and np.all(ref.final_x[:5] == 0.0)
+    for r in (fast, ref):
+        assert not np.any(np.all(np.isfinite(r.final_x[:5]), axis=-1))
+        assert np.all(np.isfinite(r.final_x[5:]))
     # (before they overflow the diverging lanes amplify round-off: their switch counts may differ)
     for f in FIELDS:
         np.testing.assert_allclose(getattr(fast, f)[5:], getattr(ref, f)[5:], rtol=1e-11, atol=1e-12, err_msg=f)

@@ -2,7 +2,10 @@
 
 Writes ``trajectory.npz``, ``metrics.json``, ``manifest.json`` and
 ``figures/*.png|svg`` into ``DIR`` atomically (a temporary sibling moved into
-place at the end); an existing ``DIR`` needs ``--force``.
+place at the end); an existing ``DIR`` needs ``--force``. Exit status 0 when
+the run reached its horizon; 1, with one line naming the termination cause
+(e.g. ``NONFINITE``, ``ZENO``), when it ended early (what was simulated is
+written); 2 for a mistake in the input.
 
 Conventions: ``docs/conventions.md``.
 """
@@ -78,6 +81,31 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     if not args.quiet:
         m = result.metrics
-        print(f"{scenario.name}: {m['n_switches']} switches, converged={m['converged']}, "
+        n_sw = m['n_switches']
+        print(f"{scenario.name}: {n_sw} switch{'' if n_sw == 1 else 'es'}, converged={m['converged']}, "
               f"final eta={float(result.arrays['x'][-1, 0]):.4f} -> {args.out}")
-    return 0
+    return _report_early_end(result, args.out)
+
+
+#: What an early end means, for the one line ``run`` prints (TerminationCause names).
+EARLY_END = {
+    "NONFINITE": "a value stopped being finite (the arithmetic overflowed: a gain or noise level far too "
+                 "large for the period?)",
+    "ZENO": "too many jumps in too little time (the Zeno guard; raise max_jumps or widen the hysteresis)",
+    "LEFT_DOMAIN": "the state left the flow and jump sets",
+    "TRIVIAL": "the initial state is in neither the flow nor the jump set",
+    "SOLVER_FAILED": "the ODE solver failed",
+    "MAX_POINTS": "the arc reached its sample limit",
+    "J_END": "the jump limit was reached",
+}
+
+
+def _report_early_end(result: Any, out: str) -> int:
+    """A run that stopped before its horizon: one line on stderr and exit status 1 (results are written)."""
+    cause = result.info.get("termination", "T_END")
+    if cause == "T_END":
+        return 0
+    t_end = float(result.arrays["t"][-1])
+    print(f"dqhybrid run: {result.scenario.name} ended early at t = {t_end:.6g} s of {result.scenario.horizon:g} s: "
+          f"{cause}: {EARLY_END.get(cause, cause)}; what was simulated is in {out}", file=sys.stderr)
+    return 1

@@ -162,6 +162,7 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
     sol = simulate(plant, controller, x0, scn.horizon, period=scn.sampling.period, measurement=measurement,
                    reference=reference, seed=seed, backend=scn.sampling.backend)
     info["backend"] = sol.backend
+    info["termination"] = sol.termination.name
     y = np.asarray(sol.y)
     if controller.output_kind == "body_twist":
         twist = np.asarray(sol.u)
@@ -173,6 +174,7 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
         "t": np.asarray(sol.t), "j": np.asarray(sol.switches), "x": np.asarray(sol.error)[..., :8],
         "h": np.asarray(sol.memory)[..., 0], "eta_measured": _pad(y[:, 0]), "twist": _pad(twist)}
     m = _metrics(sol.t, arrays["x"], arrays["h"], twist)
+    m["termination"] = sol.termination.name
     if plant.state_kind in ("pose", "pose_twist"):
         arrays["measured"] = _pad(y)
         info["trial"] = 0
@@ -233,10 +235,13 @@ def run_scenario(scenario: Scenario, *, seed: int | None = None) -> RunResult:
     seed = scenario.seed if seed is None else int(seed)
     controller = build_controller(scenario)
     measurement = build_measurement(scenario)
-    if scenario.sampling.mode == "continuous":
-        arrays, m, info = _run_continuous(scenario, controller, measurement)
-    else:
-        arrays, m, info = _run_sampled(scenario, controller, measurement, seed)
+    # a run that diverges (huge but finite values) is reported by its metrics (inf) and termination,
+    # not by numpy's overflow warnings
+    with np.errstate(over="ignore", invalid="ignore"):
+        if scenario.sampling.mode == "continuous":
+            arrays, m, info = _run_continuous(scenario, controller, measurement)
+        else:
+            arrays, m, info = _run_sampled(scenario, controller, measurement, seed)
     info["seed"] = seed
     return RunResult(scenario, arrays, m, info)
 

@@ -54,14 +54,20 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
               NDArray[np.float64]] | None, *, save_all: bool, memory0: NDArray[np.float64] | None,
               angle_tol: float, translation_tol: float, lyapunov: Callable[[NDArray[np.float64],
               NDArray[np.float64]], NDArray[np.float64]] | None = None) -> tuple[dict[str, NDArray[np.float64]],
-              Summary]:
-    """Run ``n`` samples of the loop; returns ``(arrays, summary)``.
+              Summary, int]:
+    """Run ``n`` samples of the loop; returns ``(arrays, summary, stop)``.
 
     ``normals(k0, steps)`` gives the standard normals of samples ``k0 .. k0 + steps - 1``,
     ``(steps, *B, n_normals)`` (``None`` for a deterministic measurement); ``memory0`` the initial
     memory ``(*B, n_m)`` or None (the controller's); ``lyapunov(e, m)`` the controller's Lyapunov
     function or None. ``arrays`` holds ``x``, ``error``, ``memory``, ``u``, ``y`` (every sample if
     ``save_all``, else none).
+
+    The loop stops at the first sample ``k`` whose measurement, input or next state is not
+    finite (the arithmetic overflowed: a gain or noise level far too large for the period),
+    for the whole batch; it then returns ``stop = k`` (else ``n``): samples ``0 .. k``, all
+    finite, with ``x_k`` the final state. :func:`~dqhybrid.systems.simulate` reports it as
+    ``NONFINITE``.
     """
     batch = x0.shape[:-1]
     x = x0
@@ -88,6 +94,7 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
     sw: Any = None
     v_before: Any = None
     chunk = 4096
+    stop = n  # the last sample reached (< n when a value stopped being finite)
     for k in range(n):
         if nz and (zbuf is None or k - zk0 >= zbuf.shape[0]):
             zk0 = k
@@ -95,12 +102,10 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
         z = zbuf[k - zk0] if nz else None
         ref = sample(t[k])
         e = plant.output(x, ref)
-        if stream:
-            pe = e[..., :8]
-            last_bad = np.where(_bad(pe, angle_tol, translation_tol), k, last_bad)
-            if lyapunov is not None and k:  # V(e_k) under the memory held since sample k - 1
-                v_inc += (~sw) & (lyapunov(pe, m) - v_before > V_INCREASE_TOL)
-        y, ms = measurement.measure(t[k], e, z, ms, period)
+        y, ms_new = measurement.measure(t[k], e, z, ms, period)
+        if not np.all(np.isfinite(y)):
+            stop = k
+            break
         if m is None:
             if memory0 is None:
                 m = np.asarray(controller.initial_memory(t[k], y, ref), dtype=np.float64)
@@ -110,7 +115,15 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
             rec["memory"].append(m)
         m_new = np.asarray(controller.update(t[k], y, m, ref), dtype=np.float64)
         u = np.asarray(controller.output(t[k], y, m_new, ref), dtype=np.float64)
+        x_new = plant.step(x, u, period) if np.all(np.isfinite(u)) else None
+        if x_new is None or not np.all(np.isfinite(x_new)):
+            stop = k
+            break
         if stream:
+            pe = e[..., :8]
+            last_bad = np.where(_bad(pe, angle_tol, translation_tol), k, last_bad)
+            if lyapunov is not None and k:  # V(e_k) under the memory held since sample k - 1
+                v_inc += (~sw) & (lyapunov(pe, m) - v_before > V_INCREASE_TOL)
             sw = np.any(m_new != m, axis=-1)
             if np.any(sw):
                 n_sw += sw
@@ -127,19 +140,25 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
             rec["y"].append(y)
             rec["memory"].append(m_new)
             rec["u"].append(u)
-        x = plant.step(x, u, period)
-        m = m_new
-    e = plant.output(x, sample(t[n]))
+        x, m, ms = x_new, m_new, ms_new
+    if m is None:  # stopped at the first sample: the memory the controller would have started from
+        m = np.full(batch + (controller.n_memory,), np.nan) if memory0 is None else np.array(np.broadcast_to(
+            memory0, batch + memory0.shape[-1:]))
+        rec["memory"].append(m)
+    t = t[: stop + 1]
+    e = plant.output(x, sample(t[stop]))
     if not stream:
         rec["x"].append(x)
         rec["error"].append(e)
-        arrays = {name: np.stack(v) for name, v in rec.items()}
-        return arrays, _summary_of_samples(t, arrays, period, body_twist, angle_tol, translation_tol, lyapunov)
+        arrays = {name: np.stack(v) if v else np.empty((0,) + batch + (controller.n_output if name == "u" else
+                                                                         e.shape[-1],))
+                  for name, v in rec.items()}
+        return arrays, _summary_of_samples(t, arrays, period, body_twist, angle_tol, translation_tol, lyapunov), stop
     pe = e[..., :8]
-    if lyapunov is not None:
+    if lyapunov is not None and sw is not None:
         v_inc += (~sw) & (lyapunov(pe, m) - v_before > V_INCREASE_TOL)
-    last_bad = np.where(_bad(pe, angle_tol, translation_tol), n, last_bad)
-    conv = np.where(last_bad >= n, np.nan, t[np.minimum(last_bad + 1, n)])
+    last_bad = np.where(_bad(pe, angle_tol, translation_tol), stop, last_bad)
+    conv = np.where(last_bad >= stop, np.nan, t[np.minimum(last_bad + 1, stop)])
     summary = Summary(
         n_switches=n_sw, first_switch_time=first_sw, last_switch_time=last_sw, final_x=x,
         final_memory=m[..., 0], convergence_time=conv, effort=effort, rotation_travelled=rot,
@@ -147,7 +166,7 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
     )
     arrays = {"x": np.empty((0,) + x.shape), "error": np.empty((0,) + e.shape), "memory": np.empty((0,) + m.shape),
               "u": np.empty((0,) + batch + (controller.n_output,)), "y": np.empty((0,) + e.shape)}
-    return arrays, summary
+    return arrays, summary, stop
 
 
 def _summary_of_samples(t: NDArray[np.float64], a: dict[str, NDArray[np.float64]], period: float, body_twist: bool,
@@ -157,8 +176,16 @@ def _summary_of_samples(t: NDArray[np.float64], a: dict[str, NDArray[np.float64]
     """The streaming summaries, from the saved samples in one pass (sums in time order, as streamed)."""
     n = t.shape[0] - 1
     mem, u, pe = a["memory"], a["u"], a["error"][..., :8]
+    batch = pe.shape[1:-1]
     sw = np.any(mem[1:] != mem[:-1], axis=-1)  # (n, *B): switch at sample k
     any_sw = np.any(sw, axis=0)
+    if n == 0:  # a run stopped at its first sample (a non-finite value): nothing happened
+        z = np.zeros(batch)
+        return Summary(n_switches=z.astype(np.int64), first_switch_time=z + np.nan, last_switch_time=z + np.nan,
+                       final_x=a["x"][-1], final_memory=mem[-1][..., 0],
+                       convergence_time=np.where(_bad(pe[0], angle_tol, translation_tol), np.nan, 0.0),
+                       effort=z, rotation_travelled=z if body_twist else z + np.nan, trial_ids=None,
+                       v_increases=np.full(batch, 0 if lyapunov is not None else -1, dtype=np.int64))
     first = np.where(any_sw, t[np.argmax(sw, axis=0)], np.nan)
     last = np.where(any_sw, t[n - 1 - np.argmax(sw[::-1], axis=0)], np.nan)
     bad = _bad(pe, angle_tol, translation_tol)  # (n + 1, *B)

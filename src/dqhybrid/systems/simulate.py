@@ -42,7 +42,7 @@ from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.hybrid import TerminationCause
 from dqhybrid.streams import NOISE_SOURCES, TrialNormals
 from dqhybrid.systems.reference import ConstantPose
-from dqhybrid.systems.solution import Solution
+from dqhybrid.systems.solution import Solution, Summary
 
 if TYPE_CHECKING:
     from dqhybrid.control.controllers import Controller
@@ -178,6 +178,30 @@ def _check_span(reference: Reference, horizon: float) -> None:
                          f"cover the run's [0, {horizon:g}] s: extend it or shorten the horizon")
 
 
+def _cut_at_nonfinite(arrays: dict[str, NDArray[np.float64]], summary: Summary, n: int, period: float,
+                      controller: Controller, angle_tol: float, translation_tol: float,
+                      lyapunov: Any) -> tuple[dict[str, NDArray[np.float64]], Summary, int]:
+    """The compiled loop runs a NaN on to the end: cut the samples where the numpy loop stops.
+
+    Sample ``k`` is the last kept when ``y_k``, ``u_k`` or ``x_{k+1}`` is not finite (in any
+    trajectory); the summary is then recomputed from the kept samples, as the numpy loop does.
+    """
+    def bad(a: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return ~np.all(np.isfinite(a.reshape(a.shape[0], -1)), axis=-1)
+
+    flags = bad(arrays["y"]) | bad(arrays["u"]) | bad(arrays["x"][1:])
+    if not np.any(flags):
+        return arrays, summary, n
+    from dqhybrid.systems._numpy import _summary_of_samples
+
+    k = int(np.argmax(flags))
+    cut = {"x": arrays["x"][: k + 1], "error": arrays["error"][: k + 1], "memory": arrays["memory"][: k + 1],
+           "u": arrays["u"][:k], "y": arrays["y"][:k]}
+    t = period * np.arange(k + 1, dtype=np.float64)
+    body_twist = getattr(controller, "output_kind", None) == "body_twist"
+    return cut, _summary_of_samples(t, cut, period, body_twist, angle_tol, translation_tol, lyapunov), k
+
+
 def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: float, *, period: float | None = None,
              measurement: MeasurementModel | None = None, reference: Reference | None = None,
              seed: int | Sequence[int] | None = None, trial_ids: ArrayLike | None = None, noise_source: str = "pcg64",
@@ -301,24 +325,30 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
                 _WARNED.add(key)
                 warnings.warn(f"simulate: {note}", CompiledBackendUnavailable, stacklevel=2)
     lyap = getattr(controller, "lyapunov", None)
-    if use == "compiled":
-        from dqhybrid.systems.compiled.run import run_compiled
+    stop = n
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported as NONFINITE, not warned
+        if use == "compiled":
+            from dqhybrid.systems.compiled.run import run_compiled
 
-        arrays, summary = run_compiled(plant, controller, measurement, reference, x0, n, period, seed=seed,
-                                       trial_ids=ids, noise_source=noise_source, save_all=(save == "all"),
-                                       memory0=m0, angle_tol=angle_tol, translation_tol=translation_tol,
-                                       threads=threads, block=block, chunk_steps=chunk_steps)
-    else:
-        from dqhybrid.systems._numpy import run_numpy
+            arrays, summary = run_compiled(plant, controller, measurement, reference, x0, n, period, seed=seed,
+                                           trial_ids=ids, noise_source=noise_source, save_all=(save == "all"),
+                                           memory0=m0, angle_tol=angle_tol, translation_tol=translation_tol,
+                                           threads=threads, block=block, chunk_steps=chunk_steps)
+            if save == "all":
+                arrays, summary, stop = _cut_at_nonfinite(arrays, summary, n, period, controller, angle_tol,
+                                                          translation_tol, lyap)
+        else:
+            from dqhybrid.systems._numpy import run_numpy
 
-        arrays, summary = run_numpy(plant, controller, measurement, reference, x0, n, period,
-                                    _normals_source(seed, ids, nz, noise_source),
-                                    save_all=(save == "all"), memory0=m0, angle_tol=angle_tol,
-                                    translation_tol=translation_tol, lyapunov=lyap)
+            arrays, summary, stop = run_numpy(plant, controller, measurement, reference, x0, n, period,
+                                              _normals_source(seed, ids, nz, noise_source),
+                                              save_all=(save == "all"), memory0=m0, angle_tol=angle_tol,
+                                              translation_tol=translation_tol, lyapunov=lyap)
     summary = type(summary)(**{**vars(summary), "trial_ids": ids})
-    t: NDArray[np.float64] = cast("NDArray[np.float64]", period * np.arange(n + 1)) if save == "all" else np.empty(0)
-    j = np.arange(n + 1) if save == "all" else np.empty(0, dtype=np.int64)
-    finite = bool(np.all(np.isfinite(summary.final_x)))
+    t: NDArray[np.float64] = (cast("NDArray[np.float64]", period * np.arange(stop + 1)) if save == "all"
+                              else np.empty(0))
+    j = np.arange(stop + 1) if save == "all" else np.empty(0, dtype=np.int64)
+    finite = stop == n and bool(np.all(np.isfinite(summary.final_x)))
     return Solution(t=t, j=j, x=arrays["x"], error=arrays["error"], memory=arrays["memory"], u=arrays["u"],
                     y=arrays["y"], termination=TerminationCause.T_END if finite else TerminationCause.NONFINITE,
                     period=period, backend=use, seed=seed, trial_ids=ids, noise_source=noise_source,

@@ -99,8 +99,10 @@ class Solution:
     Attributes
     ----------
     termination : TerminationCause
-        ``T_END`` when the horizon was reached; for sampled runs ``NONFINITE`` if a state became
-        NaN or infinite (the run goes on to the horizon; those trajectories are NaN).
+        ``T_END`` when the horizon was reached. A sampled run is ``NONFINITE`` when a measurement,
+        input or state stopped being finite (the arithmetic overflowed): with every sample saved the
+        run stops at the last sample where all was finite (``t[-1]`` says when), with
+        ``save="summary"`` the compiled loop runs on and those trajectories end NaN.
     period : float or None
         The controller's sample period (None: continuous time).
     backend : str

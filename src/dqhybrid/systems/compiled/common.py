@@ -75,7 +75,8 @@ def _sq3(a, b, c):
 
 @numba.njit(inline="always")
 def _flush(v):
-    return v if abs(v) >= SUBNORMAL_FLUSH else 0.0
+    # written so that a NaN stays NaN (``abs(nan) >= x`` is false: it would become 0, a silent "converged")
+    return 0.0 if abs(v) < SUBNORMAL_FLUSH else v
 
 
 @numba.njit(inline="always")

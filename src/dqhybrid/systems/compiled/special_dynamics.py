@@ -160,7 +160,7 @@ class FastRigidBodyDynamics:
                                      sl["m"], sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
                                      sl["last_bad"], S, job.angle_tol, job.translation_tol)
             tw = x[8:]
-            tw[~(np.abs(tw) >= SUBNORMAL_FLUSH)] = 0.0  # the flush of the end of a run (NaN -> 0, as _flush)
+            tw[np.abs(tw) < SUBNORMAL_FLUSH] = 0.0  # the flush of the end of a run (a NaN stays NaN, as _flush)
             finish(x[:8], sl["last_bad"], n, job.angle_tol, job.translation_tol)
             x_all[:, s:e_] = x
             for name, v in sl.items():
