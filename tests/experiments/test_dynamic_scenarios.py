@@ -58,7 +58,7 @@ def test_a_dynamic_scenario_builds_its_components_and_runs():
     assert d["plant"]["inertia"][2] == [0.5, 0.4, 23.0] and d["plant"]["initial_twist"] == [0.1] * 6
     json.dumps(d)
     r = run_scenario(s)
-    assert r.arrays["state"].shape == (201, 14) and r.arrays["wrench"].shape == (201, 6)
+    assert r.arrays["state"].shape == (201, 14) and r.arrays["wrench"].shape == (200, 6)
     np.testing.assert_allclose(r.arrays["state"][0, 8:], 0.1)
     assert r.metrics["torque_effort"] > 0 and r.metrics["force_effort"] > 0
     assert r.info["backend"] == "compiled"

@@ -53,7 +53,7 @@ def test_run_matches_the_sampled_loop(small):
                            measurement=s.noise.build(), seed=3)
     np.testing.assert_array_equal(r.arrays["x"], ref.x)
     np.testing.assert_array_equal(r.arrays["h"], ref.memory)
-    np.testing.assert_array_equal(r.arrays["eta_measured"][:-1], ref.y[:, 0])
+    np.testing.assert_array_equal(r.arrays["eta_measured"], ref.y[:, 0])
     assert r.metrics["n_switches"] == ref.n_switches
 
 
@@ -64,7 +64,13 @@ def test_cli_run_writes_all_files(small, tmp_path, capsys):
     for k in ("t", "j", "x", "h", "eta_measured", "twist"):
         assert k in d.files
     n = d["t"].shape[0]
-    assert d["x"].shape == (n, 8) and d["twist"].shape == (n, 6) and d["h"].shape == (n,)
+    assert d["x"].shape == (n, 8) and d["twist"].shape == (n - 1, 6) and d["h"].shape == (n,)
+    assert d["eta_measured"].shape == (n - 1,) and d["measured"].shape == (n - 1, 8)
+    # the saved arrays fit the public functions that read them
+    from dqhybrid.analysis import metrics
+
+    again = metrics(d["t"], d["x"], d["h"], d["twist"])
+    assert again["n_switches"] == json.loads((out / "metrics.json").read_text())["n_switches"]
     m = json.loads((out / "metrics.json").read_text())
     assert m["n_switches"] == int(d["j"][-1])
     man = json.loads((out / "manifest.json").read_text())
@@ -204,6 +210,7 @@ def test_the_franka_panda_runs_from_its_shipped_scenario(tmp_path, capsys):
     assert s.plant.robot == "franka_panda" and len(s.plant.initial_joints) == 7
     r = run_scenario(s)
     assert r.arrays["theta"].shape[1] == 7 and r.metrics["converged"]
+    assert r.metrics["joint_limit_violations"] == 0  # the shipped goal is reached within the limits
     assert main(["run", "panda_hybrid", "--out", str(tmp_path / "o"), "--quiet"]) == 0
     assert (tmp_path / "o" / "figures" / "snapshots.png").is_file()
     err = capsys.readouterr().err

@@ -96,7 +96,10 @@ def test_cli_overflowing_run_exits_1_with_the_cause(tmp_path):
                            "--quiet"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 1, proc.stderr
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "ended early at t = " in lines[0] and "NONFINITE" in lines[0], proc.stderr
+    # an aliased run (k T = 1e10) that then overflows: each fact on one line, no traceback
+    assert len(lines) == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert lines[0].startswith("dqhybrid run: warning: exp1_hybrid: the plant turns by up to")
+    assert "ended early at t = " in lines[1] and "NONFINITE" in lines[1], proc.stderr
     assert (tmp_path / "o" / "trajectory.npz").exists()
     (tmp_path / "huge.toml").write_text(text.replace("k1 = 1e12", "k1 = 1e300"))
     proc = subprocess.run([sys.executable, "-m", "dqhybrid", "run", "huge.toml", "--out", "p"], cwd=tmp_path,

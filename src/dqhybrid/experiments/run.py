@@ -5,14 +5,32 @@ r"""Run one :class:`~dqhybrid.experiments.scenario.Scenario` and write its resul
 scenario's plant: the rigid body or any registered manipulator) and returns a
 :class:`RunResult`; :func:`write_run` writes
 
-* ``trajectory.npz``: ``t (N,)``, ``j (N,)`` (switches so far), ``x (N, 8)``
-  (true pose error, ``[w,x,y,z,w',x',y',z']``), ``h (N,)`` (controller memory
-  in force after the update at ``t``), ``eta_measured (N,)`` (NaN at the final
-  instant of a sampled run, where nothing is measured), ``twist (N, 6)``
-  (``[w_r, w_d]`` applied from ``t`` on; NaN at the final instant); for a
-  manipulator also ``theta (N, n)`` joint angles (rad), ``x_m (N, 8)`` the
-  end-effector pose and ``x_d (8,)`` (``(N, 8)`` for a moving reference);
-* ``metrics.json``: :func:`dqhybrid.analysis.metrics` of the run;
+* ``trajectory.npz``, with ``N`` instants ``t`` and ``K = N - 1`` intervals ``[t_k, t_{k+1})``;
+  the arrays fit the public functions that read them (``metrics(t, x, h, twist)``):
+
+  ==================  ==================  ==============================================================
+  key                 shape               what
+  ==================  ==================  ==============================================================
+  ``t``               ``(N,)``            instants (s): the samples ``k T``, or the solver's output times
+  ``j``               ``(N,)``            jumps (switches of the memory) so far
+  ``x``               ``(N, 8)``          the true pose error ``x_d^* x`` ``[w,x,y,z,w',x',y',z']``
+  ``h``               ``(N,)``            the controller memory in force after the update at ``t``
+  ``twist``           ``(K, 6)``          the body twist ``[w_r, w_d]`` applied over ``[t_k, t_{k+1})``
+  ``eta_measured``    ``(K,)`` / ``(N,)``  the measured ``eta`` at ``t_k`` (sampled: nothing is measured
+                                          at the final instant; continuous: at every ``t``)
+  ``measured``        like ``eta_m.``     the whole measurement ``y`` (pose error, and the twist for a
+                                          torque-driven body); rigid bodies only
+  ``state``           ``(N, 14)``         a torque-driven body's state ``[x (8), w, v]``
+  ``wrench``          ``(K, 6)``          its body wrench ``[f, tau]`` held over ``[t_k, t_{k+1})``
+  ``theta``           ``(N, n)``          a manipulator's joints (rad)
+  ``x_m``             ``(N, 8)``          its end-effector pose
+  ``x_d``             ``(8,)``/``(N, 8)``  its desired pose (one per instant for a moving reference)
+  ==================  ==================  ==============================================================
+
+* ``metrics.json``: :func:`dqhybrid.analysis.metrics` of the run, its ``termination``
+  and, for a sampled run, ``max_step_rotation`` (rad; above :data:`MAX_TURN_PER_SAMPLE` the
+  run warns :class:`AliasedRunWarning`); for a manipulator ``joint_limit_violations``, the
+  samples with a joint outside the robot's limits (:class:`JointLimitWarning` when any);
 * ``manifest.json``: ``producer`` (``"dqhybrid"``: what ``--force`` recognises), the
   package ``version``, resolved configuration, seed, package versions, the git
   revision and whether the tree was dirty (only when running from this project's
@@ -29,6 +47,7 @@ import platform
 import re
 import subprocess
 import sys
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,12 +64,40 @@ if TYPE_CHECKING:
     from dqhybrid.robots import ManipulatorKinematics
     from dqhybrid.systems import Plant, Reference
 
-__all__ = ["RunResult", "MissingComponentError", "run_scenario", "write_run", "manifest",
+__all__ = ["RunResult", "MissingComponentError", "RunWarning", "AliasedRunWarning", "JointLimitWarning", "MAX_TURN_PER_SAMPLE", "run_scenario", "write_run", "manifest",
            "build_controller", "build_measurement", "initial_state", "reference_of"]
 
 
 class MissingComponentError(RuntimeError):
     """A part of the library a scenario needs is not available in this build."""
+
+
+class RunWarning(UserWarning):
+    """Something about a run its user should know (the CLI prints it as one line)."""
+
+
+class AliasedRunWarning(RunWarning):
+    """A sampled run turned the plant by more than :data:`MAX_TURN_PER_SAMPLE` within one sample."""
+
+
+class JointLimitWarning(RunWarning):
+    """A manipulator's joints left the robot's position limits (``clamp_joints`` holds them within)."""
+
+
+#: A sampled run whose plant turns by more than this (rad, about 29 degrees) between two samples is
+#: aliased: the zero-order hold no longer approximates the law, and the run says little about it
+#: (experiment 5's pseudoinverse law at T = 0.01 s turns ~3 rad per sample). Shorten the period.
+MAX_TURN_PER_SAMPLE = 0.5
+
+
+def _max_turn(poses: NDArray[np.float64]) -> float:
+    """The largest rotation (rad) between consecutive poses ``(N, 8)``."""
+    from dqhybrid.algebra import conj, mul
+    from dqhybrid.analysis.metrics import rotation_angle_error
+
+    if len(poses) < 2:
+        return 0.0
+    return float(np.max(rotation_angle_error(mul(conj(poses[:-1]), poses[1:]))))
 
 
 @dataclass(frozen=True)
@@ -89,11 +136,6 @@ def _metrics(t: NDArray[np.float64], x: NDArray[np.float64], memory: NDArray[np.
     from dqhybrid.analysis import metrics
 
     return metrics(t, x, memory, twist)
-
-
-def _pad(a: NDArray[np.float64], fill: float = np.nan) -> NDArray[np.float64]:
-    """Append one row of ``fill`` so a per-sample array ``(K, ...)`` lines up with ``t (K+1,)``."""
-    return np.concatenate([a, np.full((1,) + a.shape[1:], fill)], axis=0)
 
 
 def initial_state(scn: Scenario, plant: Plant,
@@ -172,15 +214,20 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
         twist = np.stack([plant.realized_twist(xk, uk) for xk, uk in zip(sol.x[:-1], sol.u)])
     arrays: dict[str, NDArray[Any]] = {
         "t": np.asarray(sol.t), "j": np.asarray(sol.switches), "x": np.asarray(sol.error)[..., :8],
-        "h": np.asarray(sol.memory)[..., 0], "eta_measured": _pad(y[:, 0]), "twist": _pad(twist)}
+        "h": np.asarray(sol.memory)[..., 0], "eta_measured": y[:, 0], "twist": twist}
     m = _metrics(sol.t, arrays["x"], arrays["h"], twist)
     m["termination"] = sol.termination.name
+    m["max_step_rotation"] = _max_turn(np.asarray(sol.pose))
+    if m["max_step_rotation"] > MAX_TURN_PER_SAMPLE:
+        warnings.warn(f"{scn.name}: the plant turns by up to {m['max_step_rotation']:.3g} rad in one sample of "
+                      f"{scn.sampling.period:g} s (more than {MAX_TURN_PER_SAMPLE:g} rad): the run is aliased; "
+                      f"shorten sampling.period", AliasedRunWarning, stacklevel=3)
     if plant.state_kind in ("pose", "pose_twist"):
-        arrays["measured"] = _pad(y)
+        arrays["measured"] = y
         info["trial"] = 0
         if plant.state_kind == "pose_twist":
             arrays["state"] = np.asarray(sol.x)
-            arrays["wrench"] = _pad(np.asarray(sol.u))
+            arrays["wrench"] = np.asarray(sol.u)
             m.update(_wrench_metrics(sol.t, np.asarray(sol.u)))
             m["lyapunov_flow_increases"] = None  # the paper's kinematic V is not one at the wrench level
         return arrays, m, info
@@ -189,6 +236,12 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
     if not getattr(reference, "constant", False):  # a moving reference: x_d at every sample
         x_d = np.stack([reference.x_d(float(t)) for t in np.asarray(sol.t)])
     arrays.update({"theta": theta, "x_m": x_m, "x_d": x_d})
+    outside = cast("ManipulatorKinematics", plant).limit_violations(theta)
+    m["joint_limit_violations"] = int(np.sum(outside))
+    if outside.any():
+        warnings.warn(f"{scn.name}: the joints are outside the robot's limits at {int(np.sum(outside))} of "
+                      f"{len(outside)} samples (first at t = {float(sol.t[int(np.argmax(outside))]):g} s); "
+                      "plant.clamp_joints = true holds them within", JointLimitWarning, stacklevel=3)
     m["joint_travel"] = float(np.sum(np.abs(np.diff(theta, axis=0))))
     m["max_joint_excursion"] = float(np.max(np.abs(theta - theta[0])))
     # the end effector's own motion, from consecutive poses (not from the commanded twist)
@@ -219,11 +272,12 @@ def _run_continuous(scn: Scenario, controller: Controller, measurement: Measurem
     wrench = None
     if plant.state_kind == "pose_twist":
         wrench, w = w, np.asarray(sol.x)[:, 8:14]
-    arrays = {"t": t, "j": np.asarray(sol.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w, "measured": y}
-    # metrics integrate the twist over [t_k, t_k+1): drop the last sample's twist.
+    # the twist (and wrench) of [t_k, t_k+1), as in a sampled run: the last sample's is dropped
+    arrays = {"t": t, "j": np.asarray(sol.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w[:-1],
+              "measured": y}
     m = _metrics(t, x, h, w[:-1])
     if wrench is not None:
-        arrays.update({"state": np.asarray(sol.x), "wrench": wrench})
+        arrays.update({"state": np.asarray(sol.x), "wrench": wrench[:-1]})
         m.update(_wrench_metrics(t, wrench[:-1]))
     m["termination"] = str(sol.termination.name)
     return arrays, m, {**info, "termination": sol.termination.name, "message": getattr(sol.arc, "message", ""),

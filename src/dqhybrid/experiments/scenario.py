@@ -9,12 +9,13 @@ siblings; see ``docs/reproduction.md``)::
                  "rigid_body" has none; "manipulator": robot (any of dqhybrid.robots.ROBOTS),
                  damping (>= 0, default 1e-3; 0 is the undamped pseudoinverse)), and its initial state:
                  initial_pose (8 numbers, [w,x,y,z,w',x',y',z'], body-frame translation),
-                 project_initial_pose (bool), unit_tolerance (> 0);
+                 project_initial_pose (bool; only within MAX_PROJECTION_DISTANCE of unit), unit_tolerance (> 0);
                  rigid_body_dynamics: mass, inertia (3x3 rows), substeps, and initial_twist
                  (6 numbers [w, v], body axes, default at rest);
                  manipulator only: initial_joints (n_joints angles, rad, or "random") or
                  initial_pose (reached by inverse kinematics), desired_pose (8 numbers) or
-                 "negated_initial", desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i))
+                 "negated_initial", desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i); only
+                 with "negated_initial")
     [reference]  optional: kind (default "constant") and its declared parameters
                  (:data:`dqhybrid.systems.REFERENCES`; constant: pose = 8 numbers)
     [controller] kind, and that controller's declared parameters
@@ -214,6 +215,12 @@ class Scenario:
         }
 
 
+#: ``project_initial_pose`` projects only poses this close (Euclidean, in R^8) to their projection:
+#: the paper's printed, rounded poses are within 0.1 (experiment 1's, whose dual part is 66 long);
+#: a pose farther away is a mistake, not a rounding.
+MAX_PROJECTION_DISTANCE = 0.25
+
+
 def project_initial_pose(x: RealArrayLike) -> tuple[NDArray[np.float64], float]:
     """Project a (rounded) pose onto the unit dual quaternions.
 
@@ -316,6 +323,10 @@ def _parse_pose(ctx: _Ctx, plant: dict[str, Any], key: str, project: bool, tol: 
     viol = float(unit_violation(arr))
     if project:
         q, dist = project_initial_pose(arr)
+        if dist > MAX_PROJECTION_DISTANCE:
+            ctx.fail(f"plant.{key}", plant[key],
+                     f"a unit dual quaternion up to rounding: project_initial_pose projects only within "
+                     f"{MAX_PROJECTION_DISTANCE:g} of the unit dual quaternions, this is {dist:.3g} away")
         return tuple(float(v) for v in q), printed, dist, viol
     if viol > tol:
         ctx.fail(
@@ -403,6 +414,10 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
             else:
                 desired = _parse_pose(ctx, pl, "desired_pose", project, tol)[0]
         offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "nonneg")
+        if "desired_offset_angle" in pl and desired != "negated_initial":
+            ctx.fail("plant.desired_offset_angle", pl["desired_offset_angle"],
+                     'nothing here: it turns only desired_pose = "negated_initial" (give the turned pose '
+                     'as desired_pose instead)')
         plant = PlantSpec(kind, pose, printed, project, dist, viol, plant_obj.robot, joints, desired,
                           plant_obj.damping, offset, params=declared)
 

@@ -88,7 +88,7 @@ def _pose_panels(ser: dict[str, Any], fig: Figure | None, title: str) -> tuple[F
     arts = []
     ax = axes[0, 0]
     if "eta_measured" in ser:
-        tm, em = _thin(t, ser["eta_measured"])
+        tm, em = _thin(t[: len(ser["eta_measured"])], ser["eta_measured"])  # (K,) in a sampled run
         arts += ax.plot(tm, em, color="0.75", lw=0.5, label="measured η")
     tt, x = _thin(t, ser["x"])
     arts += ax.plot(tt, x[:, 0], color="k", lw=1.2, label="η")
@@ -192,7 +192,7 @@ def fig5(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         arts += axes[0, 0].plot(ser["t"], ser["x"][:, 0], ls, color=color, lw=1.4,
                                 label=label.replace("delta_", "δ = ").replace("_continuous_time", " (event-located solver)"))
         if "continuous" not in label:
-            w = np.linalg.norm(ser["twist"][:-1, :3], axis=-1)
+            w = np.linalg.norm(ser["twist"][:, :3], axis=-1)  # (K, 6): one per interval
             trav = np.concatenate([[0.0], np.cumsum(w * np.diff(ser["t"]))])
             arts += axes[1, 0].plot(ser["t"], trav, color=color, lw=1.4)
     axes[0, 0].set_ylabel("η")

@@ -17,6 +17,9 @@ and takes one of three inputs (``input=``):
 
 ``J^+ = J^T (J J^T + lambda^2 I)^{-1}`` (:func:`damped_pseudoinverse`), with
 ``lambda`` the plant's ``damping`` (``0``: the Moore-Penrose pseudoinverse).
+The joints may leave the robot's position limits (a kinematic model does not
+stop them; :meth:`ManipulatorKinematics.limit_violations` says where), unless
+``clamp_joints=True``, which clips each step to the limits.
 See ``docs/conventions.md``.
 """
 
@@ -82,6 +85,8 @@ class ManipulatorKinematics(Plant):
     damping: float = param(1e-3, ge=0, doc="damping lambda of the damped pseudoinverse (0: Moore-Penrose)")
     input: str = param("body_twist", kind="choice", choices=MANIPULATOR_INPUTS,
                        doc="what the controller commands: an end-effector body twist, a pose rate, joint rates")
+    clamp_joints: bool = param(False, kind="bool",
+                               doc="hold the joints within the robot's position limits (each step clips them)")
     model: Manipulator = field(  # type: ignore[assignment]  # None: set in check()
         default=None, init=False, repr=False, compare=False)
     #: The last (x, fkm, pose Jacobian), see _kinematics; not part of the value.
@@ -112,7 +117,7 @@ class ManipulatorKinematics(Plant):
     def with_input(self, kind: str) -> ManipulatorKinematics:
         if kind not in MANIPULATOR_INPUTS:
             raise ValueError(f"the manipulator plant takes one of {list(MANIPULATOR_INPUTS)}, not {kind}")
-        return ManipulatorKinematics(self.robot, self.damping, kind)
+        return ManipulatorKinematics(self.robot, self.damping, kind, self.clamp_joints)
 
     def check_state(self, x0: RealArrayLike, name: str = "x0") -> NDArray[np.float64]:
         theta = self.model.check_joints(x0, name).astype(np.float64)
@@ -154,7 +159,15 @@ class ManipulatorKinematics(Plant):
         return w[..., [1, 2, 3, 5, 6, 7]]
 
     def step(self, x: RealArrayLike, u: RealArrayLike, period: float) -> NDArray[np.float64]:
-        return x + period * self.joint_rates(x, u)
+        x_next = x + period * self.joint_rates(x, u)
+        if self.clamp_joints:
+            return np.clip(x_next, self.model.lower_joint_limits, self.model.upper_joint_limits)
+        return x_next
+
+    def limit_violations(self, x: RealArrayLike) -> NDArray[np.bool_]:
+        """``(...,)``: whether joints ``x (..., n)`` are outside the robot's position limits."""
+        xa = np.asarray(x, dtype=np.float64)
+        return np.any((xa < self.model.lower_joint_limits) | (xa > self.model.upper_joint_limits), axis=-1)
 
     def flow(self, t: float, x: NDArray[np.float64], u: RealArrayLike) -> NDArray[np.float64]:
         return self.joint_rates(x, u)

@@ -137,6 +137,8 @@ def _trial_ids(trial_ids: ArrayLike | None, batch: tuple[int, ...]) -> NDArray[n
     if ids.dtype.kind not in "iu" or ids.size != size:
         raise ValueError(f"Expected trial_ids: {size} integers (one per trajectory of batch shape {batch}), "
                          f"got {np.shape(trial_ids)} {ids.dtype}")
+    if np.any(ids < 0):
+        raise ValueError(f"Expected trial_ids >= 0 (they key the noise streams), got {int(ids.min())}")
     return ids.astype(np.int64).reshape(batch)
 
 
