@@ -34,6 +34,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
     p.add_argument("--force", action="store_true", help="replace an existing output directory")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--summary-only", action="store_true",
+                   help="keep no samples: metrics.json holds the streaming summary (for runs too long to keep; "
+                        "sampled mode)")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.set_defaults(command="run")
     return p
@@ -66,13 +69,30 @@ def run(args: argparse.Namespace) -> int:
         check_output_dir(args.out, args.force)
     except OutputError as exc:
         raise UsageError(str(exc)) from None
-    try:
-        result = run_scenario(scenario, seed=args.seed)
-    except MissingComponentError as exc:
-        print(f"dqhybrid run: cannot run {scenario.name}: {exc}", file=sys.stderr)
-        return 1
+    if args.summary_only and scenario.sampling.mode != "sampled":
+        raise UsageError(f"--summary-only needs sampling.mode = 'sampled' ({scenario.name} is continuous)")
+    from tqdm import tqdm
+
+    from dqhybrid.systems.simulate import RunTooLargeError
+
+    # a bar where the run is long enough to want one (and stderr a terminal: tqdm's disable=None)
+    with tqdm(total=None, desc=scenario.name, unit="sample", file=sys.stderr, disable=True if args.quiet else None,
+              dynamic_ncols=True, leave=False) as bar:
+        def progress(done: int, total: int) -> None:
+            if bar.total != total:
+                bar.reset(total=total)
+            bar.update(done - bar.n)
+
+        try:
+            result = run_scenario(scenario, seed=args.seed, save="summary" if args.summary_only else "all",
+                                  progress=progress)
+        except MissingComponentError as exc:
+            print(f"dqhybrid run: cannot run {scenario.name}: {exc}", file=sys.stderr)
+            return 1
+        except RunTooLargeError as exc:
+            raise UsageError(f"{scenario.name}: {str(exc).replace('(save=' + chr(39) + 'summary' + chr(39) + ')', '(--summary-only)')}") from None
     figures: Callable[..., Any] | None = None
-    if not args.no_figures:
+    if not args.no_figures and not args.summary_only:
         from dqhybrid.plots.paper import render_run as figures
     try:
         with atomic_output_dir(args.out, force=args.force) as tmp:
@@ -82,8 +102,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         m = result.metrics
         n_sw = m['n_switches']
+        eta = m["final_eta"] if args.summary_only else float(result.arrays["x"][-1, 0])
         print(f"{scenario.name}: {n_sw} switch{'' if n_sw == 1 else 'es'}, converged={m['converged']}, "
-              f"final eta={float(result.arrays['x'][-1, 0]):.4f} -> {args.out}")
+              f"final eta={'nan' if eta is None else format(eta, '.4f')} -> {args.out}")
     return _report_early_end(result, args.out)
 
 
@@ -105,7 +126,7 @@ def _report_early_end(result: Any, out: str) -> int:
     cause = result.info.get("termination", "T_END")
     if cause == "T_END":
         return 0
-    t_end = float(result.arrays["t"][-1])
+    t_end = float(result.arrays["t"][-1]) if "t" in result.arrays else float("nan")
     print(f"dqhybrid run: {result.scenario.name} ended early at t = {t_end:.6g} s of {result.scenario.horizon:g} s: "
           f"{cause}: {EARLY_END.get(cause, cause)}; what was simulated is in {out}", file=sys.stderr)
     return 1

@@ -188,8 +188,36 @@ def reference_of(scn: Scenario, plant: Plant, x0: NDArray[np.float64]) -> Refere
     return ConstantPose(tuple(-mul(x_m0, np.array([np.cos(a), np.sin(a), 0, 0, 0, 0, 0, 0]))))
 
 
+def _run_summary(scn: Scenario, controller: Controller, measurement: MeasurementModel, seed: int,
+                 progress: Callable[[int, int], object] | None) -> tuple[dict[str, NDArray[Any]], dict[str, Any],
+                                                                          dict[str, Any]]:
+    """A sampled run that keeps its streaming summary only (``O(1)`` memory in the horizon)."""
+    from dqhybrid.systems import simulate
+
+    plant = scn.plant.build(controller.output_kind)
+    x0, info = initial_state(scn, plant, seed)
+    reference = reference_of(scn, plant, x0)
+    sol = simulate(plant, controller, x0, scn.horizon, period=scn.sampling.period, measurement=measurement,
+                   reference=reference, seed=seed, backend=scn.sampling.backend, save="summary", progress=progress)
+    sm = sol.summary
+    assert sm is not None  # every sampled run has one
+    info.update(backend=sol.backend, termination=sol.termination.name)
+    conv = float(sm.convergence_time)
+    m = {"summary_only": True, "n_switches": int(sm.n_switches), "first_switch_time": float(sm.first_switch_time),
+         "last_switch_time": float(sm.last_switch_time), "converged": bool(np.isfinite(conv)),
+         "convergence_time": conv, "effort": float(sm.effort), "rotation_travelled": float(sm.rotation_travelled),
+         "lyapunov_flow_increases": None if sm.v_increases is None or int(sm.v_increases) < 0
+         else int(sm.v_increases), "final_state": np.asarray(sm.final_x).tolist(),
+         "final_memory": float(sm.final_memory), "termination": sol.termination.name}
+    final = np.asarray(sm.final_x)
+    m["final_eta"] = (float(plant.output(final, reference.sample(scn.horizon))[0]) if np.all(np.isfinite(final))
+                      else None)
+    return {}, m, info
+
+
 def _run_sampled(scn: Scenario, controller: Controller, measurement: MeasurementModel,
-                 seed: int) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
+                 seed: int, progress: Callable[[int, int], object] | None = None,
+                 ) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
     from dqhybrid.algebra import conj, mul
     from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
     from dqhybrid.systems import simulate
@@ -202,7 +230,7 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
         info["initial_joints"] = x0.tolist()
         info["initial_error"] = mul(conj(x_d), plant.pose(x0)).tolist()
     sol = simulate(plant, controller, x0, scn.horizon, period=scn.sampling.period, measurement=measurement,
-                   reference=reference, seed=seed, backend=scn.sampling.backend)
+                   reference=reference, seed=seed, backend=scn.sampling.backend, progress=progress)
     info["backend"] = sol.backend
     info["termination"] = sol.termination.name
     y = np.asarray(sol.y)
@@ -284,8 +312,17 @@ def _run_continuous(scn: Scenario, controller: Controller, measurement: Measurem
                        "backend": sol.backend}
 
 
-def run_scenario(scenario: Scenario, *, seed: int | None = None) -> RunResult:
-    """Simulate ``scenario`` (``seed`` overrides ``scenario.seed``) with :func:`dqhybrid.systems.simulate`."""
+def run_scenario(scenario: Scenario, *, seed: int | None = None, save: str = "all",
+                 progress: Callable[[int, int], object] | None = None) -> RunResult:
+    """Simulate ``scenario`` (``seed`` overrides ``scenario.seed``) with :func:`dqhybrid.systems.simulate`.
+
+    ``save="summary"`` (sampled runs only) keeps no samples: ``arrays`` is empty and ``metrics``
+    holds the streaming summary (switches, convergence, effort, rotation travelled, final state),
+    for runs too long to keep (:class:`~dqhybrid.systems.simulate.RunTooLargeError`). ``progress``
+    is handed to :func:`~dqhybrid.systems.simulate` (sampled runs).
+    """
+    if save not in ("all", "summary"):
+        raise ValueError(f"Expected save in ('all', 'summary'), got {save!r}")
     seed = scenario.seed if seed is None else int(seed)
     controller = build_controller(scenario)
     measurement = build_measurement(scenario)
@@ -293,9 +330,13 @@ def run_scenario(scenario: Scenario, *, seed: int | None = None) -> RunResult:
     # not by numpy's overflow warnings
     with np.errstate(over="ignore", invalid="ignore"):
         if scenario.sampling.mode == "continuous":
+            if save != "all":
+                raise ValueError("save='summary' needs sampling.mode = 'sampled' (a continuous run keeps its arc)")
             arrays, m, info = _run_continuous(scenario, controller, measurement)
+        elif save == "summary":
+            arrays, m, info = _run_summary(scenario, controller, measurement, seed, progress)
         else:
-            arrays, m, info = _run_sampled(scenario, controller, measurement, seed)
+            arrays, m, info = _run_sampled(scenario, controller, measurement, seed, progress)
     info["seed"] = seed
     return RunResult(scenario, arrays, m, info)
 
@@ -370,13 +411,16 @@ def write_run(result: RunResult, directory: str | Path, *,
     (supplied by the plots layer).
     """
     d = Path(directory)
-    # numpy's stub lets **arrays bind allow_pickle (a bool), hence the ignore
-    np.savez_compressed(d / "trajectory.npz", **result.arrays)  # type: ignore[arg-type]
+    paths = []
+    if result.arrays:  # (a summary-only run has none)
+        # numpy's stub lets **arrays bind allow_pickle (a bool), hence the ignore
+        np.savez_compressed(d / "trajectory.npz", **result.arrays)  # type: ignore[arg-type]
+        paths.append(d / "trajectory.npz")
     write_json(d / "metrics.json", result.metrics)
     write_json(d / "manifest.json", manifest(result.scenario.to_dict(), result.info.get("seed"),
                                              {"info": result.info}))
-    paths = [d / "trajectory.npz", d / "metrics.json", d / "manifest.json"]
-    if figures is not None:
+    paths += [d / "metrics.json", d / "manifest.json"]
+    if figures is not None and result.arrays:
         fig_dir = d / "figures"
         fig_dir.mkdir(exist_ok=True)
         paths += list(figures(result, fig_dir))

@@ -54,7 +54,7 @@ from dqhybrid.algebra import normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import unit_violation
 from dqhybrid.control import CONTROLLERS, MEASUREMENTS, Sensors
-from dqhybrid.systems.simulate import PERIOD_TOLERANCE
+from dqhybrid.systems.simulate import MAX_SAMPLES, PERIOD_TOLERANCE
 from dqhybrid.systems import PLANTS, REFERENCES
 
 __all__ = [
@@ -460,6 +460,9 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     if period > horizon:
         ctx.fail("sampling.period", period, f"a period <= scenario.horizon = {horizon:g}")
     ratio = horizon / period
+    if ratio > MAX_SAMPLES:
+        ctx.fail("sampling.period", period, f"at most {MAX_SAMPLES:.0e} periods in scenario.horizon = {horizon:g} "
+                 f"(horizon / period = {ratio:.3g}: lengthen the period or shorten the horizon)")
     if mode == "sampled" and abs(ratio - round(ratio)) > PERIOD_TOLERANCE * ratio:
         ctx.fail("sampling.period", period, f"a period that divides scenario.horizon = {horizon:g} "
                  f"(horizon / period = {ratio:.6g})")

@@ -53,7 +53,8 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
               x0: NDArray[np.float64], n: int, period: float, normals: Callable[[int, int],
               NDArray[np.float64]] | None, *, save_all: bool, memory0: NDArray[np.float64] | None,
               angle_tol: float, translation_tol: float, lyapunov: Callable[[NDArray[np.float64],
-              NDArray[np.float64]], NDArray[np.float64]] | None = None) -> tuple[dict[str, NDArray[np.float64]],
+              NDArray[np.float64]], NDArray[np.float64]] | None = None,
+              progress: Callable[[int, int], object] | None = None) -> tuple[dict[str, NDArray[np.float64]],
               Summary, int]:
     """Run ``n`` samples of the loop; returns ``(arrays, summary, stop)``.
 
@@ -96,6 +97,8 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
     chunk = 4096
     stop = n  # the last sample reached (< n when a value stopped being finite)
     for k in range(n):
+        if progress is not None and k and k % 1024 == 0:
+            progress(k, n)
         if nz and (zbuf is None or k - zk0 >= zbuf.shape[0]):
             zk0 = k
             zbuf = cast("Callable[[int, int], NDArray[np.float64]]", normals)(k, min(chunk, n - k))  # nz: not None
@@ -145,6 +148,8 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
         m = np.full(batch + (controller.n_memory,), np.nan) if memory0 is None else np.array(np.broadcast_to(
             memory0, batch + memory0.shape[-1:]))
         rec["memory"].append(m)
+    if progress is not None:
+        progress(stop, n)
     t = t[: stop + 1]
     e = plant.output(x, sample(t[stop]))
     if not stream:

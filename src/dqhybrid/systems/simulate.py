@@ -50,8 +50,8 @@ if TYPE_CHECKING:
     from dqhybrid.systems.plant import Plant
     from dqhybrid.systems.reference import Reference
 
-__all__ = ["simulate", "check_period_horizon", "CompiledBackendUnavailable", "BACKENDS", "SAVE", "NOISE_SOURCES",
-           "PERIOD_TOLERANCE"]
+__all__ = ["simulate", "check_period_horizon", "CompiledBackendUnavailable", "RunTooLargeError", "BACKENDS", "SAVE",
+           "NOISE_SOURCES", "PERIOD_TOLERANCE", "MAX_SAMPLES", "MAX_SAVE_BYTES", "saved_bytes"]
 
 BACKENDS = ("auto", "numpy", "compiled", "continuous")
 SAVE = ("all", "summary")
@@ -59,6 +59,39 @@ SAVE = ("all", "summary")
 
 class CompiledBackendUnavailable(UserWarning):
     """``backend="auto"`` ran a combination on numpy because a component has no compiled kernel."""
+
+
+class RunTooLargeError(ValueError):
+    """A run would keep more samples than ``max_save_bytes`` allows (raised before anything runs)."""
+
+
+#: The most samples one sampled run takes (``horizon / period``): a billion samples is ~100 s of the
+#: compiled loop per trajectory; ``period = 1e-300`` would otherwise loop for ever.
+MAX_SAMPLES = 10**9
+#: The default of ``simulate(max_save_bytes=)``: the memory ``save="all"`` may keep (4 GiB).
+MAX_SAVE_BYTES = 4 * 2**30
+#: Bytes of Python objects per kept sample of the numpy loop (five arrays' headers), beyond the data.
+_NUMPY_SAMPLE_OVERHEAD = 5 * 112
+
+
+def saved_bytes(plant: Plant, controller: Controller, n_samples: int, n_trajectories: int = 1,
+                backend: str = "numpy") -> int:
+    """The memory (bytes) ``simulate(..., save="all")`` keeps for ``n_samples`` samples.
+
+    Every sample keeps the state, the output (twice: error and measurement), the memory and the input
+    of each trajectory as float64, plus (numpy backend) the arrays' Python headers.
+    """
+    per = plant.n_state + 2 * plant.n_output + controller.n_memory + controller.n_output
+    extra = _NUMPY_SAMPLE_OVERHEAD if backend != "compiled" else 0
+    return int((n_samples + 1) * (8 * per * max(n_trajectories, 1) + extra))
+
+
+def _size(nbytes: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
+        if nbytes < 1024 or unit == "EiB":
+            return f"{nbytes:.3g} {unit}"
+        nbytes /= 1024
+    return f"{nbytes:.3g} EiB"
 
 
 _WARNED: set[tuple[type, ...]] = set()
@@ -83,6 +116,9 @@ def check_period_horizon(period: float, horizon: float) -> tuple[float, float, i
     n = int(round(ratio))
     if n < 1:
         raise ValueError(f"Expected horizon >= period, got horizon={horizon!r}, period={period!r}")
+    if ratio > MAX_SAMPLES:
+        raise ValueError(f"Expected at most {MAX_SAMPLES:.0e} samples per run, got horizon / period = {ratio:.3g} "
+                         f"(horizon={horizon!r}, period={period!r}): lengthen the period or shorten the horizon")
     if abs(ratio - n) > PERIOD_TOLERANCE * ratio:
         # a run takes whole periods: rounding would end it at n T, not at the horizon
         raise ValueError(f"Expected the horizon to be a whole number of periods, got horizon / period = {ratio:.9g} "
@@ -210,7 +246,8 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
              save: str = "all", backend: str = "auto", memory0: RealArrayLike | None = None, angle_tol: float = 1e-2,
              translation_tol: float = 1e-2, threads: int | None = None, block: int = 128,
              chunk_steps: int | None = None, rtol: float = 1e-9, atol: float = 1e-12, max_step: float = math.inf,
-             max_jumps: int = 100_000) -> Solution:
+             max_jumps: int = 100_000, max_save_bytes: float = MAX_SAVE_BYTES,
+             progress: Callable[[int, int], object] | None = None) -> Solution:
     r"""Simulate a closed loop: plant, controller, measurement model, reference.
 
     Parameters
@@ -251,6 +288,14 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
         samples per noise chunk: performance only, the results do not depend on them.
     rtol, atol, max_step, max_jumps
         Options of the continuous-time solver (:func:`dqhybrid.hybrid.simulate`).
+    max_save_bytes : float
+        The memory ``save="all"`` may keep (:func:`saved_bytes`; default :data:`MAX_SAVE_BYTES`, 4 GiB).
+        A larger run raises :class:`RunTooLargeError` before it starts; ``save="summary"`` keeps
+        ``O(N)`` whatever the horizon.
+    progress : callable, optional
+        Called as ``progress(done, total)`` (samples) every 1024 samples of the numpy loop, and at
+        its end: for a progress bar of a long run (the compiled loop runs a trajectory at millions of
+        samples per second and does not call it).
 
     Returns
     -------
@@ -312,6 +357,14 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
 
     period, horizon, n = check_period_horizon(period, horizon)
     _check_span(reference, n * period)
+    if save == "all":
+        need = saved_bytes(plant, controller, n, int(np.prod(batch)) if batch else 1,
+                           "compiled" if backend == "compiled" else "numpy")
+        if need > max_save_bytes:
+            raise RunTooLargeError(
+                f"save='all' would keep {n + 1} samples of {int(np.prod(batch)) if batch else 1} trajectory(ies), "
+                f"about {_size(need)}, above max_save_bytes = {_size(max_save_bytes)}: keep summaries only "
+                f"(save='summary'), lengthen the period or shorten the horizon")
     note = ""
     missing = _kernel_ready(plant, controller, measurement, reference)
     if backend == "compiled" and missing:
@@ -345,7 +398,7 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
             arrays, summary, stop = run_numpy(plant, controller, measurement, reference, x0, n, period,
                                               _normals_source(seed, ids, nz, noise_source),
                                               save_all=(save == "all"), memory0=m0, angle_tol=angle_tol,
-                                              translation_tol=translation_tol, lyapunov=lyap)
+                                              translation_tol=translation_tol, lyapunov=lyap, progress=progress)
     summary = type(summary)(**{**vars(summary), "trial_ids": ids})
     t: NDArray[np.float64] = (cast("NDArray[np.float64]", period * np.arange(stop + 1)) if save == "all"
                               else np.empty(0))
