@@ -40,6 +40,14 @@ backends (``local``, ``processes``, ``dask``) only distribute chunks. Each chunk
 is written atomically (temporary file + :func:`os.replace`) to
 ``OUT/chunks/``; ``resume=True`` skips chunks whose file exists.
 
+**Limits** (checked by :func:`parse_sweep` before anything runs, with
+the key, its value, the limit and the estimated work in the message):
+at most :data:`MAX_STEPS_PER_TRIAL` = 1e9 samples ``horizon / period`` per
+trial in any cell, :data:`MAX_TRIALS` = 1e9 trials per cell,
+:data:`MAX_TRAJ_STEPS` = 1e13 trajectory-steps (trials x samples summed over
+the cells; about a day at 1e8 per second) and :data:`MAX_CHUNKS` = 1e6
+chunks (so at most 1e6 cells).
+
 Summary per cell (:func:`summarize`): mean switches with a 95% Student-t
 interval; probability of *chattering*, defined as ``n_switches >=
 chattering_threshold`` over the horizon (default 10), with a Wilson 95%
@@ -53,7 +61,6 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import hashlib
-import itertools
 import json
 import math
 import os
@@ -96,6 +103,16 @@ __all__ = [
 ]
 
 BACKENDS = ("local", "processes", "dask")
+
+#: Most samples per trial, ``round(horizon / period)``, in any cell.
+MAX_STEPS_PER_TRIAL = 10**9
+#: Most trials per cell.
+MAX_TRIALS = 10**9
+#: Most trajectory-steps of a sweep (trials x samples, summed over the cells): about a day at 1e8 per second.
+MAX_TRAJ_STEPS = 10**13
+#: Most chunks of a sweep (one Parquet file each; a cell is at least one chunk).
+MAX_CHUNKS = 10**6
+
 _TOP_KEYS = {"seed", "trials", "chunk_trials", "chattering_threshold", "angle_tol", "translation_tol",
              "noise_source", "base", "grid"}
 _BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
@@ -124,7 +141,7 @@ class SweepSpec:
 
     @property
     def n_cells(self) -> int:
-        return int(np.prod([len(v) for _, v in self.grid])) if self.grid else 1
+        return math.prod(len(v) for _, v in self.grid)  # (a Python int: no overflow however large the grid)
 
     @property
     def digest(self) -> str:
@@ -320,15 +337,63 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     spec = SweepSpec(source=source, seed=seed, trials=trials, chunk_trials=chunk_trials,
                      chattering_threshold=thr, angle_tol=angle_tol, translation_tol=translation_tol,
                      base=base, grid=tuple(grid), noise_source=noise_source)
-    for c in range(spec.n_cells):
-        cell = cell_parameters(spec, c)
-        if cell["horizon"] < cell["period"]:
-            fail("base.horizon", cell["horizon"], f"expected horizon >= period ({cell['period']}) in every cell")
-        ratio = cell["horizon"] / cell["period"]
-        if abs(ratio - round(ratio)) > PERIOD_TOLERANCE * ratio:
-            fail("base.horizon", cell["horizon"], f"expected a whole number of periods in every cell, got horizon / "
-                 f"period = {ratio:.6g} (period {cell['period']:g})")
+    _check_size(spec, fail)
     return spec
+
+
+def _step_classes(spec: SweepSpec) -> list[tuple[float, float, int]]:
+    """``(period, horizon, cells)``: every (period, horizon) pair of the grid and how many cells have it.
+
+    ``cells`` counts the cells with that pair (the grid's other keys); nothing is enumerated cell by cell.
+    """
+    grid = dict(spec.grid)
+    periods = grid.get("period", (spec.base["period"],))
+    horizons = grid.get("horizon", (spec.base["horizon"],))
+    per_pair = spec.n_cells // (len(periods) * len(horizons))
+    return [(p, h, per_pair) for p in periods for h in horizons]
+
+
+def _steps(period: float, horizon: float) -> int:
+    """Samples of a trial, ``round(horizon / period)`` (the caller has checked it is finite and bounded)."""
+    return int(round(horizon / period))
+
+
+def _check_size(spec: SweepSpec, fail: Callable[[str, object, str], NoReturn]) -> None:
+    """Refuse, before anything runs, a sweep beyond the limits of the module docstring (and torn periods)."""
+    grid_keys = {k for k, _ in spec.grid}
+    pkey = "grid.period" if "period" in grid_keys else "base.period"
+    hkey = "grid.horizon" if "horizon" in grid_keys else "base.horizon"
+    n_cells = spec.n_cells
+    if n_cells > MAX_CHUNKS:
+        sizes = " x ".join(str(len(v)) for _, v in spec.grid)
+        fail("grid", f"{sizes} values", f"{n_cells:.3g} cells, more than the limit of {MAX_CHUNKS:.0e} "
+             f"(MAX_CHUNKS: each cell is at least one chunk)")
+    work = 0
+    for period, horizon, cells in _step_classes(spec):
+        ratio = horizon / period  # (may overflow to inf: then it is over the limit)
+        if ratio > MAX_STEPS_PER_TRIAL:
+            raise SweepError(
+                f"{spec.source}: {hkey} = {horizon!r}, {pkey} = {period!r}: horizon / period = {ratio:.3g} samples "
+                f"per trial, more than the limit of {MAX_STEPS_PER_TRIAL:.0e} (MAX_STEPS_PER_TRIAL); estimated work "
+                f"{ratio * spec.trials * cells:.3g} trajectory-steps for the {cells} cell(s) with this period")
+        if horizon < period:
+            fail("base.horizon", horizon, f"expected horizon >= period ({period}) in every cell")
+        if abs(ratio - round(ratio)) > PERIOD_TOLERANCE * ratio:
+            fail("base.horizon", horizon, f"expected a whole number of periods in every cell, got horizon / "
+                 f"period = {ratio:.6g} (period {period:g})")
+        work += _steps(period, horizon) * cells
+    if spec.trials > MAX_TRIALS:
+        fail("trials", spec.trials, f"more than the limit of {MAX_TRIALS:.0e} trials per cell (MAX_TRIALS); estimated "
+             f"work {work * spec.trials:.3g} trajectory-steps over {n_cells} cell(s)")
+    work *= spec.trials
+    if work > MAX_TRAJ_STEPS:
+        fail("trials", spec.trials, f"estimated work {work:.3g} trajectory-steps (trials x samples over {n_cells} "
+             f"cell(s)), more than the limit of {MAX_TRAJ_STEPS:.0e} (MAX_TRAJ_STEPS, about a day at 1e8 "
+             f"trajectory-steps/s)")
+    n_chunks = _count_chunks(spec, spec.chunk_trials)
+    if n_chunks > MAX_CHUNKS:
+        fail("chunk_trials", spec.chunk_trials, f"{n_chunks:.3g} chunks of {spec.trials} trials x {n_cells} cell(s), "
+             f"more than the limit of {MAX_CHUNKS:.0e} (MAX_CHUNKS); expected a larger chunk_trials")
 
 
 # ---------------------------------------------------------------------------
@@ -344,18 +409,37 @@ def cell_parameters(spec: SweepSpec, cell_index: int) -> dict[str, Any]:
     flat.update({f"noise.{k}": v for k, v in spec.base["noise"].items()})
     flat["period"] = spec.base["period"]
     flat["horizon"] = spec.base["horizon"]
-    if spec.grid:
-        combo = list(itertools.product(*[v for _, v in spec.grid]))[cell_index]
-        for (key, _), v in zip(spec.grid, combo):
-            flat[key] = v
+    digits = []  # the grid's mixed-radix digits, the last key fastest (itertools.product's order)
+    rest = cell_index
+    for _, values in reversed(spec.grid):
+        rest, digit = divmod(rest, len(values))
+        digits.append(digit)
+    for (key, values), digit in zip(spec.grid, reversed(digits)):
+        flat[key] = values[digit]
     return flat
 
 
+def _count_chunks(spec: SweepSpec, chunk_trials: int) -> int:
+    """Number of chunks of :func:`chunk_plan` (computed, not enumerated)."""
+    return spec.n_cells * -(-spec.trials // chunk_trials)
+
+
 def chunk_plan(spec: SweepSpec, chunk_trials: int | None = None) -> list[tuple[int, int, int]]:
-    """All chunks as ``(cell_index, start, stop)`` (trial ids ``start..stop-1``)."""
+    """All chunks as ``(cell_index, start, stop)`` (trial ids ``start..stop-1``).
+
+    Raises
+    ------
+    SweepError
+        When the chunks would be more than :data:`MAX_CHUNKS` (checked before the list is built).
+    """
     size = spec.chunk_trials if chunk_trials is None else int(chunk_trials)
     if size < 1:
         raise ValueError(f"Expected chunk_trials >= 1, got {chunk_trials}")
+    n_chunks = _count_chunks(spec, size)
+    if n_chunks > MAX_CHUNKS:
+        raise SweepError(f"{spec.source}: chunk_trials = {size}: {n_chunks:.3g} chunks of {spec.trials} trials x "
+                         f"{spec.n_cells} cell(s), more than the limit of {MAX_CHUNKS:.0e} (MAX_CHUNKS); expected a "
+                         f"larger chunk_trials")
     return [(c, s, min(s + size, spec.trials)) for c in range(spec.n_cells) for s in range(0, spec.trials, size)]
 
 
