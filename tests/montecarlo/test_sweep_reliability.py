@@ -144,3 +144,157 @@ def test_cli_refuses_a_chunk_trials_override_giving_too_many_chunks(tmp_path):
     out = tmp_path / "o"
     assert_one_line_error(cli(f, "--out", out, "--chunk-trials", "1", "--quiet"), "chunk_trials = 1", "MAX_CHUNKS")
     assert not out.exists()
+
+
+# ---------------------------------------------------------------------------
+# 2, 3. --out must be able to take the results, checked before anything runs
+# ---------------------------------------------------------------------------
+
+
+@pytest.fixture
+def spec():
+    return S.parse_sweep(SWEEP, source="t.toml")
+
+
+def _never(cell, start, stop):
+    raise AssertionError("a chunk was simulated")
+
+
+def _snapshot(d):
+    return {p.relative_to(d): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+def test_out_that_is_a_file_is_refused(spec, tmp_path):
+    f = tmp_path / "results"
+    f.write_text("mine")
+    with pytest.raises(S.OutDirError, match=r"results: it is a file, not a directory$"):
+        S.run_sweep(spec, f, on_chunk_done=_never)
+    with pytest.raises(S.OutDirError, match=r"results/sub/deeper: .*results is a file, not a directory$"):
+        S.run_sweep(spec, f / "sub" / "deeper", on_chunk_done=_never)
+    assert f.read_text() == "mine"
+
+
+@pytest.mark.parametrize("where", ["/proc/dqhybrid-sweep-test", "/sys/dqhybrid-sweep-test"])
+def test_out_under_a_pseudo_filesystem_is_refused(spec, where):
+    with pytest.raises(S.OutDirError, match=r"under /(proc|sys), a kernel pseudo-filesystem"):
+        S.run_sweep(spec, where, on_chunk_done=_never)
+    assert not Path(where).exists()
+
+
+def test_an_unwritable_out_is_refused_by_the_probe(spec, tmp_path, monkeypatch):
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(S.tempfile, "mkstemp", refuse)
+    with pytest.raises(S.OutDirError, match=r"o/new: cannot create files in .* \(Permission denied\)$"):
+        S.run_sweep(spec, tmp_path / "o" / "new", on_chunk_done=_never)
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_probe_leaves_nothing_behind(spec, tmp_path):
+    S.run_sweep(spec, tmp_path / "o", chunk_trials=6)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["chunks", "summary.csv", "summary.parquet",
+                                                                 "sweep.json"]
+
+
+def test_a_non_empty_folder_that_is_not_a_sweep_is_refused_and_left_untouched(spec, tmp_path):
+    d = tmp_path / "thesis"
+    (d / "figs").mkdir(parents=True)
+    (d / "notes.txt").write_text("do not lose")
+    (d / "figs" / "a.png").write_bytes(b"\x89PNG")
+    before, mtime = _snapshot(d), d.stat().st_mtime_ns
+    for resume in (False, True):
+        with pytest.raises(S.OutDirError, match=r"thesis: it is a non-empty directory without a sweep\.json"):
+            S.run_sweep(spec, d, resume=resume, on_chunk_done=_never)
+    assert _snapshot(d) == before and d.stat().st_mtime_ns == mtime
+    assert sorted(p.name for p in d.iterdir()) == ["figs", "notes.txt"]
+
+
+def test_an_empty_existing_folder_is_fine(spec, tmp_path):
+    d = tmp_path / "empty"
+    d.mkdir()
+    S.run_sweep(spec, d)
+    assert (d / "sweep.json").is_file() and len(list((d / "chunks").glob("*.parquet"))) == 8
+
+
+def test_cli_out_mistakes_are_one_line_errors(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(SWEEP)
+    a_file = tmp_path / "results.txt"
+    a_file.write_text("mine")
+    assert_one_line_error(cli(f, "--out", a_file, "--quiet"), "results.txt: it is a file, not a directory")
+    assert_one_line_error(cli(f, "--out", a_file / "o", "--quiet"), "is a file, not a directory")
+    assert_one_line_error(cli(f, "--out", "/proc/dqhybrid-sweep-test", "--quiet"), "under /proc")
+    assert_one_line_error(cli(f, "--out", "/sys/dqhybrid-sweep-test", "--quiet"), "under /sys")
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "keep.txt").write_text("x")
+    assert_one_line_error(cli(f, "--out", other, "--quiet"), "non-empty directory without a sweep.json")
+    assert_one_line_error(cli(f, "--out", other, "--quiet", "--resume"), "non-empty directory without a sweep.json")
+    assert sorted(p.name for p in other.iterdir()) == ["keep.txt"] and a_file.read_text() == "mine"
+    # an existing sweep without --resume is still refused, and resumes with it
+    out = tmp_path / "o"
+    assert cli(f, "--out", out, "--quiet", "--no-plots").returncode == 0
+    assert_one_line_error(cli(f, "--out", out, "--quiet"), "already holds sweep results", "--resume")
+    assert cli(f, "--out", out, "--quiet", "--no-plots", "--resume").returncode == 0
+
+
+# ---------------------------------------------------------------------------
+# 4. the summary and the manifest are replaced atomically
+# ---------------------------------------------------------------------------
+
+
+def test_replace_atomic_keeps_the_old_file_when_the_write_fails(tmp_path):
+    target = tmp_path / "summary.csv"
+    target.write_text("old,complete\n")
+
+    def torn(tmp):
+        tmp.write_text("new,hal")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        S._replace_atomic(target, torn)
+    assert target.read_text() == "old,complete\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.csv"]  # the temporary file is gone
+    S._replace_atomic(target, lambda tmp: tmp.write_text("new,complete\n"))
+    assert target.read_text() == "new,complete\n"
+
+
+@pytest.mark.parametrize("method", ["to_csv", "to_parquet"])
+def test_a_summary_write_killed_half_way_leaves_the_previous_summary(spec, tmp_path, monkeypatch, method):
+    import pandas as pd
+
+    out = tmp_path / "o"
+    S.run_sweep(spec, out)
+    before = _snapshot(out)
+    real = getattr(pd.DataFrame, method)
+
+    def half_then_killed(self, path, *args, **kwargs):
+        real(self, path, *args, **kwargs)
+        Path(path).write_bytes(Path(path).read_bytes()[:20])  # a torn file
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pd.DataFrame, method, half_then_killed)
+    with pytest.raises(KeyboardInterrupt):
+        S.run_sweep(spec, out, resume=True)
+    assert _snapshot(out) == before  # summary.csv, summary.parquet, sweep.json and the chunks as they were
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
+
+
+def test_the_manifest_is_written_atomically(spec, tmp_path, monkeypatch):
+    out = tmp_path / "o"
+    S.run_sweep(spec, out)
+    before = (out / "sweep.json").read_bytes()
+    real = Path.write_text
+
+    def torn(self, text, *args, **kwargs):
+        real(self, text[:5], *args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Path, "write_text", torn)
+    with pytest.raises(KeyboardInterrupt):
+        S.run_sweep(spec, out, resume=True)
+    monkeypatch.undo()
+    assert (out / "sweep.json").read_bytes() == before
+    S.run_sweep(spec, out, resume=True)  # still a sweep that resumes

@@ -66,6 +66,7 @@ import math
 import os
 import re
 import sys
+import tempfile
 import time
 import tomllib
 from collections.abc import Callable, Iterable
@@ -90,6 +91,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SweepError",
+    "OutDirError",
+    "SchedulerError",
     "SweepSpec",
     "load_sweep",
     "parse_sweep",
@@ -122,6 +125,14 @@ _BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
 
 class SweepError(ValueError):
     """A bad sweep file; the message is one line naming file, key, value and what is allowed."""
+
+
+class OutDirError(ValueError):
+    """A result directory that cannot take a sweep's results; one line naming the path and why."""
+
+
+class SchedulerError(ConnectionError):
+    """A Dask scheduler that cannot be reached; one line naming its address and what failed."""
 
 
 @dataclass(frozen=True)
@@ -507,10 +518,85 @@ def _chunk_name(cell: int, start: int, stop: int) -> str:
     return f"cell{cell:05d}_trials{start:08d}-{stop:08d}.parquet"
 
 
-def _write_atomic(table: pa.Table, path: Path) -> None:
+def _replace_atomic(path: Path, write: Callable[[Path], object]) -> None:
+    """``write(tmp)`` to a temporary file next to ``path``, then :func:`os.replace` it onto ``path``.
+
+    A reader (or a killed run) sees the old file or the new one, never a torn one; the
+    temporary file is removed if ``write`` fails.
+    """
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _write_atomic(table: pa.Table, path: Path) -> None:
+    _replace_atomic(path, lambda tmp: pq.write_table(table, tmp))
+
+
+#: Kernel pseudo-filesystems: never a result directory (as root, some of their folders accept new entries).
+_PSEUDO_FS = (Path("/proc"), Path("/sys"))
+
+
+def _check_out_dir(out_dir: Path, resume: bool) -> dict[str, Any] | None:
+    """Check, writing nothing, that ``out_dir`` can take the results; its manifest when it holds a sweep.
+
+    ``out_dir`` must be a new directory (its nearest existing ancestor a writable
+    directory), an empty one, or one holding a sweep (``sweep.json``), the latter only
+    with ``resume``. Writability is probed by creating and removing a temporary file
+    (``os.access`` says yes to root everywhere).
+
+    Raises
+    ------
+    OutDirError
+        ``out_dir`` is a file, sits under a file or under ``/proc`` or ``/sys``, is not
+        writable, or is a non-empty directory that holds no sweep.
+    FileExistsError
+        ``out_dir`` holds a sweep and ``resume`` is False.
+    """
+    where = f"cannot write the results to {out_dir}"
+    real = Path(os.path.realpath(out_dir))
+    for pseudo in _PSEUDO_FS:
+        if real == pseudo or pseudo in real.parents:
+            raise OutDirError(f"{where}: it is under {pseudo}, a kernel pseudo-filesystem")
+    manifest = None
+    if out_dir.exists():
+        if not out_dir.is_dir():
+            raise OutDirError(f"{where}: it is a file, not a directory")
+        mpath = out_dir / "sweep.json"
+        if mpath.is_file():
+            if not resume:
+                raise FileExistsError(f"{out_dir} already holds sweep results; pass resume=True (--resume) or another "
+                                      f"directory")
+            try:
+                manifest = json.loads(mpath.read_text(encoding="utf-8"))
+                if not isinstance(manifest, dict):
+                    raise ValueError("not a JSON object")
+            except (OSError, ValueError) as exc:
+                raise OutDirError(f"cannot resume in {out_dir}: {mpath} is not a sweep manifest ({exc})") from None
+        else:
+            try:
+                entries = next(os.scandir(out_dir), None) is not None
+            except OSError as exc:
+                raise OutDirError(f"{where}: cannot list it ({exc.strerror})") from None
+            if entries:
+                raise OutDirError(f"{where}: it is a non-empty directory without a sweep.json (not a sweep's results); "
+                                  f"expected a new or empty directory, or a sweep's result directory")
+        probe = out_dir
+    else:
+        probe = next(a for a in out_dir.absolute().parents if a.exists())
+        if not probe.is_dir():
+            raise OutDirError(f"{where}: {probe} is a file, not a directory")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".dqhybrid-probe-", dir=probe)
+    except OSError as exc:
+        raise OutDirError(f"{where}: cannot create files in {probe} ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(tmp)
+    return manifest
 
 
 def _run_chunk_job(spec: SweepSpec, cell: int, start: int, stop: int, threads: int | None) -> tuple[int, int, int,
@@ -567,19 +653,24 @@ def run_sweep(
     manifest = {"digest": spec.digest, "chunk_trials": spec.chunk_trials if chunk_trials is None else int(chunk_trials),
                 "source": spec.source}
     mpath = out_dir / "sweep.json"
-    if mpath.exists():
-        old = json.loads(mpath.read_text())
-        if not resume:
-            raise FileExistsError(f"{out_dir} already holds sweep results; pass resume=True (--resume) or another directory")
-        if old.get("digest") != manifest["digest"] or old.get("chunk_trials") != manifest["chunk_trials"]:
-            raise ValueError(
-                f"{out_dir} holds results of a different sweep or chunking (digest {old.get('digest')}, "
-                f"chunk_trials {old.get('chunk_trials')}); cannot resume with digest {manifest['digest']}, "
-                f"chunk_trials {manifest['chunk_trials']}"
-            )
-    chunks_dir.mkdir(parents=True, exist_ok=True)
-    mpath.write_text(json.dumps(manifest, indent=2))
-    todo = [c for c in plan if not (chunks_dir / _chunk_name(*c)).exists()]
+    old = _check_out_dir(out_dir, resume)  # (writes nothing)
+    if old is not None and (old.get("digest") != manifest["digest"] or old.get("chunk_trials") != manifest["chunk_trials"]):
+        raise ValueError(
+            f"{out_dir} holds results of a different sweep or chunking (digest {old.get('digest')}, "
+            f"chunk_trials {old.get('chunk_trials')}); cannot resume with digest {manifest['digest']}, "
+            f"chunk_trials {manifest['chunk_trials']}"
+        )
+    try:
+        on_disk = {e.name for e in os.scandir(chunks_dir)} if chunks_dir.is_dir() else set()
+    except OSError as exc:
+        raise OutDirError(f"cannot read {chunks_dir}: {exc.strerror}") from None
+    todo = [c for c in plan if _chunk_name(*c) not in on_disk]
+    try:  # the manifest first: a directory with chunks and no sweep.json is never left behind
+        out_dir.mkdir(parents=True, exist_ok=True)
+        _replace_atomic(mpath, lambda tmp: tmp.write_text(json.dumps(manifest, indent=2), encoding="utf-8"))
+        chunks_dir.mkdir(exist_ok=True)
+    except OSError as exc:
+        raise OutDirError(f"cannot write the results to {out_dir}: {exc.strerror or exc}") from None
     total = spec.trials * spec.n_cells
     done0 = total - sum(stop - start for _, start, stop in todo)
 
@@ -640,8 +731,8 @@ def run_sweep(
         return None
     table = read_results(out_dir)
     summary = summarize(table, spec)
-    summary.to_parquet(out_dir / "summary.parquet")
-    summary.to_csv(out_dir / "summary.csv", index=False)
+    _replace_atomic(out_dir / "summary.parquet", lambda tmp: summary.to_parquet(tmp))
+    _replace_atomic(out_dir / "summary.csv", lambda tmp: summary.to_csv(tmp, index=False))
     return summary
 
 
