@@ -298,3 +298,98 @@ def test_the_manifest_is_written_atomically(spec, tmp_path, monkeypatch):
     monkeypatch.undo()
     assert (out / "sweep.json").read_bytes() == before
     S.run_sweep(spec, out, resume=True)  # still a sweep that resumes
+
+
+# ---------------------------------------------------------------------------
+# 5. an unreachable scheduler is a one-line error after a stated timeout
+# ---------------------------------------------------------------------------
+
+
+def test_an_unreachable_scheduler_is_refused_before_anything_is_written(spec, tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    monkeypatch.setattr(S, "SCHEDULER_TIMEOUT_S", 0.5)
+    out = tmp_path / "o"
+    with pytest.raises(S.SchedulerError, match=r"^cannot reach the Dask scheduler at tcp://127\.0\.0\.1:1 within 0\.5 s "
+                                              r"\(SCHEDULER_TIMEOUT_S\): .*tcp://127\.0\.0\.1:1"):
+        S.run_sweep(spec, out, backend="dask", scheduler="tcp://127.0.0.1:1", on_chunk_done=_never)
+    with pytest.raises(S.SchedulerError, match=r"^--scheduler no-port: not a scheduler address"):
+        S.run_sweep(spec, out, backend="dask", scheduler="no-port", on_chunk_done=_never)
+    assert not out.exists()
+
+
+def test_a_reachable_scheduler_runs_the_sweep(spec, tmp_path):
+    pytest.importorskip("distributed")
+    from dask.distributed import LocalCluster
+
+    S.run_sweep(spec, tmp_path / "ref")
+    with LocalCluster(n_workers=1, processes=False, threads_per_worker=1, dashboard_address=None) as cluster:
+        S.run_sweep(spec, tmp_path / "o", backend="dask", scheduler=cluster.scheduler_address, chunk_trials=4)
+    assert S.read_results(tmp_path / "o").to_pandas().equals(S.read_results(tmp_path / "ref").to_pandas())
+
+
+def test_cli_unreachable_scheduler_is_one_line_after_the_stated_timeout(tmp_path):
+    pytest.importorskip("distributed")
+    from dqhybrid.cli.main import build_parser
+
+    f = tmp_path / "s.toml"
+    f.write_text(SWEEP)
+    out = tmp_path / "o"
+    line = assert_one_line_error(cli(f, "--out", out, "--backend", "dask", "--scheduler", "tcp://127.0.0.1:1"),
+                                 "tcp://127.0.0.1:1", f"within {S.SCHEDULER_TIMEOUT_S:g} s")
+    assert "Traceback" not in line and not out.exists()
+    assert_one_line_error(cli(f, "--out", out, "--backend", "dask", "--scheduler", "no-port"), "no-port")
+    # the --scheduler help states the timeout
+    sweep_help = build_parser()._subparsers._group_actions[0].choices["sweep"].format_help()
+    assert f"within {S.SCHEDULER_TIMEOUT_S:g} s" in " ".join(sweep_help.split())
+
+
+# ---------------------------------------------------------------------------
+# 6. Ctrl-C during a Dask sweep: one line, valid chunks, and --resume finishes it
+# ---------------------------------------------------------------------------
+
+LONG = SWEEP.replace("trials = 6", "trials = 48").replace("chunk_trials = 4", "chunk_trials = 4").replace(
+    "horizon = 0.4", "horizon = 40.0").replace("period = 0.02", "period = 0.002")
+
+
+def test_ctrl_c_during_a_dask_sweep_prints_one_line_and_resume_finishes_it(tmp_path):
+    pytest.importorskip("distributed")
+    import signal
+    import time
+
+    f = tmp_path / "long.toml"
+    f.write_text(LONG)
+    out = tmp_path / "o"
+    env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    # a session of its own, and SIGINT to the whole group: what a terminal's Ctrl-C does
+    p = subprocess.Popen([sys.executable, "-m", "dqhybrid", "sweep", str(f), "--out", str(out), "--backend", "dask",
+                          "--workers", "2", "--quiet", "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env=env, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list((out / "chunks").glob("*.parquet")) and time.monotonic() < deadline and p.poll() is None:
+            time.sleep(0.02)
+        assert p.poll() is None, "the sweep ended before it could be interrupted"
+        os.killpg(p.pid, signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) <= 2, err
+    assert err.strip().splitlines()[-1] == "dqhybrid sweep: interrupted"
+    written = sorted((out / "chunks").glob("*.parquet"))
+    n_chunks = 4 * 12
+    assert 1 <= len(written) < n_chunks  # interrupted part way
+    import pyarrow.parquet as pq
+
+    for w in written:  # every chunk on disk is whole
+        assert pq.read_table(w).num_rows == 4
+    assert not (out / "summary.csv").exists()
+    spec = S.parse_sweep(LONG, source=str(f))
+    S.run_sweep(spec, out, resume=True)  # (the local backend: the results do not depend on it)
+    S.run_sweep(spec, tmp_path / "whole")
+    assert S.read_results(out).to_pandas().equals(S.read_results(tmp_path / "whole").to_pandas())
+    import pandas as pd
+
+    pd.testing.assert_frame_equal(pd.read_csv(out / "summary.csv"), pd.read_csv(tmp_path / "whole" / "summary.csv"))

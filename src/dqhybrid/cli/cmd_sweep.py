@@ -18,7 +18,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
     p.add_argument("sweep_file", metavar="SWEEP.toml")
     p.add_argument("--out", required=True, metavar="DIR", help="result directory (chunks/, summary.*, heat maps)")
     p.add_argument("--backend", choices=("local", "processes", "dask"), default="local")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="existing Dask scheduler (with --backend dask)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="existing Dask scheduler (with --backend dask); it must answer within 10 s")
     p.add_argument("--workers", type=int, default=None, metavar="N", help="processes or loopback Dask workers")
     p.add_argument("--chunk-trials", type=int, default=None, metavar="N", help="override the file's chunk_trials")
     p.add_argument("--resume", action="store_true", help="skip chunks already written in DIR")
@@ -46,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         summary = cast("pd.DataFrame", S.run_sweep(  # write_summary=True: a summary, not None
             spec, args.out, backend=args.backend, workers=args.workers, scheduler=args.scheduler,
             resume=args.resume, chunk_trials=args.chunk_trials, quiet=args.quiet))
-    except (FileExistsError, ValueError) as exc:
+    except (FileExistsError, ValueError, S.SchedulerError) as exc:  # (SweepError, OutDirError are ValueErrors)
         raise UsageError(str(exc)) from None
     paths = []
     if not args.no_plots:

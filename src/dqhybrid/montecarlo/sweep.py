@@ -60,16 +60,19 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
 import os
 import re
+import signal
 import sys
 import tempfile
+import threading
 import time
 import tomllib
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -115,6 +118,8 @@ MAX_TRIALS = 10**9
 MAX_TRAJ_STEPS = 10**13
 #: Most chunks of a sweep (one Parquet file each; a cell is at least one chunk).
 MAX_CHUNKS = 10**6
+#: Seconds to wait for an existing Dask scheduler (``scheduler=``, ``--scheduler``) to answer.
+SCHEDULER_TIMEOUT_S = 10.0
 
 _TOP_KEYS = {"seed", "trials", "chunk_trials", "chattering_threshold", "angle_tol", "translation_tol",
              "noise_source", "base", "grid"}
@@ -630,7 +635,8 @@ def run_sweep(
     workers : int, optional
         Processes (``processes``) or loopback Dask workers (default 2).
     scheduler : str, optional
-        Address of an existing Dask scheduler (``dask`` backend only).
+        Address of an existing Dask scheduler (``dask`` backend only); it must answer within
+        :data:`SCHEDULER_TIMEOUT_S` (else :class:`SchedulerError`, before anything is written).
     resume : bool
         Skip chunks already written; without it an existing result directory is an error.
     chunk_trials : int, optional
@@ -652,7 +658,6 @@ def run_sweep(
     plan = chunk_plan(spec, chunk_trials)
     manifest = {"digest": spec.digest, "chunk_trials": spec.chunk_trials if chunk_trials is None else int(chunk_trials),
                 "source": spec.source}
-    mpath = out_dir / "sweep.json"
     old = _check_out_dir(out_dir, resume)  # (writes nothing)
     if old is not None and (old.get("digest") != manifest["digest"] or old.get("chunk_trials") != manifest["chunk_trials"]):
         raise ValueError(
@@ -665,6 +670,23 @@ def run_sweep(
     except OSError as exc:
         raise OutDirError(f"cannot read {chunks_dir}: {exc.strerror}") from None
     todo = [c for c in plan if _chunk_name(*c) not in on_disk]
+    with contextlib.ExitStack() as stack:
+        client = stack.enter_context(_dask_client(scheduler, workers)) if backend == "dask" and todo else None
+        _run_todo(spec, out_dir, todo, manifest, backend, workers, client, quiet, on_chunk_done)
+    if not write_summary:
+        return None
+    table = read_results(out_dir)
+    summary = summarize(table, spec)
+    _replace_atomic(out_dir / "summary.parquet", lambda tmp: summary.to_parquet(tmp))
+    _replace_atomic(out_dir / "summary.csv", lambda tmp: summary.to_csv(tmp, index=False))
+    return summary
+
+
+def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], manifest: dict[str, Any],
+              backend: str, workers: int | None, client: Any, quiet: bool, on_chunk_done: Callable[[int, int, int], object] | None) -> None:
+    """Write the manifest, then simulate and write the chunks of ``todo`` (see :func:`run_sweep`)."""
+    chunks_dir = out_dir / "chunks"
+    mpath = out_dir / "sweep.json"
     try:  # the manifest first: a directory with chunks and no sweep.json is never left behind
         out_dir.mkdir(parents=True, exist_ok=True)
         _replace_atomic(mpath, lambda tmp: tmp.write_text(json.dumps(manifest, indent=2), encoding="utf-8"))
@@ -708,32 +730,68 @@ def run_sweep(
                         f.cancel()
                     raise
         else:
-            from dask.distributed import Client, LocalCluster, as_completed
+            from dask.distributed import as_completed
 
-            cluster = None
-            if scheduler is not None:
-                client = Client(scheduler)
-            else:
-                cluster = LocalCluster(n_workers=workers or 2, processes=True, threads_per_worker=1,
-                                       dashboard_address=None)
-                client = Client(cluster)
-            try:
-                dask_futs = [client.submit(_run_chunk_job, spec, c, s, e, 1, pure=False) for c, s, e in todo]
-                for fut in as_completed(dask_futs):
-                    finished(*fut.result())
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+            assert client is not None
+            dask_futs = [client.submit(_run_chunk_job, spec, c, s, e, 1, pure=False) for c, s, e in todo]
+            for fut in as_completed(dask_futs):
+                finished(*fut.result())
     finally:
         bar.close()
-    if not write_summary:
-        return None
-    table = read_results(out_dir)
-    summary = summarize(table, spec)
-    _replace_atomic(out_dir / "summary.parquet", lambda tmp: summary.to_parquet(tmp))
-    _replace_atomic(out_dir / "summary.csv", lambda tmp: summary.to_csv(tmp, index=False))
-    return summary
+
+
+@contextlib.contextmanager
+def _dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
+    """A Dask client: of ``scheduler`` (which must answer within :data:`SCHEDULER_TIMEOUT_S`) or of a loopback cluster.
+
+    The loopback workers ignore SIGINT (they are started with it ignored and
+    inherit that): on Ctrl-C the parent alone stops, then closes them, so the
+    terminal shows one line, not a traceback per worker; distributed's logs
+    are silenced below CRITICAL.
+    """
+    import logging
+
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        _probe_scheduler(scheduler)
+        with Client(scheduler, timeout=SCHEDULER_TIMEOUT_S) as client:
+            yield client
+        return
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
+    try:  # (a Ctrl-C while the workers start is lost: press it again)
+        cluster = LocalCluster(n_workers=workers or 2, processes=True, threads_per_worker=1, dashboard_address=None,
+                               silence_logs=logging.CRITICAL)
+    finally:
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
+    with cluster, Client(cluster) as client:
+        yield client
+
+
+def _probe_scheduler(address: str) -> None:
+    """Connect to the scheduler at ``address`` and hang up; :class:`SchedulerError` when it does not answer.
+
+    (A failed ``Client(address)`` would leave a half-built client whose
+    ``__del__`` prints a traceback at exit: the probe opens a bare connection first.)
+    """
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def probe() -> None:
+        comm = await connect(address, timeout=SCHEDULER_TIMEOUT_S)
+        await comm.close()
+
+    try:
+        asyncio.run(probe())
+    except ValueError as exc:
+        raise SchedulerError(f"--scheduler {address}: not a scheduler address ({exc})") from None
+    except (OSError, asyncio.TimeoutError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {SCHEDULER_TIMEOUT_S:g} s "
+                             f"(SCHEDULER_TIMEOUT_S): {reason}") from None
 
 
 def read_results(out_dir: str | Path) -> pa.Table:
