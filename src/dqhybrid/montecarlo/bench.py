@@ -28,6 +28,15 @@ CF4 step per sample, under :class:`~dqhybrid.control.HybridPoseWrench`):
 * ``dynamics_pcg64``: the same noise drawn per trial by numpy's PCG64;
 * ``dynamics_numpy``: the noisy case on the numpy backend.
 
+and, for parameter sweeps (the result's ``sweep`` block, when ``sizes`` has a
+``sweep`` entry; :func:`run_sweep_bench`, also ``benchmarks/bench_sweep.py``):
+
+* ``end_to_end``: :func:`dqhybrid.montecarlo.sweep.run_sweep` of the shipped
+  sweep files (local backend, default chunking: cells, initial poses,
+  kernel, Parquet chunks, summary), in this process after a warm-up run;
+* ``kernel``: :func:`~dqhybrid.montecarlo.run_batch` alone on the same cells,
+  trials and initial poses (one call per cell), and their ratio.
+
 The baselines run on fewer trajectories and steps (their throughput does not
 depend on the horizon). Other processes may load the machine: each compiled
 measurement is repeated (best kept, every run in the JSON) and the load average is reported. No plotting here. See ``docs/conventions.md``.
@@ -38,7 +47,7 @@ from __future__ import annotations
 import os
 import platform
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -47,17 +56,22 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from dqhybrid.control import HybridHysteresis
 
-__all__ = ["machine", "run_bench", "run_dynamics_bench", "format_table", "format_dynamics_table", "SIZES", "DYNAMICS"]
+__all__ = ["machine", "run_bench", "run_dynamics_bench", "run_sweep_bench", "format_table", "format_dynamics_table",
+           "format_sweep_table", "SIZES", "DYNAMICS", "SWEEP_FILES"]
 
 #: (trajectories, steps) per measurement, full and quick.
 SIZES: dict[str, dict[str, tuple[int, int]]] = {
     "full": {"kernel": (10_000, 60_000), "kernel_pcg64": (10_000, 6000), "numpy": (1000, 1000), "dqrobotics_loop": (4, 500),
              "solve_ivp_restart": (2, 200), "dynamics": (10_000, 20_000), "dynamics_physics": (10_000, 20_000),
-             "dynamics_pcg64": (4096, 4000), "dynamics_numpy": (1000, 1000)},
+             "dynamics_pcg64": (4096, 4000), "dynamics_numpy": (1000, 1000), "sweep": (0, 0)},
     "quick": {"kernel": (2048, 2000), "kernel_pcg64": (2048, 2000), "numpy": (256, 200), "dqrobotics_loop": (2, 200),
               "solve_ivp_restart": (1, 50), "dynamics": (2048, 2000), "dynamics_physics": (2048, 2000),
-              "dynamics_pcg64": (2048, 1000), "dynamics_numpy": (256, 200)},
+              "dynamics_pcg64": (2048, 1000), "dynamics_numpy": (256, 200), "sweep": (50, 0)},
 }
+#: ``sizes["sweep"] = (trials, 0)``: trials per cell of the shipped sweep files (0: as shipped).
+
+#: The shipped sweep files that :func:`run_sweep_bench` runs (``dqhybrid/montecarlo/sweeps/``).
+SWEEP_FILES = ("hysteresis_map.toml", "discontinuous_map.toml")
 
 #: The dynamic-level measurements (the result's ``dynamics`` block).
 DYNAMICS = ("dynamics", "dynamics_physics", "dynamics_pcg64", "dynamics_numpy")
@@ -275,7 +289,104 @@ def run_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None =
     if dyn is not None:
         out["dynamics_traj_steps_per_s"] = dyn["baselines"]["dynamics"]
         out["dynamics"] = dyn
+    if "sweep" in sizes:
+        say("sweep")
+        out["sweep"] = run_sweep_bench(trials=sizes["sweep"][0] or None)
     return out
+
+
+def _sweep_kernel_pass(spec: Any) -> tuple[int, float]:
+    """``run_batch`` alone on every cell of ``spec`` (all its trials, the sweep's initial poses): (traj-steps, s)."""
+    from dqhybrid.control.controllers import CONTROLLERS
+    from dqhybrid.control.noise import MEASUREMENTS
+    from dqhybrid.montecarlo import sweep as S
+    from dqhybrid.montecarlo.kernel import run_batch
+
+    ids = np.arange(spec.trials)
+    x0 = S._initial_states(spec, spec.seed, ids)  # not timed: the sweep's poses, the kernel's input
+    cells = []
+    for c in range(spec.n_cells):
+        p = S.cell_parameters(spec, c)
+        kw = {pre: {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith(pre + ".") and k != pre + ".kind"}
+              for pre in ("controller", "noise")}
+        ctrl = CONTROLLERS[p["controller.kind"]](**kw["controller"])
+        cells.append((ctrl, MEASUREMENTS[p["noise.kind"]](**kw["noise"]), p))
+    steps = 0
+    t = time.perf_counter()
+    for ctrl, meas, p in cells:
+        h0 = spec.base["h0"] if spec.base["h0"] is not None else getattr(ctrl, "h0", None)
+        run_batch(ctrl, meas, x0, p["horizon"], p["period"], seed=spec.seed, trial_ids=ids, h0=h0,
+                  angle_tol=spec.angle_tol, translation_tol=spec.translation_tol, noise_source=spec.noise_source)
+        steps += spec.trials * S._steps(p["period"], p["horizon"])
+    return steps, time.perf_counter() - t
+
+
+def run_sweep_bench(files: Sequence[str] = SWEEP_FILES, trials: int | None = None, repeats: int = _REPEATS,
+                    progress: Callable[[str], object] | None = None) -> dict[str, Any]:
+    """End-to-end sweep throughput against the kernel's on the same trials, measured in one run.
+
+    Parameters
+    ----------
+    files : sequence of str
+        Shipped sweep files (names in ``dqhybrid/montecarlo/sweeps/``) or paths.
+    trials : int, optional
+        Trials per cell (default: the file's).
+    repeats : int
+        Timed runs of each path, alternated; the best of each is reported.
+
+    Returns
+    -------
+    dict
+        ``{name: {"traj_steps", "end_to_end_traj_steps_per_s", "kernel_traj_steps_per_s", "ratio", "repeats":
+        {"end_to_end": [...], "kernel": [...]}, "cells", "trials"}}`` plus ``machine``. ``ratio`` is
+        end-to-end over kernel (best against best).
+    """
+    import dataclasses
+    import shutil
+    import tempfile
+    from importlib import resources
+    from pathlib import Path
+
+    from dqhybrid.montecarlo import sweep as S
+
+    say = progress or (lambda msg: None)
+    out: dict[str, Any] = {}
+    for f in files:
+        path = Path(f)
+        if not path.exists():
+            path = Path(str(resources.files("dqhybrid.montecarlo").joinpath("sweeps", f)))
+        spec = S.load_sweep(path)
+        if trials is not None:
+            spec = dataclasses.replace(spec, trials=int(trials))
+        say(f"sweep {path.name}")
+        tmp = Path(tempfile.mkdtemp(prefix="dqhybrid-bench-sweep-"))
+        try:
+            S.run_sweep(spec, tmp / "warmup")  # compile or load the kernels, import what the summary needs; not timed
+            e2e: list[float] = []
+            kern: list[float] = []
+            steps = 0
+            for r in range(repeats):
+                steps, dt = _sweep_kernel_pass(spec)
+                kern.append(steps / dt)
+                t = time.perf_counter()
+                S.run_sweep(spec, tmp / f"run{r}")
+                e2e.append(steps / (time.perf_counter() - t))
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        out[path.name] = {"traj_steps": steps, "cells": spec.n_cells, "trials": spec.trials,
+                          "end_to_end_traj_steps_per_s": max(e2e), "kernel_traj_steps_per_s": max(kern),
+                          "ratio": max(e2e) / max(kern), "repeats": {"end_to_end": e2e, "kernel": kern}}
+    return {"files": out, "machine": machine()}
+
+
+def format_sweep_table(result: Mapping[str, Any]) -> str:
+    """The table of :func:`run_sweep_bench`'s result: end-to-end and kernel traj-steps/s and their ratio."""
+    lines = [f"{'sweep (local)':<26} {'cells x trials':>15} {'end-to-end/s':>13} {'kernel/s':>11} {'ratio':>6}"]
+    for name, r in result["files"].items():
+        size = f"{r['cells']} x {r['trials']}"
+        lines.append(f"{name:<26} {size:>15} {r['end_to_end_traj_steps_per_s']:>13.3e} "
+                     f"{r['kernel_traj_steps_per_s']:>11.3e} {r['ratio']:>6.2f}")
+    return "\n".join(lines)
 
 
 def run_dynamics_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None = None,
@@ -329,6 +440,8 @@ def format_table(result: Mapping[str, Any]) -> str:
         lines.append(f"{name:<20} {f'{n} x {s}':>22} {v:>14.3e} {k / v:>14.1f}")
     if result.get("dynamics"):
         lines.append(format_dynamics_table(result["dynamics"]))
+    if result.get("sweep"):
+        lines.append(format_sweep_table(result["sweep"]))
     m = result["machine"]
     lines.append(f"machine: {m['cpu']}, {m['cpus_available']} CPUs, numba {m['numba']}, numpy {m['numpy']}, "
                  f"load average {m.get('loadavg')}")

@@ -5,7 +5,7 @@ cell::
 
     seed = 2017            # root seed (int >= 0)
     trials = 200           # trials per cell
-    chunk_trials = 100     # trials per chunk (one Parquet file each); default 256
+    chunk_trials = 100     # trials per chunk (one Parquet file each); default: sized by work, see below
     chattering_threshold = 10
     noise_source = "counter"   # or "pcg64" (the default); see below
 
@@ -25,9 +25,13 @@ cell::
 
 Cells are the Cartesian product of the grid lists, in file order (the last key
 varies fastest). **Common random numbers**: trial ``i`` of every cell uses the
-noise stream of ``(seed, i)`` (see ``noise_source`` below) and the initial state drawn from
-``SeedSequence(seed, spawn_key=(i, 1))``, so cells differ only by their
-parameters, which sharpens comparisons between neighbouring cells.
+noise stream of ``(seed, i)`` (see ``noise_source`` below) and the initial
+state of ``(seed, i)`` (for ``uniform_random``: numbers ``8i .. 8i+6`` of
+the counter-based stream under the key of ``SeedSequence(seed,
+spawn_key=(0x696E6974, 0))``, drawn in compiled code; see
+:mod:`dqhybrid.montecarlo.initial`),
+so cells differ only by their parameters, which sharpens comparisons between
+neighbouring cells, and no result depends on how the trials are chunked.
 ``noise_source`` picks the stream (both keyed by ``(seed, i)``): ``"pcg64"``
 (default), the per-trial PCG64 generators of ``trial_rng``, or
 ``"counter"``, the counter-based stream generated inside the compiled
@@ -35,8 +39,13 @@ kernel (:mod:`dqhybrid.streams.counter`), about 4.5x faster for the
 hybrid and continuous laws with eta-Gaussian noise (the kernel's fast loop;
 for the other laws the simulation, not the noise, dominates).
 
-:func:`run_chunk` is the one pure function that simulates a chunk; the
-backends (``local``, ``processes``, ``dask``) only distribute chunks. Each chunk
+A chunk is a run of consecutive trials of one cell. By default it is sized
+by work (:func:`chunk_size`): ``ceil(CHUNK_TRAJ_STEPS / samples)`` trials,
+:data:`CHUNK_TRAJ_STEPS` = 2^24 trajectory-steps, at least
+:data:`MIN_CHUNK_TRIALS` = 256 trials and at most the cell's, so that cheap
+cells are not cut into many small calls of the kernel; ``chunk_trials`` (or
+``--chunk-trials``) fixes it. :func:`run_chunk` is the one pure function that
+simulates a chunk; the backends (``local``, ``processes``, ``dask``) only distribute chunks. Each chunk
 is written atomically (temporary file + :func:`os.replace`) to
 ``OUT/chunks/``; ``resume=True`` skips chunks whose file exists.
 
@@ -61,6 +70,7 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import math
@@ -101,6 +111,7 @@ __all__ = [
     "parse_sweep",
     "cell_parameters",
     "chunk_plan",
+    "chunk_size",
     "run_chunk",
     "run_sweep",
     "read_results",
@@ -118,6 +129,10 @@ MAX_TRIALS = 10**9
 MAX_TRAJ_STEPS = 10**13
 #: Most chunks of a sweep (one Parquet file each; a cell is at least one chunk).
 MAX_CHUNKS = 10**6
+#: Default chunk size: enough trials for this many trajectory-steps (trials x samples)...
+CHUNK_TRAJ_STEPS = 2**24
+#: ... and at least this many trials (or all of the cell's); a file's ``chunk_trials`` overrides both.
+MIN_CHUNK_TRIALS = 256
 #: Seconds to wait for an existing Dask scheduler (``scheduler=``, ``--scheduler``) to answer.
 SCHEDULER_TIMEOUT_S = 10.0
 
@@ -147,7 +162,7 @@ class SweepSpec:
     source: str
     seed: int
     trials: int
-    chunk_trials: int
+    chunk_trials: int | None  # None: sized by work (see chunk_plan)
     chattering_threshold: int
     angle_tol: float
     translation_tol: float
@@ -167,6 +182,8 @@ class SweepSpec:
                    "tol": [self.angle_tol, self.translation_tol]}
         if self.noise_source != "pcg64":  # (digests of pcg64 sweeps are those of files without the key)
             payload["noise_source"] = self.noise_source
+        if self.base["initial"]["kind"] == "uniform_random":  # the random poses' stream (not the PCG64 one of old)
+            payload["initial_stream"] = "counter"
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -248,7 +265,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
             fail(req, None, "missing required key")
     seed = integer("seed", doc.get("seed", 0), 0)
     trials = integer("trials", doc["trials"], 1)
-    chunk_trials = integer("chunk_trials", doc.get("chunk_trials", 256), 1)
+    chunk_trials = integer("chunk_trials", doc["chunk_trials"], 1) if "chunk_trials" in doc else None
     thr = integer("chattering_threshold", doc.get("chattering_threshold", 10), 1)
     angle_tol = num("angle_tol", doc.get("angle_tol", 1e-2))
     translation_tol = num("translation_tol", doc.get("translation_tol", 1e-2))
@@ -408,8 +425,9 @@ def _check_size(spec: SweepSpec, fail: Callable[[str, object, str], NoReturn]) -
              f"trajectory-steps/s)")
     n_chunks = _count_chunks(spec, spec.chunk_trials)
     if n_chunks > MAX_CHUNKS:
-        fail("chunk_trials", spec.chunk_trials, f"{n_chunks:.3g} chunks of {spec.trials} trials x {n_cells} cell(s), "
-             f"more than the limit of {MAX_CHUNKS:.0e} (MAX_CHUNKS); expected a larger chunk_trials")
+        fail("chunk_trials", "auto" if spec.chunk_trials is None else spec.chunk_trials,
+             f"{n_chunks:.3g} chunks of {spec.trials} trials x {n_cells} cell(s), more than the limit of "
+             f"{MAX_CHUNKS:.0e} (MAX_CHUNKS); expected a larger chunk_trials (or fewer cells)")
 
 
 # ---------------------------------------------------------------------------
@@ -435,43 +453,74 @@ def cell_parameters(spec: SweepSpec, cell_index: int) -> dict[str, Any]:
     return flat
 
 
-def _count_chunks(spec: SweepSpec, chunk_trials: int) -> int:
+def chunk_size(spec: SweepSpec, steps: int, chunk_trials: int | None = None) -> int:
+    """Trials per chunk of a cell of ``steps`` samples per trial.
+
+    ``chunk_trials`` (else the file's ``chunk_trials``) when given; by default
+    sized by work: ``ceil(CHUNK_TRAJ_STEPS / steps)`` trials, at least
+    :data:`MIN_CHUNK_TRIALS`, at most the cell's ``trials``.
+    """
+    explicit = spec.chunk_trials if chunk_trials is None else chunk_trials
+    if explicit is not None:
+        return int(explicit)
+    return min(spec.trials, max(MIN_CHUNK_TRIALS, -(-CHUNK_TRAJ_STEPS // max(steps, 1))))
+
+
+def _count_chunks(spec: SweepSpec, chunk_trials: int | None) -> int:
     """Number of chunks of :func:`chunk_plan` (computed, not enumerated)."""
-    return spec.n_cells * -(-spec.trials // chunk_trials)
+    return sum(cells * -(-spec.trials // chunk_size(spec, _steps(p, h), chunk_trials))
+               for p, h, cells in _step_classes(spec))
+
+
+def _chunking(spec: SweepSpec, chunk_trials: int | None) -> dict[str, Any]:
+    """How a sweep is cut into chunks, as recorded in ``sweep.json`` (``--resume`` must cut it the same way)."""
+    explicit = spec.chunk_trials if chunk_trials is None else int(chunk_trials)
+    if explicit is not None:
+        return {"chunk_trials": explicit}
+    return {"chunk_trials": "auto", "chunk_traj_steps": CHUNK_TRAJ_STEPS, "min_chunk_trials": MIN_CHUNK_TRIALS}
 
 
 def chunk_plan(spec: SweepSpec, chunk_trials: int | None = None) -> list[tuple[int, int, int]]:
-    """All chunks as ``(cell_index, start, stop)`` (trial ids ``start..stop-1``).
+    """All chunks as ``(cell_index, start, stop)`` (trial ids ``start..stop-1``), cells in order.
+
+    ``chunk_trials`` overrides the file's; the chunks of a cell hold
+    :func:`chunk_size` trials (the last one the rest).
 
     Raises
     ------
     SweepError
         When the chunks would be more than :data:`MAX_CHUNKS` (checked before the list is built).
     """
-    size = spec.chunk_trials if chunk_trials is None else int(chunk_trials)
-    if size < 1:
+    if chunk_trials is not None and int(chunk_trials) < 1:
         raise ValueError(f"Expected chunk_trials >= 1, got {chunk_trials}")
-    n_chunks = _count_chunks(spec, size)
+    n_chunks = _count_chunks(spec, chunk_trials)
     if n_chunks > MAX_CHUNKS:
-        raise SweepError(f"{spec.source}: chunk_trials = {size}: {n_chunks:.3g} chunks of {spec.trials} trials x "
-                         f"{spec.n_cells} cell(s), more than the limit of {MAX_CHUNKS:.0e} (MAX_CHUNKS); expected a "
-                         f"larger chunk_trials")
-    return [(c, s, min(s + size, spec.trials)) for c in range(spec.n_cells) for s in range(0, spec.trials, size)]
+        given = spec.chunk_trials if chunk_trials is None else chunk_trials
+        raise SweepError(f"{spec.source}: chunk_trials = {'auto' if given is None else given}: {n_chunks:.3g} chunks "
+                         f"of {spec.trials} trials x {spec.n_cells} cell(s), more than the limit of {MAX_CHUNKS:.0e} "
+                         f"(MAX_CHUNKS); expected a larger chunk_trials")
+    sizes = {(p, h): chunk_size(spec, _steps(p, h), chunk_trials) for p, h, _ in _step_classes(spec)}
+    plan: list[tuple[int, int, int]] = []
+    for c in range(spec.n_cells):
+        cp = cell_parameters(spec, c)
+        size = sizes[cp["period"], cp["horizon"]]
+        plan.extend((c, s, min(s + size, spec.trials)) for s in range(0, spec.trials, size))
+    return plan
 
 
 def _initial_states(spec: SweepSpec, root_seed: int, trial_ids: NDArray[np.int64]) -> NDArray[np.float64]:
-    init = spec.base["initial"]
-    if init["kind"] == "fixed":
-        return np.broadcast_to(np.array(init["pose"]), (len(trial_ids), 8)).copy()
-    from dqhybrid.algebra import from_rotation_translation
+    """Initial poses of trials ``trial_ids``: each a function of ``(root_seed, trial)`` alone.
 
-    out = np.empty((len(trial_ids), 8))
-    for j, t in enumerate(trial_ids):
-        g = np.random.default_rng(np.random.SeedSequence(root_seed, spawn_key=(int(t), 1)))
-        q = g.standard_normal(4)  # uniform on S^3 (Haar) after normalisation
-        p = init["translation_scale"] * g.uniform(-1.0, 1.0, 3)
-        out[j] = from_rotation_translation(q / np.linalg.norm(q), p)
-    return out
+    ``uniform_random``: :func:`dqhybrid.montecarlo.initial.random_poses` (drawn
+    in compiled code from the counter-based stream); ``fixed``: the pose.
+    """
+    init = spec.base["initial"]
+    ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
+    if init["kind"] == "fixed":
+        return np.broadcast_to(np.array(init["pose"]), (ids.size, 8)).copy()
+    from dqhybrid.montecarlo.initial import random_poses
+
+    return random_poses(root_seed, ids, init["translation_scale"])
 
 
 def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids: ArrayLike, *,
@@ -640,7 +689,7 @@ def run_sweep(
     resume : bool
         Skip chunks already written; without it an existing result directory is an error.
     chunk_trials : int, optional
-        Override the file's ``chunk_trials``.
+        Override the file's ``chunk_trials`` (default: the file's, else sized by work; :func:`chunk_size`).
     on_chunk_done : callable, optional
         Called as ``on_chunk_done(cell, start, stop)`` after each chunk is written.
 
@@ -656,14 +705,14 @@ def run_sweep(
     out_dir = Path(out_dir)
     chunks_dir = out_dir / "chunks"
     plan = chunk_plan(spec, chunk_trials)
-    manifest = {"digest": spec.digest, "chunk_trials": spec.chunk_trials if chunk_trials is None else int(chunk_trials),
-                "source": spec.source}
+    chunking = _chunking(spec, chunk_trials)
+    manifest = {"digest": spec.digest, **chunking, "source": spec.source}
     old = _check_out_dir(out_dir, resume)  # (writes nothing)
-    if old is not None and (old.get("digest") != manifest["digest"] or old.get("chunk_trials") != manifest["chunk_trials"]):
+    if old is not None and (old.get("digest") != spec.digest or {k: old.get(k) for k in chunking} != chunking):
         raise ValueError(
             f"{out_dir} holds results of a different sweep or chunking (digest {old.get('digest')}, "
-            f"chunk_trials {old.get('chunk_trials')}); cannot resume with digest {manifest['digest']}, "
-            f"chunk_trials {manifest['chunk_trials']}"
+            f"chunk_trials {old.get('chunk_trials')}); cannot resume with digest {spec.digest}, "
+            f"chunk_trials {chunking['chunk_trials']}"
         )
     try:
         on_disk = {e.name for e in os.scandir(chunks_dir)} if chunks_dir.is_dir() else set()
@@ -672,19 +721,28 @@ def run_sweep(
     todo = [c for c in plan if _chunk_name(*c) not in on_disk]
     with contextlib.ExitStack() as stack:
         client = stack.enter_context(_dask_client(scheduler, workers)) if backend == "dask" and todo else None
-        _run_todo(spec, out_dir, todo, manifest, backend, workers, client, quiet, on_chunk_done)
+        fresh = _run_todo(spec, out_dir, todo, manifest, backend, workers, client, quiet, on_chunk_done)
     if not write_summary:
         return None
-    table = read_results(out_dir)
-    summary = summarize(table, spec)
+    # the chunks of this run as they were written, the others (of a resumed run) read back
+    parts = []
+    for c in plan:
+        name = _chunk_name(*c)
+        parts.append(fresh[name] if name in fresh else pq.read_table(chunks_dir / name, columns=list(_SUMMARY_COLUMNS)))
+    summary = summarize(pa.concat_tables(parts), spec)
     _replace_atomic(out_dir / "summary.parquet", lambda tmp: summary.to_parquet(tmp))
     _replace_atomic(out_dir / "summary.csv", lambda tmp: summary.to_csv(tmp, index=False))
     return summary
 
 
 def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], manifest: dict[str, Any],
-              backend: str, workers: int | None, client: Any, quiet: bool, on_chunk_done: Callable[[int, int, int], object] | None) -> None:
-    """Write the manifest, then simulate and write the chunks of ``todo`` (see :func:`run_sweep`)."""
+              backend: str, workers: int | None, client: Any, quiet: bool,
+              on_chunk_done: Callable[[int, int, int], object] | None) -> dict[str, pa.Table]:
+    """Write the manifest, then simulate and write the chunks of ``todo`` (see :func:`run_sweep`).
+
+    Returns the :data:`_SUMMARY_COLUMNS` of each chunk written, by file name.
+    """
+    fresh: dict[str, pa.Table] = {}
     chunks_dir = out_dir / "chunks"
     mpath = out_dir / "sweep.json"
     try:  # the manifest first: a directory with chunks and no sweep.json is never left behind
@@ -705,7 +763,9 @@ def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], 
 
     def finished(cell: int, start: int, stop: int, table: pa.Table) -> None:
         nonlocal steps_done
-        _write_atomic(table, chunks_dir / _chunk_name(cell, start, stop))
+        name = _chunk_name(cell, start, stop)
+        _write_atomic(table, chunks_dir / name)
+        fresh[name] = table.select(list(_SUMMARY_COLUMNS))
         p = cell_parameters(spec, cell)
         steps_done += (stop - start) * int(round(p["horizon"] / p["period"]))
         bar.update(stop - start)
@@ -738,6 +798,7 @@ def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], 
                 finished(*fut.result())
     finally:
         bar.close()
+    return fresh
 
 
 @contextlib.contextmanager
@@ -794,44 +855,82 @@ def _probe_scheduler(address: str) -> None:
                              f"(SCHEDULER_TIMEOUT_S): {reason}") from None
 
 
-def read_results(out_dir: str | Path) -> pa.Table:
-    """All chunk tables of a result directory, sorted by ``(cell, trial)``."""
+def read_results(out_dir: str | Path, columns: Iterable[str] | None = None) -> pa.Table:
+    """All chunk tables of a result directory, sorted by ``(cell, trial)``.
+
+    ``columns``: read only these (``cell`` and ``trial`` are always read).
+    """
     files = sorted((Path(out_dir) / "chunks").glob("*.parquet"))
     if not files:
         raise FileNotFoundError(f"no chunk files under {Path(out_dir) / 'chunks'}")
-    table = pa.concat_tables([pq.read_table(f) for f in files])
+    cols = None if columns is None else list(dict.fromkeys(["cell", "trial", *columns]))
+    table = pa.concat_tables([pq.read_table(f, columns=cols) for f in files])
     return table.sort_by([("cell", "ascending"), ("trial", "ascending")])
 
 
-def summarize(table: pa.Table, spec: SweepSpec) -> pd.DataFrame:
-    """Per-cell summary as a pandas DataFrame (one row per cell; see the module docstring)."""
-    from scipy import stats
+#: Columns of the chunk tables that :func:`summarize` reads.
+_SUMMARY_COLUMNS = ("cell", "n_switches", "convergence_time", "reached_nearer", "v_increases")
 
-    df = table.to_pandas()
-    rows = []
-    z = stats.norm.ppf(0.975)
-    for cell, g in df.groupby("cell", sort=True):
-        n = len(g)
-        sw = g["n_switches"].to_numpy(dtype=float)
+
+@functools.lru_cache(maxsize=None)
+def _normal_quantile(p: float) -> float:
+    """``scipy.stats.norm.ppf(p)`` (the same number: it is ``scipy.special.ndtri``), without importing scipy.stats."""
+    from scipy.special import ndtri
+
+    return float(ndtri(p))
+
+
+def _t_quantiles(p: float, df: NDArray[np.int64]) -> NDArray[np.float64]:
+    """``scipy.stats.t.ppf(p, df)`` (the same numbers: it is ``scipy.special.stdtrit``), for every ``df >= 1``."""
+    from scipy.special import stdtrit
+
+    return np.asarray(stdtrit(df.astype(np.float64), p), dtype=np.float64)
+
+
+def summarize(table: pa.Table, spec: SweepSpec) -> pd.DataFrame:
+    """Per-cell summary as a pandas DataFrame (one row per cell; see the module docstring).
+
+    Only the columns ``cell``, ``n_switches``, ``convergence_time``,
+    ``reached_nearer`` and ``v_increases`` of ``table`` are read. The
+    intervals are the Student-t (switches) and Wilson (chattering) 95 %
+    intervals, their quantiles from ``scipy.special`` (the functions behind
+    ``scipy.stats.t.ppf`` and ``scipy.stats.norm.ppf``, whose import alone
+    costs most of a second).
+    """
+    cols = {k: table.column(k).to_numpy() for k in _SUMMARY_COLUMNS}
+    order = np.argsort(cols["cell"], kind="stable")
+    if np.any(order != np.arange(order.size)):
+        cols = {k: v[order] for k, v in cols.items()}
+    cells, starts, counts = np.unique(cols["cell"], return_index=True, return_counts=True)
+    sw_all = cols["n_switches"].astype(np.float64)
+    ct_all = cols["convergence_time"].astype(np.float64)
+    nearer_all = cols["reached_nearer"]
+    vinc_all = cols["v_increases"]
+    z = _normal_quantile(0.975)
+    tq = _t_quantiles(0.975, np.maximum(counts - 1, 1))
+    out: dict[str, list[Any]] = {}
+    for j, (cell, start, n) in enumerate(zip(cells.tolist(), starts.tolist(), counts.tolist())):
+        sl = slice(start, start + n)
+        sw = sw_all[sl]
         mean = sw.mean()
-        half = stats.t.ppf(0.975, n - 1) * sw.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
+        half = tq[j] * sw.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
         pc = float(np.mean(sw >= spec.chattering_threshold))
         den = 1 + z * z / n
         centre = (pc + z * z / (2 * n)) / den
         w = z * math.sqrt(pc * (1 - pc) / n + z * z / (4 * n * n)) / den
-        ct = g["convergence_time"].to_numpy()
+        ct = ct_all[sl]
         ct = ct[~np.isnan(ct)]
         q = np.quantile(ct, [0.5, 0.9]) if ct.size else [math.nan, math.nan]
-        row = {k: v for k, v in cell_parameters(spec, int(cell)).items()}
+        row = {"cell": int(cell), **cell_parameters(spec, int(cell))}
         row.update({
-            "cell": int(cell), "trials": n, "switches_mean": mean, "switches_ci_low": mean - half,
+            "trials": n, "switches_mean": mean, "switches_ci_low": mean - half,
             "switches_ci_high": mean + half, "p_chattering": pc, "p_chattering_ci_low": max(0.0, centre - w),
             "p_chattering_ci_high": min(1.0, centre + w), "fraction_converged": ct.size / n,
             "convergence_time_q50": q[0], "convergence_time_q90": q[1],
-            "fraction_nearer": float(g["reached_nearer"].mean()), "v_increases_mean": float(g["v_increases"].mean()),
+            "fraction_nearer": float(nearer_all[sl].mean()), "v_increases_mean": float(vinc_all[sl].mean()),
         })
-        rows.append(row)
+        for k, v in row.items():
+            out.setdefault(k, []).append(v)
     import pandas as pd
 
-    cols = ["cell"] + [c for c in rows[0] if c != "cell"]
-    return pd.DataFrame(rows)[cols]
+    return pd.DataFrame(out)
