@@ -47,3 +47,27 @@ def test_cli_bench_writes_json(tmp_path, monkeypatch, capsys):
 def test_cli_bench_unwritable_json(tmp_path, capsys):
     assert main(["bench", "--quick", "--json", str(tmp_path / "no" / "b.json")]) == 2
     assert "--json" in capsys.readouterr().err
+
+
+def test_run_sweep_bench_reports_end_to_end_kernel_and_ratio(tmp_path):
+    f = tmp_path / "tiny.toml"
+    f.write_text("""
+seed = 1
+trials = 8
+[base]
+controller = { kind = "hybrid", k1 = 1.0, k2 = 1.0, delta = 0.3 }
+noise = { kind = "eta_gaussian", std = 0.1 }
+period = 0.01
+horizon = 0.1
+initial = { kind = "uniform_random" }
+[grid]
+"noise.std" = [0.0, 0.2]
+""")
+    r = bench.run_sweep_bench([str(f)], repeats=2)
+    t = r["files"]["tiny.toml"]
+    assert t["traj_steps"] == 2 * 8 * 10 and t["cells"] == 2 and t["trials"] == 8
+    assert len(t["repeats"]["end_to_end"]) == len(t["repeats"]["kernel"]) == 2
+    assert t["end_to_end_traj_steps_per_s"] == max(t["repeats"]["end_to_end"])
+    assert t["ratio"] == t["end_to_end_traj_steps_per_s"] / t["kernel_traj_steps_per_s"]
+    assert "tiny.toml" in bench.format_sweep_table(r) and "ratio" in bench.format_sweep_table(r)
+    assert bench.run_sweep_bench([str(f)], trials=3, repeats=1)["files"]["tiny.toml"]["traj_steps"] == 2 * 3 * 10

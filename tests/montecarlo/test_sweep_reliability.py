@@ -393,3 +393,147 @@ def test_ctrl_c_during_a_dask_sweep_prints_one_line_and_resume_finishes_it(tmp_p
     import pandas as pd
 
     pd.testing.assert_frame_equal(pd.read_csv(out / "summary.csv"), pd.read_csv(tmp_path / "whole" / "summary.csv"))
+
+
+# ---------------------------------------------------------------------------
+# 7. what surrounds the kernel: initial poses, chunk sizes, the summary
+# ---------------------------------------------------------------------------
+
+
+def test_initial_poses_depend_only_on_seed_and_trial():
+    import numpy as np
+
+    from dqhybrid.algebra import is_unit
+    from dqhybrid.montecarlo.initial import random_poses
+
+    ids = np.arange(1000)
+    x = random_poses(7, ids, 0.5)
+    assert x.shape == (1000, 8) and bool(np.all(is_unit(x, atol=1e-12)))
+    np.testing.assert_array_equal(np.concatenate([random_poses(7, ids[:3], 0.5), random_poses(7, ids[3:], 0.5)]), x)
+    np.testing.assert_array_equal(random_poses(7, ids[::-1], 0.5), x[::-1])
+    np.testing.assert_array_equal(random_poses(7, [999, 5], 0.5), x[[999, 5]])
+    assert not np.any(np.all(random_poses(8, ids, 0.5) == x, axis=1))  # another seed, other poses
+    with pytest.raises(ValueError, match="trial ids >= 0"):
+        random_poses(7, [-1])
+
+
+def test_initial_poses_are_the_documented_counter_stream_numbers():
+    import numpy as np
+
+    from dqhybrid.algebra import from_rotation_translation
+    from dqhybrid.montecarlo.initial import initial_key, random_poses
+    from dqhybrid.streams.counter import random_bits, standard_normals, uniform_open
+
+    ids = np.arange(0, 40_000, 7)
+    k0, k1 = initial_key(2017)
+    words = np.random.SeedSequence(2017, spawn_key=(0x696E6974, 0)).generate_state(2, np.uint32)
+    assert (int(k0), int(k1)) == (int(words[0]), int(words[1]))
+    n = ids.astype(np.uint64)[:, None] * np.uint64(8)
+    q = standard_normals(k0, k1, n + np.arange(4, dtype=np.uint64))
+    u = uniform_open(random_bits(k0, k1, n + np.arange(4, 7, dtype=np.uint64), np.uint64(0)))
+    ref = from_rotation_translation(q / np.linalg.norm(q, axis=-1, keepdims=True), 2.0 * (2.0 * u - 1.0))
+    np.testing.assert_allclose(random_poses(2017, ids, 2.0), ref, rtol=0, atol=1e-15)
+
+
+def test_initial_poses_are_uniform_rotations_and_translations():
+    import numpy as np
+
+    from dqhybrid.algebra import translation
+    from dqhybrid.montecarlo.initial import random_poses
+
+    x = random_poses(3, np.arange(40_000), 2.0)
+    r = x[:, :4]
+    assert np.all(np.abs(r.mean(axis=0)) < 0.015)  # Haar on S^3: E[q] = 0, E[q_i^2] = 1/4
+    np.testing.assert_allclose((r * r).mean(axis=0), 0.25, atol=0.006)
+    p = translation(x)
+    assert p.min() > -2.0 and p.max() < 2.0
+    assert np.all(np.abs(p.mean(axis=0)) < 0.04)
+    np.testing.assert_allclose(p.var(axis=0), 4.0 / 3.0, rtol=0.03)  # uniform on (-2, 2)
+
+
+def test_sweep_initial_states_are_those_poses(spec):
+    import numpy as np
+
+    from dqhybrid.montecarlo.initial import random_poses
+
+    np.testing.assert_array_equal(S._initial_states(spec, 7, np.arange(6)), random_poses(7, np.arange(6), 0.5))
+
+
+WORK = SWEEP.replace("chunk_trials = 4\n", "").replace("horizon = 0.4", "horizon = 10.0").replace(
+    '"noise.std" = [0.0, 0.3]', '"noise.std" = [0.0, 0.3]\nperiod = [0.01, 0.05]')
+
+
+def test_default_chunks_are_sized_by_work_and_an_explicit_chunk_trials_wins():
+    spec = S.parse_sweep(WORK.replace("trials = 6", "trials = 40000"), source="w.toml")
+    assert spec.chunk_trials is None
+    big = -(-S.CHUNK_TRAJ_STEPS // 1000)  # period 0.01: 1000 samples per trial
+    assert S.chunk_size(spec, 1000) == big and S.chunk_size(spec, 200) == 40000  # (capped at the cell's trials)
+    assert S.chunk_size(spec, 10**8) == S.MIN_CHUNK_TRIALS
+    plan = S.chunk_plan(spec)
+    for c in range(spec.n_cells):
+        mine = [(a, b) for cc, a, b in plan if cc == c]
+        steps = S._steps(S.cell_parameters(spec, c)["period"], 10.0)
+        size = big if steps == 1000 else 40000
+        assert mine == [(a, min(a + size, 40000)) for a in range(0, 40000, size)]
+    assert len(plan) == S._count_chunks(spec, None) == 4 * 3 + 4 * 1
+    assert S.chunk_size(spec, 1000, chunk_trials=10) == 10 and len(S.chunk_plan(spec, chunk_trials=10000)) == 8 * 4
+    explicit = S.parse_sweep(WORK.replace("seed = 7", "seed = 7\nchunk_trials = 3"), source="w.toml")
+    assert {b - a for _, a, b in S.chunk_plan(explicit)} == {3}
+
+
+def test_the_shipped_maps_run_one_chunk_per_cell():
+    from importlib import resources
+
+    for name in ("hysteresis_map.toml", "discontinuous_map.toml"):
+        path = resources.files("dqhybrid.montecarlo").joinpath("sweeps", name)
+        spec = S.parse_sweep(path.read_text(), source=name)
+        assert spec.chunk_trials is None
+        assert [(c, 0, spec.trials) for c in range(spec.n_cells)] == S.chunk_plan(spec)
+
+
+def test_the_manifest_records_the_chunking_and_resume_keeps_it(tmp_path):
+    import json
+
+    spec = S.parse_sweep(WORK.replace("horizon = 10.0", "horizon = 0.2"), source="w.toml")
+    out = tmp_path / "o"
+    S.run_sweep(spec, out)
+    m = json.loads((out / "sweep.json").read_text())
+    assert m["chunk_trials"] == "auto" and m["chunk_traj_steps"] == S.CHUNK_TRAJ_STEPS
+    assert m["min_chunk_trials"] == S.MIN_CHUNK_TRIALS
+    S.run_sweep(spec, out, resume=True)
+    with pytest.raises(ValueError, match=r"different sweep or chunking .*chunk_trials auto\); cannot resume .* "
+                                         r"chunk_trials 2$"):
+        S.run_sweep(spec, out, resume=True, chunk_trials=2)
+
+
+def test_summary_intervals_are_student_t_and_wilson(spec, tmp_path):
+    import math
+
+    import numpy as np
+    from scipy import stats
+
+    summary = S.run_sweep(spec, tmp_path / "o")
+    df = S.read_results(tmp_path / "o").to_pandas()
+    z = stats.norm.ppf(0.975)
+    for cell, g in df.groupby("cell"):
+        row = summary[summary["cell"] == cell].iloc[0]
+        sw = g["n_switches"].to_numpy(dtype=float)
+        n = sw.size
+        half = stats.t.ppf(0.975, n - 1) * sw.std(ddof=1) / math.sqrt(n)
+        assert row["switches_ci_low"] == sw.mean() - half and row["switches_ci_high"] == sw.mean() + half
+        pc = float(np.mean(sw >= 10))
+        centre = (pc + z * z / (2 * n)) / (1 + z * z / n)
+        w = z * math.sqrt(pc * (1 - pc) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+        assert row["p_chattering_ci_low"] == max(0.0, centre - w)
+        assert row["p_chattering_ci_high"] == min(1.0, centre + w)
+    assert S._t_quantiles(0.975, np.array([1, 5, 199])).tolist() == [stats.t.ppf(0.975, d) for d in (1, 5, 199)]
+
+
+def test_a_sweep_does_not_import_scipy_stats(tmp_path):
+    code = ("import sys\nfrom dqhybrid.montecarlo import sweep as S\n"
+            f"spec = S.parse_sweep({SWEEP!r}, 't.toml')\nS.run_sweep(spec, {str(tmp_path / 'o')!r})\n"
+            "print('scipy.stats' in sys.modules)")
+    env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "False"

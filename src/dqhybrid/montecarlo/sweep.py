@@ -775,8 +775,7 @@ def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], 
 
     try:
         if backend == "local":
-            for cell, start, stop in todo:
-                finished(*_run_chunk_job(spec, cell, start, stop, None))
+            _run_local(spec, todo, finished)
         elif backend == "processes":
             import concurrent.futures as cf
 
@@ -799,6 +798,29 @@ def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], 
     finally:
         bar.close()
     return fresh
+
+
+def _run_local(spec: SweepSpec, todo: list[tuple[int, int, int]],
+               finished: Callable[[int, int, int, pa.Table], None]) -> None:
+    """The chunks of ``todo`` in order, each simulated while the previous one is written (in this thread).
+
+    One chunk runs ahead in a helper thread (the kernel releases the GIL), so
+    writing a chunk's Parquet file overlaps the next chunk's simulation; the
+    results are those of running them one after the other. On an exception
+    (Ctrl-C included) the chunk running ahead is abandoned unwritten.
+    """
+    import concurrent.futures as cf
+
+    pool = cf.ThreadPoolExecutor(max_workers=1, thread_name_prefix="dqhybrid-sweep")
+    try:
+        ahead = None
+        for k, (cell, start, stop) in enumerate(todo):
+            job = ahead if ahead is not None else pool.submit(_run_chunk_job, spec, cell, start, stop, None)
+            result = job.result()
+            ahead = pool.submit(_run_chunk_job, spec, *todo[k + 1], None) if k + 1 < len(todo) else None
+            finished(*result)
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 @contextlib.contextmanager
