@@ -21,7 +21,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="existing Dask scheduler (with --backend dask); it must answer within 10 s")
     p.add_argument("--workers", type=int, default=None, metavar="N", help="processes or loopback Dask workers")
-    p.add_argument("--chunk-trials", type=int, default=None, metavar="N", help="override the file's chunk_trials")
+    p.add_argument("--chunk-trials", type=int, default=None, metavar="N",
+                   help="trials per chunk, overriding the file's chunk_trials (default: sized by work)")
     p.add_argument("--resume", action="store_true", help="skip chunks already written in DIR")
     p.add_argument("--no-plots", action="store_true", help="do not write heat-map PNGs")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
