@@ -5,7 +5,7 @@ cell::
 
     seed = 2017            # root seed (int >= 0)
     trials = 200           # trials per cell
-    chunk_trials = 100     # trials per chunk (one Parquet file each); default 256
+    chunk_trials = 100     # trials per chunk (one Parquet file each); default: sized by work, see below
     chattering_threshold = 10
     noise_source = "counter"   # or "pcg64" (the default); see below
 
@@ -25,9 +25,13 @@ cell::
 
 Cells are the Cartesian product of the grid lists, in file order (the last key
 varies fastest). **Common random numbers**: trial ``i`` of every cell uses the
-noise stream of ``(seed, i)`` (see ``noise_source`` below) and the initial state drawn from
-``SeedSequence(seed, spawn_key=(i, 1))``, so cells differ only by their
-parameters, which sharpens comparisons between neighbouring cells.
+noise stream of ``(seed, i)`` (see ``noise_source`` below) and the initial
+state of ``(seed, i)`` (for ``uniform_random``: numbers ``8i .. 8i+6`` of
+the counter-based stream under the key of ``SeedSequence(seed,
+spawn_key=(0x696E6974, 0))``, drawn in compiled code; see
+:mod:`dqhybrid.montecarlo.initial`),
+so cells differ only by their parameters, which sharpens comparisons between
+neighbouring cells, and no result depends on how the trials are chunked.
 ``noise_source`` picks the stream (both keyed by ``(seed, i)``): ``"pcg64"``
 (default), the per-trial PCG64 generators of ``trial_rng``, or
 ``"counter"``, the counter-based stream generated inside the compiled
@@ -35,10 +39,23 @@ kernel (:mod:`dqhybrid.streams.counter`), about 4.5x faster for the
 hybrid and continuous laws with eta-Gaussian noise (the kernel's fast loop;
 for the other laws the simulation, not the noise, dominates).
 
-:func:`run_chunk` is the one pure function that simulates a chunk; the
-backends (``local``, ``processes``, ``dask``) only distribute chunks. Each chunk
+A chunk is a run of consecutive trials of one cell. By default it is sized
+by work (:func:`chunk_size`): ``ceil(CHUNK_TRAJ_STEPS / samples)`` trials,
+:data:`CHUNK_TRAJ_STEPS` = 2^24 trajectory-steps, at least
+:data:`MIN_CHUNK_TRIALS` = 256 trials and at most the cell's, so that cheap
+cells are not cut into many small calls of the kernel; ``chunk_trials`` (or
+``--chunk-trials``) fixes it. :func:`run_chunk` is the one pure function that
+simulates a chunk; the backends (``local``, ``processes``, ``dask``) only distribute chunks. Each chunk
 is written atomically (temporary file + :func:`os.replace`) to
 ``OUT/chunks/``; ``resume=True`` skips chunks whose file exists.
+
+**Limits** (checked by :func:`parse_sweep` before anything runs, with
+the key, its value, the limit and the estimated work in the message):
+at most :data:`MAX_STEPS_PER_TRIAL` = 1e9 samples ``horizon / period`` per
+trial in any cell, :data:`MAX_TRIALS` = 1e9 trials per cell,
+:data:`MAX_TRAJ_STEPS` = 1e13 trajectory-steps (trials x samples summed over
+the cells; about a day at 1e8 per second) and :data:`MAX_CHUNKS` = 1e6
+chunks (so at most 1e6 cells).
 
 Summary per cell (:func:`summarize`): mean switches with a 95% Student-t
 interval; probability of *chattering*, defined as ``n_switches >=
@@ -52,16 +69,20 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import hashlib
-import itertools
 import json
 import math
 import os
 import re
+import signal
 import sys
+import tempfile
+import threading
 import time
 import tomllib
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -83,11 +104,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SweepError",
+    "OutDirError",
+    "SchedulerError",
     "SweepSpec",
     "load_sweep",
     "parse_sweep",
     "cell_parameters",
     "chunk_plan",
+    "chunk_size",
     "run_chunk",
     "run_sweep",
     "read_results",
@@ -96,6 +120,22 @@ __all__ = [
 ]
 
 BACKENDS = ("local", "processes", "dask")
+
+#: Most samples per trial, ``round(horizon / period)``, in any cell.
+MAX_STEPS_PER_TRIAL = 10**9
+#: Most trials per cell.
+MAX_TRIALS = 10**9
+#: Most trajectory-steps of a sweep (trials x samples, summed over the cells): about a day at 1e8 per second.
+MAX_TRAJ_STEPS = 10**13
+#: Most chunks of a sweep (one Parquet file each; a cell is at least one chunk).
+MAX_CHUNKS = 10**6
+#: Default chunk size: enough trials for this many trajectory-steps (trials x samples)...
+CHUNK_TRAJ_STEPS = 2**24
+#: ... and at least this many trials (or all of the cell's); a file's ``chunk_trials`` overrides both.
+MIN_CHUNK_TRIALS = 256
+#: Seconds to wait for an existing Dask scheduler (``scheduler=``, ``--scheduler``) to answer.
+SCHEDULER_TIMEOUT_S = 10.0
+
 _TOP_KEYS = {"seed", "trials", "chunk_trials", "chattering_threshold", "angle_tol", "translation_tol",
              "noise_source", "base", "grid"}
 _BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
@@ -107,6 +147,14 @@ class SweepError(ValueError):
     """A bad sweep file; the message is one line naming file, key, value and what is allowed."""
 
 
+class OutDirError(ValueError):
+    """A result directory that cannot take a sweep's results; one line naming the path and why."""
+
+
+class SchedulerError(ConnectionError):
+    """A Dask scheduler that cannot be reached; one line naming its address and what failed."""
+
+
 @dataclass(frozen=True)
 class SweepSpec:
     """A validated sweep (see the module docstring). Picklable; hashable content via :attr:`digest`."""
@@ -114,7 +162,7 @@ class SweepSpec:
     source: str
     seed: int
     trials: int
-    chunk_trials: int
+    chunk_trials: int | None  # None: sized by work (see chunk_plan)
     chattering_threshold: int
     angle_tol: float
     translation_tol: float
@@ -124,7 +172,7 @@ class SweepSpec:
 
     @property
     def n_cells(self) -> int:
-        return int(np.prod([len(v) for _, v in self.grid])) if self.grid else 1
+        return math.prod(len(v) for _, v in self.grid)  # (a Python int: no overflow however large the grid)
 
     @property
     def digest(self) -> str:
@@ -134,6 +182,8 @@ class SweepSpec:
                    "tol": [self.angle_tol, self.translation_tol]}
         if self.noise_source != "pcg64":  # (digests of pcg64 sweeps are those of files without the key)
             payload["noise_source"] = self.noise_source
+        if self.base["initial"]["kind"] == "uniform_random":  # the random poses' stream (not the PCG64 one of old)
+            payload["initial_stream"] = "counter"
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -215,7 +265,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
             fail(req, None, "missing required key")
     seed = integer("seed", doc.get("seed", 0), 0)
     trials = integer("trials", doc["trials"], 1)
-    chunk_trials = integer("chunk_trials", doc.get("chunk_trials", 256), 1)
+    chunk_trials = integer("chunk_trials", doc["chunk_trials"], 1) if "chunk_trials" in doc else None
     thr = integer("chattering_threshold", doc.get("chattering_threshold", 10), 1)
     angle_tol = num("angle_tol", doc.get("angle_tol", 1e-2))
     translation_tol = num("translation_tol", doc.get("translation_tol", 1e-2))
@@ -320,15 +370,64 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     spec = SweepSpec(source=source, seed=seed, trials=trials, chunk_trials=chunk_trials,
                      chattering_threshold=thr, angle_tol=angle_tol, translation_tol=translation_tol,
                      base=base, grid=tuple(grid), noise_source=noise_source)
-    for c in range(spec.n_cells):
-        cell = cell_parameters(spec, c)
-        if cell["horizon"] < cell["period"]:
-            fail("base.horizon", cell["horizon"], f"expected horizon >= period ({cell['period']}) in every cell")
-        ratio = cell["horizon"] / cell["period"]
-        if abs(ratio - round(ratio)) > PERIOD_TOLERANCE * ratio:
-            fail("base.horizon", cell["horizon"], f"expected a whole number of periods in every cell, got horizon / "
-                 f"period = {ratio:.6g} (period {cell['period']:g})")
+    _check_size(spec, fail)
     return spec
+
+
+def _step_classes(spec: SweepSpec) -> list[tuple[float, float, int]]:
+    """``(period, horizon, cells)``: every (period, horizon) pair of the grid and how many cells have it.
+
+    ``cells`` counts the cells with that pair (the grid's other keys); nothing is enumerated cell by cell.
+    """
+    grid = dict(spec.grid)
+    periods = grid.get("period", (spec.base["period"],))
+    horizons = grid.get("horizon", (spec.base["horizon"],))
+    per_pair = spec.n_cells // (len(periods) * len(horizons))
+    return [(p, h, per_pair) for p in periods for h in horizons]
+
+
+def _steps(period: float, horizon: float) -> int:
+    """Samples of a trial, ``round(horizon / period)`` (the caller has checked it is finite and bounded)."""
+    return int(round(horizon / period))
+
+
+def _check_size(spec: SweepSpec, fail: Callable[[str, object, str], NoReturn]) -> None:
+    """Refuse, before anything runs, a sweep beyond the limits of the module docstring (and torn periods)."""
+    grid_keys = {k for k, _ in spec.grid}
+    pkey = "grid.period" if "period" in grid_keys else "base.period"
+    hkey = "grid.horizon" if "horizon" in grid_keys else "base.horizon"
+    n_cells = spec.n_cells
+    if n_cells > MAX_CHUNKS:
+        sizes = " x ".join(str(len(v)) for _, v in spec.grid)
+        fail("grid", f"{sizes} values", f"{n_cells:.3g} cells, more than the limit of {MAX_CHUNKS:.0e} "
+             f"(MAX_CHUNKS: each cell is at least one chunk)")
+    work = 0
+    for period, horizon, cells in _step_classes(spec):
+        ratio = horizon / period  # (may overflow to inf: then it is over the limit)
+        if ratio > MAX_STEPS_PER_TRIAL:
+            raise SweepError(
+                f"{spec.source}: {hkey} = {horizon!r}, {pkey} = {period!r}: horizon / period = {ratio:.3g} samples "
+                f"per trial, more than the limit of {MAX_STEPS_PER_TRIAL:.0e} (MAX_STEPS_PER_TRIAL); estimated work "
+                f"{ratio * spec.trials * cells:.3g} trajectory-steps for the {cells} cell(s) with this period")
+        if horizon < period:
+            fail("base.horizon", horizon, f"expected horizon >= period ({period}) in every cell")
+        if abs(ratio - round(ratio)) > PERIOD_TOLERANCE * ratio:
+            fail("base.horizon", horizon, f"expected a whole number of periods in every cell, got horizon / "
+                 f"period = {ratio:.6g} (period {period:g})")
+        work += _steps(period, horizon) * cells
+    if spec.trials > MAX_TRIALS:
+        fail("trials", spec.trials, f"more than the limit of {MAX_TRIALS:.0e} trials per cell (MAX_TRIALS); estimated "
+             f"work {work * spec.trials:.3g} trajectory-steps over {n_cells} cell(s)")
+    work *= spec.trials
+    if work > MAX_TRAJ_STEPS:
+        fail("trials", spec.trials, f"estimated work {work:.3g} trajectory-steps (trials x samples over {n_cells} "
+             f"cell(s)), more than the limit of {MAX_TRAJ_STEPS:.0e} (MAX_TRAJ_STEPS, about a day at 1e8 "
+             f"trajectory-steps/s)")
+    n_chunks = _count_chunks(spec, spec.chunk_trials)
+    if n_chunks > MAX_CHUNKS:
+        fail("chunk_trials", "auto" if spec.chunk_trials is None else spec.chunk_trials,
+             f"{n_chunks:.3g} chunks of {spec.trials} trials x {n_cells} cell(s), more than the limit of "
+             f"{MAX_CHUNKS:.0e} (MAX_CHUNKS); expected a larger chunk_trials (or fewer cells)")
 
 
 # ---------------------------------------------------------------------------
@@ -344,34 +443,84 @@ def cell_parameters(spec: SweepSpec, cell_index: int) -> dict[str, Any]:
     flat.update({f"noise.{k}": v for k, v in spec.base["noise"].items()})
     flat["period"] = spec.base["period"]
     flat["horizon"] = spec.base["horizon"]
-    if spec.grid:
-        combo = list(itertools.product(*[v for _, v in spec.grid]))[cell_index]
-        for (key, _), v in zip(spec.grid, combo):
-            flat[key] = v
+    digits = []  # the grid's mixed-radix digits, the last key fastest (itertools.product's order)
+    rest = cell_index
+    for _, values in reversed(spec.grid):
+        rest, digit = divmod(rest, len(values))
+        digits.append(digit)
+    for (key, values), digit in zip(spec.grid, reversed(digits)):
+        flat[key] = values[digit]
     return flat
 
 
+def chunk_size(spec: SweepSpec, steps: int, chunk_trials: int | None = None) -> int:
+    """Trials per chunk of a cell of ``steps`` samples per trial.
+
+    ``chunk_trials`` (else the file's ``chunk_trials``) when given; by default
+    sized by work: ``ceil(CHUNK_TRAJ_STEPS / steps)`` trials, at least
+    :data:`MIN_CHUNK_TRIALS`, at most the cell's ``trials``.
+    """
+    explicit = spec.chunk_trials if chunk_trials is None else chunk_trials
+    if explicit is not None:
+        return int(explicit)
+    return min(spec.trials, max(MIN_CHUNK_TRIALS, -(-CHUNK_TRAJ_STEPS // max(steps, 1))))
+
+
+def _count_chunks(spec: SweepSpec, chunk_trials: int | None) -> int:
+    """Number of chunks of :func:`chunk_plan` (computed, not enumerated)."""
+    return sum(cells * -(-spec.trials // chunk_size(spec, _steps(p, h), chunk_trials))
+               for p, h, cells in _step_classes(spec))
+
+
+def _chunking(spec: SweepSpec, chunk_trials: int | None) -> dict[str, Any]:
+    """How a sweep is cut into chunks, as recorded in ``sweep.json`` (``--resume`` must cut it the same way)."""
+    explicit = spec.chunk_trials if chunk_trials is None else int(chunk_trials)
+    if explicit is not None:
+        return {"chunk_trials": explicit}
+    return {"chunk_trials": "auto", "chunk_traj_steps": CHUNK_TRAJ_STEPS, "min_chunk_trials": MIN_CHUNK_TRIALS}
+
+
 def chunk_plan(spec: SweepSpec, chunk_trials: int | None = None) -> list[tuple[int, int, int]]:
-    """All chunks as ``(cell_index, start, stop)`` (trial ids ``start..stop-1``)."""
-    size = spec.chunk_trials if chunk_trials is None else int(chunk_trials)
-    if size < 1:
+    """All chunks as ``(cell_index, start, stop)`` (trial ids ``start..stop-1``), cells in order.
+
+    ``chunk_trials`` overrides the file's; the chunks of a cell hold
+    :func:`chunk_size` trials (the last one the rest).
+
+    Raises
+    ------
+    SweepError
+        When the chunks would be more than :data:`MAX_CHUNKS` (checked before the list is built).
+    """
+    if chunk_trials is not None and int(chunk_trials) < 1:
         raise ValueError(f"Expected chunk_trials >= 1, got {chunk_trials}")
-    return [(c, s, min(s + size, spec.trials)) for c in range(spec.n_cells) for s in range(0, spec.trials, size)]
+    n_chunks = _count_chunks(spec, chunk_trials)
+    if n_chunks > MAX_CHUNKS:
+        given = spec.chunk_trials if chunk_trials is None else chunk_trials
+        raise SweepError(f"{spec.source}: chunk_trials = {'auto' if given is None else given}: {n_chunks:.3g} chunks "
+                         f"of {spec.trials} trials x {spec.n_cells} cell(s), more than the limit of {MAX_CHUNKS:.0e} "
+                         f"(MAX_CHUNKS); expected a larger chunk_trials")
+    sizes = {(p, h): chunk_size(spec, _steps(p, h), chunk_trials) for p, h, _ in _step_classes(spec)}
+    plan: list[tuple[int, int, int]] = []
+    for c in range(spec.n_cells):
+        cp = cell_parameters(spec, c)
+        size = sizes[cp["period"], cp["horizon"]]
+        plan.extend((c, s, min(s + size, spec.trials)) for s in range(0, spec.trials, size))
+    return plan
 
 
 def _initial_states(spec: SweepSpec, root_seed: int, trial_ids: NDArray[np.int64]) -> NDArray[np.float64]:
-    init = spec.base["initial"]
-    if init["kind"] == "fixed":
-        return np.broadcast_to(np.array(init["pose"]), (len(trial_ids), 8)).copy()
-    from dqhybrid.algebra import from_rotation_translation
+    """Initial poses of trials ``trial_ids``: each a function of ``(root_seed, trial)`` alone.
 
-    out = np.empty((len(trial_ids), 8))
-    for j, t in enumerate(trial_ids):
-        g = np.random.default_rng(np.random.SeedSequence(root_seed, spawn_key=(int(t), 1)))
-        q = g.standard_normal(4)  # uniform on S^3 (Haar) after normalisation
-        p = init["translation_scale"] * g.uniform(-1.0, 1.0, 3)
-        out[j] = from_rotation_translation(q / np.linalg.norm(q), p)
-    return out
+    ``uniform_random``: :func:`dqhybrid.montecarlo.initial.random_poses` (drawn
+    in compiled code from the counter-based stream); ``fixed``: the pose.
+    """
+    init = spec.base["initial"]
+    ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
+    if init["kind"] == "fixed":
+        return np.broadcast_to(np.array(init["pose"]), (ids.size, 8)).copy()
+    from dqhybrid.montecarlo.initial import random_poses
+
+    return random_poses(root_seed, ids, init["translation_scale"])
 
 
 def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids: ArrayLike, *,
@@ -423,10 +572,85 @@ def _chunk_name(cell: int, start: int, stop: int) -> str:
     return f"cell{cell:05d}_trials{start:08d}-{stop:08d}.parquet"
 
 
-def _write_atomic(table: pa.Table, path: Path) -> None:
+def _replace_atomic(path: Path, write: Callable[[Path], object]) -> None:
+    """``write(tmp)`` to a temporary file next to ``path``, then :func:`os.replace` it onto ``path``.
+
+    A reader (or a killed run) sees the old file or the new one, never a torn one; the
+    temporary file is removed if ``write`` fails.
+    """
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _write_atomic(table: pa.Table, path: Path) -> None:
+    _replace_atomic(path, lambda tmp: pq.write_table(table, tmp))
+
+
+#: Kernel pseudo-filesystems: never a result directory (as root, some of their folders accept new entries).
+_PSEUDO_FS = (Path("/proc"), Path("/sys"))
+
+
+def _check_out_dir(out_dir: Path, resume: bool) -> dict[str, Any] | None:
+    """Check, writing nothing, that ``out_dir`` can take the results; its manifest when it holds a sweep.
+
+    ``out_dir`` must be a new directory (its nearest existing ancestor a writable
+    directory), an empty one, or one holding a sweep (``sweep.json``), the latter only
+    with ``resume``. Writability is probed by creating and removing a temporary file
+    (``os.access`` says yes to root everywhere).
+
+    Raises
+    ------
+    OutDirError
+        ``out_dir`` is a file, sits under a file or under ``/proc`` or ``/sys``, is not
+        writable, or is a non-empty directory that holds no sweep.
+    FileExistsError
+        ``out_dir`` holds a sweep and ``resume`` is False.
+    """
+    where = f"cannot write the results to {out_dir}"
+    real = Path(os.path.realpath(out_dir))
+    for pseudo in _PSEUDO_FS:
+        if real == pseudo or pseudo in real.parents:
+            raise OutDirError(f"{where}: it is under {pseudo}, a kernel pseudo-filesystem")
+    manifest = None
+    if out_dir.exists():
+        if not out_dir.is_dir():
+            raise OutDirError(f"{where}: it is a file, not a directory")
+        mpath = out_dir / "sweep.json"
+        if mpath.is_file():
+            if not resume:
+                raise FileExistsError(f"{out_dir} already holds sweep results; pass resume=True (--resume) or another "
+                                      f"directory")
+            try:
+                manifest = json.loads(mpath.read_text(encoding="utf-8"))
+                if not isinstance(manifest, dict):
+                    raise ValueError("not a JSON object")
+            except (OSError, ValueError) as exc:
+                raise OutDirError(f"cannot resume in {out_dir}: {mpath} is not a sweep manifest ({exc})") from None
+        else:
+            try:
+                entries = next(os.scandir(out_dir), None) is not None
+            except OSError as exc:
+                raise OutDirError(f"{where}: cannot list it ({exc.strerror})") from None
+            if entries:
+                raise OutDirError(f"{where}: it is a non-empty directory without a sweep.json (not a sweep's results); "
+                                  f"expected a new or empty directory, or a sweep's result directory")
+        probe = out_dir
+    else:
+        probe = next(a for a in out_dir.absolute().parents if a.exists())
+        if not probe.is_dir():
+            raise OutDirError(f"{where}: {probe} is a file, not a directory")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".dqhybrid-probe-", dir=probe)
+    except OSError as exc:
+        raise OutDirError(f"{where}: cannot create files in {probe} ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(tmp)
+    return manifest
 
 
 def _run_chunk_job(spec: SweepSpec, cell: int, start: int, stop: int, threads: int | None) -> tuple[int, int, int,
@@ -460,11 +684,12 @@ def run_sweep(
     workers : int, optional
         Processes (``processes``) or loopback Dask workers (default 2).
     scheduler : str, optional
-        Address of an existing Dask scheduler (``dask`` backend only).
+        Address of an existing Dask scheduler (``dask`` backend only); it must answer within
+        :data:`SCHEDULER_TIMEOUT_S` (else :class:`SchedulerError`, before anything is written).
     resume : bool
         Skip chunks already written; without it an existing result directory is an error.
     chunk_trials : int, optional
-        Override the file's ``chunk_trials``.
+        Override the file's ``chunk_trials`` (default: the file's, else sized by work; :func:`chunk_size`).
     on_chunk_done : callable, optional
         Called as ``on_chunk_done(cell, start, stop)`` after each chunk is written.
 
@@ -480,22 +705,52 @@ def run_sweep(
     out_dir = Path(out_dir)
     chunks_dir = out_dir / "chunks"
     plan = chunk_plan(spec, chunk_trials)
-    manifest = {"digest": spec.digest, "chunk_trials": spec.chunk_trials if chunk_trials is None else int(chunk_trials),
-                "source": spec.source}
+    chunking = _chunking(spec, chunk_trials)
+    manifest = {"digest": spec.digest, **chunking, "source": spec.source}
+    old = _check_out_dir(out_dir, resume)  # (writes nothing)
+    if old is not None and (old.get("digest") != spec.digest or {k: old.get(k) for k in chunking} != chunking):
+        raise ValueError(
+            f"{out_dir} holds results of a different sweep or chunking (digest {old.get('digest')}, "
+            f"chunk_trials {old.get('chunk_trials')}); cannot resume with digest {spec.digest}, "
+            f"chunk_trials {chunking['chunk_trials']}"
+        )
+    try:
+        on_disk = {e.name for e in os.scandir(chunks_dir)} if chunks_dir.is_dir() else set()
+    except OSError as exc:
+        raise OutDirError(f"cannot read {chunks_dir}: {exc.strerror}") from None
+    todo = [c for c in plan if _chunk_name(*c) not in on_disk]
+    with contextlib.ExitStack() as stack:
+        client = stack.enter_context(_dask_client(scheduler, workers)) if backend == "dask" and todo else None
+        fresh = _run_todo(spec, out_dir, todo, manifest, backend, workers, client, quiet, on_chunk_done)
+    if not write_summary:
+        return None
+    # the chunks of this run as they were written, the others (of a resumed run) read back
+    parts = []
+    for c in plan:
+        name = _chunk_name(*c)
+        parts.append(fresh[name] if name in fresh else pq.read_table(chunks_dir / name, columns=list(_SUMMARY_COLUMNS)))
+    summary = summarize(pa.concat_tables(parts), spec)
+    _replace_atomic(out_dir / "summary.parquet", lambda tmp: summary.to_parquet(tmp))
+    _replace_atomic(out_dir / "summary.csv", lambda tmp: summary.to_csv(tmp, index=False))
+    return summary
+
+
+def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], manifest: dict[str, Any],
+              backend: str, workers: int | None, client: Any, quiet: bool,
+              on_chunk_done: Callable[[int, int, int], object] | None) -> dict[str, pa.Table]:
+    """Write the manifest, then simulate and write the chunks of ``todo`` (see :func:`run_sweep`).
+
+    Returns the :data:`_SUMMARY_COLUMNS` of each chunk written, by file name.
+    """
+    fresh: dict[str, pa.Table] = {}
+    chunks_dir = out_dir / "chunks"
     mpath = out_dir / "sweep.json"
-    if mpath.exists():
-        old = json.loads(mpath.read_text())
-        if not resume:
-            raise FileExistsError(f"{out_dir} already holds sweep results; pass resume=True (--resume) or another directory")
-        if old.get("digest") != manifest["digest"] or old.get("chunk_trials") != manifest["chunk_trials"]:
-            raise ValueError(
-                f"{out_dir} holds results of a different sweep or chunking (digest {old.get('digest')}, "
-                f"chunk_trials {old.get('chunk_trials')}); cannot resume with digest {manifest['digest']}, "
-                f"chunk_trials {manifest['chunk_trials']}"
-            )
-    chunks_dir.mkdir(parents=True, exist_ok=True)
-    mpath.write_text(json.dumps(manifest, indent=2))
-    todo = [c for c in plan if not (chunks_dir / _chunk_name(*c)).exists()]
+    try:  # the manifest first: a directory with chunks and no sweep.json is never left behind
+        out_dir.mkdir(parents=True, exist_ok=True)
+        _replace_atomic(mpath, lambda tmp: tmp.write_text(json.dumps(manifest, indent=2), encoding="utf-8"))
+        chunks_dir.mkdir(exist_ok=True)
+    except OSError as exc:
+        raise OutDirError(f"cannot write the results to {out_dir}: {exc.strerror or exc}") from None
     total = spec.trials * spec.n_cells
     done0 = total - sum(stop - start for _, start, stop in todo)
 
@@ -508,7 +763,9 @@ def run_sweep(
 
     def finished(cell: int, start: int, stop: int, table: pa.Table) -> None:
         nonlocal steps_done
-        _write_atomic(table, chunks_dir / _chunk_name(cell, start, stop))
+        name = _chunk_name(cell, start, stop)
+        _write_atomic(table, chunks_dir / name)
+        fresh[name] = table.select(list(_SUMMARY_COLUMNS))
         p = cell_parameters(spec, cell)
         steps_done += (stop - start) * int(round(p["horizon"] / p["period"]))
         bar.update(stop - start)
@@ -518,8 +775,7 @@ def run_sweep(
 
     try:
         if backend == "local":
-            for cell, start, stop in todo:
-                finished(*_run_chunk_job(spec, cell, start, stop, None))
+            _run_local(spec, todo, finished)
         elif backend == "processes":
             import concurrent.futures as cf
 
@@ -533,72 +789,170 @@ def run_sweep(
                         f.cancel()
                     raise
         else:
-            from dask.distributed import Client, LocalCluster, as_completed
+            from dask.distributed import as_completed
 
-            cluster = None
-            if scheduler is not None:
-                client = Client(scheduler)
-            else:
-                cluster = LocalCluster(n_workers=workers or 2, processes=True, threads_per_worker=1,
-                                       dashboard_address=None)
-                client = Client(cluster)
-            try:
-                dask_futs = [client.submit(_run_chunk_job, spec, c, s, e, 1, pure=False) for c, s, e in todo]
-                for fut in as_completed(dask_futs):
-                    finished(*fut.result())
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+            assert client is not None
+            dask_futs = [client.submit(_run_chunk_job, spec, c, s, e, 1, pure=False) for c, s, e in todo]
+            for fut in as_completed(dask_futs):
+                finished(*fut.result())
     finally:
         bar.close()
-    if not write_summary:
-        return None
-    table = read_results(out_dir)
-    summary = summarize(table, spec)
-    summary.to_parquet(out_dir / "summary.parquet")
-    summary.to_csv(out_dir / "summary.csv", index=False)
-    return summary
+    return fresh
 
 
-def read_results(out_dir: str | Path) -> pa.Table:
-    """All chunk tables of a result directory, sorted by ``(cell, trial)``."""
+def _run_local(spec: SweepSpec, todo: list[tuple[int, int, int]],
+               finished: Callable[[int, int, int, pa.Table], None]) -> None:
+    """The chunks of ``todo`` in order, each simulated while the previous one is written (in this thread).
+
+    One chunk runs ahead in a helper thread (the kernel releases the GIL), so
+    writing a chunk's Parquet file overlaps the next chunk's simulation; the
+    results are those of running them one after the other. On an exception
+    (Ctrl-C included) the chunk running ahead is abandoned unwritten.
+    """
+    import concurrent.futures as cf
+
+    pool = cf.ThreadPoolExecutor(max_workers=1, thread_name_prefix="dqhybrid-sweep")
+    try:
+        ahead = None
+        for k, (cell, start, stop) in enumerate(todo):
+            job = ahead if ahead is not None else pool.submit(_run_chunk_job, spec, cell, start, stop, None)
+            result = job.result()
+            ahead = pool.submit(_run_chunk_job, spec, *todo[k + 1], None) if k + 1 < len(todo) else None
+            finished(*result)
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+@contextlib.contextmanager
+def _dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
+    """A Dask client: of ``scheduler`` (which must answer within :data:`SCHEDULER_TIMEOUT_S`) or of a loopback cluster.
+
+    The loopback workers ignore SIGINT (they are started with it ignored and
+    inherit that): on Ctrl-C the parent alone stops, then closes them, so the
+    terminal shows one line, not a traceback per worker; distributed's logs
+    are silenced below CRITICAL.
+    """
+    import logging
+
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        _probe_scheduler(scheduler)
+        with Client(scheduler, timeout=SCHEDULER_TIMEOUT_S) as client:
+            yield client
+        return
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
+    try:  # (a Ctrl-C while the workers start is lost: press it again)
+        cluster = LocalCluster(n_workers=workers or 2, processes=True, threads_per_worker=1, dashboard_address=None,
+                               silence_logs=logging.CRITICAL)
+    finally:
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
+    with cluster, Client(cluster) as client:
+        yield client
+
+
+def _probe_scheduler(address: str) -> None:
+    """Connect to the scheduler at ``address`` and hang up; :class:`SchedulerError` when it does not answer.
+
+    (A failed ``Client(address)`` would leave a half-built client whose
+    ``__del__`` prints a traceback at exit: the probe opens a bare connection first.)
+    """
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def probe() -> None:
+        comm = await connect(address, timeout=SCHEDULER_TIMEOUT_S)
+        await comm.close()
+
+    try:
+        asyncio.run(probe())
+    except ValueError as exc:
+        raise SchedulerError(f"--scheduler {address}: not a scheduler address ({exc})") from None
+    except (OSError, asyncio.TimeoutError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {SCHEDULER_TIMEOUT_S:g} s "
+                             f"(SCHEDULER_TIMEOUT_S): {reason}") from None
+
+
+def read_results(out_dir: str | Path, columns: Iterable[str] | None = None) -> pa.Table:
+    """All chunk tables of a result directory, sorted by ``(cell, trial)``.
+
+    ``columns``: read only these (``cell`` and ``trial`` are always read).
+    """
     files = sorted((Path(out_dir) / "chunks").glob("*.parquet"))
     if not files:
         raise FileNotFoundError(f"no chunk files under {Path(out_dir) / 'chunks'}")
-    table = pa.concat_tables([pq.read_table(f) for f in files])
+    cols = None if columns is None else list(dict.fromkeys(["cell", "trial", *columns]))
+    table = pa.concat_tables([pq.read_table(f, columns=cols) for f in files])
     return table.sort_by([("cell", "ascending"), ("trial", "ascending")])
 
 
-def summarize(table: pa.Table, spec: SweepSpec) -> pd.DataFrame:
-    """Per-cell summary as a pandas DataFrame (one row per cell; see the module docstring)."""
-    from scipy import stats
+#: Columns of the chunk tables that :func:`summarize` reads.
+_SUMMARY_COLUMNS = ("cell", "n_switches", "convergence_time", "reached_nearer", "v_increases")
 
-    df = table.to_pandas()
-    rows = []
-    z = stats.norm.ppf(0.975)
-    for cell, g in df.groupby("cell", sort=True):
-        n = len(g)
-        sw = g["n_switches"].to_numpy(dtype=float)
+
+@functools.lru_cache(maxsize=None)
+def _normal_quantile(p: float) -> float:
+    """``scipy.stats.norm.ppf(p)`` (the same number: it is ``scipy.special.ndtri``), without importing scipy.stats."""
+    from scipy.special import ndtri
+
+    return float(ndtri(p))
+
+
+def _t_quantiles(p: float, df: NDArray[np.int64]) -> NDArray[np.float64]:
+    """``scipy.stats.t.ppf(p, df)`` (the same numbers: it is ``scipy.special.stdtrit``), for every ``df >= 1``."""
+    from scipy.special import stdtrit
+
+    return np.asarray(stdtrit(df.astype(np.float64), p), dtype=np.float64)
+
+
+def summarize(table: pa.Table, spec: SweepSpec) -> pd.DataFrame:
+    """Per-cell summary as a pandas DataFrame (one row per cell; see the module docstring).
+
+    Only the columns ``cell``, ``n_switches``, ``convergence_time``,
+    ``reached_nearer`` and ``v_increases`` of ``table`` are read. The
+    intervals are the Student-t (switches) and Wilson (chattering) 95 %
+    intervals, their quantiles from ``scipy.special`` (the functions behind
+    ``scipy.stats.t.ppf`` and ``scipy.stats.norm.ppf``, whose import alone
+    costs most of a second).
+    """
+    cols = {k: table.column(k).to_numpy() for k in _SUMMARY_COLUMNS}
+    order = np.argsort(cols["cell"], kind="stable")
+    if np.any(order != np.arange(order.size)):
+        cols = {k: v[order] for k, v in cols.items()}
+    cells, starts, counts = np.unique(cols["cell"], return_index=True, return_counts=True)
+    sw_all = cols["n_switches"].astype(np.float64)
+    ct_all = cols["convergence_time"].astype(np.float64)
+    nearer_all = cols["reached_nearer"]
+    vinc_all = cols["v_increases"]
+    z = _normal_quantile(0.975)
+    tq = _t_quantiles(0.975, np.maximum(counts - 1, 1))
+    out: dict[str, list[Any]] = {}
+    for j, (cell, start, n) in enumerate(zip(cells.tolist(), starts.tolist(), counts.tolist())):
+        sl = slice(start, start + n)
+        sw = sw_all[sl]
         mean = sw.mean()
-        half = stats.t.ppf(0.975, n - 1) * sw.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
+        half = tq[j] * sw.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
         pc = float(np.mean(sw >= spec.chattering_threshold))
         den = 1 + z * z / n
         centre = (pc + z * z / (2 * n)) / den
         w = z * math.sqrt(pc * (1 - pc) / n + z * z / (4 * n * n)) / den
-        ct = g["convergence_time"].to_numpy()
+        ct = ct_all[sl]
         ct = ct[~np.isnan(ct)]
         q = np.quantile(ct, [0.5, 0.9]) if ct.size else [math.nan, math.nan]
-        row = {k: v for k, v in cell_parameters(spec, int(cell)).items()}
+        row = {"cell": int(cell), **cell_parameters(spec, int(cell))}
         row.update({
-            "cell": int(cell), "trials": n, "switches_mean": mean, "switches_ci_low": mean - half,
+            "trials": n, "switches_mean": mean, "switches_ci_low": mean - half,
             "switches_ci_high": mean + half, "p_chattering": pc, "p_chattering_ci_low": max(0.0, centre - w),
             "p_chattering_ci_high": min(1.0, centre + w), "fraction_converged": ct.size / n,
             "convergence_time_q50": q[0], "convergence_time_q90": q[1],
-            "fraction_nearer": float(g["reached_nearer"].mean()), "v_increases_mean": float(g["v_increases"].mean()),
+            "fraction_nearer": float(nearer_all[sl].mean()), "v_increases_mean": float(vinc_all[sl].mean()),
         })
-        rows.append(row)
+        for k, v in row.items():
+            out.setdefault(k, []).append(v)
     import pandas as pd
 
-    cols = ["cell"] + [c for c in rows[0] if c != "cell"]
-    return pd.DataFrame(rows)[cols]
+    return pd.DataFrame(out)
