@@ -82,6 +82,12 @@ def _hashable(value: object) -> bool:
     return True
 
 
+def _brief(value: object) -> str:
+    """``repr(value)`` on one line (a numpy array's repr spans lines), at most 80 characters."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def _is_real(value: object) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
@@ -253,7 +259,7 @@ class Param:
         if self.kind == "vector":
             arr = np.asarray(value, dtype=np.float64) if not isinstance(value, str) else None
             if arr is None or arr.shape != (self.size,) or not np.all(np.isfinite(arr)):
-                raise ValueError(f"Expected {n} to be {self.size} finite numbers, got {value!r}")
+                raise ValueError(f"Expected {n} to be {self.size} finite numbers, got {_brief(value)}")
             return tuple(float(x) for x in arr)
         if self.kind == "matrix":
             try:
@@ -262,7 +268,7 @@ class Param:
                 arr = None
             k = self.size
             if arr is None or arr.shape != (k, k) or not np.all(np.isfinite(arr)):
-                raise ValueError(f"Expected {n} to be a {k}x{k} matrix of finite numbers, got {value!r}")
+                raise ValueError(f"Expected {n} to be a {k}x{k} matrix of finite numbers, got {_brief(value)}")
             return tuple(tuple(float(x) for x in row) for row in arr)
         if self.kind in ("list", "rows"):
             try:
@@ -272,7 +278,7 @@ class Param:
             want = (1,) if self.kind == "list" else (2,)
             if (arr is None or arr.ndim != want[0] or arr.shape[0] < 1 or not np.all(np.isfinite(arr))
                     or (self.kind == "rows" and arr.shape[1] != self.size)):
-                raise ValueError(f"Expected {n} to be {self.expected()} (finite), got {value!r}")
+                raise ValueError(f"Expected {n} to be {self.expected()} (finite), got {_brief(value)}")
             if self.kind == "list":
                 return tuple(float(x) for x in arr)
             return tuple(tuple(float(x) for x in row) for row in arr)

@@ -82,7 +82,10 @@ def run_batch(controller: Controller, measurement: MeasurementModel | None, x0: 
     check_unit_dq(x0, "x0")
     if trial_ids is None:
         trial_ids = np.arange(x0.shape[0] if x0.ndim == 2 else 1)
-    trial_ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
+    ids = np.asarray(trial_ids)
+    if ids.dtype.kind not in "iu" or ids.ndim > 1:  # float ids would be truncated: 0.5 and 0.7 the same stream
+        raise ValueError(f"Expected trial_ids to be integers of shape (N,), got {ids.shape} {ids.dtype}")
+    trial_ids = ids.astype(np.int64).reshape(-1)
     ntr = trial_ids.size
     if x0.ndim == 2 and x0.shape[0] not in (1, ntr):
         raise ValueError(f"Expected x0 to have {ntr} rows (one per trial), got {x0.shape[0]}")

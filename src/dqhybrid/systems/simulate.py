@@ -103,6 +103,9 @@ PERIOD_TOLERANCE = 1e-9
 
 def check_period_horizon(period: float, horizon: float) -> tuple[float, float, int]:
     """Validate a sample period and a horizon; returns ``(period, horizon, n_samples)``."""
+    for name, v in (("period", period), ("horizon", horizon)):
+        if isinstance(v, (str, bytes, bool, np.bool_)):  # float("1") and float(True) would pass
+            raise TypeError(f"Expected {name} to be a real number, got {type(v).__name__} {v!r}")
     try:
         period = float(period)
         horizon = float(horizon)
@@ -127,6 +130,8 @@ def check_period_horizon(period: float, horizon: float) -> tuple[float, float, i
 
 
 def _check_horizon(horizon: float) -> float:
+    if isinstance(horizon, (str, bytes, bool, np.bool_)):
+        raise TypeError(f"Expected horizon to be a real number, got {type(horizon).__name__} {horizon!r}")
     try:
         h = float(horizon)
     except (TypeError, ValueError):
