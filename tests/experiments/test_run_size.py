@@ -84,3 +84,13 @@ def test_cli_too_large_says_how_to_get_summaries_and_summary_only_works(tmp_path
     assert proc.returncode == 0, proc.stderr
     assert sorted(p.name for p in (tmp_path / "s").iterdir()) == ["manifest.json", "metrics.json"]
     assert json.loads((tmp_path / "s" / "metrics.json").read_text())["summary_only"] is True
+
+
+@pytest.mark.parametrize("save", ["all", "summary"])
+def test_progress_is_reported_by_the_compiled_loops(save):
+    seen = []
+    simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), np.stack([X0, X0, X0]), 30.0, period=0.01,
+             measurement=EtaGaussian(0.1), seed=1, backend="compiled", save=save,
+             progress=lambda d, t: seen.append((d, t)))
+    assert seen and seen[-1] == (3000, 3000) and all(t == 3000 for _, t in seen)
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen)

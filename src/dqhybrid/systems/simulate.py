@@ -298,9 +298,10 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
         A larger run raises :class:`RunTooLargeError` before it starts; ``save="summary"`` keeps
         ``O(N)`` whatever the horizon.
     progress : callable, optional
-        Called as ``progress(done, total)`` (samples) every 1024 samples of the numpy loop, and at
-        its end: for a progress bar of a long run (the compiled loop runs a trajectory at millions of
-        samples per second and does not call it).
+        Called as ``progress(done, total)`` (samples of the run; for a batch, averaged over its
+        trajectories) every 1024 samples of the numpy loop and after every noise chunk of the
+        compiled loops (not from the counter-stream loop of the torque-driven body, which runs whole
+        in one compiled call): for a progress bar of a long run.
 
     Returns
     -------
@@ -393,7 +394,8 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
             arrays, summary = run_compiled(plant, controller, measurement, reference, x0, n, period, seed=seed,
                                            trial_ids=ids, noise_source=noise_source, save_all=(save == "all"),
                                            memory0=m0, angle_tol=angle_tol, translation_tol=translation_tol,
-                                           threads=threads, block=block, chunk_steps=chunk_steps)
+                                           threads=threads, block=block, chunk_steps=chunk_steps,
+                                           progress=progress)
             if save == "all":
                 arrays, summary, stop = _cut_at_nonfinite(arrays, summary, n, period, controller, angle_tol,
                                                           translation_tol, lyap)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import os
+import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -131,6 +132,20 @@ class Job:
     threads: int
     block: int
     chunk_steps: int
+    #: ``progress(done, total)`` in samples (lane-samples over the batch divided by the lanes), or None.
+    progress: Callable[[int, int], object] | None = None
+
+    def __post_init__(self) -> None:
+        self._done = 0
+        self._lock = threading.Lock()
+
+    def advance(self, lane_samples: int) -> None:
+        """Count ``lane_samples`` more (thread-safe) and report ``progress(done, n)`` in samples of the run."""
+        if self.progress is None:
+            return
+        with self._lock:  # reported under the lock: in order, whatever the threads
+            self._done += lane_samples
+            self.progress(min(self._done // max(self.x0.shape[0], 1), self.n), self.n)
 
     @property
     def nz(self) -> int:
@@ -224,6 +239,7 @@ def _run_generic(job: Job) -> tuple[dict[str, NDArray[np.float64]], Summary]:
                             x, m, ms, m0, minit, sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
                             sl["rot"], sl["last_bad"], sl["v_inc"], v_before, sw_prev, sx, se, sm, su, sy, r, e, y,
                             zi, mn, u, xn, job.angle_tol, job.translation_tol)
+            job.advance(steps * nl)
         G.finish_entry(k.ref, k.out, k.lyap, k.rprm, k.pprm, k.cprm, k.has_lyap, job.save_all, job.period, n, x, m,
                        sl["last_bad"], sl["v_inc"], v_before, sw_prev, sx, se, r, e, job.angle_tol,
                        job.translation_tol)
@@ -262,7 +278,8 @@ def run_compiled(plant: Plant, controller: Controller, measurement: MeasurementM
                  x0: NDArray[np.float64], n: int, period: float, *, seed: int | Sequence[int] | None,
                  trial_ids: ArrayLike, noise_source: str, save_all: bool, memory0: NDArray[np.float64] | None,
                  angle_tol: float, translation_tol: float, threads: int | None = None, block: int = 128,
-                 chunk_steps: int | None = None) -> tuple[dict[str, NDArray[np.float64]], Summary]:
+                 chunk_steps: int | None = None, progress: Callable[[int, int], object] | None = None,
+                 ) -> tuple[dict[str, NDArray[np.float64]], Summary]:
     """Run ``n`` samples of the loop for the batch ``x0 (*B, n_x)``; returns ``(arrays, summary)`` as the
     numpy backend does (:func:`dqhybrid.systems._numpy.run_numpy`)."""
     batch = x0.shape[:-1]
@@ -282,7 +299,7 @@ def run_compiled(plant: Plant, controller: Controller, measurement: MeasurementM
     m0 = np.full((N, nm), np.nan) if memory0 is None else np.ascontiguousarray(np.reshape(memory0, (N, nm)))
     job = Job(plant, controller, measurement, reference, kernels, np.ascontiguousarray(x0.reshape(N, -1)), m0, n,
               float(period), seed, np.asarray(trial_ids).reshape(-1), counter, bool(save_all), float(angle_tol),
-              float(translation_tol), threads, block, chunk_steps)
+              float(translation_tol), threads, block, chunk_steps, progress)
     result: tuple[dict[str, NDArray[np.float64]], Summary] | None = None
     for special in SPECIAL_CASES.values():
         plan = special.plan(plant, controller, measurement, reference, period, save_all, block)

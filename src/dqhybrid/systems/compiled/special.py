@@ -124,6 +124,7 @@ class FastRigidBody:
                                       zoff + first * nz, nz, x, sl["m"], sl["n_sw"], sl["first_sw"], sl["last_sw"],
                                       sl["effort"], sl["rot"], sl["last_bad"], sl["v_inc"], S, job.angle_tol,
                                       job.translation_tol)
+                job.advance(steps * nl)
             finish(x, sl["last_bad"], n, job.angle_tol, job.translation_tol)
             if oob:  # cannot happen (|mu| <= 1); a guard, not a fallback
                 raise RuntimeError(f"internal error: {oob} steps beyond the series bound of the fast loop")
