@@ -4,7 +4,8 @@
 pose Jacobian ``pose_jacobian`` (DQ Robotics' ``vec8(x_dot) = J theta_dot``)
 from a standard or modified DH table; :mod:`dqhybrid.robots.models` holds the
 Comau SMART SiX of the paper and two other arms from DQ Robotics' published
-models. See ``docs/conventions.md``.
+models; :mod:`dqhybrid.robots.engines` the Franka Panda as one URDF for Pinocchio
+and MuJoCo (Gaz et al.'s dynamics). See ``docs/conventions.md``.
 
 The interface: :class:`Manipulator`
     A runtime-checkable :class:`typing.Protocol` (:mod:`dqhybrid.robots.protocol`):
@@ -47,6 +48,7 @@ How to add a robot (two files: ``robots/models.py`` and a test)
 """
 
 from dqhybrid.robots.control import PseudoinverseControl, damped_pseudoinverse, manipulator_metrics
+from dqhybrid.robots.engines import URDF_MODELS, mujoco_model, pinocchio_model, urdf_path
 from dqhybrid.robots.ik import inverse_kinematics
 from dqhybrid.robots.models import comau_smart_six, franka_panda, kuka_lwr4
 from dqhybrid.robots.plant import MANIPULATOR_INPUTS, ManipulatorKinematics
@@ -70,4 +72,8 @@ __all__ = [
     "manipulator_metrics",
     "ManipulatorKinematics",
     "MANIPULATOR_INPUTS",
+    "URDF_MODELS",
+    "urdf_path",
+    "pinocchio_model",
+    "mujoco_model",
 ]
