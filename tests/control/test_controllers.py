@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from helpers import simulate_sampled
 
 from dqhybrid import algebra as A
 from dqhybrid.control import (
@@ -12,7 +13,6 @@ from dqhybrid.control import (
     HybridHysteresis,
 )
 from dqhybrid.testing import random_unit_dual_quaternions
-from helpers import simulate_sampled
 
 ALL = [
     HybridHysteresis(1.0, 2.0, 0.3),

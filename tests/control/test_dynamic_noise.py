@@ -8,10 +8,9 @@ from scipy import stats
 
 from dqhybrid.algebra import normalize
 from dqhybrid.algebra._kernels import qmul
-from dqhybrid.control import EtaGaussian, MayhewSanfeliceTeel, OrnsteinUhlenbeckEta
+from dqhybrid.control import EtaGaussian, HybridHysteresis, MayhewSanfeliceTeel, OrnsteinUhlenbeckEta
 from dqhybrid.control.noise import MSTQuaternion, Sensors, TwistGaussian
 from dqhybrid.systems import RigidBodyDynamics, RigidBodyKinematics, simulate
-from dqhybrid.control import HybridHysteresis
 
 RNG = np.random.default_rng(11)
 

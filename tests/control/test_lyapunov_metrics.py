@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
+from helpers import simulate_sampled
 
 from dqhybrid import algebra as A
 from dqhybrid.analysis import chattering_windows, convergence_time, lyapunov, lyapunov_monitor, lyapunov_rate, metrics
 from dqhybrid.control import Continuous, EtaGaussian, HybridHysteresis
 from dqhybrid.testing import random_unit_dual_quaternions
-from helpers import simulate_sampled
 
 
 def pose(eta0, p=(1.0, -2.0, 0.5)):

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from helpers import numpy_batch
 
 from dqhybrid import algebra as A
 from dqhybrid.control import (
@@ -16,7 +17,6 @@ from dqhybrid.control import (
     OrnsteinUhlenbeckEta,
 )
 from dqhybrid.testing import random_unit_dual_quaternions
-from helpers import numpy_batch
 
 
 def pose(eta0, p=(1.0, 0.5, -0.2)):

@@ -35,7 +35,7 @@ def test_the_mst_files_hold_both_readings_and_both_examples(reading, inertia, k_
 def test_the_spacecraft_files_hold_filipe_tsiotras_initial_state_and_gains():
     exp = EXPERIMENTS["spacecraft"]
     q = np.array([0.3320, 0.4618, 0.1917, 0.7999])
-    for (law, start), name in spacecraft.RUNS.items():
+    for (_law, start), name in spacecraft.RUNS.items():
         scn = exp.load(name)
         pose = np.array(scn.plant.initial_pose)
         sign = 1.0 if start == "q0" else -1.0

@@ -17,9 +17,9 @@ from dqhybrid.experiments.output import (
     atomic_output_dir,
     check_output_dir,
     is_dqhybrid_output,
+    write_json,
 )
 from dqhybrid.experiments.run import manifest
-from dqhybrid.experiments.output import write_json
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:

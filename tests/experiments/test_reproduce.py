@@ -8,9 +8,8 @@ import sys
 
 import pytest
 
-from dqhybrid.experiments.paper import EXPERIMENTS
-
 from dqhybrid.cli.main import main
+from dqhybrid.experiments.paper import EXPERIMENTS
 
 OPS = {">=": operator.ge, ">": operator.gt, "<=": operator.le, "<": operator.lt, "==": operator.eq}
 EXPECTED_CLAIMS = {"C1a", "C1b", "C1c", "C1d", "C1e", "C2a", "C2b", "C3a", "C3b", "C4a", "C4b", "C5a", "C5b",
@@ -220,11 +219,11 @@ def test_only_runs_one_experiment(tmp_path):
 
 def _golden_machine_matches():
     """The golden copies are exact on the machine, ISA and libraries that wrote them (round-off differs elsewhere)."""
+    from pathlib import Path
+
     import llvmlite.binding as ll
     import numba
     import numpy
-
-    from pathlib import Path
 
     meta = json.loads((Path(__file__).resolve().parents[2] / "benchmarks/golden/machine.json").read_text())
     feats = ll.get_host_cpu_features()

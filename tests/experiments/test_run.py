@@ -6,12 +6,12 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import simulate_sampled
 
 from dqhybrid.cli.main import main
 from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir
 from dqhybrid.experiments.run import run_scenario
 from dqhybrid.experiments.scenario import builtin_scenario_path, load_scenario, loads_scenario
-from helpers import simulate_sampled
 
 SMALL = """
 [scenario]

@@ -2,8 +2,6 @@
 
 import json
 
-import pytest
-
 from dqhybrid.cli.main import main
 from dqhybrid.montecarlo import bench
 

@@ -6,6 +6,7 @@ from typing import ClassVar
 
 import numpy as np
 import pytest
+from helpers import numpy_batch
 
 from dqhybrid.algebra import normalize, translation_norm
 from dqhybrid.control import (
@@ -25,7 +26,6 @@ from dqhybrid.control import (
 )
 from dqhybrid.montecarlo import run_batch
 from dqhybrid.systems.compiled import V_INCREASE_TOL
-from helpers import numpy_batch
 
 CONTROLLERS = [HybridHysteresis(1.0, 0.8, 0.3), Discontinuous(0.7), Continuous(1.0, 0.8), ContinuousLog(0.7),
                HybridAttitude(1.2, 0.2)]

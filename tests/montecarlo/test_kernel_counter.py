@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
+from helpers import numpy_batch
 
 from dqhybrid.algebra import _kernels as K
 from dqhybrid.algebra import normalize
 from dqhybrid.control import Continuous, EtaGaussian, HybridHysteresis, ManifoldGaussian
 from dqhybrid.montecarlo import run_batch
-from helpers import numpy_batch
 
 
 def test_exp_series_accuracy():

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from dqhybrid.algebra import as_matrix
-from dqhybrid.robots import comau_smart_six, franka_panda, kuka_lwr4
-from dqhybrid.robots import models
+from dqhybrid.robots import comau_smart_six, franka_panda, kuka_lwr4, models
 
 
 def test_model_shapes_and_conventions():

@@ -109,7 +109,7 @@ def test_torque_free_motion_conserves_energy_and_momentum_in_continuous_time():
     assert np.abs(energy / energy[0] - 1).max() <= 1e-10
     assert np.abs(momentum / momentum[0] - 1).max() <= 1e-10
     # the world-frame angular momentum is conserved too (its body-frame vector rotates)
-    from dqhybrid.algebra import mul, conj
+    from dqhybrid.algebra import conj, mul
 
     r = sol.x[:, :4]
     hb = np.concatenate([np.zeros((len(r), 1)), body.angular_momentum(sol.x)], axis=-1)

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from dqhybrid import algebra as A
-from dqhybrid.control import HybridHysteresis, EtaGaussian
-from dqhybrid.systems import (REFERENCES, RigidBodyKinematics, SampledTrajectory, ScrewMotion, Waypoints,
-                              simulate)
+from dqhybrid.control import EtaGaussian, HybridHysteresis
+from dqhybrid.systems import REFERENCES, RigidBodyKinematics, SampledTrajectory, ScrewMotion, Waypoints, simulate
 
 RNG = np.random.default_rng(20261215)
 

@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
+from helpers import numpy_batch
 
 from dqhybrid import algebra as A
 from dqhybrid.control import Discontinuous, EtaGaussian, HybridHysteresis, NormalizedRandom
 from dqhybrid.systems import RigidBodyKinematics, rigid_body_step, simulate
 from dqhybrid.testing import random_unit_dual_quaternions
-from helpers import numpy_batch
 
 
 def simulate_sampled(controller, x0, horizon, period, *, measurement=None, seed=None, trial=0):

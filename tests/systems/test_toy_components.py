@@ -194,17 +194,17 @@ def test_they_run_from_a_scenario_file(backend):
 def test_they_run_in_a_sweep_file(tmp_path):
     from dqhybrid.montecarlo import sweep as S
 
-    text = f"""
+    text = """
 seed = 3
 trials = 4
 chunk_trials = 2
 
 [base]
-controller = {{ kind = "toy_latch", gain = 1.5 }}
-noise = {{ kind = "toy_bias", bias = 0.05, std = 0.3 }}
+controller = { kind = "toy_latch", gain = 1.5 }
+noise = { kind = "toy_bias", bias = 0.05, std = 0.3 }
 period = 0.01
 horizon = 0.5
-initial = {{ kind = "uniform_random", translation_scale = 0.5 }}
+initial = { kind = "uniform_random", translation_scale = 0.5 }
 
 [grid]
 "controller.band" = [0.1, 0.4]

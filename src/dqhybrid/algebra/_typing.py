@@ -15,7 +15,7 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import Any, Protocol, TypeAlias, TypeVar, Union
+from typing import Any, Protocol, TypeAlias, TypeVar
 
 import numpy as np
 
@@ -50,6 +50,4 @@ class _SupportsRealArray(Protocol):
 
 #: What ``np.asarray(value, dtype=np.float64)`` reads as real numbers: a float, an int or a bool,
 #: an ndarray or numpy scalar, or (nested) sequences of them. Not a str, bytes, complex or None.
-RealArrayLike: TypeAlias = Union[
-    _SupportsRealArray, _NestedSequence[_SupportsRealArray], float, _NestedSequence[float]
-]
+RealArrayLike: TypeAlias = _SupportsRealArray | _NestedSequence[_SupportsRealArray] | float | _NestedSequence[float]

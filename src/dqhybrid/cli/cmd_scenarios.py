@@ -6,6 +6,7 @@ Conventions: ``docs/conventions.md``.
 from __future__ import annotations
 
 import argparse
+
 from dqhybrid.cli.main import UsageError
 
 

@@ -13,17 +13,10 @@ from dqhybrid.control.controllers import (
     ContinuousLog,
     Controller,
     Discontinuous,
-    ShortestPath,
     HybridAttitude,
     HybridHysteresis,
     RigidBodyLaw,
-)
-from dqhybrid.control.wrench import (
-    ConstantWrench,
-    FilipeTsiotras,
-    HybridPoseWrench,
-    MayhewSanfeliceTeel,
-    WrenchLaw,
+    ShortestPath,
 )
 from dqhybrid.control.noise import (
     MEASUREMENTS,
@@ -32,12 +25,19 @@ from dqhybrid.control.noise import (
     EtaSinusoid,
     ManifoldGaussian,
     MeasurementModel,
+    MSTQuaternion,
     NoNoise,
     NormalizedRandom,
-    MSTQuaternion,
     OrnsteinUhlenbeckEta,
     Sensors,
     TwistGaussian,
+)
+from dqhybrid.control.wrench import (
+    ConstantWrench,
+    FilipeTsiotras,
+    HybridPoseWrench,
+    MayhewSanfeliceTeel,
+    WrenchLaw,
 )
 
 __all__ = [

@@ -26,7 +26,6 @@ except ImportError:  # pragma: no cover
 from dqhybrid.algebra._kernels import dq_log_unit, dq_normalize, dqmul
 
 
-
 @_jitable
 def sgn_bar(s):
     """A selection of the paper's set-valued ``sgn``: ``1`` for ``s >= 0``, ``-1`` otherwise.

@@ -377,7 +377,7 @@ class ContinuousLog(RigidBodyLaw):
 
     def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         y = normalize(as_dq(y, "y"))
-        if np.any((y[..., 0] == -1.0)):
+        if np.any(y[..., 0] == -1.0):
             raise ValueError("ContinuousLog is undefined at eta = -1 exactly (log of -1)")
         w = _pure(L.log_twist(*_components(y), self.k))
         return w + 0.0 * np.asarray(h, dtype=np.float64)[..., None]

@@ -29,8 +29,8 @@ from numpy.typing import NDArray
 from scipy.special import erfc as _erfc
 
 from dqhybrid.algebra import exp as dq_exp
-from dqhybrid.algebra._kernels import qmul as _qmul
 from dqhybrid.algebra import mul, normalize
+from dqhybrid.algebra._kernels import qmul as _qmul
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.control import _measure as _M
 from dqhybrid.params import Component, Registry, param

@@ -54,8 +54,8 @@ from dqhybrid.algebra import normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import unit_violation
 from dqhybrid.control import CONTROLLERS, MEASUREMENTS, Sensors
-from dqhybrid.systems.simulate import MAX_SAMPLES, PERIOD_TOLERANCE
 from dqhybrid.systems import PLANTS, REFERENCES
+from dqhybrid.systems.simulate import MAX_SAMPLES, PERIOD_TOLERANCE
 
 __all__ = [
     "ScenarioError",

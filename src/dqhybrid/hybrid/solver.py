@@ -38,7 +38,6 @@ from numpy.typing import NDArray
 from scipy.integrate import OdeSolver, solve_ivp
 
 from dqhybrid.algebra._typing import RealArrayLike
-
 from dqhybrid.hybrid.arc import HybridArc, TerminationCause
 from dqhybrid.hybrid.system import HybridSystem, Priority
 

@@ -96,8 +96,8 @@ from dqhybrid.control.controllers import CONTROLLERS
 from dqhybrid.control.noise import MEASUREMENTS
 from dqhybrid.montecarlo.kernel import run_batch
 from dqhybrid.params import Param, Registry
-from dqhybrid.systems.simulate import PERIOD_TOLERANCE
 from dqhybrid.streams import NOISE_SOURCES
+from dqhybrid.systems.simulate import PERIOD_TOLERANCE
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -871,7 +871,7 @@ def _probe_scheduler(address: str) -> None:
         asyncio.run(probe())
     except ValueError as exc:
         raise SchedulerError(f"--scheduler {address}: not a scheduler address ({exc})") from None
-    except (OSError, asyncio.TimeoutError) as exc:
+    except (TimeoutError, OSError) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {SCHEDULER_TIMEOUT_S:g} s "
                              f"(SCHEDULER_TIMEOUT_S): {reason}") from None
@@ -894,7 +894,7 @@ def read_results(out_dir: str | Path, columns: Iterable[str] | None = None) -> p
 _SUMMARY_COLUMNS = ("cell", "n_switches", "convergence_time", "reached_nearer", "v_increases")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _normal_quantile(p: float) -> float:
     """``scipy.stats.norm.ppf(p)`` (the same number: it is ``scipy.special.ndtri``), without importing scipy.stats."""
     from scipy.special import ndtri

@@ -38,7 +38,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.algebra._typing import RealArrayLike
-
 from dqhybrid.hybrid import TerminationCause
 from dqhybrid.streams import NOISE_SOURCES, TrialNormals
 from dqhybrid.systems.reference import ConstantPose

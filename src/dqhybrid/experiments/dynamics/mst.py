@@ -30,8 +30,14 @@ from dqhybrid.control import NoNoise
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper import _runs
 from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import CALM, CALM_MAX_SWITCHES, CHATTER_MIN_SWITCHES, CHATTERING, FRACTION, \
-    percent
+from dqhybrid.experiments.paper._shared import (
+    CALM,
+    CALM_MAX_SWITCHES,
+    CHATTER_MIN_SWITCHES,
+    CHATTERING,
+    FRACTION,
+    percent,
+)
 from dqhybrid.experiments.run import initial_state
 
 __all__ = ["MST", "READINGS", "EXAMPLES", "LAWS", "QUICK_PERIOD", "scenario_name"]

@@ -22,8 +22,13 @@ from typing import TYPE_CHECKING, Any, ClassVar, TypeVar, cast
 from dqhybrid.experiments.claims import not_run
 from dqhybrid.experiments.paper import _runs
 from dqhybrid.experiments.run import MissingComponentError
-from dqhybrid.experiments.scenario import Scenario, builtin_scenario_path, builtin_scenarios, load_scenario, \
-    parse_scenario
+from dqhybrid.experiments.scenario import (
+    Scenario,
+    builtin_scenario_path,
+    builtin_scenarios,
+    load_scenario,
+    parse_scenario,
+)
 from dqhybrid.params import Registry
 
 if TYPE_CHECKING:

@@ -28,10 +28,9 @@ from contextvars import ContextVar
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from dqhybrid.experiments.run import run_scenario
-
-from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from dqhybrid.algebra._typing import RealArrayLike

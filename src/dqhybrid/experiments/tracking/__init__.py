@@ -29,9 +29,11 @@ register_section(
     "eta_e = 0. The memoryless shortest-path law flips the measured error to eta_e >= 0 at every sample, as a "
     "user of scipy's or MuJoCo's quaternion difference would.", rank=2)
 
-# each registers itself, in the report's order
+# each registers itself, in the report's order (so not sorted)
+# isort: off
 from dqhybrid.experiments.tracking import kinematic  # noqa: E402, F401
 from dqhybrid.experiments.tracking import chaser  # noqa: E402, F401
 from dqhybrid.experiments.tracking import waypoints  # noqa: E402, F401
+# isort: on
 
 __all__: list[str] = []

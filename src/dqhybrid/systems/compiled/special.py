@@ -14,7 +14,6 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-
 from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
