@@ -51,7 +51,7 @@ extra_javascript:
 plugins:
   - search
   - mkdocs-jupyter:
-      include: ["concepts.py", "adding-a-component.py", "tutorials/*.py"]
+      include: ["getting-started.py", "concepts.py", "adding-a-component.py", "tutorials/*.py"]
       execute: true
       allow_errors: false
       kernel_name: python3
@@ -79,7 +79,7 @@ plugins:
 
 nav:
   - Home: index.md
-  - Getting started: getting-started.md
+  - Getting started: getting-started.py
   - Concepts: concepts.py
   - Tutorials:
       - The algebra and its interop: tutorials/algebra.py
