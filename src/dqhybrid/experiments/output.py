@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["OutputError", "OutputExistsError", "OutputNotWritableError", "PRODUCER", "is_dqhybrid_output", "check_writable",
-           "check_output_dir", "atomic_output_dir", "write_json", "to_jsonable"]
+           "check_output_dir", "atomic_output_dir", "write_json", "write_text_atomic", "to_jsonable"]
 
 
 class OutputError(OSError):
@@ -181,3 +181,23 @@ def to_jsonable(obj: Any) -> Any:
 def write_json(path: str | Path, obj: Any) -> None:
     """Write ``obj`` as indented JSON (NaN/inf become ``null``)."""
     Path(path).write_text(json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` whole or not at all: a temporary sibling, then :func:`os.replace`.
+
+    A reader sees the old file or the new one, never half of it; on any error the
+    temporary file is removed and ``path`` is left as it was. The new file gets the
+    permissions the user's umask gives a new file.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it 0600
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
