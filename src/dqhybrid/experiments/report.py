@@ -25,15 +25,18 @@ Conventions: ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import json
 import math
+import re
 from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from dqhybrid.experiments.claims import OPS, evaluate_rule
-from dqhybrid.experiments.output import to_jsonable, write_json
+from dqhybrid.experiments.output import to_jsonable, write_json, write_text_atomic
 from dqhybrid.experiments.paper import EXPERIMENTS
 from dqhybrid.experiments.paper import _shared as rules
 
@@ -41,7 +44,8 @@ if TYPE_CHECKING:
     from dqhybrid.experiments.paper import ExperimentResult, PaperSettings
 
 __all__ = ["OPS", "evaluate_rule", "build_claims", "aggregate_verdicts", "write_report", "AMBIGUITIES",
-           "ambiguities"]
+           "ambiguities", "ReportError", "ReportData", "load_report", "render_markdown", "render_report",
+           "holds_under", "VERDICT_LEGEND", "NOT_REPRODUCED"]
 
 
 def build_claims(results: Mapping[str, ExperimentResult]) -> list[dict[str, Any]]:
@@ -288,57 +292,333 @@ def _verdict_rows(verdicts: Iterable[dict[str, Any]]) -> list[str]:
     """The verdict table's rows."""
     L = []
     for v in verdicts:
-        def cell(p: str, h: bool, mp: str | None = v["main_period"]) -> str:
-            txt = f"{p}{'✓' if h else '✗'}" if p != "-" else ('✓' if h else '✗')
-            return f"**{txt}**" if p == mp else txt
-        per = "; ".join(f"{rd}: " + ", ".join(cell(p, h) for p, h in ps.items())
-                        for rd, ps in v["holds_by_reading_and_period"].items())
         stmt = v["statement"].replace("|", "\\|")  # a bare | would end the table cell
-        L.append(f"| {v['id']} | {v['experiment']} | {stmt} | **{v['verdict']}** | {per or '–'} |")
+        L.append(f"| {v['id']} | {v['experiment']} | {stmt} | **{v['verdict']}** | {holds_under(v)} |")
+    return L
+
+
+def holds_under(verdict: Mapping[str, Any]) -> str:
+    """A verdict's entries as Markdown: ``reading: T✓, T✗; ...``, the main period in bold (``–`` if none)."""
+    def cell(p: str, h: bool, mp: str | None = verdict["main_period"]) -> str:
+        txt = f"{p}{'✓' if h else '✗'}" if p != "-" else ('✓' if h else '✗')
+        return f"**{txt}**" if p == mp else txt
+    per = "; ".join(f"{rd}: " + ", ".join(cell(p, h) for p, h in ps.items())
+                    for rd, ps in verdict["holds_by_reading_and_period"].items())
+    return per or "–"
+
+
+def _figure_lines(name: str, figures: Iterable[Mapping[str, str]]) -> list[str]:
+    """The figures of one experiment in Markdown: each PNG and GIF, its caption under it (SVGs are not shown)."""
+    L: list[str] = []
+    for f in figures:
+        path = f["file"]
+        if path.endswith((".png", ".gif")):
+            L += ["", f"![{name}: {Path(path).stem}]({path})"]
+            if f.get("caption"):
+                L += ["", f"*{f['caption']}*"]
+    return L
+
+
+def _settings_text(settings: Mapping[str, Any]) -> str:
+    return "; ".join(f"{k} = {_fmt(v) if not isinstance(v, (dict, list)) else to_jsonable(v)}"
+                     for k, v in settings.items() if k != "initial_state")
+
+
+def _holds_word(holds: bool | None) -> str:
+    return "holds" if holds else ("not run" if holds is None else "does not hold")
+
+
+def _listed_claims(claims: Iterable[dict[str, Any]], name: str) -> list[dict[str, Any]]:
+    """The entries an experiment's section lists: its main entries and those without a sample period."""
+    return [c for c in claims if c["experiment"] == name and (c["main"] or c["period"] is None)]
+
+
+def _experiment_tables(res: ExperimentResult) -> list[str]:
+    """The sensitivity table and the experiment's own tables (Markdown lines)."""
+    L = _sensitivity_table(res)
+    if res.name in EXPERIMENTS and res.status == "ok":
+        L += EXPERIMENTS[res.name].tables(res)
     return L
 
 
 def _experiment_sections(names: Iterable[str], results: Mapping[str, ExperimentResult],
-                         claims: list[dict[str, Any]], figures: Mapping[str, list[str]]) -> list[str]:
+                         claims: list[dict[str, Any]], figures: Mapping[str, list[dict[str, str]]]) -> list[str]:
     """One subsection per experiment: status, settings, its claims' main entries, tables, figures."""
     L: list[str] = []
     for name in names:
         res = results[name]
-        L += [f"### {res.title}", "", f"Status: {res.status}. Time: {res.elapsed_s:.1f} s.", ""]
+        L += [f"### {res.title}", "", f"Status: {res.status}. Time: {_fmt_seconds(res.elapsed_s)} s.", ""]
         if res.settings:
-            L.append("Settings: " + "; ".join(f"{k} = {_fmt(v) if not isinstance(v, (dict, list)) else to_jsonable(v)}"
-                                              for k, v in res.settings.items() if k != "initial_state"))
+            L.append("Settings: " + _settings_text(res.settings))
             L.append("")
-        for c in claims:
-            if c["experiment"] != name or not (c["main"] or c["period"] is None):
-                continue
+        for c in _listed_claims(claims, name):
             rd = f" [{c['reading']} reading]" if c["reading"] else ""
             meas = ", ".join(f"{k} = {_fmt(v)}" for k, v in c["measured"].items())
             L.append(f"- **{c['id']}**{rd}: {c['statement']}. Measured: {meas}. Rule: `{c['rule_text']}` → "
-                     f"**{'holds' if c['holds'] else ('not run' if c['holds'] is None else 'does not hold')}**.")
-        L += _sensitivity_table(res)
-        if name in EXPERIMENTS and res.status == "ok":
-            L += EXPERIMENTS[name].tables(res)
-        for f in figures.get(name, []):
-            if f.endswith(".png"):
-                L += ["", f"![{name}: {Path(f).stem}]({f})"]
+                     f"**{_holds_word(c['holds'])}**.")
+        L += _experiment_tables(res)
+        L += _figure_lines(name, figures.get(name, []))
         L.append("")
     return L
 
 
-def write_report(out_dir: str | Path, results: Mapping[str, ExperimentResult], settings: PaperSettings,
-                 figures: Mapping[str, list[str]], *, timing: dict[str, Any] | None = None,
-                 backend: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Write ``report.md`` and ``report.json`` into ``out_dir``; returns the JSON document.
+def _fmt_seconds(v: object) -> str:
+    return f"{v:.1f}" if isinstance(v, (int, float)) and not isinstance(v, bool) else "?"
+
+
+class ReportError(ValueError):
+    """A folder whose report cannot be rendered (not a ``dqhybrid reproduce`` results folder); one line."""
+
+
+@dataclass(frozen=True)
+class ReportData:
+    """What ``report.md`` and ``report.html`` are rendered from: the files of a results folder.
+
+    Attributes
+    ----------
+    doc : dict
+        ``report.json``: ``claims``, ``verdicts``, ``settings`` and ``figures``.
+    results : dict of str -> ExperimentResult
+        ``experiments/NAME.json`` of every experiment of the run, in report order (no ``series``).
+    settings : PaperSettings
+        The run's settings (``report.json``'s ``settings.paper``).
+    figures : dict of str -> list of dict
+        ``{experiment: [{"file": path relative to the folder, "caption": str}]}``.
+    """
+
+    doc: dict[str, Any]
+    results: dict[str, ExperimentResult]
+    settings: PaperSettings
+    figures: dict[str, list[dict[str, str]]]
+
+
+def _read_json(path: Path, what: str) -> Any:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ReportError(f"{str(path)!r} is missing: {what}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ReportError(f"cannot read {str(path)!r}: {getattr(exc, 'strerror', None) or exc}") from None
+    except ValueError as exc:
+        raise ReportError(f"{str(path)!r} is not valid JSON ({str(exc).splitlines()[0]})") from None
+
+
+_OLD_FIGURE = re.compile(r"^!\[([^:\]]+): [^\]]*\]\(([^)\s]+)\)$")
+
+
+def _figures_of(out_dir: Path, doc: Mapping[str, Any], names: Iterable[str]) -> dict[str, list[dict[str, str]]]:
+    """``report.json``'s figures; for a folder written before they were recorded, those its ``report.md`` shows."""
+    figs = doc.get("figures")
+    if isinstance(figs, dict):
+        return {str(n): [dict(f) for f in fs if isinstance(f, dict) and isinstance(f.get("file"), str)]
+                for n, fs in figs.items() if isinstance(fs, list)}
+    out: dict[str, list[dict[str, str]]] = {n: [] for n in names}
+    try:
+        lines = (out_dir / "report.md").read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        return out
+    for line in lines:
+        m = _OLD_FIGURE.match(line)
+        if m and m.group(1) in out and (out_dir / m.group(2)).is_file():
+            out[m.group(1)].append({"file": m.group(2), "caption": ""})
+    return out
+
+
+def _paper_settings(d: Any) -> PaperSettings:
+    from dqhybrid.experiments.paper import PaperSettings
+
+    if not isinstance(d, dict):
+        raise ReportError("report.json has no settings.paper: not written by dqhybrid reproduce")
+    fields = PaperSettings.__dataclass_fields__
+    try:
+        kw: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items() if k in fields}
+        return PaperSettings(**kw)
+    except TypeError as exc:
+        raise ReportError(f"report.json's settings.paper cannot be read ({exc})") from None
+
+
+def load_report(out_dir: str | Path) -> ReportData:
+    """Read what a report is rendered from out of a ``dqhybrid reproduce`` results folder; nothing is run.
 
     Parameters
     ----------
+    out_dir : str or Path
+        The folder ``dqhybrid reproduce --out`` wrote.
+
+    Returns
+    -------
+    ReportData
+
+    Raises
+    ------
+    ReportError
+        If ``out_dir`` is not such a folder (missing, not a directory, no or malformed ``report.json``
+        or ``experiments/NAME.json``); the message is one line.
+    """
+    from dqhybrid.experiments.paper import ExperimentResult
+
+    out_dir = Path(out_dir)
+    if not out_dir.exists():
+        raise ReportError(f"{str(out_dir)!r} does not exist")
+    if not out_dir.is_dir():
+        raise ReportError(f"{str(out_dir)!r} is not a directory")
+    doc = _read_json(out_dir / "report.json", "not a dqhybrid reproduce results folder")
+    if not (isinstance(doc, dict) and isinstance(doc.get("claims"), list) and isinstance(doc.get("verdicts"), list)
+            and isinstance(doc.get("settings"), dict) and isinstance(doc["settings"].get("status"), dict)):
+        raise ReportError(f"{str(out_dir / 'report.json')!r} is not a dqhybrid reproduce report "
+                          f"(expected claims, verdicts and settings.status)")
+    settings = _paper_settings(doc["settings"].get("paper"))
+    results: dict[str, ExperimentResult] = {}
+    for name in doc["settings"]["status"]:
+        e = _read_json(out_dir / "experiments" / f"{name}.json", f"report.json lists experiment {name!r}")
+        if not (isinstance(e, dict) and isinstance(e.get("title"), str) and isinstance(e.get("status"), str)):
+            raise ReportError(f"{str(out_dir / 'experiments' / f'{name}.json')!r} is not an experiment's record "
+                              f"(expected title and status)")
+        results[name] = ExperimentResult(name=str(name), title=e["title"], status=e["status"],
+                                         settings=e.get("settings") or {}, measured=e.get("measured") or {},
+                                         elapsed_s=e.get("elapsed_s", float("nan")))
+    return ReportData(doc, results, settings, _figures_of(out_dir, doc, results))
+
+
+def render_markdown(data: ReportData) -> str:
+    """``report.md`` of a results folder (:func:`load_report`): claims, numbers, verdicts, figures, ambiguities."""
+    doc, results, settings, figures = data.doc, data.results, data.settings, data.figures
+    claims, verdicts = doc["claims"], doc["verdicts"]
+    timing = doc["settings"].get("timing") or {}
+    backend = doc["settings"].get("monte_carlo") or {}
+    L = ["# Reproduction of Kussaba et al. (2017), section \"Numerical simulations\"", "",
+         "H. T. M. Kussaba, L. F. C. Figueredo, J. Y. Ishihara, B. V. Adorno, *Hybrid Kinematic Control for Rigid "
+         "Body Pose Stabilization using Dual Quaternions*, J. Franklin Inst., 2017 (doi:10.1016/j.jfranklin.2017.01.028).",
+         "", _run_line(settings, timing, backend), "",
+         "Every verdict below is computed from the measured numbers by the stated rule (see report.json: each "
+         "claim entry has its `measured` numbers, its `rule` and `holds`).", "",
+         "## Verdicts", "",
+         VERDICT_LEGEND, "",
+         *_VERDICT_HEAD]
+    section = _sections_of(results)
+    L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") == "paper"])
+    L += ["", "## Experiments", ""]
+    L += _experiment_sections([n for n in results if section[n] == "paper"], results, claims, figures)
+    for key, title, intro, names in _extra_sections(section):
+        L += [f"## {title}", "", intro, "", *_VERDICT_HEAD]
+        L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") == key])
+        L += [""]
+        L += _experiment_sections(names, results, claims, figures)
+    L += ["## Ambiguities of the text and how they are resolved", ""]
+    for i, (title, text) in enumerate(ambiguities(settings), 1):
+        L.append(f"{i}. **{title}.** {text}")
+    L += ["", "### Projection of the rounded initial states", "",
+          "| experiment | printed | projected | distance | printed |r|² | printed r·d |", "|---|---|---|---|---|---|"]
+    for name, cells in _projection_cells(results):
+        L.append("| " + " | ".join([name, *cells]) + " |")
+    L += ["", "## Not reproduced numerically", "", NOT_REPRODUCED, ""]
+    return "\n".join(L)
+
+
+#: The verdict table's legend (report.md and report.html).
+VERDICT_LEGEND = ("Verdict: *holds* = every main entry holds (both noise readings at the main sample period); *holds "
+                  "only under / at ...* names the readings and sample periods under which it holds; *does not hold* = "
+                  "no entry holds. The last column lists every entry: reading, then sample period T (s) and ✓/✗; the "
+                  "main period is in bold.")
+
+#: The report's closing section.
+NOT_REPRODUCED = ("The theorems (no continuous global stabilizer on the unit dual quaternions; asymptotic stability "
+                  "of {±1} for the hybrid loop; no Zeno behaviour; robustness to small perturbations) are proofs, not "
+                  "simulations; the runs above only illustrate them.")
+
+
+def _run_line(settings: PaperSettings, timing: Mapping[str, Any], backend: Mapping[str, Any]) -> str:
+    total = timing.get("total_s") if timing else None
+    return (f"Run: {'quick' if settings.quick else 'full'}; {settings.n_seeds} seeds per Monte Carlo cell; default "
+            f"sample period {settings.period} s; sensitivity periods {list(settings.periods)} s; Monte Carlo backend "
+            f"{backend.get('monte_carlo_backend', '?')}. "
+            + (f"Total time {_fmt_seconds(total)} s." if timing else ""))
+
+
+def _sections_of(results: Iterable[str]) -> dict[str, str]:
+    """``{experiment: section key}`` (``"paper"`` for the paper's experiments and unregistered names)."""
+    return {n: getattr(EXPERIMENTS[n], "section", "paper") if n in EXPERIMENTS else "paper" for n in results}
+
+
+def _extra_sections(section: Mapping[str, str]) -> list[tuple[str, str, str, list[str]]]:
+    """``(key, title, intro, experiment names)`` of every section beyond the paper that has experiments."""
+    from dqhybrid.experiments.paper._base import SECTIONS
+
+    out = []
+    for key, (title, intro) in SECTIONS.items():
+        names = [n for n, s in section.items() if s == key]
+        if names:
+            out.append((key, title, intro, names))
+    return out
+
+
+def _projection_cells(results: Mapping[str, ExperimentResult]) -> list[tuple[str, list[str]]]:
+    out = []
+    for name, init in _projection_rows(results):
+        pr = ", ".join(f"{v:g}" for v in init["printed"])
+        pj = ", ".join(f"{v:.4f}" for v in init["projected"])
+        out.append((name, [f"[{pr}]", f"[{pj}]", f"{init['projection_distance']:.3g}",
+                           f"{init['printed_norm_sq']:.4f}", f"{init['printed_r_dot_d']:.4f}"]))
+    return out
+
+
+def render_report(out_dir: str | Path) -> list[Path]:
+    """(Re-)write ``report.md`` and ``report.html`` of a results folder from its files; nothing is run.
+
+    Each file is replaced atomically (a temporary sibling, then :func:`os.replace`).
+
+    Returns
+    -------
+    list of Path
+        ``[report.md, report.html]``.
+
+    Raises
+    ------
+    ReportError
+        If ``out_dir`` is not a ``dqhybrid reproduce`` results folder (:func:`load_report`).
+    """
+    from dqhybrid.experiments.report_html import render_html
+
+    out_dir = Path(out_dir)
+    data = load_report(out_dir)
+    md, page = render_markdown(data), render_html(data)
+    write_text_atomic(out_dir / "report.md", md)
+    write_text_atomic(out_dir / "report.html", page)
+    return [out_dir / "report.md", out_dir / "report.html"]
+
+
+def write_report(out_dir: str | Path, results: Mapping[str, ExperimentResult], settings: PaperSettings,
+                 figures: Mapping[str, list[str]], *, timing: dict[str, Any] | None = None,
+                 backend: dict[str, Any] | None = None,
+                 captions: Mapping[str, str] | None = None) -> dict[str, Any]:
+    """Write ``experiments/NAME.json``, ``report.json``, ``report.md`` and ``report.html`` into ``out_dir``.
+
+    ``report.md`` and ``report.html`` are rendered from the files just written
+    (:func:`render_report`), exactly as ``dqhybrid report DIR`` re-renders them.
+
+    Parameters
+    ----------
+    out_dir : str or Path
     results : dict of str -> ExperimentResult
     settings : PaperSettings
     figures : dict of str -> list of str
         Figure files (relative to ``out_dir``) by experiment name.
+    timing, backend : dict, optional
+        Run times and the Monte Carlo backend, recorded in ``settings``.
+    captions : dict of str -> str, optional
+        One-line caption of each figure file (same paths as ``figures``).
+
+    Returns
+    -------
+    dict
+        The ``report.json`` document.
     """
     out_dir = Path(out_dir)
+    (out_dir / "experiments").mkdir(exist_ok=True)
+    for name, res in results.items():
+        write_json(out_dir / "experiments" / f"{name}.json",
+                   {"name": res.name, "title": res.title, "status": res.status,
+                    "settings": res.settings, "measured": res.measured, "elapsed_s": res.elapsed_s})
     claims = build_claims(results)
     verdicts = aggregate_verdicts(claims)
     sdict = {"paper": settings.to_dict(), "experiments": {n: r.settings for n, r in results.items()},
@@ -350,51 +630,9 @@ def write_report(out_dir: str | Path, results: Mapping[str, ExperimentResult], s
                        "fraction": f">= {rules.percent(rules.FRACTION)} of seeds",
                        "verdict": "holds under every reading / holds only under a stated reading / does not hold, "
                                   "at the default sample period"}}
-    doc = {"claims": claims, "verdicts": verdicts, "settings": sdict}
+    caps = captions or {}
+    figs = {n: [{"file": f, "caption": caps.get(f, "")} for f in figures.get(n, [])] for n in results}
+    doc = {"claims": claims, "verdicts": verdicts, "settings": sdict, "figures": figs}
     write_json(out_dir / "report.json", doc)
-
-    L = ["# Reproduction of Kussaba et al. (2017), section \"Numerical simulations\"", "",
-         "H. T. M. Kussaba, L. F. C. Figueredo, J. Y. Ishihara, B. V. Adorno, *Hybrid Kinematic Control for Rigid "
-         "Body Pose Stabilization using Dual Quaternions*, J. Franklin Inst., 2017 (doi:10.1016/j.jfranklin.2017.01.028).",
-         "", f"Run: {'quick' if settings.quick else 'full'}; {settings.n_seeds} seeds per Monte Carlo cell; default "
-         f"sample period {settings.period} s; sensitivity periods {list(settings.periods)} s; Monte Carlo backend "
-         f"{(backend or {}).get('monte_carlo_backend', '?')}. "
-         + (f"Total time {timing.get('total_s', float('nan')):.1f} s." if timing else ""), "",
-         "Every verdict below is computed from the measured numbers by the stated rule (see report.json: each "
-         "claim entry has its `measured` numbers, its `rule` and `holds`).", "",
-         "## Verdicts", "",
-         "Verdict: *holds* = every main entry holds (both noise readings at the main sample period); *holds only "
-         "under / at ...* names the readings and sample periods under which it holds; *does not hold* = no entry "
-         "holds. The last column lists every entry: reading, then sample period T (s) and ✓/✗; the main period is "
-         "in bold.", "",
-         *_VERDICT_HEAD]
-    section = {n: getattr(EXPERIMENTS[n], "section", "paper") if n in EXPERIMENTS else "paper" for n in results}
-    L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") == "paper"])
-    L += ["", "## Experiments", ""]
-    L += _experiment_sections([n for n in results if section[n] == "paper"], results, claims, figures)
-    from dqhybrid.experiments.paper._base import SECTIONS
-
-    for key, (title, intro) in SECTIONS.items():
-        names = [n for n in results if section[n] == key]
-        if not names:
-            continue
-        L += [f"## {title}", "", intro, "", *_VERDICT_HEAD]
-        L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") == key])
-        L += [""]
-        L += _experiment_sections(names, results, claims, figures)
-    L += ["## Ambiguities of the text and how they are resolved", ""]
-    for i, (title, text) in enumerate(ambiguities(settings), 1):
-        L.append(f"{i}. **{title}.** {text}")
-    L += ["", "### Projection of the rounded initial states", "",
-          "| experiment | printed | projected | distance | printed |r|² | printed r·d |", "|---|---|---|---|---|---|"]
-    for name, init in _projection_rows(results):
-        pr = ", ".join(f"{v:g}" for v in init["printed"])
-        pj = ", ".join(f"{v:.4f}" for v in init["projected"])
-        L.append(f"| {name} | [{pr}] | [{pj}] | {init['projection_distance']:.3g} | "
-                 f"{init['printed_norm_sq']:.4f} | {init['printed_r_dot_d']:.4f} |")
-    L += ["", "## Not reproduced numerically", "",
-          "The theorems (no continuous global stabilizer on the unit dual quaternions; asymptotic stability of "
-          "{±1} for the hybrid loop; no Zeno behaviour; robustness to small perturbations) are proofs, not "
-          "simulations; the runs above only illustrate them.", ""]
-    (out_dir / "report.md").write_text("\n".join(L), encoding="utf-8")
-    return doc
+    render_report(out_dir)
+    return json.loads((out_dir / "report.json").read_text(encoding="utf-8"))
