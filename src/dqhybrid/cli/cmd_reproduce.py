@@ -1,9 +1,13 @@
 """``dqhybrid reproduce --out DIR``: every experiment, figure and claim of the paper.
 
 Writes ``report.md`` (claims, measured numbers, computed verdicts, figures
-inline, ambiguities), ``report.json``, ``figures/`` (PNG + SVG; GIFs of the
-manipulator runs in the full run), ``experiments/*.json`` (every measured
+inline with their captions, ambiguities), ``report.html`` (the same as one
+self-contained page: verdict table coloured by verdict, GIFs playing inline),
+``report.json``, ``figures/`` (PNG + SVG; GIFs of the manipulator runs in the
+full run, or with ``--animations``), ``experiments/*.json`` (every measured
 number and setting) and ``manifest.json`` into ``DIR`` atomically.
+``dqhybrid report DIR`` re-renders ``report.md`` and ``report.html`` from those
+files.
 
 Conventions: ``docs/conventions.md``.
 """
@@ -20,13 +24,15 @@ from dqhybrid.cli.main import UsageError
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="run the paper's experiments and write the claims-vs-measurements report",
                        description="Run experiments 1-6 of Kussaba et al. (2017), the adversarial trap, the "
-                                   "sensitivity study and, beyond the paper, the dynamic level; write report.md, report.json and the figures into --out.")
+                                   "sensitivity study and, beyond the paper, the dynamic level; write report.md, report.html, report.json and the figures into --out.")
     p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
     p.add_argument("--quick", action="store_true", help="fewer seeds and coarser sampling (about 30 s)")
     p.add_argument("--only", action="append", metavar="NAME",
                    help="run only this registered experiment (repeatable): exp1 ... exp6, trap, and beyond the paper mst, spacecraft, dyn_robustness, tracking, chaser, comau_waypoints")
     p.add_argument("--force", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-animations", action="store_true", help="skip the GIFs of the manipulator runs")
+    p.add_argument("--animations", action="store_true",
+                   help="write the GIFs of the manipulator runs in a --quick run too (the full run always does)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     p.set_defaults(command="reproduce")
     return p
@@ -48,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
         check_output_dir(args.out, args.force)
     except OutputError as exc:
         raise UsageError(str(exc)) from None
-    from dqhybrid.plots.paper import n_figures, render_all
+    from dqhybrid.plots.paper import figure_captions, n_figures, render_all
 
     settings = paper.paper_settings(quick=args.quick)
     names = only or list(paper.EXPERIMENTS)
@@ -63,22 +69,18 @@ def run(args: argparse.Namespace) -> int:
             with atomic_output_dir(args.out, force=args.force) as tmp:
                 bar.set_postfix_str("figures")
                 figures = render_all(results, tmp / "figures", root=tmp,
-                                     animations=settings.animations and not args.no_animations,
+                                     animations=(settings.animations or args.animations) and not args.no_animations,
                                      on_figure=lambda: bar.update(1),
                                      formats=("png",) if settings.quick else ("png", "svg"))
-                (tmp / "experiments").mkdir()
-                for name, res in results.items():
-                    write_json(tmp / "experiments" / f"{name}.json",
-                               {"name": res.name, "title": res.title, "status": res.status,
-                                "settings": res.settings, "measured": res.measured, "elapsed_s": res.elapsed_s})
                 timing = {"simulation_s": t_sim, "total_s": time.perf_counter() - t0}
-                doc = write_report(tmp, results, settings, figures, timing=timing, backend=backend_info)
+                doc = write_report(tmp, results, settings, figures, timing=timing, backend=backend_info,
+                                   captions=figure_captions(figures))
                 write_json(tmp / "manifest.json", manifest({"paper_settings": settings.to_dict(), "only": only},
                                                            settings.seed, {"timing": timing}))
         except OutputError as exc:
             raise UsageError(str(exc)) from None
     if not args.quiet:
-        print(f"report: {args.out}/report.md ({time.perf_counter() - t0:.1f} s)")
+        print(f"report: {args.out}/report.md, {args.out}/report.html ({time.perf_counter() - t0:.1f} s)")
         for v in doc["verdicts"]:
             print(f"  {v['id']:<4} {v['verdict']:<36} {v['statement'][:70]}")
     return 0

@@ -21,7 +21,7 @@ from typing import Any
 __all__ = ["main", "UsageError", "COMMANDS"]
 
 #: Sub-commands in the order ``--help`` lists them.
-COMMANDS = ("demo", "scenarios", "run", "reproduce", "sweep", "bench")
+COMMANDS = ("demo", "scenarios", "run", "reproduce", "report", "sweep", "bench")
 
 
 class UsageError(Exception):
