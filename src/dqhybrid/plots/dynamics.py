@@ -87,6 +87,13 @@ def fig_dyn_map(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figur
     return fig, [im]
 
 
-register_figures("mst", ("fig_mst_h_eta", fig_mst))
-register_figures("spacecraft", ("fig_spacecraft", fig_spacecraft))
-register_figures("dyn_robustness", ("fig_dyn_map", fig_dyn_map))
+register_figures("mst", ("fig_mst_h_eta", fig_mst,
+                         "h η of the three laws without noise, per reading and example: the unwinding law's curve "
+                         "crossing to the other sign is the needless full turn; dashed: -δ of the hybrid law."))
+register_figures("spacecraft", ("fig_spacecraft", fig_spacecraft,
+                                "η and |p| from q0 (solid) and from -q0 (dashed, the same pose): the continuous "
+                                "law's two runs differ (it unwinds from -q0), the hybrid law's coincide (FT1, FT2)."))
+register_figures("dyn_robustness", ("fig_dyn_map", fig_dyn_map,
+                                    "Mean switches of the hybrid pose law over δ × noise std (colour on a log "
+                                    "scale): calm (dark) where δ is large against the noise, chattering where "
+                                    "it is small (DM1, DM2)."))

@@ -17,7 +17,7 @@ is lost). See ``docs/reproduction.md`` and ``docs/conventions.md``.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 __all__ = [
     "fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig_trap", "fig_sensitivity",
     "render_all", "render_run", "save_figure", "FIGURES", "FigureSet", "register_figures", "n_figures",
-    "robot_named",
+    "robot_named", "figure_captions", "ARM_ANIMATION_CAPTION", "switches_label",
 ]
 
 MAX_POINTS = 3000
@@ -74,6 +74,18 @@ def _switch_steps(t: Any, h: Any) -> tuple[Any, Any]:
     return t[idx], h[idx]
 
 
+def switches_label(n: int) -> str:
+    """``"1 switch"``, ``"0 switches"``, ``"12 switches"``."""
+    n = int(n)
+    return f"{n} switch" if n == 1 else f"{n} switches"
+
+
+def _legend_outside(ax: Any, **kw: Any) -> Any:
+    """A legend to the right of ``ax``, off the data (constrained layout makes room for it)."""
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=kw.pop("fontsize", 8),
+                     frameon=False, **kw)
+
+
 def _new(fig: Figure | None, nrows: int, ncols: int = 1, figsize: tuple[float, float] = (7.0, 6.0),
          **kw: Any) -> tuple[Figure, Any]:
     fig = Figure(figsize=figsize, constrained_layout=True) if fig is None else fig
@@ -83,7 +95,7 @@ def _new(fig: Figure | None, nrows: int, ncols: int = 1, figsize: tuple[float, f
 
 def _pose_panels(ser: dict[str, Any], fig: Figure | None, title: str) -> tuple[Figure, list[Any]]:
     """eta (true, measured), mu, switching signal, body-frame translation of one run."""
-    fig, axes = _new(fig, 4, 1, figsize=(7.0, 8.0), sharex=True)
+    fig, axes = _new(fig, 4, 1, figsize=(8.0, 8.0), sharex=True)
     t = ser["t"]
     arts = []
     ax = axes[0, 0]
@@ -94,26 +106,26 @@ def _pose_panels(ser: dict[str, Any], fig: Figure | None, title: str) -> tuple[F
     arts += ax.plot(tt, x[:, 0], color="k", lw=1.2, label="η")
     ax.set_ylabel("η")
     ax.set_ylim(-1.6, 1.6)
-    ax.legend(loc="upper right", fontsize=8)
+    _legend_outside(ax, fontsize=8)
     ax.set_title(title)
     ax = axes[1, 0]
     for i, c in zip(range(1, 4), ("tab:red", "tab:green", "tab:blue")):
         arts += ax.plot(tt, x[:, i], color=c, lw=1.0, label=f"μ{i}")
     ax.set_ylabel("μ")
-    ax.legend(loc="upper right", fontsize=8)
+    _legend_outside(ax, fontsize=8)
     ax = axes[2, 0]
     ts, hs = _switch_steps(t, ser["h"])
     arts += ax.step(ts, hs, where="post", color="tab:purple", lw=0.8)
     ax.set_ylabel("h / branch")
     ax.set_ylim(-1.3, 1.3)
-    ax.text(0.01, 0.05, f"{int(ser['j'][-1])} switches", transform=ax.transAxes, fontsize=8)
+    ax.text(0.01, 0.05, switches_label(ser["j"][-1]), transform=ax.transAxes, fontsize=8)
     ax = axes[3, 0]
     tt, p = _thin(t, ser["translation_body"])
     for i, c in zip(range(3), ("tab:red", "tab:green", "tab:blue")):
         arts += ax.plot(tt, p[:, i], color=c, lw=1.0, label=f"p{'xyz'[i]}")
     ax.set_ylabel("p (body frame)")
     ax.set_xlabel("t (s)")
-    ax.legend(loc="upper right", fontsize=8)
+    _legend_outside(ax, fontsize=8)
     return fig, arts
 
 
@@ -144,11 +156,11 @@ def fig3(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
             ser = res.series[f"{law}/{reading}"]
             t, x = _thin(ser["t"], ser["x"])
             arts += ax.plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2,
-                            label=f"{law} ({int(ser['j'][-1])} switches)")
+                            label=f"{law} ({switches_label(ser['j'][-1])})")
         ax.set_ylabel("η")
         ax.set_title(f"Fig. 3 – k = {res.settings['controllers']['hybrid']['k1']:g}, std "
                      f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)", fontsize=10)
-        ax.legend(fontsize=8)
+        _legend_outside(ax, fontsize=8)
     axes[-1, 0].set_xlabel("t (s)")
     return fig, arts
 
@@ -196,7 +208,7 @@ def fig5(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
             trav = np.concatenate([[0.0], np.cumsum(w * np.diff(ser["t"]))])
             arts += axes[1, 0].plot(ser["t"], trav, color=color, lw=1.4)
     axes[0, 0].set_ylabel("η")
-    axes[0, 0].legend(fontsize=8)
+    _legend_outside(axes[0, 0], fontsize=8)
     c = res.settings["controller"]
     noise = "no noise" if res.settings["noise"] == "none" else f"noise {res.settings['noise']}"
     axes[0, 0].set_title(f"Fig. 5 – k = {c['k1']:g}, η0 = {res.settings['initial_eta']:g}, h0 = {c['h0']}, {noise}")
@@ -234,7 +246,7 @@ def _ee_rotation_so_far(ser: dict[str, Any]) -> NDArray[np.float64]:
 
 def fig6(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
     """Fig. 6: rotation of the end effector under x_d = -x_m: eta of the error and rotation travelled."""
-    fig, axes = _new(fig, 2, 1, figsize=(7.5, 6.0), sharex=True)
+    fig, axes = _new(fig, 2, 1, figsize=(10.0, 6.0), sharex=True)
     arts = []
     for law, ser in res.series.items():
         if law.endswith("_offset") and law != "continuous_offset":
@@ -244,7 +256,7 @@ def fig6(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         arts += axes[1, 0].plot(ser["t"], _ee_rotation_so_far(ser), **{**st, "label": None})
     axes[0, 0].set_ylabel("η of x_d* x_m")
     axes[0, 0].set_ylim(-1.1, 1.1)
-    axes[0, 0].legend(fontsize=7, loc="center right")
+    _legend_outside(axes[0, 0], fontsize=7)
     axes[0, 0].set_title(f"Fig. 6 – manipulator, x_d = -x_m exactly (k = {res.settings['gains']:g}, "
                          f"δ = {res.settings['delta']:g})\n"
                          "discontinuous, hybrid and h = 1 laws stay at η = -1 (lines on top of each other)",
@@ -260,7 +272,7 @@ def fig7(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
     """Fig. 7: the end effector's displacement under x_d = -x_m, and the largest joint excursion."""
     from dqhybrid.algebra import translation
 
-    fig, axes = _new(fig, 2, 1, figsize=(7.5, 5.5), sharex=True)
+    fig, axes = _new(fig, 2, 1, figsize=(10.0, 5.5), sharex=True)
     arts = []
     for law, ser in res.series.items():
         if law.endswith("_offset") and law != "continuous_offset":
@@ -271,7 +283,7 @@ def fig7(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         arts += axes[1, 0].plot(ser["t"], np.max(np.abs(ser["theta"] - ser["theta"][0]), axis=-1),
                                 **{**st, "label": None})
     axes[0, 0].set_ylabel("|p_m(t) - p_m(0)| (m)\n(= |p| of the error)")
-    axes[0, 0].legend(fontsize=7, loc="upper right")
+    _legend_outside(axes[0, 0], fontsize=7)
     axes[0, 0].set_title("Fig. 7 – end-effector position and joint excursion, x_d = -x_m exactly", fontsize=9)
     axes[1, 0].set_ylabel("max joint excursion\n|θ(t) - θ(0)| (rad)")
     axes[1, 0].set_xlabel("t (s)")
@@ -332,14 +344,14 @@ def fig9(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         ser = res.series[law]
         t, x = _thin(ser["t"], ser["x"])
         arts += axes[0, 0].plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2,
-                                label=f"{law} ({int(ser['j'][-1])} switches)")
+                                label=f"{law} ({switches_label(ser['j'][-1])})")
         ts, hs = _switch_steps(ser["t"], ser["h"])
         arts += axes[row, 0].step(ts, hs, where="post", color=LAW_COLORS[law], lw=0.6)
         axes[row, 0].set_ylim(-1.3, 1.3)
         axes[row, 0].set_ylabel("branch sgn(η)" if law == "discontinuous" else "h")
-        axes[row, 0].set_title(f"{law} law: {int(ser['j'][-1])} switches", fontsize=9)
+        axes[row, 0].set_title(f"{law} law: {switches_label(ser['j'][-1])}", fontsize=9)
     axes[0, 0].set_ylabel("η of x_d* x_m")
-    axes[0, 0].legend(fontsize=8)
+    _legend_outside(axes[0, 0], fontsize=8)
     axes[0, 0].set_title(f"Fig. 9 – manipulator under noise, k = {res.settings['controllers']['hybrid']['k1']:g}, std "
                          f"{res.settings['noise_std_by_reading']['variance']:.3g} (variance reading)", fontsize=10)
     axes[2, 0].set_xlabel("t (s)")
@@ -359,7 +371,7 @@ def fig_trap(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, 
     ax.set_ylabel("η")
     ax.set_xlabel("t (s)")
     ax.set_title(f"Adversarial trap, α = {a}, δ = {res.settings['delta']} (shaded: |η| < α)")
-    ax.legend(fontsize=8)
+    _legend_outside(ax, fontsize=8)
     return fig, arts
 
 
@@ -415,34 +427,71 @@ class FigureSet:
         ``(file stem, draw)``; ``draw(result, fig=None) -> (fig, artists)``.
     animate : callable or None
         ``animate(result, out_dir) -> list of paths``: animations of its runs (full runs only).
+    captions : dict of str -> str
+        One line per figure stem saying what to see in it (shown under the figure in the report).
+    animation_caption : str
+        The caption of each animation; ``{law}`` is replaced by the run's name (the GIF's stem
+        after ``EXPERIMENT_``).
     """
 
     experiment: str
     figures: tuple[tuple[str, Callable[..., tuple[Figure, Any]]], ...]
     animate: Callable[[ExperimentResult, Path], list[Path]] | None = None
+    captions: Mapping[str, str] = field(default_factory=dict)
+    animation_caption: str = ""
+
+    def caption(self, path: str | Path) -> str:
+        """The caption of one of its files (``stem.png``, ``stem.svg`` or an animation's ``.gif``); ``""`` if none."""
+        p = Path(path)
+        if p.suffix == ".gif":
+            law = p.stem.removeprefix(f"{self.experiment}_")
+            return self.animation_caption.format(law=law) if self.animation_caption else ""
+        return self.captions.get(p.stem, "")
 
 
 #: The figures of each experiment, by the experiment's registered name.
 FIGURES = Registry("figure set")
 
+#: The caption of an animation of a manipulator run (:func:`_animate`).
+ARM_ANIMATION_CAPTION = ("The {law} run, animated: the arm (grey), its end-effector frame (solid) and the desired "
+                         "frame (dashed); watch whether the end effector turns a full turn on the way or holds still.")
 
-def register_figures(experiment: str, *figures: tuple[str, Callable[..., tuple[Figure, Any]]],
-                     animate: Callable[[ExperimentResult, Path], list[Path]] | None = None) -> FigureSet:
-    """Register the figures of ``experiment`` once: ``(stem, draw)`` pairs, and an optional ``animate``.
 
-    Returns the :class:`FigureSet`; ``FIGURES.unregister(experiment)`` removes it.
+def register_figures(experiment: str, *figures: tuple[str, Callable[..., tuple[Figure, Any]]]
+                     | tuple[str, Callable[..., tuple[Figure, Any]], str],
+                     animate: Callable[[ExperimentResult, Path], list[Path]] | None = None,
+                     animation_caption: str = "") -> FigureSet:
+    """Register the figures of ``experiment`` once: ``(stem, draw[, caption])``, and an optional ``animate``.
+
+    ``caption`` is one line saying what to see in the figure; the report shows it under the
+    figure. ``animation_caption`` is the caption of every animation ``animate`` writes
+    (``{law}``: the run's name). Returns the :class:`FigureSet`; ``FIGURES.unregister(experiment)``
+    removes it.
 
     Examples
     --------
-    >>> fs = register_figures("demo", ("demo_eta", lambda res, fig=None: (fig, [])))
-    >>> [stem for stem, _ in FIGURES["demo"].figures]
-    ['demo_eta']
+    >>> fs = register_figures("demo", ("demo_eta", lambda res, fig=None: (fig, []), "eta goes to 1."))
+    >>> [stem for stem, _ in FIGURES["demo"].figures], FIGURES["demo"].caption("figures/demo_eta.png")
+    (['demo_eta'], 'eta goes to 1.')
     >>> FIGURES.unregister("demo")
     """
     for f in figures:
-        if not (isinstance(f, tuple) and len(f) == 2 and isinstance(f[0], str) and callable(f[1])):
-            raise TypeError(f"Expected (file stem, draw function) pairs, got {f!r}")
-    return FIGURES.register(FigureSet(experiment, tuple(figures), animate), name=experiment)
+        if not (isinstance(f, tuple) and len(f) in (2, 3) and isinstance(f[0], str) and callable(f[1])
+                and (len(f) == 2 or isinstance(f[2], str))):
+            raise TypeError(f"Expected (file stem, draw function) pairs or (stem, draw, caption), got {f!r}")
+    captions = {f[0]: f[2] for f in figures if len(f) == 3}
+    pairs = tuple((f[0], f[1]) for f in figures)
+    return FIGURES.register(FigureSet(experiment, pairs, animate, captions, animation_caption), name=experiment)
+
+
+def figure_captions(figures: Mapping[str, Iterable[str]]) -> dict[str, str]:
+    """``{file: caption}`` of the files :func:`render_all` returned (``{experiment: [files]}``)."""
+    out = {}
+    for name, files in figures.items():
+        fs = FIGURES.get(name)
+        for f in files:
+            out[f] = fs.caption(f) if fs is not None else ""
+    return out
 
 
 def n_figures(names: Iterable[str]) -> int:
@@ -466,19 +515,67 @@ def _animate(res: ExperimentResult, out_dir: str | Path, skip: Iterable[str] = (
     return paths
 
 
-register_figures("exp1", ("fig1_discontinuous_noise", fig1), ("fig2_hybrid_noise", fig2),
-                 ("fig1_discontinuous_noise_std_reading", lambda r, fig=None: fig1(r, fig, "std")),
-                 ("fig2_hybrid_noise_std_reading", lambda r, fig=None: fig2(r, fig, "std")),
-                 ("sensitivity_exp1", fig_sensitivity))
-register_figures("exp2", ("fig3_eta_both_laws", fig3), ("sensitivity_exp2", fig_sensitivity))
-register_figures("exp3", ("fig4_switches_vs_delta", fig4), ("sensitivity_exp3", fig_sensitivity))
-register_figures("exp4", ("fig5_unwinding_vs_delta", fig5))
+register_figures(
+    "exp1",
+    ("fig1_discontinuous_noise", fig1,
+     "Discontinuous law under noise (variance reading): look at the third panel – dense flips of the branch "
+     "sgn(η) while the measured η (grey) hovers near 0 are the chattering (claim C1a); its count is printed there."),
+    ("fig2_hybrid_noise", fig2,
+     "Hybrid law under the same noise (variance reading): compare its switching signal h (third panel) with "
+     "Fig. 1's – the hysteresis δ is meant to absorb the noise (claim C1d)."),
+    ("fig1_discontinuous_noise_std_reading", lambda r, fig=None: fig1(r, fig, "std"),
+     "As Fig. 1 under the std reading (noise std = the printed number, larger): the branch's switch count."),
+    ("fig2_hybrid_noise_std_reading", lambda r, fig=None: fig2(r, fig, "std"),
+     "As Fig. 2 under the std reading (larger noise): the hybrid law's switch count against Fig. 1's."),
+    ("sensitivity_exp1", fig_sensitivity,
+     "Against the sample period T (log axes): switch counts of each law (top) and the delay noise adds to its "
+     "convergence (bottom, 0 = none); the gap between the red and blue curves is the chattering."))
+register_figures(
+    "exp2",
+    ("fig3_eta_both_laws", fig3,
+     "η of both laws under each noise reading (one panel each): how fast each reaches ±1; the legend gives "
+     "each run's switch count (claims C2a, C2b)."),
+    ("sensitivity_exp2", fig_sensitivity,
+     "Switches and convergence delay against the sample period T for experiment 2's initial pose."))
+register_figures(
+    "exp3",
+    ("fig4_switches_vs_delta", fig4,
+     "Top: mean switches against the hysteresis width δ (claim C3a: fewer for larger δ). Bottom: mean "
+     "switches so far over time, one curve per δ – flat tails mean the switches die out (C3b)."),
+    ("sensitivity_exp3", fig_sensitivity,
+     "Switches and convergence delay against the sample period T for the hybrid law of experiment 3."))
+register_figures(
+    "exp4",
+    ("fig5_unwinding_vs_delta", fig5,
+     "From η0 = -0.9 with h0 = 1: which δ ends at η = -1 (the short way) and which unwinds to +1 (top), and "
+     "the rotation each travels (bottom; claims C4a, C4b)."))
 # the offset variants of these two laws move by the offset only: no GIF
-register_figures("exp5", ("fig6_manipulator_rotation", fig6), ("fig7_manipulator_translation", fig7),
-                 ("fig8_manipulator_snapshots", fig8),
-                 animate=lambda res, out_dir: _animate(res, out_dir, skip=("discontinuous_offset", "hybrid_offset")))
-register_figures("exp6", ("fig9_manipulator_noise", fig9), ("sensitivity_exp6", fig_sensitivity), animate=_animate)
-register_figures("trap", ("fig_trap", fig_trap))
+register_figures(
+    "exp5",
+    ("fig6_manipulator_rotation", fig6,
+     "x_d = -x_m exactly: which laws leave η = -1 (top) and how far the end effector turns (bottom; the dotted "
+     "line is a full turn 2π) – unwinding is a curve reaching it (claim C5a)."),
+    ("fig7_manipulator_translation", fig7,
+     "The same runs: the end effector's displacement (m) and the largest joint excursion (rad); a law that holds "
+     "the pose stays at 0 in both (claim C5b)."),
+    ("fig8_manipulator_snapshots", fig8,
+     "Snapshots along each law's joint path (start light red, later configurations shaded, desired frame "
+     "dashed): a law that unwinds sweeps the arm round, one that holds shows a single configuration."),
+    animate=lambda res, out_dir: _animate(res, out_dir, skip=("discontinuous_offset", "hybrid_offset")),
+    animation_caption=ARM_ANIMATION_CAPTION)
+register_figures(
+    "exp6",
+    ("fig9_manipulator_noise", fig9,
+     "The manipulator under noise: η of both laws (top) and their switching signals (middle: discontinuous "
+     "branch, bottom: hybrid h) – chattering shows as dense flips (claim C6a)."),
+    ("sensitivity_exp6", fig_sensitivity,
+     "Switches and convergence delay of the manipulator runs against the sample period T."),
+    animate=_animate, animation_caption=ARM_ANIMATION_CAPTION)
+register_figures(
+    "trap",
+    ("fig_trap", fig_trap,
+     "Under the adversarial measurement error e = -α sgn(η): whether each law stays inside the shaded band "
+     "|η| < α (trapped) or leaves it and converges (claim CT)."))
 
 
 def save_figure(fig: Figure, out_dir: str | Path, stem: str, formats: Sequence[str] = ("png", "svg"),

@@ -116,9 +116,9 @@ def fig_frames_3d(res: ExperimentResult, fig: Figure | None = None, n_frames: in
             R = _axes_of(q)
             for c, color in enumerate(("tab:red", "tab:green", "tab:blue")):
                 arts += ax.plot(*np.stack([p, p + size * R[:, c]]).T, color=color, lw=lw)
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_zlabel("z")
+    from dqhybrid.plots.manipulator import tidy_3d_axes
+
+    tidy_3d_axes(ax)
     ax.set_title("reference frame (thin) and end-effector frame (thick) along the path", fontsize=9)
     ax.legend(fontsize=7)
     return fig, arts
@@ -140,7 +140,20 @@ def _animate_waypoints(res: ExperimentResult, out_dir: Any) -> list[Any]:
     return [p]
 
 
-register_figures("tracking", ("fig_tracking", fig_tracking))
-register_figures("comau_waypoints", ("fig_comau_waypoints", fig_comau_waypoints), ("fig_frames_3d", fig_frames_3d),
-                 animate=_animate_waypoints)
-register_figures("chaser", ("fig_chaser", fig_chaser))
+register_figures("tracking", ("fig_tracking", fig_tracking,
+                              "Top: η_e (solid) and h (dotted) of every law, seed 0 – the memoryless laws' h flips "
+                              "under noise; bottom: the rotation error (log) – all laws end equally accurate (TK1-TK3)."))
+register_figures("comau_waypoints",
+                 ("fig_comau_waypoints", fig_comau_waypoints,
+                  "Top: reference (dashed) and end-effector position (solid, hybrid law), waypoint times in grey – "
+                  "they overlap once converged; bottom: every law's rotation error (log), <= 0.01 rad after 5 s "
+                  "(TW1)."),
+                 ("fig_frames_3d", fig_frames_3d,
+                  "The reference frame (thin) and the end-effector frame (thick) along the path: after the first "
+                  "waypoint the two coincide."),
+                 animate=_animate_waypoints,
+                 animation_caption="The Comau arm following the moving reference frame (dashed) with the hybrid "
+                                   "law; watch the end-effector frame (solid) catch it and stay on it.")
+register_figures("chaser", ("fig_chaser", fig_chaser,
+                            "The chaser's η_e (solid) and h (dotted) from η_e0 < 0: the continuous law crosses to "
+                            "+1 (unwinds), the hybrid pose law goes to the nearer -1 (TC1, TC2)."))
