@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         from dqhybrid.plots.sweep import write_sweep_heatmaps
 
-        paths = write_sweep_heatmaps(summary, [k for k, _ in spec.grid], args.out)
+        paths = write_sweep_heatmaps(summary, [k for k, _ in spec.grid], args.out,
+                                     threshold=spec.chattering_threshold)
     cols = [k for k, _ in spec.grid] + ["switches_mean", "p_chattering", "fraction_nearer", "convergence_time_q50"]
     print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     print(f"wrote {args.out}/summary.parquet, summary.csv, {len(paths)} heat map(s)", file=sys.stderr)

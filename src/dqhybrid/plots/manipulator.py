@@ -28,7 +28,8 @@ from dqhybrid.algebra._validation import as_dq, check_unit_dq
 if TYPE_CHECKING:
     from dqhybrid.robots import SerialManipulator
 
-__all__ = ["plot_manipulator", "plot_manipulator_snapshots", "animate_manipulator", "ManipulatorAnimation"]
+__all__ = ["plot_manipulator", "plot_manipulator_snapshots", "animate_manipulator", "ManipulatorAnimation",
+           "tidy_3d_axes", "MAX_3D_TICKS"]
 
 #: Light red of the start configuration (as in the paper's snapshot figure).
 START_COLOR = "#f08080"
@@ -131,9 +132,31 @@ def _set_limits(ax: Any, points: Any) -> None:
     ax.set_ylim(center[1] - half, center[1] + half)
     ax.set_zlim(center[2] - half, center[2] + half)
     ax.set_box_aspect((1, 1, 1))
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
+    tidy_3d_axes(ax)
+
+
+#: At most this many ticks per axis of a 3-D view (more collide in the small panels of a snapshot figure).
+MAX_3D_TICKS = 4
+
+
+def tidy_3d_axes(ax: Any, unit: str = "m") -> None:
+    """Label a 3-D Axes ``x (m)``, ``y (m)``, ``z (m)`` with at most :data:`MAX_3D_TICKS` short ticks per axis.
+
+    Ticks use a plain formatter (no offset, no scientific notation) with as few decimals as the
+    tick step needs, small labels and pads, so that tick labels do not run into each other or
+    into the axis labels.
+    """
+    from matplotlib.ticker import MaxNLocator, StrMethodFormatter
+
+    for name, axis in (("x", ax.xaxis), ("y", ax.yaxis), ("z", ax.zaxis)):
+        axis.set_major_locator(MaxNLocator(nbins=MAX_3D_TICKS - 1, steps=[1, 2, 2.5, 5, 10], min_n_ticks=2))
+        lo, hi = sorted(getattr(ax, f"get_{name}lim")())
+        ticks = [t for t in axis.get_major_locator().tick_values(lo, hi) if lo - 1e-12 <= t <= hi + 1e-12]
+        step = min((b - a for a, b in zip(ticks, ticks[1:])), default=1.0)
+        decimals = max(0, min(4, -int(np.floor(np.log10(step) + 1e-9)))) if step > 0 else 1
+        axis.set_major_formatter(StrMethodFormatter(f"{{x:.{decimals}f}}"))
+        getattr(ax, f"set_{name}label")(f"{name} ({unit})", labelpad=2, fontsize=8)
+    ax.tick_params(labelsize=6, pad=0)
 
 
 def _check_frames(frames: Any) -> Any:

@@ -49,7 +49,7 @@ def plot_solution(solution: Solution, ax: Any = None, *, trajectory: Any = None,
     if ax is None:
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(2, 1, sharex=True, figsize=(7.0, 4.5))
+        fig, ax = plt.subplots(2, 1, sharex=True, figsize=(8.0, 4.5), layout="constrained")
     if len(ax) != 2 or not all(isinstance(a, Axes) for a in ax):
         raise TypeError("Expected ax to be two matplotlib Axes (eta, memory) or None")
     t = np.asarray(solution.t)
@@ -62,7 +62,8 @@ def plot_solution(solution: Solution, ax: Any = None, *, trajectory: Any = None,
                               label="eta (measured)")[0]
     ax[0].axhline(0.0, color="k", lw=0.5)
     ax[0].set_ylabel("eta of x_d* x")
-    ax[0].legend(loc="best", fontsize="small")
+    # off the data: to the right of the axes (a tight or constrained layout makes room for it)
+    ax[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize="small", frameon=False)
     mem = np.asarray(solution.memory)
     if solution.sampled:  # memory[k + 1] is held over [t_k, t_{k+1}); memory[0] before the first sample
         (mline,) = ax[1].step(t[:-1], mem[1:, 0], where="post", color="tab:red", lw=1.2)

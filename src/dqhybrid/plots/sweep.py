@@ -15,7 +15,8 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["plot_sweep_heatmap", "heatmap_axes", "write_sweep_heatmaps"]
+__all__ = ["plot_sweep_heatmap", "heatmap_axes", "write_sweep_heatmaps", "axis_label", "heatmap_norm", "text_color",
+           "AXIS_SYMBOLS", "VALUE_LABELS", "LOG_DECADES"]
 
 
 def heatmap_axes(grid_keys: Sequence[str]) -> tuple[str, str, list[str]] | None:
@@ -32,9 +33,68 @@ def heatmap_axes(grid_keys: Sequence[str]) -> tuple[str, str, list[str]] | None:
     return x, y, [k for k in keys if k not in (x, y)]
 
 
+#: Axis symbols and units of grid keys (:func:`axis_label`); other keys fall back to their last part.
+AXIS_SYMBOLS: dict[str, tuple[str, str]] = {
+    "controller.delta": ("δ", ""), "controller.k": ("k", ""), "controller.k1": ("k₁", ""),
+    "controller.k2": ("k₂", ""), "noise.std": ("σ", ""), "noise.m_max": ("m_max", ""), "noise.alpha": ("α", ""),
+    "period": ("T", "s"), "horizon": ("horizon", "s"), "initial.translation_scale": ("translation scale", "m"),
+}
+
+#: Colour-bar labels of summary columns; other columns fall back to their name with spaces.
+VALUE_LABELS: dict[str, str] = {
+    "switches_mean": "mean switches", "p_chattering": "fraction chattering", "fraction_nearer": "fraction nearer",
+    "convergence_time_q50": "median convergence time (s)",
+}
+
+#: A colour scale is logarithmic when the positive values span more than this many decades.
+LOG_DECADES = 2.0
+
+
+def axis_label(key: str) -> str:
+    """The axis label of a grid key: ``"controller.delta"`` -> ``"δ"``, ``"period"`` -> ``"T (s)"``.
+
+    Keys not in :data:`AXIS_SYMBOLS` give their last dotted part with spaces (``"noise.foo_bar"`` -> ``"foo bar"``).
+    """
+    sym, unit = AXIS_SYMBOLS.get(key, (key.rsplit(".", 1)[-1].replace("_", " "), ""))
+    return f"{sym} ({unit})" if unit else sym
+
+
+def _facet_text(key: str, value: float) -> str:
+    sym, unit = AXIS_SYMBOLS.get(key, (key.rsplit(".", 1)[-1].replace("_", " "), ""))
+    return f"{sym} = {value:g}" + (f" {unit}" if unit else "")
+
+
+def heatmap_norm(values: Any) -> Any:
+    """A :class:`~matplotlib.colors.LogNorm` when the positive finite ``values`` span more than
+    :data:`LOG_DECADES` decades, else a linear :class:`~matplotlib.colors.Normalize` over the finite values."""
+    from matplotlib.colors import LogNorm, Normalize
+
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    pos = v[v > 0]
+    if pos.size >= 2 and np.log10(pos.max() / pos.min()) > LOG_DECADES:
+        return LogNorm(vmin=float(pos.min()), vmax=float(pos.max()))
+    if v.size == 0:
+        return Normalize(0.0, 1.0)
+    lo, hi = float(v.min()), float(v.max())
+    return Normalize(lo, hi if hi > lo else lo + 1.0)
+
+
+def text_color(rgba: Any) -> str:
+    """``"k"`` on light cells, ``"w"`` on dark ones: by the cell's relative luminance (WCAG), threshold 0.4."""
+    r, g, b = (c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in rgba[:3])
+    return "k" if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.4 else "w"
+
+
 def plot_sweep_heatmap(summary: pd.DataFrame, x: str, y: str, value: str = "switches_mean", ax: Any = None,
-                       **imshow_kw: Any) -> Any:
+                       threshold: float | None = None, **imshow_kw: Any) -> Any:
     """Draw ``value`` of a summary table over ``x`` (columns) and ``y`` (rows).
+
+    The colour scale is logarithmic where the values span decades (:func:`heatmap_norm`;
+    cells <= 0 then take the lowest colour), each cell is labelled with its value in a colour
+    that contrasts with the cell (:func:`text_color`), the axes are labelled with symbols and
+    units (:func:`axis_label`), and ``threshold`` (e.g. the sweep's chattering threshold of
+    ``switches_mean``) is drawn as a dashed contour.
 
     Parameters
     ----------
@@ -43,30 +103,55 @@ def plot_sweep_heatmap(summary: pd.DataFrame, x: str, y: str, value: str = "swit
     x, y, value : str
         Column names.
     ax : matplotlib.axes.Axes, optional
+    threshold : float, optional
+        A level of ``value`` to outline (drawn where the map has cells on both sides of it).
 
     Returns
     -------
     matplotlib.image.AxesImage
     """
+    import matplotlib
     import matplotlib.pyplot as plt
 
     if ax is None:
         _, ax = plt.subplots()
     table = summary.pivot_table(index=y, columns=x, values=value, aggfunc="mean")
-    im = ax.imshow(table.to_numpy(dtype=float), origin="lower", aspect="auto", **imshow_kw)
+    z = table.to_numpy(dtype=float)
+    norm = imshow_kw.pop("norm", None) or heatmap_norm(z)
+    cmap = matplotlib.colormaps[imshow_kw.pop("cmap", "viridis")]
+    cmap = cmap.with_extremes(bad=cmap(0.0)) if type(norm).__name__ == "LogNorm" else cmap
+    shown = np.where(z > 0, z, np.nan) if type(norm).__name__ == "LogNorm" else z
+    im = ax.imshow(shown, origin="lower", aspect="auto", norm=norm, cmap=cmap, **imshow_kw)
     ax.set_xticks(range(table.shape[1]), [f"{v:g}" for v in table.columns])
     ax.set_yticks(range(table.shape[0]), [f"{v:g}" for v in table.index])
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
-    for (i, j), v in np.ndenumerate(table.to_numpy(dtype=float)):
-        ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color="w")
-    ax.figure.colorbar(im, ax=ax, label=value)
+    ax.set_xlabel(axis_label(x))
+    ax.set_ylabel(axis_label(y))
+    for (i, j), v in np.ndenumerate(z):
+        rgba = cmap(norm(v)) if np.isfinite(v) and (v > 0 or type(norm).__name__ != "LogNorm") else cmap(0.0)
+        ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color=text_color(rgba))
+    if threshold is not None and min(z.shape) >= 2:
+        finite = z[np.isfinite(z)]
+        if finite.size and finite.min() < threshold <= finite.max():
+            # a light halo under a dark dashed line: visible on dark and on light cells
+            ax.contour(np.arange(z.shape[1]), np.arange(z.shape[0]), np.ma.masked_invalid(z),
+                       levels=[threshold], colors="w", linewidths=1.8, linestyles="-")
+            ax.contour(np.arange(z.shape[1]), np.arange(z.shape[0]), np.ma.masked_invalid(z),
+                       levels=[threshold], colors="k", linewidths=0.7, linestyles="--")
+            ax.legend(handles=[matplotlib.lines.Line2D([], [], color="k", ls="--", lw=1.0,
+                                                       label=f"{threshold:g} switches (chattering)")],
+                      loc="upper left", bbox_to_anchor=(0.0, 1.12), fontsize=7, frameon=False)
+    label = VALUE_LABELS.get(value, value.replace("_", " "))
+    ax.figure.colorbar(im, ax=ax, label=label + (" (log scale)" if type(norm).__name__ == "LogNorm" else ""))
     return im
 
 
 def write_sweep_heatmaps(summary: pd.DataFrame, grid_keys: Sequence[str], out_dir: str | Path,
-                         value: str = "switches_mean") -> list[Path]:
-    """Write one PNG per facet (e.g. per sample period) under ``out_dir``; return the paths."""
+                         value: str = "switches_mean", threshold: float | None = None) -> list[Path]:
+    """Write one PNG per facet (e.g. per sample period) under ``out_dir``; return the paths.
+
+    ``threshold`` is outlined on each map (:func:`plot_sweep_heatmap`): pass the sweep's
+    ``chattering_threshold`` with ``value="switches_mean"``.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -85,9 +170,9 @@ def write_sweep_heatmaps(summary: pd.DataFrame, grid_keys: Sequence[str], out_di
         for f, v in zip(facets, combo):
             sel = sel[sel[f] == v]
         fig, ax = plt.subplots(figsize=(6, 4.5))
-        plot_sweep_heatmap(sel, x, y, value=value, ax=ax)
-        title = ", ".join(f"{f} = {v:g}" for f, v in zip(facets, combo))
-        ax.set_title(f"{value}" + (f" ({title})" if title else ""))
+        plot_sweep_heatmap(sel, x, y, value=value, ax=ax, threshold=threshold)
+        title = ", ".join(_facet_text(f, v) for f, v in zip(facets, combo))
+        ax.set_title(VALUE_LABELS.get(value, value.replace("_", " ")) + (f" ({title})" if title else ""), pad=14)
         name = "heatmap_" + value + "".join(f"_{f.replace('.', '-')}{v:g}" for f, v in zip(facets, combo)) + ".png"
         fig.tight_layout()
         fig.savefig(out_dir / name, dpi=100)
