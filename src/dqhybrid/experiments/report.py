@@ -18,6 +18,12 @@ sample period are the claim's *main* entries. The verdict of a claim is
 * "does not hold" if no entry holds,
 * "not run (missing component)" if its experiment could not run.
 
+``report.md`` and ``report.html`` (:mod:`dqhybrid.experiments.report_html`) are rendered from
+the files of the results folder (:func:`load_report`: ``report.json``, which records the
+figures and their captions, and ``experiments/NAME.json``), never from the run in memory:
+:func:`write_report` writes those files and then renders, and ``dqhybrid report DIR``
+(:func:`render_report`) re-renders the same way, so both give the same ``report.md``.
+
 See ``docs/reproduction.md``.
 
 Conventions: ``docs/conventions.md``.

@@ -310,7 +310,7 @@ def fig8(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
     shows its intermediate configurations; one that holds still shows its
     start and end configurations on top of each other.
     """
-    from dqhybrid.plots.manipulator import plot_manipulator_snapshots
+    from dqhybrid.plots.manipulator import plot_manipulator_snapshots, tidy_3d_axes
 
     robot = robot_named(res.settings["robot"])
     order = ["pseudoinverse", "continuous_offset", "continuous", "discontinuous", "hybrid"]
@@ -329,7 +329,7 @@ def fig8(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         sub = f"\nrotation travelled {rot:.2f} rad" if rot is not None else ""
         ax.set_title(_exp5_label(res, law).replace(", x_d", ",\nx_d") + ("" if moves else " (holds still)")
                      + sub, fontsize=8)
-        ax.tick_params(labelsize=6)
+        tidy_3d_axes(ax)  # x, y, z in metres, few short ticks: five small panels side by side
     fig.suptitle("Fig. 8 – snapshots, x_d = -x_m (start: light red; intermediate configurations shaded)", fontsize=10)
     return fig, arts
 
