@@ -78,10 +78,11 @@ def test_the_chattering_threshold_is_drawn_as_a_contour(tmp_path):
     contours = [c for c in ax.collections if isinstance(c, ContourSet)]
     assert contours and all(list(c.levels) == [10] for c in contours)
     assert any(len(p.vertices) >= 2 for c in contours for p in c.get_paths())
-    assert "10 switches (chattering)" in [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "dashed: 10 (chattering threshold)" in fig.axes[-1].get_ylabel()  # said on the colour bar
     fig, ax = plt.subplots()  # no cell on one side of the threshold: nothing to outline
     sw.plot_sweep_heatmap(_summary([[1.0] * 3] * 3), "controller.delta", "noise.std", ax=ax, threshold=10)
-    assert not [c for c in ax.collections if isinstance(c, ContourSet)] and ax.get_legend() is None
+    assert not [c for c in ax.collections if isinstance(c, ContourSet)]
+    assert "chattering" not in fig.axes[-1].get_ylabel()
     df = pd.concat([_summary(WIDE).assign(period=p) for p in (0.01, 0.05)])
     paths = sw.write_sweep_heatmaps(df, ["controller.delta", "noise.std", "period"], tmp_path, threshold=10)
     assert [p.name for p in paths] == ["heatmap_switches_mean_period0.01.png", "heatmap_switches_mean_period0.05.png"]

@@ -129,19 +129,23 @@ def plot_sweep_heatmap(summary: pd.DataFrame, x: str, y: str, value: str = "swit
     for (i, j), v in np.ndenumerate(z):
         rgba = cmap(norm(v)) if np.isfinite(v) and (v > 0 or type(norm).__name__ != "LogNorm") else cmap(0.0)
         ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color=text_color(rgba))
+    outlined = False
     if threshold is not None and min(z.shape) >= 2:
         finite = z[np.isfinite(z)]
         if finite.size and finite.min() < threshold <= finite.max():
             # a light halo under a dark dashed line: visible on dark and on light cells
-            ax.contour(np.arange(z.shape[1]), np.arange(z.shape[0]), np.ma.masked_invalid(z),
-                       levels=[threshold], colors="w", linewidths=1.8, linestyles="-")
-            ax.contour(np.arange(z.shape[1]), np.arange(z.shape[0]), np.ma.masked_invalid(z),
-                       levels=[threshold], colors="k", linewidths=0.7, linestyles="--")
-            ax.legend(handles=[matplotlib.lines.Line2D([], [], color="k", ls="--", lw=1.0,
-                                                       label=f"{threshold:g} switches (chattering)")],
-                      loc="upper left", bbox_to_anchor=(0.0, 1.12), fontsize=7, frameon=False)
+            for color, lw, ls in (("w", 1.8, "-"), ("k", 0.8, "--")):
+                ax.contour(np.arange(z.shape[1]), np.arange(z.shape[0]), np.ma.masked_invalid(z),
+                           levels=[threshold], colors=color, linewidths=lw, linestyles=ls)
+            outlined = True
     label = VALUE_LABELS.get(value, value.replace("_", " "))
-    ax.figure.colorbar(im, ax=ax, label=label + (" (log scale)" if type(norm).__name__ == "LogNorm" else ""))
+    if type(norm).__name__ == "LogNorm":
+        label += " (log scale)"
+    if outlined:
+        label += f"\ndashed: {threshold:g} (chattering threshold)"
+    cbar = ax.figure.colorbar(im, ax=ax, label=label)
+    if outlined:
+        cbar.ax.axhline(threshold, color="k", lw=1.0, ls="--")
     return im
 
 
