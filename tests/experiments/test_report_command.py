@@ -141,3 +141,15 @@ def test_a_bad_dir_through_a_subprocess(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and "does not exist" in proc.stderr
+
+
+def test_a_number_written_as_null_is_shown_as_nan_not_a_crash(folder):
+    # to_jsonable writes NaN as null; an experiment's tables format numbers with f"{v:.3f}"
+    e = json.loads((folder / "experiments" / "mst.json").read_text())
+    key = next(iter(e["measured"]))
+    cell = e["measured"][key]["hybrid"]
+    cell["noise_free"]["torque_effort"] = None
+    (folder / "experiments" / "mst.json").write_text(json.dumps(e), encoding="utf-8")
+    assert main(["report", "--quiet", str(folder)]) == 0
+    md = (folder / "report.md").read_text(encoding="utf-8")
+    assert any(f"| {key.split('.')[1]} | hybrid |" in line and ", nan, " in line for line in md.splitlines())

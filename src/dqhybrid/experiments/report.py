@@ -443,6 +443,16 @@ def _paper_settings(d: Any) -> PaperSettings:
         raise ReportError(f"report.json's settings.paper cannot be read ({exc})") from None
 
 
+def _null_as_nan(obj: Any) -> Any:
+    """JSON's ``null`` back to the NaN it was written for (:func:`~dqhybrid.experiments.output.to_jsonable`), so that
+    an experiment's ``tables`` formats a measured number it could not measure as ``nan``, as on the run itself."""
+    if isinstance(obj, dict):
+        return {k: _null_as_nan(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_null_as_nan(v) for v in obj]
+    return float("nan") if obj is None else obj
+
+
 def load_report(out_dir: str | Path) -> ReportData:
     """Read what a report is rendered from out of a ``dqhybrid reproduce`` results folder; nothing is run.
 
@@ -481,7 +491,8 @@ def load_report(out_dir: str | Path) -> ReportData:
             raise ReportError(f"{str(out_dir / 'experiments' / f'{name}.json')!r} is not an experiment's record "
                               f"(expected title and status)")
         results[name] = ExperimentResult(name=str(name), title=e["title"], status=e["status"],
-                                         settings=e.get("settings") or {}, measured=e.get("measured") or {},
+                                         settings=e.get("settings") or {},
+                                         measured=_null_as_nan(e.get("measured") or {}),
                                          elapsed_s=e.get("elapsed_s", float("nan")))
     return ReportData(doc, results, settings, _figures_of(out_dir, doc, results))
 
