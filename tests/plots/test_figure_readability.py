@@ -162,6 +162,8 @@ def test_3d_views_are_in_metres_with_ticks_that_do_not_collide():
     assert len(fig.axes) == 5
     for ax in fig.axes:
         assert (ax.get_xlabel(), ax.get_ylabel(), ax.get_zlabel()) == ("x (m)", "y (m)", "z (m)")
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # each axis label is drawn inside the figure
+            assert _inside(axis.label.get_window_extent(renderer), fig.bbox), axis.label.get_text()
         for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
             lo, hi = sorted(axis.get_view_interval())
             ticks = [t for t in axis.get_majorticklocs() if lo <= t <= hi]

@@ -157,6 +157,7 @@ def tidy_3d_axes(ax: Any, unit: str = "m") -> None:
         axis.set_major_formatter(StrMethodFormatter(f"{{x:.{decimals}f}}"))
         getattr(ax, f"set_{name}label")(f"{name} ({unit})", labelpad=2, fontsize=8)
     ax.tick_params(labelsize=6, pad=0)
+    ax.set_box_aspect(ax.get_box_aspect(), zoom=0.8)  # room inside the panel for the z label
 
 
 def _check_frames(frames: Any) -> Any:

@@ -330,6 +330,11 @@ def fig8(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         ax.set_title(_exp5_label(res, law).replace(", x_d", ",\nx_d") + ("" if moves else " (holds still)")
                      + sub, fontsize=8)
         tidy_3d_axes(ax)  # x, y, z in metres, few short ticks: five small panels side by side
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    engine = fig.get_layout_engine()
+    if isinstance(engine, ConstrainedLayoutEngine):  # it leaves no room for the 3-D z labels by itself
+        engine.set(w_pad=0.2)
     fig.suptitle("Fig. 8 – snapshots, x_d = -x_m (start: light red; intermediate configurations shaded)", fontsize=10)
     return fig, arts
 
