@@ -30,8 +30,9 @@
 # `-1`; `η = 0`, both equally far (half a turn away).
 
 # %%
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
+
 from dqhybrid import algebra as A
 
 angle = np.linspace(0, 4 * np.pi, 401)

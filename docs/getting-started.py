@@ -47,6 +47,7 @@
 
 # %%
 import numpy as np
+
 from dqhybrid import algebra as A
 from dqhybrid.analysis import metrics
 from dqhybrid.control import EtaGaussian, HybridHysteresis

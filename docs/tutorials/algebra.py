@@ -22,6 +22,7 @@
 
 # %%
 import numpy as np
+
 from dqhybrid import algebra as A
 
 np.set_printoptions(precision=4, suppress=True)

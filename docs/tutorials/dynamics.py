@@ -22,8 +22,8 @@
 # `spacecraft_*_negated`), goes to whichever of `±1` is nearer.
 
 # %%
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 
 from dqhybrid import algebra as A
 from dqhybrid.control import FilipeTsiotras, HybridPoseWrench

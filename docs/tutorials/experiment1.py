@@ -26,8 +26,8 @@
 # both readings are run below, and they give different answers.
 
 # %%
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 
 from dqhybrid import algebra as A
 from dqhybrid.analysis import metrics

@@ -24,8 +24,8 @@ import base64
 import tempfile
 from pathlib import Path
 
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 from IPython.display import HTML
 
 from dqhybrid import algebra as A

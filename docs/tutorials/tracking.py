@@ -22,8 +22,8 @@
 # shortest-path law and the sign-based discontinuous law.
 
 # %%
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 
 from dqhybrid import algebra as A
 from dqhybrid.control import Continuous, Discontinuous, EtaGaussian, HybridHysteresis, ShortestPath

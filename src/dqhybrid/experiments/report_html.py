@@ -26,9 +26,21 @@ from html import escape
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from dqhybrid.experiments.report import (NOT_REPRODUCED, VERDICT_LEGEND, _experiment_tables, _extra_sections, _fmt,
-                                         _fmt_seconds, _holds_word, _listed_claims, _projection_cells, _run_line,
-                                         _sections_of, ambiguities, holds_under)
+from dqhybrid.experiments.report import (
+    NOT_REPRODUCED,
+    VERDICT_LEGEND,
+    _experiment_tables,
+    _extra_sections,
+    _fmt,
+    _fmt_seconds,
+    _holds_word,
+    _listed_claims,
+    _projection_cells,
+    _run_line,
+    _sections_of,
+    ambiguities,
+    holds_under,
+)
 
 if TYPE_CHECKING:
     from dqhybrid.experiments.report import ReportData
