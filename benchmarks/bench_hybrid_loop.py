@@ -67,8 +67,7 @@ def main(argv=None):
     system = closed_loop_system(body, c)
     s0 = np.concatenate([x0, [1.0]])  # h0 = 1
 
-    t_ours, arc = _best_time(lambda: hybrid_simulate(system, s0, (0.0, HORIZON), (0, 10), rtol=1e-10, atol=1e-12),
-                             3)
+    t_ours, arc = _best_time(lambda: hybrid_simulate(system, s0, (0.0, HORIZON), (0, 10), rtol=1e-10, atol=1e-12), 3)
     e_ours, d_ours = _errors(arc.t, arc.x)
 
     H = A.hamiplus8
@@ -86,8 +85,17 @@ def main(argv=None):
     n = 1000 if args.quick else 10_000
     steps = 100 if args.quick else 600
     t_batch, _ = _best_time(
-        lambda: simulate(body, c, np.broadcast_to(x0, (n, 8)), steps * 0.01, period=0.01,
-                         measurement=EtaGaussian(0.1), seed=0, save="summary", backend="numpy"),
+        lambda: simulate(
+            body,
+            c,
+            np.broadcast_to(x0, (n, 8)),
+            steps * 0.01,
+            period=0.01,
+            measurement=EtaGaussian(0.1),
+            seed=0,
+            save="summary",
+            backend="numpy",
+        ),
         1,
     )
     out = {
@@ -103,7 +111,9 @@ def main(argv=None):
         r = out[key]
         print(f"{key:34s} {r['eta_error']:10.2e} {r['drift']:10.2e} {r['wall_s']:8.3f}")
     r = out["sampled_exact_step_T_1e-3"]
-    print(f"{'sampled exact step, T = 1e-3':34s} {r['eta_error_vs_continuous']:10.2e} {r['drift']:10.2e} {r['wall_s']:8.3f}")
+    print(
+        f"{'sampled exact step, T = 1e-3':34s} {r['eta_error_vs_continuous']:10.2e} {r['drift']:10.2e} {r['wall_s']:8.3f}"
+    )
     print(f"cost ratio (hybrid solver / solve_ivp): {out['cost_ratio_solver_over_solve_ivp']:.2f}")
     print(f"batched sampled-data throughput (numpy, N={n}): {out['batched_numpy_traj_steps_per_s']:.3g} traj-steps/s")
     if args.json:

@@ -85,11 +85,22 @@ def main(argv=None):
         warm = _first_call(cache)
     compiled, sol = _steps_per_s("auto", HORIZON, args.repeats)
     numpy_rate, _ = _steps_per_s("numpy", HORIZON / 10, max(1, args.repeats // 2))
-    out = {"setup": {"law": "HybridHysteresis(1, 1, 0.3)", "noise": "EtaGaussian(0.1)", "period_s": PERIOD,
-                     "horizon_s": HORIZON, "samples": round(HORIZON / PERIOD)},
-           "backend": sol.backend, "compiled_steps_per_s": compiled, "numpy_steps_per_s": numpy_rate,
-           "compiled_over_numpy": compiled / numpy_rate, "first_call_cold_cache": cold,
-           "first_call_warm_cache": warm, "load_average": list(os.getloadavg())}
+    out = {
+        "setup": {
+            "law": "HybridHysteresis(1, 1, 0.3)",
+            "noise": "EtaGaussian(0.1)",
+            "period_s": PERIOD,
+            "horizon_s": HORIZON,
+            "samples": round(HORIZON / PERIOD),
+        },
+        "backend": sol.backend,
+        "compiled_steps_per_s": compiled,
+        "numpy_steps_per_s": numpy_rate,
+        "compiled_over_numpy": compiled / numpy_rate,
+        "first_call_cold_cache": cold,
+        "first_call_warm_cache": warm,
+        "load_average": list(os.getloadavg()),
+    }
     print(f"one trajectory, {out['setup']['samples']} samples (T = {PERIOD:g} s), hybrid law, eta-Gaussian noise")
     print(f"  compiled ({sol.backend}) {compiled:10.3g} steps/s")
     print(f"  numpy            {numpy_rate:10.3g} steps/s   compiled / numpy = {compiled / numpy_rate:.0f}")

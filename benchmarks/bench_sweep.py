@@ -28,9 +28,22 @@ def cli_wall_time(name: str) -> float:
     path = resources.files("dqhybrid.montecarlo").joinpath("sweeps", name)
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "dqhybrid", "sweep", str(path), "--out", os.path.join(tmp, "o"),
-                        "--quiet", "--no-plots"], check=True, stdout=subprocess.DEVNULL,
-                       stderr=subprocess.DEVNULL)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "dqhybrid",
+                "sweep",
+                str(path),
+                "--out",
+                os.path.join(tmp, "o"),
+                "--quiet",
+                "--no-plots",
+            ],
+            check=True,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         return time.perf_counter() - t
 
 
@@ -41,8 +54,9 @@ def main() -> int:
     ap.add_argument("--cli", action="store_true", help="also time the CLI in a subprocess")
     ap.add_argument("--json", metavar="FILE")
     args = ap.parse_args()
-    result = run_sweep_bench(trials=args.trials, repeats=args.repeats,
-                             progress=lambda m: print(f"bench: {m} ...", file=sys.stderr))
+    result = run_sweep_bench(
+        trials=args.trials, repeats=args.repeats, progress=lambda m: print(f"bench: {m} ...", file=sys.stderr)
+    )
     print(format_sweep_table(result))
     if args.cli:
         result["cli_wall_s"] = {name: cli_wall_time(name) for name in SWEEP_FILES}

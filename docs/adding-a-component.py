@@ -40,16 +40,16 @@ class ToyLatch(Controller):
     gain: float = param(gt=0, unit="1/s", noun="a gain", doc="the law's gain")
     band: float = param(0.2, gt=0, lt=1, doc="hysteresis band")
 
-    kind: ClassVar[str] = "toy_latch"      # the name scenario and sweep files use
+    kind: ClassVar[str] = "toy_latch"  # the name scenario and sweep files use
 
     def initial_memory(self, t, y, ref=None):
         return np.where(np.asarray(y)[..., :1] >= 0.0, 1.0, -1.0)
 
-    def update(self, t, y, m, ref=None):     # the jump logic, once per sample
+    def update(self, t, y, m, ref=None):  # the jump logic, once per sample
         m = np.asarray(m, dtype=np.float64)
         return np.where(m * np.asarray(y)[..., :1] < -self.band, -m, m)
 
-    def output(self, t, y, m, ref=None):     # the body twist [w, v]
+    def output(self, t, y, m, ref=None):  # the body twist [w, v]
         y = np.asarray(y, dtype=np.float64)
         a = -self.gain * np.asarray(m)[..., 0]
         b = -self.gain * y[..., 0]
@@ -74,8 +74,16 @@ from dqhybrid.control import EtaGaussian
 from dqhybrid.systems import RigidBodyKinematics, simulate
 
 x0 = A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 1], 3.0), [1, 0, 0], frame="body")
-run = simulate(RigidBodyKinematics(), ToyLatch(gain=1.5, band=0.25), x0, 8.0, period=0.01,
-               measurement=EtaGaussian(std=0.1), seed=1, backend="numpy")
+run = simulate(
+    RigidBodyKinematics(),
+    ToyLatch(gain=1.5, band=0.25),
+    x0,
+    8.0,
+    period=0.01,
+    measurement=EtaGaussian(std=0.1),
+    seed=1,
+    backend="numpy",
+)
 print(run.backend, "| switches:", int(run.n_switches), "| final eta:", round(float(run.x[-1, 0]), 4))
 
 # %% [markdown]

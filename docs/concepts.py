@@ -69,8 +69,13 @@ from dqhybrid.plots import plot_hybrid_arc, plot_hybrid_time_domain
 from dqhybrid.systems import RigidBodyKinematics, simulate
 
 x0 = A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 1], 2 * np.arccos(0.05)), [0.5, 0, 0])
-run = simulate(RigidBodyKinematics(), HybridHysteresis(k1=0.1, k2=0.1, delta=0.3), x0, 20.0,
-               measurement=EtaSinusoid(amplitude=0.5, frequency_hz=0.25, phase=np.pi))   # no period: continuous time
+run = simulate(
+    RigidBodyKinematics(),
+    HybridHysteresis(k1=0.1, k2=0.1, delta=0.3),
+    x0,
+    20.0,
+    measurement=EtaSinusoid(amplitude=0.5, frequency_hz=0.25, phase=np.pi),
+)  # no period: continuous time
 arc = run.hybrid_arc()
 print(f"backend {run.backend}; {int(arc.j.max())} jumps in {arc.t.max():g} s")
 
@@ -109,9 +114,11 @@ plt.show()
 # %%
 from dqhybrid.control import AdversarialTrap, Continuous, Discontinuous
 
-laws = {"sign-based (discontinuous)": Discontinuous(k=0.5),
-        "continuous": Continuous(k1=1.0, k2=1.0),
-        "hybrid hysteresis, δ = 0.3": HybridHysteresis(k1=1.0, k2=1.0, delta=0.3, h0=1)}
+laws = {
+    "sign-based (discontinuous)": Discontinuous(k=0.5),
+    "continuous": Continuous(k1=1.0, k2=1.0),
+    "hybrid hysteresis, δ = 0.3": HybridHysteresis(k1=1.0, k2=1.0, delta=0.3, h0=1),
+}
 trap_x0 = A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 1], 2 * np.arccos(0.1)), [0.2, 0.1, 0])
 near_x0 = A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 1], 2 * np.arccos(-0.9)), [0.2, 0.1, 0])
 
@@ -119,7 +126,7 @@ fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), sharey=True)
 for name, law in laws.items():
     trapped = simulate(RigidBodyKinematics(), law, trap_x0, 10.0, period=0.01, measurement=AdversarialTrap(alpha=0.2))
     if name.startswith("hybrid"):
-        law = HybridHysteresis(k1=1.0, k2=1.0, delta=0.3)   # its memory starts at the measured side
+        law = HybridHysteresis(k1=1.0, k2=1.0, delta=0.3)  # its memory starts at the measured side
     free = simulate(RigidBodyKinematics(), law, near_x0, 10.0, period=0.01)
     turned = A.geodesic_angle(A.mul(A.conj(free.x[:-1]), free.x[1:])).sum()
     style = {"linestyle": "--", "linewidth": 2.5} if name.startswith("hybrid") else {}

@@ -58,8 +58,16 @@ law = HybridHysteresis(k1=2.0, k2=2.0, delta=0.3)
 run = simulate(RigidBodyKinematics(), law, x0, 10.0, period=0.01, measurement=EtaGaussian(std=0.1), seed=1)
 
 m = metrics(run.t, run.x, run.memory[:, 0], run.u)
-print(run.backend, "backend;", m["n_switches"], "switches; equilibrium", m["equilibrium"],
-      "; converged at", m["convergence_time"], "s")
+print(
+    run.backend,
+    "backend;",
+    m["n_switches"],
+    "switches; equilibrium",
+    m["equilibrium"],
+    "; converged at",
+    m["convergence_time"],
+    "s",
+)
 
 # %% [markdown]
 # `run` is a `Solution`: `run.t`, `run.x` (the state, here the pose), `run.error` (the pose
@@ -70,11 +78,14 @@ print(run.backend, "backend;", m["n_switches"], "switches; equilibrium", m["equi
 # %%
 rng = np.random.default_rng(0)
 X0 = A.normalize(rng.normal(size=(1000, 8)))
-batch = simulate(RigidBodyKinematics(), law, X0, 10.0, period=0.01, measurement=EtaGaussian(std=0.1),
-                 seed=1, save="summary")
+batch = simulate(
+    RigidBodyKinematics(), law, X0, 10.0, period=0.01, measurement=EtaGaussian(std=0.1), seed=1, save="summary"
+)
 s = batch.summary
-print(f"1000 trials: {np.mean(np.isfinite(s.convergence_time)):.1%} converged, "
-      f"median switches {np.median(s.n_switches):g}, max {s.n_switches.max()}")
+print(
+    f"1000 trials: {np.mean(np.isfinite(s.convergence_time)):.1%} converged, "
+    f"median switches {np.median(s.n_switches):g}, max {s.n_switches.max()}"
+)
 
 # %% [markdown]
 # ## A first plot

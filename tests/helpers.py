@@ -5,8 +5,22 @@ from __future__ import annotations
 import numpy as np
 
 
-def numpy_batch(controller, x0, horizon, period, *, measurement=None, seed=0, trial_ids=None, h0=None,
-                summaries_only=False, noise_source="pcg64", angle_tol=1e-2, translation_tol=1e-2, chunk_steps=None):
+def numpy_batch(
+    controller,
+    x0,
+    horizon,
+    period,
+    *,
+    measurement=None,
+    seed=0,
+    trial_ids=None,
+    h0=None,
+    summaries_only=False,
+    noise_source="pcg64",
+    angle_tol=1e-2,
+    translation_tol=1e-2,
+    chunk_steps=None,
+):
     """The numpy reference path, ``simulate(..., backend="numpy")``, for a batch of trials from ``x0``.
 
     Returns the summary (``summaries_only``) or ``(trajectory, summary)`` with the trajectory's ``t``,
@@ -19,10 +33,22 @@ def numpy_batch(controller, x0, horizon, period, *, measurement=None, seed=0, tr
 
     x0 = np.asarray(x0, dtype=np.float64)
     ids = np.arange(x0.shape[0] if x0.ndim == 2 else 1) if trial_ids is None else np.asarray(trial_ids)
-    sol = simulate(RigidBodyKinematics(), controller, np.broadcast_to(x0, (ids.size, 8)), horizon, period=period,
-                   measurement=measurement, seed=seed, trial_ids=ids, memory0=h0, noise_source=noise_source,
-                   angle_tol=angle_tol, translation_tol=translation_tol, backend="numpy",
-                   save="summary" if summaries_only else "all")
+    sol = simulate(
+        RigidBodyKinematics(),
+        controller,
+        np.broadcast_to(x0, (ids.size, 8)),
+        horizon,
+        period=period,
+        measurement=measurement,
+        seed=seed,
+        trial_ids=ids,
+        memory0=h0,
+        noise_source=noise_source,
+        angle_tol=angle_tol,
+        translation_tol=translation_tol,
+        backend="numpy",
+        save="summary" if summaries_only else "all",
+    )
     if summaries_only:
         return sol.summary
     traj = SimpleNamespace(t=sol.t, x=sol.x, j=sol.switches, memory=sol.memory[..., 0], y=sol.y, twist=sol.u)
@@ -36,7 +62,25 @@ def simulate_sampled(controller, x0, horizon, period, *, measurement=None, h0=No
 
     from dqhybrid.systems import RigidBodyKinematics, simulate
 
-    sol = simulate(RigidBodyKinematics(), controller, x0, horizon, period=period, measurement=measurement, seed=seed,
-                   trial_ids=trial, memory0=h0, backend="numpy")
-    return SimpleNamespace(t=sol.t, x=sol.x, memory=sol.memory[:, 0], twist=sol.u, y=sol.y, period=sol.period,
-                           n_switches=int(sol.n_switches), solution=sol)
+    sol = simulate(
+        RigidBodyKinematics(),
+        controller,
+        x0,
+        horizon,
+        period=period,
+        measurement=measurement,
+        seed=seed,
+        trial_ids=trial,
+        memory0=h0,
+        backend="numpy",
+    )
+    return SimpleNamespace(
+        t=sol.t,
+        x=sol.x,
+        memory=sol.memory[:, 0],
+        twist=sol.u,
+        y=sol.y,
+        period=sol.period,
+        n_switches=int(sol.n_switches),
+        solution=sol,
+    )

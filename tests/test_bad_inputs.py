@@ -49,8 +49,11 @@ def _value(v: Any) -> str:
 
 
 def dumps(doc: dict[str, Any]) -> str:
-    lines = [f"{k} = {_value(v)}" for k, v in doc.items() if not isinstance(v, (dict, list)) or
-             (isinstance(v, list) and not all(isinstance(x, dict) for x in v))]
+    lines = [
+        f"{k} = {_value(v)}"
+        for k, v in doc.items()
+        if not isinstance(v, (dict, list)) or (isinstance(v, list) and not all(isinstance(x, dict) for x in v))
+    ]
     for k, v in doc.items():
         if isinstance(v, dict):
             lines.append(f"\n[{k}]")
@@ -185,13 +188,19 @@ SCENARIO_CASES: list[tuple[str, str, str]] = [  # (id, file text, pattern the on
     ("desired-zero", mutate(E5, plant__desired_pose=[0.0] * 8), r"nonzero primary part"),
     ("desired-short", mutate(E5, plant__desired_pose=[1.0, 0.0]), r"plant\.desired_pose"),
     ("desired-word", mutate(E5, plant__desired_pose="negated"), r"plant\.desired_pose"),
-    ("offset-with-explicit", mutate(E5, plant__desired_pose=[1.0] + [0.0] * 7, plant__desired_offset_angle=0.3),
-     r"only desired_pose = \"negated_initial\""),
+    (
+        "offset-with-explicit",
+        mutate(E5, plant__desired_pose=[1.0] + [0.0] * 7, plant__desired_offset_angle=0.3),
+        r"only desired_pose = \"negated_initial\"",
+    ),
     ("offset-neg", mutate(E5, plant__desired_offset_angle=-0.3), r"plant\.desired_offset_angle = -0\.3"),
     ("damping-neg", mutate(E5, plant__damping=-1e-3), r"plant\.damping = -0\.001"),
     ("clamp-str", mutate(E5, plant__clamp_joints="yes"), r"plant\.clamp_joints = 'yes'"),
-    ("desired-and-reference", mutate(E5, reference={"kind": "constant", "pose": [1.0] + [0.0] * 7}),
-     r"either plant\.desired_pose or a \[reference\]"),
+    (
+        "desired-and-reference",
+        mutate(E5, reference={"kind": "constant", "pose": [1.0] + [0.0] * 7}),
+        r"either plant\.desired_pose or a \[reference\]",
+    ),
     ("pseudoinverse-on-body", mutate(E1, controller={"kind": "pseudoinverse", "k": 1.0}), r"controller"),
     ("mass-0", mutate(SC, plant__mass=0.0), r"plant\.mass = 0\.0"),
     ("mass-neg", mutate(SC, plant__mass=-100.0), r"plant\.mass = -100\.0"),
@@ -225,13 +234,18 @@ def test_cli_run_bad_scenario_is_one_line_exit_2(tmp_path, capsys, case, text, p
 
 # ----------------------------------------------------------------------------- command lines
 def _sweep(tmp: Path, **top: Any) -> str:
-    text = (Path(__import__("dqhybrid.montecarlo.sweep", fromlist=["x"]).__file__).parent / "sweeps"
-            / "hysteresis_map.toml").read_text()
+    text = (
+        Path(__import__("dqhybrid.montecarlo.sweep", fromlist=["x"]).__file__).parent / "sweeps" / "hysteresis_map.toml"
+    ).read_text()
     doc = tomllib.loads(text)
     doc.update(top)
     f = tmp / "s.toml"
-    f.write_text(dumps({k: v for k, v in doc.items() if k != "grid"}) + "\n[grid]\n" + "\n".join(
-        f'"{k}" = {_value(v)}' for k, v in doc.get("grid", {}).items()) + "\n")
+    f.write_text(
+        dumps({k: v for k, v in doc.items() if k != "grid"})
+        + "\n[grid]\n"
+        + "\n".join(f'"{k}" = {_value(v)}' for k, v in doc.get("grid", {}).items())
+        + "\n"
+    )
     return str(f)
 
 
@@ -242,38 +256,68 @@ ARGV_CASES: list[tuple[str, Any, str]] = [  # (id, argv or a function of tmp_pat
     ("run-out-under-file", lambda t: ["run", "exp1_hybrid", "--out", str(t / "file" / "o")], r"is not a directory"),
     ("run-out-proc", ["run", "exp1_hybrid", "--out", "/proc/dqhybrid-out"], r"cannot write in '/proc'"),
     ("run-out-exists", lambda t: ["run", "exp1_hybrid", "--out", str(t / "dir")], r"pass --force"),
-    ("run-force-foreign", lambda t: ["run", "exp1_hybrid", "--out", str(t / "dir"), "--force"],
-     r"dqhybrid did not write it"),
-    ("run-summary-continuous", ["run", "exp4_delta_095_continuous", "--out", "o", "--summary-only"],
-     r"--summary-only needs sampling\.mode = 'sampled'"),
+    (
+        "run-force-foreign",
+        lambda t: ["run", "exp1_hybrid", "--out", str(t / "dir"), "--force"],
+        r"dqhybrid did not write it",
+    ),
+    (
+        "run-summary-continuous",
+        ["run", "exp4_delta_095_continuous", "--out", "o", "--summary-only"],
+        r"--summary-only needs sampling\.mode = 'sampled'",
+    ),
     ("reproduce-only-unknown", ["reproduce", "--out", "o", "--only", "exp9"], r"--only 'exp9'"),
     ("reproduce-out-proc", ["reproduce", "--out", "/proc/x", "--quick"], r"cannot write in '/proc'"),
-    ("reproduce-force-foreign", lambda t: ["reproduce", "--out", str(t / "dir"), "--force", "--quick"],
-     r"dqhybrid did not write it"),
+    (
+        "reproduce-force-foreign",
+        lambda t: ["reproduce", "--out", str(t / "dir"), "--force", "--quick"],
+        r"dqhybrid did not write it",
+    ),
     ("scenarios-show-unknown", ["scenarios", "--show", "nope"], r"no shipped scenario named 'nope'"),
     ("sweep-missing-file", ["sweep", "nope.toml", "--out", "o"], r"cannot read sweep file"),
     ("sweep-workers-0", ["sweep", "x.toml", "--out", "o", "--workers", "0"], r"--workers must be >= 1"),
     ("sweep-chunk-0", ["sweep", "x.toml", "--out", "o", "--chunk-trials", "0"], r"--chunk-trials must be >= 1"),
-    ("sweep-scheduler-local", ["sweep", "x.toml", "--out", "o", "--scheduler", "tcp://h:1"],
-     r"--scheduler needs --backend dask"),
+    (
+        "sweep-scheduler-local",
+        ["sweep", "x.toml", "--out", "o", "--scheduler", "tcp://h:1"],
+        r"--scheduler needs --backend dask",
+    ),
     ("sweep-trials-1e12", lambda t: ["sweep", _sweep(t, trials=10**12), "--out", str(t / "o")], r"trials"),
     ("sweep-trials-0", lambda t: ["sweep", _sweep(t, trials=0), "--out", str(t / "o")], r"trials = 0"),
     ("sweep-seed-neg", lambda t: ["sweep", _sweep(t, seed=-1), "--out", str(t / "o")], r"seed = -1"),
     ("sweep-unknown-key", lambda t: ["sweep", _sweep(t, colour=1), "--out", str(t / "o")], r"colour"),
-    ("sweep-noise-source", lambda t: ["sweep", _sweep(t, noise_source="dice"), "--out", str(t / "o")],
-     r"noise_source = 'dice'"),
+    (
+        "sweep-noise-source",
+        lambda t: ["sweep", _sweep(t, noise_source="dice"), "--out", str(t / "o")],
+        r"noise_source = 'dice'",
+    ),
     ("sweep-out-file", lambda t: ["sweep", _sweep(t, trials=2), "--out", str(t / "file")], r"file"),
-    ("sweep-out-foreign", lambda t: ["sweep", _sweep(t, trials=2), "--out", str(t / "dir")],
-     r"non-empty directory without a sweep\.json"),
+    (
+        "sweep-out-foreign",
+        lambda t: ["sweep", _sweep(t, trials=2), "--out", str(t / "dir")],
+        r"non-empty directory without a sweep\.json",
+    ),
     ("sweep-out-proc", lambda t: ["sweep", _sweep(t, trials=2), "--out", "/proc/x"], r"/proc"),
-    ("sweep-grid-unknown", lambda t: ["sweep", _sweep(t, grid={"controller.zeta": [1.0]}), "--out", str(t / "o")],
-     r"grid\.controller\.zeta"),
-    ("sweep-grid-empty", lambda t: ["sweep", _sweep(t, grid={"controller.delta": []}), "--out", str(t / "o")],
-     r"non-empty list"),
-    ("sweep-grid-delta-1", lambda t: ["sweep", _sweep(t, grid={"controller.delta": [1.0]}), "--out", str(t / "o")],
-     r"grid\.controller\.delta"),
-    ("sweep-grid-period-tiny", lambda t: ["sweep", _sweep(t, grid={"period": [1e-300]}), "--out", str(t / "o")],
-     r"1e\+09"),
+    (
+        "sweep-grid-unknown",
+        lambda t: ["sweep", _sweep(t, grid={"controller.zeta": [1.0]}), "--out", str(t / "o")],
+        r"grid\.controller\.zeta",
+    ),
+    (
+        "sweep-grid-empty",
+        lambda t: ["sweep", _sweep(t, grid={"controller.delta": []}), "--out", str(t / "o")],
+        r"non-empty list",
+    ),
+    (
+        "sweep-grid-delta-1",
+        lambda t: ["sweep", _sweep(t, grid={"controller.delta": [1.0]}), "--out", str(t / "o")],
+        r"grid\.controller\.delta",
+    ),
+    (
+        "sweep-grid-period-tiny",
+        lambda t: ["sweep", _sweep(t, grid={"period": [1e-300]}), "--out", str(t / "o")],
+        r"1e\+09",
+    ),
 ]
 
 
@@ -298,8 +342,13 @@ def test_cli_bad_command_line_is_one_line_exit_2(tmp_path, monkeypatch, capsys, 
 def test_cli_bad_scenarios_through_a_subprocess(tmp_path, case):
     text, pattern = next((t, p) for c, t, p in SCENARIO_CASES if c == case)
     (tmp_path / "bad.toml").write_text(text)
-    proc = subprocess.run([sys.executable, "-m", "dqhybrid", "run", "bad.toml", "--out", "o"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", "bad.toml", "--out", "o"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and re.search(pattern, lines[0]), proc.stderr
@@ -318,8 +367,7 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
 
     def sim(**kw: Any) -> Any:
         args = {"plant": body, "controller": law, "x0": x0, "horizon": 1.0, "period": 0.1, **kw}
-        return lambda: simulate(args.pop("plant"), args.pop("controller"), args.pop("x0"), args.pop("horizon"),
-                                **args)
+        return lambda: simulate(args.pop("plant"), args.pop("controller"), args.pop("x0"), args.pop("horizon"), **args)
 
     panda = ROBOTS["franka_panda"]()
     return [
@@ -337,8 +385,12 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
         ("eta-std-str", lambda: EtaGaussian("0.1"), TypeError, r"std"),
         ("mst-delta-neg", lambda: MayhewSanfeliceTeel(c=1.0, k_omega=1.0, delta=-0.1), ValueError, r"delta"),
         ("dynamics-mass-0", lambda: RigidBodyDynamics(mass=0.0, inertia=np.eye(3)), ValueError, r"mass"),
-        ("dynamics-inertia-bad", lambda: RigidBodyDynamics(mass=1.0, inertia=np.diag([1.0, 1.0, 5.0])), ValueError,
-         r"inertia"),
+        (
+            "dynamics-inertia-bad",
+            lambda: RigidBodyDynamics(mass=1.0, inertia=np.diag([1.0, 1.0, 5.0])),
+            ValueError,
+            r"inertia",
+        ),
         ("dynamics-inertia-shape", lambda: RigidBodyDynamics(mass=1.0, inertia=np.eye(2)), ValueError, r"inertia"),
         ("manipulator-robot", lambda: ManipulatorKinematics("r2d2"), ValueError, r"robot"),
         ("constant-pose-short", lambda: ConstantPose((1.0, 0.0)), ValueError, r"pose"),
@@ -361,12 +413,24 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
         ("sim-too-large", sim(horizon=1e4, period=0.01, max_save_bytes=1e3), ValueError, r"max_save_bytes"),
         ("sim-continuous-batch", sim(x0=np.stack([x0, x0]), period=None), ValueError, r"one trajectory"),
         ("sim-continuous-period", sim(backend="continuous"), ValueError, r"leave period unset"),
-        ("sim-wrong-input", sim(plant=RigidBodyDynamics(mass=1.0, inertia=np.eye(3)), x0=np.r_[x0, np.zeros(6)]),
-         ValueError, r"wrench|input|takes"),
-        ("batch-trial-float", lambda: run_batch(law, EtaGaussian(0.1), x0, 1.0, 0.1, seed=1, trial_ids=[0.5]),
-         ValueError, r"trial_ids"),
-        ("batch-x0-3d", lambda: run_batch(law, EtaGaussian(0.1), np.zeros((2, 3, 8)), 1.0, 0.1, seed=1), ValueError,
-         r"x0"),
+        (
+            "sim-wrong-input",
+            sim(plant=RigidBodyDynamics(mass=1.0, inertia=np.eye(3)), x0=np.r_[x0, np.zeros(6)]),
+            ValueError,
+            r"wrench|input|takes",
+        ),
+        (
+            "batch-trial-float",
+            lambda: run_batch(law, EtaGaussian(0.1), x0, 1.0, 0.1, seed=1, trial_ids=[0.5]),
+            ValueError,
+            r"trial_ids",
+        ),
+        (
+            "batch-x0-3d",
+            lambda: run_batch(law, EtaGaussian(0.1), np.zeros((2, 3, 8)), 1.0, 0.1, seed=1),
+            ValueError,
+            r"x0",
+        ),
         ("batch-h0", lambda: run_batch(law, EtaGaussian(0.1), x0, 1.0, 0.1, seed=1, h0=0.5), ValueError, r"h0"),
         ("algebra-mul-shape", lambda: A.mul(np.ones(8), np.ones(7)), ValueError, r"shape"),
         ("algebra-normalize-zero", lambda: A.normalize(np.zeros(8)), ValueError, r"zero|primary"),

@@ -20,6 +20,7 @@ SRC = Path(dqhybrid.__file__).resolve().parent
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "conventions.md"
 FLAGS = doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS
 
+
 def _module_names():
     """Every module of the package (its examples are run), by dotted name."""
     out = []
@@ -36,12 +37,27 @@ def _module_names():
 DOCTEST_MODULES = _module_names()
 #: Modules of the public API whose examples are the first a user reads: each must have some.
 EXAMPLE_MODULES = [
-    "dqhybrid.algebra.dualquat", "dqhybrid.algebra.quaternion", "dqhybrid.algebra.value", "dqhybrid.params",
-    "dqhybrid.streams.sources", "dqhybrid.jit", "dqhybrid.control.controllers", "dqhybrid.control.noise",
-    "dqhybrid.control.lyapunov", "dqhybrid.analysis.metrics", "dqhybrid.systems.simulate",
-    "dqhybrid.systems.solution", "dqhybrid.systems.plant", "dqhybrid.systems.reference", "dqhybrid.robots.plant",
-    "dqhybrid.robots.control", "dqhybrid.robots.ik", "dqhybrid.experiments.scenario", "dqhybrid.montecarlo.kernel",
-    "dqhybrid.montecarlo.sweep", "dqhybrid.testing",
+    "dqhybrid.algebra.dualquat",
+    "dqhybrid.algebra.quaternion",
+    "dqhybrid.algebra.value",
+    "dqhybrid.params",
+    "dqhybrid.streams.sources",
+    "dqhybrid.jit",
+    "dqhybrid.control.controllers",
+    "dqhybrid.control.noise",
+    "dqhybrid.control.lyapunov",
+    "dqhybrid.analysis.metrics",
+    "dqhybrid.systems.simulate",
+    "dqhybrid.systems.solution",
+    "dqhybrid.systems.plant",
+    "dqhybrid.systems.reference",
+    "dqhybrid.robots.plant",
+    "dqhybrid.robots.control",
+    "dqhybrid.robots.ik",
+    "dqhybrid.experiments.scenario",
+    "dqhybrid.montecarlo.kernel",
+    "dqhybrid.montecarlo.sweep",
+    "dqhybrid.testing",
 ]
 
 
@@ -69,10 +85,26 @@ def test_conventions_examples_run():
 def test_conventions_cover_the_required_topics():
     text = DOCS.read_text(encoding="utf-8").lower()
     for topic in [
-        "components last", "hamilton", "frame=", "body twist", "spatial twist", "vec6",
-        "log_decoupled", "log_shortest", "singular point", "[0, 2π]", "normalize", "double cover",
-        "hybrid time", "margins", "x_d* x_m", "hamiplus8", "pose_jacobian", "fkm",
-        "scipy", "pytransform3d",
+        "components last",
+        "hamilton",
+        "frame=",
+        "body twist",
+        "spatial twist",
+        "vec6",
+        "log_decoupled",
+        "log_shortest",
+        "singular point",
+        "[0, 2π]",
+        "normalize",
+        "double cover",
+        "hybrid time",
+        "margins",
+        "x_d* x_m",
+        "hamiplus8",
+        "pose_jacobian",
+        "fkm",
+        "scipy",
+        "pytransform3d",
     ]:
         assert topic.lower() in text, f"docs/conventions.md does not mention {topic!r}"
 
@@ -80,7 +112,9 @@ def test_conventions_cover_the_required_topics():
 @pytest.mark.parametrize("path", sorted(SRC.rglob("*.py")), ids=lambda p: str(p.relative_to(SRC)))
 def test_module_docstring_points_to_conventions(path):
     doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
-    assert "docs/conventions.md" in doc, f"{path.relative_to(SRC.parent)}: module docstring must point to docs/conventions.md"
+    assert "docs/conventions.md" in doc, (
+        f"{path.relative_to(SRC.parent)}: module docstring must point to docs/conventions.md"
+    )
 
 
 @pytest.mark.parametrize("name", sorted(n for n in A.__all__ if callable(getattr(A, n)) and not n.isupper()))
@@ -109,4 +143,5 @@ def test_the_components_page_is_the_one_the_declarations_render():
     from dqhybrid.experiments.components import components_markdown
 
     assert COMPONENTS.read_text(encoding="utf-8") == components_markdown(), (
-        "docs/components.md is out of date: python -m dqhybrid.experiments.components > docs/components.md")
+        "docs/components.md is out of date: python -m dqhybrid.experiments.components > docs/components.md"
+    )

@@ -75,8 +75,9 @@ def test_fastmath_contract_changes_round_off_only():
     for x in X:
         x = J["dq_normalize"](*x)
         args = x + (x[1] ** 2 + x[2] ** 2 + x[3] ** 2, -0.01, 0.02, 0.99, -0.33, 0.98)
-        np.testing.assert_allclose(JF["dq_step_along_parts"](*args), J["dq_step_along_parts"](*args),
-                                   rtol=0, atol=1e-15)
+        np.testing.assert_allclose(
+            JF["dq_step_along_parts"](*args), J["dq_step_along_parts"](*args), rtol=0, atol=1e-15
+        )
 
 
 def test_functions_call_each_other_compiled_and_inline_into_callers():
@@ -153,8 +154,12 @@ def test_cached_entry_is_cached_under_its_tag(tmp_path):
         assert entry.targetoptions["nogil"] and entry.targetoptions["error_model"] == "numpy"
         assert mod.twice(2.0) == 7.0  # fn itself stays a Python function
         names = sorted(p.name for p in (tmp_path / "__pycache__").glob("*.nbi"))
-        assert names == sorted([f"entry_mod.five_{tag}-3.py311.nbi".replace("py311", _pytag()),
-                                f"entry_mod.twice_{tag}-3.py311.nbi".replace("py311", _pytag())])
+        assert names == sorted(
+            [
+                f"entry_mod.five_{tag}-3.py311.nbi".replace("py311", _pytag()),
+                f"entry_mod.twice_{tag}-3.py311.nbi".replace("py311", _pytag()),
+            ]
+        )
     finally:
         del sys.modules["entry_mod"]
 

@@ -81,9 +81,14 @@ def imported_modules(module: str, source: str, is_package: bool):
     tree = ast.parse(source)
     package = module if is_package else module.rpartition(".")[0]
     for node in ast.walk(tree):
-        if (isinstance(node, ast.Call) and getattr(node.func, "attr", getattr(node.func, "id", None)) == "import_module"
-                and node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)
-                and node.args[0].value.startswith(PACKAGE + ".")):
+        if (
+            isinstance(node, ast.Call)
+            and getattr(node.func, "attr", getattr(node.func, "id", None)) == "import_module"
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+            and isinstance(node.args[0].value, str)
+            and node.args[0].value.startswith(PACKAGE + ".")
+        ):
             if (module, node.args[0].value) not in SANCTIONED_HOOKS:  # an import by name counts as an import
                 yield node.args[0].value, node.lineno
         if isinstance(node, ast.Import):
@@ -144,9 +149,7 @@ def test_source_tree_found():
 
 def test_every_subpackage_has_a_layer():
     unknown = sorted({layer_of(module_name(p)) for p in _modules()} - set(RANKS) - {ROOT})
-    assert not unknown, (
-        f"subpackages/modules without a layer: {unknown}; add them to RANKS in tests/test_layers.py"
-    )
+    assert not unknown, f"subpackages/modules without a layer: {unknown}; add them to RANKS in tests/test_layers.py"
 
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: module_name(p))
@@ -172,7 +175,11 @@ def test_imports_only_downward(path):
         ("dqhybrid.testing", "from dqhybrid.hybrid import solve", "may import algebra only"),
         ("dqhybrid", "from dqhybrid.algebra import mul", "imports no subpackage"),
         ("dqhybrid", "from . import algebra", "imports no subpackage"),
-        ("dqhybrid.control.x", "import importlib\nimportlib.import_module('dqhybrid.plots.solution')", "above 'control'"),
+        (
+            "dqhybrid.control.x",
+            "import importlib\nimportlib.import_module('dqhybrid.plots.solution')",
+            "above 'control'",
+        ),
     ],
 )
 def test_checker_catches_violations(module, source, expected):

@@ -68,8 +68,15 @@ def test_constructor_checks_come_from_the_declaration(kwargs, exc, match):
 def test_constructor_converts():
     s = Spring(np.float32(2.0), 3, count=2.0, sign=-1, where=[1, 2])
     assert type(s.k1) is float and s.k2 == 3.0 and type(s.count) is int and s.where == (1.0, 2.0)
-    assert s.parameters() == {"k1": 2.0, "k2": 3.0, "ratio": 0.5, "count": 2, "sign": -1, "flag": False,
-                              "where": (1.0, 2.0)}
+    assert s.parameters() == {
+        "k1": 2.0,
+        "k2": 3.0,
+        "ratio": 0.5,
+        "count": 2,
+        "sign": -1,
+        "flag": False,
+        "where": (1.0, 2.0),
+    }
     np.testing.assert_array_equal(kernel_parameters(s), [2.0, 3.0, 0.5, 2.0, -1.0, 0.0, 1.0, 2.0])
     assert np.isnan(kernel_parameters(Spring(1.0, 1.0))[4])  # sign None -> NaN
 

@@ -96,10 +96,15 @@ PUBLIC = sorted(_public_callables(), key=lambda item: item[0])
 def test_the_walk_finds_the_public_api():
     names = {name for name, _, _ in PUBLIC}
     assert len(PUBLIC) > 300
-    for expected in ("dqhybrid.algebra.dualquat.mul", "dqhybrid.systems.simulate.simulate",
-                     "dqhybrid.control.controllers.HybridHysteresis.twist",
-                     "dqhybrid.robots.serial.SerialManipulator.fkm", "dqhybrid.hybrid.arc.HybridArc.final_time",
-                     "dqhybrid.params.Registry.register", "dqhybrid.systems.solution.Solution.hybrid_arc"):
+    for expected in (
+        "dqhybrid.algebra.dualquat.mul",
+        "dqhybrid.systems.simulate.simulate",
+        "dqhybrid.control.controllers.HybridHysteresis.twist",
+        "dqhybrid.robots.serial.SerialManipulator.fkm",
+        "dqhybrid.hybrid.arc.HybridArc.final_time",
+        "dqhybrid.params.Registry.register",
+        "dqhybrid.systems.solution.Solution.hybrid_arc",
+    ):
         assert expected in names
 
 
@@ -145,8 +150,12 @@ HybridHysteresis("fast", 1.0, 0.3)
 dqhybrid.algebra.mul(1, "x")
 simulate(RigidBodyKinematics(), RigidBodyKinematics(), x0, 10.0)
 """
-BAD_LINES = {7: ('"simulate"', '"str"', '"float"'), 8: ('"HybridHysteresis"', '"str"'), 9: ('"mul"', '"str"'),
-             10: ('"simulate"', '"Controller"')}
+BAD_LINES = {
+    7: ('"simulate"', '"str"', '"float"'),
+    8: ('"HybridHysteresis"', '"str"'),
+    9: ('"mul"', '"str"'),
+    10: ('"simulate"', '"Controller"'),
+}
 
 
 @pytest.fixture(scope="module")
@@ -157,10 +166,13 @@ def mypy_report(tmp_path_factory):
     (tmp / "bad.py").write_text(BAD)
     config = tmp / "mypy.ini"
     # mypy_path: the package under test (not whatever copy the environment installed)
-    config.write_text(f"[mypy]\npython_version = 3.11\nmypy_path = {SRC}\nfollow_imports = silent\n"
-                      f"ignore_missing_imports = True\ncache_dir = {tmp / 'cache'}\n")
-    stdout, stderr, status = api.run(["--config-file", str(config), "--no-error-summary",
-                                      str(tmp / "good.py"), str(tmp / "bad.py")])
+    config.write_text(
+        f"[mypy]\npython_version = 3.11\nmypy_path = {SRC}\nfollow_imports = silent\n"
+        f"ignore_missing_imports = True\ncache_dir = {tmp / 'cache'}\n"
+    )
+    stdout, stderr, status = api.run(
+        ["--config-file", str(config), "--no-error-summary", str(tmp / "good.py"), str(tmp / "bad.py")]
+    )
     errors = {}
     for line in stdout.splitlines():
         m = re.match(r"(.*?):(\d+): error: (.*)", line)

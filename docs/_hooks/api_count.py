@@ -26,10 +26,13 @@ def on_post_build(config: MkDocsConfig) -> None:
 
     paths = api_directives = api_names.directives()
     site = Path(config.site_dir)
-    html = {page: (site / "api" / Path(page).stem / "index.html").read_text(encoding="utf-8")
-            for page in set(api_directives.values())}
-    loaded = griffe.load("dqhybrid", search_paths=[str(Path(config.config_file_path).parent / "src")],
-                         docstring_parser="numpy")
+    html = {
+        page: (site / "api" / Path(page).stem / "index.html").read_text(encoding="utf-8")
+        for page in set(api_directives.values())
+    }
+    loaded = griffe.load(
+        "dqhybrid", search_paths=[str(Path(config.config_file_path).parent / "src")], docstring_parser="numpy"
+    )
     names = api_names.public_names()
     shown, with_doc, missing = 0, 0, []
     for module, name in names:

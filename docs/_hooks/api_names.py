@@ -18,10 +18,22 @@ API_DIR = Path(__file__).resolve().parents[1] / "api"
 
 #: Every module whose ``__all__`` is the public API, by layer (README's "What is in it" table).
 PUBLIC_MODULES = (
-    "dqhybrid.algebra", "dqhybrid.streams", "dqhybrid.jit", "dqhybrid.params", "dqhybrid.mechanics",
-    "dqhybrid.testing", "dqhybrid.hybrid", "dqhybrid.control", "dqhybrid.analysis", "dqhybrid.systems",
-    "dqhybrid.systems.compiled", "dqhybrid.robots", "dqhybrid.experiments", "dqhybrid.experiments.paper",
-    "dqhybrid.montecarlo", "dqhybrid.plots",
+    "dqhybrid.algebra",
+    "dqhybrid.streams",
+    "dqhybrid.jit",
+    "dqhybrid.params",
+    "dqhybrid.mechanics",
+    "dqhybrid.testing",
+    "dqhybrid.hybrid",
+    "dqhybrid.control",
+    "dqhybrid.analysis",
+    "dqhybrid.systems",
+    "dqhybrid.systems.compiled",
+    "dqhybrid.robots",
+    "dqhybrid.experiments",
+    "dqhybrid.experiments.paper",
+    "dqhybrid.montecarlo",
+    "dqhybrid.plots",
 )
 
 _DIRECTIVE = re.compile(r"^::: *([A-Za-z_][\w.]*)\s*$", re.M)

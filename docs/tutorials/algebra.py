@@ -97,7 +97,7 @@ T = A.as_matrix(x)
 print(T)
 print("back from the matrix:", np.allclose(A.from_matrix(T), x))
 
-rt = A.to_rigid_transform(x)          # scipy.spatial.transform.RigidTransform
+rt = A.to_rigid_transform(x)  # scipy.spatial.transform.RigidTransform
 print(rt.as_matrix().round(4))
 print("back from scipy:", np.allclose(A.from_rigid_transform(rt), x))
 
@@ -109,6 +109,6 @@ print("back from scipy:", np.allclose(A.from_rigid_transform(rt), x))
 print("-x through a matrix comes back as +x:", np.allclose(A.from_matrix(A.as_matrix(-x)), x))
 
 # %%
-dq = A.to_dqrobotics(x)               # a dqrobotics.DQ (needs the dqrobotics package)
+dq = A.to_dqrobotics(x)  # a dqrobotics.DQ (needs the dqrobotics package)
 print(type(dq).__name__, dq)
 print("back from DQ Robotics:", np.allclose(A.from_dqrobotics(dq), x))

@@ -32,19 +32,22 @@ from dqhybrid.systems import RigidBodyDynamics, simulate
 mass, inertia = 100.0, [[22.0, 0.2, 0.5], [0.2, 20.0, 0.4], [0.5, 0.4, 23.0]]
 body = RigidBodyDynamics(mass=mass, inertia=inertia)
 pose0 = A.normalize([-0.3320, -0.4618, -0.1917, -0.7999, 1.4534, 0.2762, -0.6701, -0.6021])
-x0 = np.concatenate([pose0, [0.1] * 6])     # state: [pose (8), body twist [w, v] (6)]
+x0 = np.concatenate([pose0, [0.1] * 6])  # state: [pose (8), body twist [w, v] (6)]
 print("state size", body.n_state, "; eta(0) =", round(float(pose0[0]), 4))
 
 laws = {
-    "continuous (Filipe-Tsiotras)": FilipeTsiotras(k_r=0.05, k_q=0.25, k_v=15.0, k_omega=15.0,
-                                                   mass=mass, inertia=inertia),
+    "continuous (Filipe-Tsiotras)": FilipeTsiotras(
+        k_r=0.05, k_q=0.25, k_v=15.0, k_omega=15.0, mass=mass, inertia=inertia
+    ),
     "hybrid pose wrench law": HybridPoseWrench(c=4.75, k_p=1.75, k_omega=15.0, k_v=17.5, delta=0.4),
 }
 runs = {name: simulate(body, law, x0, 300.0, period=0.01, seed=2015) for name, law in laws.items()}
 for name, run in runs.items():
     turned = A.geodesic_angle(A.mul(A.conj(run.x[:-1, :8]), run.x[1:, :8])).sum()
-    print(f"{name:>30}: final eta {run.x[-1, 0]:+.4f}, rotation travelled {turned:.2f} rad, "
-          f"|p| at the end {A.translation_norm(run.x[-1, :8]):.1e} m, backend {run.backend}")
+    print(
+        f"{name:>30}: final eta {run.x[-1, 0]:+.4f}, rotation travelled {turned:.2f} rad, "
+        f"|p| at the end {A.translation_norm(run.x[-1, :8]):.1e} m, backend {run.backend}"
+    )
 
 # %% [markdown]
 # Both reach the target attitude; the continuous one through `η = +1`, after turning by

@@ -53,8 +53,10 @@ noise = EtaGaussian(std=0.16)
 runs = {name: simulate(plant, law, x0, 60.0, period=0.01, measurement=noise, seed=1) for name, law in laws.items()}
 for name, run in runs.items():
     m = metrics(run.t, run.x, run.memory[:, 0], run.u)
-    print(f"{name:>13}: {m['n_switches']:4d} switches, last at {m['last_switch_time']} s, "
-          f"final eta {run.x[-1, 0]:+.3f}, backend {run.backend}")
+    print(
+        f"{name:>13}: {m['n_switches']:4d} switches, last at {m['last_switch_time']} s, "
+        f"final eta {run.x[-1, 0]:+.3f}, backend {run.backend}"
+    )
 
 # %%
 fig, axes = plt.subplots(2, 2, figsize=(9, 5), sharex=True, sharey="row")
@@ -82,10 +84,13 @@ print(f"{'noise std':>9} {'T (s)':>6} {'law':>13} {'median switches':>16} {'>= 1
 for std in (0.16, 0.4):
     for period in (0.1, 0.01):
         for name, law in laws.items():
-            s = simulate(plant, law, X0, 60.0, period=period, measurement=EtaGaussian(std=std), seed=1,
-                         save="summary").summary
-            print(f"{std:9.2f} {period:6.2f} {name:>13} {np.median(s.n_switches):16.1f} "
-                  f"{100 * np.mean(s.n_switches >= 10):13.0f} %")
+            s = simulate(
+                plant, law, X0, 60.0, period=period, measurement=EtaGaussian(std=std), seed=1, save="summary"
+            ).summary
+            print(
+                f"{std:9.2f} {period:6.2f} {name:>13} {np.median(s.n_switches):16.1f} "
+                f"{100 * np.mean(s.n_switches >= 10):13.0f} %"
+            )
 
 # %% [markdown]
 # Under the std reading the hysteresis law switches an order of magnitude less than the

@@ -36,19 +36,29 @@ from dqhybrid.systems import ConstantPose, simulate
 
 robot = ROBOTS["franka_panda"]()
 theta0 = np.array([0.0, -0.4, 0.0, -2.2, 0.0, 1.9, 0.8])
-goal = A.normalize([0.68728424, -0.22553109, -0.69021165, 0.01959519,
-                    -0.12087812, 0.13125120, -0.15029955, 0.45625226])
-error0 = A.mul(A.conj(goal), robot.fkm(theta0))     # x_e = x_d* x_m
+goal = A.normalize([0.68728424, -0.22553109, -0.69021165, 0.01959519, -0.12087812, 0.13125120, -0.15029955, 0.45625226])
+error0 = A.mul(A.conj(goal), robot.fkm(theta0))  # x_e = x_d* x_m
 print(robot.n_joints, "joints; eta of the initial error:", round(float(error0[0]), 3))
 
 # %%
 arm = ManipulatorKinematics("franka_panda", damping=0.01)
 law = HybridHysteresis(k1=2.0, k2=2.0, delta=0.3)
-run = simulate(arm, law, theta0, 8.0, period=0.01, reference=ConstantPose(tuple(goal)),
-               measurement=EtaGaussian(std=0.05), seed=11, backend="numpy")  # arms run on numpy
+run = simulate(
+    arm,
+    law,
+    theta0,
+    8.0,
+    period=0.01,
+    reference=ConstantPose(tuple(goal)),
+    measurement=EtaGaussian(std=0.05),
+    seed=11,
+    backend="numpy",
+)  # arms run on numpy
 m = metrics(run.t, run.error, run.memory[:, 0], run.u)
-print(f"backend {run.backend}; {m['n_switches']} switches; equilibrium {m['equilibrium']:+d}; "
-      f"converged at {m['convergence_time']} s")
+print(
+    f"backend {run.backend}; {m['n_switches']} switches; equilibrium {m['equilibrium']:+d}; "
+    f"converged at {m['convergence_time']} s"
+)
 print("samples outside the joint limits:", int(arm.limit_violations(run.x).sum()))
 
 # %% [markdown]
@@ -81,7 +91,8 @@ plt.show()
 from dqhybrid.plots import animate_manipulator
 
 gif = Path(tempfile.mkdtemp()) / "panda.gif"
-anim = animate_manipulator(robot, run.x, gif, times=run.t, desired_pose=goal, fps=12, max_frames=48, dpi=60,
-                           title="hybrid law, Franka Panda")
+anim = animate_manipulator(
+    robot, run.x, gif, times=run.t, desired_pose=goal, fps=12, max_frames=48, dpi=60, title="hybrid law, Franka Panda"
+)
 print(f"{anim.n_frames} frames at {anim.fps:g} fps, {gif.stat().st_size / 1e3:.0f} kB")
 HTML(f'<img src="data:image/gif;base64,{base64.b64encode(gif.read_bytes()).decode()}" width="360">')

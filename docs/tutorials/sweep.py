@@ -57,8 +57,9 @@ print(spec.n_cells, "cells x", spec.trials, "trials")
 out = Path(tempfile.mkdtemp()) / "hysteresis_map"
 summary = sweep.run_sweep(spec, out)
 print(sorted(p.name for p in out.iterdir()))
-summary[["controller.delta", "noise.std", "switches_mean", "switches_ci_low", "switches_ci_high",
-         "p_chattering"]].head(10)
+summary[["controller.delta", "noise.std", "switches_mean", "switches_ci_low", "switches_ci_high", "p_chattering"]].head(
+    10
+)
 
 # %% [markdown]
 # ## The heat map
@@ -72,8 +73,7 @@ from dqhybrid.plots.sweep import plot_sweep_heatmap
 fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
 plot_sweep_heatmap(summary, "controller.delta", "noise.std", "switches_mean", ax=axes[0], cmap="viridis")
 axes[0].set_title("mean switches in 10 s")
-plot_sweep_heatmap(summary, "controller.delta", "noise.std", "p_chattering", ax=axes[1], cmap="magma",
-                   vmin=0, vmax=1)
+plot_sweep_heatmap(summary, "controller.delta", "noise.std", "p_chattering", ax=axes[1], cmap="magma", vmin=0, vmax=1)
 axes[1].set_title("fraction of trials with >= 10 switches")
 fig.tight_layout()
 plt.show()

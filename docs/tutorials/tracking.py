@@ -47,8 +47,19 @@ print("reference pose at t = pi s:", reference.x_d(np.pi).round(3))
 # level, where the reference also supplies its twist rate).
 
 # %%
-runs = {name: simulate(RigidBodyKinematics(), law, x0, 20.0, period=0.01, reference=reference,
-                       measurement=EtaGaussian(std=0.1), seed=13) for name, law in laws.items()}
+runs = {
+    name: simulate(
+        RigidBodyKinematics(),
+        law,
+        x0,
+        20.0,
+        period=0.01,
+        reference=reference,
+        measurement=EtaGaussian(std=0.1),
+        seed=13,
+    )
+    for name, law in laws.items()
+}
 fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
 for name, run in runs.items():
     axes[0].plot(run.t, run.error[:, 0], label=name)
@@ -72,13 +83,23 @@ plt.show()
 X0 = np.broadcast_to(x0, (64, 8))
 print(f"{'law':>14} {'switches':>9} {'to -1':>6} {'time (s)':>9} {'error turned (rad)':>19}   (medians)")
 for name, law in laws.items():
-    run = simulate(RigidBodyKinematics(), law, X0, 20.0, period=0.01, reference=reference,
-                   measurement=EtaGaussian(std=0.1), seed=13)
-    e = run.error                                        # (K + 1, 64, 8): time first, then the batch
+    run = simulate(
+        RigidBodyKinematics(),
+        law,
+        X0,
+        20.0,
+        period=0.01,
+        reference=reference,
+        measurement=EtaGaussian(std=0.1),
+        seed=13,
+    )
+    e = run.error  # (K + 1, 64, 8): time first, then the batch
     turned = A.geodesic_angle(A.mul(A.conj(e[:-1]), e[1:])).sum(axis=0)
     s = run.summary
-    print(f"{name:>14} {np.median(s.n_switches):9.0f} {100 * np.mean(e[-1, :, 0] < 0):5.0f}% "
-          f"{np.nanmedian(s.convergence_time):9.2f} {np.median(turned):19.2f}")
+    print(
+        f"{name:>14} {np.median(s.n_switches):9.0f} {100 * np.mean(e[-1, :, 0] < 0):5.0f}% "
+        f"{np.nanmedian(s.convergence_time):9.2f} {np.median(turned):19.2f}"
+    )
 
 # %% [markdown]
 # The continuous law always unwinds; the hybrid law goes the short way unless the noise flips

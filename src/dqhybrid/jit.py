@@ -47,8 +47,15 @@ from typing import Any, Literal
 import numba
 import numba.extending
 
-__all__ = ["scalar_numpy", "compile_functions", "source_tag", "cached_entry", "prefer_wide_vectors", "borrowed",
-           "borrowed_row"]
+__all__ = [
+    "scalar_numpy",
+    "compile_functions",
+    "source_tag",
+    "cached_entry",
+    "prefer_wide_vectors",
+    "borrowed",
+    "borrowed_row",
+]
 
 
 def _where(c: Any, a: Any, b: Any) -> Any:
@@ -81,8 +88,9 @@ def scalar_numpy() -> types.ModuleType:
     return mod
 
 
-def compile_functions(*modules: types.ModuleType, fastmath: bool | set[str] = False,
-                      inline: Literal["never", "always"] = "never") -> dict[str, Any]:
+def compile_functions(
+    *modules: types.ModuleType, fastmath: bool | set[str] = False, inline: Literal["never", "always"] = "never"
+) -> dict[str, Any]:
     """``numba.njit`` of every function defined in ``modules``, as the same code objects.
 
     The functions share one global namespace: ``np`` is :func:`scalar_numpy`,
@@ -197,8 +205,14 @@ def source_tag(*sources: types.ModuleType | str | Path) -> str:
     return h.hexdigest()[:12]
 
 
-def cached_entry(fn: Callable[..., Any], tag: str, globals_: dict[str, Any] | None = None,
-                 fastmath: bool | set[str] = False, name: str | None = None, parallel: bool = False) -> Any:
+def cached_entry(
+    fn: Callable[..., Any],
+    tag: str,
+    globals_: dict[str, Any] | None = None,
+    fastmath: bool | set[str] = False,
+    name: str | None = None,
+    parallel: bool = False,
+) -> Any:
     """A compiled entry point of ``fn`` (called from Python): ``nogil``, cached on disk as ``name_tag``.
 
     Parameters
@@ -227,8 +241,7 @@ def cached_entry(fn: Callable[..., Any], tag: str, globals_: dict[str, Any] | No
         first call (or loaded from the cache).
     """
     name = fn.__name__ if name is None else name
-    clone = types.FunctionType(fn.__code__, fn.__globals__ if globals_ is None else globals_, name,
-                               fn.__defaults__)
+    clone = types.FunctionType(fn.__code__, fn.__globals__ if globals_ is None else globals_, name, fn.__defaults__)
     clone.__qualname__ = f"{name}_{tag}"
     options: dict[str, Any] = {"parallel": True} if parallel else {}  # the default flags otherwise, as before
     return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=fastmath, **options)(clone)
@@ -246,6 +259,7 @@ def prefer_wide_vectors(typingctx: Any) -> Any:
     vectorised, so the results are the same bit for bit (llvmlite's attribute
     set only knows a fixed list of names, hence the ``set.add``).
     """
+
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         try:
             set.add(builder.function.attributes, '"prefer-vector-width"="512"')
@@ -256,14 +270,20 @@ def prefer_wide_vectors(typingctx: Any) -> Any:
     return numba.types.none(), codegen
 
 
-def _borrowed_codegen(context: Any, builder: Any, arr_type: Any, out_type: Any, data: Any, shape: Any,
-                      strides: Any) -> Any:
+def _borrowed_codegen(
+    context: Any, builder: Any, arr_type: Any, out_type: Any, data: Any, shape: Any, strides: Any
+) -> Any:
     from numba.np.arrayobj import make_array, populate_array
 
     out = make_array(out_type)(context, builder)
-    populate_array(out, data=data, shape=shape, strides=strides,
-                   itemsize=context.get_constant(numba.types.intp, context.get_abi_sizeof(
-                       context.get_data_type(arr_type.dtype))), meminfo=None)
+    populate_array(
+        out,
+        data=data,
+        shape=shape,
+        strides=strides,
+        itemsize=context.get_constant(numba.types.intp, context.get_abi_sizeof(context.get_data_type(arr_type.dtype))),
+        meminfo=None,
+    )
     return out._getvalue()
 
 
@@ -304,7 +324,14 @@ def borrowed_row(typingctx: Any, arr: Any, i: Any) -> Any:
         ncols = builder.extract_value(a.shape, 1)
         data = builder.gep(a.data, [builder.mul(args[1], ncols)])
         step = builder.extract_value(a.strides, 1)
-        return _borrowed_codegen(context, builder, arr, row_type, data, cgutils.pack_array(builder, [ncols]),
-                                 cgutils.pack_array(builder, [step]))
+        return _borrowed_codegen(
+            context,
+            builder,
+            arr,
+            row_type,
+            data,
+            cgutils.pack_array(builder, [ncols]),
+            cgutils.pack_array(builder, [step]),
+        )
 
     return row_type(arr, numba.types.intp), codegen

@@ -39,6 +39,8 @@ def check_inertia(inertia: RealArrayLike, name: str = "inertia") -> NDArray[np.f
     if moments[0] <= 0.0:
         raise ValueError(f"Expected {name} to be a positive definite matrix, got principal moments ({shown})")
     if moments[0] + moments[1] < moments[2] * (1.0 - 1e-12):
-        raise ValueError(f"Expected {name} with principal moments satisfying I1 + I2 >= I3 (no rigid body has "
-                         f"others), got principal moments ({shown})")
+        raise ValueError(
+            f"Expected {name} with principal moments satisfying I1 + I2 >= I3 (no rigid body has "
+            f"others), got principal moments ({shown})"
+        )
     return J

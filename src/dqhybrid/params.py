@@ -178,8 +178,11 @@ class Param:
             return "true or false"
         if self.kind == "choice":
             if len(self._options) == 2 and not isinstance(self._options, Mapping):
-                return f"{self._options[0]!r} or {self._options[1]!r}".replace("'", "") \
-                    if all(_is_real(c) for c in self._options) else f"one of {list(self._options)}"
+                return (
+                    f"{self._options[0]!r} or {self._options[1]!r}".replace("'", "")
+                    if all(_is_real(c) for c in self._options)
+                    else f"one of {list(self._options)}"
+                )
             return f"one of {list(self._options)}"
         if self.kind == "vector":
             return f"a list of {self.size} numbers"
@@ -216,8 +219,12 @@ class Param:
 
     # ------------------------------------------------------------ checking
     def _in_range(self, v: float) -> bool:
-        return ((self.gt is None or v > self.gt) and (self.ge is None or v >= self.ge)
-                and (self.lt is None or v < self.lt) and (self.le is None or v <= self.le))
+        return (
+            (self.gt is None or v > self.gt)
+            and (self.ge is None or v >= self.ge)
+            and (self.lt is None or v < self.lt)
+            and (self.le is None or v <= self.le)
+        )
 
     def coerce(self, value: Any) -> Any:
         """The value converted to the parameter's type, or a ``TypeError``/``ValueError`` (API style).
@@ -245,8 +252,11 @@ class Param:
                     raise ValueError(f"Expected {n} to be an integer{' ' + iv if iv else ''}, got {value!r}")
                 return int(v)
             if not (math.isfinite(v) and self._in_range(v)):
-                raise ValueError(f"Expected {n} {iv} and finite, got {value!r}" if iv
-                                 else f"Expected {n} to be finite, got {value!r}")
+                raise ValueError(
+                    f"Expected {n} {iv} and finite, got {value!r}"
+                    if iv
+                    else f"Expected {n} to be finite, got {value!r}"
+                )
             return v
         if self.kind == "bool":
             if not isinstance(value, (bool, np.bool_)):
@@ -276,8 +286,13 @@ class Param:
             except (TypeError, ValueError):
                 arr = None
             want = (1,) if self.kind == "list" else (2,)
-            if (arr is None or arr.ndim != want[0] or arr.shape[0] < 1 or not np.all(np.isfinite(arr))
-                    or (self.kind == "rows" and arr.shape[1] != self.size)):
+            if (
+                arr is None
+                or arr.ndim != want[0]
+                or arr.shape[0] < 1
+                or not np.all(np.isfinite(arr))
+                or (self.kind == "rows" and arr.shape[1] != self.size)
+            ):
                 raise ValueError(f"Expected {n} to be {self.expected()} (finite), got {_brief(value)}")
             if self.kind == "list":
                 return tuple(float(x) for x in arr)
@@ -294,8 +309,12 @@ class Param:
             if not math.isfinite(float(value)):
                 fail(key, value, "a finite number")
             if abs(float(value)) > MAGNITUDE_LIMIT:
-                fail(key, value, f"a number of magnitude at most {MAGNITUDE_LIMIT:g} (larger ones overflow "
-                                 "the simulation's float64 arithmetic)")
+                fail(
+                    key,
+                    value,
+                    f"a number of magnitude at most {MAGNITUDE_LIMIT:g} (larger ones overflow "
+                    "the simulation's float64 arithmetic)",
+                )
             if not self._in_range(float(value)) or (self.kind == "int" and not isinstance(value, int)):
                 fail(key, value, self.expected())
             return int(value) if self.kind == "int" else float(value)
@@ -358,26 +377,68 @@ class Param:
         return value
 
 
-
 @overload
-def param(*, kind: str = "real", doc: str = "", unit: str = "", gt: float | None = None, ge: float | None = None,
-          lt: float | None = None, le: float | None = None, choices: Iterable[Any] | None = None,
-          size: int | None = None, noun: str | None = None) -> Any: ...
+def param(
+    *,
+    kind: str = "real",
+    doc: str = "",
+    unit: str = "",
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    choices: Iterable[Any] | None = None,
+    size: int | None = None,
+    noun: str | None = None,
+) -> Any: ...
 @overload
-def param(default: _T, *, kind: str = "real", doc: str = "", unit: str = "", gt: float | None = None,
-          ge: float | None = None, lt: float | None = None, le: float | None = None,
-          choices: Iterable[Any] | None = None, size: int | None = None, noun: str | None = None) -> _T: ...
-def param(default: Any = REQUIRED, *, kind: str = "real", doc: str = "", unit: str = "", gt: float | None = None,
-          ge: float | None = None, lt: float | None = None, le: float | None = None,
-          choices: Iterable[Any] | None = None, size: int | None = None, noun: str | None = None) -> Any:
+def param(
+    default: _T,
+    *,
+    kind: str = "real",
+    doc: str = "",
+    unit: str = "",
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    choices: Iterable[Any] | None = None,
+    size: int | None = None,
+    noun: str | None = None,
+) -> _T: ...
+def param(
+    default: Any = REQUIRED,
+    *,
+    kind: str = "real",
+    doc: str = "",
+    unit: str = "",
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    choices: Iterable[Any] | None = None,
+    size: int | None = None,
+    noun: str | None = None,
+) -> Any:
     """A dataclass field that declares a parameter (see :class:`Param`).
 
     ``default`` is :data:`REQUIRED` for a parameter that must be given.
     """
     if choices is not None and not isinstance(choices, Mapping):  # a registry stays live: its names now
         choices = tuple(choices)
-    p = Param(kind=kind, doc=doc, unit=unit, default=default, gt=gt, ge=ge, lt=lt, le=le, choices=choices,
-              size=size, noun=noun)
+    p = Param(
+        kind=kind,
+        doc=doc,
+        unit=unit,
+        default=default,
+        gt=gt,
+        ge=ge,
+        lt=lt,
+        le=le,
+        choices=choices,
+        size=size,
+        noun=noun,
+    )
     if default is REQUIRED:
         return dataclasses.field(metadata={"param": p})
     return dataclasses.field(default=default, metadata={"param": p})
@@ -478,17 +539,20 @@ class Registry(Mapping[str, Any]):
     def register(self, obj: None = None, *, name: str | None = None) -> Callable[[_T], _T]: ...
     def register(self, obj: _T | None = None, *, name: str | None = None) -> _T | Callable[[_T], _T]:
         """Register ``obj`` under ``name`` (default ``obj.kind``); usable as a decorator. Returns ``obj``."""
+
         def deco(o: _T) -> _T:
             key = name if name is not None else getattr(o, "kind", None)
             if not isinstance(key, str) or not key:
                 raise TypeError(f"Expected a {self.what} with a kind (a non-empty str) or name=, got {o!r}")
             if key in self._items and self._items[key] is not o:
                 prev = self._items[key]
-                if getattr(prev, "__qualname__", None) != getattr(o, "__qualname__", None) or \
-                        getattr(prev, "__module__", None) != getattr(o, "__module__", None):
+                if getattr(prev, "__qualname__", None) != getattr(o, "__qualname__", None) or getattr(
+                    prev, "__module__", None
+                ) != getattr(o, "__module__", None):
                     raise ValueError(f"a {self.what} named {key!r} is already registered ({prev!r})")
             self._items[key] = o
             return o
+
         return deco if obj is None else deco(obj)
 
     def sort(self, key: Callable[[str, Any], Any]) -> None:
@@ -526,8 +590,9 @@ class Registry(Mapping[str, Any]):
             fail(key, value, f"one of {names}")
         return value
 
-    def check_table(self, kind: str, table: Mapping[str, Any], prefix: str, fail: FileFail, *,
-                    skip: Iterable[str] = ()) -> dict[str, Any]:
+    def check_table(
+        self, kind: str, table: Mapping[str, Any], prefix: str, fail: FileFail, *, skip: Iterable[str] = ()
+    ) -> dict[str, Any]:
         """Validate a file table's parameters of component ``kind``: ``{name: value}`` as given.
 
         Unknown keys, wrong types, out-of-range values and missing required

@@ -14,8 +14,15 @@ from dqhybrid.algebra._typing import RealArrayLike
 __all__ = ["assert_dq_close", "random_unit_quaternions", "random_unit_dual_quaternions"]
 
 
-def assert_dq_close(actual: RealArrayLike, desired: RealArrayLike, *, up_to_sign: bool = False,
-                    atol: float = 1e-12, rtol: float = 0.0, err_msg: str = "") -> None:
+def assert_dq_close(
+    actual: RealArrayLike,
+    desired: RealArrayLike,
+    *,
+    up_to_sign: bool = False,
+    atol: float = 1e-12,
+    rtol: float = 0.0,
+    err_msg: str = "",
+) -> None:
     """Assert that dual quaternions ``(..., 8)`` are equal within ``atol + rtol |desired|``.
 
     With ``up_to_sign=True`` each entry may equal ``desired`` or ``-desired``
@@ -45,8 +52,9 @@ def random_unit_quaternions(rng: np.random.Generator, shape: int | tuple[int, ..
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
-def random_unit_dual_quaternions(rng: np.random.Generator, shape: int | tuple[int, ...] = (), *,
-                                 translation_scale: float = 1.0) -> NDArray[np.float64]:
+def random_unit_dual_quaternions(
+    rng: np.random.Generator, shape: int | tuple[int, ...] = (), *, translation_scale: float = 1.0
+) -> NDArray[np.float64]:
     """Random unit dual quaternions ``shape + (8,)``: uniform rotation, Gaussian translation.
 
     The translation (reference frame) has independent ``N(0, translation_scale^2)``

@@ -192,6 +192,4 @@ def test_quaternions_against_scipy_rotation():
     q = A.quat_from_matrix(ra.as_matrix())
     np.testing.assert_allclose(q, np.where(a[:, :1] < 0, -a, a), atol=TOL)
     axis, angle = A.quat_as_axis_angle(a)
-    np.testing.assert_allclose(
-        Rotation.from_rotvec(axis * angle[:, None]).as_matrix(), ra.as_matrix(), atol=TOL
-    )
+    np.testing.assert_allclose(Rotation.from_rotvec(axis * angle[:, None]).as_matrix(), ra.as_matrix(), atol=TOL)

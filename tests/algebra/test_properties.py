@@ -182,9 +182,7 @@ def test_hamilton_operators(data):
     assert_dq_close(_mv(A.hamiplus8(a), b), ab, atol=1e-13)
     assert_dq_close(_mv(A.haminus8(b), a), ab, atol=1e-13)
     # H+(a) and H-(b) commute: (a x) b == a (x b)
-    np.testing.assert_allclose(
-        A.hamiplus8(a) @ A.haminus8(b), A.haminus8(b) @ A.hamiplus8(a), atol=1e-12
-    )
+    np.testing.assert_allclose(A.hamiplus8(a) @ A.haminus8(b), A.haminus8(b) @ A.hamiplus8(a), atol=1e-12)
 
 
 @given(st.data())
@@ -294,7 +292,9 @@ def test_normalize_gives_unit_and_is_idempotent(x):
     np.testing.assert_allclose(u[..., :4], r, atol=1e-14)
     # dual-number division: x = u |x|, i.e. x = u (n0 + e n1)
     n = A.norm(x)
-    assert_dq_close(u * n[..., :1] + np.concatenate([np.zeros_like(u[..., 4:]), u[..., :4]], -1) * n[..., 1:], x, atol=1e-12)
+    assert_dq_close(
+        u * n[..., :1] + np.concatenate([np.zeros_like(u[..., 4:]), u[..., :4]], -1) * n[..., 1:], x, atol=1e-12
+    )
 
 
 @given(unit_dqs())
@@ -306,7 +306,9 @@ def test_normalize_keeps_unit_values(x):
 def test_rotation_translation_round_trip(x, frame):
     r, p = A.rotation(x), A.translation(x, frame=frame)
     assert_dq_close(A.from_rotation_translation(r, p, frame=frame), x, atol=1e-13)
-    np.testing.assert_allclose(A.translation(A.from_rotation_translation(r, p, frame=frame), frame=frame), p, atol=1e-13)
+    np.testing.assert_allclose(
+        A.translation(A.from_rotation_translation(r, p, frame=frame), frame=frame), p, atol=1e-13
+    )
 
 
 @given(unit_dqs())
@@ -397,12 +399,23 @@ def test_no_floating_point_errors_near_singularities(shape):
         x = A.from_rotation_translation(r, rng.standard_normal(shape + (3,)))
         with np.errstate(divide="raise", over="raise", invalid="raise", under="ignore"):
             outs = [
-                A.log(x), A.log(-x), A.log_shortest(x), A.log_decoupled(x),
-                A.exp(A.log(x)), A.pow(x, 0.3), A.sclerp(A.IDENTITY, x, 0.5),
-                A.sclerp(A.IDENTITY, -x, 0.5), A.normalize(x),
-                A.inv(x), A.norm(x), A.translation(x, frame="body"), A.as_matrix(x),
-                A.exp(A.log_decoupled(x)), A.exp_decoupled(A.log_decoupled(x)),
-                A.quat_log(r), A.quat_exp(A.quat_log(r)),
+                A.log(x),
+                A.log(-x),
+                A.log_shortest(x),
+                A.log_decoupled(x),
+                A.exp(A.log(x)),
+                A.pow(x, 0.3),
+                A.sclerp(A.IDENTITY, x, 0.5),
+                A.sclerp(A.IDENTITY, -x, 0.5),
+                A.normalize(x),
+                A.inv(x),
+                A.norm(x),
+                A.translation(x, frame="body"),
+                A.as_matrix(x),
+                A.exp(A.log_decoupled(x)),
+                A.exp_decoupled(A.log_decoupled(x)),
+                A.quat_log(r),
+                A.quat_exp(A.quat_log(r)),
             ]
         for out in outs:
             assert np.all(np.isfinite(out)), f"non-finite output at theta={theta}"

@@ -63,9 +63,7 @@ def test_quaternion_table():
     q = {n: basis(n)[:4] for n in ["1", "i", "j", "k"]}
     for r in "1ijk":
         for c in "1ijk":
-            np.testing.assert_array_equal(
-                A.quat_mul(q[r], q[c]), basis(TABLE[BASIS.index(r)][BASIS.index(c)])[:4]
-            )
+            np.testing.assert_array_equal(A.quat_mul(q[r], q[c]), basis(TABLE[BASIS.index(r)][BASIS.index(c)])[:4])
 
 
 def test_named_identities():
@@ -108,7 +106,9 @@ def test_rotation_about_z_closed_form():
     x = A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 2.0], theta), [0, 0, 0])
     np.testing.assert_allclose(x, [math.cos(theta / 2), 0, 0, math.sin(theta / 2), 0, 0, 0, 0])
     np.testing.assert_allclose(A.log(x), [0, 0, 0, theta / 2, 0, 0, 0, 0])
-    np.testing.assert_allclose(A.pow(x, 0.25), A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 1], theta / 4), [0, 0, 0]))
+    np.testing.assert_allclose(
+        A.pow(x, 0.25), A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 1], theta / 4), [0, 0, 0])
+    )
     m = A.as_matrix(x)
     c, s = math.cos(theta), math.sin(theta)
     np.testing.assert_allclose(m, [[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], atol=1e-16)
@@ -218,7 +218,9 @@ def test_body_twist_layout():
     dq = (q(t + h) - q(t - h)) / (2 * h)
     twist = 2 * A.mul(A.conj(q(t)), dq)
     p = p0 + v * t
-    np.testing.assert_allclose(A.vec6(np.where(np.abs(twist) < 1e-9, 0.0, twist)), [*w_r, *(v + np.cross(w_r, p))], atol=1e-8)
+    np.testing.assert_allclose(
+        A.vec6(np.where(np.abs(twist) < 1e-9, 0.0, twist)), [*w_r, *(v + np.cross(w_r, p))], atol=1e-8
+    )
     # the spatial twist 2 q' q* is the body twist seen from the reference frame: q w q*
     spatial = 2 * A.mul(dq, A.conj(q(t)))
     np.testing.assert_allclose(spatial, A.mul(A.mul(q(t), twist), A.conj(q(t))), atol=1e-8)
@@ -279,7 +281,9 @@ def test_quaternion_axis_angle_edge_cases():
     axis, angle = A.quat_as_axis_angle([-1.0, 0, 0, 0])
     assert angle == pytest.approx(2 * math.pi)
     np.testing.assert_allclose(A.quat_from_axis_angle([0, 0, 5.0], 2 * math.pi), [-1, 0, 0, 0], atol=1e-15)
-    np.testing.assert_allclose(A.quat_rotate(A.quat_from_axis_angle([0, 0, 1], math.pi / 2), [1.0, 0, 0]), [0, 1.0, 0], atol=1e-15)
+    np.testing.assert_allclose(
+        A.quat_rotate(A.quat_from_axis_angle([0, 0, 1], math.pi / 2), [1.0, 0, 0]), [0, 1.0, 0], atol=1e-15
+    )
     np.testing.assert_allclose(A.quat_inv([2.0, 0, 0, 0]), [0.5, 0, 0, 0])
     np.testing.assert_allclose(A.quat_norm([3.0, 4.0, 0, 0]), 5.0)
 

@@ -36,8 +36,7 @@ def _poses(rng, n, angle_scale):
 
 
 @pytest.mark.parametrize("angle_scale", [1e-9, 1e-3, 1.0, np.pi, 2 * np.pi])
-@pytest.mark.parametrize("series,bound", [(K.exp_series, K.EXP_SERIES_BOUND),
-                                          (K.exp_series_short, K.EXP_SHORT_BOUND)])
+@pytest.mark.parametrize("series,bound", [(K.exp_series, K.EXP_SERIES_BOUND), (K.exp_series_short, K.EXP_SHORT_BOUND)])
 def test_step_along_parts_equals_the_generic_composition(angle_scale, series, bound):
     rng = np.random.default_rng(11)
     x = _poses(rng, 2000, angle_scale)

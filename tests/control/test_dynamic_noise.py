@@ -49,6 +49,7 @@ def test_mst_quaternion_noise_moves_the_rotation_within_its_bound_and_keeps_the_
     assert np.all(np.arccos(np.minimum(cos, 1.0)) <= np.arcsin(0.2) + 1e-12)
     # m is uniform on [0, m_max] (Kolmogorov-Smirnov)
     assert stats.kstest(m / 0.2, "uniform").pvalue > 1e-3
+
     # the reference-frame position p = 2 x' r* is kept, the twist passed through
     def position(q):
         return 2 * np.stack(qmul(*(q[:, 4 + i] for i in range(4)), q[:, 0], -q[:, 1], -q[:, 2], -q[:, 3]), -1)
@@ -91,6 +92,15 @@ def test_sensors_run_alike_on_numpy_and_compiled():
 
 
 def test_a_twist_model_needs_a_plant_with_a_twist_output():
-    with pytest.raises(ValueError, match=r"needs a plant output of >= 14 components.*RigidBodyKinematics plant gives 8"):
-        simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), np.eye(8)[0], 1.0, period=0.1,
-                 measurement=Sensors(EtaGaussian(0.1), TwistGaussian(0.1)), seed=1)
+    with pytest.raises(
+        ValueError, match=r"needs a plant output of >= 14 components.*RigidBodyKinematics plant gives 8"
+    ):
+        simulate(
+            RigidBodyKinematics(),
+            HybridHysteresis(1.0, 1.0, 0.3),
+            np.eye(8)[0],
+            1.0,
+            period=0.1,
+            measurement=Sensors(EtaGaussian(0.1), TwistGaussian(0.1)),
+            seed=1,
+        )

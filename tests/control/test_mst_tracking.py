@@ -76,8 +76,16 @@ def _state0():
 def _identity_gap(law, max_step):
     """|V(T) - V(0) + int K_w |w~|^2 dt| / int K_w |w~|^2 dt over a continuous-time run (the integral by
     the trapezoid rule over the solver's points, at most ``max_step`` apart), the run's last error, max dV."""
-    sol = simulate(RigidBodyDynamics(mass=1.0, inertia=J), law, _state0(), 10.0, reference=Spin(0.8, 0.5),
-                   rtol=1e-11, atol=1e-12, max_step=max_step)
+    sol = simulate(
+        RigidBodyDynamics(mass=1.0, inertia=J),
+        law,
+        _state0(),
+        10.0,
+        reference=Spin(0.8, 0.5),
+        rtol=1e-11,
+        atol=1e-12,
+        max_step=max_step,
+    )
     t = np.asarray(sol.t)
     V, d = _v_and_dissipation(sol, law)
     flows = np.diff(np.asarray(sol.j)) == 0

@@ -103,9 +103,7 @@ TRAP_ALPHA = 0.2
 
 def _trap_run(controller, horizon=30.0):
     x0 = np.stack([pose(e) for e in (0.15, 0.05, -0.05, -0.15)])
-    traj, summary = numpy_batch(
-        controller, x0, horizon, 0.01, measurement=AdversarialTrap(TRAP_ALPHA), seed=0
-    )
+    traj, summary = numpy_batch(controller, x0, horizon, 0.01, measurement=AdversarialTrap(TRAP_ALPHA), seed=0)
     return traj, summary
 
 
@@ -134,10 +132,19 @@ def test_discontinuous_switches_far_more_than_hybrid_under_random_noise():
     x0 = pose(0.001)
     noise = EtaGaussian(0.1)
     n = 200
-    disc = numpy_batch(Discontinuous(2.0), x0, 5.0, 0.01, measurement=noise, seed=11,
-                                  trial_ids=np.arange(n), summaries_only=True)
-    hyb = numpy_batch(HybridHysteresis(2.0, 2.0, 0.3), x0, 5.0, 0.01, measurement=noise,
-                                 seed=11, trial_ids=np.arange(n), summaries_only=True)
+    disc = numpy_batch(
+        Discontinuous(2.0), x0, 5.0, 0.01, measurement=noise, seed=11, trial_ids=np.arange(n), summaries_only=True
+    )
+    hyb = numpy_batch(
+        HybridHysteresis(2.0, 2.0, 0.3),
+        x0,
+        5.0,
+        0.01,
+        measurement=noise,
+        seed=11,
+        trial_ids=np.arange(n),
+        summaries_only=True,
+    )
     from scipy.stats import mannwhitneyu
 
     # One-sided rank test: p < 1e-9 cannot happen by luck if the two laws

@@ -17,8 +17,14 @@ from dqhybrid.systems import RigidBodyKinematics, SampledTrajectory, ScrewMotion
 
 RNG = np.random.default_rng(13)
 SCREW = ScrewMotion(twist=(0.3, -0.2, 0.5, 0.1, 0.2, -0.1), start=tuple(A.normalize(RNG.standard_normal(8))))
-LAWS = [HybridHysteresis(1.0, 1.0, 0.3), HybridHysteresis(1.0, 1.0, 0.3, h0=1), Discontinuous(1.0),
-        Continuous(1.0, 1.0), ContinuousLog(1.0), HybridAttitude(1.0, 0.3)]
+LAWS = [
+    HybridHysteresis(1.0, 1.0, 0.3),
+    HybridHysteresis(1.0, 1.0, 0.3, h0=1),
+    Discontinuous(1.0),
+    Continuous(1.0, 1.0),
+    ContinuousLog(1.0),
+    HybridAttitude(1.0, 0.3),
+]
 
 
 def _error0():
@@ -50,8 +56,7 @@ def test_without_feedforward_the_equivalence_fails(monkeypatch):
     monkeypatch.setattr(_laws, "twist_feedforward", lambda *a: (0.0,) * 6)
     law = HybridHysteresis(1.0, 1.0, 0.3)
     xe0 = _error0()
-    tr = simulate(RigidBodyKinematics(), law, A.mul(SCREW.x_d(0.0), xe0), 1.3, reference=SCREW, rtol=1e-12,
-                  atol=1e-13)
+    tr = simulate(RigidBodyKinematics(), law, A.mul(SCREW.x_d(0.0), xe0), 1.3, reference=SCREW, rtol=1e-12, atol=1e-13)
     rg = simulate(RigidBodyKinematics(), law, xe0, 1.3, rtol=1e-12, atol=1e-13)
     assert np.abs(np.asarray(tr.error)[-1] - np.asarray(rg.error)[-1]).max() > 0.1
 
@@ -105,17 +110,32 @@ def _bad(old, new):
     return TRACK.replace(old, new)
 
 
-@pytest.mark.parametrize("text, match", [
-    (_bad("times = [0.0, 1.0, 3.0]", "times = [0.0, 1.0, 1.0]"),
-     r"reference\.times = \[0\.0, 1\.0, 1\.0\]: expected strictly increasing, got times\[1\] = 1 >= times\[2\] = 1$"),
-    (_bad("[0, 1, 0, 0, 0, 0, 0, 0]]", "[0, 2, 0, 0, 0, 0, 0, 0]]"), r"reference\.poses = .*: expected unit dual quaternions, got poses\[2\]"),
-    (_bad("times = [0.0, 1.0, 3.0]", "times = [0.0, 1.0, 2.0]"),
-     r"reference\.times = \[0\.0, 2\.0\]: expected times covering the run's \[0, 3\] s"),
-    (_bad('kind = "waypoints"\ntimes = [0.0, 1.0, 3.0]', 'kind = "sampled"\ntimes = [0.0]'),
-     r"reference\.times = \[0\.0\]: expected to have at least 2 entries \(one per pose\), got 1$"),
-    (_bad("times = [0.0, 1.0, 3.0]", "times = [0.0, 1.0, 3.0, 4.0]"), r"reference\.poses = .*: expected as many as the times, got 3 poses and 4 times$"),
-    (_bad("times = [0.0, 1.0, 3.0]", "times = [0.0, 1.0, nan]"), r"reference\.times\[2\] = nan: expected a finite"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (
+            _bad("times = [0.0, 1.0, 3.0]", "times = [0.0, 1.0, 1.0]"),
+            r"reference\.times = \[0\.0, 1\.0, 1\.0\]: expected strictly increasing, got times\[1\] = 1 >= times\[2\] = 1$",
+        ),
+        (
+            _bad("[0, 1, 0, 0, 0, 0, 0, 0]]", "[0, 2, 0, 0, 0, 0, 0, 0]]"),
+            r"reference\.poses = .*: expected unit dual quaternions, got poses\[2\]",
+        ),
+        (
+            _bad("times = [0.0, 1.0, 3.0]", "times = [0.0, 1.0, 2.0]"),
+            r"reference\.times = \[0\.0, 2\.0\]: expected times covering the run's \[0, 3\] s",
+        ),
+        (
+            _bad('kind = "waypoints"\ntimes = [0.0, 1.0, 3.0]', 'kind = "sampled"\ntimes = [0.0]'),
+            r"reference\.times = \[0\.0\]: expected to have at least 2 entries \(one per pose\), got 1$",
+        ),
+        (
+            _bad("times = [0.0, 1.0, 3.0]", "times = [0.0, 1.0, 3.0, 4.0]"),
+            r"reference\.poses = .*: expected as many as the times, got 3 poses and 4 times$",
+        ),
+        (_bad("times = [0.0, 1.0, 3.0]", "times = [0.0, 1.0, nan]"), r"reference\.times\[2\] = nan: expected a finite"),
+    ],
+)
 def test_bad_references_in_scenario_files_get_one_line_errors(text, match):
     with pytest.raises(ScenarioError, match=r"^track\.toml: " + match):
         loads_scenario(text, "track.toml")
@@ -124,6 +144,7 @@ def test_bad_references_in_scenario_files_get_one_line_errors(text, match):
 def test_the_cli_says_one_line_and_exits_2(tmp_path):
     f = tmp_path / "bad.toml"
     f.write_text(_bad("times = [0.0, 1.0, 3.0]", "times = [0.0, 1.0, 1.0]"))
-    p = subprocess.run([sys.executable, "-m", "dqhybrid", "run", str(f), "--out", str(tmp_path / "o")],
-                       capture_output=True, text=True)
+    p = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", str(f), "--out", str(tmp_path / "o")], capture_output=True, text=True
+    )
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "strictly increasing" in p.stderr

@@ -54,8 +54,14 @@ def _map_result(means, calm=1.0, chatter=1.0):
     cells = {}
     for i, d in enumerate(robustness.DELTAS):
         for j, s in enumerate(robustness.STDS):
-            cells[f"delta={d:g},std={s:g}"] = {"delta": d, "std": s, "switches_mean": means(i, j),
-                                               "frac_calm": calm, "frac_chattering": chatter, "frac_final_eta": 1.0}
+            cells[f"delta={d:g},std={s:g}"] = {
+                "delta": d,
+                "std": s,
+                "switches_mean": means(i, j),
+                "frac_calm": calm,
+                "frac_chattering": chatter,
+                "frac_final_eta": 1.0,
+            }
     return ExperimentResult("dyn_robustness", "map", "ok", {}, {"cells": cells}, {})
 
 
@@ -70,10 +76,14 @@ def test_the_map_rules_follow_the_numbers():
 
 def test_the_mst_rules_fail_when_the_unwinding_law_is_not_the_longest():
     exp = EXPERIMENTS["mst"]
-    cell1 = {law: {"frac_chattering": 1.0, "switches_median": 50.0, "frac_calm": 1.0, "switches_max": 0.0}
-             for law in mst.LAWS}
-    cell2 = {law: {"rotation_travelled_median": r, "torque_effort_median": 1.0 + r}
-             for law, r in zip(mst.LAWS, (3.0, 2.0, 2.5))}  # hybrid the longest
+    cell1 = {
+        law: {"frac_chattering": 1.0, "switches_median": 50.0, "frac_calm": 1.0, "switches_max": 0.0}
+        for law in mst.LAWS
+    }
+    cell2 = {
+        law: {"rotation_travelled_median": r, "torque_effort_median": 1.0 + r}
+        for law, r in zip(mst.LAWS, (3.0, 2.0, 2.5))
+    }  # hybrid the longest
     measured = {f"{r}.ex1": cell1 for r in mst.READINGS} | {f"{r}.ex2": cell2 for r in mst.READINGS}
     res = ExperimentResult("mst", "MST", "ok", {"period_s": 0.001}, measured, {})
     holds = {(c["id"], c["reading"]): c["holds"] for c in exp.judge(res)}

@@ -73,24 +73,40 @@ def _bad(old, new):
     "text, match",
     [
         (_bad("mass = 100.0", "mass = 0.0"), r"plant\.mass = 0\.0: expected a number > 0$"),
-        (_bad("[[22, 0.2, 0.5], [0.2, 20, 0.4], [0.5, 0.4, 23]]", "[[1, 0.5, 0], [0, 1, 0], [0, 0, 1]]"),
-         r"plant\.inertia = \[\[1, 0\.5, 0\], .*: expected a symmetric matrix$"),
-        (_bad("[[22, 0.2, 0.5], [0.2, 20, 0.4], [0.5, 0.4, 23]]", "[[1, 0, 0], [0, -1, 0], [0, 0, 1]]"),
-         r"plant\.inertia = .*: expected a positive definite matrix, got principal moments \(-1, 1, 1\)$"),
-        (_bad("[[22, 0.2, 0.5], [0.2, 20, 0.4], [0.5, 0.4, 23]]", "[[1, 0, 0], [0, 1, 0], [0, 0, 3]]"),
-         r"plant\.inertia = .*: expected principal moments satisfying I1 \+ I2 >= I3"),
-        (_bad("[[22, 0.2, 0.5], [0.2, 20, 0.4], [0.5, 0.4, 23]]", "[[1, 0, 0], [0, 1, 0]]"),
-         r"plant\.inertia = .*: expected a 3x3 matrix"),
-        (_bad("initial_twist = [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]", "initial_twist = [0.1, 0.1]"),
-         r"plant\.initial_twist = \[0\.1, 0\.1\]: expected a list of 6 numbers$"),
-        (_bad("initial_twist = [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]", "initial_twist = [0.1, 0.1, 0.1, 0.1, 0.1, nan]"),
-         r"plant\.initial_twist\[5\] = nan: expected a finite number$"),
+        (
+            _bad("[[22, 0.2, 0.5], [0.2, 20, 0.4], [0.5, 0.4, 23]]", "[[1, 0.5, 0], [0, 1, 0], [0, 0, 1]]"),
+            r"plant\.inertia = \[\[1, 0\.5, 0\], .*: expected a symmetric matrix$",
+        ),
+        (
+            _bad("[[22, 0.2, 0.5], [0.2, 20, 0.4], [0.5, 0.4, 23]]", "[[1, 0, 0], [0, -1, 0], [0, 0, 1]]"),
+            r"plant\.inertia = .*: expected a positive definite matrix, got principal moments \(-1, 1, 1\)$",
+        ),
+        (
+            _bad("[[22, 0.2, 0.5], [0.2, 20, 0.4], [0.5, 0.4, 23]]", "[[1, 0, 0], [0, 1, 0], [0, 0, 3]]"),
+            r"plant\.inertia = .*: expected principal moments satisfying I1 \+ I2 >= I3",
+        ),
+        (
+            _bad("[[22, 0.2, 0.5], [0.2, 20, 0.4], [0.5, 0.4, 23]]", "[[1, 0, 0], [0, 1, 0]]"),
+            r"plant\.inertia = .*: expected a 3x3 matrix",
+        ),
+        (
+            _bad("initial_twist = [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]", "initial_twist = [0.1, 0.1]"),
+            r"plant\.initial_twist = \[0\.1, 0\.1\]: expected a list of 6 numbers$",
+        ),
+        (
+            _bad("initial_twist = [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]", "initial_twist = [0.1, 0.1, 0.1, 0.1, 0.1, nan]"),
+            r"plant\.initial_twist\[5\] = nan: expected a finite number$",
+        ),
         (_bad("k_omega = 30.0", "k_omega = -30.0"), r"controller\.k_omega = -30\.0: expected a gain > 0$"),
         (_bad("delta = 0.4", "delta = 1.4"), r"controller\.delta = 1\.4: expected a number in \(0, 1\)$"),
-        (_bad('kind = "hybrid_wrench"', 'kind = "hybrid"'),
-         r"controller\.kind = 'hybrid': expected a controller whose output the plant 'rigid_body_dynamics' takes"),
-        (_bad('kind = "twist_gaussian"\nstd_omega = 0.01', 'kind = "twist_gaussian"\nstd_omega = -0.01'),
-         r"noise\[1\]\.std_omega = -0\.01: expected a number >= 0$"),
+        (
+            _bad('kind = "hybrid_wrench"', 'kind = "hybrid"'),
+            r"controller\.kind = 'hybrid': expected a controller whose output the plant 'rigid_body_dynamics' takes",
+        ),
+        (
+            _bad('kind = "twist_gaussian"\nstd_omega = 0.01', 'kind = "twist_gaussian"\nstd_omega = -0.01'),
+            r"noise\[1\]\.std_omega = -0\.01: expected a number >= 0$",
+        ),
     ],
 )
 def test_bad_dynamic_scenarios_get_one_line_errors(text, match):
@@ -114,29 +130,42 @@ delta = 0.3
     with pytest.raises(ScenarioError, match=r"noise\[0\]\.kind = 'twist_gaussian': expected a pose model"):
         loads_scenario(kinematic + '[[noise]]\nkind = "twist_gaussian"\nstd_omega = 0.1\n', "k.toml")
     wrench = kinematic.replace('kind = "hybrid"\nk = 1.0\ndelta = 0.3', 'kind = "constant_wrench"')
-    with pytest.raises(ScenarioError, match=r"controller\.kind = 'constant_wrench': expected a controller whose "
-                                            r"output the plant 'rigid_body' takes \(one of \['hybrid'"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"controller\.kind = 'constant_wrench': expected a controller whose "
+        r"output the plant 'rigid_body' takes \(one of \['hybrid'",
+    ):
         loads_scenario(wrench, "k.toml")
     with pytest.raises(ScenarioError, match=r"FilipeTsiotras|controller\.inertia = .*: expected a symmetric matrix"):
-        loads_scenario(_bad("""kind = "hybrid_wrench"
+        loads_scenario(
+            _bad(
+                """kind = "hybrid_wrench"
 c = 5.0
 k_p = 5.0
 k_omega = 30.0
 k_v = 40.0
-delta = 0.4""", """kind = "filipe_tsiotras"
+delta = 0.4""",
+                """kind = "filipe_tsiotras"
 k_r = 0.05
 k_q = 0.25
 k_v = 15.0
 k_omega = 15.0
 mass = 100.0
-inertia = [[1, 1, 0], [0, 1, 0], [0, 0, 1]]"""), "body.toml")
+inertia = [[1, 1, 0], [0, 1, 0], [0, 0, 1]]""",
+            ),
+            "body.toml",
+        )
 
 
 def test_the_cli_reports_a_bad_dynamic_scenario_in_one_line_with_status_2(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(_bad("mass = 100.0", "mass = -3.0"), encoding="utf-8")
-    out = subprocess.run([sys.executable, "-m", "dqhybrid", "run", str(path), "--out", str(tmp_path / "o")],
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", str(path), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "plant.mass = -3.0: expected a number > 0" in lines[0] and "Traceback" not in out.stderr

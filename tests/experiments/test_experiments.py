@@ -9,8 +9,17 @@ from dqhybrid.experiments.paper import EXPERIMENTS, PaperSettings, run_all
 from dqhybrid.experiments.paper import _shared as rules
 
 #: Small enough that the whole registry runs in seconds (the numbers mean nothing).
-TINY = PaperSettings(quick=True, n_seeds=3, periods=(0.1,), period=0.1, delta_grid=(0.1, 0.3),
-                     manipulator_period=0.5, exp5_period=0.05, n_time_seeds=2, animations=False)
+TINY = PaperSettings(
+    quick=True,
+    n_seeds=3,
+    periods=(0.1,),
+    period=0.1,
+    delta_grid=(0.1, 0.3),
+    manipulator_period=0.5,
+    exp5_period=0.05,
+    n_time_seeds=2,
+    animations=False,
+)
 SHIPPED = ["exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap"]
 
 
@@ -43,8 +52,11 @@ def test_printed_noise_agrees_with_the_scenario_files(name):
 
 def test_a_printed_noise_that_disagrees_with_its_file_fails():
     wrong = rules.PrintedNoise(0.2, "N(0, {printed:g})", None, files=(("exp1_hybrid", "variance"),))
-    with pytest.raises(ValueError, match=r"exp1_hybrid: noise.std = 0.4: expected 0.447.*printed 0.2 under the "
-                                         r"variance reading"):
+    with pytest.raises(
+        ValueError,
+        match=r"exp1_hybrid: noise.std = 0.4: expected 0.447.*printed 0.2 under the "
+        r"variance reading",
+    ):
         wrong.check(EXPERIMENTS["exp1"])
 
 
@@ -57,8 +69,11 @@ def test_settings_come_from_the_scenario_files():
     assert exp4["deltas"] == [p["delta"], dict(load["exp4"]("exp4_delta_095").controller.params)["delta"]]
     hybrid5 = load["exp5"]("exp5_hybrid")
     assert (exp5["robot"], exp5["damping"], exp5["delta"], exp5["gains"]) == (
-        hybrid5.plant.robot, hybrid5.plant.damping, dict(hybrid5.controller.params)["delta"],
-        dict(hybrid5.controller.params)["k1"])
+        hybrid5.plant.robot,
+        hybrid5.plant.damping,
+        dict(hybrid5.controller.params)["delta"],
+        dict(hybrid5.controller.params)["k1"],
+    )
     assert exp5["horizon_s"] == hybrid5.horizon
     assert trap["alpha"] == dict(load["trap"]("trap_hybrid").noise.params)["alpha"]
     assert trap["delta"] == dict(load["trap"]("trap_hybrid").controller.params)["delta"]

@@ -23,8 +23,9 @@ from dqhybrid.experiments.run import manifest
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "dqhybrid", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "dqhybrid", *args], cwd=cwd, capture_output=True, text=True, timeout=300
+    )
 
 
 def _one_line_error(proc: subprocess.CompletedProcess[str], command: str, pattern: str) -> None:
@@ -82,11 +83,14 @@ def test_force_refuses_the_current_directory(tmp_path, monkeypatch):
             check_output_dir(out, force=True)
 
 
-@pytest.mark.parametrize("where, pattern", [
-    ("/proc/dqhybrid-out", r"cannot write in '/proc'"),
-    ("/sys/dqhybrid-out", r"cannot write in '/sys'"),
-    ("FILE/out", r"is not a directory"),
-])
+@pytest.mark.parametrize(
+    "where, pattern",
+    [
+        ("/proc/dqhybrid-out", r"cannot write in '/proc'"),
+        ("/sys/dqhybrid-out", r"cannot write in '/sys'"),
+        ("FILE/out", r"is not a directory"),
+    ],
+)
 def test_unwritable_output_is_refused_before_any_work(tmp_path, where, pattern):
     (tmp_path / "FILE").write_text("a file")
     where = where.replace("FILE", str(tmp_path / "FILE"))
@@ -124,8 +128,23 @@ def test_manifest_records_version_and_revision_only_of_this_checkout(tmp_path, m
     fake = other / "lib" / "dqhybrid" / "experiments"
     fake.mkdir(parents=True)
     subprocess.run(["git", "init", "-q", str(other)], check=True)
-    subprocess.run(["git", "-C", str(other), "-c", "user.email=a@b", "-c", "user.name=a", "commit", "-q",
-                    "--allow-empty", "-m", "x"], check=True)
+    subprocess.run(
+        [
+            "git",
+            "-C",
+            str(other),
+            "-c",
+            "user.email=a@b",
+            "-c",
+            "user.name=a",
+            "commit",
+            "-q",
+            "--allow-empty",
+            "-m",
+            "x",
+        ],
+        check=True,
+    )
     monkeypatch.setattr(R, "__file__", str(fake / "run.py"))
     assert R._git_revision() == {"git_revision": None, "git_dirty": None}
 
@@ -134,13 +153,21 @@ def test_cli_force_thesis_cwd_and_proc_are_one_line_errors(tmp_path):
     thesis = tmp_path / "thesis"
     thesis.mkdir()
     (thesis / "chapter1.tex").write_text("months of work")
-    _one_line_error(_cli("run", "exp1_hybrid", "--out", "thesis", "--force", "--no-figures", cwd=tmp_path),
-                    "run", "dqhybrid did not write it")
-    _one_line_error(_cli("run", "exp1_hybrid", "--out", ".", "--force", "--no-figures", cwd=thesis),
-                    "run", "current directory")
-    _one_line_error(_cli("reproduce", "--out", "/proc/x", "--quick", "--only", "exp1", cwd=tmp_path),
-                    "reproduce", "cannot write in '/proc'")
-    _one_line_error(_cli("run", "exp1_hybrid", "--out", "thesis/chapter1.tex/x", cwd=tmp_path),
-                    "run", "is not a directory")
+    _one_line_error(
+        _cli("run", "exp1_hybrid", "--out", "thesis", "--force", "--no-figures", cwd=tmp_path),
+        "run",
+        "dqhybrid did not write it",
+    )
+    _one_line_error(
+        _cli("run", "exp1_hybrid", "--out", ".", "--force", "--no-figures", cwd=thesis), "run", "current directory"
+    )
+    _one_line_error(
+        _cli("reproduce", "--out", "/proc/x", "--quick", "--only", "exp1", cwd=tmp_path),
+        "reproduce",
+        "cannot write in '/proc'",
+    )
+    _one_line_error(
+        _cli("run", "exp1_hybrid", "--out", "thesis/chapter1.tex/x", cwd=tmp_path), "run", "is not a directory"
+    )
     assert (thesis / "chapter1.tex").read_text() == "months of work"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis"]

@@ -33,16 +33,26 @@ class Toy(Experiment):
         tick()
         r = run_scenario(scn)
         tick()
-        return self.result("ok", {"delta": dict(scn.controller.params)["delta"], "period_s": TOY_PERIOD},
-                           {"final_abs_eta": float(abs(r.arrays["x"][-1, 0]))},
-                           {"t": r.arrays["t"], "eta": r.arrays["x"][:, 0]})
+        return self.result(
+            "ok",
+            {"delta": dict(scn.controller.params)["delta"], "period_s": TOY_PERIOD},
+            {"final_abs_eta": float(abs(r.arrays["x"][-1, 0]))},
+            {"t": r.arrays["t"], "eta": r.arrays["x"][:, 0]},
+        )
 
     def statements(self):
         return {"CX": f"the trap's hybrid law escapes (final |eta| >= {ESCAPED:g})"}
 
     def judge(self, result):
-        return [claim("CX", self.name, self.statements()["CX"], result.measured,
-                      [{"left": "final_abs_eta", "op": ">=", "right": ESCAPED}])]
+        return [
+            claim(
+                "CX",
+                self.name,
+                self.statements()["CX"],
+                result.measured,
+                [{"left": "final_abs_eta", "op": ">=", "right": ESCAPED}],
+            )
+        ]
 
 
 class BrokenToy(Toy):
@@ -135,8 +145,9 @@ def test_registration_is_checked():
     assert "toy" not in EXPERIMENTS and "toy" not in FIGURES
 
 
-@pytest.mark.parametrize("first", ["dqhybrid.experiments.dynamics.mst", "dqhybrid.experiments.tracking",
-                                   "dqhybrid.experiments.paper"])
+@pytest.mark.parametrize(
+    "first", ["dqhybrid.experiments.dynamics.mst", "dqhybrid.experiments.tracking", "dqhybrid.experiments.paper"]
+)
 def test_the_report_order_does_not_depend_on_what_is_imported_first(first):
     import subprocess
     import sys

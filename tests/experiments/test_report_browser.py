@@ -18,9 +18,19 @@ import pytest
 CHROMIUM = Path("/usr/bin/chromium")
 #: Running as root in a container needs --no-sandbox; without the background-networking flags
 #: Chromium's own connections are refused many at a time (and slow it down).
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--disable-extensions", "--hide-scrollbars", "--mute-audio"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-extensions",
+    "--hide-scrollbars",
+    "--mute-audio",
+]
 
 #: Appended to a copy of the page beside it: after the load event, write what the page holds into the DOM.
 PROBE = """<script>
@@ -37,14 +47,19 @@ window.addEventListener("load", () => {
 </script>
 """
 
-pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason="headless Chromium (/usr/bin/chromium, Debian's "
-                                                              "chromium package) is not installed")
+pytestmark = pytest.mark.skipif(
+    not CHROMIUM.exists(), reason="headless Chromium (/usr/bin/chromium, Debian's chromium package) is not installed"
+)
 
 
 def _chromium(args, user_data_dir, timeout=120):
     user_data_dir.mkdir(parents=True, exist_ok=True)
-    return subprocess.run([str(CHROMIUM), *FLAGS, f"--user-data-dir={user_data_dir}", *args],
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [str(CHROMIUM), *FLAGS, f"--user-data-dir={user_data_dir}", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -56,8 +71,10 @@ def browser_view(quick_report, tmp_path_factory):
     html = (out / "report.html").read_text(encoding="utf-8")
     probe.write_text(html.replace("</body>", PROBE + "</body>"), encoding="utf-8")
     try:
-        dom = _chromium(["--virtual-time-budget=15000", "--window-size=1280,2000", "--dump-dom",
-                         probe.as_uri()], work / "profile-dom")
+        dom = _chromium(
+            ["--virtual-time-budget=15000", "--window-size=1280,2000", "--dump-dom", probe.as_uri()],
+            work / "profile-dom",
+        )
     finally:
         probe.unlink()
     assert dom.returncode == 0, dom.stderr[-2000:]
@@ -65,12 +82,19 @@ def browser_view(quick_report, tmp_path_factory):
     assert start >= 0, "the probe did not run (no load event?): " + dom.stdout[-500:]
     import html as h
 
-    body = dom.stdout[start + len('<pre id="probe-result">'):dom.stdout.index("</pre>", start)]
+    body = dom.stdout[start + len('<pre id="probe-result">') : dom.stdout.index("</pre>", start)]
     found = json.loads(h.unescape(body))
     shot = work / "report_screenshot.png"
     height = int(min(max(found["height"], 1000), 8000))  # the top of the page: verdict table, first figures
-    s = _chromium(["--virtual-time-budget=15000", f"--window-size=1280,{height}", f"--screenshot={shot}",
-                   (out / "report.html").as_uri()], work / "profile-shot")
+    s = _chromium(
+        [
+            "--virtual-time-budget=15000",
+            f"--window-size=1280,{height}",
+            f"--screenshot={shot}",
+            (out / "report.html").as_uri(),
+        ],
+        work / "profile-shot",
+    )
     assert s.returncode == 0 and shot.is_file(), s.stderr[-2000:]
     print(f"\nscreenshot of the report page as the test saw it: {shot}")
     if os.environ.get("DQHYBRID_REPORT_SCREENSHOT"):
@@ -114,5 +138,5 @@ def test_the_screenshot_is_not_blank(browser_view):
     assert non_white > 0.03, f"only {non_white:.1%} of the screenshot is not white"
     colours = len(np.unique(img.reshape(-1, 3)[::5], axis=0))
     assert colours > 200, f"{colours} distinct colours: text and figures missing?"
-    green = np.all(np.abs(img.astype(int) - (0xc8, 0xec, 0xc9)) <= 3, axis=-1).sum()
+    green = np.all(np.abs(img.astype(int) - (0xC8, 0xEC, 0xC9)) <= 3, axis=-1).sum()
     assert green > 250, "the verdict table's 'holds' colour is not on the screenshot"

@@ -30,8 +30,10 @@ def test_report_re_renders_the_same_files_and_runs_nothing(folder, quick_report,
     from dqhybrid.experiments import paper
 
     out, _ = quick_report
+
     def refuse(*a, **k):
         raise AssertionError("dqhybrid report ran an experiment")
+
     monkeypatch.setattr(paper, "run_all", refuse)
     monkeypatch.setattr(paper, "run_experiment", refuse)
     before = _snapshot(folder)
@@ -49,8 +51,12 @@ def test_report_re_renders_the_same_files_and_runs_nothing(folder, quick_report,
 def test_report_subprocess(folder):
     md = (folder / "report.md").read_text(encoding="utf-8")
     (folder / "report.md").write_text("stale\n", encoding="utf-8")
-    proc = subprocess.run([sys.executable, "-m", "dqhybrid", "report", "--quiet", str(folder)],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "report", "--quiet", str(folder)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout == "" and "Traceback" not in proc.stderr
     assert (folder / "report.md").read_text(encoding="utf-8") == md
@@ -77,6 +83,7 @@ def test_write_text_atomic_keeps_the_old_file_when_the_replace_fails(tmp_path, m
 
     def fail(src, dst):
         raise OSError(28, "No space left on device")
+
     monkeypatch.setattr(output.os, "replace", fail)
     with pytest.raises(OSError, match="No space left"):
         output.write_text_atomic(p, "half")
@@ -123,8 +130,9 @@ def _break(kind, folder, tmp_path):
     raise AssertionError(kind)
 
 
-@pytest.mark.parametrize("kind", ["missing", "a file", "empty folder", "not json", "not a report",
-                                  "experiment missing", "a run folder"])
+@pytest.mark.parametrize(
+    "kind", ["missing", "a file", "empty folder", "not json", "not a report", "experiment missing", "a run folder"]
+)
 def test_a_bad_dir_is_one_line_and_exit_2(kind, folder, tmp_path, capsys):
     path, message = _break(kind, folder, tmp_path)
     md = (folder / "report.md").read_bytes()
@@ -137,8 +145,12 @@ def test_a_bad_dir_is_one_line_and_exit_2(kind, folder, tmp_path, capsys):
 
 
 def test_a_bad_dir_through_a_subprocess(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "dqhybrid", "report", str(tmp_path / "nope")],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "report", str(tmp_path / "nope")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and "does not exist" in proc.stderr
 

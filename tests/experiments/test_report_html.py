@@ -141,11 +141,14 @@ def test_report_md_shows_each_figure_with_its_caption(quick_report):
 
 
 def test_markdown_tables_and_inline_markup_are_escaped_html():
-    html = markdown_to_html(["intro with `a<b` and **bold**", "", "| a | b \\| c |", "|---|---|",
-                             "| *x* | <y> |", "", "- one", "- two"])
+    html = markdown_to_html(
+        ["intro with `a<b` and **bold**", "", "| a | b \\| c |", "|---|---|", "| *x* | <y> |", "", "- one", "- two"]
+    )
     assert "<p>intro with <code>a&lt;b</code> and <strong>bold</strong></p>" in html
     assert "<th>b | c</th>" in html and "<td><em>x</em></td><td>&lt;y&gt;</td>" in html
     assert "<ul><li>one</li><li>two</li></ul>" in html
     assert inline_markdown("x_d* x_m and 2 * 3") == "x_d* x_m and 2 * 3"  # lone stars are not emphasis
-    assert [verdict_class(v) for v in ("holds", "holds only at T = 0.1 s (std reading)", "does not hold",
-                                       "not run (missing component)")] == ["holds", "partial", "fails", "notrun"]
+    assert [
+        verdict_class(v)
+        for v in ("holds", "holds only at T = 0.1 s (std reading)", "does not hold", "not run (missing component)")
+    ] == ["holds", "partial", "fails", "notrun"]

@@ -12,12 +12,38 @@ from dqhybrid.cli.main import main
 from dqhybrid.experiments.paper import EXPERIMENTS
 
 OPS = {">=": operator.ge, ">": operator.gt, "<=": operator.le, "<": operator.lt, "==": operator.eq}
-EXPECTED_CLAIMS = {"C1a", "C1b", "C1c", "C1d", "C1e", "C2a", "C2b", "C3a", "C3b", "C4a", "C4b", "C5a", "C5b",
-                   "C6a", "C6b", "CT",
-                   # beyond the paper: the dynamic level (dqhybrid.experiments.dynamics)
-                   "MST1", "MST2", "FT1", "FT2", "DM1", "DM2",
-                   # beyond the paper: tracking (dqhybrid.experiments.tracking)
-                   "TK1", "TK2", "TK3", "TC1", "TC2", "TW1"}
+EXPECTED_CLAIMS = {
+    "C1a",
+    "C1b",
+    "C1c",
+    "C1d",
+    "C1e",
+    "C2a",
+    "C2b",
+    "C3a",
+    "C3b",
+    "C4a",
+    "C4b",
+    "C5a",
+    "C5b",
+    "C6a",
+    "C6b",
+    "CT",
+    # beyond the paper: the dynamic level (dqhybrid.experiments.dynamics)
+    "MST1",
+    "MST2",
+    "FT1",
+    "FT2",
+    "DM1",
+    "DM2",
+    # beyond the paper: tracking (dqhybrid.experiments.tracking)
+    "TK1",
+    "TK2",
+    "TK3",
+    "TC1",
+    "TC2",
+    "TW1",
+}
 
 
 @pytest.fixture(scope="module")
@@ -70,9 +96,24 @@ def test_report_structure(quick):
     c1a = [c for c in doc["claims"] if c["id"] == "C1a"]
     assert {c["reading"] for c in c1a} == {"variance", "std"}
     assert {c["period"] for c in c1a} == set(doc["settings"]["paper"]["periods"]) | {doc["settings"]["paper"]["period"]}
-    assert doc["settings"]["status"] == {n: "ok" for n in ("exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap",
-                                                           "mst", "spacecraft", "dyn_robustness", "tracking", "chaser",
-                                                           "comau_waypoints")}
+    assert doc["settings"]["status"] == {
+        n: "ok"
+        for n in (
+            "exp1",
+            "exp2",
+            "exp3",
+            "exp4",
+            "exp5",
+            "exp6",
+            "trap",
+            "mst",
+            "spacecraft",
+            "dyn_robustness",
+            "tracking",
+            "chaser",
+            "comau_waypoints",
+        )
+    }
     md = (out / "report.md").read_text(encoding="utf-8")
     assert md.index("## Experiments") < md.index("## Beyond the paper: dynamics") < md.index("## Ambiguities")
     assert "| continuous | -q0 |" in md  # the spacecraft's table: rotation, torque, force, settling time
@@ -138,7 +179,8 @@ def test_delay_is_measured_against_the_law_itself(quick):
         m = c["measured"]
         for law in ("discontinuous", "hybrid"):
             assert m[f"{law}.delay"] == pytest.approx(
-                m[f"{law}.convergence_median_or_horizon"] - m[f"{law}.noise_free_convergence"])
+                m[f"{law}.convergence_median_or_horizon"] - m[f"{law}.noise_free_convergence"]
+            )
             assert m[f"{law}.delay_ci95_half"] >= 0
         # the cross-law difference is reported but is not part of the rule
         assert "cross_law.discontinuous_minus_hybrid_median" in m
@@ -150,8 +192,15 @@ def test_report_files(quick):
     out, doc = quick
     md = (out / "report.md").read_text()
     assert "## Ambiguities" in md and md.count("**Noise level.**") == 1
-    for title in ("Time step / sampling", "Rounded initial states", "Axis of #6", "Figure 4 counts",
-                  "singular terms", "Convergence lag / delay", "x_d = -x_m exactly"):
+    for title in (
+        "Time step / sampling",
+        "Rounded initial states",
+        "Axis of #6",
+        "Figure 4 counts",
+        "singular terms",
+        "Convergence lag / delay",
+        "x_d = -x_m exactly",
+    ):
         assert title in md
     assert "Projection of the rounded initial states" in md and "0.0973" in md
     for v in doc["verdicts"]:
@@ -202,11 +251,13 @@ def test_existing_out_without_force_exits_2(quick, capsys):
 
 def test_bad_only_and_subprocess_one_line(tmp_path):
     SHIPPED = [n for n, e in EXPERIMENTS.items() if type(e).__module__.startswith("dqhybrid.")]  # not the tests' toys
-    proc = subprocess.run([sys.executable, "-m", "dqhybrid", "reproduce", "--only", "exp9", "--out",
-                           str(tmp_path / "o")], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "reproduce", "--only", "exp9", "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    assert proc.stderr.strip().splitlines() == [
-        f"dqhybrid reproduce: error: --only 'exp9': expected one of {SHIPPED}"]
+    assert proc.stderr.strip().splitlines() == [f"dqhybrid reproduce: error: --only 'exp9': expected one of {SHIPPED}"]
     assert not (tmp_path / "o").exists()
 
 
@@ -227,8 +278,13 @@ def _golden_machine_matches():
 
     meta = json.loads((Path(__file__).resolve().parents[2] / "benchmarks/golden/machine.json").read_text())
     feats = ll.get_host_cpu_features()
-    here = {"cpu_name": ll.get_host_cpu_name(), "fma": bool(feats.get("fma")), "avx512f": bool(feats.get("avx512f")),
-            "numpy": numpy.__version__, "numba": numba.__version__}
+    here = {
+        "cpu_name": ll.get_host_cpu_name(),
+        "fma": bool(feats.get("fma")),
+        "avx512f": bool(feats.get("avx512f")),
+        "numpy": numpy.__version__,
+        "numba": numba.__version__,
+    }
     differ = {k: (meta[k], v) for k, v in here.items() if meta[k] != v}
     return differ
 

@@ -49,8 +49,9 @@ def small(tmp_path):
 def test_run_matches_the_sampled_loop(small):
     s = load_scenario(small)
     r = run_scenario(s)
-    ref = simulate_sampled(s.controller.build(), np.array(s.plant.initial_pose), 2.0, 0.05,
-                           measurement=s.noise.build(), seed=3)
+    ref = simulate_sampled(
+        s.controller.build(), np.array(s.plant.initial_pose), 2.0, 0.05, measurement=s.noise.build(), seed=3
+    )
     np.testing.assert_array_equal(r.arrays["x"], ref.x)
     np.testing.assert_array_equal(r.arrays["h"], ref.memory)
     np.testing.assert_array_equal(r.arrays["eta_measured"], ref.y[:, 0])
@@ -146,8 +147,9 @@ BAD_CASES = [
 def test_cli_bad_scenarios_exit_2_one_line(tmp_path, old, new, pattern):
     p = tmp_path / "bad.toml"
     p.write_text(SMALL.replace(old, new))
-    proc = subprocess.run([sys.executable, "-m", "dqhybrid", "run", str(p), "--out", str(tmp_path / "o")],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", str(p), "--out", str(tmp_path / "o")], capture_output=True, text=True
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr
@@ -194,9 +196,15 @@ def test_manipulator_damping_is_the_one_recorded(line, damping):
     assert s.to_dict()["plant"]["damping"] == damping
 
     def direct(lam):
-        return simulate(ManipulatorKinematics("comau_smart_six", lam), s.controller.build(),
-                        np.array(s.plant.initial_joints), 0.2, period=0.02,
-                        reference=ConstantPose(s.plant.desired_pose), backend="numpy").x
+        return simulate(
+            ManipulatorKinematics("comau_smart_six", lam),
+            s.controller.build(),
+            np.array(s.plant.initial_joints),
+            0.2,
+            period=0.02,
+            reference=ConstantPose(s.plant.desired_pose),
+            backend="numpy",
+        ).x
 
     r = run_scenario(s)
     ref = direct(damping)

@@ -30,11 +30,16 @@ def _text(name: str) -> str:
 
 
 def test_offset_angle_with_an_explicit_desired_pose_is_refused():
-    text = _text("exp5_hybrid").replace('desired_pose = "negated_initial"',
-                                        "desired_pose = [1, 0, 0, 0, 0, 0, 0, 0]").replace(
-        "desired_offset_angle = 0.0", "desired_offset_angle = 0.3")
-    with pytest.raises(ScenarioError, match=r"plant\.desired_offset_angle = 0\.3: .*only desired_pose = "
-                                            r"\"negated_initial\""):
+    text = (
+        _text("exp5_hybrid")
+        .replace('desired_pose = "negated_initial"', "desired_pose = [1, 0, 0, 0, 0, 0, 0, 0]")
+        .replace("desired_offset_angle = 0.0", "desired_offset_angle = 0.3")
+    )
+    with pytest.raises(
+        ScenarioError,
+        match=r"plant\.desired_offset_angle = 0\.3: .*only desired_pose = "
+        r"\"negated_initial\"",
+    ):
         loads_scenario(text, "x.toml")
     # with "negated_initial" it is what it turns
     ok = loads_scenario(_text("exp5_hybrid").replace("desired_offset_angle = 0.0", "desired_offset_angle = 0.3"))
@@ -47,8 +52,11 @@ def test_projection_far_from_unit_is_refused():
     import re
 
     text = re.sub(r"initial_pose = \[[^\]]*\]", far, text, count=1)
-    with pytest.raises(ScenarioError, match=rf"project_initial_pose projects only within "
-                                            rf"{MAX_PROJECTION_DISTANCE:g} .* this is 1\.29 away"):
+    with pytest.raises(
+        ScenarioError,
+        match=rf"project_initial_pose projects only within "
+        rf"{MAX_PROJECTION_DISTANCE:g} .* this is 1\.29 away",
+    ):
         loads_scenario(text, "far.toml")
     # every shipped scenario's printed pose is within the limit
     from dqhybrid.experiments.scenario import builtin_scenarios
@@ -82,8 +90,12 @@ def _panda_far(clamp: bool) -> str:
 
     text = _text("panda_hybrid")
     # the goal of an earlier version of this scenario: reached only through joint 4's upper limit
-    text = re.sub(r"desired_pose = \[[^\]]*\]", "desired_pose = [-0.43693255, -0.00628306, -0.20197393, "
-                  "-0.87650271, 0.15272444, 0.03528818, 0.11628694, -0.10318157]", text)
+    text = re.sub(
+        r"desired_pose = \[[^\]]*\]",
+        "desired_pose = [-0.43693255, -0.00628306, -0.20197393, "
+        "-0.87650271, 0.15272444, 0.03528818, 0.11628694, -0.10318157]",
+        text,
+    )
     return text.replace('robot = "franka_panda"', f'robot = "franka_panda"\nclamp_joints = {str(clamp).lower()}')
 
 
@@ -107,12 +119,18 @@ def test_joint_limit_violations_are_counted_warned_and_clamped():
 
 def test_cli_prints_run_warnings_as_one_line(tmp_path):
     (tmp_path / "coarse.toml").write_text(_text("exp5_pseudoinverse").replace("period = 0.001 ", "period = 0.01 "))
-    proc = subprocess.run([sys.executable, "-m", "dqhybrid", "run", "coarse.toml", "--out", "o", "--no-figures",
-                           "--quiet"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", "coarse.toml", "--out", "o", "--no-figures", "--quiet"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ": note: " not in ln]
-    assert len(lines) == 1 and lines[0].startswith("dqhybrid run: warning: exp5_pseudoinverse: the plant turns"), \
+    assert len(lines) == 1 and lines[0].startswith("dqhybrid run: warning: exp5_pseudoinverse: the plant turns"), (
         proc.stderr
+    )
 
 
 def test_negative_trial_ids_are_refused_in_the_api_style():
@@ -120,5 +138,12 @@ def test_negative_trial_ids_are_refused_in_the_api_style():
     from dqhybrid.systems import RigidBodyKinematics, simulate
 
     with pytest.raises(ValueError, match=r"Expected trial_ids >= 0 \(they key the noise streams\), got -1"):
-        simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), np.tile(np.eye(8)[0], (2, 1)), 1.0,
-                 period=0.1, trial_ids=[-1, 2], seed=1)
+        simulate(
+            RigidBodyKinematics(),
+            HybridHysteresis(1.0, 1.0, 0.3),
+            np.tile(np.eye(8)[0], (2, 1)),
+            1.0,
+            period=0.1,
+            trial_ids=[-1, 2],
+            seed=1,
+        )

@@ -103,15 +103,27 @@ BAD = [
     (_with("h0 = 1", "h0 = 0"), r"controller\.h0 = 0: expected -1 or 1"),
     (_with('kind = "hybrid"', 'kind = "magic"'), r"controller\.kind = 'magic': expected one of \["),
     (_with('kind = "eta_gaussian"', 'kind = "pink"'), r"noise\.kind = 'pink': expected one of"),
-    (_with("project_initial_pose = true", "project_initial_pose = false"),
-     r"plant\.initial_pose = \[.*\]: expected a unit dual quaternion within 1e-06 .*project_initial_pose"),
-    (_with("project_initial_pose = true", 'project_initial_pose = "yes"'),
-     r"plant\.project_initial_pose = 'yes': expected true or false"),
-    (_with("initial_pose = [0.001,", "initial_pose = [0.001, 2.0,").replace("-0.59]", "-0.59, 1.0]")
-     .replace("2.0, 0.72", "0.72"), r"plant\.initial_pose = \[.*\]: expected a list of 8 numbers"),
+    (
+        _with("project_initial_pose = true", "project_initial_pose = false"),
+        r"plant\.initial_pose = \[.*\]: expected a unit dual quaternion within 1e-06 .*project_initial_pose",
+    ),
+    (
+        _with("project_initial_pose = true", 'project_initial_pose = "yes"'),
+        r"plant\.project_initial_pose = 'yes': expected true or false",
+    ),
+    (
+        _with("initial_pose = [0.001,", "initial_pose = [0.001, 2.0,")
+        .replace("-0.59]", "-0.59, 1.0]")
+        .replace("2.0, 0.72", "0.72"),
+        r"plant\.initial_pose = \[.*\]: expected a list of 8 numbers",
+    ),
     (_with('mode = "sampled"', 'mode = "continuous"'), r"noise\.kind = 'eta_gaussian': expected a deterministic"),
-    (_with('kind = "hybrid"', 'kind = "pseudoinverse"').replace("k1 = 0.08\nk2 = 0.08\ndelta = 0.3\nh0 = 1", "k = 1.0"),
-     r"controller\.kind = 'pseudoinverse': expected a controller whose output the plant 'rigid_body' takes \(one of \['hybrid'"),
+    (
+        _with('kind = "hybrid"', 'kind = "pseudoinverse"').replace(
+            "k1 = 0.08\nk2 = 0.08\ndelta = 0.3\nh0 = 1", "k = 1.0"
+        ),
+        r"controller\.kind = 'pseudoinverse': expected a controller whose output the plant 'rigid_body' takes \(one of \['hybrid'",
+    ),
 ]
 
 
@@ -135,7 +147,9 @@ def test_unreadable_file(tmp_path):
 
 
 def test_unit_pose_without_projection_is_accepted():
-    text = GOOD.replace("[0.001, 0.72, 0.06, 0.69, -55.15, -2.52, 36.71, -0.59]",
-                        f"[{math.cos(0.1)}, {math.sin(0.1)}, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]")
+    text = GOOD.replace(
+        "[0.001, 0.72, 0.06, 0.69, -55.15, -2.52, 36.71, -0.59]",
+        f"[{math.cos(0.1)}, {math.sin(0.1)}, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+    )
     s = loads_scenario(text.replace("project_initial_pose = true", "project_initial_pose = false"))
     assert s.plant.projection_distance == 0.0

@@ -32,9 +32,17 @@ def _result(switches, rotation, rms):
         for law in kinematic.LAWS:
             n = switches[law]
             measured[f"{reading}.{law}"] = {
-                "frac_calm": float(n <= 2), "frac_chattering": float(n >= 10), "switches_median": float(n),
-                "switches_max": float(n), "error_rotation_median": rotation[law], "extra_rotation_median": 0.0,
-                "rms_late_median": rms, "rms_late_max": rms, "frac_final_eta_positive": 0.0, "horizon_s": 20.0}
+                "frac_calm": float(n <= 2),
+                "frac_chattering": float(n >= 10),
+                "switches_median": float(n),
+                "switches_max": float(n),
+                "error_rotation_median": rotation[law],
+                "extra_rotation_median": 0.0,
+                "rms_late_median": rms,
+                "rms_late_max": rms,
+                "frac_final_eta_positive": 0.0,
+                "horizon_s": 20.0,
+            }
     return ExperimentResult("tracking", "TK", "ok", {}, measured, {})
 
 
@@ -44,8 +52,10 @@ def test_the_rules_follow_the_numbers():
     rot = {"hybrid": 3.0, "discontinuous": 3.0, "continuous": 3.4, "shortest_path": 3.0}
     holds = {(c["id"], c["reading"]): c["holds"] for c in exp.judge(_result(sw, rot, 1e-3))}
     assert all(holds.values()) and len(holds) == 3 * len(kinematic.GAINS)
-    bad = {(c["id"], c["reading"]): c["holds"] for c in exp.judge(_result({**sw, "shortest_path": 3},
-                                                                            {**rot, "continuous": 2.0}, 0.1))}
+    bad = {
+        (c["id"], c["reading"]): c["holds"]
+        for c in exp.judge(_result({**sw, "shortest_path": 3}, {**rot, "continuous": 2.0}, 0.1))
+    }
     assert not any(bad.values())
 
 
@@ -55,8 +65,7 @@ def test_the_experiment_runs_and_reports(tmp_path):
     from dqhybrid.experiments.paper import paper_settings, run_experiment
 
     res = run_experiment("tracking", dataclasses.replace(paper_settings(quick=True), n_seeds=4), lambda: None)
-    assert res.status == "ok" and set(res.measured) == {f"{r}.{law}" for r in kinematic.GAINS
-                                                         for law in kinematic.LAWS}
+    assert res.status == "ok" and set(res.measured) == {f"{r}.{law}" for r in kinematic.GAINS for law in kinematic.LAWS}
     assert res.measured["k=1.hybrid"]["switches_max"] <= 2
     rows = EXPERIMENTS["tracking"].tables(res)
     assert len(rows) == 3 + len(kinematic.GAINS) * len(kinematic.LAWS)
@@ -87,9 +96,16 @@ def test_the_chaser_rules_follow_the_numbers():
     exp = EXPERIMENTS["chaser"]
 
     def res(ratio_c, final_c, calm, final_h):
-        m = {"continuous": {"final_eta_median": final_c, "unwinding_ratio_median": ratio_c, "torque_effort_median": 1.0},
-             "hybrid": {"final_eta_median": final_h, "unwinding_ratio_median": 1.1, "torque_effort_median": 1.0,
-                        "frac_calm": calm, "switches_max": 0.0}}
+        m = {
+            "continuous": {"final_eta_median": final_c, "unwinding_ratio_median": ratio_c, "torque_effort_median": 1.0},
+            "hybrid": {
+                "final_eta_median": final_h,
+                "unwinding_ratio_median": 1.1,
+                "torque_effort_median": 1.0,
+                "frac_calm": calm,
+                "switches_max": 0.0,
+            },
+        }
         return {c["id"]: c["holds"] for c in exp.judge(ExperimentResult("chaser", "TC", "ok", {}, m, {}))}
 
     assert res(1.6, 1.0, 1.0, -1.0) == {"TC1": True, "TC2": True}
@@ -110,13 +126,16 @@ def test_the_comau_waypoints_are_the_forward_kinematics_of_the_stated_joints_and
         assert ref.times == (0.0, 3.0, 6.0, 9.0) and scn.horizon == 9.0
         for k, p in enumerate(ref.poses):
             np.testing.assert_allclose(p, comau.fkm(th0 + k * d), atol=1e-11)
-        np.testing.assert_allclose(scn.plant.initial_joints, th0 + 0.05 * np.array([1, -1, 1, 1, -1, 1]), rtol=0,
-                                   atol=1e-15)
+        np.testing.assert_allclose(
+            scn.plant.initial_joints, th0 + 0.05 * np.array([1, -1, 1, 1, -1, 1]), rtol=0, atol=1e-15
+        )
     good = {f"{law}.{k}": 1e-3 for law in waypoints.LAWS for k in ("max_rotation_error", "max_translation_error")}
 
     def holds(values):
-        m = {law: {k: values[f"{law}.{k}"] for k in ("max_rotation_error", "max_translation_error")}
-             for law in waypoints.LAWS}
+        m = {
+            law: {k: values[f"{law}.{k}"] for k in ("max_rotation_error", "max_translation_error")}
+            for law in waypoints.LAWS
+        }
         return exp.judge(ExperimentResult("comau_waypoints", "TW", "ok", {}, m, {}))[0]["holds"]
 
     assert holds(good) is True and holds({**good, "continuous.max_translation_error": 0.02}) is False

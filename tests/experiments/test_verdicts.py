@@ -8,8 +8,15 @@ RULE = [{"left": "a", "op": ">", "right": 0.0}]
 
 
 def _entry(reading, period, holds, main):
-    return {"id": "X", "experiment": "e", "statement": "s", "reading": reading, "period": period, "main": main,
-            "holds": holds}
+    return {
+        "id": "X",
+        "experiment": "e",
+        "statement": "s",
+        "reading": reading,
+        "period": period,
+        "main": main,
+        "holds": holds,
+    }
 
 
 def _verdict(entries):
@@ -36,8 +43,11 @@ def test_verdict_names_readings_and_periods(held, expected):
 
 
 def test_verdict_of_non_period_readings():
-    entries = [_entry("law A", None, True, True), _entry("law B", None, False, True),
-               _entry("law B, variant", None, True, False)]
+    entries = [
+        _entry("law A", None, True, True),
+        _entry("law B", None, False, True),
+        _entry("law B, variant", None, True, False),
+    ]
     assert _verdict(entries)["verdict"] == "holds only under the law A reading"
     entries[0]["holds"] = False
     assert _verdict(entries)["verdict"] == "holds only under the law B, variant reading"

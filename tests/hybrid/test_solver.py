@@ -70,8 +70,7 @@ def test_bouncing_ball_matches_analytic_impacts(priority):
     h0, e, n = 10.0, 0.8, 12
     ball = bouncing_ball(e)
     arc = checked(
-        simulate(ball, [h0, 0.0], (0.0, 100.0), (0, n), priority=priority, rtol=1e-12,
-                 atol=1e-12),
+        simulate(ball, [h0, 0.0], (0.0, 100.0), (0, n), priority=priority, rtol=1e-12, atol=1e-12),
         ball,
     )
     assert arc.termination is TerminationCause.J_END
@@ -88,8 +87,7 @@ def test_bouncing_ball_matches_analytic_impacts(priority):
 def test_bouncing_ball_flow_samples_follow_the_parabola():
     h0, e = 2.0, 0.7
     ball = bouncing_ball(e)
-    arc = checked(simulate(ball, [h0, 0.0], (0.0, 3.0), (0, 50), rtol=1e-12, atol=1e-12,
-                           max_step=0.05), ball)
+    arc = checked(simulate(ball, [h0, 0.0], (0.0, 3.0), (0, 50), rtol=1e-12, atol=1e-12, max_step=0.05), ball)
     assert arc.termination is TerminationCause.T_END
     assert arc.t[-1] == 3.0
     times, _, post = ball_reference(h0, e, arc.n_jumps)
@@ -116,8 +114,19 @@ def test_ball_on_the_ground_moving_up_flows_and_moving_down_jumps():
 def test_zeno_guard_stops_the_ball_at_its_accumulation_time():
     h0, e = 10.0, 0.8
     ball = bouncing_ball(e)
-    arc = checked(simulate(ball, [h0, 0.0], (0.0, 100.0), (0, 100_000), rtol=1e-12,
-                           atol=1e-12, zeno_max_jumps=20, zeno_min_interval=1e-6), ball)
+    arc = checked(
+        simulate(
+            ball,
+            [h0, 0.0],
+            (0.0, 100.0),
+            (0, 100_000),
+            rtol=1e-12,
+            atol=1e-12,
+            zeno_max_jumps=20,
+            zeno_min_interval=1e-6,
+        ),
+        ball,
+    )
     assert arc.termination is TerminationCause.ZENO
     v1 = math.sqrt(2 * G * h0)
     t_zeno = v1 / G + 2 * e * v1 / (G * (1 - e))
@@ -255,10 +264,8 @@ def test_max_points_truncates_the_arc():
 def test_jump_and_flow_priority_give_different_arcs():
     # C = {x <= 2} and D = {x >= 1} overlap on [1, 2].
     system = timer_system(2.0, 1.0)
-    jump = checked(simulate(system, [0.0], (0.0, 6.5), (0, 100), priority=Priority.JUMP,
-                            rtol=1e-12), system)
-    flow = checked(simulate(system, [0.0], (0.0, 6.5), (0, 100), priority=Priority.FLOW,
-                            rtol=1e-12), system)
+    jump = checked(simulate(system, [0.0], (0.0, 6.5), (0, 100), priority=Priority.JUMP, rtol=1e-12), system)
+    flow = checked(simulate(system, [0.0], (0.0, 6.5), (0, 100), priority=Priority.FLOW, rtol=1e-12), system)
     np.testing.assert_allclose(jump.t[jump.jump_indices], [1, 2, 3, 4, 5, 6], atol=1e-9)
     np.testing.assert_allclose(flow.t[flow.jump_indices], [2, 4, 6], atol=1e-9)
     assert jump.priority is Priority.JUMP and flow.priority is Priority.FLOW
@@ -276,8 +283,18 @@ def test_random_priority_is_reproducible_with_a_seeded_generator():
     system = timer_system(2.0, 1.0)
 
     def run(seed):
-        return checked(simulate(system, [0.0], (0.0, 30.0), (0, 100), priority=Priority.RANDOM,
-                                rng=np.random.default_rng(seed), rtol=1e-12), system)
+        return checked(
+            simulate(
+                system,
+                [0.0],
+                (0.0, 30.0),
+                (0, 100),
+                priority=Priority.RANDOM,
+                rng=np.random.default_rng(seed),
+                rtol=1e-12,
+            ),
+            system,
+        )
 
     a, b = run(7), run(7)
     np.testing.assert_array_equal(a.t, b.t)
@@ -435,8 +452,7 @@ def test_simulate_rejects_a_non_system_and_bad_callback_outputs():
 
 def test_other_solve_ivp_methods_work():
     ball = bouncing_ball(0.8)
-    arc = checked(simulate(ball, [10.0, 0.0], (0.0, 20.0), (0, 3), method="RK45", rtol=1e-10,
-                           atol=1e-12), ball)
+    arc = checked(simulate(ball, [10.0, 0.0], (0.0, 20.0), (0, 3), method="RK45", rtol=1e-10, atol=1e-12), ball)
     times, _, _ = ball_reference(10.0, 0.8, 3)
     assert np.max(np.abs(arc.t[arc.jump_indices] - times)) <= 1e-7
 
@@ -447,12 +463,14 @@ def test_nan_from_the_first_evaluation_ends_at_once_instead_of_hanging():
     import subprocess
     import sys
 
-    code = ("import numpy as np\n"
-            "from dqhybrid.hybrid import HybridSystem, simulate\n"
-            "s = HybridSystem(flow_map=lambda t, j, x: np.array([np.nan]), jump_map=lambda t, j, x: x,\n"
-            "                 flow_set=lambda t, j, x: 1.0, jump_set=lambda t, j, x: -1.0, state_size=1)\n"
-            "arc = simulate(s, [0.5], (0.0, 10.0), (0, 1))\n"
-            "print(arc.termination.name, arc.t[-1], bool(np.all(np.isfinite(arc.x))))\n")
+    code = (
+        "import numpy as np\n"
+        "from dqhybrid.hybrid import HybridSystem, simulate\n"
+        "s = HybridSystem(flow_map=lambda t, j, x: np.array([np.nan]), jump_map=lambda t, j, x: x,\n"
+        "                 flow_set=lambda t, j, x: 1.0, jump_set=lambda t, j, x: -1.0, state_size=1)\n"
+        "arc = simulate(s, [0.5], (0.0, 10.0), (0, 1))\n"
+        "print(arc.termination.name, arc.t[-1], bool(np.all(np.isfinite(arc.x))))\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
     assert out.split() == ["NONFINITE", "0.0", "True"]
 

@@ -194,8 +194,13 @@ def test_rule_priority_flow():
 
 def test_boundary_points_pass_either_priority():
     # Jumping at x = 2 (the boundary of C) is allowed under both rules.
-    arc = HybridArc(t=[0.0, 2.0, 2.0], j=[0, 0, 1], x=[[0.0], [2.0], [0.0]],
-                    termination=TerminationCause.T_END, priority=Priority.FLOW)
+    arc = HybridArc(
+        t=[0.0, 2.0, 2.0],
+        j=[0, 0, 1],
+        x=[[0.0], [2.0], [0.0]],
+        termination=TerminationCause.T_END,
+        priority=Priority.FLOW,
+    )
     check_hybrid_arc(arc, TIMER)
     check_hybrid_arc(arc, TIMER, priority=Priority.JUMP)
 

@@ -5,8 +5,17 @@ import json
 from dqhybrid.cli.main import main
 from dqhybrid.montecarlo import bench
 
-TINY = {"kernel": (16, 20), "kernel_pcg64": (16, 20), "numpy": (4, 10), "dqrobotics_loop": (1, 5), "solve_ivp_restart": (1, 3),
-        "dynamics": (16, 20), "dynamics_physics": (16, 20), "dynamics_pcg64": (16, 20), "dynamics_numpy": (4, 10)}
+TINY = {
+    "kernel": (16, 20),
+    "kernel_pcg64": (16, 20),
+    "numpy": (4, 10),
+    "dqrobotics_loop": (1, 5),
+    "solve_ivp_restart": (1, 3),
+    "dynamics": (16, 20),
+    "dynamics_physics": (16, 20),
+    "dynamics_pcg64": (16, 20),
+    "dynamics_numpy": (4, 10),
+}
 
 
 def test_run_bench_reports_every_path():
@@ -36,8 +45,15 @@ def test_cli_bench_writes_json(tmp_path, monkeypatch, capsys):
     out = tmp_path / "b.json"
     assert main(["bench", "--quick", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
-    for key in ("kernel_traj_steps_per_s", "numpy_traj_steps_per_s", "baselines", "ratios", "machine",
-                "dynamics_traj_steps_per_s", "dynamics"):
+    for key in (
+        "kernel_traj_steps_per_s",
+        "numpy_traj_steps_per_s",
+        "baselines",
+        "ratios",
+        "machine",
+        "dynamics_traj_steps_per_s",
+        "dynamics",
+    ):
         assert key in data
     assert "traj-steps/s" in capsys.readouterr().out
 

@@ -27,10 +27,23 @@ from dqhybrid.control import (
 from dqhybrid.montecarlo import run_batch
 from dqhybrid.systems.compiled import V_INCREASE_TOL
 
-CONTROLLERS = [HybridHysteresis(1.0, 0.8, 0.3), Discontinuous(0.7), Continuous(1.0, 0.8), ContinuousLog(0.7),
-               HybridAttitude(1.2, 0.2)]
-MEASUREMENTS = [EtaGaussian(0.3), NoNoise(), EtaGaussian(0.2, renormalize=True), ManifoldGaussian(0.2, 0.1),
-                NormalizedRandom(0.1), OrnsteinUhlenbeckEta(0.3, 0.05), AdversarialTrap(0.1), EtaSinusoid(0.2, 3.0)]
+CONTROLLERS = [
+    HybridHysteresis(1.0, 0.8, 0.3),
+    Discontinuous(0.7),
+    Continuous(1.0, 0.8),
+    ContinuousLog(0.7),
+    HybridAttitude(1.2, 0.2),
+]
+MEASUREMENTS = [
+    EtaGaussian(0.3),
+    NoNoise(),
+    EtaGaussian(0.2, renormalize=True),
+    ManifoldGaussian(0.2, 0.1),
+    NormalizedRandom(0.1),
+    OrnsteinUhlenbeckEta(0.3, 0.05),
+    AdversarialTrap(0.1),
+    EtaSinusoid(0.2, 3.0),
+]
 
 
 @pytest.fixture(scope="module")
@@ -67,8 +80,9 @@ def test_switches_happen_in_the_comparison(x0):
 def test_h0_and_trial_ids_match_numpy_path(x0):
     c = HybridHysteresis(1.0, 1.0, 0.2)
     ids = np.array([5, 900, 3, 17])
-    ref = numpy_batch(c, x0[:4], 1.0, 0.02, measurement=EtaGaussian(0.4), seed=(1, 2), trial_ids=ids,
-                                 h0=-1.0, summaries_only=True)
+    ref = numpy_batch(
+        c, x0[:4], 1.0, 0.02, measurement=EtaGaussian(0.4), seed=(1, 2), trial_ids=ids, h0=-1.0, summaries_only=True
+    )
     got = run_batch(c, EtaGaussian(0.4), x0[:4], 1.0, 0.02, seed=(1, 2), trial_ids=ids, h0=-1.0)
     _same(ref, got)
 
@@ -81,7 +95,9 @@ def test_metrics_match_a_full_trajectory(x0):
     np.testing.assert_array_equal(got.n_switches, traj.j[-1])
     for i in range(x0.shape[0]):
         st = traj.t[:-1][traj.memory[1:, i] != traj.memory[:-1, i]]
-        assert got.first_switch_time[i] == (st[0] if st.size else np.nan) or (np.isnan(got.first_switch_time[i]) and not st.size)
+        assert got.first_switch_time[i] == (st[0] if st.size else np.nan) or (
+            np.isnan(got.first_switch_time[i]) and not st.size
+        )
     np.testing.assert_allclose(got.final_x, traj.x[-1], atol=1e-12, rtol=0)
     np.testing.assert_allclose(got.effort, 0.01 * np.linalg.norm(traj.twist, axis=-1).sum(0), rtol=1e-12)
     # V of the true state, held memory m_{k+1} over [t_k, t_{k+1}]
@@ -115,8 +131,9 @@ def test_results_do_not_depend_on_threads_block_or_batch(x0):
 
 def test_subnormals_are_flushed():
     # a converged state decays geometrically; after 2e4 steps it would be ~1e-600
-    s = run_batch(Continuous(50.0, 50.0), NoNoise(), normalize(np.array([0.9, 0.3, 0.1, 0, 0, 0.2, 0, 0.1])),
-                  400.0, 0.02, seed=0)
+    s = run_batch(
+        Continuous(50.0, 50.0), NoNoise(), normalize(np.array([0.9, 0.3, 0.1, 0, 0, 0.2, 0, 0.1])), 400.0, 0.02, seed=0
+    )
     tiny = np.abs(s.final_x[0, 1:])
     assert np.all((tiny == 0.0) | (tiny >= 1e-200))  # never subnormal
     assert np.all(tiny[[0, 1, 2, 4, 5, 6]] == 0.0)  # mu, mu' decayed past 1e-200 and were flushed
@@ -128,8 +145,7 @@ def test_fast_path_subnormals_are_flushed():
     # FLUSH_EVERY steps and at the end (10003 steps: not a multiple of it); mu decays ~0.9x per step
     x0 = normalize(np.array([0.9, 0.3, 0.1, 0, 0, 0.2, 0, 0.1]))
     for src in ("pcg64", "counter"):
-        s = run_batch(HybridHysteresis(19.0, 19.0, 0.3), EtaGaussian(0.1), x0, 100.03, 0.01, seed=0,
-                      noise_source=src)
+        s = run_batch(HybridHysteresis(19.0, 19.0, 0.3), EtaGaussian(0.1), x0, 100.03, 0.01, seed=0, noise_source=src)
         tiny = np.abs(s.final_x[0, 1:])
         assert np.all((tiny == 0.0) | (tiny >= 1e-200))  # never subnormal
         assert np.all(tiny[[0, 1, 2, 4, 5, 6]] == 0.0)  # mu, mu' decayed past 1e-200 and were flushed
@@ -143,8 +159,16 @@ def test_fast_path_does_not_depend_on_chunks_blocks_threads(x0, noise_source):
     assert a.n_switches.sum() > 0 and a.v_increases.sum() > 0  # the comparison sees both
     for kw in (dict(threads=2, block=5, chunk_steps=7), dict(threads=1, block=24, chunk_steps=16)):
         b = run_batch(c, m, x0, 1.5, 0.01, seed=9, noise_source=noise_source, **kw)
-        for f in ("n_switches", "first_switch_time", "last_switch_time", "final_x", "effort",
-                  "rotation_travelled", "convergence_time", "v_increases"):
+        for f in (
+            "n_switches",
+            "first_switch_time",
+            "last_switch_time",
+            "final_x",
+            "effort",
+            "rotation_travelled",
+            "convergence_time",
+            "v_increases",
+        ):
             np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
 
 
@@ -213,8 +237,17 @@ def test_angle_tolerance_at_or_beyond_pi_ignores_rotation(controller):
     # a half turn (eta = 0) is not "bad" for angle_tol >= pi: no rotation angle exceeds pi
     x0 = np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.6, 0.8, 0.0, 0.0, 0.0, 0.0, 0.0]])
     for tol in (np.pi, np.inf):
-        ref = numpy_batch(controller, x0, 0.3, 0.01, measurement=EtaGaussian(0.1), seed=3,
-                                     summaries_only=True, angle_tol=tol, translation_tol=np.inf)
+        ref = numpy_batch(
+            controller,
+            x0,
+            0.3,
+            0.01,
+            measurement=EtaGaussian(0.1),
+            seed=3,
+            summaries_only=True,
+            angle_tol=tol,
+            translation_tol=np.inf,
+        )
         got = run_batch(controller, EtaGaussian(0.1), x0, 0.3, 0.01, seed=3, angle_tol=tol, translation_tol=np.inf)
         np.testing.assert_array_equal(ref.convergence_time, [0.0, 0.0])
         np.testing.assert_array_equal(got.convergence_time, ref.convergence_time)
@@ -231,11 +264,18 @@ def test_full_blocks_read_their_normals_in_place(noise_source):
     assert a.n_switches.sum() > 0
     for cs in (1, 3, 7):
         b = run_batch(c, m, x0, 0.8, 0.01, seed=4, chunk_steps=cs, noise_source=noise_source, threads=2)
-        for f in ("n_switches", "first_switch_time", "last_switch_time", "final_x", "effort",
-                  "rotation_travelled", "convergence_time", "v_increases"):
+        for f in (
+            "n_switches",
+            "first_switch_time",
+            "last_switch_time",
+            "final_x",
+            "effort",
+            "rotation_travelled",
+            "convergence_time",
+            "v_increases",
+        ):
             np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
-    ref = numpy_batch(c, x0, 0.8, 0.01, measurement=m, seed=4, summaries_only=True,
-                                 noise_source=noise_source)
+    ref = numpy_batch(c, x0, 0.8, 0.01, measurement=m, seed=4, summaries_only=True, noise_source=noise_source)
     np.testing.assert_array_equal(a.n_switches, ref.n_switches)
     np.testing.assert_array_equal(a.convergence_time, ref.convergence_time)
     np.testing.assert_allclose(a.final_x, ref.final_x, rtol=0, atol=1e-12)

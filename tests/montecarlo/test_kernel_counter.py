@@ -34,15 +34,20 @@ def test_dq_exp_uses_series_bit_identically():
     assert all(float(p) == float(q) for p, q in zip(e1, e2))
 
 
-@pytest.mark.parametrize("controller,measurement", [(HybridHysteresis(1.0, 0.8, 0.3), EtaGaussian(0.3)),
-                                                    (Continuous(1.0, 0.8), EtaGaussian(0.2)),
-                                                    (HybridHysteresis(1.0, 0.8, 0.3), ManifoldGaussian(0.2, 0.1))])
+@pytest.mark.parametrize(
+    "controller,measurement",
+    [
+        (HybridHysteresis(1.0, 0.8, 0.3), EtaGaussian(0.3)),
+        (Continuous(1.0, 0.8), EtaGaussian(0.2)),
+        (HybridHysteresis(1.0, 0.8, 0.3), ManifoldGaussian(0.2, 0.1)),
+    ],
+)
 def test_kernel_matches_numpy_on_counter_stream(controller, measurement):
     x0 = normalize(np.random.default_rng(3).standard_normal((24, 8)))
-    ref = numpy_batch(controller, x0, 2.0, 0.01, measurement=measurement, seed=11, summaries_only=True,
-                                 noise_source="counter")
-    got = run_batch(controller, measurement, x0, 2.0, 0.01, seed=11, block=7, chunk_steps=33,
-                    noise_source="counter")
+    ref = numpy_batch(
+        controller, x0, 2.0, 0.01, measurement=measurement, seed=11, summaries_only=True, noise_source="counter"
+    )
+    got = run_batch(controller, measurement, x0, 2.0, 0.01, seed=11, block=7, chunk_steps=33, noise_source="counter")
     np.testing.assert_array_equal(ref.n_switches, got.n_switches)
     np.testing.assert_allclose(ref.final_x, got.final_x, rtol=0, atol=1e-12)
     np.testing.assert_allclose(ref.effort, got.effort, rtol=1e-12)
@@ -57,10 +62,30 @@ def test_simulate_counter_matches_batch():
 
     x0 = normalize(np.random.default_rng(1).standard_normal((3, 8)))
     c, m = HybridHysteresis(1.0, 1.0, 0.2), EtaGaussian(0.4)
-    traj = simulate(RigidBodyKinematics(), c, x0, 0.5, period=0.01, measurement=m, seed=4, trial_ids=[5, 6, 7],
-                    noise_source="counter", backend="numpy")
-    s = numpy_batch(c, x0, 0.5, 0.01, measurement=m, seed=4, trial_ids=[5, 6, 7], summaries_only=True,
-                    noise_source="counter", chunk_steps=9)
+    traj = simulate(
+        RigidBodyKinematics(),
+        c,
+        x0,
+        0.5,
+        period=0.01,
+        measurement=m,
+        seed=4,
+        trial_ids=[5, 6, 7],
+        noise_source="counter",
+        backend="numpy",
+    )
+    s = numpy_batch(
+        c,
+        x0,
+        0.5,
+        0.01,
+        measurement=m,
+        seed=4,
+        trial_ids=[5, 6, 7],
+        summaries_only=True,
+        noise_source="counter",
+        chunk_steps=9,
+    )
     np.testing.assert_array_equal(traj.x[-1], s.final_x)
 
 
@@ -121,8 +146,7 @@ def test_dq_exp_uses_short_series_bit_identically():
 def test_fast_path_series_choices_match_numpy(period, noise_source):
     x0 = normalize(np.random.default_rng(8).standard_normal((16, 8)))
     c, m = HybridHysteresis(1.0, 0.8, 0.3), EtaGaussian(0.3)
-    ref = numpy_batch(c, x0, 1.2, period, measurement=m, seed=2, summaries_only=True,
-                                 noise_source=noise_source)
+    ref = numpy_batch(c, x0, 1.2, period, measurement=m, seed=2, summaries_only=True, noise_source=noise_source)
     got = run_batch(c, m, x0, 1.2, period, seed=2, noise_source=noise_source)
     assert got.n_switches.sum() > 0
     np.testing.assert_array_equal(got.n_switches, ref.n_switches)

@@ -85,8 +85,16 @@ def test_counter_noise_source(spec, reference, tmp_path):
     # and a cell is run_batch on the counter stream with the cell's parameters
     c3 = got[got["cell"] == 3].sort_values("trial")
     x0 = S._initial_states(cspec, 7, np.arange(6))
-    ref = run_batch(HybridHysteresis(1.0, 1.0, 0.4), EtaGaussian(0.3), x0, 0.4, 0.02, seed=7, trial_ids=np.arange(6),
-                    noise_source="counter")
+    ref = run_batch(
+        HybridHysteresis(1.0, 1.0, 0.4),
+        EtaGaussian(0.3),
+        x0,
+        0.4,
+        0.02,
+        seed=7,
+        trial_ids=np.arange(6),
+        noise_source="counter",
+    )
     np.testing.assert_array_equal(c3["n_switches"].to_numpy(), ref.n_switches)
     np.testing.assert_array_equal(c3["final_x0"].to_numpy(), ref.final_x[:, 0])
 
@@ -124,8 +132,15 @@ def test_resume_refuses_a_different_sweep(spec, tmp_path):
 def test_summary(spec, tmp_path):
     summary = S.run_sweep(spec, tmp_path / "o")
     assert len(summary) == 4
-    for col in ("switches_mean", "switches_ci_low", "switches_ci_high", "p_chattering", "convergence_time_q50",
-                "fraction_nearer", "fraction_converged"):
+    for col in (
+        "switches_mean",
+        "switches_ci_low",
+        "switches_ci_high",
+        "p_chattering",
+        "convergence_time_q50",
+        "fraction_nearer",
+        "fraction_converged",
+    ):
         assert col in summary
     assert np.all(summary["switches_ci_low"] <= summary["switches_mean"])
     df = _frame(tmp_path / "o")
@@ -137,7 +152,7 @@ def test_summary(spec, tmp_path):
 
 def test_cli_sweep_writes_results_and_heatmaps(tmp_path, capsys):
     f = tmp_path / "s.toml"
-    f.write_text(SWEEP + 'period = [0.02, 0.04]\n')
+    f.write_text(SWEEP + "period = [0.02, 0.04]\n")
     out = tmp_path / "o"
     assert main(["sweep", str(f), "--out", str(out), "--quiet"]) == 0
     assert len(list(out.glob("heatmap_*.png"))) == 2
@@ -162,13 +177,25 @@ BAD = [
     (SWEEP.replace('"eta_gaussian"', '"pink"'), r"base\.noise\.kind = 'pink': allowed: none, eta_gaussian"),
     (SWEEP.replace('"noise.std"', '"noise.tau"'), r"grid\.noise\.tau = .*unknown key; allowed: period"),
     (SWEEP.replace("trials = 6", "trials = 0"), r"trials = 0: expected an integer >= 1"),
-    (SWEEP.replace("seed = 7", 'seed = 7\nnoise_source = "philox"'), r"noise_source = 'philox': allowed: pcg64, counter"),
-    (SWEEP.replace("translation_scale = 0.5", "translation_scale = 0.5, spread = 2"),
-     r"base\.initial\.spread = 2: unknown key"),
-    (SWEEP.replace('{ kind = "uniform_random", translation_scale = 0.5 }', '{ kind = "fixed", pose = [1, 0, 0] }'),
-     r"base\.initial\.pose = \[1, 0, 0\]: expected a list of 8"),
-    (SWEEP.replace('{ kind = "uniform_random", translation_scale = 0.5 }',
-                   '{ kind = "fixed", pose = [2, 0, 0, 0, 0, 0, 0, 0] }'), r"expected a unit dual quaternion"),
+    (
+        SWEEP.replace("seed = 7", 'seed = 7\nnoise_source = "philox"'),
+        r"noise_source = 'philox': allowed: pcg64, counter",
+    ),
+    (
+        SWEEP.replace("translation_scale = 0.5", "translation_scale = 0.5, spread = 2"),
+        r"base\.initial\.spread = 2: unknown key",
+    ),
+    (
+        SWEEP.replace('{ kind = "uniform_random", translation_scale = 0.5 }', '{ kind = "fixed", pose = [1, 0, 0] }'),
+        r"base\.initial\.pose = \[1, 0, 0\]: expected a list of 8",
+    ),
+    (
+        SWEEP.replace(
+            '{ kind = "uniform_random", translation_scale = 0.5 }',
+            '{ kind = "fixed", pose = [2, 0, 0, 0, 0, 0, 0, 0] }',
+        ),
+        r"expected a unit dual quaternion",
+    ),
 ]
 
 
@@ -193,8 +220,9 @@ def test_cli_reports_bad_files_as_exit_2_one_line(tmp_path, capsys):
 def test_shipped_sweep_files_are_valid():
     from importlib import resources
 
-    files = sorted(p for p in resources.files("dqhybrid.montecarlo").joinpath("sweeps").iterdir()
-                   if p.name.endswith(".toml"))
+    files = sorted(
+        p for p in resources.files("dqhybrid.montecarlo").joinpath("sweeps").iterdir() if p.name.endswith(".toml")
+    )
     assert files
     for p in files:
         assert S.parse_sweep(p.read_text(), source=p.name).n_cells >= 2
@@ -217,7 +245,9 @@ def test_a_sweep_refuses_a_model_without_a_compiled_kernel(tmp_path):
 
     try:
         f = tmp_path / "bad.toml"
-        f.write_text(SWEEP.replace('"eta_gaussian", std = 0.1', '"numpy_only"').replace('"noise.std" = [0.0, 0.3]\n', ""))
+        f.write_text(
+            SWEEP.replace('"eta_gaussian", std = 0.1', '"numpy_only"').replace('"noise.std" = [0.0, 0.3]\n', "")
+        )
         with pytest.raises(S.SweepError, match=r"base\.noise\.kind = 'numpy_only': allowed: none, eta_gaussian"):
             S.load_sweep(f)
     finally:

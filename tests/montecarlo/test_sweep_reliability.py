@@ -38,8 +38,14 @@ initial = { kind = "uniform_random", translation_scale = 0.5 }
 def cli(*args, timeout=120, cwd=None):
     """``python -m dqhybrid sweep ARGS`` (this checkout first on the path): the completed process."""
     env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    return subprocess.run([sys.executable, "-m", "dqhybrid", "sweep", *map(str, args)], capture_output=True,
-                          text=True, env=env, timeout=timeout, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "sweep", *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=timeout,
+        cwd=cwd,
+    )
 
 
 def assert_one_line_error(p, *fragments):
@@ -61,12 +67,24 @@ ABSURD = [
     ([("trials = 6", "trials = 1000000000000")], "trials = 1000000000000", "1e+09", "MAX_TRIALS"),
     ([("horizon = 0.4", "horizon = 1e12")], "base.horizon = 1000000000000.0", "1e+09", "MAX_STEPS_PER_TRIAL"),
     ([("period = 0.02", "period = 1e-300")], "base.period = 1e-300", "1e+09", "MAX_STEPS_PER_TRIAL"),
-    ([('"noise.std" = [0.0, 0.3]', '"noise.std" = [0.0, 0.3]\nperiod = [0.02, 1e-300]')], "grid.period = 1e-300",
-     "1e+09", "MAX_STEPS_PER_TRIAL"),
-    ([("trials = 6", "trials = 1000000000"), ("horizon = 0.4", "horizon = 1000.0")], "trials = 1000000000", "1e+13",
-     "MAX_TRAJ_STEPS"),
-    ([("trials = 6", "trials = 300000"), ("chunk_trials = 4", "chunk_trials = 1")], "chunk_trials = 1", "1e+06",
-     "MAX_CHUNKS"),
+    (
+        [('"noise.std" = [0.0, 0.3]', '"noise.std" = [0.0, 0.3]\nperiod = [0.02, 1e-300]')],
+        "grid.period = 1e-300",
+        "1e+09",
+        "MAX_STEPS_PER_TRIAL",
+    ),
+    (
+        [("trials = 6", "trials = 1000000000"), ("horizon = 0.4", "horizon = 1000.0")],
+        "trials = 1000000000",
+        "1e+13",
+        "MAX_TRAJ_STEPS",
+    ),
+    (
+        [("trials = 6", "trials = 300000"), ("chunk_trials = 4", "chunk_trials = 1")],
+        "chunk_trials = 1",
+        "1e+06",
+        "MAX_CHUNKS",
+    ),
 ]
 
 
@@ -89,8 +107,10 @@ def test_absurd_sizes_are_refused_naming_key_value_limit_and_work(replacements, 
 
 
 def test_a_grid_of_too_many_cells_is_refused_without_enumerating_it():
-    text = SWEEP.replace('"noise.std" = [0.0, 0.3]', '"noise.std" = [' + ", ".join(["0.1"] * 2000) + "]\n"
-                         '"controller.k1" = [' + ", ".join(["1.0"] * 1000) + "]")
+    text = SWEEP.replace(
+        '"noise.std" = [0.0, 0.3]',
+        '"noise.std" = [' + ", ".join(["0.1"] * 2000) + ']\n"controller.k1" = [' + ", ".join(["1.0"] * 1000) + "]",
+    )
     with pytest.raises(S.SweepError, match=r"grid = .*4e\+06 cells, more than the limit of 1e\+06 \(MAX_CHUNKS"):
         S.parse_sweep(text, source="big.toml")
 
@@ -98,13 +118,13 @@ def test_a_grid_of_too_many_cells_is_refused_without_enumerating_it():
 def test_the_limits_themselves_are_allowed():
     # exactly MAX_STEPS_PER_TRIAL samples in the one cell: accepted (the limits are inclusive)
     text = SWEEP.replace("period = 0.02", "period = 1.0").replace("horizon = 0.4", "horizon = 1e9")
-    spec = S.parse_sweep(text[:text.index("[grid]")], source="edge.toml")
+    spec = S.parse_sweep(text[: text.index("[grid]")], source="edge.toml")
     assert S._steps(spec.base["period"], spec.base["horizon"]) == S.MAX_STEPS_PER_TRIAL
 
 
 def test_chunk_plan_checks_the_count_before_building_the_list():
     text = SWEEP.replace("trials = 6", "trials = 1000000000").replace("horizon = 0.4", "horizon = 0.02")
-    text = text[:text.index("[grid]")].replace("chunk_trials = 4", "chunk_trials = 100000000")
+    text = text[: text.index("[grid]")].replace("chunk_trials = 4", "chunk_trials = 100000000")
     spec = S.parse_sweep(text, source="one.toml")  # 1e9 trials of one sample: 1e9 trajectory-steps, 10 chunks
     assert len(S.chunk_plan(spec)) == 10
     tracemalloc.start()
@@ -194,8 +214,12 @@ def test_an_unwritable_out_is_refused_by_the_probe(spec, tmp_path, monkeypatch):
 def test_the_probe_leaves_nothing_behind(spec, tmp_path):
     S.run_sweep(spec, tmp_path / "o", chunk_trials=6)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
-    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["chunks", "summary.csv", "summary.parquet",
-                                                                 "sweep.json"]
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [
+        "chunks",
+        "summary.csv",
+        "summary.parquet",
+        "sweep.json",
+    ]
 
 
 def test_a_non_empty_folder_that_is_not_a_sweep_is_refused_and_left_untouched(spec, tmp_path):
@@ -309,8 +333,11 @@ def test_an_unreachable_scheduler_is_refused_before_anything_is_written(spec, tm
     pytest.importorskip("distributed")
     monkeypatch.setattr(S, "SCHEDULER_TIMEOUT_S", 0.5)
     out = tmp_path / "o"
-    with pytest.raises(S.SchedulerError, match=r"^cannot reach the Dask scheduler at tcp://127\.0\.0\.1:1 within 0\.5 s "
-                                              r"\(SCHEDULER_TIMEOUT_S\): .*tcp://127\.0\.0\.1:1"):
+    with pytest.raises(
+        S.SchedulerError,
+        match=r"^cannot reach the Dask scheduler at tcp://127\.0\.0\.1:1 within 0\.5 s "
+        r"\(SCHEDULER_TIMEOUT_S\): .*tcp://127\.0\.0\.1:1",
+    ):
         S.run_sweep(spec, out, backend="dask", scheduler="tcp://127.0.0.1:1", on_chunk_done=_never)
     with pytest.raises(S.SchedulerError, match=r"^--scheduler no-port: not a scheduler address"):
         S.run_sweep(spec, out, backend="dask", scheduler="no-port", on_chunk_done=_never)
@@ -334,8 +361,11 @@ def test_cli_unreachable_scheduler_is_one_line_after_the_stated_timeout(tmp_path
     f = tmp_path / "s.toml"
     f.write_text(SWEEP)
     out = tmp_path / "o"
-    line = assert_one_line_error(cli(f, "--out", out, "--backend", "dask", "--scheduler", "tcp://127.0.0.1:1"),
-                                 "tcp://127.0.0.1:1", f"within {S.SCHEDULER_TIMEOUT_S:g} s")
+    line = assert_one_line_error(
+        cli(f, "--out", out, "--backend", "dask", "--scheduler", "tcp://127.0.0.1:1"),
+        "tcp://127.0.0.1:1",
+        f"within {S.SCHEDULER_TIMEOUT_S:g} s",
+    )
     assert "Traceback" not in line and not out.exists()
     assert_one_line_error(cli(f, "--out", out, "--backend", "dask", "--scheduler", "no-port"), "no-port")
     # the --scheduler help states the timeout
@@ -347,8 +377,12 @@ def test_cli_unreachable_scheduler_is_one_line_after_the_stated_timeout(tmp_path
 # 6. Ctrl-C during a Dask sweep: one line, valid chunks, and --resume finishes it
 # ---------------------------------------------------------------------------
 
-LONG = SWEEP.replace("trials = 6", "trials = 48").replace("chunk_trials = 4", "chunk_trials = 4").replace(
-    "horizon = 0.4", "horizon = 40.0").replace("period = 0.02", "period = 0.002")
+LONG = (
+    SWEEP.replace("trials = 6", "trials = 48")
+    .replace("chunk_trials = 4", "chunk_trials = 4")
+    .replace("horizon = 0.4", "horizon = 40.0")
+    .replace("period = 0.02", "period = 0.002")
+)
 
 
 def test_ctrl_c_during_a_dask_sweep_prints_one_line_and_resume_finishes_it(tmp_path):
@@ -361,9 +395,28 @@ def test_ctrl_c_during_a_dask_sweep_prints_one_line_and_resume_finishes_it(tmp_p
     out = tmp_path / "o"
     env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
     # a session of its own, and SIGINT to the whole group: what a terminal's Ctrl-C does
-    p = subprocess.Popen([sys.executable, "-m", "dqhybrid", "sweep", str(f), "--out", str(out), "--backend", "dask",
-                          "--workers", "2", "--quiet", "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, env=env, start_new_session=True)
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "dqhybrid",
+            "sweep",
+            str(f),
+            "--out",
+            str(out),
+            "--backend",
+            "dask",
+            "--workers",
+            "2",
+            "--quiet",
+            "--no-plots",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        start_new_session=True,
+    )
     try:
         deadline = time.monotonic() + 120
         while not list((out / "chunks").glob("*.parquet")) and time.monotonic() < deadline and p.poll() is None:
@@ -459,8 +512,11 @@ def test_sweep_initial_states_are_those_poses(spec):
     np.testing.assert_array_equal(S._initial_states(spec, 7, np.arange(6)), random_poses(7, np.arange(6), 0.5))
 
 
-WORK = SWEEP.replace("chunk_trials = 4\n", "").replace("horizon = 0.4", "horizon = 10.0").replace(
-    '"noise.std" = [0.0, 0.3]', '"noise.std" = [0.0, 0.3]\nperiod = [0.01, 0.05]')
+WORK = (
+    SWEEP.replace("chunk_trials = 4\n", "")
+    .replace("horizon = 0.4", "horizon = 10.0")
+    .replace('"noise.std" = [0.0, 0.3]', '"noise.std" = [0.0, 0.3]\nperiod = [0.01, 0.05]')
+)
 
 
 def test_default_chunks_are_sized_by_work_and_an_explicit_chunk_trials_wins():
@@ -501,8 +557,11 @@ def test_the_manifest_records_the_chunking_and_resume_keeps_it(tmp_path):
     assert m["chunk_trials"] == "auto" and m["chunk_traj_steps"] == S.CHUNK_TRAJ_STEPS
     assert m["min_chunk_trials"] == S.MIN_CHUNK_TRIALS
     S.run_sweep(spec, out, resume=True)
-    with pytest.raises(ValueError, match=r"different sweep or chunking .*chunk_trials auto\); cannot resume .* "
-                                         r"chunk_trials 2$"):
+    with pytest.raises(
+        ValueError,
+        match=r"different sweep or chunking .*chunk_trials auto\); cannot resume .* "
+        r"chunk_trials 2$",
+    ):
         S.run_sweep(spec, out, resume=True, chunk_trials=2)
 
 
@@ -530,9 +589,11 @@ def test_summary_intervals_are_student_t_and_wilson(spec, tmp_path):
 
 
 def test_a_sweep_does_not_import_scipy_stats(tmp_path):
-    code = ("import sys\nfrom dqhybrid.montecarlo import sweep as S\n"
-            f"spec = S.parse_sweep({SWEEP!r}, 't.toml')\nS.run_sweep(spec, {str(tmp_path / 'o')!r})\n"
-            "print('scipy.stats' in sys.modules)")
+    code = (
+        "import sys\nfrom dqhybrid.montecarlo import sweep as S\n"
+        f"spec = S.parse_sweep({SWEEP!r}, 't.toml')\nS.run_sweep(spec, {str(tmp_path / 'o')!r})\n"
+        "print('scipy.stats' in sys.modules)"
+    )
     env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
     assert p.returncode == 0, p.stderr

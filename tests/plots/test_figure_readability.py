@@ -29,8 +29,10 @@ def _close_figures():
 def _summary(values):
     """A 3 x 3 summary over delta (columns) x noise std (rows) with ``values[row][col]`` as switches_mean."""
     deltas, stds = [0.05, 0.2, 0.5], [0.0, 0.1, 0.4]
-    rows = [{"controller.delta": d, "noise.std": s, "switches_mean": values[i][j]}
-            for (i, s), (j, d) in itertools.product(enumerate(stds), enumerate(deltas))]
+    rows = [
+        {"controller.delta": d, "noise.std": s, "switches_mean": values[i][j]}
+        for (i, s), (j, d) in itertools.product(enumerate(stds), enumerate(deltas))
+    ]
     return pd.DataFrame(rows)
 
 
@@ -89,12 +91,21 @@ def test_the_chattering_threshold_is_drawn_as_a_contour(tmp_path):
 
 
 def test_one_switch_is_singular():
-    assert [pp.switches_label(n) for n in (0, 1, 2, np.int64(1))] == ["0 switches", "1 switch", "2 switches",
-                                                                        "1 switch"]
+    assert [pp.switches_label(n) for n in (0, 1, 2, np.int64(1))] == [
+        "0 switches",
+        "1 switch",
+        "2 switches",
+        "1 switch",
+    ]
     t = np.linspace(0.0, 1.0, 11)
     x = np.tile([1.0, 0, 0, 0, 0, 0, 0, 0], (11, 1))
-    ser = {"t": t, "x": x, "h": np.r_[np.ones(5), -np.ones(6)], "j": np.r_[np.zeros(5), np.ones(6)],
-           "translation_body": np.zeros((11, 3))}
+    ser = {
+        "t": t,
+        "x": x,
+        "h": np.r_[np.ones(5), -np.ones(6)],
+        "j": np.r_[np.zeros(5), np.ones(6)],
+        "translation_body": np.zeros((11, 3)),
+    }
     fig, _ = pp._pose_panels(ser, None, "one switch")
     texts = [t.get_text() for ax in fig.axes for t in ax.texts]
     assert "1 switch" in texts and "1 switches" not in texts
@@ -116,8 +127,14 @@ def _inside(inner, outer):
 def test_pose_legends_are_off_the_data():
     t = np.linspace(0.0, 1.0, 50)
     x = np.column_stack([np.cos(t), np.sin(t), 0 * t, 0 * t, 0 * t, 0 * t, 0 * t, 0 * t])
-    ser = {"t": t, "x": x, "h": np.ones(50), "j": np.zeros(50), "eta_measured": np.cos(t),
-           "translation_body": np.column_stack([t, t, t])}
+    ser = {
+        "t": t,
+        "x": x,
+        "h": np.ones(50),
+        "j": np.zeros(50),
+        "eta_measured": np.cos(t),
+        "translation_body": np.column_stack([t, t, t]),
+    }
     fig, _ = pp._pose_panels(ser, None, "legends")
     _draw(fig)
     legends = [(ax, ax.get_legend()) for ax in fig.axes if ax.get_legend() is not None]
@@ -134,8 +151,16 @@ def test_solution_plot_legend_is_off_the_data():
 
     x0 = np.array([0.0, 0.6, 0.8, 0.0, 0.0, 0.1, 0.2, 0.3])
     x0[4:] = 0.0
-    sol = simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), x0, 0.5, period=0.01,
-                   measurement=EtaGaussian(0.2), seed=1, backend="numpy")
+    sol = simulate(
+        RigidBodyKinematics(),
+        HybridHysteresis(1.0, 1.0, 0.3),
+        x0,
+        0.5,
+        period=0.01,
+        measurement=EtaGaussian(0.2),
+        seed=1,
+        backend="numpy",
+    )
     art = sol.plot()
     ax = art["axes"][0]
     _draw(ax.figure)
@@ -155,8 +180,14 @@ def test_3d_views_are_in_metres_with_ticks_that_do_not_collide():
     theta = np.linspace(np.zeros(robot.n_joints), np.full(robot.n_joints, 1.5), 40)
     ser = {"t": np.linspace(0.0, 1.0, 40), "theta": theta, "x_m": robot.fkm(theta), "x_d": robot.fkm(theta[-1])}
     laws = ["pseudoinverse", "continuous_offset", "continuous", "discontinuous", "hybrid"]
-    res = ExperimentResult("exp5", "t", "ok", {"robot": "kuka_lwr4", "desired_offset_angle_rad": 0.3},
-                           {law: {"ee_rotation_travelled": 1.0} for law in laws}, {law: ser for law in laws})
+    res = ExperimentResult(
+        "exp5",
+        "t",
+        "ok",
+        {"robot": "kuka_lwr4", "desired_offset_angle_rad": 0.3},
+        {law: {"ee_rotation_travelled": 1.0} for law in laws},
+        {law: ser for law in laws},
+    )
     fig, _ = pp.fig8(res)  # five small 3-D panels side by side
     renderer = _draw(fig)
     assert len(fig.axes) == 5
@@ -192,3 +223,25 @@ def test_every_figure_of_the_report_has_a_caption():
     assert caps["figures/fig1_discontinuous_noise.png"].startswith("Discontinuous law") and caps["figures/x.png"] == ""
     with pytest.raises(TypeError, match=r"Expected \(file stem, draw function\) pairs"):
         pp.register_figures("toy", ("toy_eta", lambda r, fig=None: (fig, []), 3))
+
+
+def test_heatmap_takes_a_fixed_linear_range():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import pandas as pd
+    from matplotlib.colors import LogNorm
+
+    from dqhybrid.plots.sweep import plot_sweep_heatmap
+
+    df = pd.DataFrame(
+        {
+            "controller.delta": [0.1, 0.1, 0.3, 0.3],
+            "noise.std": [0.0, 0.2, 0.0, 0.2],
+            "p_chattering": [0.001, 0.5, 0.0, 1.0],
+            "switches_mean": [0.01, 10.0, 100.0, 1000.0],
+        }
+    )
+    im = plot_sweep_heatmap(df, "controller.delta", "noise.std", "p_chattering", vmin=0, vmax=1)
+    assert (im.norm.vmin, im.norm.vmax) == (0, 1) and not isinstance(im.norm, LogNorm)
+    assert isinstance(plot_sweep_heatmap(df, "controller.delta", "noise.std", "switches_mean").norm, LogNorm)

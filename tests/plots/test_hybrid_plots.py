@@ -63,8 +63,7 @@ def test_plot_flows_breaks_every_line_at_every_jump(arc):
 
 def test_plot_flows_on_given_axes_with_components_and_labels(arc):
     fig, ax = plt.subplots()
-    out = plot_flows(arc, ax=ax, components=1, labels=["velocity"], jump_markers=False,
-                     linewidth=3)
+    out = plot_flows(arc, ax=ax, components=1, labels=["velocity"], jump_markers=False, linewidth=3)
     assert len(out["flows"]) == 1 and out["jumps_from"] == [] and out["jumps_to"] == []
     line = out["flows"][0]
     assert line.axes is ax and line.get_label() == "velocity" and line.get_linewidth() == 3
@@ -133,7 +132,6 @@ def test_plot_argument_errors(arc):
 def test_plots_package_imports_lazily():
     import dqhybrid.plots as plots
 
-    assert set(plots.__all__) >= {"plot_flows", "plot_jumps", "plot_hybrid_arc",
-                                  "plot_hybrid_time_domain"}
+    assert set(plots.__all__) >= {"plot_flows", "plot_jumps", "plot_hybrid_arc", "plot_hybrid_time_domain"}
     with pytest.raises(AttributeError, match="has no attribute 'nope'"):
         plots.nope  # noqa: B018

@@ -17,7 +17,9 @@ def _close_figures():
 
 def test_robot_named_looks_the_model_up_by_name():
     assert pp.robot_named("kuka_lwr4").n_joints == kuka_lwr4().n_joints
-    with pytest.raises(ValueError, match=r"Expected the name of a registered robot \(one of \[.comau_smart_six.*, got .nope."):
+    with pytest.raises(
+        ValueError, match=r"Expected the name of a registered robot \(one of \[.comau_smart_six.*, got .nope."
+    ):
         pp.robot_named("nope")
 
 
@@ -25,8 +27,14 @@ def test_fig8_draws_the_robot_of_the_result():
     robot = kuka_lwr4()  # 7 joints: the Comau SMART SiX (6) could not draw these joint paths
     theta = np.linspace(np.zeros(robot.n_joints), np.full(robot.n_joints, 0.5), 20)
     ser = {"t": np.linspace(0.0, 1.0, 20), "theta": theta, "x_m": robot.fkm(theta), "x_d": robot.fkm(theta[-1])}
-    res = ExperimentResult("exp5", "t", "ok", {"robot": "kuka_lwr4", "desired_offset_angle_rad": 0.02},
-                           {"hybrid": {"ee_rotation_travelled": 1.0}}, {"hybrid": ser, "continuous_offset": ser})
+    res = ExperimentResult(
+        "exp5",
+        "t",
+        "ok",
+        {"robot": "kuka_lwr4", "desired_offset_angle_rad": 0.02},
+        {"hybrid": {"ee_rotation_travelled": 1.0}},
+        {"hybrid": ser, "continuous_offset": ser},
+    )
     fig, arts = pp.fig8(res)
     assert len(arts) == 2
     assert "x_d offset 0.02 rad" in " ".join(ax.get_title() for ax in fig.axes)

@@ -218,7 +218,8 @@ def test_serial_manipulator_limits_are_its_joint_limits_rows():
 
 
 @pytest.mark.parametrize(
-    "module", ["dqhybrid.robots.protocol", "dqhybrid.robots.ik", "dqhybrid.robots.models", "dqhybrid.robots.serial"],
+    "module",
+    ["dqhybrid.robots.protocol", "dqhybrid.robots.ik", "dqhybrid.robots.models", "dqhybrid.robots.serial"],
 )
 def test_docstring_examples_run(module):
     result = doctest.testmod(importlib.import_module(module), optionflags=doctest.NORMALIZE_WHITESPACE)
@@ -390,6 +391,7 @@ def test_declare_parameters_rejects_bad_declarations():
     with pytest.raises(TypeError, match="Expected dqhybrid.params.Param declarations, got str"):
         declare_parameters("l1")
     with pytest.raises(TypeError, match=r"arm\(\) declares \['l2'\] but takes no such parameter"):
+
         @declare_parameters(Param(name="l2", default=1.0))
         def arm(l1=1.0):
             return PlanarTwoLink(l1)

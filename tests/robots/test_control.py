@@ -12,13 +12,22 @@ from dqhybrid.systems import ConstantPose, simulate
 ROBOT = comau_smart_six()
 
 
-def simulate_manipulator(robot, controller, theta0, desired_pose, horizon, period, *, measurement=None, seed=None,
-                         damping=1e-3):
+def simulate_manipulator(
+    robot, controller, theta0, desired_pose, horizon, period, *, measurement=None, seed=None, damping=1e-3
+):
     """The manipulator loop: the kinematic plant of the Comau (``robot``) driven towards ``desired_pose``."""
     assert robot is ROBOT
     plant = ManipulatorKinematics("comau_smart_six", damping, controller.output_kind)
-    return simulate(plant, controller, theta0, horizon, period=period, measurement=measurement,
-                    reference=ConstantPose(tuple(desired_pose)), seed=seed)
+    return simulate(
+        plant,
+        controller,
+        theta0,
+        horizon,
+        period=period,
+        measurement=measurement,
+        reference=ConstantPose(tuple(desired_pose)),
+        seed=seed,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -26,8 +35,9 @@ def theta0():
     return np.random.default_rng(3).uniform(-1.0, 1.0, 6)
 
 
-@pytest.mark.parametrize("controller", [HybridHysteresis(5.0, 5.0, 0.1), Discontinuous(5.0)],
-                         ids=lambda c: type(c).__name__)
+@pytest.mark.parametrize(
+    "controller", [HybridHysteresis(5.0, 5.0, 0.1), Discontinuous(5.0)], ids=lambda c: type(c).__name__
+)
 def test_hybrid_and_discontinuous_hold_still_when_xd_is_minus_xm(controller, theta0):
     run = simulate_manipulator(ROBOT, controller, theta0, -ROBOT.fkm(theta0), 5.0, 0.01)
     m = manipulator_metrics(run)

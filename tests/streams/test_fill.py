@@ -15,7 +15,7 @@ def test_fill_gives_the_counter_stream(lanes, n0, count):
     b = fill_counter(k0, k1, n0, count, z)
     assert b == n0 & 1  # normal n lands in row n - n0 + b
     ref = C.standard_normals(k0[None, :], k1[None, :], np.arange(n0, n0 + count, dtype=np.uint64)[:, None])
-    got = z[b:b + count]
+    got = z[b : b + count]
     # equal but for one ulp of exp/log in the rare rejection branches (numpy's and libm's)
     np.testing.assert_allclose(got, ref, rtol=4e-16, atol=0)
     assert np.mean(got == ref) > 0.99

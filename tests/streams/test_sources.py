@@ -32,5 +32,6 @@ def test_counter_normals_are_the_trial_normals_time_first(batch):
     ref = C.trial_normals(11, ids, 4, 6, 3)  # (N, steps, nz)
     np.testing.assert_array_equal(got.reshape(6, -1, 3), ref.transpose(1, 0, 2))
     # any split into chunks gives the same normals
-    np.testing.assert_array_equal(np.concatenate([streams.counter_normals(keys, 4, 2, 3),
-                                                  streams.counter_normals(keys, 6, 4, 3)]), got)
+    np.testing.assert_array_equal(
+        np.concatenate([streams.counter_normals(keys, 4, 2, 3), streams.counter_normals(keys, 6, 4, 3)]), got
+    )

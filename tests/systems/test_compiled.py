@@ -56,8 +56,12 @@ def _targets(obj, names):
     if isinstance(obj, numba.core.extending._Intrinsic):
         return [obj._defn]
     if isinstance(obj, types.ModuleType):  # mod.attr: the attributes the code names
-        return [t for n in names if hasattr(obj, n) and not isinstance(getattr(obj, n), types.ModuleType)
-                for t in _targets(getattr(obj, n), ())]
+        return [
+            t
+            for n in names
+            if hasattr(obj, n) and not isinstance(getattr(obj, n), types.ModuleType)
+            for t in _targets(getattr(obj, n), ())
+        ]
     return []
 
 
@@ -85,10 +89,18 @@ def _path(source):
 
 
 ENTRIES = [
-    (common, "final_bad"), (common, "finish"), (generic, "generic_entry"), (generic, "finish_entry"),
+    (common, "final_bad"),
+    (common, "finish"),
+    (generic, "generic_entry"),
+    (generic, "finish_entry"),
     (fast, "fast_short_entry"),
-    (fast, "fast_long_entry"), (fill, "fill_counter"), (serial, "_chain_serial"), (serial, "_fkm_serial"),
-    (serial, "_fkm_parallel"), (serial, "_fkm_jac_serial"), (serial, "_fkm_jac_parallel"),
+    (fast, "fast_long_entry"),
+    (fill, "fill_counter"),
+    (serial, "_chain_serial"),
+    (serial, "_fkm_serial"),
+    (serial, "_fkm_parallel"),
+    (serial, "_fkm_jac_serial"),
+    (serial, "_fkm_jac_parallel"),
 ]
 
 
@@ -122,16 +134,21 @@ def _shipped_kernels():
     from dqhybrid.systems import PLANTS, REFERENCES
 
     out = []
-    for component, registry in (("controller", CONTROLLERS), ("measurement", MEASUREMENTS), ("plant", PLANTS),
-                                ("reference", REFERENCES)):
+    for component, registry in (
+        ("controller", CONTROLLERS),
+        ("measurement", MEASUREMENTS),
+        ("plant", PLANTS),
+        ("reference", REFERENCES),
+    ):
         for name, cls in registry.items():
             for role, fn in (getattr(cls, "kernels", None) or {}).items():
                 out.append((component, name, role, fn))
     return out
 
 
-@pytest.mark.parametrize("component, name, role, fn", _shipped_kernels(),
-                         ids=[f"{c}.{n}.{r}" for c, n, r, _ in _shipped_kernels()])
+@pytest.mark.parametrize(
+    "component, name, role, fn", _shipped_kernels(), ids=[f"{c}.{n}.{r}" for c, n, r, _ in _shipped_kernels()]
+)
 def test_every_shipped_kernel_is_cached_under_the_tag_of_the_files_it_compiles(component, name, role, fn):
     compiled = generic.compile_kernel(fn, component, role)
     assert isinstance(compiled._cache, numba.core.caching.FunctionCache)

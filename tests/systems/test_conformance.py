@@ -78,8 +78,9 @@ def test_controller_runs_alike_on_every_backend_it_has(kind):
     check_hybrid_arc(a[0].hybrid_arc(), a[0].hybrid_system())
     if not c.kernels:
         return
-    b = simulate(RigidBodyKinematics(), c, x0, 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2,
-                 backend="compiled")
+    b = simulate(
+        RigidBodyKinematics(), c, x0, 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2, backend="compiled"
+    )
     np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(b.memory, a.memory)
 
@@ -135,8 +136,16 @@ def test_measurement_shapes_draws_and_backends(kind):
     if m.kernels:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            a = simulate(plant, law, plant.check_state(x) if m.min_output > 8 else x, 0.3, period=0.01,
-                         measurement=m, seed=3, backend="numpy")
+            a = simulate(
+                plant,
+                law,
+                plant.check_state(x) if m.min_output > 8 else x,
+                0.3,
+                period=0.01,
+                measurement=m,
+                seed=3,
+                backend="numpy",
+            )
             b = simulate(plant, law, x, 0.3, period=0.01, measurement=m, seed=3, backend="compiled")
         np.testing.assert_allclose(b.y, a.y, rtol=0, atol=1e-12)
 

@@ -15,8 +15,18 @@ def pose(eta0, p=(1.0, 2.0, 3.0)):
 
 
 def run(controller, eta0, h0, horizon, measurement=None, **kw):
-    sol = simulate(RigidBodyKinematics(), controller, pose(eta0), horizon, measurement=measurement, memory0=h0,
-                   rtol=1e-12, atol=1e-13, max_jumps=50, **kw)
+    sol = simulate(
+        RigidBodyKinematics(),
+        controller,
+        pose(eta0),
+        horizon,
+        measurement=measurement,
+        memory0=h0,
+        rtol=1e-12,
+        atol=1e-13,
+        max_jumps=50,
+        **kw,
+    )
     system, arc = sol.hybrid_system(), sol.hybrid_arc()
     check_hybrid_arc(arc, system)
     return system, arc

@@ -92,8 +92,15 @@ def test_the_pose_stays_unit_over_many_steps():
         x = body.step(x, u, 1e-2)
     assert unit_violation(x[:, :8]).max() <= 1e-12
     # and in the compiled backend, one trajectory over 1e5 samples
-    sol = simulate(body, ConstantWrench(wrench=(0.1, 0.0, 0.0, 0.0, 0.2, 0.1)), x[0], 1e3, period=1e-2,
-                   backend="compiled", save="summary")
+    sol = simulate(
+        body,
+        ConstantWrench(wrench=(0.1, 0.0, 0.0, 0.0, 0.2, 0.1)),
+        x[0],
+        1e3,
+        period=1e-2,
+        backend="compiled",
+        save="summary",
+    )
     assert unit_violation(sol.summary.final_x[..., :8]) <= 1e-12
 
 
@@ -113,9 +120,15 @@ def test_torque_free_motion_conserves_energy_and_momentum_in_continuous_time():
 
     r = sol.x[:, :4]
     hb = np.concatenate([np.zeros((len(r), 1)), body.angular_momentum(sol.x)], axis=-1)
-    hw = np.stack([mul(np.concatenate([a, np.zeros(4)]), mul(np.concatenate([b, np.zeros(4)]),
-                                                           conj(np.concatenate([a, np.zeros(4)]))))[1:4]
-                   for a, b in zip(r, hb)])
+    hw = np.stack(
+        [
+            mul(
+                np.concatenate([a, np.zeros(4)]),
+                mul(np.concatenate([b, np.zeros(4)]), conj(np.concatenate([a, np.zeros(4)]))),
+            )[1:4]
+            for a, b in zip(r, hb)
+        ]
+    )
     assert np.abs(hw - hw[0]).max() <= 1e-9 * np.linalg.norm(hw[0])
 
 
@@ -150,9 +163,18 @@ def test_the_intermediate_axis_flip_has_the_closed_form_period(w0):
         p0, p1, m0, m1 = w2[k], w2[k + 1], T * dw2[k], T * dw2[k + 1]
         s = p0 / (p0 - p1)
         for _ in range(30):
-            h = (2 * s**3 - 3 * s**2 + 1) * p0 + (s**3 - 2 * s**2 + s) * m0 + (-2 * s**3 + 3 * s**2) * p1 \
+            h = (
+                (2 * s**3 - 3 * s**2 + 1) * p0
+                + (s**3 - 2 * s**2 + s) * m0
+                + (-2 * s**3 + 3 * s**2) * p1
                 + (s**3 - s**2) * m1
-            dh = (6 * s**2 - 6 * s) * p0 + (3 * s**2 - 4 * s + 1) * m0 + (-6 * s**2 + 6 * s) * p1 + (3 * s**2 - 2 * s) * m1
+            )
+            dh = (
+                (6 * s**2 - 6 * s) * p0
+                + (3 * s**2 - 4 * s + 1) * m0
+                + (-6 * s**2 + 6 * s) * p1
+                + (3 * s**2 - 2 * s) * m1
+            )
             s -= h / dh
         roots.append(sol.t[k] + s * T)
     assert len(roots) >= 4
@@ -221,8 +243,14 @@ def test_the_output_is_the_pose_error_and_the_relative_twist():
     [
         ({"mass": 0.0}, r"Expected mass > 0 and finite, got 0\.0"),
         ({"mass": -1.0}, r"Expected mass > 0"),
-        ({"inertia": [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, r"Expected inertia to be a symmetric matrix"),
-        ({"inertia": np.diag([1.0, -1.0, 1.0])}, r"Expected inertia to be a positive definite matrix, got principal moments"),
+        (
+            {"inertia": [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]},
+            r"Expected inertia to be a symmetric matrix",
+        ),
+        (
+            {"inertia": np.diag([1.0, -1.0, 1.0])},
+            r"Expected inertia to be a positive definite matrix, got principal moments",
+        ),
         ({"inertia": np.diag([1.0, 1.0, 3.0])}, r"I1 \+ I2 >= I3"),
         ({"inertia": np.eye(2)}, r"Expected inertia to be a 3x3 matrix"),
         ({"substeps": 0}, r"Expected substeps to be an integer >= 1"),

@@ -13,8 +13,16 @@ from dqhybrid.systems import ConstantPose, RigidBodyDynamics, simulate
 from dqhybrid.systems.compiled import fast_dynamics
 from dqhybrid.systems.compiled.special_dynamics import FastRigidBodyDynamics
 
-FIELDS = ("n_switches", "first_switch_time", "last_switch_time", "final_x", "final_memory", "effort",
-          "convergence_time", "v_increases")
+FIELDS = (
+    "n_switches",
+    "first_switch_time",
+    "last_switch_time",
+    "final_x",
+    "final_memory",
+    "effort",
+    "convergence_time",
+    "v_increases",
+)
 BODY = RigidBodyDynamics(mass=2.0, inertia=((2.0, 0.1, 0.0), (0.1, 3.0, 0.2), (0.0, 0.2, 4.0)))
 LAW = HybridPoseWrench(c=1.0, k_p=1.0, k_omega=2.0, k_v=2.0, delta=0.3)
 BOTH = Sensors(EtaGaussian(0.3), TwistGaussian(0.02, 0.05, bias_omega=(0.01, 0.0, -0.01), bias_v=(0.0, 0.02, 0.0)))
@@ -53,8 +61,9 @@ def spy(monkeypatch):
 
 def run(x0, horizon, period, plant=BODY, law=LAW, meas=BOTH, **kw):
     kw.setdefault("seed", 5)
-    return simulate(plant, law, x0, horizon, period=period, measurement=meas, save="summary", backend="compiled",
-                    **kw).summary
+    return simulate(
+        plant, law, x0, horizon, period=period, measurement=meas, save="summary", backend="compiled", **kw
+    ).summary
 
 
 def same(a, b, rtol=1e-11, atol=1e-12):
@@ -67,9 +76,17 @@ def same(a, b, rtol=1e-11, atol=1e-12):
 
 
 @pytest.mark.parametrize("noise_source", ["counter", "pcg64"])
-@pytest.mark.parametrize("meas", [NoNoise(), EtaGaussian(0.3), TwistGaussian(0.05, 0.05), BOTH,
-                                  Sensors(TwistGaussian(0.05), NoNoise(), EtaGaussian(0.4))],
-                         ids=["none", "eta", "twist", "both", "twist-then-eta"])
+@pytest.mark.parametrize(
+    "meas",
+    [
+        NoNoise(),
+        EtaGaussian(0.3),
+        TwistGaussian(0.05, 0.05),
+        BOTH,
+        Sensors(TwistGaussian(0.05), NoNoise(), EtaGaussian(0.4)),
+    ],
+    ids=["none", "eta", "twist", "both", "twist-then-eta"],
+)
 def test_fast_loop_gives_the_generic_loop_results(spy, meas, noise_source):
     x0 = states(300)  # two full blocks and a partial one
     fast = run(x0, 3.0, 1e-2, meas=meas, noise_source=noise_source)
@@ -84,8 +101,7 @@ def test_fast_loop_gives_the_generic_loop_results(spy, meas, noise_source):
 def test_fast_loop_matches_numpy_switches_and_convergence(spy):
     x0 = states(64, seed=3)
     fast = run(x0, 8.0, 1e-2)
-    ref = simulate(BODY, LAW, x0, 8.0, period=1e-2, measurement=BOTH, seed=5, save="summary",
-                   backend="numpy").summary
+    ref = simulate(BODY, LAW, x0, 8.0, period=1e-2, measurement=BOTH, seed=5, save="summary", backend="numpy").summary
     assert spy.taken == [True] and np.isfinite(ref.convergence_time).sum() < 64  # noise: most never settle
     np.testing.assert_array_equal(fast.n_switches, ref.n_switches)
     np.testing.assert_allclose(fast.final_x, ref.final_x, rtol=1e-9, atol=1e-10)
@@ -97,8 +113,11 @@ def test_fast_loop_does_not_depend_on_chunks_blocks_threads(spy, noise_source):
     x0 = states(200, seed=7)
     a = run(x0, 1.5, 1e-2, threads=1, block=128, chunk_steps=1000, noise_source=noise_source)
     assert a.n_switches.sum() > 0
-    for kw in (dict(threads=2, block=5, chunk_steps=7), dict(threads=1, block=24, chunk_steps=1),
-               dict(threads=2, block=128, chunk_steps=3)):
+    for kw in (
+        dict(threads=2, block=5, chunk_steps=7),
+        dict(threads=1, block=24, chunk_steps=1),
+        dict(threads=2, block=128, chunk_steps=3),
+    ):
         b = run(x0, 1.5, 1e-2, noise_source=noise_source, **kw)
         for f in FIELDS:
             np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f"{f} {kw}")

@@ -69,14 +69,18 @@ def _free_bodies_xml(mass: float, inertia: np.ndarray, n_bodies: int = 1, actuat
     bodies, actuators = [], []
     for b in range(n_bodies):
         # body pos 0 and quat identity, the free joint and the centre of mass at the body origin
-        bodies.append(f'<body name="b{b}" pos="0 0 0" quat="1 0 0 0"><freejoint/>'
-                      f'<inertial pos="0 0 0" mass="{float(mass)!r}" fullinertia="{full}"/>'
-                      f'<site name="s{b}" pos="0 0 0" quat="1 0 0 0"/></body>')
+        bodies.append(
+            f'<body name="b{b}" pos="0 0 0" quat="1 0 0 0"><freejoint/>'
+            f'<inertial pos="0 0 0" mass="{float(mass)!r}" fullinertia="{full}"/>'
+            f'<site name="s{b}" pos="0 0 0" quat="1 0 0 0"/></body>'
+        )
         for k in range(6 if actuated else 0):
             gear = " ".join("1" if i == k else "0" for i in range(6))
             actuators.append(f'<general site="s{b}" gear="{gear}" ctrllimited="false"/>')
-    return (f'<mujoco><option integrator="RK4" timestep="{TIMESTEP!r}" gravity="0 0 0"/>'
-            f'<worldbody>{"".join(bodies)}</worldbody><actuator>{"".join(actuators)}</actuator></mujoco>')
+    return (
+        f'<mujoco><option integrator="RK4" timestep="{TIMESTEP!r}" gravity="0 0 0"/>'
+        f"<worldbody>{''.join(bodies)}</worldbody><actuator>{''.join(actuators)}</actuator></mujoco>"
+    )
 
 
 def _free_bodies(mass: float, inertia: np.ndarray, n_bodies: int = 1, actuated: bool = True):
@@ -217,7 +221,8 @@ def test_random_piecewise_constant_wrench_agrees_with_mujoco_for_10_s(body_kind)
     assert turned > 5.0 and travelled > 1.0, (turned, travelled)
     assert d_pose <= TOL and d_twist <= TOL, (
         f"{body_kind}: max pose difference {d_pose:.2e}, max twist difference {d_twist:.2e} "
-        f"(turned {turned:.1f} rad, travelled {travelled:.1f} m)")
+        f"(turned {turned:.1f} rad, travelled {travelled:.1f} m)"
+    )
 
 
 def test_torque_free_spins_agree_with_mujoco_for_10_s():
@@ -232,8 +237,12 @@ def test_torque_free_spins_agree_with_mujoco_for_10_s():
     period, n_bodies = 1e-2, 2
     body = RigidBodyDynamics(mass=mass, inertia=J, substeps=5)
     _, axes = np.linalg.eigh(J)
-    w0 = np.array([2.0 * axes[:, 0] + 0.05 * rng.normal(size=3),  # near the minor axis
-                   2.0 * rng.normal(size=3)])  # a generic tumble
+    w0 = np.array(
+        [
+            2.0 * axes[:, 0] + 0.05 * rng.normal(size=3),  # near the minor axis
+            2.0 * rng.normal(size=3),
+        ]
+    )  # a generic tumble
     model, data = _free_bodies(mass, J, n_bodies, actuated=False)
     x = body.initial_state(_random_pose(rng, n_bodies), np.concatenate([w0, rng.normal(size=(n_bodies, 3))], -1))
     _set_mujoco_state(data, x)
@@ -250,4 +259,5 @@ def test_torque_free_spins_agree_with_mujoco_for_10_s():
         ours[k], qpos[k], qvel[k] = x, data.qpos.reshape(n_bodies, 7), data.qvel.reshape(n_bodies, 6)
     d_pose, d_twist = _differences(qpos, qvel, ours)
     assert d_pose <= TOL and d_twist <= TOL, (
-        f"torque-free: max pose difference {d_pose:.2e}, max twist difference {d_twist:.2e}")
+        f"torque-free: max pose difference {d_pose:.2e}, max twist difference {d_twist:.2e}"
+    )

@@ -93,8 +93,11 @@ def test_a_sampled_screw_motion_is_reproduced_exactly():
 @pytest.mark.parametrize("cls", [ScrewMotion, Waypoints, SampledTrajectory])
 def test_compiled_kernels_give_the_numpy_samples(cls):
     ts = (0.0, 0.7, 1.9, 3.0)
-    ref = (ScrewMotion(twist=(0.3, -0.2, 0.5, 0.1, 0.2, -0.1), start=pose()) if cls is ScrewMotion
-           else cls(times=ts, poses=tuple(pose() for _ in ts)))
+    ref = (
+        ScrewMotion(twist=(0.3, -0.2, 0.5, 0.1, 0.2, -0.1), start=pose())
+        if cls is ScrewMotion
+        else cls(times=ts, poses=tuple(pose() for _ in ts))
+    )
     x0 = np.stack([A.normalize(RNG.standard_normal(8)) for _ in range(3)])
     kw = dict(period=0.01, reference=ref, measurement=EtaGaussian(0.1), seed=1)
     a = simulate(RigidBodyKinematics(), HybridHysteresis(2.0, 2.0, 0.3), x0, 3.0, backend="numpy", **kw)
@@ -117,8 +120,7 @@ def test_bad_references_get_clear_errors():
         ScrewMotion(twist=(1.0, 2.0))
     ref = Waypoints(times=(0.0, 1.0, 2.0), poses=P)
     with pytest.raises(ValueError, match="defined on \\[0, 2\\] s, which does not cover the run's \\[0, 3\\] s"):
-        simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), np.eye(8)[0], 3.0, period=0.01,
-                 reference=ref)
+        simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), np.eye(8)[0], 3.0, period=0.01, reference=ref)
     late = Waypoints(times=(0.5, 1.0, 4.0), poses=P)
     with pytest.raises(ValueError, match="does not cover"):
         simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), np.eye(8)[0], 3.0, reference=late)

@@ -12,8 +12,17 @@ from dqhybrid.testing import random_unit_dual_quaternions
 
 def simulate_sampled(controller, x0, horizon, period, *, measurement=None, seed=None, trial=0):
     """One trajectory on the numpy backend, trial ``trial`` of ``seed``."""
-    return simulate(RigidBodyKinematics(), controller, x0, horizon, period=period, measurement=measurement,
-                    seed=seed, trial_ids=trial, backend="numpy")
+    return simulate(
+        RigidBodyKinematics(),
+        controller,
+        x0,
+        horizon,
+        period=period,
+        measurement=measurement,
+        seed=seed,
+        trial_ids=trial,
+        backend="numpy",
+    )
 
 
 def _compiled_constant_twist_run():
@@ -55,15 +64,15 @@ def test_constant_twist_over_a_million_steps_stays_unit_and_exact():
     np.testing.assert_allclose(xs[0], A.mul(x0, A.exp(A.from_vec6(0.5 * 1000 * T * w))), atol=1e-12)
 
 
-@pytest.mark.parametrize("controller", [HybridHysteresis(2.0, 2.0, 0.1), Discontinuous(2.0)],
-                         ids=lambda c: type(c).__name__)
+@pytest.mark.parametrize(
+    "controller", [HybridHysteresis(2.0, 2.0, 0.1), Discontinuous(2.0)], ids=lambda c: type(c).__name__
+)
 @pytest.mark.parametrize("noise", [EtaGaussian(0.2), NormalizedRandom(0.05)], ids=lambda m: m.kind)
 def test_batch_equals_single_trajectory_trial_by_trial(controller, noise):
     rng = np.random.default_rng(5)
     x0 = random_unit_dual_quaternions(rng, (7,))
     ids = np.arange(10, 17)
-    traj, summary = numpy_batch(controller, x0, 1.0, 0.01, measurement=noise, seed=42, trial_ids=ids,
-                                chunk_steps=13)
+    traj, summary = numpy_batch(controller, x0, 1.0, 0.01, measurement=noise, seed=42, trial_ids=ids, chunk_steps=13)
     for i, trial in enumerate(ids):
         one = simulate_sampled(controller, x0[i], 1.0, 0.01, measurement=noise, seed=42, trial=trial)
         np.testing.assert_allclose(one.x, traj.x[:, i], atol=1e-12, rtol=0)
@@ -89,8 +98,7 @@ def test_streaming_summary_matches_full_record():
     c = Discontinuous(1.0)
     x0 = A.normalize(np.array([0.01, 0.7, 0.1, 0.7, 0.3, -0.2, 0.1, 0.4]))
     traj, s = numpy_batch(c, x0, 3.0, 0.01, measurement=EtaGaussian(0.1), seed=1, trial_ids=[0, 1, 2])
-    s2 = numpy_batch(c, x0, 3.0, 0.01, measurement=EtaGaussian(0.1), seed=1, trial_ids=[0, 1, 2],
-                     summaries_only=True)
+    s2 = numpy_batch(c, x0, 3.0, 0.01, measurement=EtaGaussian(0.1), seed=1, trial_ids=[0, 1, 2], summaries_only=True)
     np.testing.assert_array_equal(s.n_switches, s2.n_switches)
     np.testing.assert_array_equal(s.n_switches, traj.j[-1])
     np.testing.assert_array_equal(s.final_x, traj.x[-1])
@@ -104,7 +112,8 @@ def test_bad_arguments():
         simulate_sampled(c, A.IDENTITY, -1.0, 0.1)
     # a stochastic measurement without a seed draws fresh entropy, recorded for a rerun
     run = simulate_sampled(c, A.IDENTITY, 1.0, 0.1, measurement=EtaGaussian(0.1))
-    np.testing.assert_array_equal(simulate_sampled(c, A.IDENTITY, 1.0, 0.1, measurement=EtaGaussian(0.1),
-                                                   seed=run.seed).y, run.y)
+    np.testing.assert_array_equal(
+        simulate_sampled(c, A.IDENTITY, 1.0, 0.1, measurement=EtaGaussian(0.1), seed=run.seed).y, run.y
+    )
     with pytest.raises(ValueError, match="unit dual quaternion"):
         simulate_sampled(c, 2 * A.IDENTITY, 1.0, 0.1)

@@ -83,8 +83,9 @@ def test_batch_equals_single_trajectories_trial_by_trial(controller, noise, nois
         assert one.n_switches == batch.summary.n_switches[i] == batch.n_switches[i]
     np.testing.assert_array_equal(batch.trial_ids, ids)
     # a sub-batch of the solution is the solution of that trajectory
-    np.testing.assert_array_equal(batch[2].x, run(controller, x0[2], measurement=noise, seed=42, trial_ids=[12],
-                                                  noise_source=noise_source).x)
+    np.testing.assert_array_equal(
+        batch[2].x, run(controller, x0[2], measurement=noise, seed=42, trial_ids=[12], noise_source=noise_source).x
+    )
 
 
 def test_batch_shapes_broadcast_and_nest():
@@ -103,8 +104,16 @@ def test_summary_mode_keeps_the_same_summary_and_no_samples():
     assert ends.t.shape == (0,) and ends.x.shape == (0, 3, 8) and ends.memory.shape == (0, 3, 1)
     assert ends.u.shape == (0, 3, 6) and ends.y.shape == (0, 3, 8)
     np.testing.assert_array_equal(ends.n_switches, full.n_switches)
-    for f in ("n_switches", "first_switch_time", "last_switch_time", "convergence_time", "effort",
-              "rotation_travelled", "final_x", "final_memory"):
+    for f in (
+        "n_switches",
+        "first_switch_time",
+        "last_switch_time",
+        "convergence_time",
+        "effort",
+        "rotation_travelled",
+        "final_x",
+        "final_memory",
+    ):
         np.testing.assert_array_equal(getattr(ends.summary, f), getattr(full.summary, f))
     np.testing.assert_array_equal(full.summary.n_switches, full.n_switches)
     np.testing.assert_array_equal(full.summary.final_x, full.x[-1])
@@ -139,11 +148,29 @@ def test_a_constant_reference_other_than_the_identity():
     np.testing.assert_allclose(sol.x[-1], xd, atol=1e-6)  # the body reaches x_d (from eta_e > 0: +x_d)
 
 
-@pytest.mark.parametrize("controller", [HybridHysteresis(1.0, 0.8, 0.3), Discontinuous(0.7), Continuous(1.0, 0.8),
-                                        ContinuousLog(0.7), HybridAttitude(1.2, 0.2)], ids=lambda c: c.kind)
-@pytest.mark.parametrize("measurement", [NoNoise(), EtaGaussian(0.3), ManifoldGaussian(0.2, 0.1),
-                                         OrnsteinUhlenbeckEta(0.3, 0.05), AdversarialTrap(0.1),
-                                         EtaSinusoid(0.2, 3.0)], ids=lambda m: m.kind)
+@pytest.mark.parametrize(
+    "controller",
+    [
+        HybridHysteresis(1.0, 0.8, 0.3),
+        Discontinuous(0.7),
+        Continuous(1.0, 0.8),
+        ContinuousLog(0.7),
+        HybridAttitude(1.2, 0.2),
+    ],
+    ids=lambda c: c.kind,
+)
+@pytest.mark.parametrize(
+    "measurement",
+    [
+        NoNoise(),
+        EtaGaussian(0.3),
+        ManifoldGaussian(0.2, 0.1),
+        OrnsteinUhlenbeckEta(0.3, 0.05),
+        AdversarialTrap(0.1),
+        EtaSinusoid(0.2, 3.0),
+    ],
+    ids=lambda m: m.kind,
+)
 def test_every_sampled_solution_is_a_hybrid_arc_of_its_sampled_system(controller, measurement):
     sol = run(controller, measurement=measurement, seed=7, horizon=0.5)
     check_hybrid_arc(sol.hybrid_arc(), sol.hybrid_system())
@@ -167,8 +194,16 @@ def test_manipulator_runs_are_hybrid_arcs_too():
     plant = ManipulatorKinematics("franka_panda")
     theta0 = np.array([0.1, -0.5, 0.2, -2.0, 0.1, 1.6, 0.7])
     xd = plant.model.fkm(theta0 + 0.2)
-    sol = simulate(plant, HybridHysteresis(2.0, 2.0, 0.3), theta0, 0.3, period=0.01,
-                   reference=ConstantPose(tuple(xd)), measurement=EtaGaussian(0.05), seed=1)
+    sol = simulate(
+        plant,
+        HybridHysteresis(2.0, 2.0, 0.3),
+        theta0,
+        0.3,
+        period=0.01,
+        reference=ConstantPose(tuple(xd)),
+        measurement=EtaGaussian(0.05),
+        seed=1,
+    )
     assert sol.x.shape == (31, 7) and sol.pose.shape == (31, 8)
     check_hybrid_arc(sol.hybrid_arc(), sol.hybrid_system())
     pinv = simulate(plant, PseudoinverseControl(2.0), theta0, 3.0, period=0.01, reference=ConstantPose(tuple(xd)))

@@ -56,8 +56,12 @@ class ToyLatch(Controller):
     band: float = param(0.2, gt=0, lt=1, doc="hysteresis band")
 
     kind: ClassVar[str] = "toy_latch"
-    kernels: ClassVar[dict] = {"init": latch_init, "update": latch_update, "output": latch_output,
-                               "lyapunov": latch_lyapunov}
+    kernels: ClassVar[dict] = {
+        "init": latch_init,
+        "update": latch_update,
+        "output": latch_output,
+        "lyapunov": latch_lyapunov,
+    }
 
     def initial_memory(self, t, y, ref=None):
         return np.where(np.asarray(y)[..., :1] >= 0.0, 1.0, -1.0)
@@ -115,8 +119,17 @@ X0 = random_unit_dual_quaternions(np.random.default_rng(8), (16,))
 
 
 def _run(backend, **kw):
-    return simulate(RigidBodyKinematics(), ToyLatch(1.5, 0.25), X0, 2.0, period=0.01, measurement=ToyBias(0.05, 0.3),
-                    seed=21, backend=backend, **kw)
+    return simulate(
+        RigidBodyKinematics(),
+        ToyLatch(1.5, 0.25),
+        X0,
+        2.0,
+        period=0.01,
+        measurement=ToyBias(0.05, 0.3),
+        seed=21,
+        backend=backend,
+        **kw,
+    )
 
 
 def test_the_toy_components_run_on_numpy_and_compiled_alike():
@@ -178,8 +191,16 @@ std = 0.3
 def test_they_run_from_a_scenario_file(backend):
     text = SCENARIO.format(pose=[float(v) for v in X0[0]], backend=backend)
     r = run_scenario(loads_scenario(text, "toy.toml"))
-    ref = simulate(RigidBodyKinematics(), ToyLatch(1.5, 0.25), X0[0], 2.0, period=0.01,
-                   measurement=ToyBias(0.05, 0.3), seed=21, backend=backend)
+    ref = simulate(
+        RigidBodyKinematics(),
+        ToyLatch(1.5, 0.25),
+        X0[0],
+        2.0,
+        period=0.01,
+        measurement=ToyBias(0.05, 0.3),
+        seed=21,
+        backend=backend,
+    )
     np.testing.assert_array_equal(r.arrays["x"], ref.x)
     assert r.info["backend"] == backend and r.metrics["n_switches"] == ref.n_switches
     # the file is validated from the declarations too

@@ -23,8 +23,10 @@ import numpy as np
 try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
     from numba.extending import register_jitable as _jitable
 except ImportError:  # pragma: no cover
+
     def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
         return fn
+
 
 #: Below this squared angle the Taylor branches are used. At 1e-6 the
 #: truncated series below are exact to ~1e-19 relative, well past float64.
@@ -348,8 +350,7 @@ def dq_normalize(x0, x1, x2, x3, x4, x5, x6, x7):
     n0 = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3)
     n1 = (x0 * x4 + x1 * x5 + x2 * x6 + x3 * x7) / n0
     c = n1 / (n0 * n0)
-    return (x0 / n0, x1 / n0, x2 / n0, x3 / n0, x4 / n0 - x0 * c, x5 / n0 - x1 * c,
-            x6 / n0 - x2 * c, x7 / n0 - x3 * c)
+    return (x0 / n0, x1 / n0, x2 / n0, x3 / n0, x4 / n0 - x0 * c, x5 / n0 - x1 * c, x6 / n0 - x2 * c, x7 / n0 - x3 * c)
 
 
 @_jitable
@@ -396,5 +397,13 @@ def dq_step_along_parts(x0, x1, x2, x3, x4, x5, x6, x7, q, al, ga, sinc, c2, cph
     fa = s * ca - c * sb
     fb = s * cb
     fu = s * cu
-    return (rr0, sb * x1, sb * x2, sb * x3, s * d0 - c * rr0,
-            fa * x1 + fb * x5 + fu * u1, fa * x2 + fb * x6 + fu * u2, fa * x3 + fb * x7 + fu * u3)
+    return (
+        rr0,
+        sb * x1,
+        sb * x2,
+        sb * x3,
+        s * d0 - c * rr0,
+        fa * x1 + fb * x5 + fu * u1,
+        fa * x2 + fb * x6 + fu * u2,
+        fa * x3 + fb * x7 + fu * u3,
+    )

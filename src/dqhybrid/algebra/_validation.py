@@ -22,8 +22,7 @@ def as_components(value: RealArrayLike, name: str, size: int) -> NDArray[np.floa
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise TypeError(
-            f"Expected {name} to be array-like of real numbers with shape (..., {size}), "
-            f"got {type(value).__name__}"
+            f"Expected {name} to be array-like of real numbers with shape (..., {size}), got {type(value).__name__}"
         ) from exc
     if arr.ndim == 0 or arr.shape[-1] != size:
         raise ValueError(f"Expected {name} to have shape (..., {size}), got {arr.shape}")

@@ -264,8 +264,7 @@ def _as_twist6(xi: RealArrayLike, name: str) -> NDArray[np.float64]:
         arr = np.asarray(xi, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise TypeError(
-            f"Expected {name} to be array-like of real numbers with shape (..., 8) or (..., 6), "
-            f"got {type(xi).__name__}"
+            f"Expected {name} to be array-like of real numbers with shape (..., 8) or (..., 6), got {type(xi).__name__}"
         ) from exc
     if arr.ndim >= 1 and arr.shape[-1] == 6:
         return as_components(arr, name, 6)
@@ -313,10 +312,7 @@ def log(x: RealArrayLike) -> NDArray[np.float64]:
     check_unit_dq(x)
     vn2 = np.sum(x[..., 1:4] ** 2, -1)
     if np.any((vn2 == 0.0) & (x[..., 0] < 0.0)):
-        raise ValueError(
-            "log is undefined at a primary part of exactly -1 (rotation of 2 pi): "
-            "its axis is not unique"
-        )
+        raise ValueError("log is undefined at a primary part of exactly -1 (rotation of 2 pi): its axis is not unique")
     a1, a2, a3, b1, b2, b3 = K.dq_log_unit(*_split(x))
     z = np.zeros_like(a1)
     return _pack((z, a1, a2, a3, z, b1, b2, b3))

@@ -120,9 +120,7 @@ def quat_log(q: RealArrayLike) -> NDArray[np.float64]:
     v = q[..., 1:]
     vn = np.linalg.norm(v, axis=-1)
     if np.any((vn == 0.0) & (q[..., 0] < 0.0)):
-        raise ValueError(
-            "quat_log is undefined at q = -1 exactly (rotation of 2 pi): its axis is not unique"
-        )
+        raise ValueError("quat_log is undefined at q = -1 exactly (rotation of 2 pi): its axis is not unique")
     _, isinc = K.angle_and_inv_sinc(vn, q[..., 0])
     return v * isinc[..., None]
 

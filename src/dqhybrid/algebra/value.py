@@ -42,8 +42,7 @@ class DualQuaternion:
         return cls(np.broadcast_to(dq.IDENTITY, tuple(batch_shape) + (8,)))
 
     @classmethod
-    def from_rotation_translation(cls, r: RealArrayLike, p: RealArrayLike,
-                                  frame: str = "reference") -> DualQuaternion:
+    def from_rotation_translation(cls, r: RealArrayLike, p: RealArrayLike, frame: str = "reference") -> DualQuaternion:
         return cls(dq.from_rotation_translation(r, p, frame=frame))
 
     @classmethod

@@ -67,8 +67,9 @@ def translation_error(x: RealArrayLike) -> NDArray[np.float64]:
     return translation_norm(x)
 
 
-def convergence_time(t: RealArrayLike, x: RealArrayLike, *, angle_tol: float = 1e-2,
-                     translation_tol: float = 1e-2) -> float:
+def convergence_time(
+    t: RealArrayLike, x: RealArrayLike, *, angle_tol: float = 1e-2, translation_tol: float = 1e-2
+) -> float:
     """See the module docstring; ``t (K+1,)``, ``x (K+1, 8)``; returns a float (NaN if never)."""
     t = np.asarray(t, dtype=np.float64)
     bad = (rotation_angle_error(x) > angle_tol) | (translation_error(x) > translation_tol)
@@ -102,8 +103,16 @@ def equilibrium_reached(x_final: RealArrayLike, converged: bool = True) -> int:
     return 1 if as_dq(x_final)[..., 0] >= 0.0 else -1
 
 
-def metrics(t: RealArrayLike, x: RealArrayLike, memory: RealArrayLike, twist: RealArrayLike, *,
-            angle_tol: float = 1e-2, translation_tol: float = 1e-2, max_gap: float = 0.5) -> dict[str, Any]:
+def metrics(
+    t: RealArrayLike,
+    x: RealArrayLike,
+    memory: RealArrayLike,
+    twist: RealArrayLike,
+    *,
+    angle_tol: float = 1e-2,
+    translation_tol: float = 1e-2,
+    max_gap: float = 0.5,
+) -> dict[str, Any]:
     """All the metrics of the module docstring for one trajectory, as a JSON-ready dict.
 
     Parameters

@@ -11,7 +11,9 @@ import sys
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
-    p = sub.add_parser("bench", help="measure trajectory-steps/s of the kernel, numpy path and baselines, kinematic and dynamic")
+    p = sub.add_parser(
+        "bench", help="measure trajectory-steps/s of the kernel, numpy path and baselines, kinematic and dynamic"
+    )
     p.add_argument("--quick", action="store_true", help="small sizes (a few seconds)")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     p.set_defaults(command="bench")

@@ -18,9 +18,12 @@ from dqhybrid.cli.main import UsageError
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
-    p = sub.add_parser("report", help="re-render report.md and report.html of a reproduce folder (runs nothing)",
-                       description="Re-render report.md and report.html of a folder written by dqhybrid reproduce "
-                                   "from its report.json, experiments/*.json and figures, without running anything.")
+    p = sub.add_parser(
+        "report",
+        help="re-render report.md and report.html of a reproduce folder (runs nothing)",
+        description="Re-render report.md and report.html of a folder written by dqhybrid reproduce "
+        "from its report.json, experiments/*.json and figures, without running anything.",
+    )
     p.add_argument("dir", metavar="DIR", help="a folder written by dqhybrid reproduce --out")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(command="report")

@@ -22,17 +22,27 @@ from dqhybrid.cli.main import UsageError
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
-    p = sub.add_parser("reproduce", help="run the paper's experiments and write the claims-vs-measurements report",
-                       description="Run experiments 1-6 of Kussaba et al. (2017), the adversarial trap, the "
-                                   "sensitivity study and, beyond the paper, the dynamic level; write report.md, report.html, report.json and the figures into --out.")
+    p = sub.add_parser(
+        "reproduce",
+        help="run the paper's experiments and write the claims-vs-measurements report",
+        description="Run experiments 1-6 of Kussaba et al. (2017), the adversarial trap, the "
+        "sensitivity study and, beyond the paper, the dynamic level; write report.md, report.html, report.json and the figures into --out.",
+    )
     p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
     p.add_argument("--quick", action="store_true", help="fewer seeds and coarser sampling (about 30 s)")
-    p.add_argument("--only", action="append", metavar="NAME",
-                   help="run only this registered experiment (repeatable): exp1 ... exp6, trap, and beyond the paper mst, spacecraft, dyn_robustness, tracking, chaser, comau_waypoints")
+    p.add_argument(
+        "--only",
+        action="append",
+        metavar="NAME",
+        help="run only this registered experiment (repeatable): exp1 ... exp6, trap, and beyond the paper mst, spacecraft, dyn_robustness, tracking, chaser, comau_waypoints",
+    )
     p.add_argument("--force", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-animations", action="store_true", help="skip the GIFs of the manipulator runs")
-    p.add_argument("--animations", action="store_true",
-                   help="write the GIFs of the manipulator runs in a --quick run too (the full run always does)")
+    p.add_argument(
+        "--animations",
+        action="store_true",
+        help="write the GIFs of the manipulator runs in a --quick run too (the full run always does)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     p.set_defaults(command="reproduce")
     return p
@@ -60,23 +70,36 @@ def run(args: argparse.Namespace) -> int:
     names = only or list(paper.EXPERIMENTS)
     total = sum(paper.EXPERIMENTS[n].n_ticks(settings) for n in names) + n_figures(names)
     t0 = time.perf_counter()
-    with tqdm(total=total, file=sys.stderr, disable=args.quiet, desc="reproduce", unit="step",
-              dynamic_ncols=True) as bar:
-        results, backend_info = paper.run_all(settings, names, tick=lambda: bar.update(1),
-                                              on_start=bar.set_postfix_str)
+    with tqdm(
+        total=total, file=sys.stderr, disable=args.quiet, desc="reproduce", unit="step", dynamic_ncols=True
+    ) as bar:
+        results, backend_info = paper.run_all(settings, names, tick=lambda: bar.update(1), on_start=bar.set_postfix_str)
         t_sim = time.perf_counter() - t0
         try:
             with atomic_output_dir(args.out, force=args.force) as tmp:
                 bar.set_postfix_str("figures")
-                figures = render_all(results, tmp / "figures", root=tmp,
-                                     animations=(settings.animations or args.animations) and not args.no_animations,
-                                     on_figure=lambda: bar.update(1),
-                                     formats=("png",) if settings.quick else ("png", "svg"))
+                figures = render_all(
+                    results,
+                    tmp / "figures",
+                    root=tmp,
+                    animations=(settings.animations or args.animations) and not args.no_animations,
+                    on_figure=lambda: bar.update(1),
+                    formats=("png",) if settings.quick else ("png", "svg"),
+                )
                 timing = {"simulation_s": t_sim, "total_s": time.perf_counter() - t0}
-                doc = write_report(tmp, results, settings, figures, timing=timing, backend=backend_info,
-                                   captions=figure_captions(figures))
-                write_json(tmp / "manifest.json", manifest({"paper_settings": settings.to_dict(), "only": only},
-                                                           settings.seed, {"timing": timing}))
+                doc = write_report(
+                    tmp,
+                    results,
+                    settings,
+                    figures,
+                    timing=timing,
+                    backend=backend_info,
+                    captions=figure_captions(figures),
+                )
+                write_json(
+                    tmp / "manifest.json",
+                    manifest({"paper_settings": settings.to_dict(), "only": only}, settings.seed, {"timing": timing}),
+                )
         except OutputError as exc:
             raise UsageError(str(exc)) from None
     if not args.quiet:

@@ -25,18 +25,23 @@ if TYPE_CHECKING:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
-    p = sub.add_parser("run", help="simulate one scenario file and write its results",
-                       description="Simulate one scenario (a TOML file, or the name of a shipped one: "
-                                   "see `dqhybrid scenarios`) and write trajectory.npz, metrics.json, "
-                                   "manifest.json and figures/ into --out.")
+    p = sub.add_parser(
+        "run",
+        help="simulate one scenario file and write its results",
+        description="Simulate one scenario (a TOML file, or the name of a shipped one: "
+        "see `dqhybrid scenarios`) and write trajectory.npz, metrics.json, "
+        "manifest.json and figures/ into --out.",
+    )
     p.add_argument("scenario", help="scenario TOML file, or the name of a shipped scenario")
     p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
     p.add_argument("--force", action="store_true", help="replace an existing output directory")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.add_argument("--summary-only", action="store_true",
-                   help="keep no samples: metrics.json holds the streaming summary (for runs too long to keep; "
-                        "sampled mode)")
+    p.add_argument(
+        "--summary-only",
+        action="store_true",
+        help="keep no samples: metrics.json holds the streaming summary (for runs too long to keep; sampled mode)",
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.set_defaults(command="run")
     return p
@@ -51,8 +56,7 @@ def resolve_scenario(spec: str) -> Scenario:
         if not path.exists() and spec in builtin_scenarios():
             path = builtin_scenario_path(spec)
         elif not path.exists():
-            raise UsageError(f"{spec}: no such scenario file or shipped scenario "
-                             f"(see `dqhybrid scenarios`)")
+            raise UsageError(f"{spec}: no such scenario file or shipped scenario (see `dqhybrid scenarios`)")
         return load_scenario(path)
     except ScenarioError as exc:
         raise UsageError(str(exc)) from None
@@ -76,21 +80,32 @@ def run(args: argparse.Namespace) -> int:
     from dqhybrid.systems.simulate import RunTooLargeError
 
     # a bar where the run is long enough to want one (and stderr a terminal: tqdm's disable=None)
-    with tqdm(total=None, desc=scenario.name, unit="sample", file=sys.stderr, disable=True if args.quiet else None,
-              dynamic_ncols=True, leave=False) as bar:
+    with tqdm(
+        total=None,
+        desc=scenario.name,
+        unit="sample",
+        file=sys.stderr,
+        disable=True if args.quiet else None,
+        dynamic_ncols=True,
+        leave=False,
+    ) as bar:
+
         def progress(done: int, total: int) -> None:
             if bar.total != total:
                 bar.reset(total=total)
             bar.update(done - bar.n)
 
         try:
-            result = run_scenario(scenario, seed=args.seed, save="summary" if args.summary_only else "all",
-                                  progress=progress)
+            result = run_scenario(
+                scenario, seed=args.seed, save="summary" if args.summary_only else "all", progress=progress
+            )
         except MissingComponentError as exc:
             print(f"dqhybrid run: cannot run {scenario.name}: {exc}", file=sys.stderr)
             return 1
         except RunTooLargeError as exc:
-            raise UsageError(f"{scenario.name}: {str(exc).replace('(save=' + chr(39) + 'summary' + chr(39) + ')', '(--summary-only)')}") from None
+            raise UsageError(
+                f"{scenario.name}: {str(exc).replace('(save=' + chr(39) + 'summary' + chr(39) + ')', '(--summary-only)')}"
+            ) from None
     figures: Callable[..., Any] | None = None
     if not args.no_figures and not args.summary_only:
         from dqhybrid.plots.paper import render_run as figures
@@ -101,17 +116,19 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     if not args.quiet:
         m = result.metrics
-        n_sw = m['n_switches']
+        n_sw = m["n_switches"]
         eta = m["final_eta"] if args.summary_only else float(result.arrays["x"][-1, 0])
-        print(f"{scenario.name}: {n_sw} switch{'' if n_sw == 1 else 'es'}, converged={m['converged']}, "
-              f"final eta={'nan' if eta is None else format(eta, '.4f')} -> {args.out}")
+        print(
+            f"{scenario.name}: {n_sw} switch{'' if n_sw == 1 else 'es'}, converged={m['converged']}, "
+            f"final eta={'nan' if eta is None else format(eta, '.4f')} -> {args.out}"
+        )
     return _report_early_end(result, args.out)
 
 
 #: What an early end means, for the one line ``run`` prints (TerminationCause names).
 EARLY_END = {
     "NONFINITE": "a value stopped being finite (the arithmetic overflowed: a gain or noise level far too "
-                 "large for the period?)",
+    "large for the period?)",
     "ZENO": "too many jumps in too little time (the Zeno guard; raise max_jumps or widen the hysteresis)",
     "LEFT_DOMAIN": "the state left the flow and jump sets",
     "TRIVIAL": "the initial state is in neither the flow nor the jump set",
@@ -127,6 +144,9 @@ def _report_early_end(result: Any, out: str) -> int:
     if cause == "T_END":
         return 0
     t_end = float(result.arrays["t"][-1]) if "t" in result.arrays else float("nan")
-    print(f"dqhybrid run: {result.scenario.name} ended early at t = {t_end:.6g} s of {result.scenario.horizon:g} s: "
-          f"{cause}: {EARLY_END.get(cause, cause)}; what was simulated is in {out}", file=sys.stderr)
+    print(
+        f"dqhybrid run: {result.scenario.name} ended early at t = {t_end:.6g} s of {result.scenario.horizon:g} s: "
+        f"{cause}: {EARLY_END.get(cause, cause)}; what was simulated is in {out}",
+        file=sys.stderr,
+    )
     return 1

@@ -11,9 +11,11 @@ from dqhybrid.cli.main import UsageError
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
-    p = sub.add_parser("scenarios", help="list the shipped scenario files (or print one with --show)",
-                       description="List the scenario files shipped with dqhybrid; "
-                                   "`dqhybrid run NAME --out DIR` runs one.")
+    p = sub.add_parser(
+        "scenarios",
+        help="list the shipped scenario files (or print one with --show)",
+        description="List the scenario files shipped with dqhybrid; `dqhybrid run NAME --out DIR` runs one.",
+    )
     p.add_argument("--show", metavar="NAME", help="print the TOML text of one scenario")
     p.add_argument("--paths", action="store_true", help="print the file paths instead of the descriptions")
     p.set_defaults(command="scenarios")

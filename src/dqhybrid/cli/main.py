@@ -55,8 +55,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-
-
 def _notes_as_one_line(command: str) -> None:
     """Print the library's notices (e.g. "ran on numpy") as one line, not as a Python warning."""
     from dqhybrid.experiments.run import RunWarning
@@ -64,8 +62,9 @@ def _notes_as_one_line(command: str) -> None:
 
     shown = warnings.showwarning
 
-    def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None,
-             line: str | None = None) -> None:
+    def show(
+        message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: str | None = None
+    ) -> None:
         if issubclass(category, CompiledBackendUnavailable):
             print(f"dqhybrid {command}: note: {str(message).removeprefix('simulate: ')}", file=sys.stderr)
         elif issubclass(category, RunWarning):

@@ -20,8 +20,10 @@ import numpy as np
 try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
     from numba.extending import register_jitable as _jitable
 except ImportError:  # pragma: no cover
+
     def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
         return fn
+
 
 from dqhybrid.algebra._kernels import dq_log_unit, dq_normalize, dqmul
 

@@ -41,8 +41,7 @@ def manifold_gaussian_kernel(t, e, z, s, prm, dt, y):
     sr = 0.5 * prm[0]
     st = 0.5 * prm[1]
     ex = dq_exp_pure(z[0] * sr, z[1] * sr, z[2] * sr, z[3] * st, z[4] * st, z[5] * st)
-    r = dqmul(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], ex[0], ex[1], ex[2], ex[3], ex[4], ex[5], ex[6],
-              ex[7])
+    r = dqmul(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], ex[0], ex[1], ex[2], ex[3], ex[4], ex[5], ex[6], ex[7])
     for c in range(8):
         y[c] = r[c]
     for c in range(8, y.shape[0]):
@@ -56,9 +55,16 @@ def normalized_random_kernel(t, e, z, s, prm, dt, y):
         zn += z[c] * z[c]
     zn = math.sqrt(zn)
     mag = prm[0]
-    r = dq_normalize(e[0] + mag * (z[0] / zn), e[1] + mag * (z[1] / zn), e[2] + mag * (z[2] / zn),
-                     e[3] + mag * (z[3] / zn), e[4] + mag * (z[4] / zn), e[5] + mag * (z[5] / zn),
-                     e[6] + mag * (z[6] / zn), e[7] + mag * (z[7] / zn))
+    r = dq_normalize(
+        e[0] + mag * (z[0] / zn),
+        e[1] + mag * (z[1] / zn),
+        e[2] + mag * (z[2] / zn),
+        e[3] + mag * (z[3] / zn),
+        e[4] + mag * (z[4] / zn),
+        e[5] + mag * (z[5] / zn),
+        e[6] + mag * (z[6] / zn),
+        e[7] + mag * (z[7] / zn),
+    )
     for c in range(8):
         y[c] = r[c]
     for c in range(8, y.shape[0]):

@@ -20,8 +20,10 @@ import numpy as np
 try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
     from numba.extending import register_jitable as _jitable
 except ImportError:  # pragma: no cover
+
     def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
         return fn
+
 
 from dqhybrid.algebra._kernels import qmul
 from dqhybrid.control._laws import hysteresis_update, sgn_bar, twist_feedforward
@@ -85,8 +87,7 @@ def _cross(a1, a2, a3, b1, b2, b3):
 
 @_jitable
 def _jmul(J, a1, a2, a3):
-    return (J[0] * a1 + J[1] * a2 + J[2] * a3, J[3] * a1 + J[4] * a2 + J[5] * a3,
-            J[6] * a1 + J[7] * a2 + J[8] * a3)
+    return (J[0] * a1 + J[1] * a2 + J[2] * a3, J[3] * a1 + J[4] * a2 + J[5] * a3, J[6] * a1 + J[7] * a2 + J[8] * a3)
 
 
 @_jitable
@@ -119,8 +120,14 @@ def tracking_feedforward(y, r, m, J):
     wjw = _cross(w[0], w[1], w[2], jw[0], jw[1], jw[2])
     eje = _cross(y[8], y[9], y[10], je[0], je[1], je[2])
     jd = _jmul(J, dw[0], dw[1], dw[2])
-    return (m * (wv[0] - ev[0] + dv[0]), m * (wv[1] - ev[1] + dv[1]), m * (wv[2] - ev[2] + dv[2]),
-            wjw[0] - eje[0] + jd[0], wjw[1] - eje[1] + jd[1], wjw[2] - eje[2] + jd[2])
+    return (
+        m * (wv[0] - ev[0] + dv[0]),
+        m * (wv[1] - ev[1] + dv[1]),
+        m * (wv[2] - ev[2] + dv[2]),
+        wjw[0] - eje[0] + jd[0],
+        wjw[1] - eje[1] + jd[1],
+        wjw[2] - eje[2] + jd[2],
+    )
 
 
 @_jitable
@@ -177,12 +184,14 @@ def filipe_tsiotras_wrench(y0, y1, y2, y3, y4, y5, y6, y7, w1, w2, w3, v1, v2, v
     b2 = J[3] * md1 + J[4] * md2 + J[5] * md3
     b3 = J[6] * md1 + J[7] * md2 + J[8] * md3
     hm = 0.5 * m * k_r
-    return (-0.5 * p1 - k_v * sv1 + m * (w2 * v3 - w3 * v2) - hm * pd1,
-            -0.5 * p2 - k_v * sv2 + m * (w3 * v1 - w1 * v3) - hm * pd2,
-            -0.5 * p3 - k_v * sv3 + m * (w1 * v2 - w2 * v1) - hm * pd3,
-            -y1 - k_omega * sw1 + (w2 * a3 - w3 * a2) - k_q * b1,
-            -y2 - k_omega * sw2 + (w3 * a1 - w1 * a3) - k_q * b2,
-            -y3 - k_omega * sw3 + (w1 * a2 - w2 * a1) - k_q * b3)
+    return (
+        -0.5 * p1 - k_v * sv1 + m * (w2 * v3 - w3 * v2) - hm * pd1,
+        -0.5 * p2 - k_v * sv2 + m * (w3 * v1 - w1 * v3) - hm * pd2,
+        -0.5 * p3 - k_v * sv3 + m * (w1 * v2 - w2 * v1) - hm * pd3,
+        -y1 - k_omega * sw1 + (w2 * a3 - w3 * a2) - k_q * b1,
+        -y2 - k_omega * sw2 + (w3 * a1 - w1 * a3) - k_q * b2,
+        -y3 - k_omega * sw3 + (w1 * a2 - w2 * a1) - k_q * b3,
+    )
 
 
 # ---------------------------------------------------------------------------
@@ -232,8 +241,27 @@ def mst_output_kernel(t, y, m, r, prm, u):
 def hybrid_wrench_output_kernel(t, y, m, r, prm, u):
     """prm = [c, k_p, k_omega, k_v, delta, h0, force_limit, torque_limit, mass, inertia (9)] (the model: NaN
     when not given, the set-point law)."""
-    w = hybrid_wrench(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12], y[13],
-                      m[0], prm[0], prm[1], prm[2], prm[3])
+    w = hybrid_wrench(
+        y[0],
+        y[1],
+        y[2],
+        y[3],
+        y[4],
+        y[5],
+        y[6],
+        y[7],
+        y[8],
+        y[9],
+        y[10],
+        y[11],
+        y[12],
+        y[13],
+        m[0],
+        prm[0],
+        prm[1],
+        prm[2],
+        prm[3],
+    )
     for c in range(6):
         u[c] = w[c]
     if prm[8] == prm[8]:
@@ -253,8 +281,28 @@ def no_memory_update_kernel(t, y, m, r, prm, mn):
 def filipe_tsiotras_output_kernel(t, y, m, r, prm, u):
     """prm = [k_r, k_q, k_v, k_omega, mass, inertia (9), force_limit, torque_limit]."""
     J = (prm[5], prm[6], prm[7], prm[8], prm[9], prm[10], prm[11], prm[12], prm[13])
-    w = filipe_tsiotras_wrench(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12],
-                               y[13], prm[0], prm[1], prm[2], prm[3], prm[4], J)
+    w = filipe_tsiotras_wrench(
+        y[0],
+        y[1],
+        y[2],
+        y[3],
+        y[4],
+        y[5],
+        y[6],
+        y[7],
+        y[8],
+        y[9],
+        y[10],
+        y[11],
+        y[12],
+        y[13],
+        prm[0],
+        prm[1],
+        prm[2],
+        prm[3],
+        prm[4],
+        J,
+    )
     for c in range(6):
         u[c] = w[c]
     add_tracking_feedforward(y, r, prm[4], J, u)

@@ -227,8 +227,12 @@ class HybridHysteresis(_Hysteresis, RigidBodyLaw):
     h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
 
     kind: ClassVar[str] = "hybrid"
-    kernels: ClassVar[dict] = {"init": L.hybrid_init_kernel, "update": L.hybrid_update_kernel,
-                               "output": L.hybrid_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
+    kernels: ClassVar[dict] = {
+        "init": L.hybrid_init_kernel,
+        "update": L.hybrid_update_kernel,
+        "output": L.hybrid_output_kernel,
+        "lyapunov": L.paper_lyapunov_kernel,
+    }
     shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
 
     def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
@@ -251,8 +255,12 @@ class HybridAttitude(_Hysteresis, RigidBodyLaw):
     h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
 
     kind: ClassVar[str] = "hybrid_attitude"
-    kernels: ClassVar[dict] = {"init": L.attitude_init_kernel, "update": L.attitude_update_kernel,
-                               "output": L.attitude_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
+    kernels: ClassVar[dict] = {
+        "init": L.attitude_init_kernel,
+        "update": L.attitude_update_kernel,
+        "output": L.attitude_output_kernel,
+        "lyapunov": L.paper_lyapunov_kernel,
+    }
 
     def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         y = as_dq(y, "y")
@@ -304,8 +312,12 @@ class Discontinuous(_Branch, RigidBodyLaw):
     k: float = param(doc="gain (the law is -2k [angle mu/|mu| + e v])", **_GAIN)
 
     kind: ClassVar[str] = "discontinuous"
-    kernels: ClassVar[dict] = {"init": L.branch_init_kernel, "update": L.branch_update_kernel,
-                               "output": L.discontinuous_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
+    kernels: ClassVar[dict] = {
+        "init": L.branch_init_kernel,
+        "update": L.branch_update_kernel,
+        "output": L.discontinuous_output_kernel,
+        "lyapunov": L.paper_lyapunov_kernel,
+    }
 
     def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         y = as_dq(y, "y")
@@ -328,8 +340,11 @@ class ShortestPath(_Branch, RigidBodyLaw):
     k2: float = param(doc="gain on the translation part", **_GAIN)
 
     kind: ClassVar[str] = "shortest_path"
-    kernels: ClassVar[dict] = {"init": L.branch_init_kernel, "update": L.branch_update_kernel,
-                               "output": L.hybrid_output_kernel}
+    kernels: ClassVar[dict] = {
+        "init": L.branch_init_kernel,
+        "update": L.branch_update_kernel,
+        "output": L.hybrid_output_kernel,
+    }
     shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
 
     def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
@@ -350,8 +365,12 @@ class Continuous(RigidBodyLaw):
     k2: float = param(doc="gain on the translation part", **_GAIN)
 
     kind: ClassVar[str] = "continuous"
-    kernels: ClassVar[dict] = {"init": L.constant_init_kernel, "update": L.constant_update_kernel,
-                               "output": L.continuous_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
+    kernels: ClassVar[dict] = {
+        "init": L.constant_init_kernel,
+        "update": L.constant_update_kernel,
+        "output": L.continuous_output_kernel,
+        "lyapunov": L.paper_lyapunov_kernel,
+    }
     shorthands: ClassVar[dict] = {"k": ("k1", "k2")}
 
     def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
@@ -372,8 +391,12 @@ class ContinuousLog(RigidBodyLaw):
     k: float = param(doc="gain (w = -2k log y)", **_GAIN)
 
     kind: ClassVar[str] = "continuous_log"
-    kernels: ClassVar[dict] = {"init": L.constant_init_kernel, "update": L.constant_update_kernel,
-                               "output": L.log_output_kernel, "lyapunov": L.paper_lyapunov_kernel}
+    kernels: ClassVar[dict] = {
+        "init": L.constant_init_kernel,
+        "update": L.constant_update_kernel,
+        "output": L.log_output_kernel,
+        "lyapunov": L.paper_lyapunov_kernel,
+    }
 
     def twist(self, y: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
         y = normalize(as_dq(y, "y"))

@@ -25,8 +25,16 @@ from numpy.typing import NDArray
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq
 
-__all__ = ["lyapunov", "lyapunov_rate", "LyapunovReport", "lyapunov_monitor", "wrench_lyapunov",
-           "wrench_lyapunov_rate", "WrenchLyapunovReport", "wrench_lyapunov_monitor"]
+__all__ = [
+    "lyapunov",
+    "lyapunov_rate",
+    "LyapunovReport",
+    "lyapunov_monitor",
+    "wrench_lyapunov",
+    "wrench_lyapunov_rate",
+    "WrenchLyapunovReport",
+    "wrench_lyapunov_monitor",
+]
 
 
 def lyapunov(x: RealArrayLike, h: RealArrayLike) -> NDArray[np.float64]:
@@ -80,8 +88,9 @@ class LyapunovReport:
         return self.flow_increases == 0 and bool(np.all(self.jump_deltas <= 0.0))
 
 
-def lyapunov_monitor(x: RealArrayLike, h: RealArrayLike, *, jump_indices: RealArrayLike | None = None,
-                     tol: float = 1e-10) -> LyapunovReport:
+def lyapunov_monitor(
+    x: RealArrayLike, h: RealArrayLike, *, jump_indices: RealArrayLike | None = None, tol: float = 1e-10
+) -> LyapunovReport:
     r"""Record how ``V`` behaves along a solution.
 
     Parameters
@@ -138,8 +147,9 @@ def lyapunov_monitor(x: RealArrayLike, h: RealArrayLike, *, jump_indices: RealAr
 # ---------------------------------------------------------------------------
 
 
-def wrench_lyapunov(e: RealArrayLike, h: RealArrayLike, *, c: float, k_p: float, mass: float,
-                    inertia: RealArrayLike) -> NDArray[np.float64]:
+def wrench_lyapunov(
+    e: RealArrayLike, h: RealArrayLike, *, c: float, k_p: float, mass: float, inertia: RealArrayLike
+) -> NDArray[np.float64]:
     r"""``V = 2c(1 - h eta) + k_p/4 |p_b|^2 + 1/2 w^T J w + 1/2 m |v|^2`` of the true output ``e (..., 14)``.
 
     The candidate Lyapunov function of :class:`~dqhybrid.control.HybridPoseWrench`
@@ -197,8 +207,9 @@ class WrenchLyapunovReport:
     jump_predicted: NDArray[np.float64]
 
 
-def wrench_lyapunov_monitor(sol: Any, *, c: float, k_p: float, k_omega: float, k_v: float,
-                            tol: float = 1e-9, fd_step: float = 1e-6) -> WrenchLyapunovReport:
+def wrench_lyapunov_monitor(
+    sol: Any, *, c: float, k_p: float, k_omega: float, k_v: float, tol: float = 1e-9, fd_step: float = 1e-6
+) -> WrenchLyapunovReport:
     """Check the wrench-level Lyapunov claims along a continuous-time :class:`~dqhybrid.systems.Solution`.
 
     ``sol`` is a noise-free run of a torque-driven plant (``sol.plant``: ``mass``, ``inertia``,
@@ -232,8 +243,9 @@ def wrench_lyapunov_monitor(sol: Any, *, c: float, k_p: float, k_omega: float, k
     errs = []
     for k in range(len(x)):
         t = float(sol.t[k])
-        u = law.output(t, e[k], h[k:k + 1], sample(t))
+        u = law.output(t, e[k], h[k : k + 1], sample(t))
         f = plant.flow(t, x[k], u)
+
         def along(s: float) -> float:
             return float(V(error(x[k] + s * f, t + s), h[k]))
 
@@ -254,8 +266,10 @@ def wrench_lyapunov_monitor(sol: Any, *, c: float, k_p: float, k_omega: float, k
     flow_dV = dV[~is_jump]
     idx = np.nonzero(is_jump)[0]
     return WrenchLyapunovReport(
-        V=values, rate_error=float(max(errs)) if errs else 0.0,
+        V=values,
+        rate_error=float(max(errs)) if errs else 0.0,
         flow_increases=int(np.sum(flow_dV > tol)),
         max_flow_increase=float(np.max(flow_dV)) if flow_dV.size else 0.0,
-        jump_deltas=values[idx + 1] - values[idx], jump_predicted=4.0 * c * h[idx] * e[idx, 0],
+        jump_deltas=values[idx + 1] - values[idx],
+        jump_predicted=4.0 * c * h[idx] * e[idx, 0],
     )

@@ -86,9 +86,14 @@ class MeasurementModel(Component, ABC):
         return np.zeros(tuple(batch_shape) + (self.n_state,))
 
     @abstractmethod
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """Return ``(y, state)``: the measurement ``(..., 8)`` and the updated state."""
 
     def _output(self, x: RealArrayLike) -> NDArray[np.float64]:
@@ -96,8 +101,9 @@ class MeasurementModel(Component, ABC):
         x = np.asarray(x, dtype=np.float64)
         if x.ndim == 0 or x.shape[-1] < self.min_output:
             what = "the pose error (..., 8)" if self.min_output == 8 else "the pose and twist errors (..., 14)"
-            raise ValueError(f"{type(self).__name__} measures {what}: expected x of shape (..., >= "
-                             f"{self.min_output}), got {x.shape}")
+            raise ValueError(
+                f"{type(self).__name__} measures {what}: expected x of shape (..., >= {self.min_output}), got {x.shape}"
+            )
         return x
 
     def _need_z(self, z: RealArrayLike | None, x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -121,9 +127,14 @@ class NoNoise(MeasurementModel):
     kind: ClassVar[str] = "none"
     kernels: ClassVar[dict] = {"measure": _M.none_kernel}
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         return self._output(x).copy(), state
 
 
@@ -168,9 +179,14 @@ class EtaGaussian(MeasurementModel):
     kernels: ClassVar[dict] = {"measure": _M.eta_gaussian_kernel}
     n_normals: ClassVar[int] = 1
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = self._output(x)
         z = self._need_z(z, x)
         y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, z.shape[:-1] + x.shape[-1:])))
@@ -196,9 +212,14 @@ class ManifoldGaussian(MeasurementModel):
     kernels: ClassVar[dict] = {"measure": _M.manifold_gaussian_kernel}
     n_normals: ClassVar[int] = 6
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = self._output(x)
         z = self._need_z(z, x)
         scale = 0.5 * np.array([self.std_rotation] * 3 + [self.std_translation] * 3)
@@ -220,9 +241,14 @@ class NormalizedRandom(MeasurementModel):
     kernels: ClassVar[dict] = {"measure": _M.normalized_random_kernel}
     n_normals: ClassVar[int] = 8
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = self._output(x)
         z = self._need_z(z, x)
         e = z / np.linalg.norm(z, axis=-1, keepdims=True)
@@ -250,9 +276,14 @@ class OrnsteinUhlenbeckEta(MeasurementModel):
     n_normals: ClassVar[int] = 1
     n_state: ClassVar[int] = 1
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = self._output(x)
         z = self._need_z(z, x)
         if dt is None or not dt > 0:
@@ -282,9 +313,14 @@ class AdversarialTrap(MeasurementModel):
     kind: ClassVar[str] = "adversarial_trap"
     kernels: ClassVar[dict] = {"measure": _M.adversarial_trap_kernel}
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         y = self._output(x).copy()
         y[..., 0] -= self.alpha * np.where(y[..., 0] >= 0.0, 1.0, -1.0)
         return y, state
@@ -305,9 +341,14 @@ class EtaSinusoid(MeasurementModel):
     kind: ClassVar[str] = "eta_sinusoid"
     kernels: ClassVar[dict] = {"measure": _M.eta_sinusoid_kernel}
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         y = self._output(x).copy()
         y[..., 0] += self.amplitude * np.sin(2.0 * np.pi * self.frequency_hz * np.asarray(t) + self.phase)
         return y, state
@@ -333,19 +374,26 @@ class TwistGaussian(MeasurementModel):
 
     std_omega: float = param(ge=0, unit="rad/s", doc="standard deviation of each angular-velocity component")
     std_v: float = param(0.0, ge=0, unit="m/s", doc="standard deviation of each linear-velocity component")
-    bias_omega: tuple[float, ...] = param((0.0, 0.0, 0.0), kind="vector", size=3, unit="rad/s",
-                                          doc="constant gyro bias (body axes)")
-    bias_v: tuple[float, ...] = param((0.0, 0.0, 0.0), kind="vector", size=3, unit="m/s",
-                                      doc="constant velocity bias (body axes)")
+    bias_omega: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), kind="vector", size=3, unit="rad/s", doc="constant gyro bias (body axes)"
+    )
+    bias_v: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), kind="vector", size=3, unit="m/s", doc="constant velocity bias (body axes)"
+    )
 
     kind: ClassVar[str] = "twist_gaussian"
     kernels: ClassVar[dict] = {"measure": _M.twist_gaussian_kernel}
     n_normals: ClassVar[int] = 6
     acts_on: ClassVar[str] = "twist"
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = self._output(x)
         z = self._need_z(z, x)
         y = np.array(np.broadcast_to(x, np.broadcast_shapes(x.shape, z.shape[:-1] + x.shape[-1:])))
@@ -372,9 +420,14 @@ class MSTQuaternion(MeasurementModel):
     kernels: ClassVar[dict] = {"measure": _M.mst_quaternion_kernel}
     n_normals: ClassVar[int] = 5
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         x = self._output(x)
         z = self._need_z(z, x)
         pose = np.array(np.broadcast_to(x[..., :8], np.broadcast_shapes(x.shape[:-1], z.shape[:-1]) + (8,)))
@@ -459,17 +512,22 @@ class Sensors(MeasurementModel):
     def initial_state(self, batch_shape: tuple[int, ...] = ()) -> NDArray[np.float64]:
         return np.concatenate([m.initial_state(batch_shape) for m in self.models], axis=-1)
 
-    def measure(self, t: float, x: RealArrayLike, z: RealArrayLike | None = None,
-                state: NDArray[np.float64] | None = None,
-                dt: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    def measure(
+        self,
+        t: float,
+        x: RealArrayLike,
+        z: RealArrayLike | None = None,
+        state: NDArray[np.float64] | None = None,
+        dt: float | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         y = self._output(x)
         if self.n_normals:
             z = self._need_z(z, y)
         states = []
         iz = js = 0
         for m in self.models:
-            zm = None if not m.n_normals else np.asarray(z)[..., iz:iz + m.n_normals]
-            sm = None if state is None else state[..., js:js + m.n_state]
+            zm = None if not m.n_normals else np.asarray(z)[..., iz : iz + m.n_normals]
+            sm = None if state is None else state[..., js : js + m.n_state]
             y, sm = m.measure(t, y, zm, sm, dt)
             iz += m.n_normals
             js += m.n_state

@@ -64,13 +64,16 @@ class WrenchLaw(Controller):
     def _measured(self, y: RealArrayLike) -> tuple[NDArray[np.float64], ...]:
         y = np.asarray(y, dtype=np.float64)
         if y.ndim == 0 or y.shape[-1] < 14:
-            raise ValueError(f"{type(self).__name__} needs the measured pose error and body twist y (..., 14) "
-                             f"of a torque-driven plant (RigidBodyDynamics), got shape {y.shape}")
+            raise ValueError(
+                f"{type(self).__name__} needs the measured pose error and body twist y (..., 14) "
+                f"of a torque-driven plant (RigidBodyDynamics), got shape {y.shape}"
+            )
         return tuple(y[..., i] for i in range(14))
 
     @staticmethod
-    def _tracked(y: RealArrayLike, ref: Any, u: tuple[Any, ...], mass: float,
-                 inertia: tuple[tuple[float, ...], ...]) -> tuple[Any, ...]:
+    def _tracked(
+        y: RealArrayLike, ref: Any, u: tuple[Any, ...], mass: float, inertia: tuple[tuple[float, ...], ...]
+    ) -> tuple[Any, ...]:
         """``u`` plus the tracking feed-forward of a moving reference
         (:func:`dqhybrid.control._wrench.tracking_feedforward`); ``u`` itself at a set point."""
         if ref is None:
@@ -97,14 +100,18 @@ class WrenchLaw(Controller):
 class ConstantWrench(WrenchLaw):
     """An open-loop constant body wrench ``[f, tau]`` (torque-free motion with the default zero)."""
 
-    wrench: tuple[float, ...] = param((0.0,) * 6, kind="vector", size=6, unit="N, N m",
-                                      doc="body wrench [f_x, f_y, f_z, tau_x, tau_y, tau_z]")
+    wrench: tuple[float, ...] = param(
+        (0.0,) * 6, kind="vector", size=6, unit="N, N m", doc="body wrench [f_x, f_y, f_z, tau_x, tau_y, tau_z]"
+    )
     force_limit: float | None = _limit("N", "force")
     torque_limit: float | None = _limit("N m", "torque")
 
     kind: ClassVar[str] = "constant_wrench"
-    kernels: ClassVar[dict] = {"init": W.no_memory_init_kernel, "update": W.no_memory_update_kernel,
-                               "output": W.constant_wrench_output_kernel}
+    kernels: ClassVar[dict] = {
+        "init": W.no_memory_init_kernel,
+        "update": W.no_memory_update_kernel,
+        "output": W.constant_wrench_output_kernel,
+    }
 
     def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         shape = np.shape(y)[:-1]
@@ -143,12 +150,15 @@ class MayhewSanfeliceTeel(_Hysteresis, WrenchLaw):
     force_limit: float | None = _limit("N", "force")
     torque_limit: float | None = _limit("N m", "torque")
     inertia: tuple[tuple[float, ...], ...] | None = param(
-        None, kind="matrix", size=3, unit="kg m^2",
-        doc="the model's inertia, for the feed-forward of a moving attitude reference; none: set-point law")
+        None,
+        kind="matrix",
+        size=3,
+        unit="kg m^2",
+        doc="the model's inertia, for the feed-forward of a moving attitude reference; none: set-point law",
+    )
 
     kind: ClassVar[str] = "mst_attitude"
-    kernels: ClassVar[dict] = {"init": W.mst_init_kernel, "update": W.mst_update_kernel,
-                               "output": W.mst_output_kernel}
+    kernels: ClassVar[dict] = {"init": W.mst_init_kernel, "update": W.mst_update_kernel, "output": W.mst_output_kernel}
 
     def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         c = self._measured(y)
@@ -158,8 +168,9 @@ class MayhewSanfeliceTeel(_Hysteresis, WrenchLaw):
             xi_d, dxi_d = np.asarray(ref.xi_d, dtype=np.float64), np.asarray(ref.dxi_d, dtype=np.float64)
             if np.any(xi_d[:3]) or np.any(dxi_d[:3]):
                 J = tuple(float(v) for row in self.inertia for v in row)
-                xi = W.mst_feedforward(c[0], c[1], c[2], c[3], xi_d[0], xi_d[1], xi_d[2], dxi_d[0], dxi_d[1],
-                                      dxi_d[2], J)
+                xi = W.mst_feedforward(
+                    c[0], c[1], c[2], c[3], xi_d[0], xi_d[1], xi_d[2], dxi_d[0], dxi_d[1], dxi_d[2], J
+                )
                 tau = tuple(a + b for a, b in zip(tau, xi))
         z = 0.0 * (c[0] + h)
         return self._saturated((z, z, z), tau)
@@ -195,15 +206,23 @@ class HybridPoseWrench(_Hysteresis, WrenchLaw):
     h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
     force_limit: float | None = _limit("N", "force")
     torque_limit: float | None = _limit("N m", "torque")
-    mass: float | None = param(None, gt=0, unit="kg",
-                               doc="the model's mass, for tracking a moving reference; none: set-point law")
+    mass: float | None = param(
+        None, gt=0, unit="kg", doc="the model's mass, for tracking a moving reference; none: set-point law"
+    )
     inertia: tuple[tuple[float, ...], ...] | None = param(
-        None, kind="matrix", size=3, unit="kg m^2",
-        doc="the model's inertia, for tracking a moving reference; none: set-point law")
+        None,
+        kind="matrix",
+        size=3,
+        unit="kg m^2",
+        doc="the model's inertia, for tracking a moving reference; none: set-point law",
+    )
 
     kind: ClassVar[str] = "hybrid_wrench"
-    kernels: ClassVar[dict] = {"init": W.wrench_hysteresis_init_kernel, "update": W.wrench_hysteresis_update_kernel,
-                               "output": W.hybrid_wrench_output_kernel}
+    kernels: ClassVar[dict] = {
+        "init": W.wrench_hysteresis_init_kernel,
+        "update": W.wrench_hysteresis_update_kernel,
+        "output": W.hybrid_wrench_output_kernel,
+    }
 
     def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         c = self._measured(y)
@@ -217,8 +236,10 @@ class HybridPoseWrench(_Hysteresis, WrenchLaw):
     def check(self) -> None:
         super().check()
         if (self.mass is None) != (self.inertia is None):
-            raise ValueError("Expected mass and inertia both given (the model, for tracking) or neither, got "
-                             f"mass={self.mass!r}, inertia={self.inertia!r}")
+            raise ValueError(
+                "Expected mass and inertia both given (the model, for tracking) or neither, got "
+                f"mass={self.mass!r}, inertia={self.inertia!r}"
+            )
         if self.inertia is not None:
             check_inertia(self.inertia)
 
@@ -244,14 +265,18 @@ class FilipeTsiotras(WrenchLaw):
     k_v: float = param(doc="linear gain K_v on s_v (times the identity)", unit="N s/m", **_GAIN)
     k_omega: float = param(doc="angular gain K_w on s_w (times the identity)", unit="N m s", **_GAIN)
     mass: float = param(gt=0, unit="kg", doc="the model's mass")
-    inertia: tuple[tuple[float, ...], ...] = param(kind="matrix", size=3, unit="kg m^2",
-                                                   doc="the model's inertia about the centre of mass, body axes")
+    inertia: tuple[tuple[float, ...], ...] = param(
+        kind="matrix", size=3, unit="kg m^2", doc="the model's inertia about the centre of mass, body axes"
+    )
     force_limit: float | None = _limit("N", "force")
     torque_limit: float | None = _limit("N m", "torque")
 
     kind: ClassVar[str] = "filipe_tsiotras"
-    kernels: ClassVar[dict] = {"init": W.no_memory_init_kernel, "update": W.no_memory_update_kernel,
-                               "output": W.filipe_tsiotras_output_kernel}
+    kernels: ClassVar[dict] = {
+        "init": W.no_memory_init_kernel,
+        "update": W.no_memory_update_kernel,
+        "output": W.filipe_tsiotras_output_kernel,
+    }
 
     def check(self) -> None:
         check_inertia(self.inertia)

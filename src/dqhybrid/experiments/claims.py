@@ -76,8 +76,16 @@ def rule_text(rule: _Rule) -> str:
     return " and ".join(_cond_text(c) for c in rule)
 
 
-def claim(cid: str, experiment: str, statement: str, measured: Mapping[str, Any], rule: _Rule,
-          reading: str | None = None, period: float | None = None, main: bool = True) -> dict[str, Any]:
+def claim(
+    cid: str,
+    experiment: str,
+    statement: str,
+    measured: Mapping[str, Any],
+    rule: _Rule,
+    reading: str | None = None,
+    period: float | None = None,
+    main: bool = True,
+) -> dict[str, Any]:
     """One claim entry, its ``holds`` computed from ``rule`` and ``measured``.
 
     Parameters
@@ -105,15 +113,35 @@ def claim(cid: str, experiment: str, statement: str, measured: Mapping[str, Any]
         ``id, experiment, statement, reading, period, main, measured, rule, rule_text, holds``.
     """
     measured = to_jsonable(measured)
-    return {"id": cid, "experiment": experiment, "statement": statement, "reading": reading, "period": period,
-            "main": main, "measured": measured, "rule": rule, "rule_text": rule_text(rule),
-            "holds": evaluate_rule(rule, measured)}
+    return {
+        "id": cid,
+        "experiment": experiment,
+        "statement": statement,
+        "reading": reading,
+        "period": period,
+        "main": main,
+        "measured": measured,
+        "rule": rule,
+        "rule_text": rule_text(rule),
+        "holds": evaluate_rule(rule, measured),
+    }
 
 
 def not_run(cid: str, experiment: str, statement: str, status: str) -> dict[str, Any]:
     """The entry of a claim whose experiment did not run (``holds`` is ``None``, ``status`` says why)."""
-    return {"id": cid, "experiment": experiment, "statement": statement, "reading": None, "period": None,
-            "main": True, "measured": {}, "rule": [], "rule_text": "", "holds": None, "status": status}
+    return {
+        "id": cid,
+        "experiment": experiment,
+        "statement": statement,
+        "reading": None,
+        "period": None,
+        "main": True,
+        "measured": {},
+        "rule": [],
+        "rule_text": "",
+        "holds": None,
+        "status": status,
+    }
 
 
 @dataclass(frozen=True)
@@ -169,6 +197,16 @@ def monte_carlo_claims(result: ExperimentResult, specs: Iterable[MonteCarloClaim
         for reading, by_period in sens.items():
             for period, cells in by_period.items():
                 m = {**_flat(cells, spec.keys), **(spec.extra(cells) if spec.extra else {})}
-                out.append(claim(spec.id, result.name, spec.statement, m, spec.rule, reading, float(period),
-                                 main=(period == default)))
+                out.append(
+                    claim(
+                        spec.id,
+                        result.name,
+                        spec.statement,
+                        m,
+                        spec.rule,
+                        reading,
+                        float(period),
+                        main=(period == default),
+                    )
+                )
     return out

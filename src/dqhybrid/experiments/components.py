@@ -60,8 +60,15 @@ def components_markdown() -> str:
         "",
     ]
     for title, where, registry in _registries():
-        parts += [f"## {title}", "", f"Chosen in scenario files by `{where}` (`kind = ...`)." if where.startswith("[")
-                  else f"Chosen in scenario files by `{where} = ...`.", "", registry.markdown()]
+        parts += [
+            f"## {title}",
+            "",
+            f"Chosen in scenario files by `{where}` (`kind = ...`)."
+            if where.startswith("[")
+            else f"Chosen in scenario files by `{where} = ...`.",
+            "",
+            registry.markdown(),
+        ]
     return "\n".join(parts).rstrip() + "\n"
 
 

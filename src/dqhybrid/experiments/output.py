@@ -20,8 +20,19 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["OutputError", "OutputExistsError", "OutputNotWritableError", "PRODUCER", "is_dqhybrid_output", "check_writable",
-           "check_output_dir", "atomic_output_dir", "write_json", "write_text_atomic", "to_jsonable"]
+__all__ = [
+    "OutputError",
+    "OutputExistsError",
+    "OutputNotWritableError",
+    "PRODUCER",
+    "is_dqhybrid_output",
+    "check_writable",
+    "check_output_dir",
+    "atomic_output_dir",
+    "write_json",
+    "write_text_atomic",
+    "to_jsonable",
+]
 
 
 class OutputError(OSError):
@@ -47,8 +58,9 @@ def is_dqhybrid_output(path: str | Path) -> bool:
     path = Path(path)
     try:
         doc = json.loads((path / "manifest.json").read_text(encoding="utf-8"))
-        if isinstance(doc, dict) and (doc.get("producer") == PRODUCER or (
-                isinstance(doc.get("versions"), dict) and "dqhybrid" in doc["versions"])):
+        if isinstance(doc, dict) and (
+            doc.get("producer") == PRODUCER or (isinstance(doc.get("versions"), dict) and "dqhybrid" in doc["versions"])
+        ):
             return True
     except (OSError, ValueError):
         pass
@@ -86,8 +98,9 @@ def check_writable(out: str | Path) -> Path:
         probe = tempfile.mkdtemp(prefix=".dqhybrid-probe-", dir=base)
         os.rmdir(probe)
     except OSError as exc:
-        raise OutputNotWritableError(f"cannot create output directory {str(out)!r}: cannot write in "
-                                     f"{str(base)!r} ({exc.strerror or exc})") from None
+        raise OutputNotWritableError(
+            f"cannot create output directory {str(out)!r}: cannot write in {str(base)!r} ({exc.strerror or exc})"
+        ) from None
     return out
 
 
@@ -115,13 +128,16 @@ def check_output_dir(out: str | Path, force: bool = False) -> Path:
         here = Path.cwd().resolve()
         target = out.resolve()
         if target == here or target in here.parents:
-            raise OutputExistsError(f"output directory {str(out)!r} is the current directory or holds it; "
-                                    f"--force cannot replace it: choose a new directory")
+            raise OutputExistsError(
+                f"output directory {str(out)!r} is the current directory or holds it; "
+                f"--force cannot replace it: choose a new directory"
+            )
         if any(target.iterdir()) and not is_dqhybrid_output(target):
             raise OutputExistsError(
                 f"output directory {str(out)!r} is not empty and dqhybrid did not write it (no dqhybrid "
                 f"manifest.json); --force replaces only empty directories and dqhybrid's own results: "
-                f"choose another directory or remove it yourself")
+                f"choose another directory or remove it yourself"
+            )
     return check_writable(out)
 
 

@@ -49,9 +49,23 @@ from dqhybrid.experiments.paper import _shared as rules
 if TYPE_CHECKING:
     from dqhybrid.experiments.paper import ExperimentResult, PaperSettings
 
-__all__ = ["OPS", "evaluate_rule", "build_claims", "aggregate_verdicts", "write_report", "AMBIGUITIES",
-           "ambiguities", "ReportError", "ReportData", "load_report", "render_markdown", "render_report",
-           "holds_under", "VERDICT_LEGEND", "NOT_REPRODUCED"]
+__all__ = [
+    "OPS",
+    "evaluate_rule",
+    "build_claims",
+    "aggregate_verdicts",
+    "write_report",
+    "AMBIGUITIES",
+    "ambiguities",
+    "ReportError",
+    "ReportData",
+    "load_report",
+    "render_markdown",
+    "render_report",
+    "holds_under",
+    "VERDICT_LEGEND",
+    "NOT_REPRODUCED",
+]
 
 
 def build_claims(results: Mapping[str, ExperimentResult]) -> list[dict[str, Any]]:
@@ -120,71 +134,98 @@ def aggregate_verdicts(claims: Iterable[dict[str, Any]]) -> list[dict[str, Any]]
             key = f"{c['period']:g}" if c["period"] is not None else "-"
             periods.setdefault(c["reading"] or "as run", {})[key] = c["holds"]
         main_period = next((f"{c['period']:g}" for c in main if c["period"] is not None), None)
-        out.append({"id": cid, "experiment": entries[0]["experiment"], "statement": entries[0]["statement"],
-                    "verdict": verdict, "holds_by_reading": {c["reading"]: c["holds"] for c in main},
-                    "held_under": [_condition_label(c) for c in entries if c["holds"]],
-                    "holds_by_reading_and_period": periods, "main_period": main_period,
-                    "main_readings": [c["reading"] or "as run" for c in main]})
+        out.append(
+            {
+                "id": cid,
+                "experiment": entries[0]["experiment"],
+                "statement": entries[0]["statement"],
+                "verdict": verdict,
+                "holds_by_reading": {c["reading"]: c["holds"] for c in main},
+                "held_under": [_condition_label(c) for c in entries if c["holds"]],
+                "holds_by_reading_and_period": periods,
+                "main_period": main_period,
+                "main_readings": [c["reading"] or "as run" for c in main],
+            }
+        )
     return out
 
 
 #: The report's notes on what the text leaves open: ``(title, template)``; :func:`ambiguities` fills in the
 #: ``{placeholders}`` from the thresholds the rules use and from the scenario files.
 AMBIGUITIES = [
-    ("Noise level",
-     "The printed numbers ({noise_numbers}) are run under both readings: the *variance* reading uses std = "
-     "sqrt(printed), the *std* reading std = printed. Every noise claim is evaluated under both, and its verdict "
-     "says which reading it needs."),
-    ("Time step / sampling",
-     "The controller is a sampled-data controller with zero-order hold; the plant between samples is exact "
-     "(q <- q exp(1/2 w T)), so the sample period T is the only time step. Default T = {period} s; the "
-     "sensitivity study repeats every noise claim at T in {periods} s, with fresh white noise at every sample."),
-    ("Rounded initial states",
-     "The printed dual quaternions are projected onto the unit dual quaternions with normalize (x / |x|, "
-     "dual-number division); the Euclidean distance of each projection is tabulated below."),
-    ("Axis of #6",
-     "The printed x0 of #6 is used as printed (projected); it is self-consistent (angle pi + {exp6_angle_excess}, "
-     "body-frame translation {exp6_translation}), while the axis stated in the text is not. The initial joints "
-     "come from inverse kinematics of that pose."),
-    ("Figure 4 counts",
-     "Absolute switch counts depend on the sampling rate and are not claimed; only the trends are (C3a: "
-     "fewer switches for larger delta; C3b: switches die out as eta converges). delta = 0 is outside the "
-     "law's domain (0, 1); the smallest delta of the grid stands for it."),
-    ("The discontinuous law's singular terms",
-     "acos(eta)/|mu| is evaluated as atan2(|mu|, eta)/|mu| with a Taylor branch near mu = 0, and a measured "
-     "eta outside [-1, 1] is handled by the same atan2 form (dqhybrid.control._laws); the branch b = sgn(eta) "
-     "of the measurement is the memory whose changes are counted as switches."),
-    ("x_d = -x_m exactly (#5, not listed in the notes)",
-     "The main runs use x_d = -x_m(0) exactly, as the paper does. There the error is -1 (mu = 0): the hybrid and "
-     "discontinuous laws' twists vanish and they do not move at all (C5b, <= {hold_tol}). 'The continuous feedback "
-     "controller' is not named; two readings are run. DQ Robotics' pseudoinverse law theta_dot = J^+ K "
-     "vec8(x_d - x) is not at rest there: with x_d = -x it is J^+ K (-2 vec8(x)), and the dual part of vec8(x) has "
-     "a non-zero component in the tangent space, so it moves and turns the end effector through about a full turn "
-     "(C5a, main reading). The hybrid law with h frozen at 1 (the rigid-body continuous law) has -1 as an "
-     "equilibrium, an unstable one: exactly there it stays (C5a, second reading, does not hold); in a secondary "
-     "variant with x_d turned by {offset} rad ('*_offset') it unwinds through about a full turn, while the hybrid "
-     "and discontinuous laws move by the offset only. Experiment 5 runs at T = {exp5_period} s: the pseudoinverse "
-     "law's first samples have large joint rates, and a coarser period under-resolves them (the rule checks the "
-     "largest per-sample rotation)."),
-    ("Convergence lag / delay (#1, #6)",
-     "'Convergence lag' and 'delaying the closed-loop convergence' are read as the noise (through chattering) "
-     "delaying the discontinuous law relative to its own noise-free run, from the same initial state with the same "
-     "criterion: delay = median convergence time under noise (not converged = horizon) - noise-free convergence "
-     "time, judged against the distribution-free {confidence} interval of the median (scipy.stats.quantile_test). "
-     "Comparing the two laws' times instead would measure their gains near eta = 0 (about pi k for the "
-     "discontinuous law against k for the hybrid law), not the chattering; that difference is reported as "
-     "cross_law.discontinuous_minus_hybrid_median, not judged."),
-    ("Horizons, gains and convergence (not stated)",
-     "Horizons (from the scenario files): {horizons}. k = {exp1_k} (#1) and k = {exp6_k} (#6) are slow "
-     "(eta(t) = tanh(k t / 2 + atanh eta0) for the hybrid law), so convergence in #1 and #6 means "
-     "|eta| >= {eta_converged} for the rest of the horizon; in #2/#3 it means rotation error <= {angle_tol} rad "
-     "and |p| <= {translation_tol}. For gains stated as one k, k1 = k2 = k. Chattering means >= {chatter} "
-     "switches within the horizon; no chattering means <= {calm}."),
+    (
+        "Noise level",
+        "The printed numbers ({noise_numbers}) are run under both readings: the *variance* reading uses std = "
+        "sqrt(printed), the *std* reading std = printed. Every noise claim is evaluated under both, and its verdict "
+        "says which reading it needs.",
+    ),
+    (
+        "Time step / sampling",
+        "The controller is a sampled-data controller with zero-order hold; the plant between samples is exact "
+        "(q <- q exp(1/2 w T)), so the sample period T is the only time step. Default T = {period} s; the "
+        "sensitivity study repeats every noise claim at T in {periods} s, with fresh white noise at every sample.",
+    ),
+    (
+        "Rounded initial states",
+        "The printed dual quaternions are projected onto the unit dual quaternions with normalize (x / |x|, "
+        "dual-number division); the Euclidean distance of each projection is tabulated below.",
+    ),
+    (
+        "Axis of #6",
+        "The printed x0 of #6 is used as printed (projected); it is self-consistent (angle pi + {exp6_angle_excess}, "
+        "body-frame translation {exp6_translation}), while the axis stated in the text is not. The initial joints "
+        "come from inverse kinematics of that pose.",
+    ),
+    (
+        "Figure 4 counts",
+        "Absolute switch counts depend on the sampling rate and are not claimed; only the trends are (C3a: "
+        "fewer switches for larger delta; C3b: switches die out as eta converges). delta = 0 is outside the "
+        "law's domain (0, 1); the smallest delta of the grid stands for it.",
+    ),
+    (
+        "The discontinuous law's singular terms",
+        "acos(eta)/|mu| is evaluated as atan2(|mu|, eta)/|mu| with a Taylor branch near mu = 0, and a measured "
+        "eta outside [-1, 1] is handled by the same atan2 form (dqhybrid.control._laws); the branch b = sgn(eta) "
+        "of the measurement is the memory whose changes are counted as switches.",
+    ),
+    (
+        "x_d = -x_m exactly (#5, not listed in the notes)",
+        "The main runs use x_d = -x_m(0) exactly, as the paper does. There the error is -1 (mu = 0): the hybrid and "
+        "discontinuous laws' twists vanish and they do not move at all (C5b, <= {hold_tol}). 'The continuous feedback "
+        "controller' is not named; two readings are run. DQ Robotics' pseudoinverse law theta_dot = J^+ K "
+        "vec8(x_d - x) is not at rest there: with x_d = -x it is J^+ K (-2 vec8(x)), and the dual part of vec8(x) has "
+        "a non-zero component in the tangent space, so it moves and turns the end effector through about a full turn "
+        "(C5a, main reading). The hybrid law with h frozen at 1 (the rigid-body continuous law) has -1 as an "
+        "equilibrium, an unstable one: exactly there it stays (C5a, second reading, does not hold); in a secondary "
+        "variant with x_d turned by {offset} rad ('*_offset') it unwinds through about a full turn, while the hybrid "
+        "and discontinuous laws move by the offset only. Experiment 5 runs at T = {exp5_period} s: the pseudoinverse "
+        "law's first samples have large joint rates, and a coarser period under-resolves them (the rule checks the "
+        "largest per-sample rotation).",
+    ),
+    (
+        "Convergence lag / delay (#1, #6)",
+        "'Convergence lag' and 'delaying the closed-loop convergence' are read as the noise (through chattering) "
+        "delaying the discontinuous law relative to its own noise-free run, from the same initial state with the same "
+        "criterion: delay = median convergence time under noise (not converged = horizon) - noise-free convergence "
+        "time, judged against the distribution-free {confidence} interval of the median (scipy.stats.quantile_test). "
+        "Comparing the two laws' times instead would measure their gains near eta = 0 (about pi k for the "
+        "discontinuous law against k for the hybrid law), not the chattering; that difference is reported as "
+        "cross_law.discontinuous_minus_hybrid_median, not judged.",
+    ),
+    (
+        "Horizons, gains and convergence (not stated)",
+        "Horizons (from the scenario files): {horizons}. k = {exp1_k} (#1) and k = {exp6_k} (#6) are slow "
+        "(eta(t) = tanh(k t / 2 + atanh eta0) for the hybrid law), so convergence in #1 and #6 means "
+        "|eta| >= {eta_converged} for the rest of the horizon; in #2/#3 it means rotation error <= {angle_tol} rad "
+        "and |p| <= {translation_tol}. For gains stated as one k, k1 = k2 = k. Chattering means >= {chatter} "
+        "switches within the horizon; no chattering means <= {calm}.",
+    ),
 ]
 
 
-def _grouped(items: Iterable[tuple[str, Any]],
-             text: Callable[[str, Any], str] = lambda labels, value: f"{labels} {value}") -> str:
+def _grouped(
+    items: Iterable[tuple[str, Any]], text: Callable[[str, Any], str] = lambda labels, value: f"{labels} {value}"
+) -> str:
     """``[("#2", "10 s"), ("#3", "10 s"), ("#4", "5 s")] -> "#2/#3 10 s, #4 5 s"``: consecutive equal values merged.
 
     ``text(labels, value)`` writes one group (``labels`` joined by ``/``).
@@ -216,20 +257,26 @@ def _ambiguity_values(settings: PaperSettings) -> dict[str, Any]:
     x6 = np.array(EXPERIMENTS["exp6"].load("exp6_hybrid").plant.initial_pose)
     p6 = translation(x6, frame="body")
     return {
-        "noise_numbers": _grouped([(label, (printed, called)) for printed, label, called in noise],
-                                  text=lambda labels, v: f"{v[0]:g} in {labels} {v[1]}"),
-        "period": settings.period, "periods": list(settings.periods),
+        "noise_numbers": _grouped(
+            [(label, (printed, called)) for printed, label, called in noise],
+            text=lambda labels, v: f"{v[0]:g} in {labels} {v[1]}",
+        ),
+        "period": settings.period,
+        "periods": list(settings.periods),
         "exp6_angle_excess": f"{2.0 * math.acos(x6[0]) - math.pi:.2f}",
         "exp6_translation": "(" + ", ".join(f"{v:.2f}" for v in p6) + ")",
-        "hold_tol": rules.number(exp5.HOLD_TOL), "offset": exp5.OFFSET_ANGLE,
+        "hold_tol": rules.number(exp5.HOLD_TOL),
+        "offset": exp5.OFFSET_ANGLE,
         "exp5_period": getattr(settings, "exp5_period", settings.manipulator_period),
         "confidence": rules.percent(rules.CONFIDENCE),
         "horizons": _grouped(horizons),
         "exp1_k": f"{rules.gain_of(EXPERIMENTS['exp1'].load('exp1_hybrid')):g}",
         "exp6_k": f"{rules.gain_of(EXPERIMENTS['exp6'].load('exp6_hybrid')):g}",
-        "eta_converged": f"{rules.ETA_CONVERGED:g}", "angle_tol": f"{rules.ANGLE_TOL:g}",
+        "eta_converged": f"{rules.ETA_CONVERGED:g}",
+        "angle_tol": f"{rules.ANGLE_TOL:g}",
         "translation_tol": f"{rules.TRANSLATION_TOL:g}",
-        "chatter": rules.CHATTER_MIN_SWITCHES, "calm": rules.CALM_MAX_SWITCHES,
+        "chatter": rules.CHATTER_MIN_SWITCHES,
+        "calm": rules.CALM_MAX_SWITCHES,
     }
 
 
@@ -263,11 +310,15 @@ def _sensitivity_table(res: ExperimentResult) -> list[str]:
     sens = res.measured.get("sensitivity")
     if not sens:
         return []
-    lines = ["", f"Sensitivity ({res.name}): switches (mean, 95% CI of the mean, 2.5–97.5% range) and convergence "
-                 "(median, not converged counted as the horizon; fraction converged).", "",
-             "| reading | T (s) | law | switches mean | 95% CI | 2.5–97.5% | chattering | calm | conv. median (s) "
-             "| conv. mean [95% CI] (s) | converged |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "",
+        f"Sensitivity ({res.name}): switches (mean, 95% CI of the mean, 2.5–97.5% range) and convergence "
+        "(median, not converged counted as the horizon; fraction converged).",
+        "",
+        "| reading | T (s) | law | switches mean | 95% CI | 2.5–97.5% | chattering | calm | conv. median (s) "
+        "| conv. mean [95% CI] (s) | converged |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for reading, by_period in sens.items():
         for period, cells in by_period.items():
             for law, st in cells.items():
@@ -278,7 +329,8 @@ def _sensitivity_table(res: ExperimentResult) -> list[str]:
                     f"| [{_fmt(st['switches_range95'][0])}, {_fmt(st['switches_range95'][1])}] "
                     f"| {_fmt(st['frac_chattering'])} | {_fmt(st['frac_calm'])} "
                     f"| {_fmt(st['convergence_median_or_horizon'])} | {_fmt(st['convergence_mean'])} "
-                    f"[{_fmt(cc[0])}, {_fmt(cc[1])}] | {_fmt(st['frac_converged'])} |")
+                    f"[{_fmt(cc[0])}, {_fmt(cc[1])}] | {_fmt(st['frac_converged'])} |"
+                )
     return lines
 
 
@@ -291,7 +343,10 @@ def _projection_rows(results: Mapping[str, ExperimentResult]) -> list[tuple[str,
     return rows
 
 
-_VERDICT_HEAD = ["| claim | experiment | statement | verdict | holds under (reading: T in s) |", "|---|---|---|---|---|"]
+_VERDICT_HEAD = [
+    "| claim | experiment | statement | verdict | holds under (reading: T in s) |",
+    "|---|---|---|---|---|",
+]
 
 
 def _verdict_rows(verdicts: Iterable[dict[str, Any]]) -> list[str]:
@@ -305,11 +360,15 @@ def _verdict_rows(verdicts: Iterable[dict[str, Any]]) -> list[str]:
 
 def holds_under(verdict: Mapping[str, Any]) -> str:
     """A verdict's entries as Markdown: ``reading: T✓, T✗; ...``, the main period in bold (``–`` if none)."""
+
     def cell(p: str, h: bool, mp: str | None = verdict["main_period"]) -> str:
-        txt = f"{p}{'✓' if h else '✗'}" if p != "-" else ('✓' if h else '✗')
+        txt = f"{p}{'✓' if h else '✗'}" if p != "-" else ("✓" if h else "✗")
         return f"**{txt}**" if p == mp else txt
-    per = "; ".join(f"{rd}: " + ", ".join(cell(p, h) for p, h in ps.items())
-                    for rd, ps in verdict["holds_by_reading_and_period"].items())
+
+    per = "; ".join(
+        f"{rd}: " + ", ".join(cell(p, h) for p, h in ps.items())
+        for rd, ps in verdict["holds_by_reading_and_period"].items()
+    )
     return per or "–"
 
 
@@ -326,8 +385,11 @@ def _figure_lines(name: str, figures: Iterable[Mapping[str, str]]) -> list[str]:
 
 
 def _settings_text(settings: Mapping[str, Any]) -> str:
-    return "; ".join(f"{k} = {_fmt(v) if not isinstance(v, (dict, list)) else to_jsonable(v)}"
-                     for k, v in settings.items() if k != "initial_state")
+    return "; ".join(
+        f"{k} = {_fmt(v) if not isinstance(v, (dict, list)) else to_jsonable(v)}"
+        for k, v in settings.items()
+        if k != "initial_state"
+    )
 
 
 def _holds_word(holds: bool | None) -> str:
@@ -347,8 +409,12 @@ def _experiment_tables(res: ExperimentResult) -> list[str]:
     return L
 
 
-def _experiment_sections(names: Iterable[str], results: Mapping[str, ExperimentResult],
-                         claims: list[dict[str, Any]], figures: Mapping[str, list[dict[str, str]]]) -> list[str]:
+def _experiment_sections(
+    names: Iterable[str],
+    results: Mapping[str, ExperimentResult],
+    claims: list[dict[str, Any]],
+    figures: Mapping[str, list[dict[str, str]]],
+) -> list[str]:
     """One subsection per experiment: status, settings, its claims' main entries, tables, figures."""
     L: list[str] = []
     for name in names:
@@ -360,8 +426,10 @@ def _experiment_sections(names: Iterable[str], results: Mapping[str, ExperimentR
         for c in _listed_claims(claims, name):
             rd = f" [{c['reading']} reading]" if c["reading"] else ""
             meas = ", ".join(f"{k} = {_fmt(v)}" for k, v in c["measured"].items())
-            L.append(f"- **{c['id']}**{rd}: {c['statement']}. Measured: {meas}. Rule: `{c['rule_text']}` → "
-                     f"**{_holds_word(c['holds'])}**.")
+            L.append(
+                f"- **{c['id']}**{rd}: {c['statement']}. Measured: {meas}. Rule: `{c['rule_text']}` → "
+                f"**{_holds_word(c['holds'])}**."
+            )
         L += _experiment_tables(res)
         L += _figure_lines(name, figures.get(name, []))
         L.append("")
@@ -416,8 +484,11 @@ def _figures_of(out_dir: Path, doc: Mapping[str, Any], names: Iterable[str]) -> 
     """``report.json``'s figures; for a folder written before they were recorded, those its ``report.md`` shows."""
     figs = doc.get("figures")
     if isinstance(figs, dict):
-        return {str(n): [dict(f) for f in fs if isinstance(f, dict) and isinstance(f.get("file"), str)]
-                for n, fs in figs.items() if isinstance(fs, list)}
+        return {
+            str(n): [dict(f) for f in fs if isinstance(f, dict) and isinstance(f.get("file"), str)]
+            for n, fs in figs.items()
+            if isinstance(fs, list)
+        }
     out: dict[str, list[dict[str, str]]] = {n: [] for n in names}
     try:
         lines = (out_dir / "report.md").read_text(encoding="utf-8").splitlines()
@@ -479,21 +550,34 @@ def load_report(out_dir: str | Path) -> ReportData:
     if not out_dir.is_dir():
         raise ReportError(f"{str(out_dir)!r} is not a directory")
     doc = _read_json(out_dir / "report.json", "not a dqhybrid reproduce results folder")
-    if not (isinstance(doc, dict) and isinstance(doc.get("claims"), list) and isinstance(doc.get("verdicts"), list)
-            and isinstance(doc.get("settings"), dict) and isinstance(doc["settings"].get("status"), dict)):
-        raise ReportError(f"{str(out_dir / 'report.json')!r} is not a dqhybrid reproduce report "
-                          f"(expected claims, verdicts and settings.status)")
+    if not (
+        isinstance(doc, dict)
+        and isinstance(doc.get("claims"), list)
+        and isinstance(doc.get("verdicts"), list)
+        and isinstance(doc.get("settings"), dict)
+        and isinstance(doc["settings"].get("status"), dict)
+    ):
+        raise ReportError(
+            f"{str(out_dir / 'report.json')!r} is not a dqhybrid reproduce report "
+            f"(expected claims, verdicts and settings.status)"
+        )
     settings = _paper_settings(doc["settings"].get("paper"))
     results: dict[str, ExperimentResult] = {}
     for name in doc["settings"]["status"]:
         e = _read_json(out_dir / "experiments" / f"{name}.json", f"report.json lists experiment {name!r}")
         if not (isinstance(e, dict) and isinstance(e.get("title"), str) and isinstance(e.get("status"), str)):
-            raise ReportError(f"{str(out_dir / 'experiments' / f'{name}.json')!r} is not an experiment's record "
-                              f"(expected title and status)")
-        results[name] = ExperimentResult(name=str(name), title=e["title"], status=e["status"],
-                                         settings=e.get("settings") or {},
-                                         measured=_null_as_nan(e.get("measured") or {}),
-                                         elapsed_s=e.get("elapsed_s", float("nan")))
+            raise ReportError(
+                f"{str(out_dir / 'experiments' / f'{name}.json')!r} is not an experiment's record "
+                f"(expected title and status)"
+            )
+        results[name] = ExperimentResult(
+            name=str(name),
+            title=e["title"],
+            status=e["status"],
+            settings=e.get("settings") or {},
+            measured=_null_as_nan(e.get("measured") or {}),
+            elapsed_s=e.get("elapsed_s", float("nan")),
+        )
     return ReportData(doc, results, settings, _figures_of(out_dir, doc, results))
 
 
@@ -503,15 +587,23 @@ def render_markdown(data: ReportData) -> str:
     claims, verdicts = doc["claims"], doc["verdicts"]
     timing = doc["settings"].get("timing") or {}
     backend = doc["settings"].get("monte_carlo") or {}
-    L = ["# Reproduction of Kussaba et al. (2017), section \"Numerical simulations\"", "",
-         "H. T. M. Kussaba, L. F. C. Figueredo, J. Y. Ishihara, B. V. Adorno, *Hybrid Kinematic Control for Rigid "
-         "Body Pose Stabilization using Dual Quaternions*, J. Franklin Inst., 2017 (doi:10.1016/j.jfranklin.2017.01.028).",
-         "", _run_line(settings, timing, backend), "",
-         "Every verdict below is computed from the measured numbers by the stated rule (see report.json: each "
-         "claim entry has its `measured` numbers, its `rule` and `holds`).", "",
-         "## Verdicts", "",
-         VERDICT_LEGEND, "",
-         *_VERDICT_HEAD]
+    L = [
+        '# Reproduction of Kussaba et al. (2017), section "Numerical simulations"',
+        "",
+        "H. T. M. Kussaba, L. F. C. Figueredo, J. Y. Ishihara, B. V. Adorno, *Hybrid Kinematic Control for Rigid "
+        "Body Pose Stabilization using Dual Quaternions*, J. Franklin Inst., 2017 (doi:10.1016/j.jfranklin.2017.01.028).",
+        "",
+        _run_line(settings, timing, backend),
+        "",
+        "Every verdict below is computed from the measured numbers by the stated rule (see report.json: each "
+        "claim entry has its `measured` numbers, its `rule` and `holds`).",
+        "",
+        "## Verdicts",
+        "",
+        VERDICT_LEGEND,
+        "",
+        *_VERDICT_HEAD,
+    ]
     section = _sections_of(results)
     L += _verdict_rows([v for v in verdicts if section.get(v["experiment"], "paper") == "paper"])
     L += ["", "## Experiments", ""]
@@ -524,8 +616,13 @@ def render_markdown(data: ReportData) -> str:
     L += ["## Ambiguities of the text and how they are resolved", ""]
     for i, (title, text) in enumerate(ambiguities(settings), 1):
         L.append(f"{i}. **{title}.** {text}")
-    L += ["", "### Projection of the rounded initial states", "",
-          "| experiment | printed | projected | distance | printed |r|² | printed r·d |", "|---|---|---|---|---|---|"]
+    L += [
+        "",
+        "### Projection of the rounded initial states",
+        "",
+        "| experiment | printed | projected | distance | printed |r|² | printed r·d |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, cells in _projection_cells(results):
         L.append("| " + " | ".join([name, *cells]) + " |")
     L += ["", "## Not reproduced numerically", "", NOT_REPRODUCED, ""]
@@ -533,23 +630,28 @@ def render_markdown(data: ReportData) -> str:
 
 
 #: The verdict table's legend (report.md and report.html).
-VERDICT_LEGEND = ("Verdict: *holds* = every main entry holds (both noise readings at the main sample period); *holds "
-                  "only under / at ...* names the readings and sample periods under which it holds; *does not hold* = "
-                  "no entry holds. The last column lists every entry: reading, then sample period T (s) and ✓/✗; the "
-                  "main period is in bold.")
+VERDICT_LEGEND = (
+    "Verdict: *holds* = every main entry holds (both noise readings at the main sample period); *holds "
+    "only under / at ...* names the readings and sample periods under which it holds; *does not hold* = "
+    "no entry holds. The last column lists every entry: reading, then sample period T (s) and ✓/✗; the "
+    "main period is in bold."
+)
 
 #: The report's closing section.
-NOT_REPRODUCED = ("The theorems (no continuous global stabilizer on the unit dual quaternions; asymptotic stability "
-                  "of {±1} for the hybrid loop; no Zeno behaviour; robustness to small perturbations) are proofs, not "
-                  "simulations; the runs above only illustrate them.")
+NOT_REPRODUCED = (
+    "The theorems (no continuous global stabilizer on the unit dual quaternions; asymptotic stability "
+    "of {±1} for the hybrid loop; no Zeno behaviour; robustness to small perturbations) are proofs, not "
+    "simulations; the runs above only illustrate them."
+)
 
 
 def _run_line(settings: PaperSettings, timing: Mapping[str, Any], backend: Mapping[str, Any]) -> str:
     total = timing.get("total_s") if timing else None
-    return (f"Run: {'quick' if settings.quick else 'full'}; {settings.n_seeds} seeds per Monte Carlo cell; default "
-            f"sample period {settings.period} s; sensitivity periods {list(settings.periods)} s; Monte Carlo backend "
-            f"{backend.get('monte_carlo_backend', '?')}. "
-            + (f"Total time {_fmt_seconds(total)} s." if timing else ""))
+    return (
+        f"Run: {'quick' if settings.quick else 'full'}; {settings.n_seeds} seeds per Monte Carlo cell; default "
+        f"sample period {settings.period} s; sensitivity periods {list(settings.periods)} s; Monte Carlo backend "
+        f"{backend.get('monte_carlo_backend', '?')}. " + (f"Total time {_fmt_seconds(total)} s." if timing else "")
+    )
 
 
 def _sections_of(results: Iterable[str]) -> dict[str, str]:
@@ -574,8 +676,18 @@ def _projection_cells(results: Mapping[str, ExperimentResult]) -> list[tuple[str
     for name, init in _projection_rows(results):
         pr = ", ".join(f"{v:g}" for v in init["printed"])
         pj = ", ".join(f"{v:.4f}" for v in init["projected"])
-        out.append((name, [f"[{pr}]", f"[{pj}]", f"{init['projection_distance']:.3g}",
-                           f"{init['printed_norm_sq']:.4f}", f"{init['printed_r_dot_d']:.4f}"]))
+        out.append(
+            (
+                name,
+                [
+                    f"[{pr}]",
+                    f"[{pj}]",
+                    f"{init['projection_distance']:.3g}",
+                    f"{init['printed_norm_sq']:.4f}",
+                    f"{init['printed_r_dot_d']:.4f}",
+                ],
+            )
+        )
     return out
 
 
@@ -604,10 +716,16 @@ def render_report(out_dir: str | Path) -> list[Path]:
     return [out_dir / "report.md", out_dir / "report.html"]
 
 
-def write_report(out_dir: str | Path, results: Mapping[str, ExperimentResult], settings: PaperSettings,
-                 figures: Mapping[str, list[str]], *, timing: dict[str, Any] | None = None,
-                 backend: dict[str, Any] | None = None,
-                 captions: Mapping[str, str] | None = None) -> dict[str, Any]:
+def write_report(
+    out_dir: str | Path,
+    results: Mapping[str, ExperimentResult],
+    settings: PaperSettings,
+    figures: Mapping[str, list[str]],
+    *,
+    timing: dict[str, Any] | None = None,
+    backend: dict[str, Any] | None = None,
+    captions: Mapping[str, str] | None = None,
+) -> dict[str, Any]:
     """Write ``experiments/NAME.json``, ``report.json``, ``report.md`` and ``report.html`` into ``out_dir``.
 
     ``report.md`` and ``report.html`` are rendered from the files just written
@@ -633,20 +751,34 @@ def write_report(out_dir: str | Path, results: Mapping[str, ExperimentResult], s
     out_dir = Path(out_dir)
     (out_dir / "experiments").mkdir(exist_ok=True)
     for name, res in results.items():
-        write_json(out_dir / "experiments" / f"{name}.json",
-                   {"name": res.name, "title": res.title, "status": res.status,
-                    "settings": res.settings, "measured": res.measured, "elapsed_s": res.elapsed_s})
+        write_json(
+            out_dir / "experiments" / f"{name}.json",
+            {
+                "name": res.name,
+                "title": res.title,
+                "status": res.status,
+                "settings": res.settings,
+                "measured": res.measured,
+                "elapsed_s": res.elapsed_s,
+            },
+        )
     claims = build_claims(results)
     verdicts = aggregate_verdicts(claims)
-    sdict = {"paper": settings.to_dict(), "experiments": {n: r.settings for n, r in results.items()},
-             "status": {n: r.status for n, r in results.items()},
-             "elapsed_s": {n: r.elapsed_s for n, r in results.items()}, "timing": timing or {},
-             "monte_carlo": backend or {},
-             "rules": {"chattering": f"n_switches >= {rules.CHATTER_MIN_SWITCHES} within the horizon",
-                       "no_chattering": f"n_switches <= {rules.CALM_MAX_SWITCHES} within the horizon",
-                       "fraction": f">= {rules.percent(rules.FRACTION)} of seeds",
-                       "verdict": "holds under every reading / holds only under a stated reading / does not hold, "
-                                  "at the default sample period"}}
+    sdict = {
+        "paper": settings.to_dict(),
+        "experiments": {n: r.settings for n, r in results.items()},
+        "status": {n: r.status for n, r in results.items()},
+        "elapsed_s": {n: r.elapsed_s for n, r in results.items()},
+        "timing": timing or {},
+        "monte_carlo": backend or {},
+        "rules": {
+            "chattering": f"n_switches >= {rules.CHATTER_MIN_SWITCHES} within the horizon",
+            "no_chattering": f"n_switches <= {rules.CALM_MAX_SWITCHES} within the horizon",
+            "fraction": f">= {rules.percent(rules.FRACTION)} of seeds",
+            "verdict": "holds under every reading / holds only under a stated reading / does not hold, "
+            "at the default sample period",
+        },
+    }
     caps = captions or {}
     figs = {n: [{"file": f, "caption": caps.get(f, "")} for f in figures.get(n, [])] for n in results}
     doc = {"claims": claims, "verdicts": verdicts, "settings": sdict, "figures": figs}

@@ -110,7 +110,7 @@ def inline_markdown(text: str) -> str:
     out: list[str] = []
     pos = 0
     for m in _INLINE.finditer(text):
-        out.append(escape(text[pos:m.start()]))
+        out.append(escape(text[pos : m.start()]))
         if m.group(1) is not None:
             out.append(f"<code>{escape(m.group(1))}</code>")
         elif m.group(2) is not None:
@@ -137,8 +137,11 @@ def _cells(row: str) -> list[str]:
 
 def _table(rows: Sequence[str]) -> str:
     head, body = rows[0], [r for r in rows[1:] if not _RULE_ROW.match(r)]
-    L = ["<table>", "<thead><tr>" + "".join(f"<th>{inline_markdown(c)}</th>" for c in _cells(head)) + "</tr></thead>",
-         "<tbody>"]
+    L = [
+        "<table>",
+        "<thead><tr>" + "".join(f"<th>{inline_markdown(c)}</th>" for c in _cells(head)) + "</tr></thead>",
+        "<tbody>",
+    ]
     L += ["<tr>" + "".join(f"<td>{inline_markdown(c)}</td>" for c in _cells(r)) + "</tr>" for r in body]
     L.append("</tbody></table>")
     return "\n".join(L)
@@ -167,8 +170,12 @@ def markdown_to_html(lines: Iterable[str]) -> str:
             i = j
         else:
             j = i
-            while j < len(lines) and lines[j].strip() and not lines[j].lstrip().startswith("|") \
-                    and not lines[j].startswith("- "):
+            while (
+                j < len(lines)
+                and lines[j].strip()
+                and not lines[j].lstrip().startswith("|")
+                and not lines[j].startswith("- ")
+            ):
                 j += 1
             html.append(f"<p>{inline_markdown(' '.join(x.strip() for x in lines[i:j]))}</p>")
             i = j
@@ -185,12 +192,16 @@ def _value(v: Any) -> str:
     return escape(_fmt(v))
 
 
-def _verdict_table(verdicts: Sequence[Mapping[str, Any]], groups: Sequence[tuple[str, Sequence[str]]],
-                   claim_anchors: set[str]) -> str:
+def _verdict_table(
+    verdicts: Sequence[Mapping[str, Any]], groups: Sequence[tuple[str, Sequence[str]]], claim_anchors: set[str]
+) -> str:
     """One table of every verdict, grouped by section; each row links to its claim and its experiment."""
-    L = ['<table class="verdicts">',
-         "<thead><tr><th>claim</th><th>experiment</th><th>statement</th><th>verdict</th>"
-         "<th>holds under (reading: T in s)</th></tr></thead>", "<tbody>"]
+    L = [
+        '<table class="verdicts">',
+        "<thead><tr><th>claim</th><th>experiment</th><th>statement</th><th>verdict</th>"
+        "<th>holds under (reading: T in s)</th></tr></thead>",
+        "<tbody>",
+    ]
     for title, names in groups:
         rows = [v for v in verdicts if v["experiment"] in names]
         if not rows:
@@ -199,12 +210,14 @@ def _verdict_table(verdicts: Sequence[Mapping[str, Any]], groups: Sequence[tuple
         for v in rows:
             cid, exp = str(v["id"]), str(v["experiment"])
             target = _anchor("claim", cid) if _anchor("claim", cid) in claim_anchors else _anchor("exp", exp)
-            L.append(f'<tr class="verdict {verdict_class(v["verdict"])}" data-claim="{escape(cid)}">'
-                     f'<td><a href="#{target}">{escape(cid)}</a></td>'
-                     f'<td><a href="#{_anchor("exp", exp)}">{escape(exp)}</a></td>'
-                     f"<td>{escape(v['statement'])}</td>"
-                     f'<td class="verdict">{escape(v["verdict"])}</td>'
-                     f"<td>{inline_markdown(holds_under(v))}</td></tr>")
+            L.append(
+                f'<tr class="verdict {verdict_class(v["verdict"])}" data-claim="{escape(cid)}">'
+                f'<td><a href="#{target}">{escape(cid)}</a></td>'
+                f'<td><a href="#{_anchor("exp", exp)}">{escape(exp)}</a></td>'
+                f"<td>{escape(v['statement'])}</td>"
+                f'<td class="verdict">{escape(v["verdict"])}</td>'
+                f"<td>{inline_markdown(holds_under(v))}</td></tr>"
+            )
     L.append("</tbody></table>")
     return "\n".join(L)
 
@@ -222,23 +235,34 @@ def _figures(name: str, figures: Sequence[Mapping[str, str]]) -> list[str]:
         svg = svgs.get(Path(path).with_suffix("").as_posix())
         extra = f' <a href="{escape(svg)}">SVG</a>' if svg else ""
         cap = escape(f.get("caption") or "")
-        L.append(f'<figure class="{kind}" id="{_anchor("fig", stem)}">'
-                 f'<img src="{escape(path)}" alt="{escape(f"{name}: {stem}")}">'
-                 f"<figcaption><code>{escape(stem)}</code> – {cap}{extra}</figcaption></figure>")
+        L.append(
+            f'<figure class="{kind}" id="{_anchor("fig", stem)}">'
+            f'<img src="{escape(path)}" alt="{escape(f"{name}: {stem}")}">'
+            f"<figcaption><code>{escape(stem)}</code> – {cap}{extra}</figcaption></figure>"
+        )
     return L
 
 
 def _experiment(data: ReportData, name: str, claim_anchors: set[str]) -> list[str]:
     res = data.results[name]
     aid = _anchor("exp", name)
-    L = [f'<section class="experiment" id="{aid}">', f"<h3>{escape(res.title)}</h3>",
-         f"<p>Status: {escape(res.status)}. Time: {_fmt_seconds(res.elapsed_s)} s. "
-         f'Every number: <a href="experiments/{escape(name)}.json">experiments/{escape(name)}.json</a>.</p>']
+    L = [
+        f'<section class="experiment" id="{aid}">',
+        f"<h3>{escape(res.title)}</h3>",
+        f"<p>Status: {escape(res.status)}. Time: {_fmt_seconds(res.elapsed_s)} s. "
+        f'Every number: <a href="experiments/{escape(name)}.json">experiments/{escape(name)}.json</a>.</p>',
+    ]
     if res.settings:
         L.append("<h4>Settings</h4>")
-        L.append('<table class="kv"><tbody>' + "".join(
-            f"<tr><th>{escape(str(k))}</th><td>{_value(v)}</td></tr>"
-            for k, v in res.settings.items() if k != "initial_state") + "</tbody></table>")
+        L.append(
+            '<table class="kv"><tbody>'
+            + "".join(
+                f"<tr><th>{escape(str(k))}</th><td>{_value(v)}</td></tr>"
+                for k, v in res.settings.items()
+                if k != "initial_state"
+            )
+            + "</tbody></table>"
+        )
     listed = _listed_claims(data.doc["claims"], name)
     if listed:
         L += ["<h4>Claims: measured numbers and rule</h4>", '<ul class="claims">']
@@ -252,9 +276,11 @@ def _experiment(data: ReportData, name: str, claim_anchors: set[str]) -> list[st
             meas = ", ".join(f"<code>{escape(str(k))}</code> = {escape(_fmt(v))}" for k, v in c["measured"].items())
             word = _holds_word(c["holds"])
             cls = {"holds": "holds", "not run": "notrun"}.get(word, "fails")
-            L.append(f"<li{idattr}><strong>{escape(str(c['id']))}</strong>{rd}: {escape(c['statement'])}. "
-                     f'<span class="measured">Measured: {meas}.</span> Rule: <code>{escape(c["rule_text"])}</code> '
-                     f'→ <span class="{cls}">{word}</span></li>')
+            L.append(
+                f"<li{idattr}><strong>{escape(str(c['id']))}</strong>{rd}: {escape(c['statement'])}. "
+                f'<span class="measured">Measured: {meas}.</span> Rule: <code>{escape(c["rule_text"])}</code> '
+                f'→ <span class="{cls}">{word}</span></li>'
+            )
         L.append("</ul>")
     tables = _experiment_tables(res)
     if tables:
@@ -296,33 +322,51 @@ def render_html(data: ReportData) -> str:
         sections += [f'<h2 id="{_anchor("section", key)}">{escape(title)}</h2>', markdown_to_html([intro])]
         for n in names:
             sections += _experiment(data, n, anchors)
-    toc = ['<nav class="toc"><ul>', '<li><a href="#verdicts">Verdicts</a></li>',
-           '<li><a href="#experiments">Experiments</a>: ' + ", ".join(
-               f'<a href="#{_anchor("exp", n)}">{escape(n)}</a>' for n in paper) + "</li>"]
-    toc += [f'<li><a href="#{_anchor("section", k)}">{escape(t)}</a>: ' + ", ".join(
-        f'<a href="#{_anchor("exp", n)}">{escape(n)}</a>' for n in names) + "</li>" for k, t, _, names in extra]
+    toc = [
+        '<nav class="toc"><ul>',
+        '<li><a href="#verdicts">Verdicts</a></li>',
+        '<li><a href="#experiments">Experiments</a>: '
+        + ", ".join(f'<a href="#{_anchor("exp", n)}">{escape(n)}</a>' for n in paper)
+        + "</li>",
+    ]
+    toc += [
+        f'<li><a href="#{_anchor("section", k)}">{escape(t)}</a>: '
+        + ", ".join(f'<a href="#{_anchor("exp", n)}">{escape(n)}</a>' for n in names)
+        + "</li>"
+        for k, t, _, names in extra
+    ]
     toc += ['<li><a href="#ambiguities">Ambiguities of the text</a></li>', "</ul></nav>"]
     timing = doc["settings"].get("timing") or {}
     backend = doc["settings"].get("monte_carlo") or {}
     title = 'Reproduction of Kussaba et al. (2017), section "Numerical simulations"'
-    body = [f"<h1>{escape(title)}</h1>",
-            "<p>H. T. M. Kussaba, L. F. C. Figueredo, J. Y. Ishihara, B. V. Adorno, <em>Hybrid Kinematic Control for "
-            "Rigid Body Pose Stabilization using Dual Quaternions</em>, J. Franklin Inst., 2017 "
-            "(doi:10.1016/j.jfranklin.2017.01.028).</p>",
-            f"<p>{escape(_run_line(settings, timing, backend))}</p>",
-            "<p>Every verdict below is computed from the measured numbers by the stated rule (see "
-            '<a href="report.json">report.json</a>: each claim entry has its <code>measured</code> numbers, its '
-            "<code>rule</code> and <code>holds</code>).</p>", *toc,
-            '<h2 id="verdicts">Verdicts</h2>', f'<p class="legend">{inline_markdown(VERDICT_LEGEND)}</p>',
-            _verdict_table(doc["verdicts"], groups, _claim_anchor_names(doc["claims"], results)),
-            *sections,
-            '<h2 id="ambiguities">Ambiguities of the text and how they are resolved</h2>', "<ol>"]
+    body = [
+        f"<h1>{escape(title)}</h1>",
+        "<p>H. T. M. Kussaba, L. F. C. Figueredo, J. Y. Ishihara, B. V. Adorno, <em>Hybrid Kinematic Control for "
+        "Rigid Body Pose Stabilization using Dual Quaternions</em>, J. Franklin Inst., 2017 "
+        "(doi:10.1016/j.jfranklin.2017.01.028).</p>",
+        f"<p>{escape(_run_line(settings, timing, backend))}</p>",
+        "<p>Every verdict below is computed from the measured numbers by the stated rule (see "
+        '<a href="report.json">report.json</a>: each claim entry has its <code>measured</code> numbers, its '
+        "<code>rule</code> and <code>holds</code>).</p>",
+        *toc,
+        '<h2 id="verdicts">Verdicts</h2>',
+        f'<p class="legend">{inline_markdown(VERDICT_LEGEND)}</p>',
+        _verdict_table(doc["verdicts"], groups, _claim_anchor_names(doc["claims"], results)),
+        *sections,
+        '<h2 id="ambiguities">Ambiguities of the text and how they are resolved</h2>',
+        "<ol>",
+    ]
     body += [f"<li><strong>{escape(t)}.</strong> {inline_markdown(x)}</li>" for t, x in ambiguities(settings)]
-    body += ["</ol>", "<h3>Projection of the rounded initial states</h3>",
-             "<table><thead><tr><th>experiment</th><th>printed</th><th>projected</th><th>distance</th>"
-             "<th>printed |r|²</th><th>printed r·d</th></tr></thead><tbody>"]
-    body += ["<tr>" + "".join(f"<td>{escape(c)}</td>" for c in (n, *cells)) + "</tr>"
-             for n, cells in _projection_cells(results)]
+    body += [
+        "</ol>",
+        "<h3>Projection of the rounded initial states</h3>",
+        "<table><thead><tr><th>experiment</th><th>printed</th><th>projected</th><th>distance</th>"
+        "<th>printed |r|²</th><th>printed r·d</th></tr></thead><tbody>",
+    ]
+    body += [
+        "<tr>" + "".join(f"<td>{escape(c)}</td>" for c in (n, *cells)) + "</tr>"
+        for n, cells in _projection_cells(results)
+    ]
     body += ["</tbody></table>", "<h2>Not reproduced numerically</h2>", f"<p>{escape(NOT_REPRODUCED)}</p>"]
     return _PAGE.substitute(title=escape(title), style=_STYLE, body="\n".join(body))
 
@@ -330,5 +374,8 @@ def render_html(data: ReportData) -> str:
 def _claim_anchor_names(claims: Iterable[Mapping[str, Any]], results: Iterable[str]) -> set[str]:
     """The claim anchors the sections will carry: one per claim id that a section lists."""
     names = set(results)
-    return {_anchor("claim", str(c["id"])) for c in claims
-            if c["experiment"] in names and (c["main"] or c["period"] is None)}
+    return {
+        _anchor("claim", str(c["id"]))
+        for c in claims
+        if c["experiment"] in names and (c["main"] or c["period"] is None)
+    }

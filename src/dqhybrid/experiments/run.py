@@ -64,8 +64,21 @@ if TYPE_CHECKING:
     from dqhybrid.robots import ManipulatorKinematics
     from dqhybrid.systems import Plant, Reference
 
-__all__ = ["RunResult", "MissingComponentError", "RunWarning", "AliasedRunWarning", "JointLimitWarning", "MAX_TURN_PER_SAMPLE", "run_scenario", "write_run", "manifest",
-           "build_controller", "build_measurement", "initial_state", "reference_of"]
+__all__ = [
+    "RunResult",
+    "MissingComponentError",
+    "RunWarning",
+    "AliasedRunWarning",
+    "JointLimitWarning",
+    "MAX_TURN_PER_SAMPLE",
+    "run_scenario",
+    "write_run",
+    "manifest",
+    "build_controller",
+    "build_measurement",
+    "initial_state",
+    "reference_of",
+]
 
 
 class MissingComponentError(RuntimeError):
@@ -131,15 +144,17 @@ def build_measurement(scenario: Scenario) -> MeasurementModel:
     return scenario.noise.build()
 
 
-def _metrics(t: NDArray[np.float64], x: NDArray[np.float64], memory: NDArray[np.float64],
-             twist: NDArray[np.float64]) -> dict[str, Any]:
+def _metrics(
+    t: NDArray[np.float64], x: NDArray[np.float64], memory: NDArray[np.float64], twist: NDArray[np.float64]
+) -> dict[str, Any]:
     from dqhybrid.analysis import metrics
 
     return metrics(t, x, memory, twist)
 
 
-def initial_state(scn: Scenario, plant: Plant,
-                  seed: int | Sequence[int] | None) -> tuple[NDArray[np.float64], dict[str, Any]]:
+def initial_state(
+    scn: Scenario, plant: Plant, seed: int | Sequence[int] | None
+) -> tuple[NDArray[np.float64], dict[str, Any]]:
     """The plant's initial state of a scenario, and facts about how it was found.
 
     A pose plant starts at ``plant.initial_pose``. A joint plant starts at
@@ -188,36 +203,64 @@ def reference_of(scn: Scenario, plant: Plant, x0: NDArray[np.float64]) -> Refere
     return ConstantPose(tuple(-mul(x_m0, np.array([np.cos(a), np.sin(a), 0, 0, 0, 0, 0, 0]))))
 
 
-def _run_summary(scn: Scenario, controller: Controller, measurement: MeasurementModel, seed: int,
-                 progress: Callable[[int, int], object] | None) -> tuple[dict[str, NDArray[Any]], dict[str, Any],
-                                                                          dict[str, Any]]:
+def _run_summary(
+    scn: Scenario,
+    controller: Controller,
+    measurement: MeasurementModel,
+    seed: int,
+    progress: Callable[[int, int], object] | None,
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
     """A sampled run that keeps its streaming summary only (``O(1)`` memory in the horizon)."""
     from dqhybrid.systems import simulate
 
     plant = scn.plant.build(controller.output_kind)
     x0, info = initial_state(scn, plant, seed)
     reference = reference_of(scn, plant, x0)
-    sol = simulate(plant, controller, x0, scn.horizon, period=scn.sampling.period, measurement=measurement,
-                   reference=reference, seed=seed, backend=scn.sampling.backend, save="summary", progress=progress)
+    sol = simulate(
+        plant,
+        controller,
+        x0,
+        scn.horizon,
+        period=scn.sampling.period,
+        measurement=measurement,
+        reference=reference,
+        seed=seed,
+        backend=scn.sampling.backend,
+        save="summary",
+        progress=progress,
+    )
     sm = sol.summary
     assert sm is not None  # every sampled run has one
     info.update(backend=sol.backend, termination=sol.termination.name)
     conv = float(sm.convergence_time)
-    m = {"summary_only": True, "n_switches": int(sm.n_switches), "first_switch_time": float(sm.first_switch_time),
-         "last_switch_time": float(sm.last_switch_time), "converged": bool(np.isfinite(conv)),
-         "convergence_time": conv, "effort": float(sm.effort), "rotation_travelled": float(sm.rotation_travelled),
-         "lyapunov_flow_increases": None if sm.v_increases is None or int(sm.v_increases) < 0
-         else int(sm.v_increases), "final_state": np.asarray(sm.final_x).tolist(),
-         "final_memory": float(sm.final_memory), "termination": sol.termination.name}
+    m = {
+        "summary_only": True,
+        "n_switches": int(sm.n_switches),
+        "first_switch_time": float(sm.first_switch_time),
+        "last_switch_time": float(sm.last_switch_time),
+        "converged": bool(np.isfinite(conv)),
+        "convergence_time": conv,
+        "effort": float(sm.effort),
+        "rotation_travelled": float(sm.rotation_travelled),
+        "lyapunov_flow_increases": None if sm.v_increases is None or int(sm.v_increases) < 0 else int(sm.v_increases),
+        "final_state": np.asarray(sm.final_x).tolist(),
+        "final_memory": float(sm.final_memory),
+        "termination": sol.termination.name,
+    }
     final = np.asarray(sm.final_x)
-    m["final_eta"] = (float(plant.output(final, reference.sample(scn.horizon))[0]) if np.all(np.isfinite(final))
-                      else None)
+    m["final_eta"] = (
+        float(plant.output(final, reference.sample(scn.horizon))[0]) if np.all(np.isfinite(final)) else None
+    )
     return {}, m, info
 
 
-def _run_sampled(scn: Scenario, controller: Controller, measurement: MeasurementModel,
-                 seed: int, progress: Callable[[int, int], object] | None = None,
-                 ) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
+def _run_sampled(
+    scn: Scenario,
+    controller: Controller,
+    measurement: MeasurementModel,
+    seed: int,
+    progress: Callable[[int, int], object] | None = None,
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
     from dqhybrid.algebra import conj, mul
     from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
     from dqhybrid.systems import simulate
@@ -229,8 +272,18 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
     if plant.state_kind == "joints":
         info["initial_joints"] = x0.tolist()
         info["initial_error"] = mul(conj(x_d), plant.pose(x0)).tolist()
-    sol = simulate(plant, controller, x0, scn.horizon, period=scn.sampling.period, measurement=measurement,
-                   reference=reference, seed=seed, backend=scn.sampling.backend, progress=progress)
+    sol = simulate(
+        plant,
+        controller,
+        x0,
+        scn.horizon,
+        period=scn.sampling.period,
+        measurement=measurement,
+        reference=reference,
+        seed=seed,
+        backend=scn.sampling.backend,
+        progress=progress,
+    )
     info["backend"] = sol.backend
     info["termination"] = sol.termination.name
     y = np.asarray(sol.y)
@@ -241,15 +294,24 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
     else:  # the body twist the joint rates produce (one configuration at a time, as they were applied)
         twist = np.stack([plant.realized_twist(xk, uk) for xk, uk in zip(sol.x[:-1], sol.u)])
     arrays: dict[str, NDArray[Any]] = {
-        "t": np.asarray(sol.t), "j": np.asarray(sol.switches), "x": np.asarray(sol.error)[..., :8],
-        "h": np.asarray(sol.memory)[..., 0], "eta_measured": y[:, 0], "twist": twist}
+        "t": np.asarray(sol.t),
+        "j": np.asarray(sol.switches),
+        "x": np.asarray(sol.error)[..., :8],
+        "h": np.asarray(sol.memory)[..., 0],
+        "eta_measured": y[:, 0],
+        "twist": twist,
+    }
     m = _metrics(sol.t, arrays["x"], arrays["h"], twist)
     m["termination"] = sol.termination.name
     m["max_step_rotation"] = _max_turn(np.asarray(sol.pose))
     if m["max_step_rotation"] > MAX_TURN_PER_SAMPLE:
-        warnings.warn(f"{scn.name}: the plant turns by up to {m['max_step_rotation']:.3g} rad in one sample of "
-                      f"{scn.sampling.period:g} s (more than {MAX_TURN_PER_SAMPLE:g} rad): the run is aliased; "
-                      f"shorten sampling.period", AliasedRunWarning, stacklevel=3)
+        warnings.warn(
+            f"{scn.name}: the plant turns by up to {m['max_step_rotation']:.3g} rad in one sample of "
+            f"{scn.sampling.period:g} s (more than {MAX_TURN_PER_SAMPLE:g} rad): the run is aliased; "
+            f"shorten sampling.period",
+            AliasedRunWarning,
+            stacklevel=3,
+        )
     if plant.state_kind in ("pose", "pose_twist"):
         arrays["measured"] = y
         info["trial"] = 0
@@ -267,9 +329,13 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
     outside = cast("ManipulatorKinematics", plant).limit_violations(theta)
     m["joint_limit_violations"] = int(np.sum(outside))
     if outside.any():
-        warnings.warn(f"{scn.name}: the joints are outside the robot's limits at {int(np.sum(outside))} of "
-                      f"{len(outside)} samples (first at t = {float(sol.t[int(np.argmax(outside))]):g} s); "
-                      "plant.clamp_joints = true holds them within", JointLimitWarning, stacklevel=3)
+        warnings.warn(
+            f"{scn.name}: the joints are outside the robot's limits at {int(np.sum(outside))} of "
+            f"{len(outside)} samples (first at t = {float(sol.t[int(np.argmax(outside))]):g} s); "
+            "plant.clamp_joints = true holds them within",
+            JointLimitWarning,
+            stacklevel=3,
+        )
     m["joint_travel"] = float(np.sum(np.abs(np.diff(theta, axis=0))))
     m["max_joint_excursion"] = float(np.max(np.abs(theta - theta[0])))
     # the end effector's own motion, from consecutive poses (not from the commanded twist)
@@ -284,36 +350,58 @@ def _run_sampled(scn: Scenario, controller: Controller, measurement: Measurement
 def _wrench_metrics(t: NDArray[np.float64], u: NDArray[np.float64]) -> dict[str, float]:
     """``sqrt(int |f|^2 dt)`` and ``sqrt(int |tau|^2 dt)`` of a held wrench ``u (K, 6)`` over ``t (K+1,)``."""
     dt = np.diff(t)[: len(u)]
-    return {"force_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, :3] ** 2, axis=-1)))),
-            "torque_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, 3:] ** 2, axis=-1))))}
+    return {
+        "force_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, :3] ** 2, axis=-1)))),
+        "torque_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, 3:] ** 2, axis=-1)))),
+    }
 
 
-def _run_continuous(scn: Scenario, controller: Controller, measurement: MeasurementModel) -> tuple[dict[str,
-                    NDArray[Any]], dict[str, Any], dict[str, Any]]:
+def _run_continuous(
+    scn: Scenario, controller: Controller, measurement: MeasurementModel
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
     from dqhybrid.systems import simulate
 
     plant = scn.plant.build(controller.output_kind)
     x0, info = initial_state(scn, plant, scn.seed)
-    sol = simulate(plant, controller, x0, scn.horizon, measurement=measurement,
-                   reference=reference_of(scn, plant, x0), max_step=scn.sampling.period)
+    sol = simulate(
+        plant,
+        controller,
+        x0,
+        scn.horizon,
+        measurement=measurement,
+        reference=reference_of(scn, plant, x0),
+        max_step=scn.sampling.period,
+    )
     t, x, h, w, y = sol.t, sol.error[:, :8], sol.memory[:, 0], sol.u, sol.y
     wrench = None
     if plant.state_kind == "pose_twist":
         wrench, w = w, np.asarray(sol.x)[:, 8:14]
     # the twist (and wrench) of [t_k, t_k+1), as in a sampled run: the last sample's is dropped
-    arrays = {"t": t, "j": np.asarray(sol.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w[:-1],
-              "measured": y}
+    arrays = {"t": t, "j": np.asarray(sol.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w[:-1], "measured": y}
     m = _metrics(t, x, h, w[:-1])
     if wrench is not None:
         arrays.update({"state": np.asarray(sol.x), "wrench": wrench[:-1]})
         m.update(_wrench_metrics(t, wrench[:-1]))
     m["termination"] = str(sol.termination.name)
-    return arrays, m, {**info, "termination": sol.termination.name, "message": getattr(sol.arc, "message", ""),
-                       "backend": sol.backend}
+    return (
+        arrays,
+        m,
+        {
+            **info,
+            "termination": sol.termination.name,
+            "message": getattr(sol.arc, "message", ""),
+            "backend": sol.backend,
+        },
+    )
 
 
-def run_scenario(scenario: Scenario, *, seed: int | None = None, save: str = "all",
-                 progress: Callable[[int, int], object] | None = None) -> RunResult:
+def run_scenario(
+    scenario: Scenario,
+    *,
+    seed: int | None = None,
+    save: str = "all",
+    progress: Callable[[int, int], object] | None = None,
+) -> RunResult:
     """Simulate ``scenario`` (``seed`` overrides ``scenario.seed``) with :func:`dqhybrid.systems.simulate`.
 
     ``save="summary"`` (sampled runs only) keeps no samples: ``arrays`` is empty and ``metrics``
@@ -383,8 +471,9 @@ def _versions() -> dict[str, str | None]:
     return out
 
 
-def manifest(config: dict[str, Any], seed: int | Sequence[int] | None = None,
-             extra: dict[str, Any] | None = None) -> dict[str, Any]:
+def manifest(
+    config: dict[str, Any], seed: int | Sequence[int] | None = None, extra: dict[str, Any] | None = None
+) -> dict[str, Any]:
     """Provenance record: configuration, seed, versions, git revision, platform."""
     from dqhybrid.experiments.output import PRODUCER
 
@@ -396,15 +485,20 @@ def manifest(config: dict[str, Any], seed: int | Sequence[int] | None = None,
         "seed": seed,
         "versions": versions,
         **_git_revision(),
-        "platform": {"system": platform.system(), "release": platform.release(),
-                     "machine": platform.machine(), "python": platform.python_implementation()},
+        "platform": {
+            "system": platform.system(),
+            "release": platform.release(),
+            "machine": platform.machine(),
+            "python": platform.python_implementation(),
+        },
         "command": sys.argv,
         **(extra or {}),
     }
 
 
-def write_run(result: RunResult, directory: str | Path, *,
-              figures: Callable[[RunResult, Path], Iterable[Path]] | None = None) -> list[Path]:
+def write_run(
+    result: RunResult, directory: str | Path, *, figures: Callable[[RunResult, Path], Iterable[Path]] | None = None
+) -> list[Path]:
     """Write a run's files into ``directory`` (which must exist); returns the paths written.
 
     ``figures(result, figure_dir) -> list of paths`` draws the figures
@@ -417,8 +511,7 @@ def write_run(result: RunResult, directory: str | Path, *,
         np.savez_compressed(d / "trajectory.npz", **result.arrays)  # type: ignore[arg-type]
         paths.append(d / "trajectory.npz")
     write_json(d / "metrics.json", result.metrics)
-    write_json(d / "manifest.json", manifest(result.scenario.to_dict(), result.info.get("seed"),
-                                             {"info": result.info}))
+    write_json(d / "manifest.json", manifest(result.scenario.to_dict(), result.info.get("seed"), {"info": result.info}))
     paths += [d / "metrics.json", d / "manifest.json"]
     if figures is not None and result.arrays:
         fig_dir = d / "figures"

@@ -188,8 +188,13 @@ class Scenario:
         """The resolved configuration, JSON-ready (for manifests)."""
         p = self.plant
         return {
-            "scenario": {"name": self.name, "horizon": self.horizon, "seed": self.seed,
-                         "description": self.description, "source": self.source},
+            "scenario": {
+                "name": self.name,
+                "horizon": self.horizon,
+                "seed": self.seed,
+                "description": self.description,
+                "source": self.source,
+            },
             "plant": {
                 "kind": p.kind,
                 "initial_pose": list(p.initial_pose) if p.initial_pose else None,
@@ -203,14 +208,20 @@ class Scenario:
                 "damping": p.damping,
                 "desired_offset_angle": p.desired_offset_angle,
                 "initial_twist": list(p.initial_twist) if p.initial_twist is not None else None,
-                **{k: [list(r) for r in v] if isinstance(v, tuple) and v and isinstance(v[0], tuple) else
-                   (list(v) if isinstance(v, tuple) else v) for k, v in p.params if k not in ("robot", "damping")},
+                **{
+                    k: [list(r) for r in v]
+                    if isinstance(v, tuple) and v and isinstance(v[0], tuple)
+                    else (list(v) if isinstance(v, tuple) else v)
+                    for k, v in p.params
+                    if k not in ("robot", "damping")
+                },
             },
-            "reference": {"kind": self.reference.kind, **{k: list(v) if isinstance(v, tuple) else v
-                                                          for k, v in self.reference.params}},
+            "reference": {
+                "kind": self.reference.kind,
+                **{k: list(v) if isinstance(v, tuple) else v for k, v in self.reference.params},
+            },
             "controller": {"kind": self.controller.kind, **dict(self.controller.params)},
-            "sampling": {"mode": self.sampling.mode, "period": self.sampling.period,
-                         "backend": self.sampling.backend},
+            "sampling": {"mode": self.sampling.mode, "period": self.sampling.period, "backend": self.sampling.backend},
             "noise": self.noise.to_dict(),
         }
 
@@ -314,8 +325,9 @@ def _choice(ctx: _Ctx, key: str, value: object, allowed: tuple[str, ...]) -> str
     return value
 
 
-def _parse_pose(ctx: _Ctx, plant: dict[str, Any], key: str, project: bool, tol: float) -> tuple[tuple[float, ...],
-                tuple[float, ...], float, float]:
+def _parse_pose(
+    ctx: _Ctx, plant: dict[str, Any], key: str, project: bool, tol: float
+) -> tuple[tuple[float, ...], tuple[float, ...], float, float]:
     printed = _vector(ctx, f"plant.{key}", plant[key], 8)
     arr = np.array(printed)
     if np.linalg.norm(arr[:4]) == 0.0:
@@ -324,13 +336,17 @@ def _parse_pose(ctx: _Ctx, plant: dict[str, Any], key: str, project: bool, tol: 
     if project:
         q, dist = project_initial_pose(arr)
         if dist > MAX_PROJECTION_DISTANCE:
-            ctx.fail(f"plant.{key}", plant[key],
-                     f"a unit dual quaternion up to rounding: project_initial_pose projects only within "
-                     f"{MAX_PROJECTION_DISTANCE:g} of the unit dual quaternions, this is {dist:.3g} away")
+            ctx.fail(
+                f"plant.{key}",
+                plant[key],
+                f"a unit dual quaternion up to rounding: project_initial_pose projects only within "
+                f"{MAX_PROJECTION_DISTANCE:g} of the unit dual quaternions, this is {dist:.3g} away",
+            )
         return tuple(float(v) for v in q), printed, dist, viol
     if viol > tol:
         ctx.fail(
-            f"plant.{key}", plant[key],
+            f"plant.{key}",
+            plant[key],
             f"a unit dual quaternion within {tol:g} (deviation {viol:.3g}); "
             "set plant.project_initial_pose = true to project it",
         )
@@ -401,13 +417,15 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
             else:
                 joints = _vector(ctx, "plant.initial_joints", v, n)
         if joints is None and pose is None:
-            ctx.fail("plant.initial_joints", None, f"{n} joint angles (rad), \"random\", or plant.initial_pose")
+            ctx.fail("plant.initial_joints", None, f'{n} joint angles (rad), "random", or plant.initial_pose')
         if "desired_pose" not in pl and "reference" not in data:
-            ctx.fail("plant.desired_pose", None, "8 numbers or \"negated_initial\" (missing)")
+            ctx.fail("plant.desired_pose", None, '8 numbers or "negated_initial" (missing)')
         desired: tuple[float, ...] | str | None = None
         if "desired_pose" in pl:
             if "reference" in data:
-                ctx.fail("plant.desired_pose", pl["desired_pose"], "either plant.desired_pose or a [reference], not both")
+                ctx.fail(
+                    "plant.desired_pose", pl["desired_pose"], "either plant.desired_pose or a [reference], not both"
+                )
             dv = pl["desired_pose"]
             if dv == "negated_initial":
                 desired = "negated_initial"
@@ -415,11 +433,26 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
                 desired = _parse_pose(ctx, pl, "desired_pose", project, tol)[0]
         offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "nonneg")
         if "desired_offset_angle" in pl and desired != "negated_initial":
-            ctx.fail("plant.desired_offset_angle", pl["desired_offset_angle"],
-                     'nothing here: it turns only desired_pose = "negated_initial" (give the turned pose '
-                     'as desired_pose instead)')
-        plant = PlantSpec(kind, pose, printed, project, dist, viol, plant_obj.robot, joints, desired,
-                          plant_obj.damping, offset, params=declared)
+            ctx.fail(
+                "plant.desired_offset_angle",
+                pl["desired_offset_angle"],
+                'nothing here: it turns only desired_pose = "negated_initial" (give the turned pose '
+                "as desired_pose instead)",
+            )
+        plant = PlantSpec(
+            kind,
+            pose,
+            printed,
+            project,
+            dist,
+            viol,
+            plant_obj.robot,
+            joints,
+            desired,
+            plant_obj.damping,
+            offset,
+            params=declared,
+        )
 
     # reference (optional): the desired pose over time
     rf = _table(ctx, data, "reference", required=False)
@@ -431,8 +464,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
         _component_failure(ctx, "reference", rf, exc)
     t0, t1 = ref_obj.span
     if t0 > 0.0 or t1 < horizon * (1 - 1e-12):
-        ctx.fail("reference.times", [t0, t1], f"times covering the run's [0, {horizon:g}] s "
-                 f"(the reference spans [{t0:g}, {t1:g}] s)")
+        ctx.fail(
+            "reference.times",
+            [t0, t1],
+            f"times covering the run's [0, {horizon:g}] s (the reference spans [{t0:g}, {t1:g}] s)",
+        )
     reference = ReferenceSpec(rkind, tuple(sorted(rparams.items())))
 
     # controller
@@ -442,8 +478,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
         plant_obj.with_input(CONTROLLERS[ckind].output_kind)
     except ValueError:
         fits = [k for k, c in CONTROLLERS.items() if _takes(plant_obj, c.output_kind)]
-        ctx.fail("controller.kind", ckind, f"a controller whose output the plant {plant.kind!r} takes "
-                 f"(one of {fits})")
+        ctx.fail("controller.kind", ckind, f"a controller whose output the plant {plant.kind!r} takes (one of {fits})")
     params = CONTROLLERS.check_table(ckind, ct, "controller", ctx.fail)
     try:
         CONTROLLERS.build(ckind, params)
@@ -461,11 +496,18 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
         ctx.fail("sampling.period", period, f"a period <= scenario.horizon = {horizon:g}")
     ratio = horizon / period
     if ratio > MAX_SAMPLES:
-        ctx.fail("sampling.period", period, f"at most {MAX_SAMPLES:.0e} periods in scenario.horizon = {horizon:g} "
-                 f"(horizon / period = {ratio:.3g}: lengthen the period or shorten the horizon)")
+        ctx.fail(
+            "sampling.period",
+            period,
+            f"at most {MAX_SAMPLES:.0e} periods in scenario.horizon = {horizon:g} "
+            f"(horizon / period = {ratio:.3g}: lengthen the period or shorten the horizon)",
+        )
     if mode == "sampled" and abs(ratio - round(ratio)) > PERIOD_TOLERANCE * ratio:
-        ctx.fail("sampling.period", period, f"a period that divides scenario.horizon = {horizon:g} "
-                 f"(horizon / period = {ratio:.6g})")
+        ctx.fail(
+            "sampling.period",
+            period,
+            f"a period that divides scenario.horizon = {horizon:g} (horizon / period = {ratio:.6g})",
+        )
 
     # noise: one [noise] table, or a chain of [[noise]] tables
     tables = data.get("noise", {})
@@ -481,16 +523,35 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
         nparams = MEASUREMENTS.check_table(nkind, no, key, ctx.fail)
         model = MEASUREMENTS[nkind]
         if mode == "continuous" and model.n_normals:
-            ctx.fail(f"{key}.kind", nkind, "a deterministic model with sampling.mode = 'continuous' "
-                     f"({', '.join(k for k, m in MEASUREMENTS.items() if not m.n_normals)})")
+            ctx.fail(
+                f"{key}.kind",
+                nkind,
+                "a deterministic model with sampling.mode = 'continuous' "
+                f"({', '.join(k for k, m in MEASUREMENTS.items() if not m.n_normals)})",
+            )
         if model.acts_on == "twist" and plant_obj.n_output < 14:
-            ctx.fail(f"{key}.kind", nkind, f"a pose model: the plant {plant.kind!r} has no twist output "
-                     f"({', '.join(k for k, m in MEASUREMENTS.items() if m.acts_on == 'pose')})")
+            ctx.fail(
+                f"{key}.kind",
+                nkind,
+                f"a pose model: the plant {plant.kind!r} has no twist output "
+                f"({', '.join(k for k, m in MEASUREMENTS.items() if m.acts_on == 'pose')})",
+            )
         specs.append(NoiseSpec(nkind, tuple(sorted(nparams.items()))))
     noise = NoiseSpec("sensors", (), tuple(specs)) if chained else specs[0]
 
-    return Scenario(name, horizon, int(seed), plant, controller, SamplingSpec(mode, period, backend), noise,
-                    description, source, data, reference)
+    return Scenario(
+        name,
+        horizon,
+        int(seed),
+        plant,
+        controller,
+        SamplingSpec(mode, period, backend),
+        noise,
+        description,
+        source,
+        data,
+        reference,
+    )
 
 
 def _component_failure(ctx: _Ctx, section: str, table: dict[str, Any], exc: Exception) -> NoReturn:

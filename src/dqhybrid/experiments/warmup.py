@@ -47,8 +47,7 @@ def start_robot_warmup(names: Sequence[str] = ("comau_smart_six",)) -> BaseProce
         Robot models by their name in :mod:`dqhybrid.robots` (a scenario's ``plant.robot``).
     """
     try:
-        proc = multiprocessing.get_context("spawn").Process(target=_warm_robots, args=(tuple(names),),
-                                                            daemon=True)
+        proc = multiprocessing.get_context("spawn").Process(target=_warm_robots, args=(tuple(names),), daemon=True)
         proc.start()
     except OSError:  # no processes available: the main process compiles on first use
         return None

@@ -144,22 +144,15 @@ class HybridArc:
         if j_in.shape != (n_samples,):
             raise ValueError(f"Expected j to have shape ({n_samples},), got {j_in.shape}")
         if j_in.dtype.kind not in "iub":
-            if j_in.dtype.kind != "f" or not np.all(np.isfinite(j_in)) or np.any(
-                j_in != np.round(j_in)
-            ):
+            if j_in.dtype.kind != "f" or not np.all(np.isfinite(j_in)) or np.any(j_in != np.round(j_in)):
                 raise ValueError(f"Expected j to hold integers, got dtype {j_in.dtype}")
         j = j_in.astype(np.int64)
         if x.ndim != 2 or x.shape[0] != n_samples:
             raise ValueError(f"Expected x to have shape ({n_samples}, n), got {x.shape}")
         if not isinstance(self.termination, TerminationCause):
-            raise ValueError(
-                "Expected termination to be a TerminationCause, got "
-                f"{type(self.termination).__name__}"
-            )
+            raise ValueError(f"Expected termination to be a TerminationCause, got {type(self.termination).__name__}")
         if not isinstance(self.priority, Priority):
-            raise ValueError(
-                f"Expected priority to be a Priority, got {type(self.priority).__name__}"
-            )
+            raise ValueError(f"Expected priority to be a Priority, got {type(self.priority).__name__}")
         object.__setattr__(self, "t", _readonly(t))
         object.__setattr__(self, "j", _readonly(j))
         object.__setattr__(self, "x", _readonly(x))
@@ -167,9 +160,7 @@ class HybridArc:
         jumps = np.nonzero(np.diff(j) != 0)[0]
         object.__setattr__(self, "jump_indices", _readonly(jumps))
         bounds = [0, *(jumps + 1).tolist(), n_samples]
-        object.__setattr__(
-            self, "flow_intervals", tuple((a, b) for a, b in zip(bounds[:-1], bounds[1:]))
-        )
+        object.__setattr__(self, "flow_intervals", tuple((a, b) for a, b in zip(bounds[:-1], bounds[1:])))
 
     def __len__(self) -> int:
         return self.t.shape[0]
@@ -225,8 +216,7 @@ class HybridArc:
         mask = self.j == j
         if not np.any(mask):
             raise ValueError(
-                f"Expected j to be a jump count of the arc (from {int(self.j[0])} to "
-                f"{int(self.j[-1])}), got {j!r}"
+                f"Expected j to be a jump count of the arc (from {int(self.j[0])} to {int(self.j[-1])}), got {j!r}"
             )
         return self._subset(mask)
 
@@ -252,9 +242,7 @@ class HybridArc:
         """
         t_start, t_stop = float(t_start), float(t_stop)
         if not t_start <= t_stop:
-            raise ValueError(
-                f"Expected t_start <= t_stop, got t_start={t_start!r}, t_stop={t_stop!r}"
-            )
+            raise ValueError(f"Expected t_start <= t_stop, got t_start={t_start!r}, t_stop={t_stop!r}")
         mask = (self.t >= t_start) & (self.t <= t_stop)
         if not np.any(mask):
             raise ValueError(
@@ -289,9 +277,7 @@ class HybridArc:
         else:
             names = [str(s) for s in state_names]
             if len(names) != n:
-                raise ValueError(
-                    f"Expected state_names to have {n} entries, got {len(names)}"
-                )
+                raise ValueError(f"Expected state_names to have {n} entries, got {len(names)}")
         frame = pd.DataFrame(np.array(self.x), columns=names)
         frame.insert(0, "j", np.array(self.j))
         frame.insert(0, "t", np.array(self.t))

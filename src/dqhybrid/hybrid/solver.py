@@ -64,20 +64,29 @@ def _int(value: object, name: str) -> int:
     return int(value)
 
 
-def _validate(system: HybridSystem, x0: RealArrayLike, t_span: tuple[float, float], j_span: tuple[int, int],
-              priority: Priority, rng: np.random.Generator | None, rtol: float, atol: float, max_step: float,
-              method: str | type[OdeSolver], set_atol: float, zeno_max_jumps: int | None,
-              zeno_min_interval: float, max_points: int) -> tuple[NDArray[np.float64], float, float, int, int,
-              float, float, float, float, int | None, float, int]:
+def _validate(
+    system: HybridSystem,
+    x0: RealArrayLike,
+    t_span: tuple[float, float],
+    j_span: tuple[int, int],
+    priority: Priority,
+    rng: np.random.Generator | None,
+    rtol: float,
+    atol: float,
+    max_step: float,
+    method: str | type[OdeSolver],
+    set_atol: float,
+    zeno_max_jumps: int | None,
+    zeno_min_interval: float,
+    max_points: int,
+) -> tuple[NDArray[np.float64], float, float, int, int, float, float, float, float, int | None, float, int]:
     if not isinstance(system, HybridSystem):
         raise TypeError(f"Expected system to be a HybridSystem, got {type(system).__name__}")
     n = system.state_size
     try:
         x0 = np.array(x0, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise TypeError(
-            f"Expected x0 to be array-like of reals with shape ({n},), got {type(x0).__name__}"
-        ) from exc
+        raise TypeError(f"Expected x0 to be array-like of reals with shape ({n},), got {type(x0).__name__}") from exc
     if x0.shape != (n,):
         raise ValueError(f"Expected x0 to have shape ({n},) (system.state_size), got {x0.shape}")
     if not np.all(np.isfinite(x0)):
@@ -87,9 +96,7 @@ def _validate(system: HybridSystem, x0: RealArrayLike, t_span: tuple[float, floa
     except (TypeError, ValueError) as exc:
         raise TypeError(f"Expected t_span to be a pair of reals (t0, t_end), got {t_span!r}") from exc
     if not (math.isfinite(t0) and math.isfinite(t_end) and t_end >= t0):
-        raise ValueError(
-            f"Expected t_span = (t0, t_end) finite with t_end >= t0, got {tuple(t_span)!r}"
-        )
+        raise ValueError(f"Expected t_span = (t0, t_end) finite with t_end >= t0, got {tuple(t_span)!r}")
     try:
         j0, j_end = j_span
     except (TypeError, ValueError) as exc:
@@ -99,28 +106,19 @@ def _validate(system: HybridSystem, x0: RealArrayLike, t_span: tuple[float, floa
         raise ValueError(f"Expected j_span = (j0, j_end) with j_end >= j0, got {(j0, j_end)!r}")
     if not isinstance(priority, Priority):
         raise TypeError(
-            f"Expected priority to be a dqhybrid.hybrid.Priority, got {type(priority).__name__} "
-            f"{priority!r}"
+            f"Expected priority to be a dqhybrid.hybrid.Priority, got {type(priority).__name__} {priority!r}"
         )
     if rng is not None and not isinstance(rng, np.random.Generator):
-        raise TypeError(
-            f"Expected rng to be a numpy.random.Generator or None, got {type(rng).__name__}"
-        )
+        raise TypeError(f"Expected rng to be a numpy.random.Generator or None, got {type(rng).__name__}")
     if priority is Priority.RANDOM and rng is None:
-        raise ValueError(
-            "Expected rng (a numpy.random.Generator) with priority=Priority.RANDOM, got None"
-        )
+        raise ValueError("Expected rng (a numpy.random.Generator) with priority=Priority.RANDOM, got None")
     rtol = _positive_float(rtol, "rtol")
     atol = _positive_float(atol, "atol")
     max_step = _positive_float(max_step, "max_step", allow_inf=True)
     if not (
-        (isinstance(method, str) and method in _METHODS)
-        or (isinstance(method, type) and issubclass(method, OdeSolver))
+        (isinstance(method, str) and method in _METHODS) or (isinstance(method, type) and issubclass(method, OdeSolver))
     ):
-        raise ValueError(
-            f"Expected method to be one of {_METHODS} or a scipy OdeSolver subclass, "
-            f"got {method!r}"
-        )
+        raise ValueError(f"Expected method to be one of {_METHODS} or a scipy OdeSolver subclass, got {method!r}")
     set_atol = _positive_float(set_atol, "set_atol")
     if zeno_max_jumps is not None:
         zeno_max_jumps = _int(zeno_max_jumps, "zeno_max_jumps")
@@ -130,8 +128,7 @@ def _validate(system: HybridSystem, x0: RealArrayLike, t_span: tuple[float, floa
     max_points = _int(max_points, "max_points")
     if max_points < 1:
         raise ValueError(f"Expected max_points to be >= 1, got {max_points}")
-    return (x0, t0, t_end, j0, j_end, rtol, atol, max_step, set_atol, zeno_max_jumps,
-            zeno_min_interval, max_points)
+    return (x0, t0, t_end, j0, j_end, rtol, atol, max_step, set_atol, zeno_max_jumps, zeno_min_interval, max_points)
 
 
 class _Recorder:
@@ -298,10 +295,22 @@ def simulate(
     >>> round(float(arc.t[arc.jump_indices[0]]), 9)  # sqrt(2 / 9.81)
     0.451523641
     """
-    (x, t, t_end, j, j_end, rtol, atol, max_step, set_atol, zeno_max_jumps,
-     zeno_min_interval, max_points) = _validate(
-        system, x0, t_span, j_span, priority, rng, rtol, atol, max_step, method, set_atol,
-        zeno_max_jumps, zeno_min_interval, max_points)
+    (x, t, t_end, j, j_end, rtol, atol, max_step, set_atol, zeno_max_jumps, zeno_min_interval, max_points) = _validate(
+        system,
+        x0,
+        t_span,
+        j_span,
+        priority,
+        rng,
+        rtol,
+        atol,
+        max_step,
+        method,
+        set_atol,
+        zeno_max_jumps,
+        zeno_min_interval,
+        max_points,
+    )
 
     rec = _Recorder(max_points)
     rec.add(t, j, x)
@@ -379,8 +388,7 @@ def simulate(
             continue
 
         # --- flow -----------------------------------------------------------------
-        seg = _flow(system, t, j, x, t_end, fm, jm, priority, rtol, atol, max_step, method,
-                    set_atol)
+        seg = _flow(system, t, j, x, t_end, fm, jm, priority, rtol, atol, max_step, method, set_atol)
         if seg.event == "leave_c" and seg.started_on_c_boundary:
             # The flow went from the boundary of C straight out, never reaching its
             # interior: no flow is possible from this point (not even a short one).
@@ -421,10 +429,7 @@ def simulate(
         if seg.status == -1:
             if seg.nonfinite:
                 cause = TerminationCause.NONFINITE
-                message = (
-                    f"the flow map returned NaN or inf; the solver stopped at t = {t!r}, j = {j} "
-                    f"({seg.message})"
-                )
+                message = f"the flow map returned NaN or inf; the solver stopped at t = {t!r}, j = {j} ({seg.message})"
             else:
                 cause = TerminationCause.SOLVER_FAILED
                 message = f"solve_ivp failed at t = {t!r}, j = {j}: {seg.message}"
@@ -439,13 +444,11 @@ def simulate(
     t_arr = np.concatenate(rec.t)
     j_arr = np.concatenate(rec.j)
     x_arr = np.concatenate(rec.x, axis=0)
-    return HybridArc(t=t_arr, j=j_arr, x=x_arr, termination=cause, message=message,
-                     priority=priority)
+    return HybridArc(t=t_arr, j=j_arr, x=x_arr, termination=cause, message=message, priority=priority)
 
 
 class _Segment:
-    __slots__ = ("t", "y", "status", "message", "event", "nonfinite", "bad_margin_t",
-                 "started_on_c_boundary")
+    __slots__ = ("t", "y", "status", "message", "event", "nonfinite", "bad_margin_t", "started_on_c_boundary")
     t: NDArray[np.float64]
     y: NDArray[np.float64]
     status: int
@@ -456,9 +459,21 @@ class _Segment:
     started_on_c_boundary: bool
 
 
-def _flow(system: HybridSystem, t0: float, j: int, x0: NDArray[np.float64], t_end: float, fm0: float, jm0: float,
-          priority: Priority, rtol: float, atol: float, max_step: float, method: str | type[OdeSolver],
-          set_atol: float) -> _Segment:
+def _flow(
+    system: HybridSystem,
+    t0: float,
+    j: int,
+    x0: NDArray[np.float64],
+    t_end: float,
+    fm0: float,
+    jm0: float,
+    priority: Priority,
+    rtol: float,
+    atol: float,
+    max_step: float,
+    method: str | type[OdeSolver],
+    set_atol: float,
+) -> _Segment:
     """One flow from ``(t0, j, x0)`` with terminal events; see simulate's Notes."""
     flags: dict[str, Any] = {"nonfinite": False, "bad_margin_t": None}
 
@@ -523,8 +538,9 @@ def _flow(system: HybridSystem, t0: float, j: int, x0: NDArray[np.float64], t_en
     t_stop = t_end
     for _ in range(_NONFINITE_RETREATS):
         try:
-            run = solve_ivp(rhs, (t0, t_stop), x0, method=method, rtol=rtol, atol=atol, max_step=max_step,
-                            events=events)
+            run = solve_ivp(
+                rhs, (t0, t_stop), x0, method=method, rtol=rtol, atol=atol, max_step=max_step, events=events
+            )
         except _NonFiniteFlow as exc:
             truncated = True
             bad = min(bad, exc.t)

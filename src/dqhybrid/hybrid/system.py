@@ -59,10 +59,7 @@ class Priority(enum.Enum):
 
 def _check_callable(value: object, name: str) -> None:
     if not callable(value):
-        raise TypeError(
-            f"Expected {name} to be a callable with signature (t, j, x), got "
-            f"{type(value).__name__}"
-        )
+        raise TypeError(f"Expected {name} to be a callable with signature (t, j, x), got {type(value).__name__}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,14 +131,11 @@ class HybridSystem:
             _check_callable(getattr(self, name), name)
         if self.project is not None and not callable(self.project):
             raise TypeError(
-                "Expected project to be None or a callable project(x) -> x, got "
-                f"{type(self.project).__name__}"
+                f"Expected project to be None or a callable project(x) -> x, got {type(self.project).__name__}"
             )
         size = self.state_size
         if isinstance(size, (bool, np.bool_)) or not isinstance(size, (int, np.integer)):
-            raise ValueError(
-                f"Expected state_size to be a positive int, got {type(size).__name__} {size!r}"
-            )
+            raise ValueError(f"Expected state_size to be a positive int, got {type(size).__name__} {size!r}")
         if size < 1:
             raise ValueError(f"Expected state_size to be a positive int, got {size}")
         object.__setattr__(self, "state_size", int(size))
@@ -179,16 +173,13 @@ def _as_state(value: object, name: str, size: int) -> NDArray[np.float64]:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise TypeError(
-            f"Expected {name} to return an array of reals with shape ({size},), got "
-            f"{type(value).__name__}"
+            f"Expected {name} to return an array of reals with shape ({size},), got {type(value).__name__}"
         ) from exc
     if arr.shape != (size,):
         if arr.size == size:
             arr = arr.reshape(size)
         else:
-            raise ValueError(
-                f"Expected {name} to return an array with shape ({size},), got shape {arr.shape}"
-            )
+            raise ValueError(f"Expected {name} to return an array with shape ({size},), got shape {arr.shape}")
     return arr
 
 
@@ -197,11 +188,8 @@ def _as_margin(value: object, name: str) -> float:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise TypeError(
-            f"Expected {name} to return a real number (a margin, >= 0 inside the set), "
-            f"got {type(value).__name__}"
+            f"Expected {name} to return a real number (a margin, >= 0 inside the set), got {type(value).__name__}"
         ) from exc
     if arr.size != 1:
-        raise ValueError(
-            f"Expected {name} to return a single real number (a margin), got shape {arr.shape}"
-        )
+        raise ValueError(f"Expected {name} to return a single real number (a margin), got shape {arr.shape}")
     return float(arr.reshape(()))

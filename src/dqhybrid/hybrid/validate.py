@@ -50,8 +50,9 @@ class HybridArcError(ValueError):
         super().__init__(f"hybrid arc breaks rule '{rule}'{where}: {detail}")
 
 
-def check_hybrid_arc(arc: HybridArc, system: HybridSystem, *, atol: float = 1e-8,
-                     priority: Priority | None = None) -> None:
+def check_hybrid_arc(
+    arc: HybridArc, system: HybridSystem, *, atol: float = 1e-8, priority: Priority | None = None
+) -> None:
     r"""Check that ``arc`` is a solution of ``system`` on a hybrid time domain.
 
     Rules, checked in this order (each failure names the rule and sample):
@@ -137,7 +138,8 @@ def check_hybrid_arc(arc: HybridArc, system: HybridSystem, *, atol: float = 1e-8
     t, j, x = arc.t, arc.j, arc.x
     if x.shape[1] != system.state_size:
         raise HybridArcError(
-            "state-size", None,
+            "state-size",
+            None,
             f"x has {x.shape[1]} columns, system.state_size is {system.state_size}",
         )
     bad = np.nonzero(~(np.isfinite(t) & np.all(np.isfinite(x), axis=1)))[0]
@@ -158,7 +160,8 @@ def check_hybrid_arc(arc: HybridArc, system: HybridSystem, *, atol: float = 1e-8
     if bad.size:
         k = int(bad[0])
         raise HybridArcError(
-            "one-advances", k,
+            "one-advances",
+            k,
             f"exactly one of t and j must advance (j by 1); (t, j) goes from "
             f"({t[k]!r}, {j[k]}) to ({t[k + 1]!r}, {j[k + 1]})",
         )
@@ -180,7 +183,8 @@ def check_hybrid_arc(arc: HybridArc, system: HybridSystem, *, atol: float = 1e-8
         m = fm(k)
         if not m >= -atol:
             raise HybridArcError(
-                "flow-in-C", k,
+                "flow-in-C",
+                k,
                 f"a flow passes through a point outside C (flow_set = {m:.6g} < -atol = {-atol:g})",
             )
     jm_at_jumps: dict[int, float] = {}
@@ -189,7 +193,8 @@ def check_hybrid_arc(arc: HybridArc, system: HybridSystem, *, atol: float = 1e-8
         jm_at_jumps[k] = m
         if not m >= -atol:
             raise HybridArcError(
-                "jump-from-D", k,
+                "jump-from-D",
+                k,
                 f"a jump starts outside D (jump_set = {m:.6g} < -atol = {-atol:g})",
             )
     for k in jump_steps.tolist():
@@ -197,7 +202,8 @@ def check_hybrid_arc(arc: HybridArc, system: HybridSystem, *, atol: float = 1e-8
         err = float(np.max(np.abs(x[k + 1] - image)))
         if not err <= atol:
             raise HybridArcError(
-                "jump-lands-at-G", k,
+                "jump-lands-at-G",
+                k,
                 f"x[{k + 1}] differs from G(t, j, x[{k}]) by {err:.6g} > atol = {atol:g}",
             )
     if priority is Priority.JUMP:
@@ -205,17 +211,17 @@ def check_hybrid_arc(arc: HybridArc, system: HybridSystem, *, atol: float = 1e-8
             m = jm(k)
             if m > atol and fm(k) >= -atol:
                 raise HybridArcError(
-                    "priority", k,
-                    f"with Priority.JUMP a flow starts strictly inside C and D "
-                    f"(jump_set = {m:.6g} > atol = {atol:g})",
+                    "priority",
+                    k,
+                    f"with Priority.JUMP a flow starts strictly inside C and D (jump_set = {m:.6g} > atol = {atol:g})",
                 )
     elif priority is Priority.FLOW:
         for k in jump_steps.tolist():
             m = fm(k)
             if m > atol:
                 raise HybridArcError(
-                    "priority", k,
-                    f"with Priority.FLOW a jump starts strictly inside C "
-                    f"(flow_set = {m:.6g} > atol = {atol:g})",
+                    "priority",
+                    k,
+                    f"with Priority.FLOW a jump starts strictly inside C (flow_set = {m:.6g} > atol = {atol:g})",
                 )
     return None

@@ -56,17 +56,45 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from dqhybrid.control import HybridHysteresis
 
-__all__ = ["machine", "run_bench", "run_dynamics_bench", "run_sweep_bench", "format_table", "format_dynamics_table",
-           "format_sweep_table", "SIZES", "DYNAMICS", "SWEEP_FILES"]
+__all__ = [
+    "machine",
+    "run_bench",
+    "run_dynamics_bench",
+    "run_sweep_bench",
+    "format_table",
+    "format_dynamics_table",
+    "format_sweep_table",
+    "SIZES",
+    "DYNAMICS",
+    "SWEEP_FILES",
+]
 
 #: (trajectories, steps) per measurement, full and quick.
 SIZES: dict[str, dict[str, tuple[int, int]]] = {
-    "full": {"kernel": (10_000, 60_000), "kernel_pcg64": (10_000, 6000), "numpy": (1000, 1000), "dqrobotics_loop": (4, 500),
-             "solve_ivp_restart": (2, 200), "dynamics": (10_000, 20_000), "dynamics_physics": (10_000, 20_000),
-             "dynamics_pcg64": (4096, 4000), "dynamics_numpy": (1000, 1000), "sweep": (0, 0)},
-    "quick": {"kernel": (2048, 2000), "kernel_pcg64": (2048, 2000), "numpy": (256, 200), "dqrobotics_loop": (2, 200),
-              "solve_ivp_restart": (1, 50), "dynamics": (2048, 2000), "dynamics_physics": (2048, 2000),
-              "dynamics_pcg64": (2048, 1000), "dynamics_numpy": (256, 200), "sweep": (50, 0)},
+    "full": {
+        "kernel": (10_000, 60_000),
+        "kernel_pcg64": (10_000, 6000),
+        "numpy": (1000, 1000),
+        "dqrobotics_loop": (4, 500),
+        "solve_ivp_restart": (2, 200),
+        "dynamics": (10_000, 20_000),
+        "dynamics_physics": (10_000, 20_000),
+        "dynamics_pcg64": (4096, 4000),
+        "dynamics_numpy": (1000, 1000),
+        "sweep": (0, 0),
+    },
+    "quick": {
+        "kernel": (2048, 2000),
+        "kernel_pcg64": (2048, 2000),
+        "numpy": (256, 200),
+        "dqrobotics_loop": (2, 200),
+        "solve_ivp_restart": (1, 50),
+        "dynamics": (2048, 2000),
+        "dynamics_physics": (2048, 2000),
+        "dynamics_pcg64": (2048, 1000),
+        "dynamics_numpy": (256, 200),
+        "sweep": (50, 0),
+    },
 }
 #: ``sizes["sweep"] = (trials, 0)``: trials per cell of the shipped sweep files (0: as shipped).
 
@@ -100,8 +128,9 @@ def _x0(n: int, seed: int = 1) -> NDArray[np.float64]:
 _REPEATS = 3
 
 
-def _bench_kernel(n: int, steps: int, threads: int | None = None, noise_source: str = "counter",
-                  runs: list[float] | None = None) -> float:
+def _bench_kernel(
+    n: int, steps: int, threads: int | None = None, noise_source: str = "counter", runs: list[float] | None = None
+) -> float:
     from dqhybrid.control import EtaGaussian
     from dqhybrid.montecarlo.kernel import run_batch, warmup
 
@@ -110,8 +139,16 @@ def _bench_kernel(n: int, steps: int, threads: int | None = None, noise_source: 
     rates = []
     for _ in range(_REPEATS):
         t = time.perf_counter()
-        run_batch(_controller(), EtaGaussian(_STD), x0, steps * _PERIOD, _PERIOD, seed=0, threads=threads,
-                  noise_source=noise_source)
+        run_batch(
+            _controller(),
+            EtaGaussian(_STD),
+            x0,
+            steps * _PERIOD,
+            _PERIOD,
+            seed=0,
+            threads=threads,
+            noise_source=noise_source,
+        )
         rates.append(n * steps / (time.perf_counter() - t))
     if runs is not None:
         runs.extend(rates)
@@ -124,8 +161,17 @@ def _bench_numpy(n: int, steps: int) -> float:
 
     x0 = _x0(n)
     t = time.perf_counter()
-    simulate(RigidBodyKinematics(), _controller(), x0, steps * _PERIOD, period=_PERIOD, measurement=EtaGaussian(_STD),
-             seed=0, save="summary", backend="numpy")
+    simulate(
+        RigidBodyKinematics(),
+        _controller(),
+        x0,
+        steps * _PERIOD,
+        period=_PERIOD,
+        measurement=EtaGaussian(_STD),
+        seed=0,
+        save="summary",
+        backend="numpy",
+    )
     return n * steps / (time.perf_counter() - t)
 
 
@@ -172,8 +218,7 @@ def _bench_solve_ivp(n: int, steps: int) -> float:
             m = c.initial_memory(0.0, y)[..., 0] if m is None else m
             m = c.update(0.0, y, m[..., None])[..., 0]
             w = c.twist(y, m)
-            sol = solve_ivp(lambda t, q: 0.5 * mul(q, w), (k * _PERIOD, (k + 1) * _PERIOD), x,
-                            rtol=1e-10, atol=1e-12)
+            sol = solve_ivp(lambda t, q: 0.5 * mul(q, w), (k * _PERIOD, (k + 1) * _PERIOD), x, rtol=1e-10, atol=1e-12)
             x = sol.y[:, -1]
     return n * steps / (time.perf_counter() - t0)
 
@@ -233,13 +278,22 @@ def machine() -> dict[str, Any]:
         ncpu = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover
         ncpu = os.cpu_count()
-    return {"cpu": cpu, "cpus_available": ncpu, "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
-            "loadavg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
+    return {
+        "cpu": cpu,
+        "cpus_available": ncpu,
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "loadavg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+    }
 
 
-def run_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None = None, progress: Callable[[str],
-              object] | None = None) -> dict[str, Any]:
+def run_bench(
+    quick: bool = False,
+    sizes: Mapping[str, tuple[int, int]] | None = None,
+    progress: Callable[[str], object] | None = None,
+) -> dict[str, Any]:
     """Run every measurement and return the JSON-ready result dict.
 
     Keys: ``kernel_traj_steps_per_s``, ``numpy_traj_steps_per_s``, ``baselines``
@@ -259,8 +313,7 @@ def run_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None =
     results["kernel"] = _bench_kernel(*sizes["kernel"], runs=runs["kernel"])
     if "kernel_pcg64" in sizes:
         say("kernel_pcg64")
-        results["kernel_pcg64"] = _bench_kernel(*sizes["kernel_pcg64"], noise_source="pcg64",
-                                                runs=runs["kernel_pcg64"])
+        results["kernel_pcg64"] = _bench_kernel(*sizes["kernel_pcg64"], noise_source="pcg64", runs=runs["kernel_pcg64"])
     say("numpy")
     results["numpy"] = _bench_numpy(*sizes["numpy"])
     try:
@@ -282,9 +335,14 @@ def run_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None =
         "sizes": {name: list(sizes[name]) for name in results},
         "repeats": {name: v for name, v in runs.items() if v},
         "machine": machine(),
-        "case": {"law": "hybrid (k1 = k2 = 1, delta = 0.3)", "noise": f"eta_gaussian std={_STD}",
-                 "kernel_noise_source": "counter", "kernel_pcg64_noise_source": "pcg64",
-                 "period": _PERIOD, "quick": bool(quick)},
+        "case": {
+            "law": "hybrid (k1 = k2 = 1, delta = 0.3)",
+            "noise": f"eta_gaussian std={_STD}",
+            "kernel_noise_source": "counter",
+            "kernel_pcg64_noise_source": "pcg64",
+            "period": _PERIOD,
+            "quick": bool(quick),
+        },
     }
     if dyn is not None:
         out["dynamics_traj_steps_per_s"] = dyn["baselines"]["dynamics"]
@@ -307,22 +365,39 @@ def _sweep_kernel_pass(spec: Any) -> tuple[int, float]:
     cells = []
     for c in range(spec.n_cells):
         p = S.cell_parameters(spec, c)
-        kw = {pre: {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith(pre + ".") and k != pre + ".kind"}
-              for pre in ("controller", "noise")}
+        kw = {
+            pre: {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith(pre + ".") and k != pre + ".kind"}
+            for pre in ("controller", "noise")
+        }
         ctrl = CONTROLLERS[p["controller.kind"]](**kw["controller"])
         cells.append((ctrl, MEASUREMENTS[p["noise.kind"]](**kw["noise"]), p))
     steps = 0
     t = time.perf_counter()
     for ctrl, meas, p in cells:
         h0 = spec.base["h0"] if spec.base["h0"] is not None else getattr(ctrl, "h0", None)
-        run_batch(ctrl, meas, x0, p["horizon"], p["period"], seed=spec.seed, trial_ids=ids, h0=h0,
-                  angle_tol=spec.angle_tol, translation_tol=spec.translation_tol, noise_source=spec.noise_source)
+        run_batch(
+            ctrl,
+            meas,
+            x0,
+            p["horizon"],
+            p["period"],
+            seed=spec.seed,
+            trial_ids=ids,
+            h0=h0,
+            angle_tol=spec.angle_tol,
+            translation_tol=spec.translation_tol,
+            noise_source=spec.noise_source,
+        )
         steps += spec.trials * S._steps(p["period"], p["horizon"])
     return steps, time.perf_counter() - t
 
 
-def run_sweep_bench(files: Sequence[str] = SWEEP_FILES, trials: int | None = None, repeats: int = _REPEATS,
-                    progress: Callable[[str], object] | None = None) -> dict[str, Any]:
+def run_sweep_bench(
+    files: Sequence[str] = SWEEP_FILES,
+    trials: int | None = None,
+    repeats: int = _REPEATS,
+    progress: Callable[[str], object] | None = None,
+) -> dict[str, Any]:
     """End-to-end sweep throughput against the kernel's on the same trials, measured in one run.
 
     Parameters
@@ -373,9 +448,15 @@ def run_sweep_bench(files: Sequence[str] = SWEEP_FILES, trials: int | None = Non
                 e2e.append(steps / (time.perf_counter() - t))
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
-        out[path.name] = {"traj_steps": steps, "cells": spec.n_cells, "trials": spec.trials,
-                          "end_to_end_traj_steps_per_s": max(e2e), "kernel_traj_steps_per_s": max(kern),
-                          "ratio": max(e2e) / max(kern), "repeats": {"end_to_end": e2e, "kernel": kern}}
+        out[path.name] = {
+            "traj_steps": steps,
+            "cells": spec.n_cells,
+            "trials": spec.trials,
+            "end_to_end_traj_steps_per_s": max(e2e),
+            "kernel_traj_steps_per_s": max(kern),
+            "ratio": max(e2e) / max(kern),
+            "repeats": {"end_to_end": e2e, "kernel": kern},
+        }
     return {"files": out, "machine": machine()}
 
 
@@ -384,13 +465,18 @@ def format_sweep_table(result: Mapping[str, Any]) -> str:
     lines = [f"{'sweep (local)':<26} {'cells x trials':>15} {'end-to-end/s':>13} {'kernel/s':>11} {'ratio':>6}"]
     for name, r in result["files"].items():
         size = f"{r['cells']} x {r['trials']}"
-        lines.append(f"{name:<26} {size:>15} {r['end_to_end_traj_steps_per_s']:>13.3e} "
-                     f"{r['kernel_traj_steps_per_s']:>11.3e} {r['ratio']:>6.2f}")
+        lines.append(
+            f"{name:<26} {size:>15} {r['end_to_end_traj_steps_per_s']:>13.3e} "
+            f"{r['kernel_traj_steps_per_s']:>11.3e} {r['ratio']:>6.2f}"
+        )
     return "\n".join(lines)
 
 
-def run_dynamics_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]] | None = None,
-                       progress: Callable[[str], object] | None = None) -> dict[str, Any]:
+def run_dynamics_bench(
+    quick: bool = False,
+    sizes: Mapping[str, tuple[int, int]] | None = None,
+    progress: Callable[[str], object] | None = None,
+) -> dict[str, Any]:
     """The dynamic-level measurements (those of :data:`DYNAMICS` in ``sizes``; ``dynamics`` required).
 
     Returns ``baselines`` (name -> traj-steps/s), ``ratios`` (``dynamics``
@@ -414,10 +500,13 @@ def run_dynamics_bench(quick: bool = False, sizes: Mapping[str, tuple[int, int]]
         "ratios": {f"dynamics/{name}": d / v for name, v in dyn.items() if name != "dynamics"},
         "sizes": {name: list(sizes[name]) for name in dyn},
         "repeats": {name: v for name, v in dyn_runs.items() if v},
-        "case": {"plant": "rigid_body_dynamics (Filipe-Tsiotras spacecraft: m = 100 kg, their J), 1 CF4 step",
-                 "law": "hybrid_wrench (c = 4.75, k_p = 1.75, k_omega = 15, k_v = 17.5, delta = 0.4)",
-                 "noise": f"eta_gaussian std={_DYN_STD[0]} + twist_gaussian std_omega={_DYN_STD[1]} "
-                          f"std_v={_DYN_STD[2]}", "period": _PERIOD, "noise_source": "counter (dynamics_pcg64: pcg64)"},
+        "case": {
+            "plant": "rigid_body_dynamics (Filipe-Tsiotras spacecraft: m = 100 kg, their J), 1 CF4 step",
+            "law": "hybrid_wrench (c = 4.75, k_p = 1.75, k_omega = 15, k_v = 17.5, delta = 0.4)",
+            "noise": f"eta_gaussian std={_DYN_STD[0]} + twist_gaussian std_omega={_DYN_STD[1]} std_v={_DYN_STD[2]}",
+            "period": _PERIOD,
+            "noise_source": "counter (dynamics_pcg64: pcg64)",
+        },
     }
 
 
@@ -443,6 +532,8 @@ def format_table(result: Mapping[str, Any]) -> str:
     if result.get("sweep"):
         lines.append(format_sweep_table(result["sweep"]))
     m = result["machine"]
-    lines.append(f"machine: {m['cpu']}, {m['cpus_available']} CPUs, numba {m['numba']}, numpy {m['numpy']}, "
-                 f"load average {m.get('loadavg')}")
+    lines.append(
+        f"machine: {m['cpu']}, {m['cpus_available']} CPUs, numba {m['numba']}, numpy {m['numpy']}, "
+        f"load average {m.get('loadavg')}"
+    )
     return "\n".join(lines)

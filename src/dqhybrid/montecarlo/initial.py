@@ -59,7 +59,8 @@ def _draw_py(k0, k1, ids, q, u):  # type: ignore[no-untyped-def]  # compiled by 
 
 #: The compiled entry point of :func:`_draw_py` (``nogil``, cached on disk; compiled on first use).
 _draw: Callable[[np.uint64, np.uint64, NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]], None] = (
-    cached_entry(_draw_py, source_tag(_crng, __file__)))
+    cached_entry(_draw_py, source_tag(_crng, __file__))
+)
 
 
 def random_poses(seed: int, trial_ids: ArrayLike, translation_scale: float = 1.0) -> NDArray[np.float64]:

@@ -30,11 +30,23 @@ if TYPE_CHECKING:
 __all__ = ["run_batch", "SUBNORMAL_FLUSH", "V_INCREASE_TOL", "warmup"]
 
 
-def run_batch(controller: Controller, measurement: MeasurementModel | None, x0: RealArrayLike, horizon: float,
-              period: float, *, seed: int | Sequence[int] | None, trial_ids: ArrayLike | None = None,
-              h0: RealArrayLike | None = None, threads: int | None = None, block: int = 128,
-              chunk_steps: int | None = None, angle_tol: float = 1e-2, translation_tol: float = 1e-2,
-              noise_source: str = "pcg64") -> Summary:
+def run_batch(
+    controller: Controller,
+    measurement: MeasurementModel | None,
+    x0: RealArrayLike,
+    horizon: float,
+    period: float,
+    *,
+    seed: int | Sequence[int] | None,
+    trial_ids: ArrayLike | None = None,
+    h0: RealArrayLike | None = None,
+    threads: int | None = None,
+    block: int = 128,
+    chunk_steps: int | None = None,
+    angle_tol: float = 1e-2,
+    translation_tol: float = 1e-2,
+    noise_source: str = "pcg64",
+) -> Summary:
     r"""Simulate ``N`` sampled-data rigid-body trajectories on the compiled backend; their summaries.
 
     Parameters
@@ -96,11 +108,25 @@ def run_batch(controller: Controller, measurement: MeasurementModel | None, x0: 
             raise ValueError(f"Expected h0 in {{-1, 1}}, got {h0!r}")
     if not hasattr(controller, "output_kind"):
         raise TypeError(f"Expected controller to be a dqhybrid.control.Controller, got {type(controller).__name__}")
-    sol = simulate(RigidBodyKinematics(), controller, np.broadcast_to(x0, (ntr, 8)), horizon, period=period,
-                   measurement=_noise.NoNoise() if measurement is None else measurement, seed=seed,
-                   trial_ids=trial_ids, noise_source=noise_source, save="summary", backend="compiled",
-                   memory0=memory0, angle_tol=angle_tol, translation_tol=translation_tol, threads=threads,
-                   block=block, chunk_steps=chunk_steps)
+    sol = simulate(
+        RigidBodyKinematics(),
+        controller,
+        np.broadcast_to(x0, (ntr, 8)),
+        horizon,
+        period=period,
+        measurement=_noise.NoNoise() if measurement is None else measurement,
+        seed=seed,
+        trial_ids=trial_ids,
+        noise_source=noise_source,
+        save="summary",
+        backend="compiled",
+        memory0=memory0,
+        angle_tol=angle_tol,
+        translation_tol=translation_tol,
+        threads=threads,
+        block=block,
+        chunk_steps=chunk_steps,
+    )
     return cast(Summary, sol.summary)  # a sampled run has its summary
 
 
@@ -113,5 +139,13 @@ def warmup(noise_source: str = "pcg64") -> None:
     """
     from dqhybrid.control import HybridHysteresis
 
-    run_batch(HybridHysteresis(1.0, 1.0, 0.3), _noise.EtaGaussian(0.1), np.eye(8)[0], 0.02, 0.01,
-              seed=0, threads=1, noise_source=noise_source)
+    run_batch(
+        HybridHysteresis(1.0, 1.0, 0.3),
+        _noise.EtaGaussian(0.1),
+        np.eye(8)[0],
+        0.02,
+        0.01,
+        seed=0,
+        threads=1,
+        noise_source=noise_source,
+    )

@@ -136,11 +136,18 @@ MIN_CHUNK_TRIALS = 256
 #: Seconds to wait for an existing Dask scheduler (``scheduler=``, ``--scheduler``) to answer.
 SCHEDULER_TIMEOUT_S = 10.0
 
-_TOP_KEYS = {"seed", "trials", "chunk_trials", "chattering_threshold", "angle_tol", "translation_tol",
-             "noise_source", "base", "grid"}
+_TOP_KEYS = {
+    "seed",
+    "trials",
+    "chunk_trials",
+    "chattering_threshold",
+    "angle_tol",
+    "translation_tol",
+    "noise_source",
+    "base",
+    "grid",
+}
 _BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
-
-
 
 
 class SweepError(ValueError):
@@ -177,9 +184,13 @@ class SweepSpec:
     @property
     def digest(self) -> str:
         """Hash of everything that determines the results (not the chunking)."""
-        payload = {"seed": self.seed, "trials": self.trials, "base": self.base,
-                   "grid": [[k, list(v)] for k, v in self.grid],
-                   "tol": [self.angle_tol, self.translation_tol]}
+        payload = {
+            "seed": self.seed,
+            "trials": self.trials,
+            "base": self.base,
+            "grid": [[k, list(v)] for k, v in self.grid],
+            "tol": [self.angle_tol, self.translation_tol],
+        }
         if self.noise_source != "pcg64":  # (digests of pcg64 sweeps are those of files without the key)
             payload["noise_source"] = self.noise_source
         if self.base["initial"]["kind"] == "uniform_random":  # the random poses' stream (not the PCG64 one of old)
@@ -303,12 +314,18 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     def check_param(key: str, name: str, value: object, table_kind: object) -> Any:
         return declared[name].check_file_value(key, value, expected)
 
-    controller = table("controller", base_in["controller"], CONTROLLERS,
-                       tuple(k for k, c in CONTROLLERS.items() if c.kernels and c.output_kind == "body_twist"))
+    controller = table(
+        "controller",
+        base_in["controller"],
+        CONTROLLERS,
+        tuple(k for k, c in CONTROLLERS.items() if c.kernels and c.output_kind == "body_twist"),
+    )
     # a sweep runs on the compiled backend: the models with a compiled kernel
     noise = table("noise", base_in["noise"], MEASUREMENTS, tuple(k for k, m in MEASUREMENTS.items() if m.kernels))
-    for prefix, registry, kind in (("controller", CONTROLLERS, controller["kind"]),
-                                   ("noise", MEASUREMENTS, noise["kind"])):
+    for prefix, registry, kind in (
+        ("controller", CONTROLLERS, controller["kind"]),
+        ("noise", MEASUREMENTS, noise["kind"]),
+    ):
         for p in registry.schema(kind):
             if p.kind in ("real", "int", "bool") or (p.kind == "choice" and p.name != "kind"):
                 declared[f"{prefix}.{p.name}"] = p
@@ -320,8 +337,9 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         fail("base.horizon", base_in["horizon"], "expected horizon > 0")
     init = base_in["initial"]
     if not isinstance(init, dict) or init.get("kind") not in ("fixed", "uniform_random"):
-        fail("base.initial.kind", init.get("kind") if isinstance(init, dict) else init,
-             "allowed: fixed, uniform_random")
+        fail(
+            "base.initial.kind", init.get("kind") if isinstance(init, dict) else init, "allowed: fixed, uniform_random"
+        )
     if init["kind"] == "fixed":
         unknown("base.initial.", {k: v for k, v in init.items() if k != "kind"}, {"pose"})
         pose = init.get("pose")
@@ -344,8 +362,14 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         if isinstance(h0, bool) or h0 not in (1, -1):
             fail("base.h0", h0, "allowed: 1, -1")
         h0 = float(h0)
-    base = {"controller": controller, "noise": noise, "period": period, "horizon": horizon,
-            "initial": initial, "h0": h0}
+    base = {
+        "controller": controller,
+        "noise": noise,
+        "period": period,
+        "horizon": horizon,
+        "initial": initial,
+        "h0": h0,
+    }
 
     grid_in = doc.get("grid", {})
     if not isinstance(grid_in, dict):
@@ -367,9 +391,18 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
             else:
                 checked.append(check_param(f"grid.{key}", key, v, None))
         grid.append((key, tuple(checked)))
-    spec = SweepSpec(source=source, seed=seed, trials=trials, chunk_trials=chunk_trials,
-                     chattering_threshold=thr, angle_tol=angle_tol, translation_tol=translation_tol,
-                     base=base, grid=tuple(grid), noise_source=noise_source)
+    spec = SweepSpec(
+        source=source,
+        seed=seed,
+        trials=trials,
+        chunk_trials=chunk_trials,
+        chattering_threshold=thr,
+        angle_tol=angle_tol,
+        translation_tol=translation_tol,
+        base=base,
+        grid=tuple(grid),
+        noise_source=noise_source,
+    )
     _check_size(spec, fail)
     return spec
 
@@ -399,8 +432,12 @@ def _check_size(spec: SweepSpec, fail: Callable[[str, object, str], NoReturn]) -
     n_cells = spec.n_cells
     if n_cells > MAX_CHUNKS:
         sizes = " x ".join(str(len(v)) for _, v in spec.grid)
-        fail("grid", f"{sizes} values", f"{n_cells:.3g} cells, more than the limit of {MAX_CHUNKS:.0e} "
-             f"(MAX_CHUNKS: each cell is at least one chunk)")
+        fail(
+            "grid",
+            f"{sizes} values",
+            f"{n_cells:.3g} cells, more than the limit of {MAX_CHUNKS:.0e} "
+            f"(MAX_CHUNKS: each cell is at least one chunk)",
+        )
     work = 0
     for period, horizon, cells in _step_classes(spec):
         ratio = horizon / period  # (may overflow to inf: then it is over the limit)
@@ -408,26 +445,42 @@ def _check_size(spec: SweepSpec, fail: Callable[[str, object, str], NoReturn]) -
             raise SweepError(
                 f"{spec.source}: {hkey} = {horizon!r}, {pkey} = {period!r}: horizon / period = {ratio:.3g} samples "
                 f"per trial, more than the limit of {MAX_STEPS_PER_TRIAL:.0e} (MAX_STEPS_PER_TRIAL); estimated work "
-                f"{ratio * spec.trials * cells:.3g} trajectory-steps for the {cells} cell(s) with this period")
+                f"{ratio * spec.trials * cells:.3g} trajectory-steps for the {cells} cell(s) with this period"
+            )
         if horizon < period:
             fail("base.horizon", horizon, f"expected horizon >= period ({period}) in every cell")
         if abs(ratio - round(ratio)) > PERIOD_TOLERANCE * ratio:
-            fail("base.horizon", horizon, f"expected a whole number of periods in every cell, got horizon / "
-                 f"period = {ratio:.6g} (period {period:g})")
+            fail(
+                "base.horizon",
+                horizon,
+                f"expected a whole number of periods in every cell, got horizon / "
+                f"period = {ratio:.6g} (period {period:g})",
+            )
         work += _steps(period, horizon) * cells
     if spec.trials > MAX_TRIALS:
-        fail("trials", spec.trials, f"more than the limit of {MAX_TRIALS:.0e} trials per cell (MAX_TRIALS); estimated "
-             f"work {work * spec.trials:.3g} trajectory-steps over {n_cells} cell(s)")
+        fail(
+            "trials",
+            spec.trials,
+            f"more than the limit of {MAX_TRIALS:.0e} trials per cell (MAX_TRIALS); estimated "
+            f"work {work * spec.trials:.3g} trajectory-steps over {n_cells} cell(s)",
+        )
     work *= spec.trials
     if work > MAX_TRAJ_STEPS:
-        fail("trials", spec.trials, f"estimated work {work:.3g} trajectory-steps (trials x samples over {n_cells} "
-             f"cell(s)), more than the limit of {MAX_TRAJ_STEPS:.0e} (MAX_TRAJ_STEPS, about a day at 1e8 "
-             f"trajectory-steps/s)")
+        fail(
+            "trials",
+            spec.trials,
+            f"estimated work {work:.3g} trajectory-steps (trials x samples over {n_cells} "
+            f"cell(s)), more than the limit of {MAX_TRAJ_STEPS:.0e} (MAX_TRAJ_STEPS, about a day at 1e8 "
+            f"trajectory-steps/s)",
+        )
     n_chunks = _count_chunks(spec, spec.chunk_trials)
     if n_chunks > MAX_CHUNKS:
-        fail("chunk_trials", "auto" if spec.chunk_trials is None else spec.chunk_trials,
-             f"{n_chunks:.3g} chunks of {spec.trials} trials x {n_cells} cell(s), more than the limit of "
-             f"{MAX_CHUNKS:.0e} (MAX_CHUNKS); expected a larger chunk_trials (or fewer cells)")
+        fail(
+            "chunk_trials",
+            "auto" if spec.chunk_trials is None else spec.chunk_trials,
+            f"{n_chunks:.3g} chunks of {spec.trials} trials x {n_cells} cell(s), more than the limit of "
+            f"{MAX_CHUNKS:.0e} (MAX_CHUNKS); expected a larger chunk_trials (or fewer cells)",
+        )
 
 
 # ---------------------------------------------------------------------------
@@ -468,8 +521,9 @@ def chunk_size(spec: SweepSpec, steps: int, chunk_trials: int | None = None) -> 
 
 def _count_chunks(spec: SweepSpec, chunk_trials: int | None) -> int:
     """Number of chunks of :func:`chunk_plan` (computed, not enumerated)."""
-    return sum(cells * -(-spec.trials // chunk_size(spec, _steps(p, h), chunk_trials))
-               for p, h, cells in _step_classes(spec))
+    return sum(
+        cells * -(-spec.trials // chunk_size(spec, _steps(p, h), chunk_trials)) for p, h, cells in _step_classes(spec)
+    )
 
 
 def _chunking(spec: SweepSpec, chunk_trials: int | None) -> dict[str, Any]:
@@ -496,9 +550,11 @@ def chunk_plan(spec: SweepSpec, chunk_trials: int | None = None) -> list[tuple[i
     n_chunks = _count_chunks(spec, chunk_trials)
     if n_chunks > MAX_CHUNKS:
         given = spec.chunk_trials if chunk_trials is None else chunk_trials
-        raise SweepError(f"{spec.source}: chunk_trials = {'auto' if given is None else given}: {n_chunks:.3g} chunks "
-                         f"of {spec.trials} trials x {spec.n_cells} cell(s), more than the limit of {MAX_CHUNKS:.0e} "
-                         f"(MAX_CHUNKS); expected a larger chunk_trials")
+        raise SweepError(
+            f"{spec.source}: chunk_trials = {'auto' if given is None else given}: {n_chunks:.3g} chunks "
+            f"of {spec.trials} trials x {spec.n_cells} cell(s), more than the limit of {MAX_CHUNKS:.0e} "
+            f"(MAX_CHUNKS); expected a larger chunk_trials"
+        )
     sizes = {(p, h): chunk_size(spec, _steps(p, h), chunk_trials) for p, h, _ in _step_classes(spec)}
     plan: list[tuple[int, int, int]] = []
     for c in range(spec.n_cells):
@@ -523,8 +579,9 @@ def _initial_states(spec: SweepSpec, root_seed: int, trial_ids: NDArray[np.int64
     return random_poses(root_seed, ids, init["translation_scale"])
 
 
-def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids: ArrayLike, *,
-              threads: int | None = None) -> pa.Table:
+def run_chunk(
+    spec: SweepSpec, root_seed: int, cell_index: int, trial_ids: ArrayLike, *, threads: int | None = None
+) -> pa.Table:
     """Simulate trials ``trial_ids`` of cell ``cell_index``; one row per trial.
 
     Pure: the table depends only on the arguments (not on ``threads``). Columns:
@@ -540,22 +597,39 @@ def run_chunk(spec: SweepSpec, root_seed: int, cell_index: int, trial_ids: Array
     controller = CONTROLLERS[p["controller.kind"]](**ctrl_kw)
     measurement = MEASUREMENTS[p["noise.kind"]](**noise_kw)
     x0 = _initial_states(spec, root_seed, trial_ids)
-    s = run_batch(controller, measurement, x0, p["horizon"], p["period"], seed=root_seed,
-                  trial_ids=trial_ids, h0=spec.base["h0"] if spec.base["h0"] is not None else getattr(controller, "h0", None),
-                  threads=threads,
-                  angle_tol=spec.angle_tol, translation_tol=spec.translation_tol, noise_source=spec.noise_source)
+    s = run_batch(
+        controller,
+        measurement,
+        x0,
+        p["horizon"],
+        p["period"],
+        seed=root_seed,
+        trial_ids=trial_ids,
+        h0=spec.base["h0"] if spec.base["h0"] is not None else getattr(controller, "h0", None),
+        threads=threads,
+        angle_tol=spec.angle_tol,
+        translation_tol=spec.translation_tol,
+        noise_source=spec.noise_source,
+    )
     n = trial_ids.size
     cols = {"cell": pa.array(np.full(n, cell_index, np.int64)), "trial": pa.array(trial_ids)}
     for k, v in p.items():
         cols[k] = pa.array([v] * n)
     nearer = np.where(x0[:, 0] >= 0.0, 1.0, -1.0)
     converged = ~np.isnan(s.convergence_time)
-    cols.update({
-        "eta0": x0[:, 0], "n_switches": s.n_switches, "first_switch_time": s.first_switch_time,
-        "last_switch_time": s.last_switch_time, "convergence_time": s.convergence_time,
-        "effort": s.effort, "rotation_travelled": s.rotation_travelled, "v_increases": s.v_increases,
-        "final_memory": s.final_memory,
-    })
+    cols.update(
+        {
+            "eta0": x0[:, 0],
+            "n_switches": s.n_switches,
+            "first_switch_time": s.first_switch_time,
+            "last_switch_time": s.last_switch_time,
+            "convergence_time": s.convergence_time,
+            "effort": s.effort,
+            "rotation_travelled": s.rotation_travelled,
+            "v_increases": s.v_increases,
+            "final_memory": s.final_memory,
+        }
+    )
     for c in range(8):
         cols[f"final_x{c}"] = s.final_x[:, c]
     cols["converged"] = converged
@@ -623,8 +697,9 @@ def _check_out_dir(out_dir: Path, resume: bool) -> dict[str, Any] | None:
         mpath = out_dir / "sweep.json"
         if mpath.is_file():
             if not resume:
-                raise FileExistsError(f"{out_dir} already holds sweep results; pass resume=True (--resume) or another "
-                                      f"directory")
+                raise FileExistsError(
+                    f"{out_dir} already holds sweep results; pass resume=True (--resume) or another directory"
+                )
             try:
                 manifest = json.loads(mpath.read_text(encoding="utf-8"))
                 if not isinstance(manifest, dict):
@@ -637,8 +712,10 @@ def _check_out_dir(out_dir: Path, resume: bool) -> dict[str, Any] | None:
             except OSError as exc:
                 raise OutDirError(f"{where}: cannot list it ({exc.strerror})") from None
             if entries:
-                raise OutDirError(f"{where}: it is a non-empty directory without a sweep.json (not a sweep's results); "
-                                  f"expected a new or empty directory, or a sweep's result directory")
+                raise OutDirError(
+                    f"{where}: it is a non-empty directory without a sweep.json (not a sweep's results); "
+                    f"expected a new or empty directory, or a sweep's result directory"
+                )
         probe = out_dir
     else:
         probe = next(a for a in out_dir.absolute().parents if a.exists())
@@ -653,8 +730,9 @@ def _check_out_dir(out_dir: Path, resume: bool) -> dict[str, Any] | None:
     return manifest
 
 
-def _run_chunk_job(spec: SweepSpec, cell: int, start: int, stop: int, threads: int | None) -> tuple[int, int, int,
-                   pa.Table]:
+def _run_chunk_job(
+    spec: SweepSpec, cell: int, start: int, stop: int, threads: int | None
+) -> tuple[int, int, int, pa.Table]:
     return cell, start, stop, run_chunk(spec, spec.seed, cell, np.arange(start, stop), threads=threads)
 
 
@@ -735,9 +813,17 @@ def run_sweep(
     return summary
 
 
-def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], manifest: dict[str, Any],
-              backend: str, workers: int | None, client: Any, quiet: bool,
-              on_chunk_done: Callable[[int, int, int], object] | None) -> dict[str, pa.Table]:
+def _run_todo(
+    spec: SweepSpec,
+    out_dir: Path,
+    todo: list[tuple[int, int, int]],
+    manifest: dict[str, Any],
+    backend: str,
+    workers: int | None,
+    client: Any,
+    quiet: bool,
+    on_chunk_done: Callable[[int, int, int], object] | None,
+) -> dict[str, pa.Table]:
     """Write the manifest, then simulate and write the chunks of ``todo`` (see :func:`run_sweep`).
 
     Returns the :data:`_SUMMARY_COLUMNS` of each chunk written, by file name.
@@ -756,8 +842,9 @@ def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], 
 
     from tqdm import tqdm
 
-    bar = tqdm(total=total, initial=done0, unit="trial", disable=quiet, file=sys.stderr, dynamic_ncols=True,
-               desc="sweep")
+    bar = tqdm(
+        total=total, initial=done0, unit="trial", disable=quiet, file=sys.stderr, dynamic_ncols=True, desc="sweep"
+    )
     t0 = time.perf_counter()
     steps_done = 0
 
@@ -800,8 +887,9 @@ def _run_todo(spec: SweepSpec, out_dir: Path, todo: list[tuple[int, int, int]], 
     return fresh
 
 
-def _run_local(spec: SweepSpec, todo: list[tuple[int, int, int]],
-               finished: Callable[[int, int, int, pa.Table], None]) -> None:
+def _run_local(
+    spec: SweepSpec, todo: list[tuple[int, int, int]], finished: Callable[[int, int, int, pa.Table], None]
+) -> None:
     """The chunks of ``todo`` in order, each simulated while the previous one is written (in this thread).
 
     One chunk runs ahead in a helper thread (the kernel releases the GIL), so
@@ -844,8 +932,13 @@ def _dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
     in_main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
     try:  # (a Ctrl-C while the workers start is lost: press it again)
-        cluster = LocalCluster(n_workers=workers or 2, processes=True, threads_per_worker=1, dashboard_address=None,
-                               silence_logs=logging.CRITICAL)
+        cluster = LocalCluster(
+            n_workers=workers or 2,
+            processes=True,
+            threads_per_worker=1,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+        )
     finally:
         if in_main:
             signal.signal(signal.SIGINT, previous)
@@ -873,8 +966,10 @@ def _probe_scheduler(address: str) -> None:
         raise SchedulerError(f"--scheduler {address}: not a scheduler address ({exc})") from None
     except (TimeoutError, OSError) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {SCHEDULER_TIMEOUT_S:g} s "
-                             f"(SCHEDULER_TIMEOUT_S): {reason}") from None
+        raise SchedulerError(
+            f"cannot reach the Dask scheduler at {address} within {SCHEDULER_TIMEOUT_S:g} s "
+            f"(SCHEDULER_TIMEOUT_S): {reason}"
+        ) from None
 
 
 def read_results(out_dir: str | Path, columns: Iterable[str] | None = None) -> pa.Table:
@@ -944,13 +1039,22 @@ def summarize(table: pa.Table, spec: SweepSpec) -> pd.DataFrame:
         ct = ct[~np.isnan(ct)]
         q = np.quantile(ct, [0.5, 0.9]) if ct.size else [math.nan, math.nan]
         row = {"cell": int(cell), **cell_parameters(spec, int(cell))}
-        row.update({
-            "trials": n, "switches_mean": mean, "switches_ci_low": mean - half,
-            "switches_ci_high": mean + half, "p_chattering": pc, "p_chattering_ci_low": max(0.0, centre - w),
-            "p_chattering_ci_high": min(1.0, centre + w), "fraction_converged": ct.size / n,
-            "convergence_time_q50": q[0], "convergence_time_q90": q[1],
-            "fraction_nearer": float(nearer_all[sl].mean()), "v_increases_mean": float(vinc_all[sl].mean()),
-        })
+        row.update(
+            {
+                "trials": n,
+                "switches_mean": mean,
+                "switches_ci_low": mean - half,
+                "switches_ci_high": mean + half,
+                "p_chattering": pc,
+                "p_chattering_ci_low": max(0.0, centre - w),
+                "p_chattering_ci_high": min(1.0, centre + w),
+                "fraction_converged": ct.size / n,
+                "convergence_time_q50": q[0],
+                "convergence_time_q90": q[1],
+                "fraction_nearer": float(nearer_all[sl].mean()),
+                "v_increases_mean": float(vinc_all[sl].mean()),
+            }
+        )
         for k, v in row.items():
             out.setdefault(k, []).append(v)
     import pandas as pd

@@ -76,8 +76,15 @@ def fig_dyn_map(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figur
     top = max(float(shade.max()), 1e-12)
     for i in range(len(deltas)):
         for j in range(len(stds)):  # dark text on the bright (yellow) end of viridis, light elsewhere
-            ax.text(j, i, f"{grid[i, j]:.1f}", ha="center", va="center", fontsize=8,
-                    color="k" if shade[i, j] > 0.65 * top else "w")
+            ax.text(
+                j,
+                i,
+                f"{grid[i, j]:.1f}",
+                ha="center",
+                va="center",
+                fontsize=8,
+                color="k" if shade[i, j] > 0.65 * top else "w",
+            )
     ax.set_xticks(range(len(stds)), [f"{s:g}" for s in stds])
     ax.set_yticks(range(len(deltas)), [f"{d:g}" for d in deltas])
     ax.set_xlabel("std of the noise on η")
@@ -87,13 +94,31 @@ def fig_dyn_map(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figur
     return fig, [im]
 
 
-register_figures("mst", ("fig_mst_h_eta", fig_mst,
-                         "h η of the three laws without noise, per reading and example: the unwinding law's curve "
-                         "crossing to the other sign is the needless full turn; dashed: -δ of the hybrid law."))
-register_figures("spacecraft", ("fig_spacecraft", fig_spacecraft,
-                                "η and |p| from q0 (solid) and from -q0 (dashed, the same pose): the continuous "
-                                "law's two runs differ (it unwinds from -q0), the hybrid law's coincide (FT1, FT2)."))
-register_figures("dyn_robustness", ("fig_dyn_map", fig_dyn_map,
-                                    "Mean switches of the hybrid pose law over δ × noise std (colour on a log "
-                                    "scale): calm (dark) where δ is large against the noise, chattering where "
-                                    "it is small (DM1, DM2)."))
+register_figures(
+    "mst",
+    (
+        "fig_mst_h_eta",
+        fig_mst,
+        "h η of the three laws without noise, per reading and example: the unwinding law's curve "
+        "crossing to the other sign is the needless full turn; dashed: -δ of the hybrid law.",
+    ),
+)
+register_figures(
+    "spacecraft",
+    (
+        "fig_spacecraft",
+        fig_spacecraft,
+        "η and |p| from q0 (solid) and from -q0 (dashed, the same pose): the continuous "
+        "law's two runs differ (it unwinds from -q0), the hybrid law's coincide (FT1, FT2).",
+    ),
+)
+register_figures(
+    "dyn_robustness",
+    (
+        "fig_dyn_map",
+        fig_dyn_map,
+        "Mean switches of the hybrid pose law over δ × noise std (colour on a log "
+        "scale): calm (dark) where δ is large against the noise, chattering where "
+        "it is small (DM1, DM2).",
+    ),
+)

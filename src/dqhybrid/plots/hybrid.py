@@ -54,14 +54,10 @@ def _components(arc: HybridArc, components: Any) -> list[int]:
     try:
         comps = [int(c) for c in components]
     except (TypeError, ValueError) as exc:
-        raise TypeError(
-            f"Expected components to be None, an int or a sequence of ints, got {components!r}"
-        ) from exc
+        raise TypeError(f"Expected components to be None, an int or a sequence of ints, got {components!r}") from exc
     for c in comps:
         if not 0 <= c < n:
-            raise ValueError(
-                f"Expected components in range(0, {n}) (the state size), got {c}"
-            )
+            raise ValueError(f"Expected components in range(0, {n}) (the state size), got {c}")
     return comps
 
 
@@ -85,8 +81,15 @@ def _label_if_empty(ax: Any, xlabel: str, ylabel: str, zlabel: str | None = None
         ax.set_zlabel(zlabel)
 
 
-def plot_flows(arc: HybridArc, ax: Any = None, components: Any = None, *, jump_markers: bool = True,
-               labels: Sequence[str] | None = None, **line_kwargs: Any) -> dict[str, Any]:
+def plot_flows(
+    arc: HybridArc,
+    ax: Any = None,
+    components: Any = None,
+    *,
+    jump_markers: bool = True,
+    labels: Sequence[str] | None = None,
+    **line_kwargs: Any,
+) -> dict[str, Any]:
     r"""Plot state components against ordinary time ``t`` (HyEQ's ``plotFlows``).
 
     Each component is one line broken at every jump (NaN between flow
@@ -136,18 +139,25 @@ def plot_flows(arc: HybridArc, ax: Any = None, components: Any = None, *, jump_m
         out["flows"].append(line)
         if jump_markers and k.size:
             color = line.get_color()
-            (pre,) = ax.plot(arc.t[k], arc.x[k, c], linestyle="none", marker="o",
-                             color=color, markersize=4)
-            (post,) = ax.plot(arc.t[k + 1], arc.x[k + 1, c], linestyle="none", marker="o",
-                              markerfacecolor="none", color=color, markersize=4)
+            (pre,) = ax.plot(arc.t[k], arc.x[k, c], linestyle="none", marker="o", color=color, markersize=4)
+            (post,) = ax.plot(
+                arc.t[k + 1],
+                arc.x[k + 1, c],
+                linestyle="none",
+                marker="o",
+                markerfacecolor="none",
+                color=color,
+                markersize=4,
+            )
             out["jumps_from"].append(pre)
             out["jumps_to"].append(post)
     _label_if_empty(ax, "t", "x")
     return out
 
 
-def plot_jumps(arc: HybridArc, ax: Any = None, components: Any = None, *, jump_lines: bool = True,
-               **line_kwargs: Any) -> dict[str, Any]:
+def plot_jumps(
+    arc: HybridArc, ax: Any = None, components: Any = None, *, jump_lines: bool = True, **line_kwargs: Any
+) -> dict[str, Any]:
     r"""Plot state components against the jump count ``j`` (HyEQ's ``plotJumps``).
 
     A flow keeps ``j`` fixed, so it is drawn at abscissa ``j`` over the values
@@ -185,10 +195,16 @@ def plot_jumps(arc: HybridArc, ax: Any = None, components: Any = None, *, jump_l
         out["flows"].append(line)
         if k.size:
             color = line.get_color()
-            (pre,) = ax.plot(j_float[k], arc.x[k, c], linestyle="none", marker="o",
-                             color=color, markersize=4)
-            (post,) = ax.plot(j_float[k + 1], arc.x[k + 1, c], linestyle="none", marker="o",
-                              markerfacecolor="none", color=color, markersize=4)
+            (pre,) = ax.plot(j_float[k], arc.x[k, c], linestyle="none", marker="o", color=color, markersize=4)
+            (post,) = ax.plot(
+                j_float[k + 1],
+                arc.x[k + 1, c],
+                linestyle="none",
+                marker="o",
+                markerfacecolor="none",
+                color=color,
+                markersize=4,
+            )
             out["jumps_from"].append(pre)
             out["jumps_to"].append(post)
             if jump_lines:
@@ -200,8 +216,9 @@ def plot_jumps(arc: HybridArc, ax: Any = None, components: Any = None, *, jump_l
     return out
 
 
-def plot_hybrid_arc(arc: HybridArc, component: int = 0, ax: Any = None, *, jump_lines: bool = True,
-                    **line_kwargs: Any) -> dict[str, Any]:
+def plot_hybrid_arc(
+    arc: HybridArc, component: int = 0, ax: Any = None, *, jump_lines: bool = True, **line_kwargs: Any
+) -> dict[str, Any]:
     r"""Plot one component over the hybrid time domain in 3D: ``(t, j, x)``.
 
     Parameters
@@ -240,10 +257,17 @@ def plot_hybrid_arc(arc: HybridArc, component: int = 0, ax: Any = None, *, jump_
     k = arc.jump_indices
     if k.size:
         color = line.get_color()
-        (pre,) = ax.plot(arc.t[k], j_float[k], arc.x[k, c], linestyle="none", marker="o",
-                         color=color, markersize=4)
-        (post,) = ax.plot(arc.t[k + 1], j_float[k + 1], arc.x[k + 1, c], linestyle="none",
-                          marker="o", markerfacecolor="none", color=color, markersize=4)
+        (pre,) = ax.plot(arc.t[k], j_float[k], arc.x[k, c], linestyle="none", marker="o", color=color, markersize=4)
+        (post,) = ax.plot(
+            arc.t[k + 1],
+            j_float[k + 1],
+            arc.x[k + 1, c],
+            linestyle="none",
+            marker="o",
+            markerfacecolor="none",
+            color=color,
+            markersize=4,
+        )
         out["jumps_from"].append(pre)
         out["jumps_to"].append(post)
         if jump_lines:
@@ -257,8 +281,9 @@ def plot_hybrid_arc(arc: HybridArc, component: int = 0, ax: Any = None, *, jump_
     return out
 
 
-def plot_hybrid_time_domain(arc: HybridArc, ax: Any = None, *, jump_lines: bool = True,
-                            **line_kwargs: Any) -> dict[str, Any]:
+def plot_hybrid_time_domain(
+    arc: HybridArc, ax: Any = None, *, jump_lines: bool = True, **line_kwargs: Any
+) -> dict[str, Any]:
     r"""Plot the hybrid time domain :math:`E = \bigcup_j [t_j, t_{j+1}] \times \{j\}`.
 
     Each flow interval is a horizontal segment at height ``j`` with markers at
@@ -294,8 +319,9 @@ def plot_hybrid_time_domain(arc: HybridArc, ax: Any = None, *, jump_lines: bool 
     (line,) = ax.plot(t_seg, j_seg, **kwargs)
     color = line.get_color()
     ends = np.union1d(starts, stops)
-    (marks,) = ax.plot(arc.t[ends], arc.j[ends].astype(np.float64), linestyle="none",
-                       marker="o", color=color, markersize=4)
+    (marks,) = ax.plot(
+        arc.t[ends], arc.j[ends].astype(np.float64), linestyle="none", marker="o", color=color, markersize=4
+    )
     out = {"intervals": [line], "endpoints": [marks], "jump_lines": []}
     k = arc.jump_indices
     if jump_lines and k.size:

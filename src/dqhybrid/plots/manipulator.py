@@ -28,8 +28,14 @@ from dqhybrid.algebra._validation import as_dq, check_unit_dq
 if TYPE_CHECKING:
     from dqhybrid.robots import SerialManipulator
 
-__all__ = ["plot_manipulator", "plot_manipulator_snapshots", "animate_manipulator", "ManipulatorAnimation",
-           "tidy_3d_axes", "MAX_3D_TICKS"]
+__all__ = [
+    "plot_manipulator",
+    "plot_manipulator_snapshots",
+    "animate_manipulator",
+    "ManipulatorAnimation",
+    "tidy_3d_axes",
+    "MAX_3D_TICKS",
+]
 
 #: Light red of the start configuration (as in the paper's snapshot figure).
 START_COLOR = "#f08080"
@@ -40,8 +46,7 @@ def _check_robot(robot: SerialManipulator) -> None:
     for attr in ("chain_poses", "fkm", "n_joints"):
         if not hasattr(robot, attr):
             raise TypeError(
-                f"Expected robot to be a dqhybrid.robots.SerialManipulator, got {type(robot).__name__} "
-                f"without .{attr}"
+                f"Expected robot to be a dqhybrid.robots.SerialManipulator, got {type(robot).__name__} without .{attr}"
             )
 
 
@@ -62,8 +67,9 @@ def _axes3d(ax: Any) -> tuple[Any, bool]:
     return ax, False
 
 
-def _trajectory(robot: SerialManipulator, thetas: RealArrayLike, times: RealArrayLike | None,
-                desired_pose: RealArrayLike | None) -> Any:
+def _trajectory(
+    robot: SerialManipulator, thetas: RealArrayLike, times: RealArrayLike | None, desired_pose: RealArrayLike | None
+) -> Any:
     """Unpack ``thetas`` (array or result object) into ``(theta (T, n), t (T,) | None, x_d (8,) | None)``."""
     if hasattr(thetas, "theta"):
         if times is None:
@@ -73,9 +79,7 @@ def _trajectory(robot: SerialManipulator, thetas: RealArrayLike, times: RealArra
         thetas = thetas.theta
     theta = robot.check_joints(thetas, "thetas")
     if theta.ndim != 2 or theta.shape[0] == 0:
-        raise ValueError(
-            f"Expected thetas to have shape (T, {robot.n_joints}) with T >= 1, got {theta.shape}"
-        )
+        raise ValueError(f"Expected thetas to have shape (T, {robot.n_joints}) with T >= 1, got {theta.shape}")
     if times is not None:
         times = np.asarray(times, dtype=np.float64)
         if times.shape != (theta.shape[0],):
@@ -106,13 +110,27 @@ def _frame_segments(x: Any, scale: float) -> Any:
     return np.stack([np.stack([origin, origin + scale * m[:3, k]]) for k in range(3)])
 
 
-def _draw_frame(ax: Any, x: Any, scale: float, *, linestyle: str = "-", alpha: float = 1.0, linewidth: float = 1.5,
-                label: str | None = None) -> Any:
+def _draw_frame(
+    ax: Any,
+    x: Any,
+    scale: float,
+    *,
+    linestyle: str = "-",
+    alpha: float = 1.0,
+    linewidth: float = 1.5,
+    label: str | None = None,
+) -> Any:
     lines = []
     for k, seg in enumerate(_frame_segments(x, scale)):
         (line,) = ax.plot(
-            seg[:, 0], seg[:, 1], seg[:, 2], color=_AXIS_COLORS[k], linestyle=linestyle,
-            alpha=alpha, linewidth=linewidth, label=label if k == 0 else None,
+            seg[:, 0],
+            seg[:, 1],
+            seg[:, 2],
+            color=_AXIS_COLORS[k],
+            linestyle=linestyle,
+            alpha=alpha,
+            linewidth=linewidth,
+            label=label if k == 0 else None,
         )
         lines.append(line)
     return lines
@@ -228,8 +246,14 @@ def plot_manipulator(
     pts = as_matrix(poses)[:, :3, 3]
     (links,) = ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=color, alpha=alpha, linewidth=linewidth, label=label)
     (joints,) = ax.plot(
-        pts[1:-1, 0], pts[1:-1, 1], pts[1:-1, 2], linestyle="", marker="o", markersize=4,
-        color=color, alpha=alpha,
+        pts[1:-1, 0],
+        pts[1:-1, 1],
+        pts[1:-1, 2],
+        linestyle="",
+        marker="o",
+        markersize=4,
+        color=color,
+        alpha=alpha,
     )
     frame_lines = []
     for i in indices:

@@ -33,14 +33,37 @@ if TYPE_CHECKING:
     from dqhybrid.robots import SerialManipulator
 
 __all__ = [
-    "fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig_trap", "fig_sensitivity",
-    "render_all", "render_run", "save_figure", "FIGURES", "FigureSet", "register_figures", "n_figures",
-    "robot_named", "figure_captions", "ARM_ANIMATION_CAPTION", "switches_label",
+    "fig1",
+    "fig2",
+    "fig3",
+    "fig4",
+    "fig5",
+    "fig6",
+    "fig7",
+    "fig8",
+    "fig9",
+    "fig_trap",
+    "fig_sensitivity",
+    "render_all",
+    "render_run",
+    "save_figure",
+    "FIGURES",
+    "FigureSet",
+    "register_figures",
+    "n_figures",
+    "robot_named",
+    "figure_captions",
+    "ARM_ANIMATION_CAPTION",
+    "switches_label",
 ]
 
 MAX_POINTS = 3000
-LAW_COLORS = {"discontinuous": "tab:red", "hybrid": "tab:blue", "continuous": "tab:green",
-              "pseudoinverse": "tab:purple"}
+LAW_COLORS = {
+    "discontinuous": "tab:red",
+    "hybrid": "tab:blue",
+    "continuous": "tab:green",
+    "pseudoinverse": "tab:purple",
+}
 
 
 def robot_named(name: str) -> SerialManipulator:
@@ -82,12 +105,19 @@ def switches_label(n: int) -> str:
 
 def _legend_outside(ax: Any, **kw: Any) -> Any:
     """A legend to the right of ``ax``, off the data (constrained layout makes room for it)."""
-    return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=kw.pop("fontsize", 8),
-                     frameon=False, **kw)
+    return ax.legend(
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        borderaxespad=0.0,
+        fontsize=kw.pop("fontsize", 8),
+        frameon=False,
+        **kw,
+    )
 
 
-def _new(fig: Figure | None, nrows: int, ncols: int = 1, figsize: tuple[float, float] = (7.0, 6.0),
-         **kw: Any) -> tuple[Figure, Any]:
+def _new(
+    fig: Figure | None, nrows: int, ncols: int = 1, figsize: tuple[float, float] = (7.0, 6.0), **kw: Any
+) -> tuple[Figure, Any]:
     fig = Figure(figsize=figsize, constrained_layout=True) if fig is None else fig
     axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
     return fig, axes
@@ -129,22 +159,26 @@ def _pose_panels(ser: dict[str, Any], fig: Figure | None, title: str) -> tuple[F
     return fig, arts
 
 
-def fig1(res: ExperimentResult, fig: Figure | None = None,
-         reading: str = "variance") -> tuple[Figure, list[Any]]:
+def fig1(res: ExperimentResult, fig: Figure | None = None, reading: str = "variance") -> tuple[Figure, list[Any]]:
     """Fig. 1: discontinuous law under noise: eta, mu, switching signal and translation."""
     k = res.settings["controllers"]["discontinuous"]["k"]
-    return _pose_panels(res.series[f"discontinuous/{reading}"], fig,
-                        f"Fig. 1 – discontinuous law, k = {k:g}, std "
-                        f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)")
+    return _pose_panels(
+        res.series[f"discontinuous/{reading}"],
+        fig,
+        f"Fig. 1 – discontinuous law, k = {k:g}, std "
+        f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)",
+    )
 
 
-def fig2(res: ExperimentResult, fig: Figure | None = None,
-         reading: str = "variance") -> tuple[Figure, list[Any]]:
+def fig2(res: ExperimentResult, fig: Figure | None = None, reading: str = "variance") -> tuple[Figure, list[Any]]:
     """Fig. 2: the same for the hybrid law."""
     c = res.settings["controllers"]["hybrid"]
-    return _pose_panels(res.series[f"hybrid/{reading}"], fig,
-                        f"Fig. 2 – hybrid law, k = {c['k1']:g}, δ = {c['delta']:g}, std "
-                        f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)")
+    return _pose_panels(
+        res.series[f"hybrid/{reading}"],
+        fig,
+        f"Fig. 2 – hybrid law, k = {c['k1']:g}, δ = {c['delta']:g}, std "
+        f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)",
+    )
 
 
 def fig3(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
@@ -155,11 +189,13 @@ def fig3(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         for law in ("discontinuous", "hybrid"):
             ser = res.series[f"{law}/{reading}"]
             t, x = _thin(ser["t"], ser["x"])
-            arts += ax.plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2,
-                            label=f"{law} ({switches_label(ser['j'][-1])})")
+            arts += ax.plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['j'][-1])})")
         ax.set_ylabel("η")
-        ax.set_title(f"Fig. 3 – k = {res.settings['controllers']['hybrid']['k1']:g}, std "
-                     f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)", fontsize=10)
+        ax.set_title(
+            f"Fig. 3 – k = {res.settings['controllers']['hybrid']['k1']:g}, std "
+            f"{res.settings['noise_std_by_reading'][reading]:.3g} ({reading} reading)",
+            fontsize=10,
+        )
         _legend_outside(ax, fontsize=8)
     axes[-1, 0].set_xlabel("t (s)")
     return fig, arts
@@ -201,8 +237,14 @@ def fig5(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
             continue
         ser = res.series[label]
         ls = ":" if "continuous" in label else "-"
-        arts += axes[0, 0].plot(ser["t"], ser["x"][:, 0], ls, color=color, lw=1.4,
-                                label=label.replace("delta_", "δ = ").replace("_continuous_time", " (event-located solver)"))
+        arts += axes[0, 0].plot(
+            ser["t"],
+            ser["x"][:, 0],
+            ls,
+            color=color,
+            lw=1.4,
+            label=label.replace("delta_", "δ = ").replace("_continuous_time", " (event-located solver)"),
+        )
         if "continuous" not in label:
             w = np.linalg.norm(ser["twist"][:, :3], axis=-1)  # (K, 6): one per interval
             trav = np.concatenate([[0.0], np.cumsum(w * np.diff(ser["t"]))])
@@ -217,10 +259,15 @@ def fig5(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
     return fig, arts
 
 
-_EXP5_LABELS = {"pseudoinverse": "pseudoinverse law (DQ Robotics)", "continuous": "h = 1 law",
-                "discontinuous": "discontinuous", "hybrid": "hybrid",
-                "continuous_offset": "h = 1 law, x_d offset {offset:g} rad (variant)",
-                "discontinuous_offset": "discontinuous, offset (variant)", "hybrid_offset": "hybrid, offset (variant)"}
+_EXP5_LABELS = {
+    "pseudoinverse": "pseudoinverse law (DQ Robotics)",
+    "continuous": "h = 1 law",
+    "discontinuous": "discontinuous",
+    "hybrid": "hybrid",
+    "continuous_offset": "h = 1 law, x_d offset {offset:g} rad (variant)",
+    "discontinuous_offset": "discontinuous, offset (variant)",
+    "hybrid_offset": "hybrid, offset (variant)",
+}
 
 
 def _exp5_label(res: ExperimentResult, law: str) -> str:
@@ -230,8 +277,12 @@ def _exp5_label(res: ExperimentResult, law: str) -> str:
 def _exp5_style(res: ExperimentResult, law: str) -> dict[str, Any]:
     base = law.replace("_offset", "")
     offset = law.endswith("_offset")
-    return {"color": LAW_COLORS.get(base), "ls": "--" if offset else "-", "lw": 1.0 if offset else 1.6,
-            "label": _exp5_label(res, law)}
+    return {
+        "color": LAW_COLORS.get(base),
+        "ls": "--" if offset else "-",
+        "lw": 1.0 if offset else 1.6,
+        "label": _exp5_label(res, law),
+    }
 
 
 def _ee_rotation_so_far(ser: dict[str, Any]) -> NDArray[np.float64]:
@@ -257,10 +308,12 @@ def fig6(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
     axes[0, 0].set_ylabel("η of x_d* x_m")
     axes[0, 0].set_ylim(-1.1, 1.1)
     _legend_outside(axes[0, 0], fontsize=7)
-    axes[0, 0].set_title(f"Fig. 6 – manipulator, x_d = -x_m exactly (k = {res.settings['gains']:g}, "
-                         f"δ = {res.settings['delta']:g})\n"
-                         "discontinuous, hybrid and h = 1 laws stay at η = -1 (lines on top of each other)",
-                         fontsize=9)
+    axes[0, 0].set_title(
+        f"Fig. 6 – manipulator, x_d = -x_m exactly (k = {res.settings['gains']:g}, "
+        f"δ = {res.settings['delta']:g})\n"
+        "discontinuous, hybrid and h = 1 laws stay at η = -1 (lines on top of each other)",
+        fontsize=9,
+    )
     axes[1, 0].axhline(2 * np.pi, color="0.6", lw=0.8, ls=":")
     axes[1, 0].text(0.0, 2 * np.pi, "2π", va="bottom", fontsize=8, color="0.4")
     axes[1, 0].set_ylabel("end-effector rotation\ntravelled (rad)")
@@ -280,8 +333,9 @@ def fig7(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         st = _exp5_style(res, law)
         pos = translation(ser["x_m"], frame="reference")
         arts += axes[0, 0].plot(ser["t"], np.linalg.norm(pos - pos[0], axis=-1), **st)
-        arts += axes[1, 0].plot(ser["t"], np.max(np.abs(ser["theta"] - ser["theta"][0]), axis=-1),
-                                **{**st, "label": None})
+        arts += axes[1, 0].plot(
+            ser["t"], np.max(np.abs(ser["theta"] - ser["theta"][0]), axis=-1), **{**st, "label": None}
+        )
     axes[0, 0].set_ylabel("|p_m(t) - p_m(0)| (m)\n(= |p| of the error)")
     _legend_outside(axes[0, 0], fontsize=7)
     axes[0, 0].set_title("Fig. 7 – end-effector position and joint excursion, x_d = -x_m exactly", fontsize=9)
@@ -322,13 +376,17 @@ def fig8(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         ser = res.series[law]
         idx = _moving_part(ser["theta"])
         moves = len(idx) > 2
-        arts.append(plot_manipulator_snapshots(robot, ser["theta"][idx], ax=ax, n_snapshots=7 if moves else 2,
-                                               desired_pose=ser.get("x_d")))
+        arts.append(
+            plot_manipulator_snapshots(
+                robot, ser["theta"][idx], ax=ax, n_snapshots=7 if moves else 2, desired_pose=ser.get("x_d")
+            )
+        )
         m = res.measured.get(law, {})
         rot = m.get("ee_rotation_travelled")
         sub = f"\nrotation travelled {rot:.2f} rad" if rot is not None else ""
-        ax.set_title(_exp5_label(res, law).replace(", x_d", ",\nx_d") + ("" if moves else " (holds still)")
-                     + sub, fontsize=8)
+        ax.set_title(
+            _exp5_label(res, law).replace(", x_d", ",\nx_d") + ("" if moves else " (holds still)") + sub, fontsize=8
+        )
         tidy_3d_axes(ax)  # x, y, z in metres, few short ticks: five small panels side by side
     from matplotlib.layout_engine import ConstrainedLayoutEngine
 
@@ -348,8 +406,9 @@ def fig9(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
             continue
         ser = res.series[law]
         t, x = _thin(ser["t"], ser["x"])
-        arts += axes[0, 0].plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2,
-                                label=f"{law} ({switches_label(ser['j'][-1])})")
+        arts += axes[0, 0].plot(
+            t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['j'][-1])})"
+        )
         ts, hs = _switch_steps(ser["t"], ser["h"])
         arts += axes[row, 0].step(ts, hs, where="post", color=LAW_COLORS[law], lw=0.6)
         axes[row, 0].set_ylim(-1.3, 1.3)
@@ -357,8 +416,11 @@ def fig9(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         axes[row, 0].set_title(f"{law} law: {switches_label(ser['j'][-1])}", fontsize=9)
     axes[0, 0].set_ylabel("η of x_d* x_m")
     _legend_outside(axes[0, 0], fontsize=8)
-    axes[0, 0].set_title(f"Fig. 9 – manipulator under noise, k = {res.settings['controllers']['hybrid']['k1']:g}, std "
-                         f"{res.settings['noise_std_by_reading']['variance']:.3g} (variance reading)", fontsize=10)
+    axes[0, 0].set_title(
+        f"Fig. 9 – manipulator under noise, k = {res.settings['controllers']['hybrid']['k1']:g}, std "
+        f"{res.settings['noise_std_by_reading']['variance']:.3g} (variance reading)",
+        fontsize=10,
+    )
     axes[2, 0].set_xlabel("t (s)")
     return fig, arts
 
@@ -395,15 +457,21 @@ def fig_sensitivity(res: ExperimentResult, fig: Figure | None = None) -> tuple[F
             m = np.array([by_period[p][law]["switches_mean"] for p in periods])
             lo = np.array([by_period[p][law]["switches_ci95"][0] for p in periods])
             hi = np.array([by_period[p][law]["switches_ci95"][1] for p in periods])
-            arts.append(axes[0, col].errorbar(T, m + 1, yerr=[m - lo, hi - m], fmt="o-", capsize=3,
-                                              color=LAW_COLORS.get(law), label=law))
+            arts.append(
+                axes[0, col].errorbar(
+                    T, m + 1, yerr=[m - lo, hi - m], fmt="o-", capsize=3, color=LAW_COLORS.get(law), label=law
+                )
+            )
             cells = [by_period[p][law] for p in periods]
             if all("delay" in c for c in cells):  # delay: median under noise minus noise-free time
                 dm = np.array([c["delay"] for c in cells])
                 dlo = np.array([c["delay_ci95"][0] for c in cells])
                 dhi = np.array([c["delay_ci95"][1] for c in cells])
-                arts.append(axes[1, col].errorbar(T, dm, yerr=[dm - dlo, dhi - dm], fmt="o-", capsize=3,
-                                                  color=LAW_COLORS.get(law), label=law))
+                arts.append(
+                    axes[1, col].errorbar(
+                        T, dm, yerr=[dm - dlo, dhi - dm], fmt="o-", capsize=3, color=LAW_COLORS.get(law), label=law
+                    )
+                )
             else:
                 cm = np.array([c["convergence_median_or_horizon"] for c in cells])
                 arts += axes[1, col].plot(T, cm, "o-", color=LAW_COLORS.get(law), label=law)
@@ -458,14 +526,18 @@ class FigureSet:
 FIGURES = Registry("figure set")
 
 #: The caption of an animation of a manipulator run (:func:`_animate`).
-ARM_ANIMATION_CAPTION = ("The {law} run, animated: the arm (grey), its end-effector frame (solid) and the desired "
-                         "frame (dashed); watch whether the end effector turns a full turn on the way or holds still.")
+ARM_ANIMATION_CAPTION = (
+    "The {law} run, animated: the arm (grey), its end-effector frame (solid) and the desired "
+    "frame (dashed); watch whether the end effector turns a full turn on the way or holds still."
+)
 
 
-def register_figures(experiment: str, *figures: tuple[str, Callable[..., tuple[Figure, Any]]]
-                     | tuple[str, Callable[..., tuple[Figure, Any]], str],
-                     animate: Callable[[ExperimentResult, Path], list[Path]] | None = None,
-                     animation_caption: str = "") -> FigureSet:
+def register_figures(
+    experiment: str,
+    *figures: tuple[str, Callable[..., tuple[Figure, Any]]] | tuple[str, Callable[..., tuple[Figure, Any]], str],
+    animate: Callable[[ExperimentResult, Path], list[Path]] | None = None,
+    animation_caption: str = "",
+) -> FigureSet:
     """Register the figures of ``experiment`` once: ``(stem, draw[, caption])``, and an optional ``animate``.
 
     ``caption`` is one line saying what to see in the figure; the report shows it under the
@@ -481,8 +553,13 @@ def register_figures(experiment: str, *figures: tuple[str, Callable[..., tuple[F
     >>> FIGURES.unregister("demo")
     """
     for f in figures:
-        if not (isinstance(f, tuple) and len(f) in (2, 3) and isinstance(f[0], str) and callable(f[1])
-                and (len(f) == 2 or isinstance(f[2], str))):
+        if not (
+            isinstance(f, tuple)
+            and len(f) in (2, 3)
+            and isinstance(f[0], str)
+            and callable(f[1])
+            and (len(f) == 2 or isinstance(f[2], str))
+        ):
             raise TypeError(f"Expected (file stem, draw function) pairs or (stem, draw, caption), got {f!r}")
     captions = {f[0]: f[2] for f in figures if len(f) == 3}
     pairs = tuple((f[0], f[1]) for f in figures)
@@ -514,77 +591,142 @@ def _animate(res: ExperimentResult, out_dir: str | Path, skip: Iterable[str] = (
         if "theta" not in ser or law in skip:
             continue
         p = Path(out_dir) / f"{res.name}_{law}.gif"
-        animate_manipulator(robot, ser["theta"], p, times=ser["t"], desired_pose=ser.get("x_d"),
-                            max_frames=60, fps=12, title=f"{res.name}: {law}")
+        animate_manipulator(
+            robot,
+            ser["theta"],
+            p,
+            times=ser["t"],
+            desired_pose=ser.get("x_d"),
+            max_frames=60,
+            fps=12,
+            title=f"{res.name}: {law}",
+        )
         paths.append(p)
     return paths
 
 
 register_figures(
     "exp1",
-    ("fig1_discontinuous_noise", fig1,
-     "Discontinuous law under noise (variance reading): look at the third panel – dense flips of the branch "
-     "sgn(η) while the measured η (grey) hovers near 0 are the chattering (claim C1a); its count is printed there."),
-    ("fig2_hybrid_noise", fig2,
-     "Hybrid law under the same noise (variance reading): compare its switching signal h (third panel) with "
-     "Fig. 1's – the hysteresis δ is meant to absorb the noise (claim C1d)."),
-    ("fig1_discontinuous_noise_std_reading", lambda r, fig=None: fig1(r, fig, "std"),
-     "As Fig. 1 under the std reading (noise std = the printed number, larger): the branch's switch count."),
-    ("fig2_hybrid_noise_std_reading", lambda r, fig=None: fig2(r, fig, "std"),
-     "As Fig. 2 under the std reading (larger noise): the hybrid law's switch count against Fig. 1's."),
-    ("sensitivity_exp1", fig_sensitivity,
-     "Against the sample period T (log axes): switch counts of each law (top) and the delay noise adds to its "
-     "convergence (bottom, 0 = none); the gap between the red and blue curves is the chattering."))
+    (
+        "fig1_discontinuous_noise",
+        fig1,
+        "Discontinuous law under noise (variance reading): look at the third panel – dense flips of the branch "
+        "sgn(η) while the measured η (grey) hovers near 0 are the chattering (claim C1a); its count is printed there.",
+    ),
+    (
+        "fig2_hybrid_noise",
+        fig2,
+        "Hybrid law under the same noise (variance reading): compare its switching signal h (third panel) with "
+        "Fig. 1's – the hysteresis δ is meant to absorb the noise (claim C1d).",
+    ),
+    (
+        "fig1_discontinuous_noise_std_reading",
+        lambda r, fig=None: fig1(r, fig, "std"),
+        "As Fig. 1 under the std reading (noise std = the printed number, larger): the branch's switch count.",
+    ),
+    (
+        "fig2_hybrid_noise_std_reading",
+        lambda r, fig=None: fig2(r, fig, "std"),
+        "As Fig. 2 under the std reading (larger noise): the hybrid law's switch count against Fig. 1's.",
+    ),
+    (
+        "sensitivity_exp1",
+        fig_sensitivity,
+        "Against the sample period T (log axes): switch counts of each law (top) and the delay noise adds to its "
+        "convergence (bottom, 0 = none); the gap between the red and blue curves is the chattering.",
+    ),
+)
 register_figures(
     "exp2",
-    ("fig3_eta_both_laws", fig3,
-     "η of both laws under each noise reading (one panel each): how fast each reaches ±1; the legend gives "
-     "each run's switch count (claims C2a, C2b)."),
-    ("sensitivity_exp2", fig_sensitivity,
-     "Switches and convergence delay against the sample period T for experiment 2's initial pose."))
+    (
+        "fig3_eta_both_laws",
+        fig3,
+        "η of both laws under each noise reading (one panel each): how fast each reaches ±1; the legend gives "
+        "each run's switch count (claims C2a, C2b).",
+    ),
+    (
+        "sensitivity_exp2",
+        fig_sensitivity,
+        "Switches and convergence delay against the sample period T for experiment 2's initial pose.",
+    ),
+)
 register_figures(
     "exp3",
-    ("fig4_switches_vs_delta", fig4,
-     "Top: mean switches against the hysteresis width δ (claim C3a: fewer for larger δ). Bottom: mean "
-     "switches so far over time, one curve per δ – flat tails mean the switches die out (C3b)."),
-    ("sensitivity_exp3", fig_sensitivity,
-     "Switches and convergence delay against the sample period T for the hybrid law of experiment 3."))
+    (
+        "fig4_switches_vs_delta",
+        fig4,
+        "Top: mean switches against the hysteresis width δ (claim C3a: fewer for larger δ). Bottom: mean "
+        "switches so far over time, one curve per δ – flat tails mean the switches die out (C3b).",
+    ),
+    (
+        "sensitivity_exp3",
+        fig_sensitivity,
+        "Switches and convergence delay against the sample period T for the hybrid law of experiment 3.",
+    ),
+)
 register_figures(
     "exp4",
-    ("fig5_unwinding_vs_delta", fig5,
-     "From η0 = -0.9 with h0 = 1: which δ ends at η = -1 (the short way) and which unwinds to +1 (top), and "
-     "the rotation each travels (bottom; claims C4a, C4b)."))
+    (
+        "fig5_unwinding_vs_delta",
+        fig5,
+        "From η0 = -0.9 with h0 = 1: which δ ends at η = -1 (the short way) and which unwinds to +1 (top), and "
+        "the rotation each travels (bottom; claims C4a, C4b).",
+    ),
+)
 # the offset variants of these two laws move by the offset only: no GIF
 register_figures(
     "exp5",
-    ("fig6_manipulator_rotation", fig6,
-     "x_d = -x_m exactly: which laws leave η = -1 (top) and how far the end effector turns (bottom; the dotted "
-     "line is a full turn 2π) – unwinding is a curve reaching it (claim C5a)."),
-    ("fig7_manipulator_translation", fig7,
-     "The same runs: the end effector's displacement (m) and the largest joint excursion (rad); a law that holds "
-     "the pose stays at 0 in both (claim C5b)."),
-    ("fig8_manipulator_snapshots", fig8,
-     "Snapshots along each law's joint path (start light red, later configurations shaded, desired frame "
-     "dashed): a law that unwinds sweeps the arm round, one that holds shows a single configuration."),
+    (
+        "fig6_manipulator_rotation",
+        fig6,
+        "x_d = -x_m exactly: which laws leave η = -1 (top) and how far the end effector turns (bottom; the dotted "
+        "line is a full turn 2π) – unwinding is a curve reaching it (claim C5a).",
+    ),
+    (
+        "fig7_manipulator_translation",
+        fig7,
+        "The same runs: the end effector's displacement (m) and the largest joint excursion (rad); a law that holds "
+        "the pose stays at 0 in both (claim C5b).",
+    ),
+    (
+        "fig8_manipulator_snapshots",
+        fig8,
+        "Snapshots along each law's joint path (start light red, later configurations shaded, desired frame "
+        "dashed): a law that unwinds sweeps the arm round, one that holds shows a single configuration.",
+    ),
     animate=lambda res, out_dir: _animate(res, out_dir, skip=("discontinuous_offset", "hybrid_offset")),
-    animation_caption=ARM_ANIMATION_CAPTION)
+    animation_caption=ARM_ANIMATION_CAPTION,
+)
 register_figures(
     "exp6",
-    ("fig9_manipulator_noise", fig9,
-     "The manipulator under noise: η of both laws (top) and their switching signals (middle: discontinuous "
-     "branch, bottom: hybrid h) – chattering shows as dense flips (claim C6a)."),
-    ("sensitivity_exp6", fig_sensitivity,
-     "Switches and convergence delay of the manipulator runs against the sample period T."),
-    animate=_animate, animation_caption=ARM_ANIMATION_CAPTION)
+    (
+        "fig9_manipulator_noise",
+        fig9,
+        "The manipulator under noise: η of both laws (top) and their switching signals (middle: discontinuous "
+        "branch, bottom: hybrid h) – chattering shows as dense flips (claim C6a).",
+    ),
+    (
+        "sensitivity_exp6",
+        fig_sensitivity,
+        "Switches and convergence delay of the manipulator runs against the sample period T.",
+    ),
+    animate=_animate,
+    animation_caption=ARM_ANIMATION_CAPTION,
+)
 register_figures(
     "trap",
-    ("fig_trap", fig_trap,
-     "Under the adversarial measurement error e = -α sgn(η): whether each law stays inside the shaded band "
-     "|η| < α (trapped) or leaves it and converges (claim CT)."))
+    (
+        "fig_trap",
+        fig_trap,
+        "Under the adversarial measurement error e = -α sgn(η): whether each law stays inside the shaded band "
+        "|η| < α (trapped) or leaves it and converges (claim CT).",
+    ),
+)
 
 
-def save_figure(fig: Figure, out_dir: str | Path, stem: str, formats: Sequence[str] = ("png", "svg"),
-                dpi: float = 110) -> list[Path]:
+def save_figure(
+    fig: Figure, out_dir: str | Path, stem: str, formats: Sequence[str] = ("png", "svg"), dpi: float = 110
+) -> list[Path]:
     """Save ``fig`` as ``out_dir/stem.<fmt>`` for each format; returns the paths."""
     out_dir = Path(out_dir)
     paths = []
@@ -595,9 +737,15 @@ def save_figure(fig: Figure, out_dir: str | Path, stem: str, formats: Sequence[s
     return paths
 
 
-def render_all(results: Mapping[str, ExperimentResult], out_dir: str | Path, *, animations: bool = False,
-               root: str | Path | None = None, on_figure: Callable[[], object] | None = None,
-               formats: Sequence[str] = ("png", "svg")) -> dict[str, list[str]]:
+def render_all(
+    results: Mapping[str, ExperimentResult],
+    out_dir: str | Path,
+    *,
+    animations: bool = False,
+    root: str | Path | None = None,
+    on_figure: Callable[[], object] | None = None,
+    formats: Sequence[str] = ("png", "svg"),
+) -> dict[str, list[str]]:
     """Draw and save every figure of a reproduction.
 
     Returns ``{experiment: [paths relative to root]}`` (``root`` defaults to
@@ -634,8 +782,14 @@ def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
     from dqhybrid.algebra import translation
 
     a = result.arrays
-    ser = {"t": a["t"], "x": a["x"], "h": a["h"], "j": a["j"], "eta_measured": a["eta_measured"],
-           "translation_body": translation(a["x"], frame="body")}
+    ser = {
+        "t": a["t"],
+        "x": a["x"],
+        "h": a["h"],
+        "j": a["j"],
+        "eta_measured": a["eta_measured"],
+        "translation_body": translation(a["x"], frame="body"),
+    }
     fig, _ = _pose_panels(ser, None, f"{result.scenario.name}: {result.scenario.controller.kind} law")
     paths = save_figure(fig, fig_dir, "pose")
     if "theta" in a:
@@ -643,8 +797,9 @@ def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
 
         fig = Figure(figsize=(5, 5), constrained_layout=True)
         ax = fig.add_subplot(1, 1, 1, projection="3d")
-        plot_manipulator_snapshots(robot_named(cast(str, result.scenario.plant.robot)), a["theta"], ax=ax,
-                                   desired_pose=a.get("x_d"))
+        plot_manipulator_snapshots(
+            robot_named(cast(str, result.scenario.plant.robot)), a["theta"], ax=ax, desired_pose=a.get("x_d")
+        )
         paths += save_figure(fig, fig_dir, "snapshots")
     return paths
 

@@ -18,8 +18,9 @@ if TYPE_CHECKING:
 __all__ = ["plot_solution"]
 
 
-def plot_solution(solution: Solution, ax: Any = None, *, trajectory: Any = None,
-                  label: str | None = None) -> dict[str, Any]:
+def plot_solution(
+    solution: Solution, ax: Any = None, *, trajectory: Any = None, label: str | None = None
+) -> dict[str, Any]:
     """Plot ``eta`` of the pose error and the memory of a solution over time.
 
     Parameters
@@ -58,8 +59,9 @@ def plot_solution(solution: Solution, ax: Any = None, *, trajectory: Any = None,
     measured = None
     y = np.asarray(solution.y)
     if y.shape[0]:
-        measured = ax[0].plot(t[: y.shape[0]], y[:, 0], ".", color="tab:gray", ms=2, alpha=0.5,
-                              label="eta (measured)")[0]
+        measured = ax[0].plot(t[: y.shape[0]], y[:, 0], ".", color="tab:gray", ms=2, alpha=0.5, label="eta (measured)")[
+            0
+        ]
     ax[0].axhline(0.0, color="k", lw=0.5)
     ax[0].set_ylabel("eta of x_d* x")
     # off the data: to the right of the axes (a tight or constrained layout makes room for it)

@@ -15,8 +15,17 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["plot_sweep_heatmap", "heatmap_axes", "write_sweep_heatmaps", "axis_label", "heatmap_norm", "text_color",
-           "AXIS_SYMBOLS", "VALUE_LABELS", "LOG_DECADES"]
+__all__ = [
+    "plot_sweep_heatmap",
+    "heatmap_axes",
+    "write_sweep_heatmaps",
+    "axis_label",
+    "heatmap_norm",
+    "text_color",
+    "AXIS_SYMBOLS",
+    "VALUE_LABELS",
+    "LOG_DECADES",
+]
 
 
 def heatmap_axes(grid_keys: Sequence[str]) -> tuple[str, str, list[str]] | None:
@@ -35,14 +44,23 @@ def heatmap_axes(grid_keys: Sequence[str]) -> tuple[str, str, list[str]] | None:
 
 #: Axis symbols and units of grid keys (:func:`axis_label`); other keys fall back to their last part.
 AXIS_SYMBOLS: dict[str, tuple[str, str]] = {
-    "controller.delta": ("δ", ""), "controller.k": ("k", ""), "controller.k1": ("k₁", ""),
-    "controller.k2": ("k₂", ""), "noise.std": ("σ", ""), "noise.m_max": ("m_max", ""), "noise.alpha": ("α", ""),
-    "period": ("T", "s"), "horizon": ("horizon", "s"), "initial.translation_scale": ("translation scale", "m"),
+    "controller.delta": ("δ", ""),
+    "controller.k": ("k", ""),
+    "controller.k1": ("k₁", ""),
+    "controller.k2": ("k₂", ""),
+    "noise.std": ("σ", ""),
+    "noise.m_max": ("m_max", ""),
+    "noise.alpha": ("α", ""),
+    "period": ("T", "s"),
+    "horizon": ("horizon", "s"),
+    "initial.translation_scale": ("translation scale", "m"),
 }
 
 #: Colour-bar labels of summary columns; other columns fall back to their name with spaces.
 VALUE_LABELS: dict[str, str] = {
-    "switches_mean": "mean switches", "p_chattering": "fraction chattering", "fraction_nearer": "fraction nearer",
+    "switches_mean": "mean switches",
+    "p_chattering": "fraction chattering",
+    "fraction_nearer": "fraction nearer",
     "convergence_time_q50": "median convergence time (s)",
 }
 
@@ -86,15 +104,23 @@ def text_color(rgba: Any) -> str:
     return "k" if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.4 else "w"
 
 
-def plot_sweep_heatmap(summary: pd.DataFrame, x: str, y: str, value: str = "switches_mean", ax: Any = None,
-                       threshold: float | None = None, **imshow_kw: Any) -> Any:
+def plot_sweep_heatmap(
+    summary: pd.DataFrame,
+    x: str,
+    y: str,
+    value: str = "switches_mean",
+    ax: Any = None,
+    threshold: float | None = None,
+    **imshow_kw: Any,
+) -> Any:
     """Draw ``value`` of a summary table over ``x`` (columns) and ``y`` (rows).
 
     The colour scale is logarithmic where the values span decades (:func:`heatmap_norm`;
     cells <= 0 then take the lowest colour), each cell is labelled with its value in a colour
     that contrasts with the cell (:func:`text_color`), the axes are labelled with symbols and
     units (:func:`axis_label`), and ``threshold`` (e.g. the sweep's chattering threshold of
-    ``switches_mean``) is drawn as a dashed contour.
+    ``switches_mean``) is drawn as a dashed contour. ``vmin``/``vmax`` (as for ``imshow``) fix a
+    linear range instead (e.g. 0 to 1 for a probability).
 
     Parameters
     ----------
@@ -117,7 +143,13 @@ def plot_sweep_heatmap(summary: pd.DataFrame, x: str, y: str, value: str = "swit
         _, ax = plt.subplots()
     table = summary.pivot_table(index=y, columns=x, values=value, aggfunc="mean")
     z = table.to_numpy(dtype=float)
-    norm = imshow_kw.pop("norm", None) or heatmap_norm(z)
+    vmin, vmax = imshow_kw.pop("vmin", None), imshow_kw.pop("vmax", None)
+    norm = imshow_kw.pop("norm", None)
+    if norm is None and (vmin is not None or vmax is not None):  # a fixed range: linear over it
+        from matplotlib.colors import Normalize
+
+        norm = Normalize(vmin, vmax)
+    norm = norm or heatmap_norm(z)
     cmap = matplotlib.colormaps[imshow_kw.pop("cmap", "viridis")]
     cmap = cmap.with_extremes(bad=cmap(0.0)) if type(norm).__name__ == "LogNorm" else cmap
     shown = np.where(z > 0, z, np.nan) if type(norm).__name__ == "LogNorm" else z
@@ -135,8 +167,15 @@ def plot_sweep_heatmap(summary: pd.DataFrame, x: str, y: str, value: str = "swit
         if finite.size and finite.min() < threshold <= finite.max():
             # a light halo under a dark dashed line: visible on dark and on light cells
             for color, lw, ls in (("w", 1.8, "-"), ("k", 0.8, "--")):
-                ax.contour(np.arange(z.shape[1]), np.arange(z.shape[0]), np.ma.masked_invalid(z),
-                           levels=[threshold], colors=color, linewidths=lw, linestyles=ls)
+                ax.contour(
+                    np.arange(z.shape[1]),
+                    np.arange(z.shape[0]),
+                    np.ma.masked_invalid(z),
+                    levels=[threshold],
+                    colors=color,
+                    linewidths=lw,
+                    linestyles=ls,
+                )
             outlined = True
     label = VALUE_LABELS.get(value, value.replace("_", " "))
     if type(norm).__name__ == "LogNorm":
@@ -149,8 +188,13 @@ def plot_sweep_heatmap(summary: pd.DataFrame, x: str, y: str, value: str = "swit
     return im
 
 
-def write_sweep_heatmaps(summary: pd.DataFrame, grid_keys: Sequence[str], out_dir: str | Path,
-                         value: str = "switches_mean", threshold: float | None = None) -> list[Path]:
+def write_sweep_heatmaps(
+    summary: pd.DataFrame,
+    grid_keys: Sequence[str],
+    out_dir: str | Path,
+    value: str = "switches_mean",
+    threshold: float | None = None,
+) -> list[Path]:
     """Write one PNG per facet (e.g. per sample period) under ``out_dir``; return the paths.
 
     ``threshold`` is outlined on each map (:func:`plot_sweep_heatmap`): pass the sweep's

@@ -76,8 +76,9 @@ def fig_comau_waypoints(res: ExperimentResult, fig: Figure | None = None) -> tup
     for t in res.settings.get("waypoint_times_s", []):
         arts += [axes[0, 0].axvline(t, color="0.7", lw=0.6)]
     axes[0, 0].set_ylabel("position (reference frame)")
-    axes[0, 0].set_title("Comau following ScLERP waypoints: reference (dashed) and end effector (hybrid law)",
-                         fontsize=9)
+    axes[0, 0].set_title(
+        "Comau following ScLERP waypoints: reference (dashed) and end effector (hybrid law)", fontsize=9
+    )
     axes[0, 0].legend(fontsize=7, ncol=3)
     for law, s in res.series.items():
         arts += axes[1, 0].semilogy(s["t"], s["angle"] + 1e-12, color=_COLORS.get(law, "0.3"), lw=1.1, label=law)
@@ -92,9 +93,13 @@ def _axes_of(q: Any) -> Any:
     import numpy as np
 
     w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def fig_frames_3d(res: ExperimentResult, fig: Figure | None = None, n_frames: int = 7) -> tuple[Figure, list[Any]]:
@@ -135,25 +140,53 @@ def _animate_waypoints(res: ExperimentResult, out_dir: Any) -> list[Any]:
     if ser is None or "theta" not in ser:
         return []
     p = Path(out_dir) / f"{res.name}_hybrid.gif"
-    animate_manipulator(robot_named(res.settings["robot"]), ser["theta"], p, times=ser["t"],
-                        desired_pose=ser["x_d"], max_frames=60, fps=12, title=f"{res.name}: hybrid")
+    animate_manipulator(
+        robot_named(res.settings["robot"]),
+        ser["theta"],
+        p,
+        times=ser["t"],
+        desired_pose=ser["x_d"],
+        max_frames=60,
+        fps=12,
+        title=f"{res.name}: hybrid",
+    )
     return [p]
 
 
-register_figures("tracking", ("fig_tracking", fig_tracking,
-                              "Top: η_e (solid) and h (dotted) of every law, seed 0 – the memoryless laws' h flips "
-                              "under noise; bottom: the rotation error (log) – all laws end equally accurate (TK1-TK3)."))
-register_figures("comau_waypoints",
-                 ("fig_comau_waypoints", fig_comau_waypoints,
-                  "Top: reference (dashed) and end-effector position (solid, hybrid law), waypoint times in grey – "
-                  "they overlap once converged; bottom: every law's rotation error (log), <= 0.01 rad after 5 s "
-                  "(TW1)."),
-                 ("fig_frames_3d", fig_frames_3d,
-                  "The reference frame (thin) and the end-effector frame (thick) along the path: after the first "
-                  "waypoint the two coincide."),
-                 animate=_animate_waypoints,
-                 animation_caption="The Comau arm following the moving reference frame (dashed) with the hybrid "
-                                   "law; watch the end-effector frame (solid) catch it and stay on it.")
-register_figures("chaser", ("fig_chaser", fig_chaser,
-                            "The chaser's η_e (solid) and h (dotted) from η_e0 < 0: the continuous law crosses to "
-                            "+1 (unwinds), the hybrid pose law goes to the nearer -1 (TC1, TC2)."))
+register_figures(
+    "tracking",
+    (
+        "fig_tracking",
+        fig_tracking,
+        "Top: η_e (solid) and h (dotted) of every law, seed 0 – the memoryless laws' h flips "
+        "under noise; bottom: the rotation error (log) – all laws end equally accurate (TK1-TK3).",
+    ),
+)
+register_figures(
+    "comau_waypoints",
+    (
+        "fig_comau_waypoints",
+        fig_comau_waypoints,
+        "Top: reference (dashed) and end-effector position (solid, hybrid law), waypoint times in grey – "
+        "they overlap once converged; bottom: every law's rotation error (log), <= 0.01 rad after 5 s "
+        "(TW1).",
+    ),
+    (
+        "fig_frames_3d",
+        fig_frames_3d,
+        "The reference frame (thin) and the end-effector frame (thick) along the path: after the first "
+        "waypoint the two coincide.",
+    ),
+    animate=_animate_waypoints,
+    animation_caption="The Comau arm following the moving reference frame (dashed) with the hybrid "
+    "law; watch the end-effector frame (solid) catch it and stay on it.",
+)
+register_figures(
+    "chaser",
+    (
+        "fig_chaser",
+        fig_chaser,
+        "The chaser's η_e (solid) and h (dotted) from η_e0 < 0: the continuous law crosses to "
+        "+1 (unwinds), the hybrid pose law goes to the nearer -1 (TC1, TC2).",
+    ),
+)

@@ -78,8 +78,9 @@ class PseudoinverseControl(Controller):
         return u
 
 
-def manipulator_metrics(solution: Solution, *, angle_tol: float = 1e-2,
-                        translation_tol: float = 1e-2) -> dict[str, Any]:
+def manipulator_metrics(
+    solution: Solution, *, angle_tol: float = 1e-2, translation_tol: float = 1e-2
+) -> dict[str, Any]:
     """Joint-space path length and excursion, end-effector rotation travelled, final error, switches.
 
     ``solution`` is a :class:`~dqhybrid.systems.Solution` of one trajectory of a
@@ -105,7 +106,5 @@ def manipulator_metrics(solution: Solution, *, angle_tol: float = 1e-2,
         "final_translation_error": float(translation_error(x_e[-1])),
         "final_eta": float(x_e[-1, 0]),
         "n_switches": int(solution.n_switches),
-        "converged": bool(
-            rotation_angle_error(x_e[-1]) <= angle_tol and translation_error(x_e[-1]) <= translation_tol
-        ),
+        "converged": bool(rotation_angle_error(x_e[-1]) <= angle_tol and translation_error(x_e[-1]) <= translation_tol),
     }

@@ -42,9 +42,16 @@ def _check_positive(value: object, name: str) -> float:
     return float(value)
 
 
-def inverse_kinematics(robot: Manipulator, pose: RealArrayLike, rng: np.random.Generator, *, starts: int = 20,
-                       iters: int = 200, tol: float = 1e-10,
-                       unit_atol: float = UNIT_ATOL) -> tuple[NDArray[np.float64], float]:
+def inverse_kinematics(
+    robot: Manipulator,
+    pose: RealArrayLike,
+    rng: np.random.Generator,
+    *,
+    starts: int = 20,
+    iters: int = 200,
+    tol: float = 1e-10,
+    unit_atol: float = UNIT_ATOL,
+) -> tuple[NDArray[np.float64], float]:
     r"""Joint angles whose forward kinematics is ``pose`` (or ``-pose``: the same pose).
 
     From each of up to ``starts`` joint vectors drawn uniformly in
@@ -135,8 +142,9 @@ def inverse_kinematics(robot: Manipulator, pose: RealArrayLike, rng: np.random.G
     return _search(robot, pose, rng, starts, iters, tol)
 
 
-def _search(robot: Manipulator, pose: NDArray[np.float64], rng: np.random.Generator, starts: int, iters: int,
-            tol: float) -> tuple[NDArray[np.float64], float]:
+def _search(
+    robot: Manipulator, pose: NDArray[np.float64], rng: np.random.Generator, starts: int, iters: int, tol: float
+) -> tuple[NDArray[np.float64], float]:
     # The algorithm as first written in dqhybrid.experiments.run (kept line for
     # line: experiment 6's initial joints, and so its numbers, come from it).
     best: tuple[NDArray[np.float64] | None, float] = (None, np.inf)

@@ -83,12 +83,18 @@ class ManipulatorKinematics(Plant):
 
     robot: str = param("comau_smart_six", kind="choice", choices=ROBOTS, doc="the robot (dqhybrid.robots.ROBOTS)")
     damping: float = param(1e-3, ge=0, doc="damping lambda of the damped pseudoinverse (0: Moore-Penrose)")
-    input: str = param("body_twist", kind="choice", choices=MANIPULATOR_INPUTS,
-                       doc="what the controller commands: an end-effector body twist, a pose rate, joint rates")
-    clamp_joints: bool = param(False, kind="bool",
-                               doc="hold the joints within the robot's position limits (each step clips them)")
+    input: str = param(
+        "body_twist",
+        kind="choice",
+        choices=MANIPULATOR_INPUTS,
+        doc="what the controller commands: an end-effector body twist, a pose rate, joint rates",
+    )
+    clamp_joints: bool = param(
+        False, kind="bool", doc="hold the joints within the robot's position limits (each step clips them)"
+    )
     model: Manipulator = field(  # type: ignore[assignment]  # None: set in check()
-        default=None, init=False, repr=False, compare=False)
+        default=None, init=False, repr=False, compare=False
+    )
     #: The last (x, fkm, pose Jacobian), see _kinematics; not part of the value.
     _last: list[Any] = field(default_factory=list, init=False, repr=False, compare=False)
 

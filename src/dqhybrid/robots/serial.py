@@ -112,12 +112,8 @@ _PIO2_3 = 5.721188726109832e-18  # pi/2 - _PIO2_1 - _PIO2_2, to 4e-35
 _TWO_OVER_PI = 0.6366197723675814
 _SINCOS_MAX = 1e6
 _INV_FACT = tuple(1.0 / math.factorial(k) for k in range(21))
-_S3, _S5, _S7, _S9, _S11, _S13, _S15, _S17 = (
-    (-1) ** j * _INV_FACT[2 * j + 1] for j in range(1, 9)
-)
-_C2, _C4, _C6, _C8, _C10, _C12, _C14, _C16, _C18 = (
-    (-1) ** j * _INV_FACT[2 * j] for j in range(1, 10)
-)
+_S3, _S5, _S7, _S9, _S11, _S13, _S15, _S17 = ((-1) ** j * _INV_FACT[2 * j + 1] for j in range(1, 9))
+_C2, _C4, _C6, _C8, _C10, _C12, _C14, _C16, _C18 = ((-1) ** j * _INV_FACT[2 * j] for j in range(1, 10))
 
 
 @numba.njit(**_JIT)
@@ -162,8 +158,7 @@ def _joint(coef_c: _F, coef_s: _F, i: int, u: float, v: float) -> _Dq:
 
 
 @numba.njit(inline="always")
-def _store(out: _F, p0: float, p1: float, p2: float, p3: float, p4: float, p5: float, p6: float,
-           p7: float) -> None:
+def _store(out: _F, p0: float, p1: float, p2: float, p3: float, p4: float, p5: float, p6: float, p7: float) -> None:
     out[0] = p0
     out[1] = p1
     out[2] = p2
@@ -183,9 +178,7 @@ def _chain_row(u: _F, v: _F, coef_c: _F, coef_s: _F, base: _F, eff: _F, out: _F)
     _store(out[1], p0, p1, p2, p3, p4, p5, p6, p7)
     for i in range(1, n):
         a0, a1, a2, a3, a4, a5, a6, a7 = _joint(coef_c, coef_s, i, u[i], v[i])
-        p0, p1, p2, p3, p4, p5, p6, p7 = _dqmul(
-            p0, p1, p2, p3, p4, p5, p6, p7, a0, a1, a2, a3, a4, a5, a6, a7
-        )
+        p0, p1, p2, p3, p4, p5, p6, p7 = _dqmul(p0, p1, p2, p3, p4, p5, p6, p7, a0, a1, a2, a3, a4, a5, a6, a7)
         _store(out[i + 1], p0, p1, p2, p3, p4, p5, p6, p7)
     p0, p1, p2, p3, p4, p5, p6, p7 = _dqmul(
         p0, p1, p2, p3, p4, p5, p6, p7, eff[0], eff[1], eff[2], eff[3], eff[4], eff[5], eff[6], eff[7]
@@ -199,9 +192,7 @@ def _fkm_row(u: _F, v: _F, coef_c: _F, coef_s: _F, eff: _F, upto: int, apply_eff
     p0, p1, p2, p3, p4, p5, p6, p7 = _joint(coef_c, coef_s, 0, u[0], v[0])
     for i in range(1, upto):
         a0, a1, a2, a3, a4, a5, a6, a7 = _joint(coef_c, coef_s, i, u[i], v[i])
-        p0, p1, p2, p3, p4, p5, p6, p7 = _dqmul(
-            p0, p1, p2, p3, p4, p5, p6, p7, a0, a1, a2, a3, a4, a5, a6, a7
-        )
+        p0, p1, p2, p3, p4, p5, p6, p7 = _dqmul(p0, p1, p2, p3, p4, p5, p6, p7, a0, a1, a2, a3, a4, a5, a6, a7)
     if apply_eff:
         p0, p1, p2, p3, p4, p5, p6, p7 = _dqmul(
             p0, p1, p2, p3, p4, p5, p6, p7, eff[0], eff[1], eff[2], eff[3], eff[4], eff[5], eff[6], eff[7]
@@ -210,8 +201,18 @@ def _fkm_row(u: _F, v: _F, coef_c: _F, coef_s: _F, eff: _F, upto: int, apply_eff
 
 
 @numba.njit(inline="always")
-def _fkm_jac_row(u: _F, v: _F, coef_c: _F, coef_s: _F, revolute: NDArray[np.bool_], base: _F, eff: _F,
-                 modified: bool, x_out: _F, jac: _F) -> None:
+def _fkm_jac_row(
+    u: _F,
+    v: _F,
+    coef_c: _F,
+    coef_s: _F,
+    revolute: NDArray[np.bool_],
+    base: _F,
+    eff: _F,
+    modified: bool,
+    x_out: _F,
+    jac: _F,
+) -> None:
     """``x_out (8,) = fkm``; ``jac (8, n)`` its pose Jacobian. ``jac`` also holds scratch frames."""
     n = u.shape[0]
     # Pass 1: prefix products. Column i of ``jac`` temporarily holds the frame
@@ -222,9 +223,7 @@ def _fkm_jac_row(u: _F, v: _F, coef_c: _F, coef_s: _F, revolute: NDArray[np.bool
         if i > 0:
             f0, f1, f2, f3, f4, f5, f6, f7 = p0, p1, p2, p3, p4, p5, p6, p7
             a0, a1, a2, a3, a4, a5, a6, a7 = _joint(coef_c, coef_s, i, u[i], v[i])
-            p0, p1, p2, p3, p4, p5, p6, p7 = _dqmul(
-                p0, p1, p2, p3, p4, p5, p6, p7, a0, a1, a2, a3, a4, a5, a6, a7
-            )
+            p0, p1, p2, p3, p4, p5, p6, p7 = _dqmul(p0, p1, p2, p3, p4, p5, p6, p7, a0, a1, a2, a3, a4, a5, a6, a7)
         if modified:
             f0, f1, f2, f3, f4, f5, f6, f7 = p0, p1, p2, p3, p4, p5, p6, p7
         jac[0, i] = f0
@@ -301,14 +300,34 @@ def _fkm_parallel_py(u: _F, v: _F, coef_c: _F, coef_s: _F, eff: _F, upto: int, a
         _fkm_row(u[b], v[b], coef_c, coef_s, eff, upto, apply_eff, out[b])
 
 
-def _fkm_jac_serial_py(u: _F, v: _F, coef_c: _F, coef_s: _F, revolute: NDArray[np.bool_], base: _F, eff: _F,
-                       modified: bool, x_out: _F, jac: _F) -> None:
+def _fkm_jac_serial_py(
+    u: _F,
+    v: _F,
+    coef_c: _F,
+    coef_s: _F,
+    revolute: NDArray[np.bool_],
+    base: _F,
+    eff: _F,
+    modified: bool,
+    x_out: _F,
+    jac: _F,
+) -> None:
     for b in range(u.shape[0]):
         _fkm_jac_row(u[b], v[b], coef_c, coef_s, revolute, base, eff, modified, x_out[b], jac[b])
 
 
-def _fkm_jac_parallel_py(u: _F, v: _F, coef_c: _F, coef_s: _F, revolute: NDArray[np.bool_], base: _F, eff: _F,
-                         modified: bool, x_out: _F, jac: _F) -> None:
+def _fkm_jac_parallel_py(
+    u: _F,
+    v: _F,
+    coef_c: _F,
+    coef_s: _F,
+    revolute: NDArray[np.bool_],
+    base: _F,
+    eff: _F,
+    modified: bool,
+    x_out: _F,
+    jac: _F,
+) -> None:
     for b in numba.prange(u.shape[0]):
         _fkm_jac_row(u[b], v[b], coef_c, coef_s, revolute, base, eff, modified, x_out[b], jac[b])
 
@@ -320,8 +339,9 @@ _chain_serial = cached_entry(_chain_serial_py, _TAG, fastmath=_JIT["fastmath"], 
 _fkm_serial = cached_entry(_fkm_serial_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_serial")
 _fkm_parallel = cached_entry(_fkm_parallel_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_parallel", parallel=True)
 _fkm_jac_serial = cached_entry(_fkm_jac_serial_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_jac_serial")
-_fkm_jac_parallel = cached_entry(_fkm_jac_parallel_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_jac_parallel",
-                                 parallel=True)
+_fkm_jac_parallel = cached_entry(
+    _fkm_jac_parallel_py, _TAG, fastmath=_JIT["fastmath"], name="_fkm_jac_parallel", parallel=True
+)
 
 
 def _run(serial: Callable[..., None], parallel: Callable[..., None], n_rows: int, *args: Any) -> None:
@@ -351,8 +371,9 @@ def _dq_trans(x: float, y: float, z: float) -> NDArray[np.float64]:
     return np.array([1.0, 0, 0, 0, 0, x / 2, y / 2, z / 2])
 
 
-def _joint_coefficients(theta0: float, d: float, a: float, alpha: float, joint_type: str, convention: str,
-                        left: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _joint_coefficients(
+    theta0: float, d: float, a: float, alpha: float, joint_type: str, convention: str, left: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(coef_c, coef_s)`` with ``A(q) = coef_c u + coef_s v``.
 
     ``u, v = cos(q/2), sin(q/2)`` (revolute) or ``1, q`` (prismatic). The
@@ -416,9 +437,7 @@ def _as_joint_types(joint_types: Sequence[str | int | float] | NDArray[Any] | No
         elif not isinstance(t, str) and float(t) in _TYPE_CODES:
             out.append(_TYPE_CODES[int(float(t))])
         else:
-            raise ValueError(
-                f"Expected joint_types[{k}] to be 'revolute', 'prismatic', 0 or 1, got {t!r}"
-            )
+            raise ValueError(f"Expected joint_types[{k}] to be 'revolute', 'prismatic', 0 or 1, got {t!r}")
     return tuple(out)
 
 
@@ -756,8 +775,17 @@ class SerialManipulator:
             return np.broadcast_to(self.base, batch + (8,)).copy()
         out = np.empty((u.shape[0], 8))
         _run(
-            _fkm_serial, _fkm_parallel, u.shape[0],
-            u, v, self._coef_c, self._coef_s, self.effector, int(upto), bool(upto == n), out,
+            _fkm_serial,
+            _fkm_parallel,
+            u.shape[0],
+            u,
+            v,
+            self._coef_c,
+            self._coef_s,
+            self.effector,
+            int(upto),
+            bool(upto == n),
+            out,
         )
         return out.reshape(batch + (8,))
 
@@ -787,9 +815,19 @@ class SerialManipulator:
         x = np.empty((u.shape[0], 8))
         jac = np.empty((u.shape[0], 8, n))
         _run(
-            _fkm_jac_serial, _fkm_jac_parallel, u.shape[0],
-            u, v, self._coef_c, self._coef_s, self._revolute, self.base, self.effector,
-            self.convention == "modified", x, jac,
+            _fkm_jac_serial,
+            _fkm_jac_parallel,
+            u.shape[0],
+            u,
+            v,
+            self._coef_c,
+            self._coef_s,
+            self._revolute,
+            self.base,
+            self.effector,
+            self.convention == "modified",
+            x,
+            jac,
         )
         return x.reshape(batch + (8,)), jac.reshape(batch + (8, n))
 

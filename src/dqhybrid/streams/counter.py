@@ -59,8 +59,10 @@ from numpy.typing import ArrayLike, NDArray
 try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
     from numba.extending import register_jitable as _register_jitable
 except ImportError:  # pragma: no cover
+
     def _register_jitable(**kwargs: object) -> Any:  # type: ignore[no-redef]  # fallback of the import above
         return lambda fn: fn
+
 
 # Inlined at numba's IR level: LLVM's own inliner gives up on the ten Philox
 # rounds, and a call left inside a lane loop stops its vectorisation.
@@ -103,8 +105,9 @@ _ZERO = np.uint64(0)
 ZIGGURAT_R = 4.038849846109504
 
 
-def _ziggurat_tables() -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
-                     NDArray[np.float64], float, float]:
+def _ziggurat_tables() -> tuple[
+    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float, float
+]:
     """Layer edges ``x_i`` (``x_0 = v/f(r)``, ``x_1 = r``, ``x_1024 = 0``) and derived tables."""
     r = ZIGGURAT_R
     f = lambda x: math.exp(-0.5 * x * x)  # noqa: E731
@@ -128,8 +131,9 @@ _ZX, _ZW, _ZK, _ZF, _ZV, _ZCLOSURE = _ziggurat_tables()
 
 
 @_jitable
-def philox4x32_10(c0: _Words, c1: _Words, c2: _Words, c3: _Words, k0: _Words, k1: _Words) -> tuple[_Words, _Words,
-                  _Words, _Words]:
+def philox4x32_10(
+    c0: _Words, c1: _Words, c2: _Words, c3: _Words, k0: _Words, k1: _Words
+) -> tuple[_Words, _Words, _Words, _Words]:
     """Philox4x32-10 block of the 128-bit counter ``(c0..c3)`` under key ``(k0, k1)``.
 
     Every argument and result is a ``uint64`` (scalar or array) holding a
@@ -309,8 +313,10 @@ def standard_normals(k0: ArrayLike, k1: ArrayLike, n: ArrayLike) -> NDArray[np.f
             pend = np.ones(ti.size, dtype=bool)
             while np.any(pend):
                 p = np.nonzero(pend)[0]
-                t, acc = ziggurat_tail_try(random_bits(k0i[ti[p]], k1i[ti[p]], ni[ti[p]], mt[p]),
-                                           random_bits(k0i[ti[p]], k1i[ti[p]], ni[ti[p]], mt[p] + _S1))
+                t, acc = ziggurat_tail_try(
+                    random_bits(k0i[ti[p]], k1i[ti[p]], ni[ti[p]], mt[p]),
+                    random_bits(k0i[ti[p]], k1i[ti[p]], ni[ti[p]], mt[p] + _S1),
+                )
                 mt[p] += np.uint64(2)
                 val[p[acc]] = sign[p[acc]] * t[acc]
                 pend[p[acc]] = False
@@ -354,8 +360,9 @@ def trial_keys(seed: int | Sequence[int] | None, trial_ids: ArrayLike) -> NDArra
     return out
 
 
-def trial_normals(seed: int | Sequence[int] | None, trial_ids: ArrayLike, start_step: int, steps: int,
-                  n_normals: int) -> NDArray[np.float64]:
+def trial_normals(
+    seed: int | Sequence[int] | None, trial_ids: ArrayLike, start_step: int, steps: int, n_normals: int
+) -> NDArray[np.float64]:
     """Normals of samples ``start_step .. start_step + steps - 1`` of the given trials.
 
     Returns
@@ -366,6 +373,7 @@ def trial_normals(seed: int | Sequence[int] | None, trial_ids: ArrayLike, start_
         ``dqhybrid.systems.simulate(..., noise_source="counter")``.
     """
     keys = trial_keys(seed, trial_ids)
-    n = (np.uint64(start_step) * np.uint64(n_normals)
-         + np.arange(steps * n_normals, dtype=np.uint64)).reshape(1, steps, n_normals)
+    n = (np.uint64(start_step) * np.uint64(n_normals) + np.arange(steps * n_normals, dtype=np.uint64)).reshape(
+        1, steps, n_normals
+    )
     return standard_normals(keys[:, 0, None, None], keys[:, 1, None, None], n)

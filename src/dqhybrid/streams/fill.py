@@ -113,4 +113,5 @@ _TAG = source_tag(*_SOURCES)
 
 #: The compiled entry point of :func:`_fill_counter_py` (``nogil``, cached on disk; compiled on first use).
 fill_counter: Callable[[NDArray[np.uint64], NDArray[np.uint64], int, int, NDArray[np.float64]], int] = cached_entry(
-    _fill_counter_py, _TAG)
+    _fill_counter_py, _TAG
+)

@@ -58,7 +58,9 @@ def counter_normals(keys: NDArray[np.uint64], k: int, steps: int, nz: int) -> ND
     >>> z.shape
     (5, 2, 2)
     """
-    n = (np.uint64(k) * np.uint64(nz) + np.arange(steps * nz, dtype=np.uint64)).reshape(steps, *(1,) * (keys.ndim - 1), nz)
+    n = (np.uint64(k) * np.uint64(nz) + np.arange(steps * nz, dtype=np.uint64)).reshape(
+        steps, *(1,) * (keys.ndim - 1), nz
+    )
     return _counter.standard_normals(keys[..., 0, None], keys[..., 1, None], n)
 
 
@@ -89,8 +91,7 @@ class TrialNormals:
     True
     """
 
-    def __init__(self, seed: int | Sequence[int] | None, trial_ids: ArrayLike, n: int,
-                 source: str = "pcg64") -> None:
+    def __init__(self, seed: int | Sequence[int] | None, trial_ids: ArrayLike, n: int, source: str = "pcg64") -> None:
         from dqhybrid.streams.counter import trial_keys
         from dqhybrid.streams.pcg import trial_rng
 

@@ -37,8 +37,14 @@ def _sampler(reference: Reference) -> Callable[[float], ReferenceSample]:
     return reference.sample
 
 
-def closed_loop_system(plant: Plant, controller: Controller, measurement: MeasurementModel | None = None,
-                       reference: Reference | None = None, *, project: bool = True) -> HybridSystem:
+def closed_loop_system(
+    plant: Plant,
+    controller: Controller,
+    measurement: MeasurementModel | None = None,
+    reference: Reference | None = None,
+    *,
+    project: bool = True,
+) -> HybridSystem:
     """The closed loop as a hybrid system (state ``[x, m]``, size ``n_state + n_memory``).
 
     ``measurement`` (default: the true output) must be deterministic
@@ -87,15 +93,31 @@ def closed_loop_system(plant: Plant, controller: Controller, measurement: Measur
     def proj(s: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.concatenate([plant.project(s[:nx]), s[nx:]])
 
-    return HybridSystem(flow_map=flow_map, jump_map=jump_map, flow_set=flow_set, jump_set=jump_set,
-                        state_size=nx + controller.n_memory, project=proj if project else None,
-                        name=f"{type(plant).__name__} + {type(controller).__name__}")
+    return HybridSystem(
+        flow_map=flow_map,
+        jump_map=jump_map,
+        flow_set=flow_set,
+        jump_set=jump_set,
+        state_size=nx + controller.n_memory,
+        project=proj if project else None,
+        name=f"{type(plant).__name__} + {type(controller).__name__}",
+    )
 
 
-def run_continuous(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
-                   x0: NDArray[np.float64], horizon: float, *, memory0: NDArray[np.float64] | None, rtol: float,
-                   atol: float, max_step: float, max_jumps: int) -> tuple[dict[str, NDArray[Any]], HybridArc,
-                   HybridSystem]:
+def run_continuous(
+    plant: Plant,
+    controller: Controller,
+    measurement: MeasurementModel,
+    reference: Reference,
+    x0: NDArray[np.float64],
+    horizon: float,
+    *,
+    memory0: NDArray[np.float64] | None,
+    rtol: float,
+    atol: float,
+    max_step: float,
+    max_jumps: int,
+) -> tuple[dict[str, NDArray[Any]], HybridArc, HybridSystem]:
     """Solve the closed loop from ``x0``; returns ``(arrays, arc, system)``."""
     system = closed_loop_system(plant, controller, measurement, reference)
     sample = _sampler(reference)
@@ -111,6 +133,7 @@ def run_continuous(plant: Plant, controller: Controller, measurement: Measuremen
     refs = [sample(ti) for ti in t]
     err = np.stack([plant.output(xi, r) for xi, r in zip(x, refs)])
     y = np.stack([measurement.measure(ti, ei)[0] for ti, ei in zip(t, err)])
-    u = np.stack([np.asarray(controller.output(ti, yi, mi, r), dtype=np.float64)
-                  for ti, yi, mi, r in zip(t, y, mem, refs)])
+    u = np.stack(
+        [np.asarray(controller.output(ti, yi, mi, r), dtype=np.float64) for ti, yi, mi, r in zip(t, y, mem, refs)]
+    )
     return {"t": t, "j": np.asarray(arc.j), "x": x, "error": err, "memory": mem, "u": u, "y": y}, arc, system

@@ -28,8 +28,10 @@ from __future__ import annotations
 try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
     from numba.extending import register_jitable as _jitable
 except ImportError:  # pragma: no cover
+
     def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
         return fn
+
 
 from dqhybrid.algebra._kernels import dq_exp_pure, dq_renormalize, dqmul
 
@@ -43,9 +45,17 @@ def inertia_inverse(j0, j1, j2, j3, j4, j5, j6, j7, j8):
     c1 = j5 * j6 - j3 * j8
     c2 = j3 * j7 - j4 * j6
     s = 1.0 / (j0 * c0 + j1 * c1 + j2 * c2)
-    return (c0 * s, (j2 * j7 - j1 * j8) * s, (j1 * j5 - j2 * j4) * s,
-            c1 * s, (j0 * j8 - j2 * j6) * s, (j2 * j3 - j0 * j5) * s,
-            c2 * s, (j1 * j6 - j0 * j7) * s, (j0 * j4 - j1 * j3) * s)
+    return (
+        c0 * s,
+        (j2 * j7 - j1 * j8) * s,
+        (j1 * j5 - j2 * j4) * s,
+        c1 * s,
+        (j0 * j8 - j2 * j6) * s,
+        (j2 * j3 - j0 * j5) * s,
+        c2 * s,
+        (j1 * j6 - j0 * j7) * s,
+        (j0 * j4 - j1 * j3) * s,
+    )
 
 
 @_jitable
@@ -60,12 +70,14 @@ def body_acceleration(w1, w2, w3, v1, v2, v3, f1, f2, f3, t1, t2, t3, inv_m, J, 
     r1 = t1 - (w2 * a3 - w3 * a2)
     r2 = t2 - (w3 * a1 - w1 * a3)
     r3 = t3 - (w1 * a2 - w2 * a1)
-    return (Ji[0] * r1 + Ji[1] * r2 + Ji[2] * r3,
-            Ji[3] * r1 + Ji[4] * r2 + Ji[5] * r3,
-            Ji[6] * r1 + Ji[7] * r2 + Ji[8] * r3,
-            f1 * inv_m - (w2 * v3 - w3 * v2),
-            f2 * inv_m - (w3 * v1 - w1 * v3),
-            f3 * inv_m - (w1 * v2 - w2 * v1))
+    return (
+        Ji[0] * r1 + Ji[1] * r2 + Ji[2] * r3,
+        Ji[3] * r1 + Ji[4] * r2 + Ji[5] * r3,
+        Ji[6] * r1 + Ji[7] * r2 + Ji[8] * r3,
+        f1 * inv_m - (w2 * v3 - w3 * v2),
+        f2 * inv_m - (w3 * v1 - w1 * v3),
+        f3 * inv_m - (w1 * v2 - w2 * v1),
+    )
 
 
 @_jitable
@@ -89,30 +101,43 @@ def cf4_step(x0, x1, x2, x3, x4, x5, x6, x7, w1, w2, w3, v1, v2, v3, f1, f2, f3,
     s1 = (w1, w2, w3, v1, v2, v3)
     # the two exponents, times 1/2 (x' = x xi/2): h/2 (B1, B2)
     p = 0.5 * h
-    e1 = (p * (s1[0] / 4.0 + s2[0] / 6.0 + s3[0] / 6.0 - s4[0] / 12.0),
-          p * (s1[1] / 4.0 + s2[1] / 6.0 + s3[1] / 6.0 - s4[1] / 12.0),
-          p * (s1[2] / 4.0 + s2[2] / 6.0 + s3[2] / 6.0 - s4[2] / 12.0),
-          p * (s1[3] / 4.0 + s2[3] / 6.0 + s3[3] / 6.0 - s4[3] / 12.0),
-          p * (s1[4] / 4.0 + s2[4] / 6.0 + s3[4] / 6.0 - s4[4] / 12.0),
-          p * (s1[5] / 4.0 + s2[5] / 6.0 + s3[5] / 6.0 - s4[5] / 12.0))
-    e2 = (p * (s2[0] / 6.0 + s3[0] / 6.0 + s4[0] / 4.0 - s1[0] / 12.0),
-          p * (s2[1] / 6.0 + s3[1] / 6.0 + s4[1] / 4.0 - s1[1] / 12.0),
-          p * (s2[2] / 6.0 + s3[2] / 6.0 + s4[2] / 4.0 - s1[2] / 12.0),
-          p * (s2[3] / 6.0 + s3[3] / 6.0 + s4[3] / 4.0 - s1[3] / 12.0),
-          p * (s2[4] / 6.0 + s3[4] / 6.0 + s4[4] / 4.0 - s1[4] / 12.0),
-          p * (s2[5] / 6.0 + s3[5] / 6.0 + s4[5] / 4.0 - s1[5] / 12.0))
+    e1 = (
+        p * (s1[0] / 4.0 + s2[0] / 6.0 + s3[0] / 6.0 - s4[0] / 12.0),
+        p * (s1[1] / 4.0 + s2[1] / 6.0 + s3[1] / 6.0 - s4[1] / 12.0),
+        p * (s1[2] / 4.0 + s2[2] / 6.0 + s3[2] / 6.0 - s4[2] / 12.0),
+        p * (s1[3] / 4.0 + s2[3] / 6.0 + s3[3] / 6.0 - s4[3] / 12.0),
+        p * (s1[4] / 4.0 + s2[4] / 6.0 + s3[4] / 6.0 - s4[4] / 12.0),
+        p * (s1[5] / 4.0 + s2[5] / 6.0 + s3[5] / 6.0 - s4[5] / 12.0),
+    )
+    e2 = (
+        p * (s2[0] / 6.0 + s3[0] / 6.0 + s4[0] / 4.0 - s1[0] / 12.0),
+        p * (s2[1] / 6.0 + s3[1] / 6.0 + s4[1] / 4.0 - s1[1] / 12.0),
+        p * (s2[2] / 6.0 + s3[2] / 6.0 + s4[2] / 4.0 - s1[2] / 12.0),
+        p * (s2[3] / 6.0 + s3[3] / 6.0 + s4[3] / 4.0 - s1[3] / 12.0),
+        p * (s2[4] / 6.0 + s3[4] / 6.0 + s4[4] / 4.0 - s1[4] / 12.0),
+        p * (s2[5] / 6.0 + s3[5] / 6.0 + s4[5] / 4.0 - s1[5] / 12.0),
+    )
     g = dq_exp_pure(e1[0], e1[1], e1[2], e1[3], e1[4], e1[5])
     k = dq_exp_pure(e2[0], e2[1], e2[2], e2[3], e2[4], e2[5])
     q = dqmul(g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7])
     y = dqmul(x0, x1, x2, x3, x4, x5, x6, x7, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7])
     y = dq_renormalize(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7])
-    return (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7],
-            w1 + h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]),
-            w2 + h6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]),
-            w3 + h6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2]),
-            v1 + h6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3]),
-            v2 + h6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4]),
-            v3 + h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5]))
+    return (
+        y[0],
+        y[1],
+        y[2],
+        y[3],
+        y[4],
+        y[5],
+        y[6],
+        y[7],
+        w1 + h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]),
+        w2 + h6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]),
+        w3 + h6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2]),
+        v1 + h6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3]),
+        v2 + h6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4]),
+        v3 + h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5]),
+    )
 
 
 @_jitable

@@ -17,8 +17,16 @@ __all__ = []
 
 def rigid_body_output_kernel(x, r, prm, e):
     """e = x_d* x, exactly x for the identity reference (as :func:`dqhybrid.systems.pose_error`)."""
-    if r[0] == 1.0 and r[1] == 0.0 and r[2] == 0.0 and r[3] == 0.0 and r[4] == 0.0 and r[5] == 0.0 \
-            and r[6] == 0.0 and r[7] == 0.0:
+    if (
+        r[0] == 1.0
+        and r[1] == 0.0
+        and r[2] == 0.0
+        and r[3] == 0.0
+        and r[4] == 0.0
+        and r[5] == 0.0
+        and r[6] == 0.0
+        and r[7] == 0.0
+    ):
         for c in range(8):
             e[c] = x[c]
         return
@@ -52,8 +60,28 @@ def rigid_body_dynamics_output_kernel(x, r, prm, e):
         for c in range(8, 14):
             e[c] = x[c]
         return
-    o = twist_error(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], x[8], x[9], x[10], x[11], x[12], x[13],
-                    r[8], r[9], r[10], r[11], r[12], r[13])
+    o = twist_error(
+        e[0],
+        e[1],
+        e[2],
+        e[3],
+        e[4],
+        e[5],
+        e[6],
+        e[7],
+        x[8],
+        x[9],
+        x[10],
+        x[11],
+        x[12],
+        x[13],
+        r[8],
+        r[9],
+        r[10],
+        r[11],
+        r[12],
+        r[13],
+    )
     for c in range(6):
         e[8 + c] = o[c]
 
@@ -67,7 +95,31 @@ def rigid_body_dynamics_step_kernel(x, u, period, prm, xn):
     h = period / n
     s = (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13])
     for _ in range(n):
-        s = cf4_step(s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], s[13],
-                     u[0], u[1], u[2], u[3], u[4], u[5], h, inv_m, J, Ji)
+        s = cf4_step(
+            s[0],
+            s[1],
+            s[2],
+            s[3],
+            s[4],
+            s[5],
+            s[6],
+            s[7],
+            s[8],
+            s[9],
+            s[10],
+            s[11],
+            s[12],
+            s[13],
+            u[0],
+            u[1],
+            u[2],
+            u[3],
+            u[4],
+            u[5],
+            h,
+            inv_m,
+            J,
+            Ji,
+        )
     for c in range(14):
         xn[c] = s[c]

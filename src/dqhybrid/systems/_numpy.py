@@ -49,13 +49,23 @@ def _sampler(reference: Reference) -> Callable[[float], Any]:
     return reference.sample
 
 
-def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
-              x0: NDArray[np.float64], n: int, period: float, normals: Callable[[int, int],
-              NDArray[np.float64]] | None, *, save_all: bool, memory0: NDArray[np.float64] | None,
-              angle_tol: float, translation_tol: float, lyapunov: Callable[[NDArray[np.float64],
-              NDArray[np.float64]], NDArray[np.float64]] | None = None,
-              progress: Callable[[int, int], object] | None = None) -> tuple[dict[str, NDArray[np.float64]],
-              Summary, int]:
+def run_numpy(
+    plant: Plant,
+    controller: Controller,
+    measurement: MeasurementModel,
+    reference: Reference,
+    x0: NDArray[np.float64],
+    n: int,
+    period: float,
+    normals: Callable[[int, int], NDArray[np.float64]] | None,
+    *,
+    save_all: bool,
+    memory0: NDArray[np.float64] | None,
+    angle_tol: float,
+    translation_tol: float,
+    lyapunov: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    progress: Callable[[int, int], object] | None = None,
+) -> tuple[dict[str, NDArray[np.float64]], Summary, int]:
     """Run ``n`` samples of the loop; returns ``(arrays, summary, stop)``.
 
     ``normals(k0, steps)`` gives the standard normals of samples ``k0 .. k0 + steps - 1``,
@@ -145,8 +155,11 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
             rec["u"].append(u)
         x, m, ms = x_new, m_new, ms_new
     if m is None:  # stopped at the first sample: the memory the controller would have started from
-        m = np.full(batch + (controller.n_memory,), np.nan) if memory0 is None else np.array(np.broadcast_to(
-            memory0, batch + memory0.shape[-1:]))
+        m = (
+            np.full(batch + (controller.n_memory,), np.nan)
+            if memory0 is None
+            else np.array(np.broadcast_to(memory0, batch + memory0.shape[-1:]))
+        )
         rec["memory"].append(m)
     if progress is not None:
         progress(stop, n)
@@ -155,9 +168,10 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
     if not stream:
         rec["x"].append(x)
         rec["error"].append(e)
-        arrays = {name: np.stack(v) if v else np.empty((0,) + batch + (controller.n_output if name == "u" else
-                                                                         e.shape[-1],))
-                  for name, v in rec.items()}
+        arrays = {
+            name: np.stack(v) if v else np.empty((0,) + batch + (controller.n_output if name == "u" else e.shape[-1],))
+            for name, v in rec.items()
+        }
         return arrays, _summary_of_samples(t, arrays, period, body_twist, angle_tol, translation_tol, lyapunov), stop
     pe = e[..., :8]
     if lyapunov is not None and sw is not None:
@@ -165,19 +179,36 @@ def run_numpy(plant: Plant, controller: Controller, measurement: MeasurementMode
     last_bad = np.where(_bad(pe, angle_tol, translation_tol), stop, last_bad)
     conv = np.where(last_bad >= stop, np.nan, t[np.minimum(last_bad + 1, stop)])
     summary = Summary(
-        n_switches=n_sw, first_switch_time=first_sw, last_switch_time=last_sw, final_x=x,
-        final_memory=m[..., 0], convergence_time=conv, effort=effort, rotation_travelled=rot,
-        trial_ids=None, v_increases=v_inc,
+        n_switches=n_sw,
+        first_switch_time=first_sw,
+        last_switch_time=last_sw,
+        final_x=x,
+        final_memory=m[..., 0],
+        convergence_time=conv,
+        effort=effort,
+        rotation_travelled=rot,
+        trial_ids=None,
+        v_increases=v_inc,
     )
-    arrays = {"x": np.empty((0,) + x.shape), "error": np.empty((0,) + e.shape), "memory": np.empty((0,) + m.shape),
-              "u": np.empty((0,) + batch + (controller.n_output,)), "y": np.empty((0,) + e.shape)}
+    arrays = {
+        "x": np.empty((0,) + x.shape),
+        "error": np.empty((0,) + e.shape),
+        "memory": np.empty((0,) + m.shape),
+        "u": np.empty((0,) + batch + (controller.n_output,)),
+        "y": np.empty((0,) + e.shape),
+    }
     return arrays, summary, stop
 
 
-def _summary_of_samples(t: NDArray[np.float64], a: dict[str, NDArray[np.float64]], period: float, body_twist: bool,
-                        angle_tol: float, translation_tol: float,
-                        lyapunov: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]] | None,
-                        ) -> Summary:
+def _summary_of_samples(
+    t: NDArray[np.float64],
+    a: dict[str, NDArray[np.float64]],
+    period: float,
+    body_twist: bool,
+    angle_tol: float,
+    translation_tol: float,
+    lyapunov: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]] | None,
+) -> Summary:
     """The streaming summaries, from the saved samples in one pass (sums in time order, as streamed)."""
     n = t.shape[0] - 1
     mem, u, pe = a["memory"], a["u"], a["error"][..., :8]
@@ -186,11 +217,18 @@ def _summary_of_samples(t: NDArray[np.float64], a: dict[str, NDArray[np.float64]
     any_sw = np.any(sw, axis=0)
     if n == 0:  # a run stopped at its first sample (a non-finite value): nothing happened
         z = np.zeros(batch)
-        return Summary(n_switches=z.astype(np.int64), first_switch_time=z + np.nan, last_switch_time=z + np.nan,
-                       final_x=a["x"][-1], final_memory=mem[-1][..., 0],
-                       convergence_time=np.where(_bad(pe[0], angle_tol, translation_tol), np.nan, 0.0),
-                       effort=z, rotation_travelled=z if body_twist else z + np.nan, trial_ids=None,
-                       v_increases=np.full(batch, 0 if lyapunov is not None else -1, dtype=np.int64))
+        return Summary(
+            n_switches=z.astype(np.int64),
+            first_switch_time=z + np.nan,
+            last_switch_time=z + np.nan,
+            final_x=a["x"][-1],
+            final_memory=mem[-1][..., 0],
+            convergence_time=np.where(_bad(pe[0], angle_tol, translation_tol), np.nan, 0.0),
+            effort=z,
+            rotation_travelled=z if body_twist else z + np.nan,
+            trial_ids=None,
+            v_increases=np.full(batch, 0 if lyapunov is not None else -1, dtype=np.int64),
+        )
     first = np.where(any_sw, t[np.argmax(sw, axis=0)], np.nan)
     last = np.where(any_sw, t[n - 1 - np.argmax(sw[::-1], axis=0)], np.nan)
     bad = _bad(pe, angle_tol, translation_tol)  # (n + 1, *B)
@@ -198,13 +236,25 @@ def _summary_of_samples(t: NDArray[np.float64], a: dict[str, NDArray[np.float64]
     conv = np.where(last_bad >= n, np.nan, t[np.minimum(last_bad + 1, n)])
     # np.add.accumulate adds in time order, as the streaming loop does (a plain sum would pair them)
     effort = np.add.accumulate(period * np.linalg.norm(u, axis=-1), axis=0)[-1]
-    rot = (np.add.accumulate(period * np.linalg.norm(u[..., :3], axis=-1), axis=0)[-1] if body_twist
-           else np.full(effort.shape, np.nan))
+    rot = (
+        np.add.accumulate(period * np.linalg.norm(u[..., :3], axis=-1), axis=0)[-1]
+        if body_twist
+        else np.full(effort.shape, np.nan)
+    )
     if lyapunov is None:
         v_inc = np.full(effort.shape, -1, dtype=np.int64)
     else:  # V(e_k, m_{k+1}) -> V(e_{k+1}, m_{k+1}) over the steps without a switch
         rise = lyapunov(pe[1:], mem[1:]) - lyapunov(pe[:-1], mem[1:]) > V_INCREASE_TOL
         v_inc = np.sum(rise & ~sw, axis=0).astype(np.int64)
-    return Summary(n_switches=np.sum(sw, axis=0).astype(np.int64), first_switch_time=first, last_switch_time=last,
-                   final_x=a["x"][-1], final_memory=mem[-1][..., 0], convergence_time=conv, effort=effort,
-                   rotation_travelled=rot, trial_ids=None, v_increases=v_inc)
+    return Summary(
+        n_switches=np.sum(sw, axis=0).astype(np.int64),
+        first_switch_time=first,
+        last_switch_time=last,
+        final_x=a["x"][-1],
+        final_memory=mem[-1][..., 0],
+        convergence_time=conv,
+        effort=effort,
+        rotation_travelled=rot,
+        trial_ids=None,
+        v_increases=v_inc,
+    )

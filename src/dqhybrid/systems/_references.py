@@ -41,8 +41,10 @@ import numpy as np
 try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
     from numba.extending import register_jitable as _jitable
 except ImportError:  # pragma: no cover
+
     def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
         return fn
+
 
 from dqhybrid.algebra._kernels import dq_exp_pure, dqmul
 
@@ -99,12 +101,16 @@ def _rtiming(mode, tau):
     t2 = tau * tau
     t3 = t2 * tau
     if mode == PIECEWISE_QUINTIC:
-        return ((0.0, 10.0 * t3 - 15.0 * t2 * t2 + 6.0 * t3 * t2, 0.0),
-                (0.0, 30.0 * t2 - 60.0 * t3 + 30.0 * t2 * t2, 0.0),
-                (0.0, 60.0 * tau - 180.0 * t2 + 120.0 * t3, 0.0))
-    return ((t3 - 2.0 * t2 + tau, 3.0 * t2 - 2.0 * t3, t3 - t2),
-            (3.0 * t2 - 4.0 * tau + 1.0, 6.0 * tau - 6.0 * t2, 3.0 * t2 - 2.0 * tau),
-            (6.0 * tau - 4.0, 6.0 - 12.0 * tau, 6.0 * tau - 2.0))
+        return (
+            (0.0, 10.0 * t3 - 15.0 * t2 * t2 + 6.0 * t3 * t2, 0.0),
+            (0.0, 30.0 * t2 - 60.0 * t3 + 30.0 * t2 * t2, 0.0),
+            (0.0, 60.0 * tau - 180.0 * t2 + 120.0 * t3, 0.0),
+        )
+    return (
+        (t3 - 2.0 * t2 + tau, 3.0 * t2 - 2.0 * t3, t3 - t2),
+        (3.0 * t2 - 4.0 * tau + 1.0, 6.0 * tau - 6.0 * t2, 3.0 * t2 - 2.0 * tau),
+        (6.0 * tau - 4.0, 6.0 - 12.0 * tau, 6.0 * tau - 2.0),
+    )
 
 
 def piecewise_kernel(t, prm, r):
@@ -137,8 +143,13 @@ def piecewise_kernel(t, prm, r):
     g2 = _rad(E3, _rpure(f1[1], W))
     d3 = _rpure(f1[2], B)
     v = _radd(_radd(g1, g2), d3)
-    dv = _radd(_radd(_radd(_rad(G, _rpure(f2[0], A)), _rcomm(g1, _radd(g2, d3))),
-                   _radd(_rad(E3, _rpure(f2[1], W)), _rcomm(g2, d3))), _rpure(f2[2], B))
+    dv = _radd(
+        _radd(
+            _radd(_rad(G, _rpure(f2[0], A)), _rcomm(g1, _radd(g2, d3))),
+            _radd(_rad(E3, _rpure(f2[1], W)), _rcomm(g2, d3)),
+        ),
+        _rpure(f2[2], B),
+    )
     a, b = 2.0 / d, 2.0 / (d * d)
     for i in range(8):
         r[i] = x[i]
@@ -161,8 +172,9 @@ def screw_kernel(t, prm, r):
         r[14 + i] = 0.0
 
 
-def piecewise_parameters(mode: float, times: np.ndarray, poses: np.ndarray, A: np.ndarray, W: np.ndarray,
-                         B: np.ndarray) -> np.ndarray:
+def piecewise_parameters(
+    mode: float, times: np.ndarray, poses: np.ndarray, A: np.ndarray, W: np.ndarray, B: np.ndarray
+) -> np.ndarray:
     """The parameter vector of :func:`piecewise_kernel` (``A, W, B`` vec6 per segment, ``(n - 1, 6)``)."""
     n = times.size
     seg = np.concatenate([A, W, B], axis=1).reshape(-1)

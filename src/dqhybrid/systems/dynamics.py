@@ -76,8 +76,9 @@ def _dual_inertia(q: NDArray[np.float64], mass: float, J: NDArray[np.float64]) -
     return _pure8(mass * q[..., 1:4], q[..., 5:8] @ J.T)
 
 
-def dual_inertia_acceleration(twist: RealArrayLike, wrench: RealArrayLike, mass: float,
-                              inertia: RealArrayLike) -> NDArray[np.float64]:
+def dual_inertia_acceleration(
+    twist: RealArrayLike, wrench: RealArrayLike, mass: float, inertia: RealArrayLike
+) -> NDArray[np.float64]:
     r"""``xi' = [w', v']`` ``(..., 6)`` from the dual-inertia form ``(xi')^s = M^-1 * (f^ - xi x (M * xi^s))``.
 
     Filipe and Tsiotras (2015), eq. 17 with the frame ``D`` inertial, on the
@@ -120,9 +121,13 @@ class RigidBodyDynamics(Plant):
     """
 
     mass: float = param(1.0, gt=0, unit="kg", doc="mass m")
-    inertia: tuple[tuple[float, ...], ...] = param(_IDENTITY3, kind="matrix", size=3, unit="kg m^2",
-                                                   doc="inertia J about the centre of mass, body axes (symmetric, "
-                                                       "positive definite, I1 + I2 >= I3)")
+    inertia: tuple[tuple[float, ...], ...] = param(
+        _IDENTITY3,
+        kind="matrix",
+        size=3,
+        unit="kg m^2",
+        doc="inertia J about the centre of mass, body axes (symmetric, positive definite, I1 + I2 >= I3)",
+    )
     substeps: int = param(1, kind="int", ge=1, doc="CF4 steps per sample period (the sampled step)")
     # the inertia and its inverse as row-major 9-tuples (set by check, from the inertia)
     _J: tuple[float, ...] = field(init=False, repr=False, compare=False, default=())
@@ -133,8 +138,10 @@ class RigidBodyDynamics(Plant):
     n_input: ClassVar[int] = 6
     n_output: ClassVar[int] = 14
     state_kind: ClassVar[str] = "pose_twist"
-    kernels: ClassVar[dict] = {"output": _SK.rigid_body_dynamics_output_kernel,
-                               "step": _SK.rigid_body_dynamics_step_kernel}
+    kernels: ClassVar[dict] = {
+        "output": _SK.rigid_body_dynamics_output_kernel,
+        "step": _SK.rigid_body_dynamics_step_kernel,
+    }
 
     def check(self) -> None:
         J = check_inertia(self.inertia)
@@ -159,8 +166,9 @@ class RigidBodyDynamics(Plant):
         pose = np.asarray(pose, dtype=np.float64)
         tw = np.zeros(pose.shape[:-1] + (6,)) if twist is None else np.asarray(twist, dtype=np.float64)
         shape = np.broadcast_shapes(pose.shape[:-1], tw.shape[:-1])
-        x = np.concatenate([np.broadcast_to(pose, shape + pose.shape[-1:]),
-                            np.broadcast_to(tw, shape + tw.shape[-1:])], axis=-1)
+        x = np.concatenate(
+            [np.broadcast_to(pose, shape + pose.shape[-1:]), np.broadcast_to(tw, shape + tw.shape[-1:])], axis=-1
+        )
         return self.check_state(x)
 
     def check_state(self, x0: RealArrayLike, name: str = "x0") -> NDArray[np.float64]:
@@ -186,9 +194,16 @@ class RigidBodyDynamics(Plant):
         if not np.any(xi_d):
             xi = x[..., 8:14]
         else:
-            xi = np.stack(np.broadcast_arrays(*_D.twist_error(*(xe[..., i] for i in range(8)),
-                                                              *(x[..., 8 + i] for i in range(6)),
-                                                              *(xi_d[i] for i in range(6)))), axis=-1)
+            xi = np.stack(
+                np.broadcast_arrays(
+                    *_D.twist_error(
+                        *(xe[..., i] for i in range(8)),
+                        *(x[..., 8 + i] for i in range(6)),
+                        *(xi_d[i] for i in range(6)),
+                    )
+                ),
+                axis=-1,
+            )
         shape = np.broadcast_shapes(xe.shape[:-1], xi.shape[:-1])
         return np.concatenate([np.broadcast_to(xe, shape + (8,)), np.broadcast_to(xi, shape + (6,))], axis=-1)
 

@@ -179,12 +179,14 @@ class RigidBodyKinematics(Plant):
         # x' = 1/2 x w, with the unvalidated kernel: this runs at every stage of every ODE step
         u = np.asarray(u, dtype=np.float64)
         if x.ndim == 1:  # one state (the continuous-time solver): scalars, no broadcasting
-            out = np.array(K.dqmul(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7],
-                                   0.0, u[0], u[1], u[2], 0.0, u[3], u[4], u[5]))
+            out = np.array(
+                K.dqmul(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], 0.0, u[0], u[1], u[2], 0.0, u[3], u[4], u[5])
+            )
         else:
             w = pure_from_vec6(u)
-            out = np.stack(np.broadcast_arrays(*K.dqmul(*(x[..., i] for i in range(8)),
-                                                        *(w[..., i] for i in range(8)))), axis=-1)
+            out = np.stack(
+                np.broadcast_arrays(*K.dqmul(*(x[..., i] for i in range(8)), *(w[..., i] for i in range(8)))), axis=-1
+            )
         out *= 0.5
         return out
 

@@ -148,8 +148,12 @@ class ConstantPose(Reference):
     array([0., 0., 0., 0., 0., 0.])
     """
 
-    pose: tuple[float, ...] = param(tuple(float(v) for v in IDENTITY), kind="vector", size=8,
-                        doc="desired pose x_d [w, x, y, z, w', x', y', z'] (a unit dual quaternion)")
+    pose: tuple[float, ...] = param(
+        tuple(float(v) for v in IDENTITY),
+        kind="vector",
+        size=8,
+        doc="desired pose x_d [w, x, y, z, w', x', y', z'] (a unit dual quaternion)",
+    )
 
     kind: ClassVar[str] = "constant"
     kernels: ClassVar[dict] = {"sample": _SK.constant_pose_kernel}

@@ -49,8 +49,19 @@ if TYPE_CHECKING:
     from dqhybrid.systems.plant import Plant
     from dqhybrid.systems.reference import Reference
 
-__all__ = ["simulate", "check_period_horizon", "CompiledBackendUnavailable", "RunTooLargeError", "BACKENDS", "SAVE",
-           "NOISE_SOURCES", "PERIOD_TOLERANCE", "MAX_SAMPLES", "MAX_SAVE_BYTES", "saved_bytes"]
+__all__ = [
+    "simulate",
+    "check_period_horizon",
+    "CompiledBackendUnavailable",
+    "RunTooLargeError",
+    "BACKENDS",
+    "SAVE",
+    "NOISE_SOURCES",
+    "PERIOD_TOLERANCE",
+    "MAX_SAMPLES",
+    "MAX_SAVE_BYTES",
+    "saved_bytes",
+]
 
 BACKENDS = ("auto", "numpy", "compiled", "continuous")
 SAVE = ("all", "summary")
@@ -73,8 +84,9 @@ MAX_SAVE_BYTES = 4 * 2**30
 _NUMPY_SAMPLE_OVERHEAD = 5 * 112
 
 
-def saved_bytes(plant: Plant, controller: Controller, n_samples: int, n_trajectories: int = 1,
-                backend: str = "numpy") -> int:
+def saved_bytes(
+    plant: Plant, controller: Controller, n_samples: int, n_trajectories: int = 1, backend: str = "numpy"
+) -> int:
     """The memory (bytes) ``simulate(..., save="all")`` keeps for ``n_samples`` samples.
 
     Every sample keeps the state, the output (twice: error and measurement), the memory and the input
@@ -119,12 +131,16 @@ def check_period_horizon(period: float, horizon: float) -> tuple[float, float, i
     if n < 1:
         raise ValueError(f"Expected horizon >= period, got horizon={horizon!r}, period={period!r}")
     if ratio > MAX_SAMPLES:
-        raise ValueError(f"Expected at most {MAX_SAMPLES:.0e} samples per run, got horizon / period = {ratio:.3g} "
-                         f"(horizon={horizon!r}, period={period!r}): lengthen the period or shorten the horizon")
+        raise ValueError(
+            f"Expected at most {MAX_SAMPLES:.0e} samples per run, got horizon / period = {ratio:.3g} "
+            f"(horizon={horizon!r}, period={period!r}): lengthen the period or shorten the horizon"
+        )
     if abs(ratio - n) > PERIOD_TOLERANCE * ratio:
         # a run takes whole periods: rounding would end it at n T, not at the horizon
-        raise ValueError(f"Expected the horizon to be a whole number of periods, got horizon / period = {ratio:.9g} "
-                         f"(horizon={horizon!r}, period={period!r}); choose a period that divides the horizon")
+        raise ValueError(
+            f"Expected the horizon to be a whole number of periods, got horizon / period = {ratio:.9g} "
+            f"(horizon={horizon!r}, period={period!r}); choose a period that divides the horizon"
+        )
     return period, horizon, n
 
 
@@ -146,26 +162,34 @@ def _default_measurement() -> NoNoise:
     return NoNoise()
 
 
-def _check_components(plant: Plant, controller: Controller, measurement: MeasurementModel,
-                      reference: Reference) -> Plant:
-    for name, obj, attrs in (("plant", plant, ("n_state", "input_kind", "output", "step", "check_state")),
-                             ("controller", controller, ("output_kind", "n_memory", "n_output", "initial_memory",
-                                                         "update", "output")),
-                             ("measurement", measurement, ("n_normals", "measure", "initial_state")),
-                             ("reference", reference, ("sample",))):
+def _check_components(
+    plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference
+) -> Plant:
+    for name, obj, attrs in (
+        ("plant", plant, ("n_state", "input_kind", "output", "step", "check_state")),
+        ("controller", controller, ("output_kind", "n_memory", "n_output", "initial_memory", "update", "output")),
+        ("measurement", measurement, ("n_normals", "measure", "initial_state")),
+        ("reference", reference, ("sample",)),
+    ):
         missing = [a for a in attrs if not hasattr(obj, a)]
         if missing:
-            raise TypeError(f"Expected {name} to follow the {name} protocol (docs/architecture.md), got "
-                            f"{type(obj).__name__} without {', '.join(missing)}")
+            raise TypeError(
+                f"Expected {name} to follow the {name} protocol (docs/architecture.md), got "
+                f"{type(obj).__name__} without {', '.join(missing)}"
+            )
     need = int(getattr(measurement, "min_output", 8))
     if need > int(getattr(plant, "n_output", 8)):
-        raise ValueError(f"measurement {type(measurement).__name__} needs a plant output of >= {need} components "
-                         f"(pose and twist errors), but the {type(plant).__name__} plant gives {plant.n_output}")
+        raise ValueError(
+            f"measurement {type(measurement).__name__} needs a plant output of >= {need} components "
+            f"(pose and twist errors), but the {type(plant).__name__} plant gives {plant.n_output}"
+        )
     if controller.output_kind != plant.input_kind:
         try:
             plant = plant.with_input(controller.output_kind)
         except ValueError as exc:
-            raise ValueError(f"controller {type(controller).__name__} outputs {controller.output_kind}: {exc}") from None
+            raise ValueError(
+                f"controller {type(controller).__name__} outputs {controller.output_kind}: {exc}"
+            ) from None
     return plant
 
 
@@ -175,15 +199,18 @@ def _trial_ids(trial_ids: ArrayLike | None, batch: tuple[int, ...]) -> NDArray[n
         return np.arange(size, dtype=np.int64).reshape(batch)
     ids = np.asarray(trial_ids)
     if ids.dtype.kind not in "iu" or ids.size != size:
-        raise ValueError(f"Expected trial_ids: {size} integers (one per trajectory of batch shape {batch}), "
-                         f"got {np.shape(trial_ids)} {ids.dtype}")
+        raise ValueError(
+            f"Expected trial_ids: {size} integers (one per trajectory of batch shape {batch}), "
+            f"got {np.shape(trial_ids)} {ids.dtype}"
+        )
     if np.any(ids < 0):
         raise ValueError(f"Expected trial_ids >= 0 (they key the noise streams), got {int(ids.min())}")
     return ids.astype(np.int64).reshape(batch)
 
 
-def _normals_source(seed: int | Sequence[int] | None, ids: NDArray[np.int64], nz: int,
-                    noise_source: str) -> Callable[[int, int], NDArray[np.float64]] | None:
+def _normals_source(
+    seed: int | Sequence[int] | None, ids: NDArray[np.int64], nz: int, noise_source: str
+) -> Callable[[int, int], NDArray[np.float64]] | None:
     """``normals(k0, steps) -> (steps, *B, nz)`` of the per-trial streams (None without noise)."""
     if not nz:
         return None
@@ -202,11 +229,16 @@ def _memory0(memory0: RealArrayLike | None, batch: tuple[int, ...], n_memory: in
         raise ValueError(f"Expected memory0 to broadcast to {batch + (n_memory,)}, got {np.shape(memory0)}") from None
 
 
-def _kernel_ready(plant: Plant, controller: Controller, measurement: MeasurementModel,
-                  reference: Reference) -> str | None:
+def _kernel_ready(
+    plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference
+) -> str | None:
     """The component without compiled kernels, or None if every one has them."""
-    for name, obj in (("plant", plant), ("controller", controller), ("measurement", measurement),
-                      ("reference", reference)):
+    for name, obj in (
+        ("plant", plant),
+        ("controller", controller),
+        ("measurement", measurement),
+        ("reference", reference),
+    ):
         if not getattr(obj, "kernels", None):
             return f"{name} {type(obj).__name__}"
     return None
@@ -216,18 +248,28 @@ def _check_span(reference: Reference, horizon: float) -> None:
     """A reference defined on ``[t0, t1]`` must cover ``[0, horizon]``."""
     t0, t1 = reference.span
     if t0 > 0.0 or t1 < horizon * (1 - 1e-12):
-        raise ValueError(f"the reference {type(reference).__name__} is defined on [{t0:g}, {t1:g}] s, which does not "
-                         f"cover the run's [0, {horizon:g}] s: extend it or shorten the horizon")
+        raise ValueError(
+            f"the reference {type(reference).__name__} is defined on [{t0:g}, {t1:g}] s, which does not "
+            f"cover the run's [0, {horizon:g}] s: extend it or shorten the horizon"
+        )
 
 
-def _cut_at_nonfinite(arrays: dict[str, NDArray[np.float64]], summary: Summary, n: int, period: float,
-                      controller: Controller, angle_tol: float, translation_tol: float,
-                      lyapunov: Any) -> tuple[dict[str, NDArray[np.float64]], Summary, int]:
+def _cut_at_nonfinite(
+    arrays: dict[str, NDArray[np.float64]],
+    summary: Summary,
+    n: int,
+    period: float,
+    controller: Controller,
+    angle_tol: float,
+    translation_tol: float,
+    lyapunov: Any,
+) -> tuple[dict[str, NDArray[np.float64]], Summary, int]:
     """The compiled loop runs a NaN on to the end: cut the samples where the numpy loop stops.
 
     Sample ``k`` is the last kept when ``y_k``, ``u_k`` or ``x_{k+1}`` is not finite (in any
     trajectory); the summary is then recomputed from the kept samples, as the numpy loop does.
     """
+
     def bad(a: NDArray[np.float64]) -> NDArray[np.bool_]:
         return ~np.all(np.isfinite(a.reshape(a.shape[0], -1)), axis=-1)
 
@@ -237,21 +279,45 @@ def _cut_at_nonfinite(arrays: dict[str, NDArray[np.float64]], summary: Summary, 
     from dqhybrid.systems._numpy import _summary_of_samples
 
     k = int(np.argmax(flags))
-    cut = {"x": arrays["x"][: k + 1], "error": arrays["error"][: k + 1], "memory": arrays["memory"][: k + 1],
-           "u": arrays["u"][:k], "y": arrays["y"][:k]}
+    cut = {
+        "x": arrays["x"][: k + 1],
+        "error": arrays["error"][: k + 1],
+        "memory": arrays["memory"][: k + 1],
+        "u": arrays["u"][:k],
+        "y": arrays["y"][:k],
+    }
     t = period * np.arange(k + 1, dtype=np.float64)
     body_twist = getattr(controller, "output_kind", None) == "body_twist"
     return cut, _summary_of_samples(t, cut, period, body_twist, angle_tol, translation_tol, lyapunov), k
 
 
-def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: float, *, period: float | None = None,
-             measurement: MeasurementModel | None = None, reference: Reference | None = None,
-             seed: int | Sequence[int] | None = None, trial_ids: ArrayLike | None = None, noise_source: str = "pcg64",
-             save: str = "all", backend: str = "auto", memory0: RealArrayLike | None = None, angle_tol: float = 1e-2,
-             translation_tol: float = 1e-2, threads: int | None = None, block: int = 128,
-             chunk_steps: int | None = None, rtol: float = 1e-9, atol: float = 1e-12, max_step: float = math.inf,
-             max_jumps: int = 100_000, max_save_bytes: float = MAX_SAVE_BYTES,
-             progress: Callable[[int, int], object] | None = None) -> Solution:
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    x0: RealArrayLike,
+    horizon: float,
+    *,
+    period: float | None = None,
+    measurement: MeasurementModel | None = None,
+    reference: Reference | None = None,
+    seed: int | Sequence[int] | None = None,
+    trial_ids: ArrayLike | None = None,
+    noise_source: str = "pcg64",
+    save: str = "all",
+    backend: str = "auto",
+    memory0: RealArrayLike | None = None,
+    angle_tol: float = 1e-2,
+    translation_tol: float = 1e-2,
+    threads: int | None = None,
+    block: int = 128,
+    chunk_steps: int | None = None,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
+    max_step: float = math.inf,
+    max_jumps: int = 100_000,
+    max_save_bytes: float = MAX_SAVE_BYTES,
+    progress: Callable[[int, int], object] | None = None,
+) -> Solution:
     r"""Simulate a closed loop: plant, controller, measurement model, reference.
 
     Parameters
@@ -338,43 +404,76 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
 
     if period is None or backend == "continuous":
         if backend not in ("auto", "continuous"):
-            raise ValueError(f"backend={backend!r} needs a sample period (period=); continuous time is "
-                             "backend='continuous'")
+            raise ValueError(
+                f"backend={backend!r} needs a sample period (period=); continuous time is backend='continuous'"
+            )
         if period is not None:
             raise ValueError("backend='continuous' solves continuous time: leave period unset (use max_step=)")
         if batch:
-            raise ValueError(f"the continuous-time backend runs one trajectory: expected x0 of shape "
-                             f"({plant.n_state},), got {x0.shape}")
+            raise ValueError(
+                f"the continuous-time backend runs one trajectory: expected x0 of shape "
+                f"({plant.n_state},), got {x0.shape}"
+            )
         if save != "all":
             raise ValueError("the continuous-time backend saves the whole arc: save='all'")
         horizon = _check_horizon(horizon)
         _check_span(reference, horizon)
         from dqhybrid.systems._continuous import run_continuous
 
-        arrays, arc, system = run_continuous(plant, controller, measurement, reference, x0, horizon,
-                                             memory0=m0, rtol=rtol, atol=atol, max_step=max_step,
-                                             max_jumps=max_jumps)
-        return Solution(t=arrays["t"], j=arrays["j"], x=arrays["x"], error=arrays["error"], memory=arrays["memory"],
-                        u=arrays["u"], y=arrays["y"], termination=arc.termination, period=None,
-                        backend="continuous", seed=seed, trial_ids=ids, noise_source=noise_source,
-                        plant=plant, controller=controller, measurement=measurement, reference=reference,
-                        arc=arc, system=system)
+        arrays, arc, system = run_continuous(
+            plant,
+            controller,
+            measurement,
+            reference,
+            x0,
+            horizon,
+            memory0=m0,
+            rtol=rtol,
+            atol=atol,
+            max_step=max_step,
+            max_jumps=max_jumps,
+        )
+        return Solution(
+            t=arrays["t"],
+            j=arrays["j"],
+            x=arrays["x"],
+            error=arrays["error"],
+            memory=arrays["memory"],
+            u=arrays["u"],
+            y=arrays["y"],
+            termination=arc.termination,
+            period=None,
+            backend="continuous",
+            seed=seed,
+            trial_ids=ids,
+            noise_source=noise_source,
+            plant=plant,
+            controller=controller,
+            measurement=measurement,
+            reference=reference,
+            arc=arc,
+            system=system,
+        )
 
     period, horizon, n = check_period_horizon(period, horizon)
     _check_span(reference, n * period)
     if save == "all":
-        need = saved_bytes(plant, controller, n, int(np.prod(batch)) if batch else 1,
-                           "compiled" if backend == "compiled" else "numpy")
+        need = saved_bytes(
+            plant, controller, n, int(np.prod(batch)) if batch else 1, "compiled" if backend == "compiled" else "numpy"
+        )
         if need > max_save_bytes:
             raise RunTooLargeError(
                 f"save='all' would keep {n + 1} samples of {int(np.prod(batch)) if batch else 1} trajectory(ies), "
                 f"about {_size(need)}, above max_save_bytes = {_size(max_save_bytes)}: keep summaries only "
-                f"(save='summary'), lengthen the period or shorten the horizon")
+                f"(save='summary'), lengthen the period or shorten the horizon"
+            )
     note = ""
     missing = _kernel_ready(plant, controller, measurement, reference)
     if backend == "compiled" and missing:
-        raise ValueError(f"backend='compiled': the {missing} has no compiled kernels (give it `kernels`, "
-                         "see docs/architecture.md, or use backend='numpy')")
+        raise ValueError(
+            f"backend='compiled': the {missing} has no compiled kernels (give it `kernels`, "
+            "see docs/architecture.md, or use backend='numpy')"
+        )
     use = backend
     if backend == "auto":
         use = "numpy" if missing else "compiled"
@@ -390,28 +489,71 @@ def simulate(plant: Plant, controller: Controller, x0: RealArrayLike, horizon: f
         if use == "compiled":
             from dqhybrid.systems.compiled.run import run_compiled
 
-            arrays, summary = run_compiled(plant, controller, measurement, reference, x0, n, period, seed=seed,
-                                           trial_ids=ids, noise_source=noise_source, save_all=(save == "all"),
-                                           memory0=m0, angle_tol=angle_tol, translation_tol=translation_tol,
-                                           threads=threads, block=block, chunk_steps=chunk_steps,
-                                           progress=progress)
+            arrays, summary = run_compiled(
+                plant,
+                controller,
+                measurement,
+                reference,
+                x0,
+                n,
+                period,
+                seed=seed,
+                trial_ids=ids,
+                noise_source=noise_source,
+                save_all=(save == "all"),
+                memory0=m0,
+                angle_tol=angle_tol,
+                translation_tol=translation_tol,
+                threads=threads,
+                block=block,
+                chunk_steps=chunk_steps,
+                progress=progress,
+            )
             if save == "all":
-                arrays, summary, stop = _cut_at_nonfinite(arrays, summary, n, period, controller, angle_tol,
-                                                          translation_tol, lyap)
+                arrays, summary, stop = _cut_at_nonfinite(
+                    arrays, summary, n, period, controller, angle_tol, translation_tol, lyap
+                )
         else:
             from dqhybrid.systems._numpy import run_numpy
 
-            arrays, summary, stop = run_numpy(plant, controller, measurement, reference, x0, n, period,
-                                              _normals_source(seed, ids, nz, noise_source),
-                                              save_all=(save == "all"), memory0=m0, angle_tol=angle_tol,
-                                              translation_tol=translation_tol, lyapunov=lyap, progress=progress)
+            arrays, summary, stop = run_numpy(
+                plant,
+                controller,
+                measurement,
+                reference,
+                x0,
+                n,
+                period,
+                _normals_source(seed, ids, nz, noise_source),
+                save_all=(save == "all"),
+                memory0=m0,
+                angle_tol=angle_tol,
+                translation_tol=translation_tol,
+                lyapunov=lyap,
+                progress=progress,
+            )
     summary = type(summary)(**{**vars(summary), "trial_ids": ids})
-    t: NDArray[np.float64] = (cast("NDArray[np.float64]", period * np.arange(stop + 1)) if save == "all"
-                              else np.empty(0))
+    t: NDArray[np.float64] = cast("NDArray[np.float64]", period * np.arange(stop + 1)) if save == "all" else np.empty(0)
     j = np.arange(stop + 1) if save == "all" else np.empty(0, dtype=np.int64)
     finite = stop == n and bool(np.all(np.isfinite(summary.final_x)))
-    return Solution(t=t, j=j, x=arrays["x"], error=arrays["error"], memory=arrays["memory"], u=arrays["u"],
-                    y=arrays["y"], termination=TerminationCause.T_END if finite else TerminationCause.NONFINITE,
-                    period=period, backend=use, seed=seed, trial_ids=ids, noise_source=noise_source,
-                    summary=summary, note=note, plant=plant, controller=controller, measurement=measurement,
-                    reference=reference)
+    return Solution(
+        t=t,
+        j=j,
+        x=arrays["x"],
+        error=arrays["error"],
+        memory=arrays["memory"],
+        u=arrays["u"],
+        y=arrays["y"],
+        termination=TerminationCause.T_END if finite else TerminationCause.NONFINITE,
+        period=period,
+        backend=use,
+        seed=seed,
+        trial_ids=ids,
+        noise_source=noise_source,
+        summary=summary,
+        note=note,
+        plant=plant,
+        controller=controller,
+        measurement=measurement,
+        reference=reference,
+    )

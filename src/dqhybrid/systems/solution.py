@@ -164,8 +164,7 @@ class Solution:
     def switches(self) -> NDArray[np.int64]:
         """Memory changes so far ``(len(t), *B)`` (integers): the controller's switches."""
         changed = np.any(self.memory[1:] != self.memory[:-1], axis=-1)
-        return np.concatenate([np.zeros((1,) + changed.shape[1:], dtype=np.int64),
-                               np.cumsum(changed, axis=0)])
+        return np.concatenate([np.zeros((1,) + changed.shape[1:], dtype=np.int64), np.cumsum(changed, axis=0)])
 
     @property
     def n_switches(self) -> NDArray[np.int64]:
@@ -192,10 +191,25 @@ class Solution:
             entries: dict[str, Any] = {k: (None if v is None else np.asarray(v)[index]) for k, v in vars(s).items()}
             s = Summary(**entries)
         return Solution(
-            t=self.t, j=self.j, x=self.x[idx], error=self.error[idx], memory=self.memory[idx], u=self.u[idx],
-            y=self.y[idx], termination=self.termination, period=self.period, backend=self.backend, seed=self.seed,
-            trial_ids=np.asarray(self.trial_ids)[index], noise_source=self.noise_source, summary=s, note=self.note,
-            plant=self.plant, controller=self.controller, measurement=self.measurement, reference=self.reference,
+            t=self.t,
+            j=self.j,
+            x=self.x[idx],
+            error=self.error[idx],
+            memory=self.memory[idx],
+            u=self.u[idx],
+            y=self.y[idx],
+            termination=self.termination,
+            period=self.period,
+            backend=self.backend,
+            seed=self.seed,
+            trial_ids=np.asarray(self.trial_ids)[index],
+            noise_source=self.noise_source,
+            summary=s,
+            note=self.note,
+            plant=self.plant,
+            controller=self.controller,
+            measurement=self.measurement,
+            reference=self.reference,
         )
 
     # ------------------------------------------------------------ tables and plots
@@ -301,17 +315,20 @@ class Solution:
         plant, controller, reference = self.plant, self.controller, self.reference
 
         def flow_map(t: float, j: int, s: NDArray[np.float64]) -> NDArray[np.float64]:
-            return np.concatenate([plant.flow(t, s[:nx], s[nx + nm:nx + nm + nu]), np.zeros(nm + nu), [1.0]])
+            return np.concatenate([plant.flow(t, s[:nx], s[nx + nm : nx + nm + nu]), np.zeros(nm + nu), [1.0]])
 
         def jump_map(t: float, j: int, s: NDArray[np.float64]) -> NDArray[np.float64]:
             ref = reference.sample(t)
             y = ys[min(int(j), ys.shape[0] - 1)]
-            m = np.asarray(controller.update(t, y, s[nx:nx + nm], ref), dtype=np.float64)
+            m = np.asarray(controller.update(t, y, s[nx : nx + nm], ref), dtype=np.float64)
             u = np.asarray(controller.output(t, y, m, ref), dtype=np.float64)
             return np.concatenate([s[:nx], m, u, [0.0]])
 
         return HybridSystem(
-            flow_map=flow_map, jump_map=jump_map,
-            flow_set=lambda t, j, s: T - s[-1], jump_set=lambda t, j, s: s[-1] - T,
-            state_size=nx + nm + nu + 1, name=f"sampled {type(plant).__name__} + {type(controller).__name__}",
+            flow_map=flow_map,
+            jump_map=jump_map,
+            flow_set=lambda t, j, s: T - s[-1],
+            jump_set=lambda t, j, s: s[-1] - T,
+            state_size=nx + nm + nu + 1,
+            name=f"sampled {type(plant).__name__} + {type(controller).__name__}",
         )

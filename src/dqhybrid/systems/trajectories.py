@@ -59,8 +59,9 @@ class ScrewMotion(Reference):
     """
 
     twist: tuple[float, ...] = param(kind="vector", size=6, unit="rad/s, m/s", doc="constant body twist xi = [w, v]")
-    start: tuple[float, ...] = param(tuple(float(v) for v in IDENTITY), kind="vector", size=8,
-                                     doc="x_d(0) (a unit dual quaternion)")
+    start: tuple[float, ...] = param(
+        tuple(float(v) for v in IDENTITY), kind="vector", size=8, doc="x_d(0) (a unit dual quaternion)"
+    )
 
     kind: ClassVar[str] = "screw"
     kernels: ClassVar[dict] = {"sample": _R.screw_kernel}
@@ -92,8 +93,9 @@ class _Piecewise(Reference):
             raise ValueError(f"Expected poses to be as many as the times, got {P.shape[0]} poses and {t.size} times")
         if np.any(np.diff(t) <= 0):
             k = int(np.argmax(np.diff(t) <= 0))
-            raise ValueError(f"Expected times to be strictly increasing, got times[{k}] = {t[k]:g} >= "
-                             f"times[{k + 1}] = {t[k + 1]:g}")
+            raise ValueError(
+                f"Expected times to be strictly increasing, got times[{k}] = {t[k]:g} >= times[{k + 1}] = {t[k + 1]:g}"
+            )
         for k in range(P.shape[0]):
             try:
                 check_unit_dq(P[k], f"poses[{k}]")

@@ -25,12 +25,15 @@ from dqhybrid.experiments.paper._base import register_section
 #: The report's section of these experiments.
 SECTION = "Beyond the paper: dynamics"
 register_section(
-    "dynamics", SECTION,
+    "dynamics",
+    SECTION,
     "The paper names the dynamic level (torques, inertia) as its future work. These experiments run it with "
     "the same claim, rule and verdict machinery: a torque-driven rigid body (Newton-Euler, checked against "
     "MuJoCo), Mayhew-Sanfelice-Teel's hybrid attitude law, Filipe-Tsiotras's continuous pose law and a "
     "dual-quaternion hybrid pose law that is our synthesis, not a published theorem (docs/dynamics.md). "
-    "Readings are the published readings of a source's settings.", rank=1)
+    "Readings are the published readings of a source's settings.",
+    rank=1,
+)
 
 # each registers itself, in the report's order
 from dqhybrid.experiments.dynamics import mst  # noqa: E402, F401, I001

@@ -66,37 +66,66 @@ class Robustness(Experiment):
             ctl = replace(scn.controller.build(), delta=delta)
             for std in STDS:
                 meas = Sensors(*[replace(m, std=std) if isinstance(m, EtaGaussian) else m for m in base.models])
-                s = _runs.summary_of(_runs.batch(plant, ctl, meas, x0, scn.horizon, scn.sampling.period,
-                                                 seed=settings.seed, n=settings.n_seeds))
+                s = _runs.summary_of(
+                    _runs.batch(
+                        plant, ctl, meas, x0, scn.horizon, scn.sampling.period, seed=settings.seed, n=settings.n_seeds
+                    )
+                )
                 n = np.asarray(s.n_switches, dtype=np.float64)
                 eta = np.abs(np.asarray(s.final_x)[:, 0])
-                cells[_key(delta, std)] = {"delta": delta, "std": std, "switches_mean": float(n.mean()),
-                                           "switches_median": float(np.median(n)),
-                                           "frac_calm": float(np.mean(n <= 2)), "frac_chattering": float(np.mean(n >= 10)),
-                                           "frac_final_eta": float(np.mean(eta > FINAL_ETA))}
+                cells[_key(delta, std)] = {
+                    "delta": delta,
+                    "std": std,
+                    "switches_mean": float(n.mean()),
+                    "switches_median": float(np.median(n)),
+                    "frac_calm": float(np.mean(n <= 2)),
+                    "frac_chattering": float(np.mean(n >= 10)),
+                    "frac_final_eta": float(np.mean(eta > FINAL_ETA)),
+                }
             tick()
-        return self.result("ok", {"deltas": list(DELTAS), "stds": list(STDS), "n_seeds": settings.n_seeds,
-                                  "horizon_s": scn.horizon, "period_s": scn.sampling.period,
-                                  "controller": dict(scn.controller.params), "noise": scn.noise.to_dict()},
-                           {"cells": cells}, {"cells": cells})
+        return self.result(
+            "ok",
+            {
+                "deltas": list(DELTAS),
+                "stds": list(STDS),
+                "n_seeds": settings.n_seeds,
+                "horizon_s": scn.horizon,
+                "period_s": scn.sampling.period,
+                "controller": dict(scn.controller.params),
+                "noise": scn.noise.to_dict(),
+            },
+            {"cells": cells},
+            {"cells": cells},
+        )
 
     def tables(self, result: ExperimentResult) -> list[str]:
         cells = result.measured["cells"]
-        rows = ["", "Mean switches / fraction calm / fraction with final |eta| > " + f"{FINAL_ETA:g}:", "",
-                "| delta \\ std | " + " | ".join(f"{s:g}" for s in STDS) + " |", "|---" * (len(STDS) + 1) + "|"]
+        rows = [
+            "",
+            "Mean switches / fraction calm / fraction with final |eta| > " + f"{FINAL_ETA:g}:",
+            "",
+            "| delta \\ std | " + " | ".join(f"{s:g}" for s in STDS) + " |",
+            "|---" * (len(STDS) + 1) + "|",
+        ]
         for d in DELTAS:
-            rows.append(f"| {d:g} | " + " | ".join(
-                f"{cells[_key(d, s)]['switches_mean']:.1f} / {percent(cells[_key(d, s)]['frac_calm'])} / "
-                f"{percent(cells[_key(d, s)]['frac_final_eta'])}" for s in STDS) + " |")
+            rows.append(
+                f"| {d:g} | "
+                + " | ".join(
+                    f"{cells[_key(d, s)]['switches_mean']:.1f} / {percent(cells[_key(d, s)]['frac_calm'])} / "
+                    f"{percent(cells[_key(d, s)]['frac_final_eta'])}"
+                    for s in STDS
+                )
+                + " |"
+            )
         return rows
 
     def statements(self) -> dict[str, str]:
         return {
             "DM1": "The hybrid pose law switches less as the hysteresis widens: at every noise level the mean "
-                   "switch count does not increase with delta",
+            "switch count does not increase with delta",
             "DM2": f"Where delta >= {CALM_RATIO:g} x the noise's std the law is calm ({CALM} in >= "
-                   f"{percent(FRACTION)} of seeds); where delta < {CHATTER_RATIO:g} x std it chatters ({CHATTERING} "
-                   f"in >= {percent(FRACTION)})",
+            f"{percent(FRACTION)} of seeds); where delta < {CHATTER_RATIO:g} x std it chatters ({CHATTERING} "
+            f"in >= {percent(FRACTION)})",
         }
 
     def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
@@ -108,10 +137,27 @@ class Robustness(Experiment):
         calm = [c["frac_calm"] for c in cells.values() if c["delta"] >= CALM_RATIO * c["std"]]
         chatter = [c["frac_chattering"] for c in cells.values() if c["delta"] < CHATTER_RATIO * c["std"]]
         st = self.statements()
-        return [claim("DM1", self.name, st["DM1"], {"increases_along_delta": increases},
-                      [{"left": "increases_along_delta", "op": "==", "right": 0}]),
-                claim("DM2", self.name, st["DM2"],
-                      {"calm_cells": len(calm), "min_frac_calm": min(calm) if calm else None,
-                       "chatter_cells": len(chatter), "min_frac_chattering": min(chatter) if chatter else None},
-                      [{"left": "min_frac_calm", "op": ">=", "right": FRACTION},
-                       {"left": "min_frac_chattering", "op": ">=", "right": FRACTION}])]
+        return [
+            claim(
+                "DM1",
+                self.name,
+                st["DM1"],
+                {"increases_along_delta": increases},
+                [{"left": "increases_along_delta", "op": "==", "right": 0}],
+            ),
+            claim(
+                "DM2",
+                self.name,
+                st["DM2"],
+                {
+                    "calm_cells": len(calm),
+                    "min_frac_calm": min(calm) if calm else None,
+                    "chatter_cells": len(chatter),
+                    "min_frac_chattering": min(chatter) if chatter else None,
+                },
+                [
+                    {"left": "min_frac_calm", "op": ">=", "right": FRACTION},
+                    {"left": "min_frac_chattering", "op": ">=", "right": FRACTION},
+                ],
+            ),
+        ]

@@ -75,5 +75,8 @@ importlib.import_module("dqhybrid.experiments.dynamics")
 importlib.import_module("dqhybrid.experiments.tracking")
 
 #: The printed noise number of each shipped experiment with Monte Carlo, and what the text says it is.
-NOISE_READINGS = {name: {"printed": e.printed_noise.printed, "text": e.printed_noise.text}
-                  for name, e in EXPERIMENTS.items() if e.printed_noise is not None}
+NOISE_READINGS = {
+    name: {"printed": e.printed_noise.printed, "text": e.printed_noise.text}
+    for name, e in EXPERIMENTS.items()
+    if e.printed_noise is not None
+}

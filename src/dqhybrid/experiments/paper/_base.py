@@ -34,8 +34,19 @@ from dqhybrid.params import Registry
 if TYPE_CHECKING:
     from dqhybrid.experiments.paper._shared import PrintedNoise
 
-__all__ = ["PaperSettings", "paper_settings", "ExperimentResult", "Experiment", "EXPERIMENTS",
-           "register_experiment", "run_experiment", "run_all", "n_ticks", "SECTIONS", "register_section"]
+__all__ = [
+    "PaperSettings",
+    "paper_settings",
+    "ExperimentResult",
+    "Experiment",
+    "EXPERIMENTS",
+    "register_experiment",
+    "run_experiment",
+    "run_all",
+    "n_ticks",
+    "SECTIONS",
+    "register_section",
+]
 
 
 @dataclass(frozen=True)
@@ -87,9 +98,17 @@ class PaperSettings:
 def paper_settings(quick: bool = False) -> PaperSettings:
     """The full run's settings, or the quick run's (``quick=True``)."""
     if quick:
-        return PaperSettings(quick=True, n_seeds=24, periods=(0.1, 0.02), period=0.02,
-                             delta_grid=(0.02, 0.1, 0.2, 0.3), manipulator_period=0.05, exp5_period=0.002,
-                             n_time_seeds=12, animations=False)
+        return PaperSettings(
+            quick=True,
+            n_seeds=24,
+            periods=(0.1, 0.02),
+            period=0.02,
+            delta_grid=(0.02, 0.1, 0.2, 0.3),
+            manipulator_period=0.05,
+            exp5_period=0.002,
+            n_time_seeds=12,
+            animations=False,
+        )
     return PaperSettings()
 
 
@@ -227,8 +246,13 @@ class Experiment(abc.ABC):
         plants = [self.load(n).plant for n in self.scenarios]
         return list(dict.fromkeys(p.robot for p in plants if p.kind == "manipulator"))
 
-    def result(self, status: str = "ok", settings: dict[str, Any] | None = None,
-               measured: dict[str, Any] | None = None, series: dict[str, Any] | None = None) -> ExperimentResult:
+    def result(
+        self,
+        status: str = "ok",
+        settings: dict[str, Any] | None = None,
+        measured: dict[str, Any] | None = None,
+        series: dict[str, Any] | None = None,
+    ) -> ExperimentResult:
         """An :class:`ExperimentResult` with this experiment's name and title."""
         return ExperimentResult(self.name, self.title, status, settings or {}, measured or {}, series or {})
 
@@ -269,8 +293,12 @@ def register_section(key: str, title: str, intro: str, rank: float) -> None:
 
 def _sort_experiments() -> None:
     """The registry in report order: by section rank, then in registration order within a section."""
-    EXPERIMENTS.sort(lambda name, exp: (_SECTION_RANK.get(getattr(exp, "section", "paper"), math.inf),
-                                        _REGISTERED_AT.get(name, math.inf)))
+    EXPERIMENTS.sort(
+        lambda name, exp: (
+            _SECTION_RANK.get(getattr(exp, "section", "paper"), math.inf),
+            _REGISTERED_AT.get(name, math.inf),
+        )
+    )
 
 
 def register_experiment(cls: type[_E]) -> type[_E]:
@@ -317,8 +345,12 @@ def run_experiment(name: str, settings: PaperSettings, tick: Callable[[], object
     return replace(res, elapsed_s=time.perf_counter() - t0)
 
 
-def run_all(settings: PaperSettings, only: Iterable[str] | None = None, tick: Callable[[], object] | None = None,
-            on_start: Callable[[str], object] | None = None) -> tuple[dict[str, ExperimentResult], dict[str, str]]:
+def run_all(
+    settings: PaperSettings,
+    only: Iterable[str] | None = None,
+    tick: Callable[[], object] | None = None,
+    on_start: Callable[[str], object] | None = None,
+) -> tuple[dict[str, ExperimentResult], dict[str, str]]:
     """Run the experiments (all registered, or those named in ``only``); returns ``(results, backend_info)``.
 
     ``tick()`` is called after each unit of work (progress bars), ``on_start(name)``

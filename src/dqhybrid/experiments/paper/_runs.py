@@ -37,8 +37,17 @@ if TYPE_CHECKING:
     from dqhybrid.control import Controller, MeasurementModel
     from dqhybrid.systems import Plant, Solution, Summary
 
-__all__ = ["MONTE_CARLO_BACKEND", "monte_carlo_cell", "noise_free", "trajectories", "run_scenario", "backend_log",
-           "batch", "summary_of", "wrench_cell"]
+__all__ = [
+    "MONTE_CARLO_BACKEND",
+    "monte_carlo_cell",
+    "noise_free",
+    "trajectories",
+    "run_scenario",
+    "backend_log",
+    "batch",
+    "summary_of",
+    "wrench_cell",
+]
 
 #: How the report names the backend of :func:`monte_carlo_cell`.
 MONTE_CARLO_BACKEND = "kernel"
@@ -57,9 +66,19 @@ def backend_log() -> Iterator[list[str]]:
         _LOG.reset(token)
 
 
-def monte_carlo_cell(controller: Controller, measurement: MeasurementModel, x0: RealArrayLike, horizon: float,
-                     period: float, *, seed: int, n: int, h0: int | None, angle_tol: float,
-                     translation_tol: float) -> Summary:
+def monte_carlo_cell(
+    controller: Controller,
+    measurement: MeasurementModel,
+    x0: RealArrayLike,
+    horizon: float,
+    period: float,
+    *,
+    seed: int,
+    n: int,
+    h0: int | None,
+    angle_tol: float,
+    translation_tol: float,
+) -> Summary:
     """Summaries of ``n`` seeded trajectories (trials ``0 ... n-1``) of one closed loop.
 
     Parameters
@@ -91,23 +110,60 @@ def monte_carlo_cell(controller: Controller, measurement: MeasurementModel, x0: 
     log = _LOG.get()
     if log is not None:
         log.append(MONTE_CARLO_BACKEND)
-    return run_batch(controller, measurement, x0, horizon, period, seed=seed, trial_ids=np.arange(n), h0=h0,
-                     angle_tol=angle_tol, translation_tol=translation_tol)
+    return run_batch(
+        controller,
+        measurement,
+        x0,
+        horizon,
+        period,
+        seed=seed,
+        trial_ids=np.arange(n),
+        h0=h0,
+        angle_tol=angle_tol,
+        translation_tol=translation_tol,
+    )
 
 
-def noise_free(controller: Controller, x0: RealArrayLike, horizon: float, period: float, *, seed: int,
-               h0: int | None, angle_tol: float, translation_tol: float) -> float:
+def noise_free(
+    controller: Controller,
+    x0: RealArrayLike,
+    horizon: float,
+    period: float,
+    *,
+    seed: int,
+    h0: int | None,
+    angle_tol: float,
+    translation_tol: float,
+) -> float:
     """Convergence time (s) of one law without noise (not converged: ``horizon``); see :func:`monte_carlo_cell`."""
     from dqhybrid.control import NoNoise
 
-    summary = monte_carlo_cell(controller, NoNoise(), x0, horizon, period, seed=seed, n=1, h0=h0,
-                               angle_tol=angle_tol, translation_tol=translation_tol)
+    summary = monte_carlo_cell(
+        controller,
+        NoNoise(),
+        x0,
+        horizon,
+        period,
+        seed=seed,
+        n=1,
+        h0=h0,
+        angle_tol=angle_tol,
+        translation_tol=translation_tol,
+    )
     c = float(np.asarray(summary.convergence_time, dtype=np.float64)[0])
     return c if math.isfinite(c) else float(horizon)
 
 
-def trajectories(controller: Controller, measurement: MeasurementModel, x0: RealArrayLike, horizon: float,
-                 period: float, *, seed: int, n: int) -> Solution:
+def trajectories(
+    controller: Controller,
+    measurement: MeasurementModel,
+    x0: RealArrayLike,
+    horizon: float,
+    period: float,
+    *,
+    seed: int,
+    n: int,
+) -> Solution:
     """Full trajectories of trials ``0 ... n-1`` from ``x0`` (numpy backend: the reference path).
 
     Returns
@@ -118,13 +174,34 @@ def trajectories(controller: Controller, measurement: MeasurementModel, x0: Real
     from dqhybrid.systems import RigidBodyKinematics, simulate
 
     x = np.broadcast_to(np.asarray(x0, dtype=np.float64), (n, 8))
-    return simulate(RigidBodyKinematics(), controller, x, horizon, period=period, measurement=measurement, seed=seed,
-                    backend="numpy")
+    return simulate(
+        RigidBodyKinematics(),
+        controller,
+        x,
+        horizon,
+        period=period,
+        measurement=measurement,
+        seed=seed,
+        backend="numpy",
+    )
 
 
-def batch(plant: Plant, controller: Controller, measurement: MeasurementModel, x0: RealArrayLike, horizon: float,
-          period: float, *, seed: int, n: int, save: str = "summary", angle_tol: float = 1e-2,
-          translation_tol: float = 1e-2, reference: Any = None, first: int = 0) -> Solution:
+def batch(
+    plant: Plant,
+    controller: Controller,
+    measurement: MeasurementModel,
+    x0: RealArrayLike,
+    horizon: float,
+    period: float,
+    *,
+    seed: int,
+    n: int,
+    save: str = "summary",
+    angle_tol: float = 1e-2,
+    translation_tol: float = 1e-2,
+    reference: Any = None,
+    first: int = 0,
+) -> Solution:
     """``n`` seeded trajectories (trials ``first ... first + n - 1``) of any closed loop from one initial state, by
     :func:`dqhybrid.systems.simulate` (compiled where every component has kernels); ``reference``
     default: the identity."""
@@ -134,9 +211,20 @@ def batch(plant: Plant, controller: Controller, measurement: MeasurementModel, x
     if log is not None:
         log.append("simulate")
     x = np.broadcast_to(np.asarray(x0, dtype=np.float64), (n, plant.n_state))
-    return simulate(plant, controller, x, horizon, period=period, measurement=measurement, seed=seed,
-                    trial_ids=np.arange(first, first + n), save=save, angle_tol=angle_tol,
-                    translation_tol=translation_tol, reference=reference)
+    return simulate(
+        plant,
+        controller,
+        x,
+        horizon,
+        period=period,
+        measurement=measurement,
+        seed=seed,
+        trial_ids=np.arange(first, first + n),
+        save=save,
+        angle_tol=angle_tol,
+        translation_tol=translation_tol,
+        reference=reference,
+    )
 
 
 def summary_of(sol: Solution) -> Summary:
@@ -146,9 +234,20 @@ def summary_of(sol: Solution) -> Summary:
     return sol.summary
 
 
-def wrench_cell(plant: Plant, controller: Controller, measurement: MeasurementModel, x0: RealArrayLike,
-                horizon: float, period: float, *, seed: int, n: int, chunk: int = 8, angle_tol: float = 1e-2,
-                translation_tol: float = 1e-2) -> dict[str, NDArray[np.float64]]:
+def wrench_cell(
+    plant: Plant,
+    controller: Controller,
+    measurement: MeasurementModel,
+    x0: RealArrayLike,
+    horizon: float,
+    period: float,
+    *,
+    seed: int,
+    n: int,
+    chunk: int = 8,
+    angle_tol: float = 1e-2,
+    translation_tol: float = 1e-2,
+) -> dict[str, NDArray[np.float64]]:
     """Per-trial metrics of ``n`` seeded runs of a torque-driven body (trials ``0 ... n-1``), from their
     full trajectories, ``chunk`` trials at a time (memory ``O(chunk x samples)``).
 
@@ -156,8 +255,10 @@ def wrench_cell(plant: Plant, controller: Controller, measurement: MeasurementMo
     ``force_effort`` (``sqrt(sum T |tau_k|^2)``, ``sqrt(sum T |f_k|^2)``), ``convergence_time`` (NaN: not
     converged) and ``final_eta``, each ``(n,)``. Trial ``i`` is the same whatever ``chunk``.
     """
-    out: dict[str, list[NDArray[np.float64]]] = {k: [] for k in ("n_switches", "rotation_travelled", "torque_effort",
-                                                                  "force_effort", "convergence_time", "final_eta")}
+    out: dict[str, list[NDArray[np.float64]]] = {
+        k: []
+        for k in ("n_switches", "rotation_travelled", "torque_effort", "force_effort", "convergence_time", "final_eta")
+    }
     from dqhybrid.systems import simulate
 
     log = _LOG.get()
@@ -166,8 +267,18 @@ def wrench_cell(plant: Plant, controller: Controller, measurement: MeasurementMo
     for s in range(0, n, chunk):
         ids = np.arange(s, min(s + chunk, n))
         x = np.broadcast_to(np.asarray(x0, dtype=np.float64), (ids.size, plant.n_state))
-        sol = simulate(plant, controller, x, horizon, period=period, measurement=measurement, seed=seed,
-                       trial_ids=ids, angle_tol=angle_tol, translation_tol=translation_tol)
+        sol = simulate(
+            plant,
+            controller,
+            x,
+            horizon,
+            period=period,
+            measurement=measurement,
+            seed=seed,
+            trial_ids=ids,
+            angle_tol=angle_tol,
+            translation_tol=translation_tol,
+        )
         w, u = np.asarray(sol.x)[:-1, :, 8:11], np.asarray(sol.u)
         summary = summary_of(sol)
         out["n_switches"].append(np.asarray(summary.n_switches, dtype=np.float64))

@@ -36,11 +36,36 @@ if TYPE_CHECKING:
 _T = TypeVar("_T")
 
 __all__ = [
-    "CHATTER_MIN_SWITCHES", "CALM_MAX_SWITCHES", "FRACTION", "ETA_CONVERGED", "ETA_CONVERGED_ANGLE",
-    "ANGLE_TOL", "TRANSLATION_TOL", "FINAL_ETA", "CONFIDENCE", "Z_CONFIDENCE", "READINGS",
-    "CHATTERING", "CALM", "percent", "number", "PrintedNoise", "reading_std", "cell_statistics", "sensitivity",
-    "sensitivity_periods", "sensitivity_ticks", "series_of", "initial_state_info", "period_key",
-    "gain_of", "agreed", "DELAY_KEYS", "DELAYED_DISCONTINUOUS", "DELAY_ONLY_DISCONTINUOUS", "cross_law",
+    "CHATTER_MIN_SWITCHES",
+    "CALM_MAX_SWITCHES",
+    "FRACTION",
+    "ETA_CONVERGED",
+    "ETA_CONVERGED_ANGLE",
+    "ANGLE_TOL",
+    "TRANSLATION_TOL",
+    "FINAL_ETA",
+    "CONFIDENCE",
+    "Z_CONFIDENCE",
+    "READINGS",
+    "CHATTERING",
+    "CALM",
+    "percent",
+    "number",
+    "PrintedNoise",
+    "reading_std",
+    "cell_statistics",
+    "sensitivity",
+    "sensitivity_periods",
+    "sensitivity_ticks",
+    "series_of",
+    "initial_state_info",
+    "period_key",
+    "gain_of",
+    "agreed",
+    "DELAY_KEYS",
+    "DELAYED_DISCONTINUOUS",
+    "DELAY_ONLY_DISCONTINUOUS",
+    "cross_law",
 ]
 
 #: Chattering: at least this many switches within the horizon.
@@ -126,8 +151,10 @@ class PrintedNoise:
         for name, reading in self.files:
             std = dict(experiment.load(name).noise.params).get("std")
             if std is None or not math.isclose(std, self.std(reading), rel_tol=1e-12):
-                raise ValueError(f"{name}: noise.std = {std!r}: expected {self.std(reading)!r}, the printed "
-                                 f"{self.printed:g} under the {reading} reading")
+                raise ValueError(
+                    f"{name}: noise.std = {std!r}: expected {self.std(reading)!r}, the printed "
+                    f"{self.printed:g} under the {reading} reading"
+                )
 
 
 def gain_of(scn: Scenario) -> float:
@@ -237,17 +264,34 @@ def sensitivity_ticks(settings: PaperSettings, n_laws: int) -> int:
     return len(READINGS) * len(sensitivity_periods(settings)) * n_laws
 
 
-def _cell(scn: Scenario, settings: PaperSettings, period: float, std: float, angle_tol: float,
-          translation_tol: float, horizon: float, noise_free_time: float) -> dict[str, Any]:
+def _cell(
+    scn: Scenario,
+    settings: PaperSettings,
+    period: float,
+    std: float,
+    angle_tol: float,
+    translation_tol: float,
+    horizon: float,
+    noise_free_time: float,
+) -> dict[str, Any]:
     """Statistics of one Monte Carlo cell and its delay against the law's noise-free time.
 
     Delay: median under noise (not converged = horizon) minus noise-free, with the 95% interval of
     the median shifted by the same amount.
     """
     measurement = replace(scn.noise.build(), std=std)
-    summary = _runs.monte_carlo_cell(scn.controller.build(), measurement, np.array(scn.plant.initial_pose),
-                                     horizon, period, seed=settings.seed, n=settings.n_seeds, h0=scn.controller.h0,
-                                     angle_tol=angle_tol, translation_tol=translation_tol)
+    summary = _runs.monte_carlo_cell(
+        scn.controller.build(),
+        measurement,
+        np.array(scn.plant.initial_pose),
+        horizon,
+        period,
+        seed=settings.seed,
+        n=settings.n_seeds,
+        h0=scn.controller.h0,
+        angle_tol=angle_tol,
+        translation_tol=translation_tol,
+    )
     st = cell_statistics(summary, horizon)
     lo, hi = st["convergence_median_ci95"]
     st["noise_free_convergence"] = noise_free_time
@@ -257,10 +301,16 @@ def _cell(scn: Scenario, settings: PaperSettings, period: float, std: float, ang
     return st
 
 
-def sensitivity(scenarios: Mapping[str, Scenario], printed_noise: PrintedNoise, settings: PaperSettings,
-                tick: Callable[[], object], angle_tol: float, translation_tol: float,
-                x0: NDArray[np.float64] | Sequence[float] | None = None,
-                horizon: float | None = None) -> dict[str, dict[str, dict[str, dict[str, Any]]]]:
+def sensitivity(
+    scenarios: Mapping[str, Scenario],
+    printed_noise: PrintedNoise,
+    settings: PaperSettings,
+    tick: Callable[[], object],
+    angle_tol: float,
+    translation_tol: float,
+    x0: NDArray[np.float64] | Sequence[float] | None = None,
+    horizon: float | None = None,
+) -> dict[str, dict[str, dict[str, dict[str, Any]]]]:
     """``{reading: {period: {law: stats}}}`` over both readings and every sensitivity period.
 
     Parameters
@@ -291,10 +341,16 @@ def sensitivity(scenarios: Mapping[str, Scenario], printed_noise: PrintedNoise, 
     free: dict[tuple[str, float], float] = {}
     for label, scn in scenarios.items():
         for p in periods:
-            free[(label, p)] = _runs.noise_free(scn.controller.build(), np.array(scn.plant.initial_pose),
-                                                scn.horizon if horizon is None else horizon, p, seed=settings.seed,
-                                                h0=scn.controller.h0, angle_tol=angle_tol,
-                                                translation_tol=translation_tol)
+            free[(label, p)] = _runs.noise_free(
+                scn.controller.build(),
+                np.array(scn.plant.initial_pose),
+                scn.horizon if horizon is None else horizon,
+                p,
+                seed=settings.seed,
+                h0=scn.controller.h0,
+                angle_tol=angle_tol,
+                translation_tol=translation_tol,
+            )
     out: dict[str, dict[str, dict[str, dict[str, Any]]]] = {}
     for reading in READINGS:
         std = printed_noise.std(reading)
@@ -302,8 +358,16 @@ def sensitivity(scenarios: Mapping[str, Scenario], printed_noise: PrintedNoise, 
         for period in periods:
             row: dict[str, dict[str, Any]] = {}
             for label, scn in scenarios.items():
-                row[label] = _cell(scn, settings, period, std, angle_tol, translation_tol,
-                                   scn.horizon if horizon is None else horizon, free[(label, period)])
+                row[label] = _cell(
+                    scn,
+                    settings,
+                    period,
+                    std,
+                    angle_tol,
+                    translation_tol,
+                    scn.horizon if horizon is None else horizon,
+                    free[(label, period)],
+                )
                 tick()
             out[reading][period_key(period)] = row
     return out
@@ -315,15 +379,21 @@ DELAY_KEYS = ("convergence_median_or_horizon", "noise_free_convergence", "delay"
 #: "Chattering delays the discontinuous law": its delay exceeds the half-width of its median's interval.
 DELAYED_DISCONTINUOUS = {"left": "discontinuous.delay", "op": ">", "right": "discontinuous.delay_ci95_half"}
 #: ... and not the hybrid law: smaller delay, or not significantly positive.
-DELAY_ONLY_DISCONTINUOUS = {"any": [{"left": "hybrid.delay", "op": "<", "right": "discontinuous.delay"},
-                                    {"left": "hybrid.delay", "op": "<=", "right": "hybrid.delay_ci95_half"}]}
+DELAY_ONLY_DISCONTINUOUS = {
+    "any": [
+        {"left": "hybrid.delay", "op": "<", "right": "discontinuous.delay"},
+        {"left": "hybrid.delay", "op": "<=", "right": "hybrid.delay_ci95_half"},
+    ]
+}
 
 
 def cross_law(cells: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
     """The cross-law comparison, kept as a measured number (not judged: it measures the gains)."""
     d, h = cells["discontinuous"], cells["hybrid"]
-    return {"cross_law.discontinuous_minus_hybrid_median":
-            d["convergence_median_or_horizon"] - h["convergence_median_or_horizon"]}
+    return {
+        "cross_law.discontinuous_minus_hybrid_median": d["convergence_median_or_horizon"]
+        - h["convergence_median_or_horizon"]
+    }
 
 
 # ------------------------------------------------------------------ runs for figures and settings
@@ -343,10 +413,13 @@ def series_of(result: RunResult, extra: Iterable[str] = ()) -> dict[str, Any]:
 def initial_state_info(scn: Scenario) -> dict[str, Any] | None:
     """The printed and projected initial pose of a scenario, the projection distance and the unit defects."""
     p = scn.plant
-    return {"printed": list(p.printed_initial_pose) if p.printed_initial_pose else None,
-            "projected": list(p.initial_pose) if p.initial_pose else None,
-            "projection_distance": p.projection_distance,
-            "printed_unit_violation": p.unit_violation,
-            "printed_norm_sq": float(np.sum(np.square(p.printed_initial_pose[:4]))) if p.printed_initial_pose else None,
-            "printed_r_dot_d": float(np.dot(p.printed_initial_pose[:4], p.printed_initial_pose[4:]))
-            if p.printed_initial_pose else None}
+    return {
+        "printed": list(p.printed_initial_pose) if p.printed_initial_pose else None,
+        "projected": list(p.initial_pose) if p.initial_pose else None,
+        "projection_distance": p.projection_distance,
+        "printed_unit_violation": p.unit_violation,
+        "printed_norm_sq": float(np.sum(np.square(p.printed_initial_pose[:4]))) if p.printed_initial_pose else None,
+        "printed_r_dot_d": float(np.dot(p.printed_initial_pose[:4], p.printed_initial_pose[4:]))
+        if p.printed_initial_pose
+        else None,
+    }

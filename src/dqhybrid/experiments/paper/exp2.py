@@ -34,8 +34,12 @@ from dqhybrid.experiments.paper._shared import (
 __all__ = ["Exp2", "PRINTED_NOISE", "LAWS"]
 
 #: The paper's noise number of experiment 2; the files write it under the std reading.
-PRINTED_NOISE = PrintedNoise(0.1, "standard deviation {printed:g}", "a standard deviation",
-                             files=(("exp2_discontinuous", "std"), ("exp2_hybrid", "std")))
+PRINTED_NOISE = PrintedNoise(
+    0.1,
+    "standard deviation {printed:g}",
+    "a standard deviation",
+    files=(("exp2_discontinuous", "std"), ("exp2_hybrid", "std")),
+)
 #: The laws and their scenario files.
 LAWS = {"discontinuous": "exp2_discontinuous", "hybrid": "exp2_hybrid"}
 
@@ -44,15 +48,23 @@ def _specs() -> list[MonteCarloClaim]:
     of_seeds = f">= {percent(FRACTION)} of seeds"
     return [
         MonteCarloClaim(
-            "C2a", "Fig. 3, \"the discontinuous sign-based approach is particularly sensitive to measurement "
-                   f"noises\": the discontinuous law chatters ({CHATTERING} in {of_seeds})",
-            ("frac_chattering",), [{"left": "discontinuous.frac_chattering", "op": ">=", "right": FRACTION}]),
+            "C2a",
+            'Fig. 3, "the discontinuous sign-based approach is particularly sensitive to measurement '
+            f'noises": the discontinuous law chatters ({CHATTERING} in {of_seeds})',
+            ("frac_chattering",),
+            [{"left": "discontinuous.frac_chattering", "op": ">=", "right": FRACTION}],
+        ),
         MonteCarloClaim(
-            "C2b", "Fig. 3, \"absence of chattering ... from the hybrid feedback solution\": the hybrid law does "
-                   f"not chatter ({CALM} in {of_seeds}) and converges to +-1 ({ANGLE_TOL:g} rad, "
-                   f"{TRANSLATION_TOL:g}) in {of_seeds}",
-            ("frac_calm", "frac_converged"), [{"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION},
-                                              {"left": "hybrid.frac_converged", "op": ">=", "right": FRACTION}]),
+            "C2b",
+            'Fig. 3, "absence of chattering ... from the hybrid feedback solution": the hybrid law does '
+            f"not chatter ({CALM} in {of_seeds}) and converges to +-1 ({ANGLE_TOL:g} rad, "
+            f"{TRANSLATION_TOL:g}) in {of_seeds}",
+            ("frac_calm", "frac_converged"),
+            [
+                {"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION},
+                {"left": "hybrid.frac_converged", "op": ">=", "right": FRACTION},
+            ],
+        ),
     ]
 
 
@@ -75,20 +87,28 @@ class Exp2(Experiment):
         series = {}
         for reading in READINGS:
             for label, scn in scen.items():
-                r = _runs.run_scenario(self.load(scn.name, **{"noise.std": PRINTED_NOISE.std(reading),
-                                                              "sampling.period": settings.period}))
+                r = _runs.run_scenario(
+                    self.load(scn.name, **{"noise.std": PRINTED_NOISE.std(reading), "sampling.period": settings.period})
+                )
                 series[f"{label}/{reading}"] = series_of(r)
         tick()
         sens = sensitivity(scen, PRINTED_NOISE, settings, tick, ANGLE_TOL, TRANSLATION_TOL)
         hybrid = scen["hybrid"]
-        return self.result("ok", {
-            "controllers": {k: dict(v.controller.params) for k, v in scen.items()},
-            "horizon_s": hybrid.horizon, "initial_state": initial_state_info(hybrid),
-            "noise_printed": PRINTED_NOISE.printed, "noise_std_by_reading": PRINTED_NOISE.std_by_reading(),
-            "convergence_criterion": f"rotation error <= {ANGLE_TOL:g} rad and |p| <= {TRANSLATION_TOL:g} for the "
-                                     "rest of the horizon",
-            "period_s": settings.period},
-            {"sensitivity": sens, "default_period": period_key(settings.period)}, series)
+        return self.result(
+            "ok",
+            {
+                "controllers": {k: dict(v.controller.params) for k, v in scen.items()},
+                "horizon_s": hybrid.horizon,
+                "initial_state": initial_state_info(hybrid),
+                "noise_printed": PRINTED_NOISE.printed,
+                "noise_std_by_reading": PRINTED_NOISE.std_by_reading(),
+                "convergence_criterion": f"rotation error <= {ANGLE_TOL:g} rad and |p| <= {TRANSLATION_TOL:g} for the "
+                "rest of the horizon",
+                "period_s": settings.period,
+            },
+            {"sensitivity": sens, "default_period": period_key(settings.period)},
+            series,
+        )
 
     def statements(self) -> dict[str, str]:
         return {s.id: s.statement for s in _specs()}

@@ -37,8 +37,9 @@ from dqhybrid.experiments.paper._shared import (
 __all__ = ["Exp3", "PRINTED_NOISE", "SCENARIO", "TIME_CURVE_DELTAS", "SPEARMAN_MAX", "SECOND_HALF_MAX_FRACTION"]
 
 #: The paper's noise number of experiment 3 (as in experiment 2); the file writes it under the std reading.
-PRINTED_NOISE = PrintedNoise(0.1, "standard deviation {printed:g}", "a standard deviation",
-                             files=(("exp3_hybrid", "std"),))
+PRINTED_NOISE = PrintedNoise(
+    0.1, "standard deviation {printed:g}", "a standard deviation", files=(("exp3_hybrid", "std"),)
+)
 #: The scenario file: law, gains, initial pose, noise model.
 SCENARIO = "exp3_hybrid"
 #: Hysteresis widths of the "switches over time" curves (Fig. 4b).
@@ -48,10 +49,14 @@ SPEARMAN_MAX = -0.8
 #: C3b: at most this fraction of the switches in the second half of the horizon.
 SECOND_HALF_MAX_FRACTION = 0.05
 
-_C3A = ("\"Larger hysteresis parameters yield a smaller number of switches\": Spearman rho(delta, mean "
-        f"switches) <= {SPEARMAN_MAX:g} and fewer switches at the largest delta than at the smallest")
-_C3B = ("\"The number of switches tends to decrease along time as eta converges\": some switches occur, and "
-        f"<= {percent(SECOND_HALF_MAX_FRACTION)} of them in the second half of the horizon (every delta of Fig. 4b)")
+_C3A = (
+    '"Larger hysteresis parameters yield a smaller number of switches": Spearman rho(delta, mean '
+    f"switches) <= {SPEARMAN_MAX:g} and fewer switches at the largest delta than at the smallest"
+)
+_C3B = (
+    '"The number of switches tends to decrease along time as eta converges": some switches occur, and '
+    f"<= {percent(SECOND_HALF_MAX_FRACTION)} of them in the second half of the horizon (every delta of Fig. 4b)"
+)
 
 
 @register_experiment
@@ -80,41 +85,74 @@ class Exp3(Experiment):
             measurement = replace(noise, std=PRINTED_NOISE.std(reading))
             rows: list[dict[str, Any]] = []
             for d in settings.delta_grid:
-                summary = _runs.monte_carlo_cell(replace(law, delta=d), measurement, x0, H, settings.period,
-                                                 seed=settings.seed, n=settings.n_seeds, h0=base.controller.h0,
-                                                 angle_tol=ANGLE_TOL, translation_tol=TRANSLATION_TOL)
+                summary = _runs.monte_carlo_cell(
+                    replace(law, delta=d),
+                    measurement,
+                    x0,
+                    H,
+                    settings.period,
+                    seed=settings.seed,
+                    n=settings.n_seeds,
+                    h0=base.controller.h0,
+                    angle_tol=ANGLE_TOL,
+                    translation_tol=TRANSLATION_TOL,
+                )
                 rows.append({"delta": d, **cell_statistics(summary, H)})
             vs_delta[reading] = rows
             tick()
             curves: dict[str, dict[str, Any]] = {}
             for d in TIME_CURVE_DELTAS:
-                traj = _runs.trajectories(replace(law, delta=d), measurement, x0, H, settings.period,
-                                          seed=settings.seed, n=settings.n_time_seeds)
+                traj = _runs.trajectories(
+                    replace(law, delta=d),
+                    measurement,
+                    x0,
+                    H,
+                    settings.period,
+                    seed=settings.seed,
+                    n=settings.n_time_seeds,
+                )
                 j = np.asarray(traj.switches, dtype=np.float64).mean(axis=1)
-                curves[f"{d:g}"] = {"t": np.asarray(traj.t), "mean_switches": j,
-                                         "mean_eta": np.asarray(traj.x)[..., 0].mean(axis=1)}
+                curves[f"{d:g}"] = {
+                    "t": np.asarray(traj.t),
+                    "mean_switches": j,
+                    "mean_eta": np.asarray(traj.x)[..., 0].mean(axis=1),
+                }
             time_curves[reading] = curves
             tick()
         sens = sensitivity({"hybrid": base}, PRINTED_NOISE, settings, tick, ANGLE_TOL, TRANSLATION_TOL)
-        measured: dict[str, Any] = {"sensitivity": sens, "default_period": period_key(settings.period),
-                    "vs_delta": {r: [{k: row[k] for k in ("delta", "switches_mean", "switches_ci95",
-                                                          "switches_median")}
-                                     for row in rows] for r, rows in vs_delta.items()}}
+        measured: dict[str, Any] = {
+            "sensitivity": sens,
+            "default_period": period_key(settings.period),
+            "vs_delta": {
+                r: [{k: row[k] for k in ("delta", "switches_mean", "switches_ci95", "switches_median")} for row in rows]
+                for r, rows in vs_delta.items()
+            },
+        }
         for reading, curves in time_curves.items():
             for key, c in curves.items():
                 total = float(c["mean_switches"][-1])
                 half = float(np.interp(H / 2, c["t"], c["mean_switches"]))
                 measured.setdefault("second_half_fraction", {}).setdefault(reading, {})[key] = (
-                    (total - half) / total if total > 0 else 0.0)
+                    (total - half) / total if total > 0 else 0.0
+                )
                 measured.setdefault("total_switches_time_seeds", {}).setdefault(reading, {})[key] = total
         gains = {k: v for k, v in base.controller.params if k != "delta"}
-        return self.result("ok", {
-            "controller": {"kind": base.controller.kind, **gains}, "delta_grid": list(settings.delta_grid),
-            "horizon_s": H, "initial_state": initial_state_info(base), "noise_printed": PRINTED_NOISE.printed,
-            "noise_std_by_reading": PRINTED_NOISE.std_by_reading(),
-            "period_s": settings.period, "n_time_seeds": settings.n_time_seeds,
-            "note": "delta = 0 is excluded (the law needs delta in (0, 1)); the smallest delta approximates it"},
-            measured, {"vs_delta": vs_delta, "time_curves": time_curves})
+        return self.result(
+            "ok",
+            {
+                "controller": {"kind": base.controller.kind, **gains},
+                "delta_grid": list(settings.delta_grid),
+                "horizon_s": H,
+                "initial_state": initial_state_info(base),
+                "noise_printed": PRINTED_NOISE.printed,
+                "noise_std_by_reading": PRINTED_NOISE.std_by_reading(),
+                "period_s": settings.period,
+                "n_time_seeds": settings.n_time_seeds,
+                "note": "delta = 0 is excluded (the law needs delta in (0, 1)); the smallest delta approximates it",
+            },
+            measured,
+            {"vs_delta": vs_delta, "time_curves": time_curves},
+        )
 
     def statements(self) -> dict[str, str]:
         return {"C3a": _C3A, "C3b": _C3B}
@@ -129,15 +167,35 @@ class Exp3(Experiment):
             s = [row["switches_mean"] for row in rows]
             rho = float(spearmanr(d, s).statistic) if np.ptp(s) > 0 else float("nan")
             m = {"spearman_rho": rho, "switches_mean_smallest_delta": s[0], "switches_mean_largest_delta": s[-1]}
-            out.append(claim("C3a", self.name, _C3A, m,
-                             [{"left": "spearman_rho", "op": "<=", "right": SPEARMAN_MAX},
-                              {"left": "switches_mean_largest_delta", "op": "<",
-                               "right": "switches_mean_smallest_delta"}], reading, period))
+            out.append(
+                claim(
+                    "C3a",
+                    self.name,
+                    _C3A,
+                    m,
+                    [
+                        {"left": "spearman_rho", "op": "<=", "right": SPEARMAN_MAX},
+                        {"left": "switches_mean_largest_delta", "op": "<", "right": "switches_mean_smallest_delta"},
+                    ],
+                    reading,
+                    period,
+                )
+            )
             frac = result.measured["second_half_fraction"][reading]
             tot = result.measured["total_switches_time_seeds"][reading]
             m = {"max_second_half_fraction": max(frac.values()), "max_total_switches": max(tot.values())}
-            out.append(claim("C3b", self.name, _C3B, m,
-                             [{"left": "max_total_switches", "op": ">", "right": 0.0},
-                              {"left": "max_second_half_fraction", "op": "<=", "right": SECOND_HALF_MAX_FRACTION}],
-                             reading, period))
+            out.append(
+                claim(
+                    "C3b",
+                    self.name,
+                    _C3B,
+                    m,
+                    [
+                        {"left": "max_total_switches", "op": ">", "right": 0.0},
+                        {"left": "max_second_half_fraction", "op": "<=", "right": SECOND_HALF_MAX_FRACTION},
+                    ],
+                    reading,
+                    period,
+                )
+            )
         return out

@@ -22,8 +22,14 @@ from dqhybrid.experiments.run import MissingComponentError
 if TYPE_CHECKING:
     from dqhybrid.experiments.scenario import Scenario
 
-__all__ = ["Exp4", "SMALL_DELTA", "LARGE_DELTA", "LARGE_DELTA_CONTINUOUS", "UNWINDING_MIN_RATIO",
-           "NO_UNWINDING_MAX_RATIO"]
+__all__ = [
+    "Exp4",
+    "SMALL_DELTA",
+    "LARGE_DELTA",
+    "LARGE_DELTA_CONTINUOUS",
+    "UNWINDING_MIN_RATIO",
+    "NO_UNWINDING_MAX_RATIO",
+]
 
 #: The scenario files: small delta (no unwinding), large delta (unwinds), large delta in continuous time.
 SMALL_DELTA = "exp4_delta_015"
@@ -33,8 +39,14 @@ LARGE_DELTA_CONTINUOUS = "exp4_delta_095_continuous"
 UNWINDING_MIN_RATIO = 2.0
 #: C4b: the small delta's rotation travelled is at most this multiple of it.
 NO_UNWINDING_MAX_RATIO = 1.1
-_METRICS = ("rotation_travelled", "initial_geodesic_angle", "unwinding_ratio", "n_switches", "convergence_time",
-            "effort")
+_METRICS = (
+    "rotation_travelled",
+    "initial_geodesic_angle",
+    "unwinding_ratio",
+    "n_switches",
+    "convergence_time",
+    "effort",
+)
 
 
 def _delta(scn: Scenario) -> float:
@@ -81,25 +93,40 @@ class Exp4(Experiment):
         tick()
         small, large = self.load(SMALL_DELTA), self.load(LARGE_DELTA)
         memory = agreed([small.controller.h0, large.controller.h0], "controller.h0")
-        gains = agreed([tuple((k, v) for k, v in s.controller.params if k not in ("delta", "h0"))
-                        for s in (small, large)], "the gains")
-        return self.result("ok", {
-            "controller": {"kind": small.controller.kind, **dict(gains), "h0": memory},
-            "deltas": [_delta(small), _delta(large)], "initial_eta": _initial_eta(small),
-            "initial_state": initial_state_info(small), "noise": small.noise.kind,
-            "horizon_s": small.horizon, "period_s": settings.period}, measured, series)
+        gains = agreed(
+            [tuple((k, v) for k, v in s.controller.params if k not in ("delta", "h0")) for s in (small, large)],
+            "the gains",
+        )
+        return self.result(
+            "ok",
+            {
+                "controller": {"kind": small.controller.kind, **dict(gains), "h0": memory},
+                "deltas": [_delta(small), _delta(large)],
+                "initial_eta": _initial_eta(small),
+                "initial_state": initial_state_info(small),
+                "noise": small.noise.kind,
+                "horizon_s": small.horizon,
+                "period_s": settings.period,
+            },
+            measured,
+            series,
+        )
 
     def statements(self) -> dict[str, str]:
         small, large = self.load(SMALL_DELTA), self.load(LARGE_DELTA)
         ds, dl = _delta(small), _delta(large)
         return {
-            "C4a": (f"\"Very large values of delta may induce the stabilization to eta = 1, which leads to needless "
-                    f"motions and control efforts compared to the case of delta = {ds:g}\": from eta0 = "
-                    f"{_initial_eta(small):g}, h = {large.controller.h0}, delta = {dl:g} ends at eta >= "
-                    f"{FINAL_ETA:g} with rotation travelled >= {UNWINDING_MIN_RATIO:g}x the initial geodesic angle, "
-                    f"and both rotation travelled and control effort exceed delta = {ds:g}'s"),
-            "C4b": (f"delta = {ds:g}: converges to eta = -1 (final eta <= {-FINAL_ETA:g}) without unwinding "
-                    f"(ratio <= {NO_UNWINDING_MAX_RATIO:g})"),
+            "C4a": (
+                f'"Very large values of delta may induce the stabilization to eta = 1, which leads to needless '
+                f'motions and control efforts compared to the case of delta = {ds:g}": from eta0 = '
+                f"{_initial_eta(small):g}, h = {large.controller.h0}, delta = {dl:g} ends at eta >= "
+                f"{FINAL_ETA:g} with rotation travelled >= {UNWINDING_MIN_RATIO:g}x the initial geodesic angle, "
+                f"and both rotation travelled and control effort exceed delta = {ds:g}'s"
+            ),
+            "C4b": (
+                f"delta = {ds:g}: converges to eta = -1 (final eta <= {-FINAL_ETA:g}) without unwinding "
+                f"(ratio <= {NO_UNWINDING_MAX_RATIO:g})"
+            ),
         }
 
     def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
@@ -108,12 +135,26 @@ class Exp4(Experiment):
         m = dict(result.measured[large])
         m[f"rotation_travelled_{small}"] = result.measured[small]["rotation_travelled"]
         m[f"effort_{small}"] = result.measured[small].get("effort")
-        c4a = claim("C4a", self.name, st["C4a"], m,
-                    [{"left": "final_eta", "op": ">=", "right": FINAL_ETA},
-                     {"left": "unwinding_ratio", "op": ">=", "right": UNWINDING_MIN_RATIO},
-                     {"left": "rotation_travelled", "op": ">", "right": f"rotation_travelled_{small}"},
-                     {"left": "effort", "op": ">", "right": f"effort_{small}"}])
-        c4b = claim("C4b", self.name, st["C4b"], result.measured[small],
-                    [{"left": "final_eta", "op": "<=", "right": -FINAL_ETA},
-                     {"left": "unwinding_ratio", "op": "<=", "right": NO_UNWINDING_MAX_RATIO}])
+        c4a = claim(
+            "C4a",
+            self.name,
+            st["C4a"],
+            m,
+            [
+                {"left": "final_eta", "op": ">=", "right": FINAL_ETA},
+                {"left": "unwinding_ratio", "op": ">=", "right": UNWINDING_MIN_RATIO},
+                {"left": "rotation_travelled", "op": ">", "right": f"rotation_travelled_{small}"},
+                {"left": "effort", "op": ">", "right": f"effort_{small}"},
+            ],
+        )
+        c4b = claim(
+            "C4b",
+            self.name,
+            st["C4b"],
+            result.measured[small],
+            [
+                {"left": "final_eta", "op": "<=", "right": -FINAL_ETA},
+                {"left": "unwinding_ratio", "op": "<=", "right": NO_UNWINDING_MAX_RATIO},
+            ],
+        )
         return [c4a, c4b]

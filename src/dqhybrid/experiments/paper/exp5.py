@@ -25,8 +25,12 @@ from dqhybrid.experiments.paper._shared import FINAL_ETA, agreed, gain_of, numbe
 __all__ = ["Exp5", "LAWS", "OFFSET_ANGLE", "FULL_TURN_SLACK", "MAX_STEP_ROTATION", "HOLD_TOL"]
 
 #: The laws and their scenario files.
-LAWS = {"pseudoinverse": "exp5_pseudoinverse", "continuous": "exp5_continuous",
-        "discontinuous": "exp5_discontinuous", "hybrid": "exp5_hybrid"}
+LAWS = {
+    "pseudoinverse": "exp5_pseudoinverse",
+    "continuous": "exp5_continuous",
+    "discontinuous": "exp5_discontinuous",
+    "hybrid": "exp5_hybrid",
+}
 #: Offset of the desired pose (rad) in the secondary variant; no scenario file holds it (the files
 #: set ``plant.desired_offset_angle = 0``, the paper's setting), so the variant overrides that key.
 OFFSET_ANGLE = 0.01
@@ -36,16 +40,27 @@ FULL_TURN_SLACK = 0.3
 MAX_STEP_ROTATION = 0.25
 #: C5b: "holds its pose": rotation and translation travelled and joint excursion at most this.
 HOLD_TOL = 1e-9
-_KEYS = ("rotation_travelled", "ee_rotation_travelled", "ee_translation_travelled", "ee_max_step_rotation",
-         "joint_travel", "max_joint_excursion", "n_switches")
+_KEYS = (
+    "rotation_travelled",
+    "ee_rotation_travelled",
+    "ee_translation_travelled",
+    "ee_max_step_rotation",
+    "joint_travel",
+    "max_joint_excursion",
+    "n_switches",
+)
 
-_C5A = ("\"The continuous feedback controller failed to maintain the same end-effector configuration, exhibiting "
-        "the unwinding phenomenon which yields needless motions\": at x_d = -x_m exactly the continuous law "
-        f"turns the end effector through about a full turn (rotation travelled >= 2 pi - {FULL_TURN_SLACK:g} rad, "
-        f"ending at eta >= {FINAL_ETA:g}, with <= {MAX_STEP_ROTATION:g} rad per sample so the motion is resolved)")
-_C5B = ("\"The discontinuous and hybrid feedback controllers successfully hold the same end-effector pose\": at "
-        "x_d = -x_m exactly their end-effector rotation and translation travelled and joint excursion are "
-        f"<= {number(HOLD_TOL)}")
+_C5A = (
+    '"The continuous feedback controller failed to maintain the same end-effector configuration, exhibiting '
+    'the unwinding phenomenon which yields needless motions": at x_d = -x_m exactly the continuous law '
+    f"turns the end effector through about a full turn (rotation travelled >= 2 pi - {FULL_TURN_SLACK:g} rad, "
+    f"ending at eta >= {FINAL_ETA:g}, with <= {MAX_STEP_ROTATION:g} rad per sample so the motion is resolved)"
+)
+_C5B = (
+    '"The discontinuous and hybrid feedback controllers successfully hold the same end-effector pose": at '
+    "x_d = -x_m exactly their end-effector rotation and translation travelled and joint excursion are "
+    f"<= {number(HOLD_TOL)}"
+)
 
 
 @register_experiment
@@ -66,27 +81,39 @@ class Exp5(Experiment):
         for label, name in LAWS.items():
             if label != "pseudoinverse":
                 runs[f"{label}_offset"] = _runs.run_scenario(
-                    self.load(name, **period, **{"plant.desired_offset_angle": OFFSET_ANGLE}))
+                    self.load(name, **period, **{"plant.desired_offset_angle": OFFSET_ANGLE})
+                )
         tick()
         measured, series = {}, {}
         for label, r in runs.items():
             m = r.metrics
-            measured[label] = {**{k: m[k] for k in _KEYS}, "final_eta": float(r.arrays["x"][-1, 0]),
-                               "initial_eta": float(r.arrays["x"][0, 0])}
+            measured[label] = {
+                **{k: m[k] for k in _KEYS},
+                "final_eta": float(r.arrays["x"][-1, 0]),
+                "initial_eta": float(r.arrays["x"][0, 0]),
+            }
             series[label] = series_of(r, extra=("theta", "x_m", "x_d"))
         scen = [self.load(name) for name in LAWS.values()]
         hybrid = self.load(LAWS["hybrid"])
-        return self.result("ok", {
-            "robot": agreed([s.plant.robot for s in scen], "plant.robot"),
-            "gains": agreed([gain_of(s) for s in scen], "the gain k"),
-            "delta": dict(hybrid.controller.params)["delta"],
-            "initial_joints": runs["hybrid"].info.get("initial_joints"),
-            "desired_pose": "x_d = -x_m(0) exactly (main runs)",
-            "variant": f"*_offset: the rigid-body laws with x_d = -x_m(0) exp(1/2 {OFFSET_ANGLE} i) "
-                       f"(turned by {OFFSET_ANGLE} rad about the end effector's x axis)",
-            "desired_offset_angle_rad": OFFSET_ANGLE, "horizon_s": hybrid.horizon,
-            "period_s": settings.exp5_period, "noise": agreed([s.noise.kind for s in scen], "noise.kind"),
-            "damping": agreed([s.plant.damping for s in scen], "plant.damping")}, measured, series)
+        return self.result(
+            "ok",
+            {
+                "robot": agreed([s.plant.robot for s in scen], "plant.robot"),
+                "gains": agreed([gain_of(s) for s in scen], "the gain k"),
+                "delta": dict(hybrid.controller.params)["delta"],
+                "initial_joints": runs["hybrid"].info.get("initial_joints"),
+                "desired_pose": "x_d = -x_m(0) exactly (main runs)",
+                "variant": f"*_offset: the rigid-body laws with x_d = -x_m(0) exp(1/2 {OFFSET_ANGLE} i) "
+                f"(turned by {OFFSET_ANGLE} rad about the end effector's x axis)",
+                "desired_offset_angle_rad": OFFSET_ANGLE,
+                "horizon_s": hybrid.horizon,
+                "period_s": settings.exp5_period,
+                "noise": agreed([s.noise.kind for s in scen], "noise.kind"),
+                "damping": agreed([s.plant.damping for s in scen], "plant.damping"),
+            },
+            measured,
+            series,
+        )
 
     def statements(self) -> dict[str, str]:
         return {"C5a": _C5A, "C5b": _C5B}
@@ -95,21 +122,48 @@ class Exp5(Experiment):
         me = result.measured
         out = []
         offset = result.settings["desired_offset_angle_rad"]
-        readings = (("pseudoinverse", "continuous law = DQ Robotics' pseudoinverse law", True),
-                    ("continuous", "continuous law = hybrid law with h frozen at 1", True),
-                    ("continuous_offset", f"continuous law = hybrid law with h frozen at 1, x_d offset by "
-                                          f"{offset:g} rad (variant)", False))
+        readings = (
+            ("pseudoinverse", "continuous law = DQ Robotics' pseudoinverse law", True),
+            ("continuous", "continuous law = hybrid law with h frozen at 1", True),
+            (
+                "continuous_offset",
+                f"continuous law = hybrid law with h frozen at 1, x_d offset by {offset:g} rad (variant)",
+                False,
+            ),
+        )
         for label, reading, main in readings:
             if label not in me:
                 continue
-            m = {k: me[label][k] for k in ("ee_rotation_travelled", "final_eta", "ee_max_step_rotation",
-                                           "max_joint_excursion", "initial_eta")}
-            out.append(claim("C5a", self.name, _C5A, m,
-                             [{"left": "ee_rotation_travelled", "op": ">=", "right": 2.0 * math.pi - FULL_TURN_SLACK},
-                              {"left": "final_eta", "op": ">=", "right": FINAL_ETA},
-                              {"left": "ee_max_step_rotation", "op": "<=", "right": MAX_STEP_ROTATION}],
-                             reading, None, main=main))
-        m = {f"{c}.{k}": me[c][k] for c in ("discontinuous", "hybrid")
-             for k in ("ee_rotation_travelled", "ee_translation_travelled", "max_joint_excursion")}
+            m = {
+                k: me[label][k]
+                for k in (
+                    "ee_rotation_travelled",
+                    "final_eta",
+                    "ee_max_step_rotation",
+                    "max_joint_excursion",
+                    "initial_eta",
+                )
+            }
+            out.append(
+                claim(
+                    "C5a",
+                    self.name,
+                    _C5A,
+                    m,
+                    [
+                        {"left": "ee_rotation_travelled", "op": ">=", "right": 2.0 * math.pi - FULL_TURN_SLACK},
+                        {"left": "final_eta", "op": ">=", "right": FINAL_ETA},
+                        {"left": "ee_max_step_rotation", "op": "<=", "right": MAX_STEP_ROTATION},
+                    ],
+                    reading,
+                    None,
+                    main=main,
+                )
+            )
+        m = {
+            f"{c}.{k}": me[c][k]
+            for c in ("discontinuous", "hybrid")
+            for k in ("ee_rotation_travelled", "ee_translation_travelled", "max_joint_excursion")
+        }
         out.append(claim("C5b", self.name, _C5B, m, [{"left": k, "op": "<=", "right": HOLD_TOL} for k in m]))
         return out

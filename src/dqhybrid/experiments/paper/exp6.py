@@ -46,8 +46,9 @@ from dqhybrid.experiments.run import MissingComponentError
 __all__ = ["Exp6", "PRINTED_NOISE", "LAWS", "MANIPULATOR_READING"]
 
 #: The paper's noise number of experiment 6; the files write it under the variance reading.
-PRINTED_NOISE = PrintedNoise(0.09, "N(0, {printed:g}), no word", None,
-                             files=(("exp6_discontinuous", "variance"), ("exp6_hybrid", "variance")))
+PRINTED_NOISE = PrintedNoise(
+    0.09, "N(0, {printed:g}), no word", None, files=(("exp6_discontinuous", "variance"), ("exp6_hybrid", "variance"))
+)
 #: The laws and their scenario files.
 LAWS = {"discontinuous": "exp6_discontinuous", "hybrid": "exp6_hybrid"}
 #: The reading of the full manipulator runs (Fig. 9).
@@ -57,18 +58,26 @@ MANIPULATOR_READING = "variance"
 def _specs() -> list[MonteCarloClaim]:
     return [
         MonteCarloClaim(
-            "C6a", "\"The problematic noise influence is restricted to the discontinuous controller, resulting in "
-                   "undesired chattering\" and \"a trajectory without chattering\" for the hybrid law: discontinuous "
-                   f"{CHATTERING} in >= {percent(FRACTION)} of seeds, hybrid {CALM} in >= {percent(FRACTION)}",
+            "C6a",
+            '"The problematic noise influence is restricted to the discontinuous controller, resulting in '
+            'undesired chattering" and "a trajectory without chattering" for the hybrid law: discontinuous '
+            f"{CHATTERING} in >= {percent(FRACTION)} of seeds, hybrid {CALM} in >= {percent(FRACTION)}",
             ("frac_chattering", "frac_calm"),
-            [{"left": "discontinuous.frac_chattering", "op": ">=", "right": FRACTION},
-             {"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION}]),
+            [
+                {"left": "discontinuous.frac_chattering", "op": ">=", "right": FRACTION},
+                {"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION},
+            ],
+        ),
         MonteCarloClaim(
-            "C6b", "\"... and delaying the closed-loop convergence\", restricted to the discontinuous law: its median "
-                   f"time to |eta| >= {ETA_CONVERGED:g} under noise exceeds its noise-free time by > the "
-                   f"{percent(CONFIDENCE)} half-width of the median, and the hybrid law's delay is smaller or not "
-                   "significantly > 0",
-            DELAY_KEYS, [DELAYED_DISCONTINUOUS, DELAY_ONLY_DISCONTINUOUS], cross_law),
+            "C6b",
+            '"... and delaying the closed-loop convergence", restricted to the discontinuous law: its median '
+            f"time to |eta| >= {ETA_CONVERGED:g} under noise exceeds its noise-free time by > the "
+            f"{percent(CONFIDENCE)} half-width of the median, and the hybrid law's delay is smaller or not "
+            "significantly > 0",
+            DELAY_KEYS,
+            [DELAYED_DISCONTINUOUS, DELAY_ONLY_DISCONTINUOUS],
+            cross_law,
+        ),
     ]
 
 
@@ -98,12 +107,21 @@ class Exp6(Experiment):
         status = "ok"
         try:
             for label, scn in scen.items():
-                r = _runs.run_scenario(self.load(scn.name, **{"sampling.period": settings.manipulator_period,
-                                                              "noise.std": PRINTED_NOISE.std(MANIPULATOR_READING)}))
+                r = _runs.run_scenario(
+                    self.load(
+                        scn.name,
+                        **{
+                            "sampling.period": settings.manipulator_period,
+                            "noise.std": PRINTED_NOISE.std(MANIPULATOR_READING),
+                        },
+                    )
+                )
                 m = r.metrics
-                measured[f"manipulator_{label}"] = {"n_switches": m["n_switches"],
-                                                    "final_eta": float(r.arrays["x"][-1, 0]),
-                                                    "joint_travel": m["joint_travel"]}
+                measured[f"manipulator_{label}"] = {
+                    "n_switches": m["n_switches"],
+                    "final_eta": float(r.arrays["x"][-1, 0]),
+                    "joint_travel": m["joint_travel"],
+                }
                 series[label] = series_of(r, extra=("theta", "x_m", "x_d"))
                 if label == "hybrid":
                     measured["inverse_kinematics_residual"] = r.info.get("inverse_kinematics_residual")
@@ -113,18 +131,27 @@ class Exp6(Experiment):
         sens = sensitivity(scen, PRINTED_NOISE, settings, tick, ETA_CONVERGED_ANGLE, math.inf, x0=e0)
         measured.update({"sensitivity": sens, "default_period": period_key(settings.period)})
         hybrid = scen["hybrid"]
-        return self.result(status, {
-            "robot": agreed([s.plant.robot for s in scen.values()], "plant.robot"),
-            "controllers": {k: dict(v.controller.params) for k, v in scen.items()},
-            "initial_state": initial_state_info(hybrid), "desired_pose": list(xd), "initial_error": list(e0),
-            "horizon_s": hybrid.horizon, "noise_printed": PRINTED_NOISE.printed,
-            "noise_std_by_reading": PRINTED_NOISE.std_by_reading(),
-            "manipulator_period_s": settings.manipulator_period, "period_s": settings.period,
-            "monte_carlo_plant": "the end effector's error kinematics q_e' = 1/2 q_e w (exact under the "
-                                 "kinematic controller away from singularities), from q_e(0) = x_d* x_0",
-            "convergence_criterion": f"|eta| >= {ETA_CONVERGED:g} for the rest of the horizon "
-                                     f"(k = {gain_of(hybrid):g} is slow)"},
-            measured, series)
+        return self.result(
+            status,
+            {
+                "robot": agreed([s.plant.robot for s in scen.values()], "plant.robot"),
+                "controllers": {k: dict(v.controller.params) for k, v in scen.items()},
+                "initial_state": initial_state_info(hybrid),
+                "desired_pose": list(xd),
+                "initial_error": list(e0),
+                "horizon_s": hybrid.horizon,
+                "noise_printed": PRINTED_NOISE.printed,
+                "noise_std_by_reading": PRINTED_NOISE.std_by_reading(),
+                "manipulator_period_s": settings.manipulator_period,
+                "period_s": settings.period,
+                "monte_carlo_plant": "the end effector's error kinematics q_e' = 1/2 q_e w (exact under the "
+                "kinematic controller away from singularities), from q_e(0) = x_d* x_0",
+                "convergence_criterion": f"|eta| >= {ETA_CONVERGED:g} for the rest of the horizon "
+                f"(k = {gain_of(hybrid):g} is slow)",
+            },
+            measured,
+            series,
+        )
 
     def judgeable(self, result: ExperimentResult) -> bool:
         """The claims need only the Monte Carlo study (the manipulator runs are for Fig. 9)."""

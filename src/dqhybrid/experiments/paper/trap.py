@@ -52,24 +52,49 @@ class Trap(Experiment):
             t = r.arrays["t"]
             eta = r.arrays["x"][:, 0]
             late = t >= t[-1] / 2
-            measured[label] = {"max_abs_eta_second_half": float(np.max(np.abs(eta[late]))),
-                               "final_abs_eta": float(abs(eta[-1])), "n_switches": r.metrics["n_switches"]}
+            measured[label] = {
+                "max_abs_eta_second_half": float(np.max(np.abs(eta[late]))),
+                "final_abs_eta": float(abs(eta[-1])),
+                "n_switches": r.metrics["n_switches"],
+            }
         tick()
         hybrid = self.load(LAWS["hybrid"])
-        return self.result("ok", {
-            "alpha": self._alpha(), "delta": self._delta(),
-            "k": agreed([gain_of(self.load(n)) for n in LAWS.values()], "the gain k"),
-            "initial_eta": float(cast("tuple[float, ...]", hybrid.plant.initial_pose)[0]), "horizon_s": hybrid.horizon,
-            "period_s": settings.period}, measured, series)
+        return self.result(
+            "ok",
+            {
+                "alpha": self._alpha(),
+                "delta": self._delta(),
+                "k": agreed([gain_of(self.load(n)) for n in LAWS.values()], "the gain k"),
+                "initial_eta": float(cast("tuple[float, ...]", hybrid.plant.initial_pose)[0]),
+                "horizon_s": hybrid.horizon,
+                "period_s": settings.period,
+            },
+            measured,
+            series,
+        )
 
     def statements(self) -> dict[str, str]:
-        return {"CT": f"Adversarial trap e = -alpha sgn(eta), alpha = {self._alpha():g}: the discontinuous law stays "
-                      f"trapped (|eta| <= alpha over the second half), the hybrid law (delta = {self._delta():g}) "
-                      f"escapes (final |eta| >= {FINAL_ETA:g})"}
+        return {
+            "CT": f"Adversarial trap e = -alpha sgn(eta), alpha = {self._alpha():g}: the discontinuous law stays "
+            f"trapped (|eta| <= alpha over the second half), the hybrid law (delta = {self._delta():g}) "
+            f"escapes (final |eta| >= {FINAL_ETA:g})"
+        }
 
     def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
-        m = {"discontinuous.max_abs_eta_second_half": result.measured["discontinuous"]["max_abs_eta_second_half"],
-             "hybrid.final_abs_eta": result.measured["hybrid"]["final_abs_eta"], "alpha": result.settings["alpha"]}
-        return [claim("CT", self.name, self.statements()["CT"], m,
-                      [{"left": "discontinuous.max_abs_eta_second_half", "op": "<=", "right": "alpha"},
-                       {"left": "hybrid.final_abs_eta", "op": ">=", "right": FINAL_ETA}])]
+        m = {
+            "discontinuous.max_abs_eta_second_half": result.measured["discontinuous"]["max_abs_eta_second_half"],
+            "hybrid.final_abs_eta": result.measured["hybrid"]["final_abs_eta"],
+            "alpha": result.settings["alpha"],
+        }
+        return [
+            claim(
+                "CT",
+                self.name,
+                self.statements()["CT"],
+                m,
+                [
+                    {"left": "discontinuous.max_abs_eta_second_half", "op": "<=", "right": "alpha"},
+                    {"left": "hybrid.final_abs_eta", "op": ">=", "right": FINAL_ETA},
+                ],
+            )
+        ]

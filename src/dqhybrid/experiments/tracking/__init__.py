@@ -22,12 +22,15 @@ from dqhybrid.experiments.paper._base import register_section
 #: The report's section of these experiments.
 SECTION = "Beyond the paper: tracking"
 register_section(
-    "tracking", SECTION,
+    "tracking",
+    SECTION,
     "The paper regulates to a constant pose; these experiments track a moving reference x_d(t). Every law adds "
     "the feed-forward x_e^-1 xi_d x_e to its feedback on the error x_e = x_d* x, so that the error moves as in "
     "regulation (docs/conventions.md); the question is again what the hysteresis buys under noise near "
     "eta_e = 0. The memoryless shortest-path law flips the measured error to eta_e >= 0 at every sample, as a "
-    "user of scipy's or MuJoCo's quaternion difference would.", rank=2)
+    "user of scipy's or MuJoCo's quaternion difference would.",
+    rank=2,
+)
 
 # each registers itself, in the report's order (so not sorted)
 # isort: off

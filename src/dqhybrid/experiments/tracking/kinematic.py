@@ -82,8 +82,9 @@ class KinematicTracking(Experiment):
             return self.load(name)
         base = self.load(name)
         raw = cast("dict[str, Any]", base.raw)  # a parsed file keeps its document
-        ov: dict[str, Any] = {f"controller.{k}": v * factor for k, v in raw["controller"].items()
-                              if k in ("k", "k1", "k2")}
+        ov: dict[str, Any] = {
+            f"controller.{k}": v * factor for k, v in raw["controller"].items() if k in ("k", "k1", "k2")
+        }
         if horizon is not None:
             ov["scenario.horizon"] = horizon
         return self.load(name, **ov)
@@ -100,8 +101,18 @@ class KinematicTracking(Experiment):
                 plant, ctl, ref = scn.plant.build(), scn.controller.build(), scn.reference.build()
                 x0, _ = initial_state(scn, plant, scn.seed)
                 period = scn.sampling.period
-                sol = _runs.batch(plant, ctl, scn.noise.build(), x0, scn.horizon, period, seed=settings.seed,
-                                  n=settings.n_seeds, save="all", reference=ref)
+                sol = _runs.batch(
+                    plant,
+                    ctl,
+                    scn.noise.build(),
+                    x0,
+                    scn.horizon,
+                    period,
+                    seed=settings.seed,
+                    n=settings.n_seeds,
+                    save="all",
+                    reference=ref,
+                )
                 s = _runs.summary_of(sol)
                 e = np.asarray(sol.error)
                 t = np.asarray(sol.t)
@@ -112,50 +123,67 @@ class KinematicTracking(Experiment):
                 n_sw = np.asarray(s.n_switches, dtype=np.float64)
                 measured[f"{reading}.{law}"] = {
                     "horizon_s": scn.horizon,
-                    "switches_median": float(np.median(n_sw)), "switches_max": float(np.max(n_sw)),
+                    "switches_median": float(np.median(n_sw)),
+                    "switches_max": float(np.max(n_sw)),
                     "frac_chattering": float(np.mean(n_sw >= CHATTER_MIN_SWITCHES)),
                     "frac_calm": float(np.mean(n_sw <= CALM_MAX_SWITCHES)),
                     "error_rotation_median": float(np.median(_error_rotation(e))),
                     "extra_rotation_median": float(np.median(period * np.sum(w, axis=0) - w_d * scn.horizon)),
-                    "rms_late_median": float(np.median(rms)), "rms_late_max": float(np.max(rms)),
+                    "rms_late_median": float(np.median(rms)),
+                    "rms_late_max": float(np.max(rms)),
                     "frac_final_eta_positive": float(np.mean(e[-1, :, 0] > 0)),
                 }
                 step = max(1, len(t) // 1000)
-                series[f"{reading}.{law}"] = {"t": t[::step], "eta": e[::step, 0, 0],
-                                              "h": np.asarray(sol.memory)[::step, 0, 0], "angle": _angle(e[::step, 0])}
+                series[f"{reading}.{law}"] = {
+                    "t": t[::step],
+                    "eta": e[::step, 0, 0],
+                    "h": np.asarray(sol.memory)[::step, 0, 0],
+                    "angle": _angle(e[::step, 0]),
+                }
                 tick()
         ref = first.reference.build()
-        return self.result("ok", {"readings": {r: f"gains x {f:g}, horizon {h or first.horizon:g} s"
-                                               for r, (f, h) in GAINS.items()},
-                                  "period_s": first.sampling.period,
-                                  "n_seeds": settings.n_seeds, "reference_twist": list(ref.sample(0.0).xi_d),
-                                  "initial_eta_e": float(initial_state(first, first.plant.build(), first.seed)[0][0]),
-                                  "noise": dict(first.noise.params) | {"kind": first.noise.kind},
-                                  "gains": gains},
-                           measured, series)
+        return self.result(
+            "ok",
+            {
+                "readings": {r: f"gains x {f:g}, horizon {h or first.horizon:g} s" for r, (f, h) in GAINS.items()},
+                "period_s": first.sampling.period,
+                "n_seeds": settings.n_seeds,
+                "reference_twist": list(ref.sample(0.0).xi_d),
+                "initial_eta_e": float(initial_state(first, first.plant.build(), first.seed)[0][0]),
+                "noise": dict(first.noise.params) | {"kind": first.noise.kind},
+                "gains": gains,
+            },
+            measured,
+            series,
+        )
 
     def tables(self, result: ExperimentResult) -> list[str]:
-        rows = ["", "| gains | law | switches (median, max) | error rotation (rad) | body rotation beyond the "
-                    "reference's (rad) | RMS rotation error, last quarter (rad; median, max) | ends at eta_e > 0 |",
-                "|---|---|---|---|---|---|---|"]
+        rows = [
+            "",
+            "| gains | law | switches (median, max) | error rotation (rad) | body rotation beyond the "
+            "reference's (rad) | RMS rotation error, last quarter (rad; median, max) | ends at eta_e > 0 |",
+            "|---|---|---|---|---|---|---|",
+        ]
         for reading in GAINS:
             for law in LAWS:
                 m = result.measured[f"{reading}.{law}"]
-                rows.append(f"| {reading} | {law} | {m['switches_median']:g}, {m['switches_max']:g} | "
-                            f"{m['error_rotation_median']:.3f} | {m['extra_rotation_median']:.3f} | "
-                            f"{m['rms_late_median']:.2e}, {m['rms_late_max']:.2e} | "
-                            f"{percent(m['frac_final_eta_positive'])} |")
+                rows.append(
+                    f"| {reading} | {law} | {m['switches_median']:g}, {m['switches_max']:g} | "
+                    f"{m['error_rotation_median']:.3f} | {m['extra_rotation_median']:.3f} | "
+                    f"{m['rms_late_median']:.2e}, {m['rms_late_max']:.2e} | "
+                    f"{percent(m['frac_final_eta_positive'])} |"
+                )
         return rows
 
     def statements(self) -> dict[str, str]:
         return {
             "TK1": f"Tracking from eta_e0 = -0.1 under eta noise, the memoryless laws (discontinuous, shortest path) "
-                   f"chatter ({CHATTERING} in >= {percent(FRACTION)} of seeds) and the hybrid law does not ({CALM} in "
-                   f">= {percent(FRACTION)})",
+            f"chatter ({CHATTERING} in >= {percent(FRACTION)} of seeds) and the hybrid law does not ({CALM} in "
+            f">= {percent(FRACTION)})",
             "TK2": "The continuous law unwinds relative to the reference: its error travels more rotation than the "
-                   "hybrid law's (medians)",
+            "hybrid law's (medians)",
             "TK3": f"The hysteresis costs no accuracy: after convergence every law tracks (RMS rotation error over the "
-                   f"last quarter <= {TRACKED_RMS:g} rad in every seed)",
+            f"last quarter <= {TRACKED_RMS:g} rad in every seed)",
         }
 
     def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
@@ -163,25 +191,49 @@ class KinematicTracking(Experiment):
         out = []
         for reading in GAINS:
             m = {law: result.measured[f"{reading}.{law}"] for law in LAWS}
-            m1 = {"hybrid.frac_calm": m["hybrid"]["frac_calm"],
-                  "discontinuous.frac_chattering": m["discontinuous"]["frac_chattering"],
-                  "shortest_path.frac_chattering": m["shortest_path"]["frac_chattering"],
-                  "hybrid.switches_median": m["hybrid"]["switches_median"],
-                  "discontinuous.switches_median": m["discontinuous"]["switches_median"],
-                  "shortest_path.switches_median": m["shortest_path"]["switches_median"]}
-            m2 = {"continuous.error_rotation": m["continuous"]["error_rotation_median"],
-                  "hybrid.error_rotation": m["hybrid"]["error_rotation_median"],
-                  "continuous.frac_final_eta_positive": m["continuous"]["frac_final_eta_positive"],
-                  "hybrid.frac_final_eta_positive": m["hybrid"]["frac_final_eta_positive"]}
+            m1 = {
+                "hybrid.frac_calm": m["hybrid"]["frac_calm"],
+                "discontinuous.frac_chattering": m["discontinuous"]["frac_chattering"],
+                "shortest_path.frac_chattering": m["shortest_path"]["frac_chattering"],
+                "hybrid.switches_median": m["hybrid"]["switches_median"],
+                "discontinuous.switches_median": m["discontinuous"]["switches_median"],
+                "shortest_path.switches_median": m["shortest_path"]["switches_median"],
+            }
+            m2 = {
+                "continuous.error_rotation": m["continuous"]["error_rotation_median"],
+                "hybrid.error_rotation": m["hybrid"]["error_rotation_median"],
+                "continuous.frac_final_eta_positive": m["continuous"]["frac_final_eta_positive"],
+                "hybrid.frac_final_eta_positive": m["hybrid"]["frac_final_eta_positive"],
+            }
             m3 = {f"{law}.rms_late_max": m[law]["rms_late_max"] for law in LAWS}
-            out += [claim("TK1", self.name, st["TK1"], m1,
-                          [{"left": "discontinuous.frac_chattering", "op": ">=", "right": FRACTION},
-                           {"left": "shortest_path.frac_chattering", "op": ">=", "right": FRACTION},
-                           {"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION}], reading=reading),
-                    claim("TK2", self.name, st["TK2"], m2,
-                          [{"left": "continuous.error_rotation", "op": ">", "right": "hybrid.error_rotation"}],
-                          reading=reading),
-                    claim("TK3", self.name, st["TK3"], m3,
-                          [{"left": f"{law}.rms_late_max", "op": "<=", "right": TRACKED_RMS} for law in LAWS],
-                          reading=reading)]
+            out += [
+                claim(
+                    "TK1",
+                    self.name,
+                    st["TK1"],
+                    m1,
+                    [
+                        {"left": "discontinuous.frac_chattering", "op": ">=", "right": FRACTION},
+                        {"left": "shortest_path.frac_chattering", "op": ">=", "right": FRACTION},
+                        {"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION},
+                    ],
+                    reading=reading,
+                ),
+                claim(
+                    "TK2",
+                    self.name,
+                    st["TK2"],
+                    m2,
+                    [{"left": "continuous.error_rotation", "op": ">", "right": "hybrid.error_rotation"}],
+                    reading=reading,
+                ),
+                claim(
+                    "TK3",
+                    self.name,
+                    st["TK3"],
+                    m3,
+                    [{"left": f"{law}.rms_late_max", "op": "<=", "right": TRACKED_RMS} for law in LAWS],
+                    reading=reading,
+                ),
+            ]
         return out

@@ -59,47 +59,75 @@ class ComauWaypoints(Experiment):
             angle = 2.0 * np.arccos(np.minimum(np.abs(q[:, 0]) / np.linalg.norm(q, axis=-1), 1.0))
             dist = np.linalg.norm(translation(e, frame="body"), axis=-1)
             measured[law] = {
-                "max_rotation_error": float(np.max(angle[late])), "rms_rotation_error": float(np.sqrt(np.mean(
-                    angle[late] ** 2))), "max_translation_error": float(np.max(dist[late])),
+                "max_rotation_error": float(np.max(angle[late])),
+                "rms_rotation_error": float(np.sqrt(np.mean(angle[late] ** 2))),
+                "max_translation_error": float(np.max(dist[late])),
                 "rms_translation_error": float(np.sqrt(np.mean(dist[late] ** 2))),
                 "joint_travel": float(r.metrics["joint_travel"]),
                 "max_joint_excursion": float(r.metrics["max_joint_excursion"]),
-                "n_switches": int(r.metrics["n_switches"])}
+                "n_switches": int(r.metrics["n_switches"]),
+            }
             step = max(1, len(t) // 900)
-            series[law] = {"t": t[::step], "angle": angle[::step], "dist": dist[::step],
-                           "p_d": translation(a["x_d"][::step], frame="reference"),
-                           "p_m": translation(a["x_m"][::step], frame="reference"), "theta": a["theta"][::step],
-                           "r_d": a["x_d"][::step, :4], "r_m": a["x_m"][::step, :4], "x_d": a["x_d"][::step]}
+            series[law] = {
+                "t": t[::step],
+                "angle": angle[::step],
+                "dist": dist[::step],
+                "p_d": translation(a["x_d"][::step], frame="reference"),
+                "p_m": translation(a["x_m"][::step], frame="reference"),
+                "theta": a["theta"][::step],
+                "r_d": a["x_d"][::step, :4],
+                "r_m": a["x_m"][::step, :4],
+                "x_d": a["x_d"][::step],
+            }
             tick()
         first = self.load(self.scenarios[0])
-        return self.result("ok", {"robot": dict(first.plant.params).get("robot", "comau_smart_six"),
-                                  "horizon_s": first.horizon, "period_s": first.sampling.period,
-                                  "waypoint_times_s": list(dict(first.reference.params)["times"]),
-                                  "settle_s": SETTLE_S,
-                                  "gains": {law: dict(self.load(n).controller.params)
-                                            for law, n in zip(LAWS, self.scenarios)}},
-                           measured, series)
+        return self.result(
+            "ok",
+            {
+                "robot": dict(first.plant.params).get("robot", "comau_smart_six"),
+                "horizon_s": first.horizon,
+                "period_s": first.sampling.period,
+                "waypoint_times_s": list(dict(first.reference.params)["times"]),
+                "settle_s": SETTLE_S,
+                "gains": {law: dict(self.load(n).controller.params) for law, n in zip(LAWS, self.scenarios)},
+            },
+            measured,
+            series,
+        )
 
     def tables(self, result: ExperimentResult) -> list[str]:
-        rows = ["", f"Errors after t = {SETTLE_S:g} s:", "",
-                "| law | max rotation error (rad) | RMS rotation error (rad) | max translation error (m) | "
-                "RMS translation error (m) | joint travel (rad) | largest joint excursion (rad) |",
-                "|---|---|---|---|---|---|---|"]
+        rows = [
+            "",
+            f"Errors after t = {SETTLE_S:g} s:",
+            "",
+            "| law | max rotation error (rad) | RMS rotation error (rad) | max translation error (m) | "
+            "RMS translation error (m) | joint travel (rad) | largest joint excursion (rad) |",
+            "|---|---|---|---|---|---|---|",
+        ]
         for law in LAWS:
             m = result.measured[law]
-            rows.append(f"| {law} | {m['max_rotation_error']:.2e} | {m['rms_rotation_error']:.2e} | "
-                        f"{m['max_translation_error']:.2e} | {m['rms_translation_error']:.2e} | "
-                        f"{m['joint_travel']:.3f} | {m['max_joint_excursion']:.3f} |")
+            rows.append(
+                f"| {law} | {m['max_rotation_error']:.2e} | {m['rms_rotation_error']:.2e} | "
+                f"{m['max_translation_error']:.2e} | {m['rms_translation_error']:.2e} | "
+                f"{m['joint_travel']:.3f} | {m['max_joint_excursion']:.3f} |"
+            )
         return rows
 
     def statements(self) -> dict[str, str]:
-        return {"TW1": f"With the feed-forward every law follows the waypoints: after {SETTLE_S:g} s the rotation error "
-                       f"stays <= {ANGLE_TOL:g} rad and the translation error <= {TRANSLATION_TOL:g} m"}
+        return {
+            "TW1": f"With the feed-forward every law follows the waypoints: after {SETTLE_S:g} s the rotation error "
+            f"stays <= {ANGLE_TOL:g} rad and the translation error <= {TRANSLATION_TOL:g} m"
+        }
 
     def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
         m = result.measured
         measured = {f"{law}.{k}": m[law][k] for law in LAWS for k in ("max_rotation_error", "max_translation_error")}
-        rule = [c for law in LAWS for c in (
-            {"left": f"{law}.max_rotation_error", "op": "<=", "right": ANGLE_TOL},
-            {"left": f"{law}.max_translation_error", "op": "<=", "right": TRANSLATION_TOL})]
+        rule = [
+            c
+            for law in LAWS
+            for c in (
+                {"left": f"{law}.max_rotation_error", "op": "<=", "right": ANGLE_TOL},
+                {"left": f"{law}.max_translation_error", "op": "<=", "right": TRANSLATION_TOL},
+            )
+        ]
         return [claim("TW1", self.name, self.statements()["TW1"], measured, rule)]

@@ -35,8 +35,19 @@ from dqhybrid.algebra import _kernels as _K
 from dqhybrid.control import _laws as _L
 from dqhybrid.jit import cached_entry, compile_functions, source_tag
 
-__all__ = ["SUBNORMAL_FLUSH", "V_INCREASE_TOL", "LANES", "FLUSH_EVERY", "SHARED_MODULES", "FASTMATH", "J", "JF",
-           "final_bad", "finish", "block_buffers"]
+__all__ = [
+    "SUBNORMAL_FLUSH",
+    "V_INCREASE_TOL",
+    "LANES",
+    "FLUSH_EVERY",
+    "SHARED_MODULES",
+    "FASTMATH",
+    "J",
+    "JF",
+    "final_bad",
+    "finish",
+    "block_buffers",
+]
 
 #: Components smaller than this in magnitude are set to 0 after each step.
 SUBNORMAL_FLUSH = 1e-200
@@ -122,8 +133,9 @@ def _finish_py(x, last_bad, n, angle_tol, translation_tol):
 def _final_bad_py(x, last_bad, k, angle_tol, translation_tol):
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
     for i in range(x.shape[1]):
-        if _is_bad(x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i],
-                   half_tan, angle_tol, translation_tol):
+        if _is_bad(
+            x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i], half_tan, angle_tol, translation_tol
+        ):
             last_bad[i] = k
 
 
@@ -139,8 +151,9 @@ final_bad = cached_entry(_final_bad_py.py_func, _TAG)
 finish = cached_entry(_finish_py, _TAG)
 
 
-def block_buffers(nl: int, zrows: int, n_fields: int) -> tuple[NDArray[np.uint64], NDArray[np.uint64],
-                                                             NDArray[np.float64], NDArray[np.float64]]:
+def block_buffers(
+    nl: int, zrows: int, n_fields: int
+) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.float64], NDArray[np.float64]]:
     """A block's arrays of the hot loops, in one allocation at chosen cache-line offsets.
 
     Returns ``(k0s, k1s, z, S)``: the lanes' key words (``uint64``, ``nl``
@@ -161,7 +174,7 @@ def block_buffers(nl: int, zrows: int, n_fields: int) -> tuple[NDArray[np.uint64
     raw = np.zeros(s_at + n_fields * LANES + 8)
     a = (raw.ctypes.data // 8) % 8
     shift = (8 - a) % 8  # start on a 64-byte cache line
-    keys = raw[shift:shift + 2 * r].view(np.uint64)
-    z = raw[shift + z_at:shift + z_at + zrows * nl].reshape(zrows, nl)
-    S = raw[shift + s_at:shift + s_at + n_fields * LANES]
-    return keys[:nl], keys[r:r + nl], z, S
+    keys = raw[shift : shift + 2 * r].view(np.uint64)
+    z = raw[shift + z_at : shift + z_at + zrows * nl].reshape(zrows, nl)
+    S = raw[shift + s_at : shift + s_at + n_fields * LANES]
+    return keys[:nl], keys[r : r + nl], z, S

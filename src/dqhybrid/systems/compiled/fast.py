@@ -87,8 +87,28 @@ _hybrid_twist_gains_f = JF["hybrid_twist_gains"]
 _dq_step_along_parts_f = JF["dq_step_along_parts"]
 
 
-def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last_sw, effort, rot,
-                     last_bad, v_inc, S, angle_tol, translation_tol):
+def _advance_fast_py(
+    prm,
+    std,
+    period,
+    k0,
+    nsteps,
+    z,
+    zoff,
+    nz,
+    x,
+    m,
+    n_sw,
+    first_sw,
+    last_sw,
+    effort,
+    rot,
+    last_bad,
+    v_inc,
+    S,
+    angle_tol,
+    translation_tol,
+):
     """The general path specialised to the hybrid twist, eta-Gaussian noise and ``k0 >= 1``.
 
     Same laws as :func:`~dqhybrid.systems.compiled.generic._advance_py` (laws
@@ -127,7 +147,7 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     start = k0 == 1  # the run's first fast step (step 0 is the general path's)
     if start:
         S[:] = 0.0
-        S[F_M * LANES:(F_M + 1) * LANES] = 1.0
+        S[F_M * LANES : (F_M + 1) * LANES] = 1.0
         for i in range(LANES):
             S[F_X0 * LANES + i] = 1.0  # padding lanes: identity pose
     for i in range(nl):
@@ -143,8 +163,14 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
         S[F_V_INC * LANES + i] = v_inc[i]
     if start:  # later chunks find them in S, left there by the previous chunk
         for i in range(LANES):  # V of x_1 under m_1: the "before" of the first step; |mu|^2, |mu'|^2
-            S[F_V * LANES + i] = _lyapunov(S[F_X0 * LANES + i], S[F_X4 * LANES + i], S[F_X5 * LANES + i],
-                                           S[F_X6 * LANES + i], S[F_X7 * LANES + i], S[F_M * LANES + i])
+            S[F_V * LANES + i] = _lyapunov(
+                S[F_X0 * LANES + i],
+                S[F_X4 * LANES + i],
+                S[F_X5 * LANES + i],
+                S[F_X6 * LANES + i],
+                S[F_X7 * LANES + i],
+                S[F_M * LANES + i],
+            )
             S[F_MU2 * LANES + i] = _sq3(S[F_X1 * LANES + i], S[F_X2 * LANES + i], S[F_X3 * LANES + i])
             S[F_MUD2 * LANES + i] = _sq3(S[F_X5 * LANES + i], S[F_X6 * LANES + i], S[F_X7 * LANES + i])
     if nl == LANES:  # z (rows, LANES) C-contiguous is already the packed layout
@@ -159,7 +185,9 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
         zoff = 0
     hp = 0.5 * period
     # hybrid_twist with the gains scaled by T/2 gives the exponent T/2 w directly.
-    hk1 = hp * prm[0]; hk2 = hp * prm[1]; delta = prm[2]
+    hk1 = hp * prm[0]
+    hk2 = hp * prm[1]
+    delta = prm[2]
     hk1sq = hk1 * hk1  # = al^2 exactly (al = -hk1 m, m = +-1)
     # rotation: bad when |mu| > |eta| tan(tol/2) (never for tol >= pi: rot_hi = rot_lo = inf, and
     # 0 * inf = NaN compares false); translation: 4 |d|^2 > tol^2 (dd > tol^2/4, exactly)
@@ -173,12 +201,19 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
         k = k0 + kk
         tk = period * k
         zb = (zoff + kk * nz) * LANES
-        zk = zf[zb:zb + LANES]  # a view: its index i >= 0 needs no wraparound (no gather)
+        zk = zf[zb : zb + LANES]  # a view: its index i >= 0 needs no wraparound (no gather)
         namb = 0
         for i in range(LANES):
-            x0 = S[F_X0 * LANES + i]; x1 = S[F_X1 * LANES + i]; x2 = S[F_X2 * LANES + i]; x3 = S[F_X3 * LANES + i]
-            x4 = S[F_X4 * LANES + i]; x5 = S[F_X5 * LANES + i]; x6 = S[F_X6 * LANES + i]; x7 = S[F_X7 * LANES + i]
-            q = S[F_MU2 * LANES + i]; ww = S[F_MUD2 * LANES + i]  # |mu|^2, |mu'|^2, kept from the previous step
+            x0 = S[F_X0 * LANES + i]
+            x1 = S[F_X1 * LANES + i]
+            x2 = S[F_X2 * LANES + i]
+            x3 = S[F_X3 * LANES + i]
+            x4 = S[F_X4 * LANES + i]
+            x5 = S[F_X5 * LANES + i]
+            x6 = S[F_X6 * LANES + i]
+            x7 = S[F_X7 * LANES + i]
+            q = S[F_MU2 * LANES + i]
+            ww = S[F_MUD2 * LANES + i]  # |mu|^2, |mu'|^2, kept from the previous step
             y0 = x0 + std * zk[i]
             mo = S[F_M * LANES + i]
             mn = _hysteresis_update_f(y0, mo, delta)
@@ -196,13 +231,21 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
             S[F_ROT * LANES + i] += 2.0 * math.sqrt(ar)
             oob += 1 if ar > _EXP_FAST_BOUND else 0
             sinc, c2, cphi = _series_fast(ar)
-            x0, x1, x2, x3, x4, x5, x6, x7 = _dq_step_along_parts_f(x0, x1, x2, x3, x4, x5, x6, x7, q, al, ga,
-                                                                    sinc, c2, cphi)
-            S[F_X0 * LANES + i] = x0; S[F_X1 * LANES + i] = x1; S[F_X2 * LANES + i] = x2; S[F_X3 * LANES + i] = x3
-            S[F_X4 * LANES + i] = x4; S[F_X5 * LANES + i] = x5; S[F_X6 * LANES + i] = x6; S[F_X7 * LANES + i] = x7
+            x0, x1, x2, x3, x4, x5, x6, x7 = _dq_step_along_parts_f(
+                x0, x1, x2, x3, x4, x5, x6, x7, q, al, ga, sinc, c2, cphi
+            )
+            S[F_X0 * LANES + i] = x0
+            S[F_X1 * LANES + i] = x1
+            S[F_X2 * LANES + i] = x2
+            S[F_X3 * LANES + i] = x3
+            S[F_X4 * LANES + i] = x4
+            S[F_X5 * LANES + i] = x5
+            S[F_X6 * LANES + i] = x6
+            S[F_X7 * LANES + i] = x7
             q = _sq3(x1, x2, x3)
             ww = _sq3(x5, x6, x7)
-            S[F_MU2 * LANES + i] = q; S[F_MUD2 * LANES + i] = ww
+            S[F_MU2 * LANES + i] = q
+            S[F_MUD2 * LANES + i] = ww
             dd = x4 * x4 + ww
             # V before the step is V(x_k, m_k), kept from the previous step;
             # it is only used when m_{k+1} = m_k.
@@ -223,10 +266,18 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
         if namb:
             for i in range(nl):
                 if S[F_UNSURE * LANES + i] != 0.0 and _is_bad(
-                        S[F_X0 * LANES + i], S[F_X1 * LANES + i], S[F_X2 * LANES + i], S[F_X3 * LANES + i],
-                        S[F_X4 * LANES + i], S[F_X5 * LANES + i], S[F_X6 * LANES + i], S[F_X7 * LANES + i],
-                        half_tan, angle_tol,
-                        translation_tol):
+                    S[F_X0 * LANES + i],
+                    S[F_X1 * LANES + i],
+                    S[F_X2 * LANES + i],
+                    S[F_X3 * LANES + i],
+                    S[F_X4 * LANES + i],
+                    S[F_X5 * LANES + i],
+                    S[F_X6 * LANES + i],
+                    S[F_X7 * LANES + i],
+                    half_tan,
+                    angle_tol,
+                    translation_tol,
+                ):
                     S[F_LAST_BAD * LANES + i] = k + 1.0
         if (k + 1) % FLUSH_EVERY == 0:
             for j in range(F_X0 * LANES, (F_X7 + 1) * LANES):  # the pose fields, contiguous
@@ -245,8 +296,9 @@ def _advance_fast_py(prm, std, period, k0, nsteps, z, zoff, nz, x, m, n_sw, firs
     return oob
 
 
-def block_buffers(nl: int, zrows: int) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.float64],
-                  NDArray[np.float64]]:
+def block_buffers(
+    nl: int, zrows: int
+) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.float64], NDArray[np.float64]]:
     """A block's arrays ``(k0s, k1s, z, S)`` with this loop's packed state ``S`` (``N_FIELDS * LANES``):
     :func:`dqhybrid.systems.compiled.common.block_buffers`."""
     return common.block_buffers(nl, zrows, N_FIELDS)

@@ -150,24 +150,40 @@ _renormalize_f = JD["dq_renormalize"]
 _dq_exp_pure_f = JD["dq_exp_pure"]  # every angle (sin/cos beyond the series): the scalar pass
 
 
-def loop_parameters(c: float, k_p: float, k_omega: float, k_v: float, delta: float, force_limit: float,
-                    torque_limit: float, mass: float, J: tuple[float, ...], Ji: tuple[float, ...], substeps: int,
-                    std_eta: float, std_omega: float, std_v: float, bias_omega: tuple[float, ...],
-                    bias_v: tuple[float, ...], i_eta: int, i_twist: int) -> NDArray[np.float64]:
+def loop_parameters(
+    c: float,
+    k_p: float,
+    k_omega: float,
+    k_v: float,
+    delta: float,
+    force_limit: float,
+    torque_limit: float,
+    mass: float,
+    J: tuple[float, ...],
+    Ji: tuple[float, ...],
+    substeps: int,
+    std_eta: float,
+    std_omega: float,
+    std_v: float,
+    bias_omega: tuple[float, ...],
+    bias_v: tuple[float, ...],
+    i_eta: int,
+    i_twist: int,
+) -> NDArray[np.float64]:
     """The loop's parameter vector (the ``P_*`` offsets); ``Ji`` the inverse the step kernel computes."""
     prm = np.zeros(N_PARAMETERS)
-    prm[P_C:P_DELTA + 1] = (c, k_p, k_omega, k_v, delta)
+    prm[P_C : P_DELTA + 1] = (c, k_p, k_omega, k_v, delta)
     prm[P_FLIM] = force_limit
     prm[P_TLIM] = torque_limit
     prm[P_INV_M] = 1.0 / mass
-    prm[P_J:P_J + 9] = J
-    prm[P_JI:P_JI + 9] = Ji
+    prm[P_J : P_J + 9] = J
+    prm[P_JI : P_JI + 9] = Ji
     prm[P_NSUB] = substeps
     prm[P_S_ETA] = std_eta
     prm[P_S_W] = std_omega
     prm[P_S_V] = std_v
-    prm[P_B_W:P_B_W + 3] = bias_omega
-    prm[P_B_V:P_B_V + 3] = bias_v
+    prm[P_B_W : P_B_W + 3] = bias_omega
+    prm[P_B_V : P_B_V + 3] = bias_v
     prm[P_I_ETA] = i_eta
     prm[P_I_TW] = i_twist
     return prm
@@ -196,8 +212,9 @@ def _control(eta, twist, saturate, x0, x1, x2, x3, x4, x5, x6, x7, w1, w2, w3, v
     else:
         yw1, yw2, yw3, yv1, yv2, yv3 = w1, w2, w3, v1, v2, v3
     mn = _hysteresis_update_f(y0, mo, delta)
-    f1, f2, f3, t1, t2, t3 = _hybrid_wrench_f(y0, x1, x2, x3, x4, x5, x6, x7, yw1, yw2, yw3, yv1, yv2, yv3, mn,
-                                              c, k_p, k_omega, k_v)
+    f1, f2, f3, t1, t2, t3 = _hybrid_wrench_f(
+        y0, x1, x2, x3, x4, x5, x6, x7, yw1, yw2, yw3, yv1, yv2, yv3, mn, c, k_p, k_omega, k_v
+    )
     if saturate:
         f1 = _clip_axis_f(f1, f_lim)
         f2 = _clip_axis_f(f2, f_lim)
@@ -219,20 +236,72 @@ def _twist_step(w1, w2, w3, v1, v2, v3, f1, f2, f3, t1, t2, t3, h, inv_m, J, Ji)
     """
     hh = 0.5 * h
     a = _body_acceleration_f(w1, w2, w3, v1, v2, v3, f1, f2, f3, t1, t2, t3, inv_m, J, Ji)
-    b = _body_acceleration_f(w1 + hh * a[0], w2 + hh * a[1], w3 + hh * a[2], v1 + hh * a[3], v2 + hh * a[4],
-                             v3 + hh * a[5], f1, f2, f3, t1, t2, t3, inv_m, J, Ji)
-    cc = _body_acceleration_f(w1 + hh * b[0], w2 + hh * b[1], w3 + hh * b[2], v1 + hh * b[3], v2 + hh * b[4],
-                              v3 + hh * b[5], f1, f2, f3, t1, t2, t3, inv_m, J, Ji)
-    d = _body_acceleration_f(w1 + h * cc[0], w2 + h * cc[1], w3 + h * cc[2], v1 + h * cc[3], v2 + h * cc[4],
-                             v3 + h * cc[5], f1, f2, f3, t1, t2, t3, inv_m, J, Ji)
+    b = _body_acceleration_f(
+        w1 + hh * a[0],
+        w2 + hh * a[1],
+        w3 + hh * a[2],
+        v1 + hh * a[3],
+        v2 + hh * a[4],
+        v3 + hh * a[5],
+        f1,
+        f2,
+        f3,
+        t1,
+        t2,
+        t3,
+        inv_m,
+        J,
+        Ji,
+    )
+    cc = _body_acceleration_f(
+        w1 + hh * b[0],
+        w2 + hh * b[1],
+        w3 + hh * b[2],
+        v1 + hh * b[3],
+        v2 + hh * b[4],
+        v3 + hh * b[5],
+        f1,
+        f2,
+        f3,
+        t1,
+        t2,
+        t3,
+        inv_m,
+        J,
+        Ji,
+    )
+    d = _body_acceleration_f(
+        w1 + h * cc[0],
+        w2 + h * cc[1],
+        w3 + h * cc[2],
+        v1 + h * cc[3],
+        v2 + h * cc[4],
+        v3 + h * cc[5],
+        f1,
+        f2,
+        f3,
+        t1,
+        t2,
+        t3,
+        inv_m,
+        J,
+        Ji,
+    )
     q1 = 0.25 * h
     q2 = h * h * (1.0 / 24.0)
     q6 = h * h * (1.0 / 6.0)
-    e0 = q1 * w1 + q2 * ((a[0] + b[0]) - cc[0]); e1 = q1 * w2 + q2 * ((a[1] + b[1]) - cc[1])
-    e2 = q1 * w3 + q2 * ((a[2] + b[2]) - cc[2]); e3 = q1 * v1 + q2 * ((a[3] + b[3]) - cc[3])
-    e4 = q1 * v2 + q2 * ((a[4] + b[4]) - cc[4]); e5 = q1 * v3 + q2 * ((a[5] + b[5]) - cc[5])
-    e6 = e0 + q6 * cc[0]; e7 = e1 + q6 * cc[1]; e8 = e2 + q6 * cc[2]
-    e9 = e3 + q6 * cc[3]; e10 = e4 + q6 * cc[4]; e11 = e5 + q6 * cc[5]
+    e0 = q1 * w1 + q2 * ((a[0] + b[0]) - cc[0])
+    e1 = q1 * w2 + q2 * ((a[1] + b[1]) - cc[1])
+    e2 = q1 * w3 + q2 * ((a[2] + b[2]) - cc[2])
+    e3 = q1 * v1 + q2 * ((a[3] + b[3]) - cc[3])
+    e4 = q1 * v2 + q2 * ((a[4] + b[4]) - cc[4])
+    e5 = q1 * v3 + q2 * ((a[5] + b[5]) - cc[5])
+    e6 = e0 + q6 * cc[0]
+    e7 = e1 + q6 * cc[1]
+    e8 = e2 + q6 * cc[2]
+    e9 = e3 + q6 * cc[3]
+    e10 = e4 + q6 * cc[4]
+    e11 = e5 + q6 * cc[5]
     h6 = h * (1.0 / 6.0)
     nw1 = w1 + h6 * ((a[0] + d[0]) + 2.0 * (b[0] + cc[0]))
     nw2 = w2 + h6 * ((a[1] + d[1]) + 2.0 * (b[1] + cc[1]))
@@ -249,10 +318,10 @@ def _series(s):
     """``sinc``, ``c2`` and ``cos`` of ``phi = sqrt(s)``: the series of
     :func:`~dqhybrid.algebra._kernels.exp_series` (same coefficients) for ``sinc`` and ``c2``, and
     ``cos = sinc + s c2`` (the definition of ``c2``), six fused multiply-adds fewer."""
-    sinc = 1.0 + s * (_K._SINC_1 + s * (_K._SINC_2 + s * (_K._SINC_3 + s * (_K._SINC_4 + s * (
-        _K._SINC_5 + s * _K._SINC_6)))))
-    c2 = _K._C2_0 + s * (_K._C2_1 + s * (_K._C2_2 + s * (_K._C2_3 + s * (_K._C2_4 + s * (
-        _K._C2_5 + s * _K._C2_6)))))
+    sinc = 1.0 + s * (
+        _K._SINC_1 + s * (_K._SINC_2 + s * (_K._SINC_3 + s * (_K._SINC_4 + s * (_K._SINC_5 + s * _K._SINC_6))))
+    )
+    c2 = _K._C2_0 + s * (_K._C2_1 + s * (_K._C2_2 + s * (_K._C2_3 + s * (_K._C2_4 + s * (_K._C2_5 + s * _K._C2_6)))))
     return sinc, c2, sinc + s * c2
 
 
@@ -275,12 +344,24 @@ def _pose_step(x0, x1, x2, x3, x4, x5, x6, x7, e0, e1, e2, e3, e4, e5, e6, e7, e
 def _store_twist(S, i, r):
     """Store lane ``i``'s new twist, its two CF4 exponents and its flag from :func:`_twist_step`'s ``r``;
     1 if its exponent is beyond the series, else 0."""
-    S[F_W1 * LANES + i] = r[0]; S[F_W2 * LANES + i] = r[1]; S[F_W3 * LANES + i] = r[2]  # (a tuple of floats
-    S[F_V1 * LANES + i] = r[3]; S[F_V2 * LANES + i] = r[4]; S[F_V3 * LANES + i] = r[5]  # and a bool: literal
-    S[F_E0 * LANES + i] = r[6]; S[F_E1 * LANES + i] = r[7]; S[F_E2 * LANES + i] = r[8]  # indices only)
-    S[F_E3 * LANES + i] = r[9]; S[F_E4 * LANES + i] = r[10]; S[F_E5 * LANES + i] = r[11]
-    S[F_E6 * LANES + i] = r[12]; S[F_E7 * LANES + i] = r[13]; S[F_E8 * LANES + i] = r[14]
-    S[F_E9 * LANES + i] = r[15]; S[F_E10 * LANES + i] = r[16]; S[F_E11 * LANES + i] = r[17]
+    S[F_W1 * LANES + i] = r[0]
+    S[F_W2 * LANES + i] = r[1]
+    S[F_W3 * LANES + i] = r[2]  # (a tuple of floats
+    S[F_V1 * LANES + i] = r[3]
+    S[F_V2 * LANES + i] = r[4]
+    S[F_V3 * LANES + i] = r[5]  # and a bool: literal
+    S[F_E0 * LANES + i] = r[6]
+    S[F_E1 * LANES + i] = r[7]
+    S[F_E2 * LANES + i] = r[8]  # indices only)
+    S[F_E3 * LANES + i] = r[9]
+    S[F_E4 * LANES + i] = r[10]
+    S[F_E5 * LANES + i] = r[11]
+    S[F_E6 * LANES + i] = r[12]
+    S[F_E7 * LANES + i] = r[13]
+    S[F_E8 * LANES + i] = r[14]
+    S[F_E9 * LANES + i] = r[15]
+    S[F_E10 * LANES + i] = r[16]
+    S[F_E11 * LANES + i] = r[17]
     S[F_FLAG * LANES + i] = 3.0 if r[18] else 0.0
     return 1 if r[18] else 0
 
@@ -289,11 +370,11 @@ def _store_twist(S, i, r):
 def _exact_pose(S, i):
     """The pose of lane ``i`` stepped exactly (:func:`~dqhybrid.algebra._kernels.dq_exp_pure`, every
     angle) from its old pose and its exponents in ``S``."""
-    e = S[F_E0 * LANES + i:(F_E11 + 1) * LANES:LANES]
+    e = S[F_E0 * LANES + i : (F_E11 + 1) * LANES : LANES]
     g = _dq_exp_pure_f(e[0], e[1], e[2], e[3], e[4], e[5])
     k = _dq_exp_pure_f(e[6], e[7], e[8], e[9], e[10], e[11])
     q = _dqmul_f(g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7])
-    x = S[F_X0 * LANES + i:(F_X7 + 1) * LANES:LANES]
+    x = S[F_X0 * LANES + i : (F_X7 + 1) * LANES : LANES]
     y = _dqmul_f(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7])
     y = _renormalize_f(y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7])
     for c in range(8):
@@ -313,9 +394,19 @@ def _settle(S, nl, k, half_tan, angle_tol, translation_tol):
         if flag >= 2.0:
             for c in range(14):
                 S[(F_X0 + c) * LANES + i] = _flush(S[(F_X0 + c) * LANES + i])
-        if _is_bad(S[F_X0 * LANES + i], S[F_X1 * LANES + i], S[F_X2 * LANES + i], S[F_X3 * LANES + i],
-                   S[F_X4 * LANES + i], S[F_X5 * LANES + i], S[F_X6 * LANES + i], S[F_X7 * LANES + i],
-                   half_tan, angle_tol, translation_tol):
+        if _is_bad(
+            S[F_X0 * LANES + i],
+            S[F_X1 * LANES + i],
+            S[F_X2 * LANES + i],
+            S[F_X3 * LANES + i],
+            S[F_X4 * LANES + i],
+            S[F_X5 * LANES + i],
+            S[F_X6 * LANES + i],
+            S[F_X7 * LANES + i],
+            half_tan,
+            angle_tol,
+            translation_tol,
+        ):
             S[F_LAST_BAD * LANES + i] = k + 1.0
 
 
@@ -389,8 +480,9 @@ def _packed_normals(z, zoff, nz, nsteps, nl):
 _packed_normals_j = numba.njit(inline="always")(_packed_normals)
 
 
-def _advance_py(prm, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last_sw, effort, last_bad, S,
-                angle_tol, translation_tol):
+def _advance_py(
+    prm, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last_sw, effort, last_bad, S, angle_tol, translation_tol
+):
     """Advance a block of ``nl <= LANES`` lanes by ``nsteps`` samples from sample ``k0 >= 1``.
 
     ``x (14, nl)`` the states (component-major), ``m (nl,)`` the memories,
@@ -421,14 +513,41 @@ def _advance_py(prm, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last
     tr_hi = (tt2 * (1.0 + 1e-9) + 1e-300) * 0.25
     tr_lo = tt2 * (1.0 - 1e-9) * 0.25
     inv_m = prm[P_INV_M]
-    J = (prm[P_J], prm[P_J + 1], prm[P_J + 2], prm[P_J + 3], prm[P_J + 4], prm[P_J + 5], prm[P_J + 6],
-         prm[P_J + 7], prm[P_J + 8])
-    Ji = (prm[P_JI], prm[P_JI + 1], prm[P_JI + 2], prm[P_JI + 3], prm[P_JI + 4], prm[P_JI + 5], prm[P_JI + 6],
-          prm[P_JI + 7], prm[P_JI + 8])
+    J = (
+        prm[P_J],
+        prm[P_J + 1],
+        prm[P_J + 2],
+        prm[P_J + 3],
+        prm[P_J + 4],
+        prm[P_J + 5],
+        prm[P_J + 6],
+        prm[P_J + 7],
+        prm[P_J + 8],
+    )
+    Ji = (
+        prm[P_JI],
+        prm[P_JI + 1],
+        prm[P_JI + 2],
+        prm[P_JI + 3],
+        prm[P_JI + 4],
+        prm[P_JI + 5],
+        prm[P_JI + 6],
+        prm[P_JI + 7],
+        prm[P_JI + 8],
+    )
     nsub = int(prm[P_NSUB])
     h = period / nsub
-    noise = (prm[P_S_ETA], prm[P_S_W], prm[P_S_V], prm[P_B_W], prm[P_B_W + 1], prm[P_B_W + 2], prm[P_B_V],
-             prm[P_B_V + 1], prm[P_B_V + 2])
+    noise = (
+        prm[P_S_ETA],
+        prm[P_S_W],
+        prm[P_S_V],
+        prm[P_B_W],
+        prm[P_B_W + 1],
+        prm[P_B_W + 2],
+        prm[P_B_V],
+        prm[P_B_V + 1],
+        prm[P_B_V + 2],
+    )
     law = (prm[P_C], prm[P_KP], prm[P_KW], prm[P_KV], prm[P_DELTA], prm[P_FLIM], prm[P_TLIM])
     i_eta = int(prm[P_I_ETA]) if _ETA else 0
     i_tw = int(prm[P_I_TW]) if _TWIST else 0
@@ -437,26 +556,52 @@ def _advance_py(prm, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last
         tk = period * k
         zb = (zo + kk * nz) * LANES
         # views: their index i >= 0 needs no wraparound (no gather)
-        ze = zf[zb + i_eta * LANES:zb + (i_eta + 1) * LANES]
-        zw1 = zf[zb + i_tw * LANES:zb + (i_tw + 1) * LANES]
-        zw2 = zf[zb + (i_tw + 1) * LANES:zb + (i_tw + 2) * LANES]
-        zw3 = zf[zb + (i_tw + 2) * LANES:zb + (i_tw + 3) * LANES]
-        zv1 = zf[zb + (i_tw + 3) * LANES:zb + (i_tw + 4) * LANES]
-        zv2 = zf[zb + (i_tw + 4) * LANES:zb + (i_tw + 5) * LANES]
-        zv3 = zf[zb + (i_tw + 5) * LANES:zb + (i_tw + 6) * LANES]
+        ze = zf[zb + i_eta * LANES : zb + (i_eta + 1) * LANES]
+        zw1 = zf[zb + i_tw * LANES : zb + (i_tw + 1) * LANES]
+        zw2 = zf[zb + (i_tw + 1) * LANES : zb + (i_tw + 2) * LANES]
+        zw3 = zf[zb + (i_tw + 2) * LANES : zb + (i_tw + 3) * LANES]
+        zv1 = zf[zb + (i_tw + 3) * LANES : zb + (i_tw + 4) * LANES]
+        zv2 = zf[zb + (i_tw + 4) * LANES : zb + (i_tw + 5) * LANES]
+        zv3 = zf[zb + (i_tw + 5) * LANES : zb + (i_tw + 6) * LANES]
         nbeyond = 0
         for i in range(LANES):  # the measurement, the law, the twist part of the (first) substep
-            w1 = S[F_W1 * LANES + i]; w2 = S[F_W2 * LANES + i]; w3 = S[F_W3 * LANES + i]
-            v1 = S[F_V1 * LANES + i]; v2 = S[F_V2 * LANES + i]; v3 = S[F_V3 * LANES + i]
+            w1 = S[F_W1 * LANES + i]
+            w2 = S[F_W2 * LANES + i]
+            w3 = S[F_W3 * LANES + i]
+            v1 = S[F_V1 * LANES + i]
+            v2 = S[F_V2 * LANES + i]
+            v3 = S[F_V3 * LANES + i]
             mo = S[F_M * LANES + i]
             n_e = ze[i] if _ETA else 0.0  # (read before the call: numba takes no conditional arguments)
-            n_w1 = zw1[i] if _TWIST else 0.0; n_w2 = zw2[i] if _TWIST else 0.0; n_w3 = zw3[i] if _TWIST else 0.0
-            n_v1 = zv1[i] if _TWIST else 0.0; n_v2 = zv2[i] if _TWIST else 0.0; n_v3 = zv3[i] if _TWIST else 0.0
+            n_w1 = zw1[i] if _TWIST else 0.0
+            n_w2 = zw2[i] if _TWIST else 0.0
+            n_w3 = zw3[i] if _TWIST else 0.0
+            n_v1 = zv1[i] if _TWIST else 0.0
+            n_v2 = zv2[i] if _TWIST else 0.0
+            n_v3 = zv3[i] if _TWIST else 0.0
             mn, f1, f2, f3, t1, t2, t3 = _control(
-                _ETA, _TWIST, _SATURATE, S[F_X0 * LANES + i], S[F_X1 * LANES + i], S[F_X2 * LANES + i],
-                S[F_X3 * LANES + i], S[F_X4 * LANES + i], S[F_X5 * LANES + i], S[F_X6 * LANES + i],
-                S[F_X7 * LANES + i], w1, w2, w3, v1, v2, v3, (n_e, n_w1, n_w2, n_w3, n_v1, n_v2, n_v3), mo, noise,
-                law)
+                _ETA,
+                _TWIST,
+                _SATURATE,
+                S[F_X0 * LANES + i],
+                S[F_X1 * LANES + i],
+                S[F_X2 * LANES + i],
+                S[F_X3 * LANES + i],
+                S[F_X4 * LANES + i],
+                S[F_X5 * LANES + i],
+                S[F_X6 * LANES + i],
+                S[F_X7 * LANES + i],
+                w1,
+                w2,
+                w3,
+                v1,
+                v2,
+                v3,
+                (n_e, n_w1, n_w2, n_w3, n_v1, n_v2, n_v3),
+                mo,
+                noise,
+                law,
+            )
             sw = mn != mo
             S[F_N_SW * LANES + i] += 1.0 if sw else 0.0
             fs = S[F_FIRST_SW * LANES + i]
@@ -466,40 +611,109 @@ def _advance_py(prm, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last
             uu = f1 * f1 + f2 * f2 + f3 * f3 + t1 * t1 + t2 * t2 + t3 * t3
             S[F_EFFORT * LANES + i] += period * math.sqrt(uu)
             if not _FUSED:  # the wrench, held over the substeps
-                S[F_U0 * LANES + i] = f1; S[F_U1 * LANES + i] = f2; S[F_U2 * LANES + i] = f3
-                S[F_U3 * LANES + i] = t1; S[F_U4 * LANES + i] = t2; S[F_U5 * LANES + i] = t3
+                S[F_U0 * LANES + i] = f1
+                S[F_U1 * LANES + i] = f2
+                S[F_U2 * LANES + i] = f3
+                S[F_U3 * LANES + i] = t1
+                S[F_U4 * LANES + i] = t2
+                S[F_U5 * LANES + i] = t3
             r = _twist_step(w1, w2, w3, v1, v2, v3, f1, f2, f3, t1, t2, t3, h, inv_m, J, Ji)
             nbeyond += _store_twist(S, i, r)
         for sub in range(nsub):
             if sub > 0:
                 nbeyond = 0
                 for i in range(LANES):  # the twist part of a further substep, under the held wrench
-                    r = _twist_step(S[F_W1 * LANES + i], S[F_W2 * LANES + i], S[F_W3 * LANES + i],
-                                    S[F_V1 * LANES + i], S[F_V2 * LANES + i], S[F_V3 * LANES + i],
-                                    S[F_U0 * LANES + i], S[F_U1 * LANES + i], S[F_U2 * LANES + i],
-                                    S[F_U3 * LANES + i], S[F_U4 * LANES + i], S[F_U5 * LANES + i], h, inv_m, J, Ji)
+                    r = _twist_step(
+                        S[F_W1 * LANES + i],
+                        S[F_W2 * LANES + i],
+                        S[F_W3 * LANES + i],
+                        S[F_V1 * LANES + i],
+                        S[F_V2 * LANES + i],
+                        S[F_V3 * LANES + i],
+                        S[F_U0 * LANES + i],
+                        S[F_U1 * LANES + i],
+                        S[F_U2 * LANES + i],
+                        S[F_U3 * LANES + i],
+                        S[F_U4 * LANES + i],
+                        S[F_U5 * LANES + i],
+                        h,
+                        inv_m,
+                        J,
+                        Ji,
+                    )
                     nbeyond += _store_twist(S, i, r)
             last = sub == nsub - 1
             nflag = 0
             for i in range(LANES):  # the pose part; after the last substep, the test of x_{k+1}
-                x0 = S[F_X0 * LANES + i]; x1 = S[F_X1 * LANES + i]; x2 = S[F_X2 * LANES + i]
-                x3 = S[F_X3 * LANES + i]; x4 = S[F_X4 * LANES + i]; x5 = S[F_X5 * LANES + i]
-                x6 = S[F_X6 * LANES + i]; x7 = S[F_X7 * LANES + i]
-                y = _pose_step(x0, x1, x2, x3, x4, x5, x6, x7, S[F_E0 * LANES + i], S[F_E1 * LANES + i],
-                               S[F_E2 * LANES + i], S[F_E3 * LANES + i], S[F_E4 * LANES + i], S[F_E5 * LANES + i],
-                               S[F_E6 * LANES + i], S[F_E7 * LANES + i], S[F_E8 * LANES + i], S[F_E9 * LANES + i],
-                               S[F_E10 * LANES + i], S[F_E11 * LANES + i])
+                x0 = S[F_X0 * LANES + i]
+                x1 = S[F_X1 * LANES + i]
+                x2 = S[F_X2 * LANES + i]
+                x3 = S[F_X3 * LANES + i]
+                x4 = S[F_X4 * LANES + i]
+                x5 = S[F_X5 * LANES + i]
+                x6 = S[F_X6 * LANES + i]
+                x7 = S[F_X7 * LANES + i]
+                y = _pose_step(
+                    x0,
+                    x1,
+                    x2,
+                    x3,
+                    x4,
+                    x5,
+                    x6,
+                    x7,
+                    S[F_E0 * LANES + i],
+                    S[F_E1 * LANES + i],
+                    S[F_E2 * LANES + i],
+                    S[F_E3 * LANES + i],
+                    S[F_E4 * LANES + i],
+                    S[F_E5 * LANES + i],
+                    S[F_E6 * LANES + i],
+                    S[F_E7 * LANES + i],
+                    S[F_E8 * LANES + i],
+                    S[F_E9 * LANES + i],
+                    S[F_E10 * LANES + i],
+                    S[F_E11 * LANES + i],
+                )
                 beyond = S[F_FLAG * LANES + i] != 0.0
-                n0 = x0 if beyond else y[0]; n1 = x1 if beyond else y[1]; n2 = x2 if beyond else y[2]
-                n3 = x3 if beyond else y[3]; n4 = x4 if beyond else y[4]; n5 = x5 if beyond else y[5]
-                n6 = x6 if beyond else y[6]; n7 = x7 if beyond else y[7]
-                S[F_X0 * LANES + i] = n0; S[F_X1 * LANES + i] = n1; S[F_X2 * LANES + i] = n2
-                S[F_X3 * LANES + i] = n3; S[F_X4 * LANES + i] = n4; S[F_X5 * LANES + i] = n5
-                S[F_X6 * LANES + i] = n6; S[F_X7 * LANES + i] = n7
+                n0 = x0 if beyond else y[0]
+                n1 = x1 if beyond else y[1]
+                n2 = x2 if beyond else y[2]
+                n3 = x3 if beyond else y[3]
+                n4 = x4 if beyond else y[4]
+                n5 = x5 if beyond else y[5]
+                n6 = x6 if beyond else y[6]
+                n7 = x7 if beyond else y[7]
+                S[F_X0 * LANES + i] = n0
+                S[F_X1 * LANES + i] = n1
+                S[F_X2 * LANES + i] = n2
+                S[F_X3 * LANES + i] = n3
+                S[F_X4 * LANES + i] = n4
+                S[F_X5 * LANES + i] = n5
+                S[F_X6 * LANES + i] = n6
+                S[F_X7 * LANES + i] = n7
                 if _FUSED or last:
-                    bad, flag = _flag(n0, n1, n2, n3, n4, n5, n6, n7, S[F_W1 * LANES + i], S[F_W2 * LANES + i],
-                                      S[F_W3 * LANES + i], S[F_V1 * LANES + i], S[F_V2 * LANES + i],
-                                      S[F_V3 * LANES + i], beyond, rot_hi, rot_lo, tr_hi, tr_lo)
+                    bad, flag = _flag(
+                        n0,
+                        n1,
+                        n2,
+                        n3,
+                        n4,
+                        n5,
+                        n6,
+                        n7,
+                        S[F_W1 * LANES + i],
+                        S[F_W2 * LANES + i],
+                        S[F_W3 * LANES + i],
+                        S[F_V1 * LANES + i],
+                        S[F_V2 * LANES + i],
+                        S[F_V3 * LANES + i],
+                        beyond,
+                        rot_hi,
+                        rot_lo,
+                        tr_hi,
+                        tr_lo,
+                    )
                     S[F_LAST_BAD * LANES + i] = k + 1.0 if bad else S[F_LAST_BAD * LANES + i]
                     S[F_FLAG * LANES + i] = flag
                     nflag += 1 if flag != 0.0 else 0
@@ -517,8 +731,9 @@ def _advance_py(prm, period, k0, nsteps, z, zoff, nz, x, m, n_sw, first_sw, last
     _store_j(S, x, m, n_sw, first_sw, last_sw, effort, last_bad)
 
 
-def block_buffers(nl: int, zrows: int) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.float64],
-                  NDArray[np.float64]]:
+def block_buffers(
+    nl: int, zrows: int
+) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.float64], NDArray[np.float64]]:
     """A block's arrays ``(k0s, k1s, z, S)`` with this loop's packed state ``S`` (``N_FIELDS * LANES``):
     :func:`dqhybrid.systems.compiled.common.block_buffers`."""
     return common.block_buffers(nl, zrows, N_FIELDS)
@@ -530,8 +745,27 @@ _TAG = source_tag(*_SOURCES)
 _ENTRIES: dict[tuple[bool, bool, bool, bool], tuple[Any, Any]] = {}
 
 
-def _drive_py(prm, period, n, chunk, k0s, k1s, z, zoff, nz, x, m, n_sw, first_sw, last_sw, effort, last_bad, S,
-              angle_tol, translation_tol):
+def _drive_py(
+    prm,
+    period,
+    n,
+    chunk,
+    k0s,
+    k1s,
+    z,
+    zoff,
+    nz,
+    x,
+    m,
+    n_sw,
+    first_sw,
+    last_sw,
+    effort,
+    last_bad,
+    S,
+    angle_tol,
+    translation_tol,
+):
     """Samples ``1 .. n - 1`` of a block in one call, chunk by chunk, with the counter stream's normals
     (or none, ``nz = 0``): the normals of chunk 0 (samples ``0 .. chunk - 1``) are in ``z`` from row
     ``zoff`` (its sample 0 ran on the generic loop); every later chunk's are filled here
@@ -539,13 +773,47 @@ def _drive_py(prm, period, n, chunk, k0s, k1s, z, zoff, nz, x, m, n_sw, first_sw
     while a thread runs a block it needs no GIL. Arguments as :func:`_advance_py`'s."""
     first = min(chunk, n)
     if first > 1:
-        _advance(prm, period, 1, first - 1, z, zoff + nz, nz, x, m, n_sw, first_sw, last_sw, effort, last_bad, S,
-                 angle_tol, translation_tol)
+        _advance(
+            prm,
+            period,
+            1,
+            first - 1,
+            z,
+            zoff + nz,
+            nz,
+            x,
+            m,
+            n_sw,
+            first_sw,
+            last_sw,
+            effort,
+            last_bad,
+            S,
+            angle_tol,
+            translation_tol,
+        )
     for k0 in range(chunk, n, chunk):
         steps = min(chunk, n - k0)
         zo = _fill(k0s, k1s, k0 * nz, steps * nz, z) if nz else 0
-        _advance(prm, period, k0, steps, z, zo, nz, x, m, n_sw, first_sw, last_sw, effort, last_bad, S, angle_tol,
-                 translation_tol)
+        _advance(
+            prm,
+            period,
+            k0,
+            steps,
+            z,
+            zo,
+            nz,
+            x,
+            m,
+            n_sw,
+            first_sw,
+            last_sw,
+            effort,
+            last_bad,
+            S,
+            angle_tol,
+            translation_tol,
+        )
 
 
 def entry(eta: bool, twist: bool, saturate: bool, fused: bool) -> tuple[Any, Any]:

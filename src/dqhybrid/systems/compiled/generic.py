@@ -45,8 +45,16 @@ from dqhybrid.systems import _references as _SR
 from dqhybrid.systems.compiled import common
 from dqhybrid.systems.compiled.common import V_INCREASE_TOL, _flush, _is_bad
 
-__all__ = ["SIGNATURES", "SCALAR_KERNEL_MODULES", "compile_kernel", "chain_kernel", "as_arguments", "generic_entry", "finish_entry",
-           "nan_lyapunov_kernel"]
+__all__ = [
+    "SIGNATURES",
+    "SCALAR_KERNEL_MODULES",
+    "compile_kernel",
+    "chain_kernel",
+    "as_arguments",
+    "generic_entry",
+    "finish_entry",
+    "nan_lyapunov_kernel",
+]
 
 _A = nt.float64[::1]
 _A2 = nt.float64[:, ::1]
@@ -108,9 +116,11 @@ def compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
         try:
             compiled = numba.njit(sig, nogil=True, error_model="numpy")(cast(_pytypes.FunctionType, fn))  # stubs: a def
         except Exception as exc:  # noqa: BLE001 - numba's many error types: name the kernel that failed
-            raise TypeError(f"the {component} kernel {role!r} ({getattr(fn, '__qualname__', fn)!r}) does not "
-                            f"compile with the signature {sig}: {type(exc).__name__}: "
-                            f"{str(exc).strip().splitlines()[0][:200]}") from None
+            raise TypeError(
+                f"the {component} kernel {role!r} ({getattr(fn, '__qualname__', fn)!r}) does not "
+                f"compile with the signature {sig}: {type(exc).__name__}: "
+                f"{str(exc).strip().splitlines()[0][:200]}"
+            ) from None
     _COMPILED[key] = compiled
     return compiled
 
@@ -143,10 +153,56 @@ def chain_kernel(stages: tuple[Callable[..., Any], ...], sizes: tuple[tuple[int,
     return compiled
 
 
-def _advance_py(ref_l, out_l, step_l, meas_l, init_l, upd_l, ctrl_l, lyap_l, rprm, pprm, mprm, cprm,
-                has_lyap, body_twist, save, period, k0, nsteps, z, nz, x, m, ms, m0, minit, n_sw, first_sw, last_sw,
-                effort, rot, last_bad, v_inc, v_before, sw_prev, sx, se, sm, su, sy, r, e, y, zi, mn, u, xn,
-                angle_tol, translation_tol):
+def _advance_py(
+    ref_l,
+    out_l,
+    step_l,
+    meas_l,
+    init_l,
+    upd_l,
+    ctrl_l,
+    lyap_l,
+    rprm,
+    pprm,
+    mprm,
+    cprm,
+    has_lyap,
+    body_twist,
+    save,
+    period,
+    k0,
+    nsteps,
+    z,
+    nz,
+    x,
+    m,
+    ms,
+    m0,
+    minit,
+    n_sw,
+    first_sw,
+    last_sw,
+    effort,
+    rot,
+    last_bad,
+    v_inc,
+    v_before,
+    sw_prev,
+    sx,
+    se,
+    sm,
+    su,
+    sy,
+    r,
+    e,
+    y,
+    zi,
+    mn,
+    u,
+    xn,
+    angle_tol,
+    translation_tol,
+):
     """Advance a block of lanes by ``nsteps`` samples from sample ``k0``.
 
     Lane-major arrays: ``x (L, n_x)`` states, ``m (L, n_m)`` memories,
@@ -169,7 +225,15 @@ def _advance_py(ref_l, out_l, step_l, meas_l, init_l, upd_l, ctrl_l, lyap_l, rpr
     half_tan = math.tan(0.5 * angle_tol) if angle_tol < math.pi else 1e300
     # arrays without reference counting for the kernel calls (see dqhybrid.jit.borrowed)
     rprm, pprm, mprm, cprm = borrowed(rprm), borrowed(pprm), borrowed(mprm), borrowed(cprm)
-    r, e, y, zi, mn, u, xn = borrowed(r), borrowed(e), borrowed(y), borrowed(zi), borrowed(mn), borrowed(u), borrowed(xn)
+    r, e, y, zi, mn, u, xn = (
+        borrowed(r),
+        borrowed(e),
+        borrowed(y),
+        borrowed(zi),
+        borrowed(mn),
+        borrowed(u),
+        borrowed(xn),
+    )
     for kk in range(nsteps):
         k = k0 + kk
         tk = period * k
@@ -234,8 +298,30 @@ def _advance_py(ref_l, out_l, step_l, meas_l, init_l, upd_l, ctrl_l, lyap_l, rpr
                 mi[c] = mn[c]
 
 
-def _finish_py(ref_l, out_l, lyap_l, rprm, pprm, cprm, has_lyap, save, period, k, x, m, last_bad, v_inc, v_before,
-               sw_prev, sx, se, r, e, angle_tol, translation_tol):
+def _finish_py(
+    ref_l,
+    out_l,
+    lyap_l,
+    rprm,
+    pprm,
+    cprm,
+    has_lyap,
+    save,
+    period,
+    k,
+    x,
+    m,
+    last_bad,
+    v_inc,
+    v_before,
+    sw_prev,
+    sx,
+    se,
+    r,
+    e,
+    angle_tol,
+    translation_tol,
+):
     """The state of sample ``k`` (the end of a run, or the fast loop's first state): its convergence test,
     the Lyapunov increase of the step into it, and (``save``) its state and output at index ``k``."""
     ref_k, out_k, lyap_k = ref_l[0], out_l[0], lyap_l[0]
@@ -247,7 +333,12 @@ def _finish_py(ref_l, out_l, lyap_l, rprm, pprm, cprm, has_lyap, save, period, k
         out_k(xi, r, pprm, e)
         if _is_bad(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], half_tan, angle_tol, translation_tol):
             last_bad[i] = k
-        if has_lyap and k > 0 and sw_prev[i] == 0 and lyap_k(e, borrowed_row(m, i), cprm) - v_before[i] > V_INCREASE_TOL:
+        if (
+            has_lyap
+            and k > 0
+            and sw_prev[i] == 0
+            and lyap_k(e, borrowed_row(m, i), cprm) - v_before[i] > V_INCREASE_TOL
+        ):
             v_inc[i] += 1
             sw_prev[i] = 1  # counted: a later call at the same k must not count it again
         if save:
@@ -262,13 +353,29 @@ def _fn(component: str, role: str) -> Any:
     return nt.ListType(nt.FunctionType(SIGNATURES[(component, role)]))
 
 
-_ROLES = (("reference", "sample"), ("plant", "output"), ("plant", "step"), ("measurement", "measure"),
-          ("controller", "init"), ("controller", "update"), ("controller", "output"), ("controller", "lyapunov"))
+_ROLES = (
+    ("reference", "sample"),
+    ("plant", "output"),
+    ("plant", "step"),
+    ("measurement", "measure"),
+    ("controller", "init"),
+    ("controller", "update"),
+    ("controller", "output"),
+    ("controller", "lyapunov"),
+)
 
 
 def _make_arguments_py(ref_k, out_k, step_k, meas_k, init_k, upd_k, ctrl_k, lyap_k):
-    lists = (List.empty_list(_FT[0]), List.empty_list(_FT[1]), List.empty_list(_FT[2]), List.empty_list(_FT[3]),
-             List.empty_list(_FT[4]), List.empty_list(_FT[5]), List.empty_list(_FT[6]), List.empty_list(_FT[7]))
+    lists = (
+        List.empty_list(_FT[0]),
+        List.empty_list(_FT[1]),
+        List.empty_list(_FT[2]),
+        List.empty_list(_FT[3]),
+        List.empty_list(_FT[4]),
+        List.empty_list(_FT[5]),
+        List.empty_list(_FT[6]),
+        List.empty_list(_FT[7]),
+    )
     lists[0].append(ref_k)
     lists[1].append(out_k)
     lists[2].append(step_k)
@@ -301,23 +408,78 @@ def as_arguments(kernels: tuple[Any, ...]) -> tuple[Any, ...]:
 
 
 _ADVANCE_SIG = nt.void(
-    _fn("reference", "sample"), _fn("plant", "output"), _fn("plant", "step"), _fn("measurement", "measure"),
-    _fn("controller", "init"), _fn("controller", "update"), _fn("controller", "output"),
+    _fn("reference", "sample"),
+    _fn("plant", "output"),
+    _fn("plant", "step"),
+    _fn("measurement", "measure"),
+    _fn("controller", "init"),
+    _fn("controller", "update"),
+    _fn("controller", "output"),
     _fn("controller", "lyapunov"),
-    _A, _A, _A, _A,  # rprm, pprm, mprm, cprm
-    nt.boolean, nt.boolean, nt.boolean,  # has_lyap, body_twist, save
-    nt.float64, nt.int64, nt.int64,  # period, k0, nsteps
-    _A2, nt.int64,  # z, nz
-    _A2, _A2, _A2, _A2, _A2,  # x, m, ms, m0, minit
-    _I, _A, _A, _A, _A, _I, _I, _A, _I,  # n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, v_before, sw_prev
-    _A3, _A3, _A3, _A3, _A3,  # sx, se, sm, su, sy
-    _A, _A, _A, _A, _A, _A, _A,  # r, e, y, zi, mn, u, xn
-    nt.float64, nt.float64,
+    _A,
+    _A,
+    _A,
+    _A,  # rprm, pprm, mprm, cprm
+    nt.boolean,
+    nt.boolean,
+    nt.boolean,  # has_lyap, body_twist, save
+    nt.float64,
+    nt.int64,
+    nt.int64,  # period, k0, nsteps
+    _A2,
+    nt.int64,  # z, nz
+    _A2,
+    _A2,
+    _A2,
+    _A2,
+    _A2,  # x, m, ms, m0, minit
+    _I,
+    _A,
+    _A,
+    _A,
+    _A,
+    _I,
+    _I,
+    _A,
+    _I,  # n_sw, first_sw, last_sw, effort, rot, last_bad, v_inc, v_before, sw_prev
+    _A3,
+    _A3,
+    _A3,
+    _A3,
+    _A3,  # sx, se, sm, su, sy
+    _A,
+    _A,
+    _A,
+    _A,
+    _A,
+    _A,
+    _A,  # r, e, y, zi, mn, u, xn
+    nt.float64,
+    nt.float64,
 )
 _FINISH_SIG = nt.void(
-    _fn("reference", "sample"), _fn("plant", "output"), _fn("controller", "lyapunov"),
-    _A, _A, _A, nt.boolean, nt.boolean, nt.float64, nt.int64,
-    _A2, _A2, _I, _I, _A, _I, _A3, _A3, _A, _A, nt.float64, nt.float64,
+    _fn("reference", "sample"),
+    _fn("plant", "output"),
+    _fn("controller", "lyapunov"),
+    _A,
+    _A,
+    _A,
+    nt.boolean,
+    nt.boolean,
+    nt.float64,
+    nt.int64,
+    _A2,
+    _A2,
+    _I,
+    _I,
+    _A,
+    _I,
+    _A3,
+    _A3,
+    _A,
+    _A,
+    nt.float64,
+    nt.float64,
 )
 
 #: Every file whose code the entry points compile (with ``jit.py``): their cache-name tag.

@@ -92,20 +92,35 @@ def _kernel(obj: Any, component: str, role: str, required: bool = True) -> Any:
     return G.compile_kernel(fn, component, role)
 
 
-def component_kernels(plant: Plant, controller: Controller, measurement: MeasurementModel,
-                      reference: Reference) -> Kernels:
+def component_kernels(
+    plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference
+) -> Kernels:
     """Compile (or fetch) every kernel of a combination; ``ValueError`` naming the first one missing."""
     lyap = _kernel(controller, "controller", "lyapunov", required=False)
-    compiled = (_kernel(reference, "reference", "sample"), _kernel(plant, "plant", "output"),
-                _kernel(plant, "plant", "step"), _kernel(measurement, "measurement", "measure"),
-                _kernel(controller, "controller", "init"), _kernel(controller, "controller", "update"),
-                _kernel(controller, "controller", "output"),
-                lyap if lyap is not None else G.compile_kernel(G.nan_lyapunov_kernel, "controller", "lyapunov"))
+    compiled = (
+        _kernel(reference, "reference", "sample"),
+        _kernel(plant, "plant", "output"),
+        _kernel(plant, "plant", "step"),
+        _kernel(measurement, "measurement", "measure"),
+        _kernel(controller, "controller", "init"),
+        _kernel(controller, "controller", "update"),
+        _kernel(controller, "controller", "output"),
+        lyap if lyap is not None else G.compile_kernel(G.nan_lyapunov_kernel, "controller", "lyapunov"),
+    )
     ref, out, step, meas, init, update, output, lyap_arg = G.as_arguments(compiled)
     return Kernels(
-        ref=ref, out=out, step=step, meas=meas, init=init, update=update, output=output, lyap=lyap_arg,
+        ref=ref,
+        out=out,
+        step=step,
+        meas=meas,
+        init=init,
+        update=update,
+        output=output,
+        lyap=lyap_arg,
         has_lyap=lyap is not None,
-        rprm=kernel_parameters(reference), pprm=kernel_parameters(plant), mprm=kernel_parameters(measurement),
+        rprm=kernel_parameters(reference),
+        pprm=kernel_parameters(plant),
+        mprm=kernel_parameters(measurement),
         cprm=kernel_parameters(controller),
     )
 
@@ -187,7 +202,7 @@ class _Normals:
             width = steps * self.nz
             if self.counter:
                 zoff = fill_counter(self.k0s, self.k1s, k0 * self.nz, width, self.zc)
-                self.z[:, :width] = self.zc[zoff:zoff + width].T
+                self.z[:, :width] = self.zc[zoff : zoff + width].T
             else:
                 for i, g in enumerate(self.rngs):
                     g.standard_normal(out=self.z[i, :width])
@@ -203,12 +218,24 @@ def _run_generic(job: Job) -> tuple[dict[str, NDArray[np.float64]], Summary]:
     n = job.n
     body_twist = job.controller.output_kind == "body_twist"
     x_all = job.x0.copy()
-    out = {"m": np.zeros((N, nm)), "n_sw": np.zeros(N, np.int64), "first_sw": np.full(N, np.nan),
-           "last_sw": np.full(N, np.nan), "effort": np.zeros(N), "rot": np.zeros(N),
-           "last_bad": np.full(N, -1, np.int64), "v_inc": np.zeros(N, np.int64)}
+    out = {
+        "m": np.zeros((N, nm)),
+        "n_sw": np.zeros(N, np.int64),
+        "first_sw": np.full(N, np.nan),
+        "last_sw": np.full(N, np.nan),
+        "effort": np.zeros(N),
+        "rot": np.zeros(N),
+        "last_bad": np.full(N, -1, np.int64),
+        "v_inc": np.zeros(N, np.int64),
+    }
     if job.save_all:
-        saved = {"x": np.empty((n + 1, N, nx)), "error": np.empty((n + 1, N, ne)), "memory": np.empty((n + 1, N, nm)),
-                 "u": np.empty((n, N, nu)), "y": np.empty((n, N, ne))}
+        saved = {
+            "x": np.empty((n + 1, N, nx)),
+            "error": np.empty((n + 1, N, ne)),
+            "memory": np.empty((n + 1, N, nm)),
+            "u": np.empty((n, N, nu)),
+            "y": np.empty((n, N, ne)),
+        }
     rows = min(job.chunk_steps, n) * max(job.nz, 1)
 
     def work(s: int) -> None:
@@ -234,15 +261,81 @@ def _run_generic(job: Job) -> tuple[dict[str, NDArray[np.float64]], Summary]:
         for k0 in range(0, n, job.chunk_steps):
             steps = min(job.chunk_steps, n - k0)
             z = normals.chunk(k0, steps)
-            G.generic_entry(k.ref, k.out, k.step, k.meas, k.init, k.update, k.output, k.lyap, k.rprm, k.pprm,
-                            k.mprm, k.cprm, k.has_lyap, body_twist, job.save_all, job.period, k0, steps, z, job.nz,
-                            x, m, ms, m0, minit, sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
-                            sl["rot"], sl["last_bad"], sl["v_inc"], v_before, sw_prev, sx, se, sm, su, sy, r, e, y,
-                            zi, mn, u, xn, job.angle_tol, job.translation_tol)
+            G.generic_entry(
+                k.ref,
+                k.out,
+                k.step,
+                k.meas,
+                k.init,
+                k.update,
+                k.output,
+                k.lyap,
+                k.rprm,
+                k.pprm,
+                k.mprm,
+                k.cprm,
+                k.has_lyap,
+                body_twist,
+                job.save_all,
+                job.period,
+                k0,
+                steps,
+                z,
+                job.nz,
+                x,
+                m,
+                ms,
+                m0,
+                minit,
+                sl["n_sw"],
+                sl["first_sw"],
+                sl["last_sw"],
+                sl["effort"],
+                sl["rot"],
+                sl["last_bad"],
+                sl["v_inc"],
+                v_before,
+                sw_prev,
+                sx,
+                se,
+                sm,
+                su,
+                sy,
+                r,
+                e,
+                y,
+                zi,
+                mn,
+                u,
+                xn,
+                job.angle_tol,
+                job.translation_tol,
+            )
             job.advance(steps * nl)
-        G.finish_entry(k.ref, k.out, k.lyap, k.rprm, k.pprm, k.cprm, k.has_lyap, job.save_all, job.period, n, x, m,
-                       sl["last_bad"], sl["v_inc"], v_before, sw_prev, sx, se, r, e, job.angle_tol,
-                       job.translation_tol)
+        G.finish_entry(
+            k.ref,
+            k.out,
+            k.lyap,
+            k.rprm,
+            k.pprm,
+            k.cprm,
+            k.has_lyap,
+            job.save_all,
+            job.period,
+            n,
+            x,
+            m,
+            sl["last_bad"],
+            sl["v_inc"],
+            v_before,
+            sw_prev,
+            sx,
+            se,
+            r,
+            e,
+            job.angle_tol,
+            job.translation_tol,
+        )
         x_all[s:e_] = x
         out["m"][s:e_] = m
         for name, v in sl.items():
@@ -258,8 +351,13 @@ def _run_generic(job: Job) -> tuple[dict[str, NDArray[np.float64]], Summary]:
 
 def no_samples(N: int, nx: int, ne: int, nm: int, nu: int) -> dict[str, NDArray[np.float64]]:
     """The (empty) sample arrays of a ``save="summary"`` run."""
-    return {"x": np.empty((0, N, nx)), "error": np.empty((0, N, ne)), "memory": np.empty((0, N, nm)),
-            "u": np.empty((0, N, nu)), "y": np.empty((0, N, ne))}
+    return {
+        "x": np.empty((0, N, nx)),
+        "error": np.empty((0, N, ne)),
+        "memory": np.empty((0, N, nm)),
+        "u": np.empty((0, N, nu)),
+        "y": np.empty((0, N, ne)),
+    }
 
 
 def _summary(job: Job, out: dict[str, NDArray[Any]], x_all: NDArray[np.float64], body_twist: bool) -> Summary:
@@ -267,19 +365,40 @@ def _summary(job: Job, out: dict[str, NDArray[Any]], x_all: NDArray[np.float64],
     last_bad = out["last_bad"]
     conv = np.where(last_bad >= n, np.nan, job.period * np.minimum(last_bad + 1, n).astype(np.float64))
     return Summary(
-        n_switches=out["n_sw"], first_switch_time=out["first_sw"], last_switch_time=out["last_sw"],
-        final_x=x_all, final_memory=out["m"][:, 0], convergence_time=conv, effort=out["effort"],
+        n_switches=out["n_sw"],
+        first_switch_time=out["first_sw"],
+        last_switch_time=out["last_sw"],
+        final_x=x_all,
+        final_memory=out["m"][:, 0],
+        convergence_time=conv,
+        effort=out["effort"],
         rotation_travelled=out["rot"] if body_twist else np.full(x_all.shape[0], np.nan),
-        trial_ids=job.trial_ids, v_increases=out["v_inc"] if job.kernels.has_lyap else np.full(x_all.shape[0], -1),
+        trial_ids=job.trial_ids,
+        v_increases=out["v_inc"] if job.kernels.has_lyap else np.full(x_all.shape[0], -1),
     )
 
 
-def run_compiled(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
-                 x0: NDArray[np.float64], n: int, period: float, *, seed: int | Sequence[int] | None,
-                 trial_ids: ArrayLike, noise_source: str, save_all: bool, memory0: NDArray[np.float64] | None,
-                 angle_tol: float, translation_tol: float, threads: int | None = None, block: int = 128,
-                 chunk_steps: int | None = None, progress: Callable[[int, int], object] | None = None,
-                 ) -> tuple[dict[str, NDArray[np.float64]], Summary]:
+def run_compiled(
+    plant: Plant,
+    controller: Controller,
+    measurement: MeasurementModel,
+    reference: Reference,
+    x0: NDArray[np.float64],
+    n: int,
+    period: float,
+    *,
+    seed: int | Sequence[int] | None,
+    trial_ids: ArrayLike,
+    noise_source: str,
+    save_all: bool,
+    memory0: NDArray[np.float64] | None,
+    angle_tol: float,
+    translation_tol: float,
+    threads: int | None = None,
+    block: int = 128,
+    chunk_steps: int | None = None,
+    progress: Callable[[int, int], object] | None = None,
+) -> tuple[dict[str, NDArray[np.float64]], Summary]:
     """Run ``n`` samples of the loop for the batch ``x0 (*B, n_x)``; returns ``(arrays, summary)`` as the
     numpy backend does (:func:`dqhybrid.systems._numpy.run_numpy`)."""
     batch = x0.shape[:-1]
@@ -297,9 +416,27 @@ def run_compiled(plant: Plant, controller: Controller, measurement: MeasurementM
         block = min(block, max(1, -(-N // threads)))
     nm = controller.n_memory
     m0 = np.full((N, nm), np.nan) if memory0 is None else np.ascontiguousarray(np.reshape(memory0, (N, nm)))
-    job = Job(plant, controller, measurement, reference, kernels, np.ascontiguousarray(x0.reshape(N, -1)), m0, n,
-              float(period), seed, np.asarray(trial_ids).reshape(-1), counter, bool(save_all), float(angle_tol),
-              float(translation_tol), threads, block, chunk_steps, progress)
+    job = Job(
+        plant,
+        controller,
+        measurement,
+        reference,
+        kernels,
+        np.ascontiguousarray(x0.reshape(N, -1)),
+        m0,
+        n,
+        float(period),
+        seed,
+        np.asarray(trial_ids).reshape(-1),
+        counter,
+        bool(save_all),
+        float(angle_tol),
+        float(translation_tol),
+        threads,
+        block,
+        chunk_steps,
+        progress,
+    )
     result: tuple[dict[str, NDArray[np.float64]], Summary] | None = None
     for special in SPECIAL_CASES.values():
         plan = special.plan(plant, controller, measurement, reference, period, save_all, block)

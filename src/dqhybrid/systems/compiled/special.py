@@ -54,12 +54,25 @@ class FastRigidBody:
     kind: ClassVar[str] = "fast_rigid_body"
 
     @staticmethod
-    def plan(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
-             period: float, save_all: bool, block: int) -> _Plan | None:
-        if (save_all or block > LANES or type(plant) is not RigidBodyKinematics
-                or type(controller) not in (HybridHysteresis, Continuous)
-                or type(measurement) is not EtaGaussian or measurement.renormalize
-                or not getattr(reference, "constant", False) or not reference.sample(0.0).is_identity):
+    def plan(
+        plant: Plant,
+        controller: Controller,
+        measurement: MeasurementModel,
+        reference: Reference,
+        period: float,
+        save_all: bool,
+        block: int,
+    ) -> _Plan | None:
+        if (
+            save_all
+            or block > LANES
+            or type(plant) is not RigidBodyKinematics
+            or type(controller) not in (HybridHysteresis, Continuous)
+            or type(measurement) is not EtaGaussian
+            or measurement.renormalize
+            or not getattr(reference, "constant", False)
+            or not reference.sample(0.0).is_identity
+        ):
             return None
         law = cast("HybridHysteresis | Continuous", controller)  # its type is one of the two (checked above)
         # |mu| <= |r| = 1 (renormalised every step) bounds the rotation angle: the short series when
@@ -80,9 +93,16 @@ class FastRigidBody:
         N = job.x0.shape[0]
         n, nz = job.n, job.nz
         x_all = np.array(job.x0.T, order="C")  # (8, N): the fast loop is component-major
-        out = {"m": np.zeros(N), "n_sw": np.zeros(N, np.int64), "first_sw": np.full(N, np.nan),
-               "last_sw": np.full(N, np.nan), "effort": np.zeros(N), "rot": np.zeros(N),
-               "last_bad": np.full(N, -1, np.int64), "v_inc": np.zeros(N, np.int64)}
+        out = {
+            "m": np.zeros(N),
+            "n_sw": np.zeros(N, np.int64),
+            "first_sw": np.full(N, np.nan),
+            "last_sw": np.full(N, np.nan),
+            "effort": np.zeros(N),
+            "rot": np.zeros(N),
+            "last_bad": np.full(N, -1, np.int64),
+            "v_inc": np.zeros(N, np.int64),
+        }
         keys = trial_keys(job.seed, job.trial_ids) if job.counter else None
 
         def work(s: int) -> None:
@@ -107,22 +127,40 @@ class FastRigidBody:
                     z = z_all
                     zoff = fill_counter(kb0, kb1, k0 * nz, steps * nz, z)
                 else:
-                    zc = zbuf[:, :steps * nz]
+                    zc = zbuf[:, : steps * nz]
                     for i, g in enumerate(rngs):
                         g.standard_normal(out=zc[i])
                     # one C-contiguous layout for every chunk (a sliced or single-lane buffer would make
                     # numba compile the loop again for each array layout)
-                    z = z_all[:steps * nz]
+                    z = z_all[: steps * nz]
                     np.copyto(z, zc.T)
                 first = 0
                 if k0 == 0:  # step 0 on the generic loop: the initial memory is chosen there
                     first = 1
-                    step0(k, job, x, sl, z[zoff:zoff + nz], s, e_)
+                    step0(k, job, x, sl, z[zoff : zoff + nz], s, e_)
                 if steps > first:
-                    oob += plan.entry(plan.prm, plan.std, job.period, k0 + first, steps - first, z,
-                                      zoff + first * nz, nz, x, sl["m"], sl["n_sw"], sl["first_sw"], sl["last_sw"],
-                                      sl["effort"], sl["rot"], sl["last_bad"], sl["v_inc"], S, job.angle_tol,
-                                      job.translation_tol)
+                    oob += plan.entry(
+                        plan.prm,
+                        plan.std,
+                        job.period,
+                        k0 + first,
+                        steps - first,
+                        z,
+                        zoff + first * nz,
+                        nz,
+                        x,
+                        sl["m"],
+                        sl["n_sw"],
+                        sl["first_sw"],
+                        sl["last_sw"],
+                        sl["effort"],
+                        sl["rot"],
+                        sl["last_bad"],
+                        sl["v_inc"],
+                        S,
+                        job.angle_tol,
+                        job.translation_tol,
+                    )
                 job.advance(steps * nl)
             finish(x, sl["last_bad"], n, job.angle_tol, job.translation_tol)
             if oob:  # cannot happen (|mu| <= 1); a guard, not a fallback
@@ -137,8 +175,9 @@ class FastRigidBody:
         return no_samples(N, 8, 8, 1, 6), summary
 
 
-def step0(k: Kernels, job: Job, x: NDArray[np.float64], sl: dict[str, NDArray[Any]], z0: NDArray[np.float64],
-          s: int, e_: int) -> None:
+def step0(
+    k: Kernels, job: Job, x: NDArray[np.float64], sl: dict[str, NDArray[Any]], z0: NDArray[np.float64], s: int, e_: int
+) -> None:
     """Sample 0 of a block of a fast loop (``x (n_state, nl)`` component-major, updated) on the generic
     loop (lane-major): the initial memory, then the test of ``x_1`` and the Lyapunov increase of step 0
     (a fast loop checks every later state and step itself)."""
@@ -150,15 +189,79 @@ def step0(k: Kernels, job: Job, x: NDArray[np.float64], sl: dict[str, NDArray[An
     minit = np.empty((nl, 1))
     v_before, sw_prev = np.zeros(nl), np.zeros(nl, np.int64)
     none_x, none_e = np.empty((0, nl, nx)), np.empty((0, nl, ne))
-    G.generic_entry(k.ref, k.out, k.step, k.meas, k.init, k.update, k.output, k.lyap, k.rprm, k.pprm, k.mprm, k.cprm,
-                    k.has_lyap, body_twist, False, job.period, 0, 1, np.ascontiguousarray(z0.T), job.nz, xl, m2,
-                    np.zeros((nl, 0)), np.ascontiguousarray(job.m0[s:e_]), minit, sl["n_sw"], sl["first_sw"],
-                    sl["last_sw"], sl["effort"], sl["rot"], sl["last_bad"], sl["v_inc"], v_before, sw_prev, none_x,
-                    none_e, np.empty((0, nl, 1)), np.empty((0, nl, nu)), none_e, np.empty(20), np.empty(ne),
-                    np.empty(ne), np.empty(max(job.nz, 1)), np.empty(1), np.empty(nu), np.empty(nx), job.angle_tol,
-                    job.translation_tol)
-    G.finish_entry(k.ref, k.out, k.lyap, k.rprm, k.pprm, k.cprm, k.has_lyap, False, job.period, 1, xl, m2,
-                   sl["last_bad"], sl["v_inc"], v_before, sw_prev, none_x, none_e, np.empty(20), np.empty(ne),
-                   job.angle_tol, job.translation_tol)
+    G.generic_entry(
+        k.ref,
+        k.out,
+        k.step,
+        k.meas,
+        k.init,
+        k.update,
+        k.output,
+        k.lyap,
+        k.rprm,
+        k.pprm,
+        k.mprm,
+        k.cprm,
+        k.has_lyap,
+        body_twist,
+        False,
+        job.period,
+        0,
+        1,
+        np.ascontiguousarray(z0.T),
+        job.nz,
+        xl,
+        m2,
+        np.zeros((nl, 0)),
+        np.ascontiguousarray(job.m0[s:e_]),
+        minit,
+        sl["n_sw"],
+        sl["first_sw"],
+        sl["last_sw"],
+        sl["effort"],
+        sl["rot"],
+        sl["last_bad"],
+        sl["v_inc"],
+        v_before,
+        sw_prev,
+        none_x,
+        none_e,
+        np.empty((0, nl, 1)),
+        np.empty((0, nl, nu)),
+        none_e,
+        np.empty(20),
+        np.empty(ne),
+        np.empty(ne),
+        np.empty(max(job.nz, 1)),
+        np.empty(1),
+        np.empty(nu),
+        np.empty(nx),
+        job.angle_tol,
+        job.translation_tol,
+    )
+    G.finish_entry(
+        k.ref,
+        k.out,
+        k.lyap,
+        k.rprm,
+        k.pprm,
+        k.cprm,
+        k.has_lyap,
+        False,
+        job.period,
+        1,
+        xl,
+        m2,
+        sl["last_bad"],
+        sl["v_inc"],
+        v_before,
+        sw_prev,
+        none_x,
+        none_e,
+        np.empty(20),
+        np.empty(ne),
+        job.angle_tol,
+        job.translation_tol,
+    )
     x[:] = xl.T
     sl["m"][:] = m2[:, 0]

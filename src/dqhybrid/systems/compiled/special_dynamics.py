@@ -82,11 +82,23 @@ class FastRigidBodyDynamics:
     kind: ClassVar[str] = "fast_rigid_body_dynamics"
 
     @staticmethod
-    def plan(plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference,
-             period: float, save_all: bool, block: int) -> _Plan | None:
-        if (save_all or block > LANES or type(plant) is not RigidBodyDynamics
-                or type(controller) is not HybridPoseWrench or "lyapunov" in (controller.kernels or {})
-                or not getattr(reference, "constant", False)):
+    def plan(
+        plant: Plant,
+        controller: Controller,
+        measurement: MeasurementModel,
+        reference: Reference,
+        period: float,
+        save_all: bool,
+        block: int,
+    ) -> _Plan | None:
+        if (
+            save_all
+            or block > LANES
+            or type(plant) is not RigidBodyDynamics
+            or type(controller) is not HybridPoseWrench
+            or "lyapunov" in (controller.kernels or {})
+            or not getattr(reference, "constant", False)
+        ):
             return None
         sample = reference.sample(0.0)
         if not sample.is_identity or np.any(np.asarray(sample.xi_d) != 0.0):
@@ -98,16 +110,37 @@ class FastRigidBodyDynamics:
         body, law = plant, controller  # a RigidBodyDynamics and a HybridPoseWrench (checked above)
         J = tuple(float(v) for row in body.inertia for v in row)
         Ji = tuple(float(v) for v in _SD.inertia_inverse(*J))  # as the step kernel computes it
-        limits = (np.nan if law.force_limit is None else float(law.force_limit),
-                  np.nan if law.torque_limit is None else float(law.torque_limit))
+        limits = (
+            np.nan if law.force_limit is None else float(law.force_limit),
+            np.nan if law.torque_limit is None else float(law.torque_limit),
+        )
         tw = twist[0] if twist is not None else TwistGaussian(0.0)
-        prm = loop_parameters(law.c, law.k_p, law.k_omega, law.k_v, law.delta, limits[0], limits[1],
-                              float(body.mass), J, Ji, int(body.substeps),
-                              eta[0] if eta is not None else 0.0, float(tw.std_omega), float(tw.std_v),
-                              tuple(float(b) for b in tw.bias_omega), tuple(float(b) for b in tw.bias_v),
-                              eta[1] if eta is not None else 0, twist[1] if twist is not None else 0)
-        advance, drive = entry(eta is not None, twist is not None, law.force_limit is not None or law.torque_limit is not None,
-                   int(body.substeps) == 1)
+        prm = loop_parameters(
+            law.c,
+            law.k_p,
+            law.k_omega,
+            law.k_v,
+            law.delta,
+            limits[0],
+            limits[1],
+            float(body.mass),
+            J,
+            Ji,
+            int(body.substeps),
+            eta[0] if eta is not None else 0.0,
+            float(tw.std_omega),
+            float(tw.std_v),
+            tuple(float(b) for b in tw.bias_omega),
+            tuple(float(b) for b in tw.bias_v),
+            eta[1] if eta is not None else 0,
+            twist[1] if twist is not None else 0,
+        )
+        advance, drive = entry(
+            eta is not None,
+            twist is not None,
+            law.force_limit is not None or law.torque_limit is not None,
+            int(body.substeps) == 1,
+        )
         return _Plan(advance, drive, prm)
 
     @staticmethod
@@ -117,9 +150,16 @@ class FastRigidBodyDynamics:
         n, nz = job.n, job.nz
         chunk = min(job.chunk_steps, MAX_CHUNK)
         x_all = np.array(job.x0.T, order="C")  # (14, N): the fast loop is component-major
-        out = {"m": np.zeros(N), "n_sw": np.zeros(N, np.int64), "first_sw": np.full(N, np.nan),
-               "last_sw": np.full(N, np.nan), "effort": np.zeros(N), "rot": np.zeros(N),
-               "last_bad": np.full(N, -1, np.int64), "v_inc": np.zeros(N, np.int64)}
+        out = {
+            "m": np.zeros(N),
+            "n_sw": np.zeros(N, np.int64),
+            "first_sw": np.full(N, np.nan),
+            "last_sw": np.full(N, np.nan),
+            "effort": np.zeros(N),
+            "rot": np.zeros(N),
+            "last_bad": np.full(N, -1, np.int64),
+            "v_inc": np.zeros(N, np.int64),
+        }
 
         def work(s: int) -> None:
             e_ = min(s + job.block, N)
@@ -138,27 +178,61 @@ class FastRigidBodyDynamics:
                     kb0[:] = keys[:, 0]
                     kb1[:] = keys[:, 1]
                     zoff = fill_counter(kb0, kb1, 0, min(chunk, n) * nz, z)
-                step0(k, job, x, sl, z[zoff:zoff + nz], s, e_)  # on the generic loop: the initial memory
-                plan.drive(plan.prm, job.period, n, chunk, kb0, kb1, z, zoff, nz, x, sl["m"], sl["n_sw"],
-                           sl["first_sw"], sl["last_sw"], sl["effort"], sl["last_bad"], S, job.angle_tol,
-                           job.translation_tol)
+                step0(k, job, x, sl, z[zoff : zoff + nz], s, e_)  # on the generic loop: the initial memory
+                plan.drive(
+                    plan.prm,
+                    job.period,
+                    n,
+                    chunk,
+                    kb0,
+                    kb1,
+                    z,
+                    zoff,
+                    nz,
+                    x,
+                    sl["m"],
+                    sl["n_sw"],
+                    sl["first_sw"],
+                    sl["last_sw"],
+                    sl["effort"],
+                    sl["last_bad"],
+                    S,
+                    job.angle_tol,
+                    job.translation_tol,
+                )
             else:  # pcg64: numpy draws each chunk
                 rngs = [trial_rng(job.seed, t) for t in job.trial_ids[s:e_]]
                 zbuf = np.empty((nl, rows))
                 for k0 in range(0, n, chunk):
                     steps = min(chunk, n - k0)
-                    zc = zbuf[:, :steps * nz]
+                    zc = zbuf[:, : steps * nz]
                     for i, g in enumerate(rngs):
                         g.standard_normal(out=zc[i])
-                    np.copyto(z[:steps * nz], zc.T)  # one C-contiguous layout for every chunk
+                    np.copyto(z[: steps * nz], zc.T)  # one C-contiguous layout for every chunk
                     first = 0
                     if k0 == 0:
                         first = 1
                         step0(k, job, x, sl, z[:nz], s, e_)
                     if steps > first:
-                        plan.advance(plan.prm, job.period, k0 + first, steps - first, z, first * nz, nz, x,
-                                     sl["m"], sl["n_sw"], sl["first_sw"], sl["last_sw"], sl["effort"],
-                                     sl["last_bad"], S, job.angle_tol, job.translation_tol)
+                        plan.advance(
+                            plan.prm,
+                            job.period,
+                            k0 + first,
+                            steps - first,
+                            z,
+                            first * nz,
+                            nz,
+                            x,
+                            sl["m"],
+                            sl["n_sw"],
+                            sl["first_sw"],
+                            sl["last_sw"],
+                            sl["effort"],
+                            sl["last_bad"],
+                            S,
+                            job.angle_tol,
+                            job.translation_tol,
+                        )
             tw = x[8:]
             tw[np.abs(tw) < SUBNORMAL_FLUSH] = 0.0  # the flush of the end of a run (a NaN stays NaN, as _flush)
             finish(x[:8], sl["last_bad"], n, job.angle_tol, job.translation_tol)
