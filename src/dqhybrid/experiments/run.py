@@ -203,14 +203,15 @@ def reference_of(scn: Scenario, plant: Plant, x0: NDArray[np.float64]) -> Refere
     return ConstantPose(tuple(-mul(x_m0, np.array([np.cos(a), np.sin(a), 0, 0, 0, 0, 0, 0]))))
 
 
-def _run_summary(
+def _simulate_sampled(
     scn: Scenario,
     controller: Controller,
     measurement: MeasurementModel,
     seed: int,
+    save: str,
     progress: Callable[[int, int], object] | None,
-) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
-    """A sampled run that keeps its streaming summary only (``O(1)`` memory in the horizon)."""
+) -> tuple[Plant, NDArray[np.float64], dict[str, Any], Reference, Any]:
+    """The scenario's plant, initial state (and facts about it), reference and sampled ``Solution``."""
     from dqhybrid.systems import simulate
 
     plant = scn.plant.build(controller.output_kind)
@@ -226,9 +227,21 @@ def _run_summary(
         reference=reference,
         seed=seed,
         backend=scn.sampling.backend,
-        save="summary",
+        save=save,
         progress=progress,
     )
+    return plant, x0, info, reference, sol
+
+
+def _run_summary(
+    scn: Scenario,
+    controller: Controller,
+    measurement: MeasurementModel,
+    seed: int,
+    progress: Callable[[int, int], object] | None,
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
+    """A sampled run that keeps its streaming summary only (``O(1)`` memory in the horizon)."""
+    plant, _, info, reference, sol = _simulate_sampled(scn, controller, measurement, seed, "summary", progress)
     sm = sol.summary
     assert sm is not None  # every sampled run has one
     info.update(backend=sol.backend, termination=sol.termination.name)
@@ -263,27 +276,12 @@ def _run_sampled(
 ) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
     from dqhybrid.algebra import conj, mul
     from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
-    from dqhybrid.systems import simulate
 
-    plant = scn.plant.build(controller.output_kind)
-    x0, info = initial_state(scn, plant, seed)
-    reference = reference_of(scn, plant, x0)
+    plant, x0, info, reference, sol = _simulate_sampled(scn, controller, measurement, seed, "all", progress)
     x_d = reference.x_d(0.0)
     if plant.state_kind == "joints":
         info["initial_joints"] = x0.tolist()
         info["initial_error"] = mul(conj(x_d), plant.pose(x0)).tolist()
-    sol = simulate(
-        plant,
-        controller,
-        x0,
-        scn.horizon,
-        period=scn.sampling.period,
-        measurement=measurement,
-        reference=reference,
-        seed=seed,
-        backend=scn.sampling.backend,
-        progress=progress,
-    )
     info["backend"] = sol.backend
     info["termination"] = sol.termination.name
     y = np.asarray(sol.y)
@@ -292,7 +290,8 @@ def _run_sampled(
     elif plant.state_kind == "pose_twist":  # the body's own twist at each sample (the wrench drives it)
         twist = np.asarray(sol.x)[:-1, 8:14]
     else:  # the body twist the joint rates produce (one configuration at a time, as they were applied)
-        twist = np.stack([plant.realized_twist(xk, uk) for xk, uk in zip(sol.x[:-1], sol.u)])
+        arm = cast("ManipulatorKinematics", plant)  # the plant of a joint state
+        twist = np.stack([arm.realized_twist(xk, uk) for xk, uk in zip(sol.x[:-1], sol.u)])
     arrays: dict[str, NDArray[Any]] = {
         "t": np.asarray(sol.t),
         "j": np.asarray(sol.switches),
