@@ -103,9 +103,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"dqhybrid run: cannot run {scenario.name}: {exc}", file=sys.stderr)
             return 1
         except RunTooLargeError as exc:
-            raise UsageError(
-                f"{scenario.name}: {str(exc).replace('(save=' + chr(39) + 'summary' + chr(39) + ')', '(--summary-only)')}"
-            ) from None
+            raise UsageError(f"{scenario.name}: " + str(exc).replace("(save='summary')", "(--summary-only)")) from None
     figures: Callable[..., Any] | None = None
     if not args.no_figures and not args.summary_only:
         from dqhybrid.plots.paper import render_run as figures
