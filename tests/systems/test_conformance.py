@@ -160,6 +160,14 @@ def test_plant_step_is_the_flow_over_a_short_period(kind):
         x = np.concatenate([random_unit_dual_quaternions(RNG, ()), RNG.uniform(-1.0, 1.0, n - 8)])
     else:
         x = RNG.uniform(-1.0, 1.0, n)
+        lo, hi = (getattr(plant.model, f"{s}_joint_limits", None) for s in ("lower", "upper"))
+        if lo is not None:  # joints (the first n_joints) inside the robot's limits
+            k = len(lo)
+            with np.errstate(invalid="ignore"):  # a joint without limits: inf - inf
+                finite = np.isfinite(lo) & np.isfinite(hi)
+                mid = np.where(finite, 0.5 * (lo + hi), 0.0)
+                half = np.where(finite, np.minimum(0.4 * (hi - lo), 1.0), 1.0)
+            x[:k] = mid + half * x[:k]
     x = plant.check_state(x)
     u = 0.3 * RNG.standard_normal(plant.n_input)
     errs = []

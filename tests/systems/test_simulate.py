@@ -267,7 +267,11 @@ def test_auto_backend_says_once_when_it_runs_on_numpy():
 @pytest.mark.parametrize(
     "kwargs, exc, match",
     [
-        ({"backend": "gpu"}, ValueError, r"backend to be one of \('auto', 'numpy', 'compiled', 'continuous'\)"),
+        (
+            {"backend": "gpu"},
+            ValueError,
+            r"backend to be one of \('auto', 'numpy', 'compiled', 'hosted', 'continuous'\)",
+        ),
         ({"save": "some"}, ValueError, r"save to be one of \('all', 'summary'\)"),
         ({"noise_source": "mt"}, ValueError, r"noise_source to be one of"),
         ({"period": 0.0}, ValueError, r"period > 0"),

@@ -15,7 +15,8 @@ The interface: :class:`Manipulator`
     ``fkm_and_pose_jacobian(theta)`` (both), ``chain_poses(theta) -> (..., n + 2, 8)``
     (base, every link, end effector). The plant
     :class:`ManipulatorKinematics` (a manipulator driven at the joint velocities,
-    for :func:`dqhybrid.systems.simulate`), :func:`inverse_kinematics`, the plots
+    for :func:`dqhybrid.systems.simulate`), :class:`ManipulatorDynamics` (the Panda
+    at the torque level: MuJoCo physics, Pinocchio dynamics), :func:`inverse_kinematics`, the plots
     and the experiments need nothing more; :class:`SerialManipulator` satisfies it.
 
 The registry: :data:`ROBOTS`
@@ -54,6 +55,7 @@ from dqhybrid.robots.models import comau_smart_six, franka_panda, kuka_lwr4
 from dqhybrid.robots.plant import MANIPULATOR_INPUTS, ManipulatorKinematics
 from dqhybrid.robots.protocol import ROBOTS, Manipulator, declare_parameters
 from dqhybrid.robots.serial import PARALLEL_MIN_BATCH, PRISMATIC, REVOLUTE, SerialManipulator
+from dqhybrid.robots.torque import NEUTRAL_POSTURES, TORQUE_INPUTS, ManipulatorDynamics
 
 __all__ = [
     "Manipulator",
@@ -76,4 +78,7 @@ __all__ = [
     "urdf_path",
     "pinocchio_model",
     "mujoco_model",
+    "ManipulatorDynamics",
+    "TORQUE_INPUTS",
+    "NEUTRAL_POSTURES",
 ]

@@ -789,6 +789,21 @@ class SerialManipulator:
         )
         return out.reshape(batch + (8,))
 
+    def fkm_into(self, theta: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+        """``out (8,) = fkm(theta)`` for one configuration ``theta (n,)`` (float64, contiguous), unchecked.
+
+        The per-sample path of a loop that already checked its joints (the torque-level plant):
+        the same compiled arithmetic as :meth:`fkm` without its checks and allocations.
+        """
+        u = np.empty((1, self.n_joints))
+        v = np.empty((1, self.n_joints))
+        _half_angle_cos_sin(theta, u[0], v[0])
+        if not self._revolute.all():
+            prismatic = ~self._revolute
+            u[0, prismatic] = 1.0
+            v[0, prismatic] = theta[prismatic]
+        _fkm_serial(u, v, self._coef_c, self._coef_s, self.effector, self.n_joints, True, out.reshape(1, 8))
+
     def chain_poses(self, theta: RealArrayLike) -> NDArray[np.float64]:
         """Every frame along the chain, shape ``(..., n + 2, 8)``.
 

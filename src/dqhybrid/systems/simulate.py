@@ -17,10 +17,14 @@ Backends (``backend=``):
 * ``"compiled"``: one compiled loop calling the components' per-element
   kernels (:mod:`dqhybrid.systems.compiled`); a component without kernels
   cannot run there (an error names it).
+* ``"hosted"``: a Python loop calling a plant's per-element Python functions
+  (``plant.hosted()``: a plant an engine such as MuJoCo simulates) and the other
+  components' compiled kernels (:mod:`dqhybrid.systems._hosted`).
 * ``"continuous"``: the hybrid solver (:mod:`dqhybrid.systems._continuous`);
   deterministic measurements only, one trajectory.
 * ``"auto"`` (default): ``"continuous"`` without a period; otherwise
-  ``"compiled"`` when every component has kernels, else ``"numpy"``, saying
+  ``"compiled"`` when every component has kernels, ``"hosted"`` when the plant
+  is hosted and the others have kernels, else ``"numpy"``, saying
   so once per combination (a :class:`CompiledBackendUnavailable` warning)
   and in :attr:`Solution.note`.
 
@@ -63,7 +67,7 @@ __all__ = [
     "saved_bytes",
 ]
 
-BACKENDS = ("auto", "numpy", "compiled", "continuous")
+BACKENDS = ("auto", "numpy", "compiled", "hosted", "continuous")
 SAVE = ("all", "summary")
 
 
@@ -347,7 +351,7 @@ def simulate(
     save : {"all", "summary"}
         Every sample, or none (the arrays are empty): the streaming :class:`~dqhybrid.systems.Summary`
         (which every sampled run has) is then all that is kept, ``O(N)`` memory.
-    backend : {"auto", "numpy", "compiled", "continuous"}
+    backend : {"auto", "numpy", "compiled", "hosted", "continuous"}
         See the module docstring.
     memory0 : array_like, optional
         Initial memory ``(*B, n_memory)`` (broadcast), overriding the controller's choice.
@@ -474,10 +478,21 @@ def simulate(
             f"backend='compiled': the {missing} has no compiled kernels (give it `kernels`, "
             "see docs/architecture.md, or use backend='numpy')"
         )
+    from dqhybrid.systems._hosted import hosted_ready
+
+    hosted = hosted_ready(plant, controller, measurement, reference)
+    if backend == "hosted" and not hosted:
+        raise ValueError(
+            f"backend='hosted' needs a plant with hosted() and the other components with compiled kernels; "
+            f"{type(plant).__name__} with {type(controller).__name__}, {type(measurement).__name__} and "
+            f"{type(reference).__name__} is not such a combination (use backend='numpy')"
+        )
     use = backend
     if backend == "auto":
         use = "numpy" if missing else "compiled"
-        if missing:
+        if missing and hosted:
+            use = "hosted"
+        elif missing:
             note = f"ran on numpy: the {missing} has no compiled kernels"
             key = (type(plant), type(controller), type(measurement), type(reference))
             if key not in _WARNED:
@@ -514,9 +529,12 @@ def simulate(
                     arrays, summary, n, period, controller, angle_tol, translation_tol, lyap
                 )
         else:
-            from dqhybrid.systems._numpy import run_numpy
+            if use == "hosted":
+                from dqhybrid.systems._hosted import run_hosted as run_loop
+            else:
+                from dqhybrid.systems._numpy import run_numpy as run_loop
 
-            arrays, summary, stop = run_numpy(
+            arrays, summary, stop = run_loop(
                 plant,
                 controller,
                 measurement,

@@ -1,0 +1,440 @@
+r"""The torque-controlled manipulator: MuJoCo physics, Pinocchio dynamics, one URDF.
+
+:class:`ManipulatorDynamics` is a serial arm driven at the joint torques, simulated
+by MuJoCo (``implicitfast`` integrator, each control period split into equal steps
+of at most ``timestep``, torques held over the period: a zero-order hold) on the model
+:mod:`dqhybrid.robots.engines` ships. Its state is ``[q (n), q_dot (n)]``; its pose
+the flange's ``x_m = fkm(q)`` (dqhybrid's sign-preserving forward kinematics,
+checked against both engines to 1e-15), its output ``[x_e, xi_e] (..., 14)``: the
+pose error ``x_d^* x_m`` and the flange's body twist ``xi = [w, v] = J_b(q) q_dot``
+relative to the reference's (``xi - x_e^* xi_d x_e``), the output of the torque-driven
+rigid body (:class:`dqhybrid.systems.RigidBodyDynamics`).
+
+It takes one of three inputs (``input=``), each turned into joint torques at every
+control sample from the sampled state (Pinocchio: ``crba``, ``nonLinearEffects``,
+``rnea``, the LOCAL frame Jacobian and its bias acceleration):
+
+* ``"body_twist"`` (every kinematic law, unchanged): a **computed-torque inner loop**
+  tracks ``q_dot_d = J_b^+ xi_d``:
+  ``tau = M(q) K_v (q_dot_d - q_dot) + C(q, q_dot) q_dot + g(q)`` (``q_ddot_d = 0``:
+  the command is held);
+* ``"wrench"`` (the wrench-level laws, :mod:`dqhybrid.control.wrench`): **task-space
+  inverse dynamics**. The law's body wrench ``[f, tau_u]`` is read as the flange's
+  desired body acceleration ``xi_dot* = [tau_u, f]`` (unit mass and inertia: the
+  law's gains are accelerations), ``q_ddot* = J_b^+ (xi_dot* - J_b_dot q_dot) +
+  N (-k_posture (q - q_0) - 2 sqrt(k_posture) q_dot)`` with ``N = I - J_b^+ J_b``
+  the null space of the redundant joint, and ``tau = rnea(q, q_dot, q_ddot*)``;
+* ``"joint_torques"``: ``tau = u``.
+
+``J_b^+`` is the damped pseudoinverse (``damping``). With ``limit_torques`` (the
+default) each torque is clipped to the model's limits before it is applied;
+:meth:`ManipulatorDynamics.joint_torques` recomputes the commanded and the applied
+torques of a run from its saved states and inputs, and so counts saturations.
+MuJoCo enforces the joints' position limits (its limit constraints); contacts are
+off (the collision shapes are crude cylinders). ``external_wrench`` applies a
+constant wrench to the flange body (MuJoCo's ``xfrc_applied``: world axes, at the
+body's centre of mass), for disturbance experiments.
+
+The loop's per-element functions (:meth:`ManipulatorDynamics.hosted`) are plain
+Python calling the engines: :func:`dqhybrid.systems.simulate` runs this plant on its
+``hosted`` backend, with the other components' compiled kernels. See
+``docs/conventions.md`` and ``docs/dynamics.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from dqhybrid.algebra._typing import RealArrayLike
+from dqhybrid.params import param
+from dqhybrid.robots.engines import FLANGE_FRAME, URDF_MODELS, mujoco_model, pinocchio_model
+from dqhybrid.robots.protocol import ROBOTS
+from dqhybrid.systems import PLANTS, Plant
+from dqhybrid.systems import _kernels as _SK
+from dqhybrid.systems.compiled.generic import compile_kernel
+from dqhybrid.systems.reference import ReferenceSample
+
+__all__ = ["ManipulatorDynamics", "TORQUE_INPUTS", "NEUTRAL_POSTURES"]
+
+#: The inputs a torque-controlled manipulator takes.
+TORQUE_INPUTS = ("body_twist", "wrench", "joint_torques")
+
+#: The null-space posture ``q_0`` of each robot (rad): Franka's "ready" configuration.
+NEUTRAL_POSTURES = {"franka_panda": (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)}
+
+#: The largest ``k_v T`` the computed-torque loop allows (its discrete velocity error
+#: ``e+ = (1 - k_v T) e`` is stable for ``k_v T < 2``; beyond 1 it overshoots at every sample).
+MAX_KV_PERIOD = 1.0
+
+
+@dataclass
+class _Engines:
+    """The engines of one plant value (not part of it): models, data, indices, limits."""
+
+    pin_model: Any
+    pin_data: Any
+    frame: int
+    mj_model: Any
+    mj_data: Any
+    body: int
+    tau_limit: NDArray[np.float64]
+    arm: Any  # the robot's kinematic model (dqhybrid.robots.ROBOTS)
+    fkm: Callable[[NDArray[np.float64], NDArray[np.float64]], None]
+    output: Any  # the torque-driven body's compiled output kernel: [x_e, xi_e] of [x_m, xi]
+    last: list[Any]  # [q, J_b] of the last Jacobian (a sample asks for it twice: output, then step)
+
+
+@PLANTS.register
+@dataclass(frozen=True)
+class ManipulatorDynamics(Plant):
+    """A serial arm at the torque level, simulated by MuJoCo (see the module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> arm = ManipulatorDynamics()
+    >>> arm.n_state, arm.input_kind, arm.n_output
+    (14, 'body_twist', 14)
+    >>> x0 = arm.from_joints(NEUTRAL_POSTURES["franka_panda"])
+    >>> x1 = arm.step(x0, np.zeros(6), 0.001)  # hold still: gravity compensated
+    >>> bool(np.max(np.abs(x1[7:])) < 1e-9)
+    True
+    """
+
+    robot: str = param(
+        "franka_panda", kind="choice", choices=tuple(URDF_MODELS), doc="the robot (a shipped URDF model)"
+    )
+    input: str = param(
+        "body_twist",
+        kind="choice",
+        choices=TORQUE_INPUTS,
+        doc="what the controller commands: a body twist (computed torque), a wrench (task-space ID), torques",
+    )
+    k_v: float = param(
+        50.0, gt=0, le=1000, unit="1/s", doc="velocity gain K_v of the computed-torque inner loop (body_twist)"
+    )
+    k_posture: float = param(
+        25.0, ge=0, le=1e4, unit="1/s^2", doc="null-space posture stiffness (wrench); damping 2 sqrt(k_posture)"
+    )
+    damping: float = param(1e-3, ge=0, le=1, doc="damping lambda of the damped pseudoinverse of J_b")
+    timestep: float = param(
+        0.001, gt=0, le=0.01, unit="s", doc="MuJoCo's longest timestep (a period is split into equal steps)"
+    )
+    limit_torques: bool = param(True, kind="bool", doc="clip each torque to the model's limit before applying it")
+    external_wrench: tuple[float, ...] = param(
+        (0.0,) * 6,
+        kind="vector",
+        size=6,
+        unit="N, N m",
+        doc="constant wrench [f, tau] on the flange body (world axes, at its centre of mass)",
+    )
+    _eng: list[_Engines] = field(default_factory=list, init=False, repr=False, compare=False)
+
+    kind: ClassVar[str] = "manipulator_dynamics"
+    state_kind: ClassVar[str] = "joints"
+    n_output: ClassVar[int] = 14
+
+    def check(self) -> None:
+        self._engines()
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # the engines' objects are not part of the value: a copy (another process) rebuilds them
+        return (_rebuild, (type(self), self.parameters()))
+
+    def _engines(self) -> _Engines:
+        if self._eng:
+            return self._eng[0]
+        import mujoco
+        import pinocchio as pin
+
+        pm = pinocchio_model()
+        mm = mujoco_model()
+        arm = ROBOTS[self.robot]()
+        mm.opt.timestep = self.timestep
+        mm.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        # no contacts (crude shapes); no warm start, so that a step depends on the state alone
+        mm.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_WARMSTART)
+        eng = _Engines(
+            pin_model=pm,
+            pin_data=pm.createData(),
+            frame=pm.getFrameId(FLANGE_FRAME),
+            mj_model=mm,
+            mj_data=mujoco.MjData(mm),
+            body=mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_BODY, FLANGE_FRAME),
+            tau_limit=np.array(pm.effortLimit, dtype=np.float64),
+            arm=arm,
+            fkm=arm.fkm_into,
+            output=compile_kernel(_SK.rigid_body_dynamics_output_kernel, "plant", "output"),
+            last=[],
+        )
+        del pin
+        self._eng.append(eng)
+        return eng
+
+    # ------------------------------------------------------------------ shape of the state
+    @property
+    def n_joints(self) -> int:
+        return int(self._engines().pin_model.nq)
+
+    @property
+    def model(self) -> Any:
+        """The robot's kinematic model (:data:`dqhybrid.robots.ROBOTS`), as the kinematic plant's."""
+        return self._engines().arm
+
+    @property
+    def input_kind(self) -> str:  # type: ignore[override]  # a property where Plant has a ClassVar
+        return self.input
+
+    @property
+    def n_input(self) -> int:  # type: ignore[override]  # a property where Plant has a ClassVar
+        return self.n_joints if self.input == "joint_torques" else 6
+
+    @property
+    def n_state(self) -> int:
+        return 2 * self.n_joints
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        n = self.n_joints
+        return tuple(f"q{i + 1}" for i in range(n)) + tuple(f"qd{i + 1}" for i in range(n))
+
+    @property
+    def torque_limits(self) -> NDArray[np.float64]:
+        """``(n,)``: the model's joint torque limits (N m)."""
+        return self._engines().tau_limit.copy()
+
+    @property
+    def posture(self) -> NDArray[np.float64]:
+        """``q_0 (n,)``: the null-space posture of the wrench input."""
+        return np.array(NEUTRAL_POSTURES[self.robot])
+
+    def with_input(self, kind: str) -> ManipulatorDynamics:
+        if kind not in TORQUE_INPUTS:
+            raise ValueError(f"the manipulator_dynamics plant takes one of {list(TORQUE_INPUTS)}, not {kind}")
+        return type(self)(**{**self.parameters(), "input": kind})
+
+    def from_joints(self, q: RealArrayLike, q_dot: RealArrayLike | None = None) -> NDArray[np.float64]:
+        """The state ``[q, q_dot] (..., 2n)`` (checked); ``q_dot`` defaults to rest."""
+        qa = np.asarray(q, dtype=np.float64)
+        qd = np.zeros_like(qa) if q_dot is None else np.asarray(q_dot, dtype=np.float64)
+        shape = np.broadcast_shapes(qa.shape, qd.shape)
+        return self.check_state(np.concatenate([np.broadcast_to(qa, shape), np.broadcast_to(qd, shape)], axis=-1))
+
+    def check_state(self, x0: RealArrayLike, name: str = "x0") -> NDArray[np.float64]:
+        n = self.n_joints
+        try:
+            x = np.asarray(x0, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"Expected {name} to be array-like of real numbers, got {type(x0).__name__}") from None
+        if x.ndim == 0 or x.shape[-1] != 2 * n:
+            raise ValueError(f"Expected {name} to have shape (..., {2 * n}) ([q ({n}), q_dot ({n})]), got {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"Expected {name} to be finite, got NaN or inf")
+        pm = self._engines().pin_model
+        lo, hi, vmax = (
+            np.asarray(a, dtype=np.float64) for a in (pm.lowerPositionLimit, pm.upperPositionLimit, pm.velocityLimit)
+        )
+        q, qd = x[..., :n], x[..., n:]
+        out = (q < lo) | (q > hi)
+        if np.any(out):
+            i = int(np.argmax(np.any(out, axis=tuple(range(out.ndim - 1)))))
+            bad = float(np.ravel(q[..., i])[np.argmax(np.ravel(out[..., i]))])
+            raise ValueError(
+                f"Expected the joints of {name} within the {self.robot}'s limits, got q{i + 1} = {bad:.6g} "
+                f"outside [{lo[i]:.6g}, {hi[i]:.6g}] rad"
+            )
+        fast = np.abs(qd) > vmax
+        if np.any(fast):
+            i = int(np.argmax(np.any(fast, axis=tuple(range(fast.ndim - 1)))))
+            raise ValueError(
+                f"Expected the joint rates of {name} within the {self.robot}'s velocity limits, got |qd{i + 1}| "
+                f"above {vmax[i]:.6g} rad/s"
+            )
+        return x
+
+    # ------------------------------------------------------------------ per configuration (the engines)
+    def _jacobian(self, q: NDArray[np.float64], qd: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        """The body Jacobian ``J_b (6, n)``, rows ``[w, v]``; with ``qd``, Pinocchio's data also holds the
+        velocities and the bias accelerations (``q_ddot = 0``) of ``(q, qd)``."""
+        import pinocchio as pin
+
+        e = self._engines()
+        if qd is None and e.last and np.array_equal(e.last[0], q):
+            return e.last[1]
+        pin.computeJointJacobians(e.pin_model, e.pin_data, q)
+        if qd is not None:
+            pin.forwardKinematics(e.pin_model, e.pin_data, q, qd, np.zeros_like(qd))
+        pin.updateFramePlacements(e.pin_model, e.pin_data)
+        J = pin.getFrameJacobian(e.pin_model, e.pin_data, e.frame, pin.LOCAL)
+        Jb = np.concatenate([J[3:], J[:3]])
+        e.last[:] = [q.copy(), Jb]
+        return Jb
+
+    def _output_one(self, x: NDArray[np.float64], r: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+        """``[x_e, xi_e]`` of one state ``x (2n,)`` at the reference sample vector ``r (20,)``."""
+        n = self.n_joints
+        e = self._engines()
+        s = np.empty(14)
+        e.fkm(np.ascontiguousarray(x[:n]), s[:8])
+        s[8:] = self._jacobian(x[:n], None) @ x[n:]
+        e.output(s, r, _NO_PARAMETERS, out)
+
+    def _command_one(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The commanded joint torques ``(n,)`` of input ``u`` at one state ``x`` (before any limit)."""
+        import pinocchio as pin
+
+        n = self.n_joints
+        q, qd = x[:n], x[n:]
+        e = self._engines()
+        if self.input == "joint_torques":
+            return np.array(u, dtype=np.float64)
+        lam2 = self.damping * self.damping
+        if self.input == "body_twist":  # M K_v (qd_d - qd) + C qd + g is rnea at that acceleration
+            qd_d = _resolve(self._jacobian(q, None), lam2, np.asarray(u, dtype=np.float64), _ZEROS7[:n])
+            return np.asarray(pin.rnea(e.pin_model, e.pin_data, q, qd, self.k_v * (qd_d - qd)), dtype=np.float64)
+        J = self._jacobian(q, qd)
+        a = pin.getFrameAcceleration(e.pin_model, e.pin_data, e.frame, pin.LOCAL).vector  # J_dot q_dot (lin, ang)
+        # [f, tau] read as [w_dot, v_dot], less the bias J_dot q_dot (both as [ang, lin])
+        rhs = np.array([u[3] - a[3], u[4] - a[4], u[5] - a[5], u[0] - a[0], u[1] - a[1], u[2] - a[2]])
+        posture = -self.k_posture * (q - self.posture) - 2.0 * math.sqrt(self.k_posture) * qd
+        qdd = _resolve(J, lam2, rhs, posture)
+        return np.asarray(pin.rnea(e.pin_model, e.pin_data, q, qd, qdd), dtype=np.float64)
+
+    def _applied(self, tau: NDArray[np.float64]) -> NDArray[np.float64]:
+        if not self.limit_torques:
+            return tau
+        lim = self._engines().tau_limit
+        return np.clip(tau, -lim, lim)
+
+    def _step_one(
+        self, x: NDArray[np.float64], u: NDArray[np.float64], period: float, out: NDArray[np.float64]
+    ) -> None:
+        """One control period from state ``x`` under input ``u`` held; the next state into ``out``."""
+        import mujoco
+
+        n = self.n_joints
+        e = self._engines()
+        tau = self._applied(self._command_one(x, u))
+        d = e.mj_data
+        d.qpos[:] = x[:n]
+        d.qvel[:] = x[n:]
+        d.qacc_warmstart[:] = 0.0
+        d.qfrc_applied[:] = tau
+        d.xfrc_applied[e.body] = self.external_wrench
+        steps = self._substeps(period)
+        e.mj_model.opt.timestep = period / steps
+        for _ in range(steps):
+            mujoco.mj_step(e.mj_model, d)
+        out[:n] = d.qpos
+        out[n:] = d.qvel
+
+    def _substeps(self, period: float) -> int:
+        """MuJoCo steps per control period: ``ceil(period / timestep)``, each ``period / substeps`` long."""
+        if not (period > 0.0 and math.isfinite(period)):
+            raise ValueError(f"Expected a period > 0 and finite, got {period!r}")
+        if self.input == "body_twist" and self.k_v * period > MAX_KV_PERIOD:
+            raise ValueError(
+                f"Expected k_v * period <= {MAX_KV_PERIOD:g} (the computed-torque loop at this sample rate), got "
+                f"k_v = {self.k_v:g} 1/s at period = {period:g} s; lower k_v or sample faster"
+            )
+        return max(1, math.ceil(period / self.timestep * (1.0 - 1e-12)))
+
+    def hosted(self) -> dict[str, Callable[..., None]]:
+        """Per-element functions for the ``hosted`` backend: ``output(x, r, e_out)``, ``step(x, u, T, x_out)``."""
+        return {"output": self._output_one, "step": self._step_one}
+
+    # ------------------------------------------------------------------ the Plant protocol (batched)
+    def _lanes(self, x: RealArrayLike) -> NDArray[np.float64]:
+        return np.asarray(x, dtype=np.float64).reshape(-1, self.n_state)
+
+    def pose(self, x: RealArrayLike) -> NDArray[np.float64]:
+        xa = np.asarray(x, dtype=np.float64)
+        return np.asarray(self._engines().arm.fkm(xa[..., : self.n_joints]), dtype=np.float64)
+
+    def body_twist(self, x: RealArrayLike) -> NDArray[np.float64]:
+        """The flange's body twist ``[w, v] (..., 6)`` of state ``x``."""
+        xa = np.asarray(x, dtype=np.float64)
+        n = self.n_joints
+        rows = [self._jacobian(s[:n], None) @ s[n:] for s in self._lanes(xa)]
+        return np.array(rows).reshape(xa.shape[:-1] + (6,))
+
+    def output(self, x: RealArrayLike, ref: ReferenceSample) -> NDArray[np.float64]:
+        xa = np.asarray(x, dtype=np.float64)
+        r = np.asarray(ref.as_vector(), dtype=np.float64)
+        lanes = self._lanes(xa)
+        out = np.empty((lanes.shape[0], 14))
+        for i, s in enumerate(lanes):
+            self._output_one(s, r, out[i])
+        return out.reshape(xa.shape[:-1] + (14,))
+
+    def step(self, x: RealArrayLike, u: RealArrayLike, period: float) -> NDArray[np.float64]:
+        xa = np.asarray(x, dtype=np.float64)
+        ua = np.broadcast_to(np.asarray(u, dtype=np.float64), xa.shape[:-1] + (self.n_input,)).reshape(-1, self.n_input)
+        lanes = self._lanes(xa)
+        out = np.empty_like(lanes)
+        for i, s in enumerate(lanes):
+            self._step_one(s, ua[i], period, out[i])
+        return out.reshape(xa.shape)
+
+    def flow(self, t: float, x: NDArray[np.float64], u: RealArrayLike) -> NDArray[np.float64]:
+        """``[q_dot, q_ddot]``: Pinocchio's forward dynamics (``aba``) under the applied torques of ``u``.
+
+        The model MuJoCo integrates, without its joint-limit constraints: for the continuous-time
+        solver and for checks (a sampled run steps MuJoCo).
+        """
+        import pinocchio as pin
+
+        xa = np.asarray(x, dtype=np.float64)
+        n = self.n_joints
+        e = self._engines()
+        _, tau = self.joint_torques(xa, u)
+        lanes, taus = self._lanes(xa), tau.reshape(-1, n)
+        out = np.empty_like(lanes)
+        for i, s in enumerate(lanes):
+            out[i, :n] = s[n:]
+            out[i, n:] = pin.aba(e.pin_model, e.pin_data, s[:n], s[n:], taus[i])
+        return out.reshape(xa.shape)
+
+    def joint_torques(self, x: RealArrayLike, u: RealArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(commanded, applied)`` joint torques ``(..., n)`` of inputs ``u`` at states ``x`` (the
+        loop's own computation: over a run's saved ``x[:-1]`` and ``u`` they are its torques)."""
+        xa = np.asarray(x, dtype=np.float64)
+        ua = np.broadcast_to(np.asarray(u, dtype=np.float64), xa.shape[:-1] + (self.n_input,)).reshape(-1, self.n_input)
+        cmd = np.array([self._command_one(s, ua[i]) for i, s in enumerate(self._lanes(xa))])
+        cmd = cmd.reshape(xa.shape[:-1] + (self.n_joints,))
+        return cmd, self._applied(cmd)
+
+    def limit_violations(self, x: RealArrayLike) -> NDArray[np.bool_]:
+        """``(...,)``: whether the joints of states ``x`` are outside the position limits."""
+        xa = np.asarray(x, dtype=np.float64)[..., : self.n_joints]
+        pm = self._engines().pin_model
+        return np.any((xa < pm.lowerPositionLimit) | (xa > pm.upperPositionLimit), axis=-1)
+
+
+_ZEROS7 = np.zeros(7)
+_NO_PARAMETERS = np.zeros(0)
+
+
+@numba.njit(cache=True)
+def _resolve(J: Any, lam2: float, v: Any, p: Any) -> Any:  # pragma: no cover - compiled
+    """``J^+ (v - J p) + p`` with ``J^+ = J^T (J J^T + lam2 I)^{-1}``: the joint vector of task vector ``v``
+    whose null-space part is ``p``'s. Hand-written in numba: at one 6x7 matrix a call of numpy's or
+    scipy's solver costs more than the arithmetic (about 25 us against 1 us)."""
+    A = J @ J.T
+    for i in range(A.shape[0]):
+        A[i, i] += lam2
+    if lam2 == 0.0:
+        Jp = np.linalg.pinv(J)
+        return Jp @ (v - J @ p) + p
+    return J.T @ np.linalg.solve(A, v - J @ p) + p
+
+
+def _rebuild(cls: type[ManipulatorDynamics], params: dict[str, Any]) -> ManipulatorDynamics:
+    return cls(**params)
