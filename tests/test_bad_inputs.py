@@ -100,6 +100,7 @@ def test_the_writer_round_trips_every_shipped_scenario():
 
 # ----------------------------------------------------------------------------- scenario files (dqhybrid run)
 E1, E5, SC, TR = "exp1_hybrid", "exp5_hybrid", "spacecraft_hybrid", "track_comau_hybrid"
+TQ = "torque_panda_hybrid"
 SCENARIO_CASES: list[tuple[str, str, str]] = [  # (id, file text, pattern the one line must match)
     ("malformed", "[scenario\nname = 1", r"bad\.toml:\d+: "),
     ("empty", "", r"scenario"),
@@ -216,6 +217,15 @@ SCENARIO_CASES: list[tuple[str, str, str]] = [  # (id, file text, pattern the on
     ("waypoints-unsorted", mutate(TR, reference__times=[0.0, 6.0, 3.0, 9.0]), r"reference\.times"),
     ("waypoints-short", mutate(TR, reference__times=[0.0, 3.0, 6.0, 8.0]), r"reference\.times"),
     ("waypoints-count", mutate(TR, reference__times=[0.0, 9.0]), r"reference"),
+    # the torque-level arm (MuJoCo, Pinocchio)
+    ("tq-joints-length", mutate(TQ, plant__initial_joints=[0.0] * 6), r"plant\.initial_joints"),
+    ("tq-joints-limits", mutate(TQ, plant__initial_joints=[0.0] * 7), r"plant\.initial_joints.*q4 = 0 outside"),
+    ("tq-kv-neg", mutate(TQ, plant__k_v=-1.0), r"plant\.k_v = -1\.0"),
+    ("tq-kv-huge", mutate(TQ, plant__k_v=1e5), r"plant\.k_v = 100000\.0"),
+    ("tq-kv-period", mutate(TQ, plant__k_v=900.0, sampling__period=0.002), r"k_v \* period"),
+    ("tq-robot", mutate(TQ, plant__robot="comau_smart_six"), r"plant\.robot"),
+    ("tq-input", mutate(TQ, plant__input="joint_velocities"), r"plant\.input"),
+    ("tq-posture", mutate(TQ, plant__k_posture=-2.0), r"plant\.k_posture"),
 ]
 
 

@@ -98,7 +98,7 @@ def _bad(old, new):
             r"plant\.initial_twist\[5\] = nan: expected a finite number$",
         ),
         (_bad("k_omega = 30.0", "k_omega = -30.0"), r"controller\.k_omega = -30\.0: expected a gain > 0$"),
-        (_bad("delta = 0.4", "delta = 1.4"), r"controller\.delta = 1\.4: expected a number in \(0, 1\)$"),
+        (_bad("delta = 0.4", "delta = 1.4"), r"controller\.delta = 1\.4: expected a number in \[0, 1\)$"),
         (
             _bad('kind = "hybrid_wrench"', 'kind = "hybrid"'),
             r"controller\.kind = 'hybrid': expected a controller whose output the plant 'rigid_body_dynamics' takes",

@@ -91,7 +91,8 @@ def test_bias_acceleration_is_the_derivative_of_the_jacobian(arm: ManipulatorDyn
         Jm = plant._jacobian(q - eps * v + 0.5 * eps**2 * qdd, None).copy()
         J = plant._jacobian(q, None)
         acc = J @ qdd + (Jp - Jm) @ v / (2 * eps)
-        assert np.allclose(acc, np.concatenate([u[3:], u[:3]]), atol=1e-5)
+        xi = J @ v  # a unit rigid body: w_dot = tau, v_dot = f - w x v
+        assert np.allclose(acc, np.concatenate([u[3:], u[:3] - np.cross(xi[:3], xi[3:])]), atol=1e-5)
 
 
 def test_torque_limits_clip_and_are_reported(arm: ManipulatorDynamics) -> None:
@@ -171,7 +172,7 @@ def test_pickles_to_an_equal_plant(arm: ManipulatorDynamics) -> None:
         (lambda a: ManipulatorDynamics(k_v=-1.0), "k_v"),
         (lambda a: ManipulatorDynamics(k_v=1e5), "k_v"),
         (lambda a: ManipulatorDynamics(robot="comau_smart_six"), "robot"),
-        (lambda a: a.with_input("pose_rate"), "takes one of"),
+        (lambda a: a.with_input("joint_velocities"), "takes one of"),
     ],
 )
 def test_bad_input_is_named(arm: ManipulatorDynamics, call, match) -> None:
@@ -191,3 +192,32 @@ def test_hosted_backend_refuses_other_plants() -> None:
             period=0.001,
             backend="hosted",
         )
+
+
+def test_task_space_inverse_dynamics_makes_the_hand_a_unit_rigid_body() -> None:
+    """Under a wrench law the hand's pose error moves as RigidBodyDynamics(m = 1, J = I) under that law."""
+    from dqhybrid.systems import RigidBodyDynamics
+
+    plant = ManipulatorDynamics(input="wrench")
+    x0 = plant.from_joints(Q0)
+    xd = franka_panda().fkm(Q0 + np.array([0.2, -0.1, 0.15, 0.2, 0.1, -0.2, 0.3]))
+    ref = ConstantPose(tuple(xd))
+    law = HybridPoseWrench(c=10.0, k_p=20.0, k_omega=6.0, k_v=8.0, delta=0.4)
+    arm = simulate(plant, law, x0, 1.0, period=0.001, reference=ref)
+    body = RigidBodyDynamics(substeps=4)
+    e0 = arm.error[0, :8]
+    rb = simulate(body, law, body.initial_state(e0), 1.0, period=0.001)
+    gap = np.max(np.abs(arm.error[:, :8] - rb.x[:, :8]))
+    assert gap < 1e-4  # MuJoCo's semi-implicit Euler against CF4, the same law on both (3e-5 measured)
+    assert np.max(np.abs(arm.error[:, 8:] - rb.x[:, 8:])) < 2e-4  # the twists too
+    assert np.max(np.abs(arm.error[-1, :8] - e0)) > 0.03  # and it moved
+
+
+def test_pose_rate_input_is_the_pseudoinverse_law_through_the_inner_loop() -> None:
+    from dqhybrid.robots import PseudoinverseControl
+
+    plant = ManipulatorDynamics(input="pose_rate")
+    x0 = plant.from_joints(Q0)
+    ref = ConstantPose(tuple(-franka_panda().fkm(Q0)))  # x_d = -x_m: the pseudoinverse law moves
+    sol = simulate(plant, PseudoinverseControl(k=2.0), x0, 0.5, period=0.001, reference=ref)
+    assert np.max(np.abs(sol.x[-1, :7] - Q0)) > 0.05

@@ -187,7 +187,8 @@ class HybridPoseWrench(_Hysteresis, WrenchLaw):
     r"""A dual-quaternion hybrid pose law at the wrench level (a synthesis, not a published theorem).
 
     ``tau = -c h mu - K_w w``, ``f = -1/2 k_p p_b - K_v v`` with ``p_b = 2 r^* x'``
-    the position in body axes, and the paper's hysteresis on ``h eta``. Its
+    the position in body axes, and the paper's hysteresis on ``h eta`` (``delta = 0``: the
+    discontinuous law ``h = sgn(eta)``, memoryless like a shortest-path error). Its
     Lyapunov function is :func:`dqhybrid.control.lyapunov.wrench_lyapunov`.
 
     Examples
@@ -202,7 +203,9 @@ class HybridPoseWrench(_Hysteresis, WrenchLaw):
     k_p: float = param(doc="gain k_p on the position error", unit="N/m", **_GAIN)
     k_omega: float = param(doc="angular damping K_w (times the identity)", unit="N m s", **_GAIN)
     k_v: float = param(doc="linear damping K_v (times the identity)", unit="N s/m", **_GAIN)
-    delta: float = param(gt=0, lt=1, doc="hysteresis width delta of the jump set h eta <= -delta")
+    delta: float = param(
+        ge=0, lt=1, doc="hysteresis width delta of the jump set h eta <= -delta (0: the discontinuous h = sgn(eta))"
+    )
     h0: int | None = param(None, kind="choice", choices=(-1, 1), doc=_H0_DOC)
     force_limit: float | None = _limit("N", "force")
     torque_limit: float | None = _limit("N m", "torque")

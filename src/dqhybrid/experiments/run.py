@@ -23,6 +23,10 @@ scenario's plant: the rigid body or any registered manipulator) and returns a
   ``state``           ``(N, 14)``         a torque-driven body's state ``[x (8), w, v]``
   ``wrench``          ``(K, 6)``          its body wrench ``[f, tau]`` held over ``[t_k, t_{k+1})``
   ``theta``           ``(N, n)``          a manipulator's joints (rad)
+  ``state``           ``(N, 2n)``         a torque-level arm's state ``[q, q_dot]`` (rad, rad/s)
+  ``u``               ``(K, m)``          its controller's output (a body twist, a wrench or torques)
+  ``tau``             ``(K, n)``          its applied joint torques (N m, after the limits)
+  ``tau_commanded``   ``(K, n)``          the torques its loop asked for (above the limits: saturated)
   ``x_m``             ``(N, 8)``          its end-effector pose
   ``x_d``             ``(8,)``/``(N, 8)``  its desired pose (one per instant for a moving reference)
   ==================  ==================  ==============================================================
@@ -30,7 +34,10 @@ scenario's plant: the rigid body or any registered manipulator) and returns a
 * ``metrics.json``: :func:`dqhybrid.analysis.metrics` of the run, its ``termination``
   and, for a sampled run, ``max_step_rotation`` (rad; above :data:`MAX_TURN_PER_SAMPLE` the
   run warns :class:`AliasedRunWarning`); for a manipulator ``joint_limit_violations``, the
-  samples with a joint outside the robot's limits (:class:`JointLimitWarning` when any);
+  samples with a joint outside the robot's limits (:class:`JointLimitWarning` when any); for a
+  torque-level arm ``torque_saturated_samples`` (samples with a torque at its limit),
+  ``torque_saturation_events`` (joint-samples), ``torque_effort`` (``sqrt(int |tau|^2 dt)``),
+  ``torque_total_variation`` (``sum_k |tau_{k+1} - tau_k|``) and ``max_abs_torque`` per joint;
 * ``manifest.json``: ``producer`` (``"dqhybrid"``: what ``--force`` recognises), the
   package ``version``, resolved configuration, seed, package versions, the git
   revision and whether the tree was dirty (only when running from this project's
@@ -172,13 +179,21 @@ def initial_state(
     from dqhybrid.robots import inverse_kinematics
 
     setup_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2**31,)))
+    arm = cast("ManipulatorKinematics", plant)  # the plant of a joint state
+    # a torque-level arm (ManipulatorDynamics) starts at rest at the joints: its state is [q, q_dot]
+    from_joints = getattr(plant, "from_joints", None)
+    info: dict[str, Any] = {}
     if isinstance(p.initial_joints, tuple):
-        return np.array(p.initial_joints), {}
-    if p.initial_joints == "random":
-        return setup_rng.uniform(-np.pi, np.pi, plant.n_state), {}
-    robot = cast("ManipulatorKinematics", plant).model  # the plant of a joint state
-    theta0, res = inverse_kinematics(robot, np.array(p.initial_pose), setup_rng)
-    return theta0, {"inverse_kinematics_residual": res}
+        theta = np.array(p.initial_joints)
+    elif p.initial_joints == "random":
+        if from_joints is None:
+            theta = setup_rng.uniform(-np.pi, np.pi, plant.n_state)
+        else:  # uniformly within the joint limits (the engine enforces them)
+            theta = setup_rng.uniform(arm.model.lower_joint_limits, arm.model.upper_joint_limits)
+    else:
+        theta, res = inverse_kinematics(arm.model, np.array(p.initial_pose), setup_rng)
+        info["inverse_kinematics_residual"] = res
+    return (theta if from_joints is None else from_joints(theta)), info
 
 
 def reference_of(scn: Scenario, plant: Plant, x0: NDArray[np.float64]) -> Reference:
@@ -285,7 +300,10 @@ def _run_sampled(
     info["backend"] = sol.backend
     info["termination"] = sol.termination.name
     y = np.asarray(sol.y)
-    if controller.output_kind == "body_twist":
+    torque_level = callable(getattr(plant, "joint_torques", None))
+    if torque_level:  # the hand's own body twist (its input is only what an inner loop tracks)
+        twist = np.asarray(cast("Any", plant).body_twist(np.asarray(sol.x)[:-1]))
+    elif controller.output_kind == "body_twist":
         twist = np.asarray(sol.u)
     elif plant.state_kind == "pose_twist":  # the body's own twist at each sample (the wrench drives it)
         twist = np.asarray(sol.x)[:-1, 8:14]
@@ -321,6 +339,9 @@ def _run_sampled(
             m["lyapunov_flow_increases"] = None  # the paper's kinematic V is not one at the wrench level
         return arrays, m, info
     theta = np.asarray(sol.x)
+    if torque_level:
+        arrays.update(_torque_arrays(cast("Any", plant), sol, m))
+        theta = theta[:, : cast("Any", plant).n_joints]
     x_m = np.asarray(sol.pose)
     if not getattr(reference, "constant", False):  # a moving reference: x_d at every sample
         x_d = np.stack([reference.x_d(float(t)) for t in np.asarray(sol.t)])
@@ -344,6 +365,20 @@ def _run_sampled(
     m["ee_max_step_rotation"] = float(np.max(step)) if step.size else 0.0
     m["ee_translation_travelled"] = float(np.sum(translation_error(rel)))
     return arrays, m, info
+
+
+def _torque_arrays(plant: Any, sol: Any, m: dict[str, Any]) -> dict[str, NDArray[Any]]:
+    """A torque-level arm's joint torques (commanded and applied) and their metrics, into ``m``."""
+    cmd, applied = plant.joint_torques(np.asarray(sol.x)[:-1], np.asarray(sol.u))
+    lim = plant.torque_limits
+    sat = np.abs(cmd) > lim
+    dt = np.diff(np.asarray(sol.t))[: len(applied)]
+    m["torque_saturated_samples"] = int(np.sum(np.any(sat, axis=-1)))
+    m["torque_saturation_events"] = int(np.sum(sat))
+    m["torque_effort"] = float(np.sqrt(np.sum(dt * np.sum(applied**2, axis=-1))))
+    m["torque_total_variation"] = float(np.sum(np.abs(np.diff(applied, axis=0))))
+    m["max_abs_torque"] = np.max(np.abs(applied), axis=0).tolist() if len(applied) else []
+    return {"tau": applied, "tau_commanded": cmd, "state": np.asarray(sol.x), "u": np.asarray(sol.u)}
 
 
 def _wrench_metrics(t: NDArray[np.float64], u: NDArray[np.float64]) -> dict[str, float]:

@@ -408,7 +408,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
         twist = _vector(ctx, "plant.initial_twist", pl.get("initial_twist", [0.0] * 6), 6) if twist_state else None
         plant = PlantSpec(kind, pose, printed, project, dist, viol, params=declared, initial_twist=twist)
     else:
-        n = plant_obj.n_state
+        n = getattr(plant_obj, "n_joints", plant_obj.n_state)  # a torque-level arm's state is [q, q_dot]
         joints: tuple[float, ...] | str | None = None
         if "initial_joints" in pl:
             v = pl["initial_joints"]
@@ -416,6 +416,12 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
                 joints = "random"
             else:
                 joints = _vector(ctx, "plant.initial_joints", v, n)
+                from_joints = getattr(plant_obj, "from_joints", None)  # an arm whose engine enforces limits
+                if from_joints is not None:
+                    try:
+                        from_joints(np.array(joints))
+                    except ValueError as exc:
+                        ctx.fail("plant.initial_joints", v, str(exc).replace("Expected the joints of x0", "joints"))
         if joints is None and pose is None:
             ctx.fail("plant.initial_joints", None, f'{n} joint angles (rad), "random", or plant.initial_pose')
         if "desired_pose" not in pl and "reference" not in data:
@@ -490,7 +496,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     sa = _table(ctx, data, "sampling", required=False)
     _unknown(ctx, "sampling", sa, {"mode", "period", "backend"})
     mode = _choice(ctx, "sampling.mode", sa.get("mode", "sampled"), ("sampled", "continuous"))
-    backend = _choice(ctx, "sampling.backend", sa.get("backend", "auto"), ("auto", "numpy", "compiled"))
+    backend = _choice(ctx, "sampling.backend", sa.get("backend", "auto"), ("auto", "numpy", "compiled", "hosted"))
     period = _checked(ctx, "sampling.period", sa.get("period", 0.01), "pos")
     if period > horizon:
         ctx.fail("sampling.period", period, f"a period <= scenario.horizon = {horizon:g}")
@@ -508,6 +514,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
             period,
             f"a period that divides scenario.horizon = {horizon:g} (horizon / period = {ratio:.6g})",
         )
+    if mode == "sampled":
+        try:
+            plant_obj.check_period(period)
+        except ValueError as exc:  # the plant cannot be sampled so (a computed-torque loop too stiff for it)
+            ctx.fail("sampling.period", period, str(exc))
 
     # noise: one [noise] table, or a chain of [[noise]] tables
     tables = data.get("noise", {})

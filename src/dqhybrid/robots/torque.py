@@ -18,10 +18,14 @@ control sample from the sampled state (Pinocchio: ``crba``, ``nonLinearEffects``
   tracks ``q_dot_d = J_b^+ xi_d``:
   ``tau = M(q) K_v (q_dot_d - q_dot) + C(q, q_dot) q_dot + g(q)`` (``q_ddot_d = 0``:
   the command is held);
+* ``"pose_rate"`` (DQ Robotics' pseudoinverse law): the same inner loop with
+  ``q_dot_d = J^+ u``, ``J`` the pose Jacobian (``vec8(x_m') = J q_dot``);
 * ``"wrench"`` (the wrench-level laws, :mod:`dqhybrid.control.wrench`): **task-space
-  inverse dynamics**. The law's body wrench ``[f, tau_u]`` is read as the flange's
-  desired body acceleration ``xi_dot* = [tau_u, f]`` (unit mass and inertia: the
-  law's gains are accelerations), ``q_ddot* = J_b^+ (xi_dot* - J_b_dot q_dot) +
+  inverse dynamics**. The hand is made to move as the torque-driven rigid body with
+  unit mass and inertia (:class:`~dqhybrid.systems.RigidBodyDynamics` with ``m = 1``,
+  ``J = I``) under the law's body wrench ``[f, tau_u]``: its desired body acceleration
+  is ``xi_dot* = [tau_u, f - w x v]`` (the law's gains are then accelerations), and
+  ``q_ddot* = J_b^+ (xi_dot* - J_b_dot q_dot) +
   N (-k_posture (q - q_0) - 2 sqrt(k_posture) q_dot)`` with ``N = I - J_b^+ J_b``
   the null space of the redundant joint, and ``tau = rnea(q, q_dot, q_ddot*)``;
 * ``"joint_torques"``: ``tau = u``.
@@ -64,7 +68,7 @@ from dqhybrid.systems.reference import ReferenceSample
 __all__ = ["ManipulatorDynamics", "TORQUE_INPUTS", "NEUTRAL_POSTURES"]
 
 #: The inputs a torque-controlled manipulator takes.
-TORQUE_INPUTS = ("body_twist", "wrench", "joint_torques")
+TORQUE_INPUTS = ("body_twist", "pose_rate", "wrench", "joint_torques")
 
 #: The null-space posture ``q_0`` of each robot (rad): Franka's "ready" configuration.
 NEUTRAL_POSTURES = {"franka_panda": (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)}
@@ -194,7 +198,7 @@ class ManipulatorDynamics(Plant):
 
     @property
     def n_input(self) -> int:  # type: ignore[override]  # a property where Plant has a ClassVar
-        return self.n_joints if self.input == "joint_torques" else 6
+        return {"joint_torques": self.n_joints, "pose_rate": 8}.get(self.input, 6)
 
     @property
     def n_state(self) -> int:
@@ -296,13 +300,20 @@ class ManipulatorDynamics(Plant):
         if self.input == "joint_torques":
             return np.array(u, dtype=np.float64)
         lam2 = self.damping * self.damping
-        if self.input == "body_twist":  # M K_v (qd_d - qd) + C qd + g is rnea at that acceleration
-            qd_d = _resolve(self._jacobian(q, None), lam2, np.asarray(u, dtype=np.float64), _ZEROS7[:n])
+        if self.input in ("body_twist", "pose_rate"):  # M K_v (qd_d - qd) + C qd + g: rnea at that acceleration
+            if self.input == "body_twist":
+                qd_d = _resolve(self._jacobian(q, None), lam2, np.asarray(u, dtype=np.float64), _ZEROS7[:n])
+            else:  # DQ Robotics' task-space velocity vec8(x_m'), through the pose Jacobian
+                qd_d = _resolve(e.arm.pose_jacobian(q), lam2, np.asarray(u, dtype=np.float64), _ZEROS7[:n])
             return np.asarray(pin.rnea(e.pin_model, e.pin_data, q, qd, self.k_v * (qd_d - qd)), dtype=np.float64)
         J = self._jacobian(q, qd)
         a = pin.getFrameAcceleration(e.pin_model, e.pin_data, e.frame, pin.LOCAL).vector  # J_dot q_dot (lin, ang)
-        # [f, tau] read as [w_dot, v_dot], less the bias J_dot q_dot (both as [ang, lin])
-        rhs = np.array([u[3] - a[3], u[4] - a[4], u[5] - a[5], u[0] - a[0], u[1] - a[1], u[2] - a[2]])
+        # [f, tau] on a unit body: w_dot = tau, v_dot = f - w x v; less the bias J_dot q_dot (as [ang, lin])
+        xi = J @ qd
+        wxv = np.cross(xi[:3], xi[3:])
+        rhs = np.array(
+            [u[3] - a[3], u[4] - a[4], u[5] - a[5], u[0] - wxv[0] - a[0], u[1] - wxv[1] - a[1], u[2] - wxv[2] - a[2]]
+        )
         posture = -self.k_posture * (q - self.posture) - 2.0 * math.sqrt(self.k_posture) * qd
         qdd = _resolve(J, lam2, rhs, posture)
         return np.asarray(pin.rnea(e.pin_model, e.pin_data, q, qd, qdd), dtype=np.float64)
@@ -335,15 +346,20 @@ class ManipulatorDynamics(Plant):
         out[:n] = d.qpos
         out[n:] = d.qvel
 
-    def _substeps(self, period: float) -> int:
-        """MuJoCo steps per control period: ``ceil(period / timestep)``, each ``period / substeps`` long."""
+    def check_period(self, period: float) -> None:
+        """The computed-torque loop's velocity error ``e+ = (1 - k_v T) e`` needs ``k_v T <= 1`` (no
+        overshoot at each sample; above 2 it diverges)."""
         if not (period > 0.0 and math.isfinite(period)):
             raise ValueError(f"Expected a period > 0 and finite, got {period!r}")
-        if self.input == "body_twist" and self.k_v * period > MAX_KV_PERIOD:
+        if self.input in ("body_twist", "pose_rate") and self.k_v * period > MAX_KV_PERIOD:
             raise ValueError(
                 f"Expected k_v * period <= {MAX_KV_PERIOD:g} (the computed-torque loop at this sample rate), got "
                 f"k_v = {self.k_v:g} 1/s at period = {period:g} s; lower k_v or sample faster"
             )
+
+    def _substeps(self, period: float) -> int:
+        """MuJoCo steps per control period: ``ceil(period / timestep)``, each ``period / substeps`` long."""
+        self.check_period(period)
         return max(1, math.ceil(period / self.timestep * (1.0 - 1e-12)))
 
     def hosted(self) -> dict[str, Callable[..., None]]:

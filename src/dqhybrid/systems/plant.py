@@ -126,6 +126,10 @@ class Plant(Component, ABC):
         """``x`` put back on the state manifold (after an integrator step). Default: unchanged."""
         return x
 
+    def check_period(self, period: float) -> None:
+        """``ValueError`` if the plant cannot be sampled at ``period`` (e.g. an inner loop too stiff
+        for it); :func:`~dqhybrid.systems.simulate` asks before it runs. Default: any period."""
+
     def with_input(self, kind: str) -> Plant:
         """This plant driven by inputs of ``kind`` (itself if it takes them), else ``ValueError``."""
         if kind == self.input_kind:

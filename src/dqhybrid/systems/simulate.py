@@ -460,6 +460,7 @@ def simulate(
         )
 
     period, horizon, n = check_period_horizon(period, horizon)
+    plant.check_period(period)
     _check_span(reference, n * period)
     if save == "all":
         need = saved_bytes(
