@@ -1,5 +1,8 @@
 """``dqhybrid bench [--quick] [--json FILE]``: throughput of the Monte Carlo kernel and its baselines.
 
+Also the blocks of :func:`dqhybrid.montecarlo.bench.run_bench`: dynamic level, sweeps and the
+torque-level loop (real-time factor and per-sample split; when MuJoCo and Pinocchio are importable).
+
 See ``docs/conventions.md``.
 """
 
@@ -12,7 +15,9 @@ import sys
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser(
-        "bench", help="measure trajectory-steps/s of the kernel, numpy path and baselines, kinematic and dynamic"
+        "bench",
+        help="measure trajectory-steps/s of the kernel, numpy path and baselines, kinematic and dynamic; "
+        "the sweep's end to end; the torque-level loop's real-time factor and split",
     )
     p.add_argument("--quick", action="store_true", help="small sizes (a few seconds)")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
