@@ -10,7 +10,9 @@ repeats, after an untimed warm-up run) and each sample's microseconds split into
 MuJoCo physics, Pinocchio dynamics and kinematics, the law's compiled kernels and
 the rest, each part replayed alone on the run's saved values in the same process
 (see :func:`dqhybrid.montecarlo.bench.run_torque_bench`). One thread: the loop is
-Python, one sample after another. Timings are only compared within one run.
+Python, one sample after another. ``(cpu)`` is the real-time factor on the thread's CPU time
+(the same on free CPUs; higher where other processes share them). Timings are only compared
+within one run.
 """
 
 import argparse

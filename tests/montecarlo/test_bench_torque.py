@@ -33,6 +33,7 @@ def test_each_structure_reports_its_real_time_factor_and_split(result):
         assert r["samples"] == round(HORIZON / 1e-3) and r["horizon_s"] == pytest.approx(HORIZON)
         assert len(r["repeats_wall_s"]) == 2 and r["wall_s"] == min(r["repeats_wall_s"])
         assert r["real_time_factor"] == pytest.approx(r["horizon_s"] / r["wall_s"])
+        assert r["cpu_s"] == min(r["repeats_cpu_s"]) and r["cpu_real_time_factor"] > 0
         us = r["us_per_sample"]
         assert set(us) == {"total", *bench.TORQUE_PARTS} and set(r["fraction"]) == set(bench.TORQUE_PARTS)
         assert us["total"] == pytest.approx(1e6 * r["wall_s"] / r["samples"])

@@ -678,11 +678,13 @@ def run_torque_bench(
     Returns
     -------
     dict
-        ``{"structures": {name: {"samples", "horizon_s", "wall_s", "real_time_factor",
+        ``{"structures": {name: {"samples", "horizon_s", "wall_s", "real_time_factor", "cpu_s",
+        "cpu_real_time_factor",
         "us_per_sample": {"total", "physics", "dynamics", "law", "overhead"}, "fraction": {part: ...},
-        "repeats_wall_s": [...], "repeats_part_s": {part: [...]}, "replay_max_dev": {"x", "u"}, "case": {...}}}, "period", "machine",
+        "repeats_wall_s": [...], "repeats_cpu_s": [...], "repeats_part_s": {part: [...]}, "replay_max_dev": {"x", "u"}, "case": {...}}}, "period", "machine",
         "threads"}``. ``us_per_sample["total"]`` is the best run's wall time over its samples; the
-        fractions are of it and sum to 1.
+        fractions are of it and sum to 1. ``cpu_*`` count the thread's CPU time (``time.thread_time``)
+        instead of the wall's: the same where the CPUs are free, less where other processes share them.
     """
     from dqhybrid.control.noise import NoNoise
     from dqhybrid.systems import simulate
@@ -700,13 +702,15 @@ def run_torque_bench(
         kw: dict[str, Any] = dict(period=_PERIOD, measurement=meas, reference=ref, backend="hosted")
         simulate(plant, law, x0, 10 * _PERIOD, **kw)  # compile or load the kernels, build the engines; not timed
         walls: list[float] = []
+        cpus: list[float] = []  # this thread's CPU time: what the loop costs where other processes share the CPUs
         parts: dict[str, list[float]] = {p: [] for p in TORQUE_PARTS[:3]}
         dev = {"x": 0.0, "u": 0.0}
         n = 0
         for _ in range(repeats):  # run and replay alternated, so that a slow spell of the host hits both
-            t = time.perf_counter()
+            c, t = time.thread_time(), time.perf_counter()
             sol = simulate(plant, law, x0, horizon, **kw)
             walls.append(time.perf_counter() - t)
+            cpus.append(time.thread_time() - c)
             n = int(sol.u.shape[0])
             rep = _torque_replay(plant, law, meas, ref, sol, _PERIOD)
             for p in parts:
@@ -722,9 +726,12 @@ def run_torque_bench(
             "horizon_s": n * _PERIOD,
             "wall_s": wall,
             "real_time_factor": n * _PERIOD / wall,
+            "cpu_s": min(cpus),
+            "cpu_real_time_factor": n * _PERIOD / min(cpus),
             "us_per_sample": us,
             "fraction": {p: us[p] / us["total"] for p in TORQUE_PARTS},
             "repeats_wall_s": walls,
+            "repeats_cpu_s": cpus,
             "repeats_part_s": parts,
             "replay_max_dev": dev,
             "case": {
@@ -749,10 +756,10 @@ def run_torque_bench(
 
 def format_torque_table(result: Mapping[str, Any]) -> str:
     """The table of :func:`run_torque_bench`'s result: real-time factor and us/sample (fraction) of each part."""
-    head = f"{'torque level (1 kHz)':<22} {'x real time':>11} {'total us':>9}"
+    head = f"{'torque level (1 kHz)':<22} {'x real time':>11} {'(cpu)':>6} {'total us':>9}"
     lines = [head + "".join(f" {p + ' us (%)':>17}" for p in TORQUE_PARTS)]
     for name, r in result["structures"].items():
         us, fr = r["us_per_sample"], r["fraction"]
-        row = f"{name:<22} {r['real_time_factor']:>11.1f} {us['total']:>9.1f}"
+        row = f"{name:<22} {r['real_time_factor']:>11.1f} {r['cpu_real_time_factor']:>6.1f} {us['total']:>9.1f}"
         lines.append(row + "".join(f" {f'{us[p]:.1f} ({100 * fr[p]:.0f}%)':>17}" for p in TORQUE_PARTS))
     return "\n".join(lines)
