@@ -92,7 +92,7 @@ class _Engines:
     arm: Any  # the robot's kinematic model (dqhybrid.robots.ROBOTS)
     fkm: Callable[[NDArray[np.float64], NDArray[np.float64]], None]
     output: Any  # the torque-driven body's compiled output kernel: [x_e, xi_e] of [x_m, xi]
-    last: list[Any]  # [q, J_b] of the last Jacobian (a sample asks for it twice: output, then step)
+    last: list[Any]  # [q's bytes, J_b] of the last Jacobian (a sample asks for it twice: output, then step)
 
 
 @PLANTS.register
@@ -270,7 +270,9 @@ class ManipulatorDynamics(Plant):
         import pinocchio as pin
 
         e = self._engines()
-        if qd is None and e.last and np.array_equal(e.last[0], q):
+        if e.last and e.last[0] == q.tobytes():  # the Jacobian of the sample's output
+            if qd is not None:
+                pin.forwardKinematics(e.pin_model, e.pin_data, q, qd, np.zeros_like(qd))
             return e.last[1]
         pin.computeJointJacobians(e.pin_model, e.pin_data, q)
         if qd is not None:
@@ -278,7 +280,7 @@ class ManipulatorDynamics(Plant):
         pin.updateFramePlacements(e.pin_model, e.pin_data)
         J = pin.getFrameJacobian(e.pin_model, e.pin_data, e.frame, pin.LOCAL)
         Jb = np.concatenate([J[3:], J[:3]])
-        e.last[:] = [q.copy(), Jb]
+        e.last[:] = [q.tobytes(), Jb]
         return Jb
 
     def _output_one(self, x: NDArray[np.float64], r: NDArray[np.float64], out: NDArray[np.float64]) -> None:
@@ -308,14 +310,8 @@ class ManipulatorDynamics(Plant):
             return np.asarray(pin.rnea(e.pin_model, e.pin_data, q, qd, self.k_v * (qd_d - qd)), dtype=np.float64)
         J = self._jacobian(q, qd)
         a = pin.getFrameAcceleration(e.pin_model, e.pin_data, e.frame, pin.LOCAL).vector  # J_dot q_dot (lin, ang)
-        # [f, tau] on a unit body: w_dot = tau, v_dot = f - w x v; less the bias J_dot q_dot (as [ang, lin])
-        xi = J @ qd
-        wxv = np.cross(xi[:3], xi[3:])
-        rhs = np.array(
-            [u[3] - a[3], u[4] - a[4], u[5] - a[5], u[0] - wxv[0] - a[0], u[1] - wxv[1] - a[1], u[2] - wxv[2] - a[2]]
-        )
-        posture = -self.k_posture * (q - self.posture) - 2.0 * math.sqrt(self.k_posture) * qd
-        qdd = _resolve(J, lam2, rhs, posture)
+        kd = 2.0 * math.sqrt(self.k_posture)
+        qdd = _task_acceleration(J, lam2, np.asarray(u, dtype=np.float64), a, q, qd, self.posture, self.k_posture, kd)
         return np.asarray(pin.rnea(e.pin_model, e.pin_data, q, qd, qdd), dtype=np.float64)
 
     def _applied(self, tau: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -436,6 +432,24 @@ class ManipulatorDynamics(Plant):
 
 _ZEROS7 = np.zeros(7)
 _NO_PARAMETERS = np.zeros(0)
+
+
+@numba.njit(cache=True)
+def _task_acceleration(J: Any, lam2: float, u: Any, a: Any, q: Any, qd: Any, q0: Any, kp: float, kd: float) -> Any:
+    """``q_ddot*`` of the wrench input (see the module docstring): the hand a unit rigid body under
+    ``u = [f, tau]`` (``w_dot = tau``, ``v_dot = f - w x v``) less the bias ``a = J_dot q_dot``
+    (Pinocchio's ``(lin, ang)``), and the posture ``-kp (q - q0) - kd q_dot`` in the null space.
+    """  # pragma: no cover - compiled
+    xi = J @ qd
+    w, v = xi[:3], xi[3:]
+    rhs = np.empty(6)
+    rhs[0] = u[3] - a[3]
+    rhs[1] = u[4] - a[4]
+    rhs[2] = u[5] - a[5]
+    rhs[3] = u[0] - (w[1] * v[2] - w[2] * v[1]) - a[0]
+    rhs[4] = u[1] - (w[2] * v[0] - w[0] * v[2]) - a[1]
+    rhs[5] = u[2] - (w[0] * v[1] - w[1] * v[0]) - a[2]
+    return _resolve(J, lam2, rhs, -kp * (q - q0) - kd * qd)
 
 
 @numba.njit(cache=True)

@@ -20,9 +20,11 @@ trajectories did. See ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -43,6 +45,15 @@ def hosted_ready(plant: Plant, controller: Controller, measurement: MeasurementM
     if not callable(getattr(plant, "hosted", None)):
         return False
     return all(getattr(c, "kernels", None) for c in (controller, measurement, reference))
+
+
+@numba.njit(cache=True)
+def _finite(a: Any) -> bool:  # pragma: no cover - compiled
+    """Every value of ``a`` finite (numpy's isfinite().all() costs more than a sample's arithmetic here)."""
+    for v in a:
+        if not math.isfinite(v):
+            return False
+    return True
 
 
 def _lane(
@@ -80,7 +91,7 @@ def _lane(
         r = r_all[i] if r_all.shape[0] > 1 else r_all[0]
         output(X[i], r, E[i])
         meas(t, E[i], z[i] if z is not None else zk, ms, mprm, period, Y[i])
-        if not np.isfinite(Y[i]).all():
+        if not _finite(Y[i]):
             stop = i
             break
         if i == 0:
@@ -90,11 +101,11 @@ def _lane(
                 M[0] = m0
         update(t, Y[i], M[i], r, cprm, M[i + 1])
         law(t, Y[i], M[i + 1], r, cprm, U[i])
-        if not np.isfinite(U[i]).all():
+        if not _finite(U[i]):
             stop = i
             break
         step(X[i], U[i], period, X[i + 1])
-        if not np.isfinite(X[i + 1]).all():
+        if not _finite(X[i + 1]):
             stop = i
             break
     if stop == 0 and not (n and np.isfinite(Y[0]).all()):  # no memory was made: as the numpy loop
