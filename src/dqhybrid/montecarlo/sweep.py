@@ -76,13 +76,11 @@ import json
 import math
 import os
 import re
-import signal
 import sys
 import tempfile
-import threading
 import time
 import tomllib
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -94,6 +92,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.control.controllers import CONTROLLERS
 from dqhybrid.control.noise import MEASUREMENTS
+from dqhybrid.montecarlo import _distribute
+from dqhybrid.montecarlo._distribute import SchedulerError
 from dqhybrid.montecarlo.kernel import run_batch
 from dqhybrid.params import Param, Registry
 from dqhybrid.streams import NOISE_SOURCES
@@ -133,8 +133,9 @@ MAX_CHUNKS = 10**6
 CHUNK_TRAJ_STEPS = 2**24
 #: ... and at least this many trials (or all of the cell's); a file's ``chunk_trials`` overrides both.
 MIN_CHUNK_TRIALS = 256
-#: Seconds to wait for an existing Dask scheduler (``scheduler=``, ``--scheduler``) to answer.
-SCHEDULER_TIMEOUT_S = 10.0
+#: Seconds to wait for an existing Dask scheduler (``scheduler=``, ``--scheduler``) to answer
+#: (read when a sweep starts; :data:`dqhybrid.montecarlo._distribute.SCHEDULER_TIMEOUT_S` by default).
+SCHEDULER_TIMEOUT_S = _distribute.SCHEDULER_TIMEOUT_S
 
 _TOP_KEYS = {
     "seed",
@@ -156,10 +157,6 @@ class SweepError(ValueError):
 
 class OutDirError(ValueError):
     """A result directory that cannot take a sweep's results; one line naming the path and why."""
-
-
-class SchedulerError(ConnectionError):
-    """A Dask scheduler that cannot be reached; one line naming its address and what failed."""
 
 
 @dataclass(frozen=True)
@@ -911,65 +908,10 @@ def _run_local(
         pool.shutdown(wait=False, cancel_futures=True)
 
 
-@contextlib.contextmanager
-def _dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
-    """A Dask client: of ``scheduler`` (which must answer within :data:`SCHEDULER_TIMEOUT_S`) or of a loopback cluster.
-
-    The loopback workers ignore SIGINT (they are started with it ignored and
-    inherit that): on Ctrl-C the parent alone stops, then closes them, so the
-    terminal shows one line, not a traceback per worker; distributed's logs
-    are silenced below CRITICAL.
-    """
-    import logging
-
-    from dask.distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        _probe_scheduler(scheduler)
-        with Client(scheduler, timeout=SCHEDULER_TIMEOUT_S) as client:
-            yield client
-        return
-    in_main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
-    try:  # (a Ctrl-C while the workers start is lost: press it again)
-        cluster = LocalCluster(
-            n_workers=workers or 2,
-            processes=True,
-            threads_per_worker=1,
-            dashboard_address=None,
-            silence_logs=logging.CRITICAL,
-        )
-    finally:
-        if in_main:
-            signal.signal(signal.SIGINT, previous)
-    with cluster, Client(cluster) as client:
-        yield client
-
-
-def _probe_scheduler(address: str) -> None:
-    """Connect to the scheduler at ``address`` and hang up; :class:`SchedulerError` when it does not answer.
-
-    (A failed ``Client(address)`` would leave a half-built client whose
-    ``__del__`` prints a traceback at exit: the probe opens a bare connection first.)
-    """
-    import asyncio
-
-    from distributed.comm import connect
-
-    async def probe() -> None:
-        comm = await connect(address, timeout=SCHEDULER_TIMEOUT_S)
-        await comm.close()
-
-    try:
-        asyncio.run(probe())
-    except ValueError as exc:
-        raise SchedulerError(f"--scheduler {address}: not a scheduler address ({exc})") from None
-    except (TimeoutError, OSError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise SchedulerError(
-            f"cannot reach the Dask scheduler at {address} within {SCHEDULER_TIMEOUT_S:g} s "
-            f"(SCHEDULER_TIMEOUT_S): {reason}"
-        ) from None
+def _dask_client(scheduler: str | None, workers: int | None) -> contextlib.AbstractContextManager[Any]:
+    """A Dask client of ``scheduler`` (which must answer within :data:`SCHEDULER_TIMEOUT_S`) or of a loopback
+    cluster whose workers ignore SIGINT: :func:`dqhybrid.montecarlo._distribute.dask_client`."""
+    return _distribute.dask_client(scheduler, workers, timeout=SCHEDULER_TIMEOUT_S)
 
 
 def read_results(out_dir: str | Path, columns: Iterable[str] | None = None) -> pa.Table:
