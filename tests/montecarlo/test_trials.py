@@ -53,7 +53,7 @@ def reference():
 @pytest.mark.parametrize("workers", [1, 2])
 @pytest.mark.parametrize("backend", ["local", "processes"])
 def test_a_pure_function_is_the_same_on_every_backend_workers_and_chunking(reference, backend, workers):
-    for chunk in (None, 1, 3, 7, 50):
+    for chunk in (None, 1, 3, 7, 50) if backend == "local" else (None, 3):  # (a pool per call: seconds)
         _same(map_trials(CHEAP, IDS, backend=backend, workers=workers, chunk_trials=chunk), reference)
 
 
@@ -165,7 +165,9 @@ def test_a_bad_result_on_a_worker_is_the_same_error():
 def test_an_unreachable_scheduler_is_a_scheduler_error(monkeypatch):
     pytest.importorskip("distributed")
     monkeypatch.setattr(T, "SCHEDULER_TIMEOUT_S", 0.5)
-    with pytest.raises(T.SchedulerError, match=r"^cannot reach the Dask scheduler at tcp://127\.0\.0\.1:1 within 0\.5 s"):
+    with pytest.raises(
+        T.SchedulerError, match=r"^cannot reach the Dask scheduler at tcp://127\.0\.0\.1:1 within 0\.5 s"
+    ):
         map_trials(CHEAP, [0, 1], backend="dask", scheduler="tcp://127.0.0.1:1")
 
 

@@ -23,7 +23,9 @@ that do not depend on the backend, the number of workers or the chunk size,
 to the bit. ``fn`` must be picklable for the parallel backends: a top-level
 function, or a :func:`functools.partial` of one (its bound arguments are
 pickled too; :class:`~dqhybrid.robots.ManipulatorDynamics` pickles by
-rebuilding from its parameters).
+rebuilding from its parameters). As with any pool of spawned processes, a
+script that runs them must guard its entry point (``if __name__ ==
+"__main__":``): the workers import the main module.
 
 On Ctrl-C (or any error) the pending chunks are cancelled, the workers
 stopped (they ignore SIGINT, so the terminal shows one traceback) and the
@@ -218,7 +220,7 @@ def _check_result(
         out[k] = a
     if first is not None:
         ref = first[1]
-        if list(out) != list(ref):
+        if set(out) != set(ref):
             raise ValueError(
                 f"map_trials: fn returned the keys {sorted(out)} for {_span(chunk)} but {sorted(ref)} for another "
                 f"chunk; expected the same keys for every chunk"
