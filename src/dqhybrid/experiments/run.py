@@ -189,7 +189,7 @@ def initial_state(
         if from_joints is None:
             theta = setup_rng.uniform(-np.pi, np.pi, plant.n_state)
         else:  # uniformly within the joint limits (the engine enforces them)
-            theta = setup_rng.uniform(arm.model.lower_joint_limits, arm.model.upper_joint_limits)
+            theta = setup_rng.uniform(*cast("Any", plant).joint_limits)
     else:
         theta, res = inverse_kinematics(arm.model, np.array(p.initial_pose), setup_rng)
         info["inverse_kinematics_residual"] = res
@@ -352,7 +352,11 @@ def _run_sampled(
         warnings.warn(
             f"{scn.name}: the joints are outside the robot's limits at {int(np.sum(outside))} of "
             f"{len(outside)} samples (first at t = {float(sol.t[int(np.argmax(outside))]):g} s); "
-            "plant.clamp_joints = true holds them within",
+            + (
+                "MuJoCo's limit constraints are soft: a torque at its limit holds a joint slightly beyond"
+                if torque_level
+                else "plant.clamp_joints = true holds them within"
+            ),
             JointLimitWarning,
             stacklevel=3,
         )

@@ -805,4 +805,5 @@ def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
 
 
 from dqhybrid.plots import dynamics as _dynamics  # noqa: E402,F401 - registers the figures beyond the paper
+from dqhybrid.plots import torque as _torque  # noqa: E402,F401 - registers the torque-level figures
 from dqhybrid.plots import tracking as _tracking  # noqa: E402,F401 - registers the tracking figures

@@ -65,7 +65,7 @@ from dqhybrid.systems import _kernels as _SK
 from dqhybrid.systems.compiled.generic import compile_kernel
 from dqhybrid.systems.reference import ReferenceSample
 
-__all__ = ["ManipulatorDynamics", "TORQUE_INPUTS", "NEUTRAL_POSTURES"]
+__all__ = ["ManipulatorDynamics", "TORQUE_INPUTS", "NEUTRAL_POSTURES", "LIMIT_SLACK"]
 
 #: The inputs a torque-controlled manipulator takes.
 TORQUE_INPUTS = ("body_twist", "pose_rate", "wrench", "joint_torques")
@@ -76,6 +76,11 @@ NEUTRAL_POSTURES = {"franka_panda": (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0
 #: The largest ``k_v T`` the computed-torque loop allows (its discrete velocity error
 #: ``e+ = (1 - k_v T) e`` is stable for ``k_v T < 2``; beyond 1 it overshoots at every sample).
 MAX_KV_PERIOD = 1.0
+
+#: How far (rad) a state's joint may be beyond a position limit and still be a state of the plant:
+#: MuJoCo's limit constraints are soft, so a joint pushed at its torque limit rests up to ~0.08 rad
+#: beyond (a user's initial joints, :meth:`ManipulatorDynamics.from_joints`, must be within exactly).
+LIMIT_SLACK = 0.2
 
 
 @dataclass
@@ -215,6 +220,12 @@ class ManipulatorDynamics(Plant):
         return self._engines().tau_limit.copy()
 
     @property
+    def joint_limits(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(lower, upper) (n,)``: the model's joint position limits (rad), which MuJoCo enforces."""
+        pm = self._engines().pin_model
+        return np.array(pm.lowerPositionLimit, dtype=np.float64), np.array(pm.upperPositionLimit, dtype=np.float64)
+
+    @property
     def posture(self) -> NDArray[np.float64]:
         """``q_0 (n,)``: the null-space posture of the wrench input."""
         return np.array(NEUTRAL_POSTURES[self.robot])
@@ -225,13 +236,21 @@ class ManipulatorDynamics(Plant):
         return type(self)(**{**self.parameters(), "input": kind})
 
     def from_joints(self, q: RealArrayLike, q_dot: RealArrayLike | None = None) -> NDArray[np.float64]:
-        """The state ``[q, q_dot] (..., 2n)`` (checked); ``q_dot`` defaults to rest."""
+        """The state ``[q, q_dot] (..., 2n)`` of a user's joints: within the position limits exactly and the
+        velocity limits (``q_dot`` defaults to rest), else ``ValueError``."""
         qa = np.asarray(q, dtype=np.float64)
         qd = np.zeros_like(qa) if q_dot is None else np.asarray(q_dot, dtype=np.float64)
         shape = np.broadcast_shapes(qa.shape, qd.shape)
-        return self.check_state(np.concatenate([np.broadcast_to(qa, shape), np.broadcast_to(qd, shape)], axis=-1))
+        x = np.concatenate([np.broadcast_to(qa, shape), np.broadcast_to(qd, shape)], axis=-1)
+        return self.check_state(x, slack=0.0, velocities=True)
 
-    def check_state(self, x0: RealArrayLike, name: str = "x0") -> NDArray[np.float64]:
+    def check_state(
+        self, x0: RealArrayLike, name: str = "x0", *, slack: float | None = None, velocities: bool = False
+    ) -> NDArray[np.float64]:
+        """``x0 (..., 2n)`` as float64 if finite with its joints within the position limits widened by
+        ``slack`` (default :data:`LIMIT_SLACK`: MuJoCo's limits are soft, so a state of a run may rest just
+        beyond one) and, with ``velocities``, its rates within the velocity limits; else ``ValueError``."""
+        slack = LIMIT_SLACK if slack is None else slack
         n = self.n_joints
         try:
             x = np.asarray(x0, dtype=np.float64)
@@ -246,16 +265,16 @@ class ManipulatorDynamics(Plant):
             np.asarray(a, dtype=np.float64) for a in (pm.lowerPositionLimit, pm.upperPositionLimit, pm.velocityLimit)
         )
         q, qd = x[..., :n], x[..., n:]
-        out = (q < lo) | (q > hi)
+        out = (q < lo - slack) | (q > hi + slack)
         if np.any(out):
             i = int(np.argmax(np.any(out, axis=tuple(range(out.ndim - 1)))))
             bad = float(np.ravel(q[..., i])[np.argmax(np.ravel(out[..., i]))])
             raise ValueError(
                 f"Expected the joints of {name} within the {self.robot}'s limits, got q{i + 1} = {bad:.6g} "
-                f"outside [{lo[i]:.6g}, {hi[i]:.6g}] rad"
+                f"outside [{lo[i]:.6g}, {hi[i]:.6g}] rad" + (f" by more than {slack:g} rad" if slack else "")
             )
         fast = np.abs(qd) > vmax
-        if np.any(fast):
+        if velocities and np.any(fast):
             i = int(np.argmax(np.any(fast, axis=tuple(range(fast.ndim - 1)))))
             raise ValueError(
                 f"Expected the joint rates of {name} within the {self.robot}'s velocity limits, got |qd{i + 1}| "
@@ -318,7 +337,7 @@ class ManipulatorDynamics(Plant):
         if not self.limit_torques:
             return tau
         lim = self._engines().tau_limit
-        return np.clip(tau, -lim, lim)
+        return np.minimum(np.maximum(tau, -lim), lim)
 
     def _step_one(
         self, x: NDArray[np.float64], u: NDArray[np.float64], period: float, out: NDArray[np.float64]

@@ -234,16 +234,16 @@ def _memory0(memory0: RealArrayLike | None, batch: tuple[int, ...], n_memory: in
 
 
 def _kernel_ready(
-    plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference
+    plant: Plant | None, controller: Controller, measurement: MeasurementModel, reference: Reference
 ) -> str | None:
-    """The component without compiled kernels, or None if every one has them."""
+    """The component without compiled kernels, or None if every one has them (``plant=None``: not asked)."""
     for name, obj in (
         ("plant", plant),
         ("controller", controller),
         ("measurement", measurement),
         ("reference", reference),
     ):
-        if not getattr(obj, "kernels", None):
+        if obj is not None and not getattr(obj, "kernels", None):
             return f"{name} {type(obj).__name__}"
     return None
 
@@ -474,6 +474,8 @@ def simulate(
             )
     note = ""
     missing = _kernel_ready(plant, controller, measurement, reference)
+    if missing and callable(getattr(plant, "hosted", None)):  # an engine's plant: name the other one missing
+        missing = _kernel_ready(None, controller, measurement, reference) or missing
     if backend == "compiled" and missing:
         raise ValueError(
             f"backend='compiled': the {missing} has no compiled kernels (give it `kernels`, "

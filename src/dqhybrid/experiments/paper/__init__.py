@@ -73,6 +73,7 @@ for _module in sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.na
 # The experiments beyond the paper register after the paper's (the report's order).
 importlib.import_module("dqhybrid.experiments.dynamics")
 importlib.import_module("dqhybrid.experiments.tracking")
+importlib.import_module("dqhybrid.experiments.torque")
 
 #: The printed noise number of each shipped experiment with Monte Carlo, and what the text says it is.
 NOISE_READINGS = {

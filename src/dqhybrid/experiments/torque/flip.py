@@ -1,0 +1,142 @@
+r"""Tracking at the torque level: a pose path that turns the hand through more than half a turn.
+
+The target ``x_d(t)`` starts a rotation of 3.04 rad from the hand (``eta_e(0) =
++0.05``) and turns about its own z axis at 1.75 rad/s, 3.5 rad (200 degrees) in
+2 s, under the noise ``eta + N(0, 0.1^2)``; every law adds the path's feed-forward.
+Near ``eta_e = 0`` the memoryless laws (the shortest-path law of a ``mju_subQuat``
+user; the wrench law with ``delta = 0``) flip the direction they turn the hand with
+the noise, and the hybrid laws keep theirs. Per seed: switches, joint-torque sign
+reversals, tracking RMS (the error's rotation angle and translation over the run)
+and saturations. See ``docs/reproduction.md`` and ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from dqhybrid.experiments.claims import claim
+from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
+from dqhybrid.experiments.paper._shared import CALM, CHATTERING, FRACTION, percent
+from dqhybrid.experiments.torque._common import STRUCTURES, arm_run, cell_of, mc_backend, mc_stats, run_cells
+
+__all__ = ["TorqueFlip", "CELLS", "N_SEEDS"]
+
+#: The cells: structure.law -> scenario file.
+CELLS = {
+    "ct.hybrid": "torque_flip_hybrid",
+    "ct.shortest_path": "torque_flip_shortest_path",
+    "tsid.hybrid": "torque_flip_wrench_hybrid",
+    "tsid.discontinuous": "torque_flip_wrench_discontinuous",
+}
+#: Seeds per cell (full run, quick run): fewer than the settings' n_seeds (each seed is 2 s of the arm).
+N_SEEDS = (40, 12)
+
+_PAIRS = (("ct", "shortest_path"), ("tsid", "discontinuous"))
+
+
+@register_experiment
+class TorqueFlip(Experiment):
+    """Tracking a path through more than half a turn: the memoryless laws flip direction under noise."""
+
+    name = "torque_flip"
+    title = "Tracking at the torque level: a pose path through more than half a turn"
+    label = "T7"
+    section = "torque"
+    scenarios = tuple(CELLS.values())
+
+    def n_ticks(self, settings: PaperSettings) -> int:
+        return 2
+
+    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+        scns = {k: self.load(v) for k, v in CELLS.items()}
+        n = N_SEEDS[1] if settings.quick else N_SEEDS[0]
+        backend = mc_backend(settings.quick)
+        raw = run_cells({k: cell_of(s, settings.seed) for k, s in scns.items()}, n, backend)
+        measured: dict[str, Any] = {k: mc_stats(r) for k, r in raw.items()}
+        tick()
+        series: dict[str, Any] = {}
+        for key in CELLS:
+            _, series[key] = arm_run(scns[key], seed=settings.seed)
+        tick()
+        first = scns["ct.hybrid"]
+        ref = dict(first.reference.params)
+        return self.result(
+            "ok",
+            {
+                "robot": first.plant.robot,
+                "structures": {"ct": STRUCTURES["body_twist"], "tsid": STRUCTURES["wrench"]},
+                "horizon_s": first.horizon,
+                "period_s": first.sampling.period,
+                "n_seeds": n,
+                "reference": {"kind": first.reference.kind, "twist": list(ref["twist"]), "start": list(ref["start"])},
+                "noise": f"eta_gaussian std = {dict(first.noise.params)['std']:g}",
+                "monte_carlo_backend": backend,
+                "controllers": {k: dict(s.controller.params) for k, s in scns.items()},
+                "torque_figure_runs": list(CELLS),
+                "animate_runs": ["ct.hybrid", "ct.shortest_path"],
+            },
+            measured,
+            series,
+        )
+
+    def tables(self, result: ExperimentResult) -> list[str]:
+        rows = [
+            "",
+            "| structure.law | switches (median, max) | torque reversals (median) | rotation RMS (rad) | "
+            "translation RMS (m) | saturated samples (all seeds) | final eta (median) |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for key, m in result.measured.items():
+            rows.append(
+                f"| {key} | {m['switches_median']:g}, {m['switches_max']:g} | {m['torque_reversals_median']:g} | "
+                f"{m['rotation_rms_median']:.3f} | {m['translation_rms_median']:.2g} | "
+                f"{m['saturated_samples_total']} | {m['final_eta_median']:.3f} |"
+            )
+        return rows
+
+    def statements(self) -> dict[str, str]:
+        return {
+            "TQ7a": f"On a path through more than half a turn, from eta_e = 0.05 under noise, the memoryless law "
+            f"flips the direction it turns the hand ({CHATTERING} in >= {percent(FRACTION)} of seeds) and the "
+            f"hybrid law does not ({CALM} in >= {percent(FRACTION)}), in both structures",
+            "TQ7b": "The flips reach the joints: the memoryless law's median count of joint-torque sign reversals "
+            "exceeds the hybrid law's, in both structures",
+        }
+
+    def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
+        me = result.measured
+        st = self.statements()
+        period = result.settings["period_s"]
+        out = []
+        for s, law in _PAIRS:
+            h, m = me[f"{s}.hybrid"], me[f"{s}.{law}"]
+            out.append(
+                claim(
+                    "TQ7a",
+                    self.name,
+                    st["TQ7a"],
+                    {"hybrid.frac_calm": h["frac_calm"], f"{law}.frac_chattering": m["frac_chattering"]},
+                    [
+                        {"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION},
+                        {"left": f"{law}.frac_chattering", "op": ">=", "right": FRACTION},
+                    ],
+                    reading=s,
+                    period=period,
+                )
+            )
+            out.append(
+                claim(
+                    "TQ7b",
+                    self.name,
+                    st["TQ7b"],
+                    {
+                        "hybrid.reversals": h["torque_reversals_median"],
+                        f"{law}.reversals": m["torque_reversals_median"],
+                    },
+                    [{"left": f"{law}.reversals", "op": ">", "right": "hybrid.reversals"}],
+                    reading=s,
+                    period=period,
+                )
+            )
+        return out
