@@ -146,7 +146,13 @@ def test_registration_is_checked():
 
 
 @pytest.mark.parametrize(
-    "first", ["dqhybrid.experiments.dynamics.mst", "dqhybrid.experiments.tracking", "dqhybrid.experiments.paper"]
+    "first",
+    [
+        "dqhybrid.experiments.dynamics.mst",
+        "dqhybrid.experiments.tracking",
+        "dqhybrid.experiments.torque.flip",
+        "dqhybrid.experiments.paper",
+    ],
 )
 def test_the_report_order_does_not_depend_on_what_is_imported_first(first):
     import subprocess
@@ -156,4 +162,15 @@ def test_the_report_order_does_not_depend_on_what_is_imported_first(first):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     names = eval(out)  # noqa: S307 - a list of names printed by the line above
     assert names[:7] == ["exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap"]
-    assert names[7:] == ["mst", "spacecraft", "dyn_robustness", "tracking", "chaser", "comau_waypoints"]
+    assert names[7:] == [
+        "mst",
+        "spacecraft",
+        "dyn_robustness",
+        "tracking",
+        "chaser",
+        "comau_waypoints",
+        "torque_hold",
+        "torque_chatter",
+        "torque_flip",
+        "torque_disturbance",
+    ]

@@ -13,6 +13,7 @@ from dqhybrid.experiments.paper import EXPERIMENTS
 
 OPS = {">=": operator.ge, ">": operator.gt, "<=": operator.le, "<": operator.lt, "==": operator.eq}
 EXPECTED_CLAIMS = {
+    *(f"TQ{n}{x}" for n in (5, 6, 7, 8) for x in "ab"),
     "C1a",
     "C1b",
     "C1c",
@@ -89,6 +90,8 @@ def test_report_structure(quick):
             from dqhybrid.experiments.tracking.kinematic import GAINS
 
             assert c["reading"] in GAINS
+        elif c["id"].startswith("TQ") and c["id"] != "TQ5a" and c["id"] != "TQ5b":  # the two control structures
+            assert c["reading"] in ("ct", "tsid")
         else:
             assert c["reading"] in (None, "variance", "std")
     assert {c["reading"] for c in doc["claims"] if c["id"] == "MST1"} == {"crassidis", "hsl"}
@@ -112,10 +115,16 @@ def test_report_structure(quick):
             "tracking",
             "chaser",
             "comau_waypoints",
+            "torque_hold",
+            "torque_chatter",
+            "torque_flip",
+            "torque_disturbance",
         )
     }
     md = (out / "report.md").read_text(encoding="utf-8")
     assert md.index("## Experiments") < md.index("## Beyond the paper: dynamics") < md.index("## Ambiguities")
+    assert md.index("## Beyond the paper: tracking") < md.index("## Beyond the paper: torque-level manipulator")
+    assert "| tsid.hybrid_offset | 0.01 |" in md  # the torque-level hold's table
     assert "| continuous | -q0 |" in md  # the spacecraft's table: rotation, torque, force, settling time
 
 

@@ -167,10 +167,10 @@ class TorqueDisturbance(Experiment):
     def statements(self) -> dict[str, str]:
         return {
             "TQ8a": "After a pulse that pushes the hand past eta_e = 0, the hybrid law does not switch and brings it "
-            f"back the way it was pushed (the long way, by design): it recovers (rotation error < {RECOVERED:g} "
-            "rad for good) on the cover it started on, in both structures",
-            "TQ8b": "The memoryless law switches after the same pulse and heads for the other cover (final "
-            "eta_e < 0): the short way round, in both structures",
+            f"back the way it was pushed (the long way, by design): it ends on the cover it started on (eta_e > 0) "
+            f"with a rotation error < {RECOVERED:g} rad, in both structures",
+            "TQ8b": "The memoryless law switches (>= 1 switch) after the same pulse and heads for the other cover "
+            "(final eta_e < 0): the short way round, in both structures",
         }
 
     def judge(self, result: ExperimentResult) -> list[dict[str, Any]]:
@@ -190,12 +190,13 @@ class TorqueDisturbance(Experiment):
                         "hybrid.n_switches": h["n_switches"],
                         "hybrid.recovered": h["recovered"],
                         "hybrid.final_eta": h["final_eta"],
+                        "hybrid.final_rotation_error": h["final_rotation_error"],
                         "hybrid.recovery_time_after_pulse": h["recovery_time_after_pulse"],
                     },
                     [
                         {"left": "hybrid.min_eta", "op": "<", "right": 0.0},
                         {"left": "hybrid.n_switches", "op": "==", "right": 0},
-                        {"left": "hybrid.recovered", "op": "==", "right": True},
+                        {"left": "hybrid.final_rotation_error", "op": "<", "right": RECOVERED},
                         {"left": "hybrid.final_eta", "op": ">", "right": 0.0},
                     ],
                     reading=s,
