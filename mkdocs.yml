@@ -83,6 +83,7 @@ nav:
       - A manipulator run and its GIF: tutorials/manipulator.py
       - The dynamic level: tutorials/dynamics.py
       - Tracking a moving reference: tutorials/tracking.py
+      - "The Panda at the torque level": tutorials/torque.py
   - Reproduction:
       - How the experiments are run: reproduction.md
       - "Report of a quick run": reproduction/report.md
