@@ -11,13 +11,14 @@ series (``t``, ``eta``, ``h``, ``lyapunov``, ``ee_rotation``, ``tau``, ``t_tau``
   (``tau_j / tau_max,j``; the limits are the lines at +-1);
 * :func:`fig_torque_lyapunov`: ``eta``, ``h`` and the paper's Lyapunov value ``V``.
 
-The animations are MuJoCo's off-screen renders (:func:`dqhybrid.plots.mujoco_render.render_mujoco`,
+The animations are GIFs (and MP4s where ffmpeg exists) of MuJoCo's off-screen renders (:func:`dqhybrid.plots.mujoco_render.render_mujoco`,
 with the target frame drawn), or the matplotlib skeleton where there is no GL (a
 warning says why). See ``docs/reproduction.md`` and ``docs/conventions.md``.
 """
 
 from __future__ import annotations
 
+import shutil
 import warnings
 from collections.abc import Iterable
 from pathlib import Path
@@ -139,10 +140,13 @@ def animate_torque(res: ExperimentResult, out_dir: str | Path, keys: Iterable[st
         x_d = np.asarray(ser["x_d"])
         x_d = x_d[::every] if x_d.ndim == 2 else x_d
         p = Path(out_dir) / f"{res.name}_{key.replace('.', '_')}.gif"
-        out = render_mujoco(state[::every] if x_d.ndim == 1 else state[::every][: len(x_d)], p, x_d=x_d, fps=12)
+        frames = state[::every] if x_d.ndim == 1 else state[::every][: len(x_d)]
+        out = render_mujoco(frames, p, x_d=x_d, fps=12)
         if out.renderer != "mujoco":
             warnings.warn(f"{p.name}: drawn with matplotlib, not MuJoCo: {out.reason}", RuntimeWarning, stacklevel=2)
         paths.append(Path(out.path))
+        if out.renderer == "mujoco" and shutil.which("ffmpeg"):  # and a video where ffmpeg exists
+            paths.append(Path(render_mujoco(frames, p.with_suffix(".mp4"), x_d=x_d, fps=12).path))
     return paths
 
 
