@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from dqhybrid.experiments.paper import EXPERIMENTS
-from dqhybrid.experiments.torque._common import REVERSAL_BAND, cell_of, mc_stats, run_cells, torque_reversals
+from dqhybrid.experiments.torque._common import cell_of, mc_stats, run_cells
+from dqhybrid.montecarlo.trials import REVERSAL_BAND, torque_reversals, torque_trials
 
 
 def test_reversals_count_sign_changes_outside_the_band():
@@ -43,19 +44,17 @@ def test_monte_carlo_cells_do_not_depend_on_the_backend(cells):
     procs = run_cells(cells, 4, "processes")
     for key in cells:
         for m in local[key]:
-            assert np.array_equal(local[key][m], procs[key][m]), (key, m)
+            assert np.array_equal(local[key][m], procs[key][m], equal_nan=True), (key, m)
     assert local["wrench"]["n_switches"].shape == (4,)
     s = mc_stats(local["wrench"])
     assert s["n_seeds"] == 4 and 0.0 <= s["frac_calm"] <= 1.0
 
 
 def test_one_trial_alone_equals_the_same_trial_in_its_cell(cells):
-    from dqhybrid.experiments.torque._common import trial_metrics
-
-    all4 = trial_metrics(np.arange(4), **cells["hybrid"])
-    one = trial_metrics(np.array([2]), **cells["hybrid"])
+    all4 = torque_trials(np.arange(4), **cells["hybrid"])
+    one = torque_trials(np.array([2]), **cells["hybrid"])
     for m in all4:
-        assert all4[m][2] == one[m][0], m
+        assert np.array_equal(all4[m][2], one[m][0], equal_nan=True), m
 
 
 def test_the_pulse_run_continues_the_law_with_its_memory():

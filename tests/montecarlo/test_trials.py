@@ -102,7 +102,19 @@ def test_torque_trials_are_bit_identical_on_every_backend():
     print("torque_trials, 4 trials of 30 ms at 1 ms:", {k: f"{v:.2f} s" for k, v in times.items()})
     ref = runs["local"]
     assert sorted(ref) == sorted(
-        ["trial", "n_switches", "convergence_time", "final_eta", "torque_tv", "torque_l2", "saturations"]
+        [
+            "trial",
+            "n_switches",
+            "convergence_time",
+            "final_eta",
+            "torque_tv",
+            "torque_l2",
+            "saturations",
+            "torque_reversals",
+            "rotation_rms",
+            "translation_rms",
+            "ee_rotation_travelled",
+        ]
     )
     assert all(v.shape == (4,) for v in ref.values())
     assert ref["trial"].tolist() == [0, 1, 2, 3]

@@ -19,7 +19,7 @@ from typing import Any
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import CALM, CHATTERING, FRACTION, percent
-from dqhybrid.experiments.torque._common import STRUCTURES, arm_run, cell_of, mc_backend, mc_stats, run_cells
+from dqhybrid.experiments.torque._common import arm_run, base_settings, cell_of, mc_backend, mc_stats, run_cells
 
 __all__ = ["TorqueChatter", "CELLS", "TV_RATIO"]
 
@@ -63,19 +63,16 @@ class TorqueChatter(Experiment):
         first = scns["ct.hybrid"]
         return self.result(
             "ok",
-            {
-                "robot": first.plant.robot,
-                "structures": {"ct": STRUCTURES["body_twist"], "tsid": STRUCTURES["wrench"]},
-                "horizon_s": first.horizon,
-                "period_s": first.sampling.period,
-                "n_seeds": settings.n_seeds,
-                "noise": f"eta_gaussian std = {dict(first.noise.params)['std']:g}",
-                "initial_eta_e": 0.05,
-                "monte_carlo_backend": backend,
-                "controllers": {k: dict(s.controller.params) for k, s in scns.items()},
-                "torque_figure_runs": ["ct.hybrid", "ct.discontinuous", "tsid.hybrid", "tsid.discontinuous"],
-                "animate_runs": [],
-            },
+            base_settings(
+                first,
+                n_seeds=settings.n_seeds,
+                noise=f"eta_gaussian std = {dict(first.noise.params)['std']:g}",
+                initial_eta_e=0.05,
+                monte_carlo_backend=backend,
+                controllers={k: dict(s.controller.params) for k, s in scns.items()},
+                torque_figure_runs=["ct.hybrid", "ct.discontinuous", "tsid.hybrid", "tsid.discontinuous"],
+                animate_runs=[],
+            ),
             measured,
             series,
         )
@@ -89,8 +86,8 @@ class TorqueChatter(Experiment):
         ]
         for key, m in result.measured.items():
             rows.append(
-                f"| {key} | {m['switches_median']:g}, {m['switches_max']:g} | {m['torque_total_variation_median']:.4g} | "
-                f"{m['torque_reversals_median']:g} | {m['saturated_samples_total']} | {m['final_eta_median']:.3f} |"
+                f"| {key} | {m['switches_median']:g}, {m['switches_max']:g} | {m['torque_tv_median']:.4g} | "
+                f"{m['torque_reversals_median']:g} | {m['saturations_total']} | {m['final_eta_median']:.3f} |"
             )
         return rows
 
@@ -111,12 +108,12 @@ class TorqueChatter(Experiment):
         for s, laws in _PAIRS:
             m1: dict[str, Any] = {"hybrid.frac_calm": me[f"{s}.hybrid"]["frac_calm"]}
             rules1: list[dict[str, Any]] = [{"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION}]
-            m2: dict[str, Any] = {"hybrid.tv": me[f"{s}.hybrid"]["torque_total_variation_median"]}
+            m2: dict[str, Any] = {"hybrid.tv": me[f"{s}.hybrid"]["torque_tv_median"]}
             rules2: list[dict[str, Any]] = []
             for law in laws:
                 m1[f"{law}.frac_chattering"] = me[f"{s}.{law}"]["frac_chattering"]
                 rules1.append({"left": f"{law}.frac_chattering", "op": ">=", "right": FRACTION})
-                m2[f"{law}.tv_ratio"] = me[f"{s}.{law}"]["torque_total_variation_median"] / max(m2["hybrid.tv"], 1e-300)
+                m2[f"{law}.tv_ratio"] = me[f"{s}.{law}"]["torque_tv_median"] / max(m2["hybrid.tv"], 1e-300)
                 rules2.append({"left": f"{law}.tv_ratio", "op": ">=", "right": TV_RATIO})
             out.append(claim("TQ6a", self.name, st["TQ6a"], m1, rules1, reading=s, period=period))
             out.append(claim("TQ6b", self.name, st["TQ6b"], m2, rules2, reading=s, period=period))

@@ -24,14 +24,13 @@ import numpy as np
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.torque._common import (
-    STRUCTURES,
+    base_settings,
     cell_of,
-    gravity_torques,
     lyapunov_values,
     rotation_error,
     step_rotations,
-    torque_reversals,
 )
+from dqhybrid.montecarlo.trials import gravity_torques, torque_reversals
 
 __all__ = ["TorqueDisturbance", "RUNS", "PULSE_DURATION", "RECOVERED"]
 
@@ -90,7 +89,7 @@ def pulse_run(scn: Any, seed: int) -> tuple[dict[str, Any], dict[str, Any]]:
         "ee_rotation_after_pulse": float(np.sum(step[k:])),
         "joint_limit_samples": int(np.sum(plant.limit_violations(x))),
         "torque_effort": float(np.sqrt(c["period"] * np.sum(tau * tau))),
-        "torque_reversals": torque_reversals(tau - gravity_torques(plant, x[:-1, :n]), plant.torque_limits),
+        "torque_reversals": torque_reversals(tau - gravity_torques(x[:-1, :n]), plant.torque_limits),
         "torque_saturated_samples": int(np.sum(np.any(np.abs(cmd) > plant.torque_limits, axis=-1))),
         "pulse_torque": list(plant.external_wrench[3:]),
     }
@@ -132,18 +131,15 @@ class TorqueDisturbance(Experiment):
         first = self.load(RUNS["ct.hybrid"])
         return self.result(
             "ok",
-            {
-                "robot": first.plant.robot,
-                "structures": {"ct": STRUCTURES["body_twist"], "tsid": STRUCTURES["wrench"]},
-                "horizon_s": first.horizon,
-                "period_s": first.sampling.period,
-                "pulse_duration_s": PULSE_DURATION,
-                "pulse": "a constant torque about the world z axis (the hand's -z) on the hand, MuJoCo's xfrc_applied",
-                "recovered_below_rad": RECOVERED,
-                "controllers": {k: dict(self.load(v).controller.params) for k, v in RUNS.items()},
-                "torque_figure_runs": list(RUNS),
-                "animate_runs": ["ct.hybrid", "ct.shortest_path"],
-            },
+            base_settings(
+                first,
+                pulse_duration_s=PULSE_DURATION,
+                pulse="a constant torque about the world z axis (the hand's -z) on the hand, MuJoCo's xfrc_applied",
+                recovered_below_rad=RECOVERED,
+                controllers={k: dict(self.load(v).controller.params) for k, v in RUNS.items()},
+                torque_figure_runs=list(RUNS),
+                animate_runs=["ct.hybrid", "ct.shortest_path"],
+            ),
             measured,
             series,
         )

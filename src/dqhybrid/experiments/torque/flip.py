@@ -18,7 +18,7 @@ from typing import Any
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import CALM, CHATTERING, FRACTION, percent
-from dqhybrid.experiments.torque._common import STRUCTURES, arm_run, cell_of, mc_backend, mc_stats, run_cells
+from dqhybrid.experiments.torque._common import arm_run, base_settings, cell_of, mc_backend, mc_stats, run_cells
 
 __all__ = ["TorqueFlip", "CELLS", "N_SEEDS"]
 
@@ -63,19 +63,16 @@ class TorqueFlip(Experiment):
         ref = dict(first.reference.params)
         return self.result(
             "ok",
-            {
-                "robot": first.plant.robot,
-                "structures": {"ct": STRUCTURES["body_twist"], "tsid": STRUCTURES["wrench"]},
-                "horizon_s": first.horizon,
-                "period_s": first.sampling.period,
-                "n_seeds": n,
-                "reference": {"kind": first.reference.kind, "twist": list(ref["twist"]), "start": list(ref["start"])},
-                "noise": f"eta_gaussian std = {dict(first.noise.params)['std']:g}",
-                "monte_carlo_backend": backend,
-                "controllers": {k: dict(s.controller.params) for k, s in scns.items()},
-                "torque_figure_runs": list(CELLS),
-                "animate_runs": ["ct.hybrid", "ct.shortest_path"],
-            },
+            base_settings(
+                first,
+                n_seeds=n,
+                reference={"kind": first.reference.kind, "twist": list(ref["twist"]), "start": list(ref["start"])},
+                noise=f"eta_gaussian std = {dict(first.noise.params)['std']:g}",
+                monte_carlo_backend=backend,
+                controllers={k: dict(s.controller.params) for k, s in scns.items()},
+                torque_figure_runs=list(CELLS),
+                animate_runs=["ct.hybrid", "ct.shortest_path"],
+            ),
             measured,
             series,
         )
@@ -91,7 +88,7 @@ class TorqueFlip(Experiment):
             rows.append(
                 f"| {key} | {m['switches_median']:g}, {m['switches_max']:g} | {m['torque_reversals_median']:g} | "
                 f"{m['rotation_rms_median']:.3f} | {m['translation_rms_median']:.2g} | "
-                f"{m['saturated_samples_total']} | {m['final_eta_median']:.3f} |"
+                f"{m['saturations_total']} | {m['final_eta_median']:.3f} |"
             )
         return rows
 

@@ -19,7 +19,7 @@ from typing import Any
 
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.torque._common import STRUCTURES, arm_run
+from dqhybrid.experiments.torque._common import arm_run, base_settings
 
 __all__ = ["TorqueHold", "RUNS", "OFFSET_ANGLE", "HOLD_TOL", "FULL_TURN_SLACK", "SHORT_WAY"]
 
@@ -75,17 +75,14 @@ class TorqueHold(Experiment):
         first = self.load(RUNS["ct.hybrid"])
         return self.result(
             "ok",
-            {
-                "robot": first.plant.robot,
-                "structures": {"ct": STRUCTURES["body_twist"], "tsid": STRUCTURES["wrench"]},
-                "horizon_s": first.horizon,
-                "period_s": first.sampling.period,
-                "initial_joints": list(first.plant.initial_joints),  # type: ignore[arg-type]
-                "offset_angle_rad": OFFSET_ANGLE,
-                "controllers": {k: dict(self.load(v).controller.params) for k, v in RUNS.items()},
-                "torque_figure_runs": ["ct.pseudoinverse", "ct.continuous", "tsid.continuous", "ct.hybrid_offset"],
-                "animate_runs": ["ct.continuous", "tsid.continuous", "ct.hybrid_offset"],
-            },
+            base_settings(
+                first,
+                initial_joints=list(first.plant.initial_joints),  # type: ignore[arg-type]
+                offset_angle_rad=OFFSET_ANGLE,
+                controllers={k: dict(self.load(v).controller.params) for k, v in RUNS.items()},
+                torque_figure_runs=["ct.pseudoinverse", "ct.continuous", "tsid.continuous", "ct.hybrid_offset"],
+                animate_runs=["ct.continuous", "tsid.continuous", "ct.hybrid_offset"],
+            ),
             measured,
             series,
         )
