@@ -282,8 +282,10 @@ def _golden_machine_matches():
     from pathlib import Path
 
     import llvmlite.binding as ll
+    import mujoco
     import numba
     import numpy
+    import pinocchio
 
     meta = json.loads((Path(__file__).resolve().parents[2] / "benchmarks/golden/machine.json").read_text())
     feats = ll.get_host_cpu_features()
@@ -293,8 +295,10 @@ def _golden_machine_matches():
         "avx512f": bool(feats.get("avx512f")),
         "numpy": numpy.__version__,
         "numba": numba.__version__,
+        "mujoco": mujoco.__version__,  # the torque-level experiments' physics and dynamics
+        "pinocchio": pinocchio.__version__,
     }
-    differ = {k: (meta[k], v) for k, v in here.items() if meta[k] != v}
+    differ = {k: (meta.get(k), v) for k, v in here.items() if meta.get(k) != v}
     return differ
 
 

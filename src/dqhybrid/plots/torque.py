@@ -141,12 +141,14 @@ def animate_torque(res: ExperimentResult, out_dir: str | Path, keys: Iterable[st
         x_d = x_d[::every] if x_d.ndim == 2 else x_d
         p = Path(out_dir) / f"{res.name}_{key.replace('.', '_')}.gif"
         frames = state[::every] if x_d.ndim == 1 else state[::every][: len(x_d)]
-        out = render_mujoco(frames, p, x_d=x_d, fps=12)
+        out = render_mujoco(frames, p, x_d=x_d, fps=12, width=360, height=270)
         if out.renderer != "mujoco":
             warnings.warn(f"{p.name}: drawn with matplotlib, not MuJoCo: {out.reason}", RuntimeWarning, stacklevel=2)
         paths.append(Path(out.path))
         if out.renderer == "mujoco" and shutil.which("ffmpeg"):  # and a video where ffmpeg exists
-            paths.append(Path(render_mujoco(frames, p.with_suffix(".mp4"), x_d=x_d, fps=12).path))
+            paths.append(
+                Path(render_mujoco(frames, p.with_suffix(".mp4"), x_d=x_d, fps=12, width=360, height=270).path)
+            )
     return paths
 
 
@@ -191,6 +193,8 @@ register_figures(
         "Joint torques of seed 0 as fractions of their limits (dashed): the memoryless laws' switches show as "
         "torque chattering (TQ6b).",
     ),
+    animate=animate_torque,
+    animation_caption=_ANIMATION,
 )
 register_figures(
     "torque_flip",

@@ -71,7 +71,7 @@ class TorqueChatter(Experiment):
                 monte_carlo_backend=backend,
                 controllers={k: dict(s.controller.params) for k, s in scns.items()},
                 torque_figure_runs=["ct.hybrid", "ct.discontinuous", "tsid.hybrid", "tsid.discontinuous"],
-                animate_runs=[],
+                animate_runs=["ct.discontinuous"],
             ),
             measured,
             series,

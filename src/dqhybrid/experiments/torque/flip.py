@@ -30,7 +30,7 @@ CELLS = {
     "tsid.discontinuous": "torque_flip_wrench_discontinuous",
 }
 #: Seeds per cell (full run, quick run): fewer than the settings' n_seeds (each seed is 2 s of the arm).
-N_SEEDS = (40, 12)
+N_SEEDS = (24, 12)
 
 _PAIRS = (("ct", "shortest_path"), ("tsid", "discontinuous"))
 
@@ -71,7 +71,7 @@ class TorqueFlip(Experiment):
                 monte_carlo_backend=backend,
                 controllers={k: dict(s.controller.params) for k, s in scns.items()},
                 torque_figure_runs=list(CELLS),
-                animate_runs=["ct.hybrid", "ct.shortest_path"],
+                animate_runs=["ct.shortest_path"],
             ),
             measured,
             series,

@@ -81,7 +81,7 @@ class TorqueHold(Experiment):
                 offset_angle_rad=OFFSET_ANGLE,
                 controllers={k: dict(self.load(v).controller.params) for k, v in RUNS.items()},
                 torque_figure_runs=["ct.pseudoinverse", "ct.continuous", "tsid.continuous", "ct.hybrid_offset"],
-                animate_runs=["ct.continuous", "tsid.continuous", "ct.hybrid_offset"],
+                animate_runs=["ct.continuous", "ct.hybrid_offset"],
             ),
             measured,
             series,
