@@ -85,7 +85,12 @@ tsid = arm.with_input("wrench")
 law = HybridPoseWrench(c=10.0, k_p=10.0, k_omega=6.0, k_v=6.0, delta=0.4)
 sol = simulate(tsid, law, x0, 2.0, period=0.001, reference=target)
 commanded, applied = tsid.joint_torques(sol.x[:-1], sol.u)
-print("final eta", round(float(sol.error[-1, 0]), 4), "; saturated samples", int(np.sum(np.any(np.abs(commanded) > tsid.torque_limits, axis=-1))))
+print(
+    "final eta",
+    round(float(sol.error[-1, 0]), 4),
+    "; saturated samples",
+    int(np.sum(np.any(np.abs(commanded) > tsid.torque_limits, axis=-1))),
+)
 
 # %% [markdown]
 # `dqhybrid reproduce` runs four experiments of this kind (section "Beyond the paper:
