@@ -23,6 +23,8 @@ __all__ = [
     "base_settings",
     "MC_METRICS",
     "cell_trials",
+    "run_monte_carlo",
+    "calm_against_chattering",
     "cell_of",
     "run_cells",
     "mc_stats",
@@ -175,6 +177,56 @@ def cell_of(scn: Any, seed: int) -> dict[str, Any]:
         "period": scn.sampling.period,
         "seed": seed,
     }
+
+
+def run_monte_carlo(
+    exp: Any,
+    cells: dict[str, str],
+    settings: Any,
+    tick: Any,
+    *,
+    n_seeds: int,
+    figure_runs: list[str],
+    animate_runs: list[str],
+    **more: Any,
+) -> Any:
+    """The run of a Monte Carlo torque experiment: ``n_seeds`` trials of every cell (scenario files
+    ``cells``), their statistics (:func:`mc_stats`), the figure runs at the root seed, and the result
+    with :func:`base_settings` and ``more``."""
+    scns = {k: exp.load(v) for k, v in cells.items()}
+    backend = mc_backend(settings.quick)
+    raw = run_cells({k: cell_of(s, settings.seed) for k, s in scns.items()}, n_seeds, backend)
+    measured: dict[str, Any] = {k: mc_stats(r) for k, r in raw.items()}
+    tick()
+    series: dict[str, Any] = {key: arm_run(scns[key], seed=settings.seed)[1] for key in figure_runs}
+    tick()
+    first = scns[next(iter(cells))]
+    info = base_settings(
+        first,
+        n_seeds=n_seeds,
+        noise=f"eta_gaussian std = {dict(first.noise.params)['std']:g}",
+        **more,
+        monte_carlo_backend=backend,
+        controllers={k: dict(s.controller.params) for k, s in scns.items()},
+        torque_figure_runs=figure_runs,
+        animate_runs=animate_runs,
+    )
+    return exp.result("ok", info, measured, series)
+
+
+def calm_against_chattering(
+    cid: str, exp: Any, statement: str, stats: dict[str, Any], structure: str, laws: Any, period: float
+) -> dict[str, Any]:
+    """The claim "the hybrid law is calm and each memoryless law of ``laws`` chatters" in ``structure``."""
+    from dqhybrid.experiments.claims import claim
+    from dqhybrid.experiments.paper._shared import FRACTION
+
+    m: dict[str, Any] = {"hybrid.frac_calm": stats[f"{structure}.hybrid"]["frac_calm"]}
+    rules: list[dict[str, Any]] = [{"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION}]
+    for law in laws:
+        m[f"{law}.frac_chattering"] = stats[f"{structure}.{law}"]["frac_chattering"]
+        rules.append({"left": f"{law}.frac_chattering", "op": ">=", "right": FRACTION})
+    return claim(cid, exp.name, statement, m, rules, reading=structure, period=period)
 
 
 def mc_stats(r: dict[str, NDArray[Any]]) -> dict[str, Any]:

@@ -14,12 +14,12 @@ saturations. See ``docs/reproduction.md`` and ``docs/conventions.md``.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import CALM, CHATTERING, FRACTION, percent
-from dqhybrid.experiments.torque._common import arm_run, base_settings, cell_of, mc_backend, mc_stats, run_cells
+from dqhybrid.experiments.torque._common import calm_against_chattering, run_monte_carlo
 
 __all__ = ["TorqueChatter", "CELLS", "TV_RATIO"]
 
@@ -51,30 +51,19 @@ class TorqueChatter(Experiment):
         return 2
 
     def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
-        scns = {k: self.load(v) for k, v in CELLS.items()}
-        backend = mc_backend(settings.quick)
-        raw = run_cells({k: cell_of(s, settings.seed) for k, s in scns.items()}, settings.n_seeds, backend)
-        measured: dict[str, Any] = {k: mc_stats(r) for k, r in raw.items()}
-        tick()
-        series: dict[str, Any] = {}
-        for key in ("ct.hybrid", "ct.discontinuous", "tsid.hybrid", "tsid.discontinuous"):  # seed 0, for the figures
-            _, series[key] = arm_run(scns[key], seed=settings.seed)
-        tick()
-        first = scns["ct.hybrid"]
-        return self.result(
-            "ok",
-            base_settings(
-                first,
+        figure_runs = ["ct.hybrid", "ct.discontinuous", "tsid.hybrid", "tsid.discontinuous"]
+        return cast(
+            ExperimentResult,
+            run_monte_carlo(
+                self,
+                CELLS,
+                settings,
+                tick,
                 n_seeds=settings.n_seeds,
-                noise=f"eta_gaussian std = {dict(first.noise.params)['std']:g}",
-                initial_eta_e=0.05,
-                monte_carlo_backend=backend,
-                controllers={k: dict(s.controller.params) for k, s in scns.items()},
-                torque_figure_runs=["ct.hybrid", "ct.discontinuous", "tsid.hybrid", "tsid.discontinuous"],
+                figure_runs=figure_runs,
                 animate_runs=["ct.discontinuous"],
+                initial_eta_e=0.05,
             ),
-            measured,
-            series,
         )
 
     def tables(self, result: ExperimentResult) -> list[str]:
@@ -106,15 +95,11 @@ class TorqueChatter(Experiment):
         period = result.settings["period_s"]
         out = []
         for s, laws in _PAIRS:
-            m1: dict[str, Any] = {"hybrid.frac_calm": me[f"{s}.hybrid"]["frac_calm"]}
-            rules1: list[dict[str, Any]] = [{"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION}]
             m2: dict[str, Any] = {"hybrid.tv": me[f"{s}.hybrid"]["torque_tv_median"]}
             rules2: list[dict[str, Any]] = []
             for law in laws:
-                m1[f"{law}.frac_chattering"] = me[f"{s}.{law}"]["frac_chattering"]
-                rules1.append({"left": f"{law}.frac_chattering", "op": ">=", "right": FRACTION})
                 m2[f"{law}.tv_ratio"] = me[f"{s}.{law}"]["torque_tv_median"] / max(m2["hybrid.tv"], 1e-300)
                 rules2.append({"left": f"{law}.tv_ratio", "op": ">=", "right": TV_RATIO})
-            out.append(claim("TQ6a", self.name, st["TQ6a"], m1, rules1, reading=s, period=period))
+            out.append(calm_against_chattering("TQ6a", self, st["TQ6a"], me, s, laws, period))
             out.append(claim("TQ6b", self.name, st["TQ6b"], m2, rules2, reading=s, period=period))
         return out

@@ -13,12 +13,12 @@ and saturations. See ``docs/reproduction.md`` and ``docs/conventions.md``.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 from dqhybrid.experiments.claims import claim
 from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
 from dqhybrid.experiments.paper._shared import CALM, CHATTERING, FRACTION, percent
-from dqhybrid.experiments.torque._common import arm_run, base_settings, cell_of, mc_backend, mc_stats, run_cells
+from dqhybrid.experiments.torque._common import calm_against_chattering, run_monte_carlo
 
 __all__ = ["TorqueFlip", "CELLS", "N_SEEDS"]
 
@@ -49,32 +49,23 @@ class TorqueFlip(Experiment):
         return 2
 
     def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
-        scns = {k: self.load(v) for k, v in CELLS.items()}
-        n = N_SEEDS[1] if settings.quick else N_SEEDS[0]
-        backend = mc_backend(settings.quick)
-        raw = run_cells({k: cell_of(s, settings.seed) for k, s in scns.items()}, n, backend)
-        measured: dict[str, Any] = {k: mc_stats(r) for k, r in raw.items()}
-        tick()
-        series: dict[str, Any] = {}
-        for key in CELLS:
-            _, series[key] = arm_run(scns[key], seed=settings.seed)
-        tick()
-        first = scns["ct.hybrid"]
-        ref = dict(first.reference.params)
-        return self.result(
-            "ok",
-            base_settings(
-                first,
-                n_seeds=n,
-                reference={"kind": first.reference.kind, "twist": list(ref["twist"]), "start": list(ref["start"])},
-                noise=f"eta_gaussian std = {dict(first.noise.params)['std']:g}",
-                monte_carlo_backend=backend,
-                controllers={k: dict(s.controller.params) for k, s in scns.items()},
-                torque_figure_runs=list(CELLS),
+        ref = self.load(CELLS["ct.hybrid"]).reference
+        return cast(
+            ExperimentResult,
+            run_monte_carlo(
+                self,
+                CELLS,
+                settings,
+                tick,
+                n_seeds=N_SEEDS[1] if settings.quick else N_SEEDS[0],
+                figure_runs=list(CELLS),
                 animate_runs=["ct.shortest_path"],
+                reference={
+                    "kind": ref.kind,
+                    "twist": list(dict(ref.params)["twist"]),
+                    "start": list(dict(ref.params)["start"]),
+                },
             ),
-            measured,
-            series,
         )
 
     def tables(self, result: ExperimentResult) -> list[str]:
@@ -108,20 +99,7 @@ class TorqueFlip(Experiment):
         out = []
         for s, law in _PAIRS:
             h, m = me[f"{s}.hybrid"], me[f"{s}.{law}"]
-            out.append(
-                claim(
-                    "TQ7a",
-                    self.name,
-                    st["TQ7a"],
-                    {"hybrid.frac_calm": h["frac_calm"], f"{law}.frac_chattering": m["frac_chattering"]},
-                    [
-                        {"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION},
-                        {"left": f"{law}.frac_chattering", "op": ">=", "right": FRACTION},
-                    ],
-                    reading=s,
-                    period=period,
-                )
-            )
+            out.append(calm_against_chattering("TQ7a", self, st["TQ7a"], me, s, (law,), period))
             out.append(
                 claim(
                     "TQ7b",
