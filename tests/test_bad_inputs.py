@@ -276,6 +276,14 @@ ARGV_CASES: list[tuple[str, Any, str]] = [  # (id, argv or a function of tmp_pat
         ["run", "exp4_delta_095_continuous", "--out", "o", "--summary-only"],
         r"--summary-only needs sampling\.mode = 'sampled'",
     ),
+    (
+        "run-summary-hosted-too-long",  # the torque-level arm's loop keeps a trajectory's samples while it runs
+        lambda t: (
+            (t / "long.toml").write_text(mutate(TQ, scenario__horizon=1e5)),
+            ["run", str(t / "long.toml"), "--out", str(t / "o"), "--summary-only"],
+        )[1],
+        r"hosted backend keeps every sample .* above max_save_bytes",
+    ),
     ("reproduce-only-unknown", ["reproduce", "--out", "o", "--only", "exp9"], r"--only 'exp9'"),
     ("reproduce-out-proc", ["reproduce", "--out", "/proc/x", "--quick"], r"cannot write in '/proc'"),
     (

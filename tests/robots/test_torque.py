@@ -221,3 +221,12 @@ def test_pose_rate_input_is_the_pseudoinverse_law_through_the_inner_loop() -> No
     ref = ConstantPose(tuple(-franka_panda().fkm(Q0)))  # x_d = -x_m: the pseudoinverse law moves
     sol = simulate(plant, PseudoinverseControl(k=2.0), x0, 0.5, period=0.001, reference=ref)
     assert np.max(np.abs(sol.x[-1, :7] - Q0)) > 0.05
+
+
+def test_a_hosted_run_too_long_to_keep_is_refused_before_it_starts(arm: ManipulatorDynamics) -> None:
+    from dqhybrid.systems.simulate import RunTooLargeError
+
+    x0 = arm.from_joints(Q0)
+    law = HybridHysteresis(k1=2.0, k2=2.0, delta=0.4)
+    with pytest.raises(RunTooLargeError, match="hosted backend keeps every sample"):
+        simulate(arm, law, x0, 1e5, period=0.001, save="summary", max_save_bytes=1e6)

@@ -501,6 +501,14 @@ def simulate(
             if key not in _WARNED:
                 _WARNED.add(key)
                 warnings.warn(f"simulate: {note}", CompiledBackendUnavailable, stacklevel=2)
+    if use == "hosted" and save != "all":  # it keeps a trajectory's samples while that trajectory runs
+        need = saved_bytes(plant, controller, n, 1, "compiled")
+        if need > max_save_bytes:
+            raise RunTooLargeError(
+                f"the hosted backend keeps every sample of a trajectory while it runs (its summary comes from "
+                f"them): {n + 1} samples, about {_size(need)}, above max_save_bytes = {_size(max_save_bytes)}: "
+                "lengthen the period or shorten the horizon"
+            )
     lyap = getattr(controller, "lyapunov", None)
     stop = n
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported as NONFINITE, not warned
