@@ -53,6 +53,7 @@ def test_gravity_is_compensated_and_torques_are_rnea(arm: ManipulatorDynamics) -
     x0 = arm.from_joints(Q0)
     cmd, applied = arm.joint_torques(x0, np.zeros(6))
     assert np.allclose(cmd, pin.computeGeneralizedGravity(pm, pd, Q0), atol=1e-12)
+    assert np.array_equal(arm.gravity_torques(np.stack([Q0, Q0])), np.stack([cmd, cmd]))
     x1 = arm.step(x0, np.zeros(6), 0.001)
     assert np.max(np.abs(x1 - x0)) < 1e-12
 

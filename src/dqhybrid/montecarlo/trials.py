@@ -41,7 +41,6 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import contextlib
-import functools
 import math
 import os
 import signal
@@ -58,7 +57,6 @@ __all__ = [
     "map_trials",
     "torque_trials",
     "torque_reversals",
-    "gravity_torques",
     "REVERSAL_BAND",
     "TRIAL_BACKENDS",
     "SCHEDULER_TIMEOUT_S",
@@ -385,7 +383,7 @@ def torque_trials(
         out["torque_tv"][i] = np.abs(np.diff(tau, axis=0)).sum(axis=1).sum()
         out["torque_l2"][i] = math.sqrt(float((dt * (tau * tau).sum(axis=1)).sum()))
         out["saturations"][i] = int(np.count_nonzero(np.any(np.abs(commanded[:, i]) > limits, axis=-1)))
-        out["torque_reversals"][i] = torque_reversals(tau - gravity_torques(x[:-1, :n]), limits)
+        out["torque_reversals"][i] = torque_reversals(tau - plant.gravity_torques(x[:-1, :n]), limits)
         angle = 2.0 * np.arccos(np.clip(np.abs(e[:, 0]), 0.0, 1.0))
         out["rotation_rms"][i] = math.sqrt(float(np.mean(angle * angle)))
         p = translation(e, frame="body")
@@ -417,20 +415,3 @@ def torque_reversals(tau_dynamic: ArrayLike, limits: ArrayLike) -> int:
         col = s[:, j][s[:, j] != 0]
         total += int(np.sum(col[1:] != col[:-1]))
     return total
-
-
-@functools.lru_cache(maxsize=1)
-def _pinocchio() -> tuple[Any, Any]:
-    from dqhybrid.robots import pinocchio_model
-
-    pm = pinocchio_model()
-    return pm, pm.createData()
-
-
-def gravity_torques(q: ArrayLike) -> NDArray[np.float64]:
-    """``g(q_k) (K, n)``: the shipped Panda's gravity torques (Pinocchio) at joints ``q (K, n)``."""
-    import pinocchio as pin
-
-    pm, pd = _pinocchio()
-    qa = np.asarray(q, dtype=np.float64)
-    return np.array([pin.computeGeneralizedGravity(pm, pd, qk) for qk in qa]).reshape(len(qa), -1)

@@ -98,6 +98,7 @@ class _Engines:
     fkm: Callable[[NDArray[np.float64], NDArray[np.float64]], None]
     output: Any  # the torque-driven body's compiled output kernel: [x_e, xi_e] of [x_m, xi]
     last: list[Any]  # [q's bytes, J_b] of the last Jacobian (a sample asks for it twice: output, then step)
+    posture: NDArray[np.float64]  # q_0 of the wrench input's null-space term
 
 
 @PLANTS.register
@@ -161,7 +162,6 @@ class ManipulatorDynamics(Plant):
         if self._eng:
             return self._eng[0]
         import mujoco
-        import pinocchio as pin
 
         pm = pinocchio_model()
         mm = mujoco_model()
@@ -182,8 +182,8 @@ class ManipulatorDynamics(Plant):
             fkm=arm.fkm_into,
             output=compile_kernel(_SK.rigid_body_dynamics_output_kernel, "plant", "output"),
             last=[],
+            posture=np.array(NEUTRAL_POSTURES[self.robot]),
         )
-        del pin
         self._eng.append(eng)
         return eng
 
@@ -228,7 +228,16 @@ class ManipulatorDynamics(Plant):
     @property
     def posture(self) -> NDArray[np.float64]:
         """``q_0 (n,)``: the null-space posture of the wrench input."""
-        return np.array(NEUTRAL_POSTURES[self.robot])
+        return self._engines().posture.copy()
+
+    def gravity_torques(self, q: RealArrayLike) -> NDArray[np.float64]:
+        """``g(q) (..., n)``: the gravity torques (Pinocchio's ``computeGeneralizedGravity``) at joints ``q``."""
+        import pinocchio as pin
+
+        e = self._engines()
+        qa = np.asarray(q, dtype=np.float64)
+        rows = [pin.computeGeneralizedGravity(e.pin_model, e.pin_data, qk) for qk in qa.reshape(-1, self.n_joints)]
+        return np.array(rows).reshape(qa.shape)
 
     def with_input(self, kind: str) -> ManipulatorDynamics:
         if kind not in TORQUE_INPUTS:
@@ -330,7 +339,7 @@ class ManipulatorDynamics(Plant):
         J = self._jacobian(q, qd)
         a = pin.getFrameAcceleration(e.pin_model, e.pin_data, e.frame, pin.LOCAL).vector  # J_dot q_dot (lin, ang)
         kd = 2.0 * math.sqrt(self.k_posture)
-        qdd = _task_acceleration(J, lam2, np.asarray(u, dtype=np.float64), a, q, qd, self.posture, self.k_posture, kd)
+        qdd = _task_acceleration(J, lam2, np.asarray(u, dtype=np.float64), a, q, qd, e.posture, self.k_posture, kd)
         return np.asarray(pin.rnea(e.pin_model, e.pin_data, q, qd, qdd), dtype=np.float64)
 
     def _applied(self, tau: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -476,12 +485,11 @@ def _resolve(J: Any, lam2: float, v: Any, p: Any) -> Any:  # pragma: no cover - 
     """``J^+ (v - J p) + p`` with ``J^+ = J^T (J J^T + lam2 I)^{-1}``: the joint vector of task vector ``v``
     whose null-space part is ``p``'s. Hand-written in numba: at one 6x7 matrix a call of numpy's or
     scipy's solver costs more than the arithmetic (about 25 us against 1 us)."""
+    if lam2 == 0.0:
+        return np.linalg.pinv(J) @ (v - J @ p) + p
     A = J @ J.T
     for i in range(A.shape[0]):
         A[i, i] += lam2
-    if lam2 == 0.0:
-        Jp = np.linalg.pinv(J)
-        return Jp @ (v - J @ p) + p
     return J.T @ np.linalg.solve(A, v - J @ p) + p
 
 

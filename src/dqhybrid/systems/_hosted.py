@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 import numba
@@ -144,7 +145,7 @@ def run_hosted(
     from dqhybrid.systems.compiled.run import _kernel
 
     fns = plant.hosted()  # type: ignore[attr-defined]  # hosted_ready checked it
-    k = _Kernels(
+    k = SimpleNamespace(
         meas=_kernel(measurement, "measurement", "measure"),
         init=_kernel(controller, "controller", "init"),
         update=_kernel(controller, "controller", "update"),
@@ -190,8 +191,3 @@ def run_hosted(
     if not save_all:
         arrays = {key: np.empty((0,) + v.shape[1:]) for key, v in arrays.items()}
     return arrays, summary, stop
-
-
-class _Kernels:
-    def __init__(self, **kw: Any) -> None:
-        self.__dict__.update(kw)

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dqhybrid.montecarlo.trials import gravity_torques, torque_reversals, torque_trials
+from dqhybrid.montecarlo.trials import torque_reversals, torque_trials
 
 __all__ = [
     "arm_run",
@@ -70,7 +70,7 @@ def arm_run(scn: Any, *, seed: int | None = None) -> tuple[dict[str, Any], dict[
     n = plant.n_joints
     q = np.asarray(a["state"])[:, :n]
     tau = np.asarray(a["tau"])
-    dyn = tau - gravity_torques(q[:-1])
+    dyn = tau - plant.gravity_torques(q[:-1])
     t = np.asarray(a["t"])
     numbers = {
         "ee_rotation_travelled": m["ee_rotation_travelled"],
@@ -96,7 +96,7 @@ def arm_run(scn: Any, *, seed: int | None = None) -> tuple[dict[str, Any], dict[
         "t_tau": t[:-1][keep],
         "theta": q,
         "x_d": np.asarray(a["x_d"]),
-        "lyapunov": lyapunov_values(scn, np.asarray(a["x"]), np.asarray(a["h"]))[keep],
+        "lyapunov": lyapunov_values(np.asarray(a["x"]), np.asarray(a["h"]))[keep],
         "state": np.asarray(a["state"]),
     }
     return numbers, series
@@ -109,7 +109,7 @@ def step_rotations(x_m: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.asarray(rotation_angle_error(mul(conj(x_m[:-1]), x_m[1:])), dtype=np.float64)
 
 
-def lyapunov_values(scn: Any, x_e: NDArray[np.float64], h: NDArray[np.float64]) -> NDArray[np.float64]:
+def lyapunov_values(x_e: NDArray[np.float64], h: NDArray[np.float64]) -> NDArray[np.float64]:
     """The paper's Lyapunov value ``V(x_e, h)`` (:func:`dqhybrid.control.lyapunov.lyapunov`) along the run,
     with ``h = 1`` for a law without that memory."""
     from dqhybrid.control.lyapunov import lyapunov

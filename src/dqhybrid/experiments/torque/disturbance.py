@@ -30,7 +30,7 @@ from dqhybrid.experiments.torque._common import (
     rotation_error,
     step_rotations,
 )
-from dqhybrid.montecarlo.trials import gravity_torques, torque_reversals
+from dqhybrid.montecarlo.trials import torque_reversals
 
 __all__ = ["TorqueDisturbance", "RUNS", "PULSE_DURATION", "RECOVERED"]
 
@@ -89,7 +89,7 @@ def pulse_run(scn: Any, seed: int) -> tuple[dict[str, Any], dict[str, Any]]:
         "ee_rotation_after_pulse": float(np.sum(step[k:])),
         "joint_limit_samples": int(np.sum(plant.limit_violations(x))),
         "torque_effort": float(np.sqrt(c["period"] * np.sum(tau * tau))),
-        "torque_reversals": torque_reversals(tau - gravity_torques(x[:-1, :n]), plant.torque_limits),
+        "torque_reversals": torque_reversals(tau - plant.gravity_torques(x[:-1, :n]), plant.torque_limits),
         "torque_saturated_samples": int(np.sum(np.any(np.abs(cmd) > plant.torque_limits, axis=-1))),
         "pulse_torque": list(plant.external_wrench[3:]),
     }
@@ -101,7 +101,7 @@ def pulse_run(scn: Any, seed: int) -> tuple[dict[str, Any], dict[str, Any]]:
         "ee_rotation": np.concatenate([[0.0], np.cumsum(step)])[keep],
         "tau": tau[keep],
         "t_tau": t[:-1][keep],
-        "lyapunov": lyapunov_values(scn, e, h)[keep],
+        "lyapunov": lyapunov_values(e, h)[keep],
         "state": x,
         "x_d": np.asarray(c["reference"].x_d(0.0)),
         "theta": x[:, :n],
