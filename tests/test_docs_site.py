@@ -134,7 +134,8 @@ def test_the_executed_pages_are_there():
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.relative_to(DOCS).as_posix())
 def test_each_executed_page_is_jupytext_percent_format(path):
-    jupytext = pytest.importorskip("jupytext", reason="jupytext is in the docs extra")
+    import jupytext  # in the test extra (tests/test_docs_requirements.py states the rule)
+
     text = path.read_text(encoding="utf-8")
     assert jupytext.formats.guess_format(text, ".py")[0] == "percent", f"{path.name} is not in percent format"
     nb = jupytext.reads(text, fmt="py:percent")

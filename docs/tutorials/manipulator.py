@@ -20,13 +20,11 @@
 # hysteresis law, and draws the run: snapshots, then an animated GIF.
 
 # %%
-import base64
 import tempfile
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import HTML
 
 from dqhybrid import algebra as A
 from dqhybrid.analysis import metrics
@@ -85,7 +83,8 @@ plt.show()
 # ## The GIF
 #
 # `animate_manipulator` writes a GIF with Pillow (an MP4 with ffmpeg, if the path says so),
-# headless; here it goes to a temporary file and is shown inline.
+# headless; here it goes to a temporary file. The object it returns shows itself inline in a
+# notebook, as the last expression of a cell.
 
 # %%
 from dqhybrid.plots import animate_manipulator
@@ -95,4 +94,4 @@ anim = animate_manipulator(
     robot, run.x, gif, times=run.t, desired_pose=goal, fps=12, max_frames=48, dpi=60, title="hybrid law, Franka Panda"
 )
 print(f"{anim.n_frames} frames at {anim.fps:g} fps, {gif.stat().st_size / 1e3:.0f} kB")
-HTML(f'<img src="data:image/gif;base64,{base64.b64encode(gif.read_bytes()).decode()}" width="360">')
+anim  # a notebook shows the returned animation inline (its _repr_html_)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 from types import SimpleNamespace
 
 import matplotlib
@@ -94,6 +95,13 @@ def test_animation_gif_has_the_expected_number_of_frames(robot, motion, tmp_path
     assert out.indices[0] == 0 and out.indices[-1] == 29
     with Image.open(path) as im:
         assert im.n_frames == 12
+    # a notebook cell ending in the result shows the GIF inline, its bytes embedded
+    html = out._repr_html_()
+    assert html.startswith('<img src="data:image/gif;base64,')
+    assert base64.b64decode(html.split(",", 1)[1].split('"', 1)[0]) == path.read_bytes()
+    mp4 = tmp_path / "v.mp4"
+    mp4.write_bytes(b"\x00")
+    assert mp.inline_html(mp4).startswith('<video src="data:video/mp4;base64,AA==')
 
 
 def test_animation_of_a_still_robot_keeps_every_frame(robot, tmp_path):

@@ -353,14 +353,35 @@ def plot_manipulator_snapshots(
     return {"snapshots": snapshots, "path": path_line, "desired": desired}
 
 
+def inline_html(path: Path, width: int = 360) -> str:
+    """An HTML element that shows the GIF or MP4 at ``path`` inline, its bytes embedded (base64).
+
+    Notebooks (Jupyter, mkdocs-jupyter) display an object through its ``_repr_html_``; the
+    animation and render results return this, so that a cell ending in one shows the
+    video without importing IPython.
+    """
+    import base64
+
+    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    if Path(path).suffix.lower() == ".mp4":
+        return f'<video src="data:video/mp4;base64,{data}" width="{int(width)}" controls loop autoplay muted></video>'
+    return f'<img src="data:image/gif;base64,{data}" width="{int(width)}">'
+
+
 @dataclass(frozen=True)
 class ManipulatorAnimation:
-    """What :func:`animate_manipulator` wrote: ``path``, ``n_frames``, ``fps`` and the sample ``indices`` shown."""
+    """What :func:`animate_manipulator` wrote: ``path``, ``n_frames``, ``fps`` and the sample ``indices`` shown.
+
+    In a notebook, a cell that ends in one shows the animation inline (``_repr_html_``).
+    """
 
     path: Path
     n_frames: int
     fps: int
     indices: NDArray[np.intp]
+
+    def _repr_html_(self) -> str:
+        return inline_html(self.path)
 
 
 def _writer(path: Any, fps: int) -> Any:

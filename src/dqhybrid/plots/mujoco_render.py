@@ -86,6 +86,12 @@ class RenderResult:
     n_frames: int = 0
     fps: int = 0
 
+    def _repr_html_(self) -> str:
+        """The video inline, in a notebook (see :func:`dqhybrid.plots.manipulator.inline_html`)."""
+        from dqhybrid.plots.manipulator import inline_html
+
+        return inline_html(self.path)
+
 
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split()) or type(exc).__name__
