@@ -36,6 +36,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
     p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
     p.add_argument("--force", action="store_true", help="replace an existing output directory")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    p.add_argument(
+        "--horizon",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="override the scenario's horizon (checked as the file's would be: the period must divide it)",
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument(
         "--summary-only",
@@ -69,6 +76,13 @@ def run(args: argparse.Namespace) -> int:
     if args.seed is not None and args.seed < 0:
         raise UsageError(f"--seed {args.seed}: expected an integer >= 0")
     scenario = resolve_scenario(args.scenario)
+    if args.horizon is not None:
+        from dqhybrid.experiments.scenario import ScenarioError
+
+        try:
+            scenario = scenario.with_horizon(args.horizon)
+        except ScenarioError as exc:
+            raise UsageError(f"--horizon {args.horizon:g}: {exc}") from None
     try:
         check_output_dir(args.out, args.force)
     except OutputError as exc:

@@ -38,6 +38,8 @@ array conventions.
 
 from __future__ import annotations
 
+import copy
+
 import math
 import re
 import tomllib
@@ -183,6 +185,18 @@ class Scenario:
     source: str = "<string>"
     raw: dict[str, Any] | None = field(default=None, repr=False, compare=False, hash=False)
     reference: ReferenceSpec = None  # type: ignore[assignment]  # None only if built by hand: parse_scenario sets it
+
+    def with_horizon(self, horizon: float) -> Scenario:
+        """The same scenario over another ``horizon`` (s), validated again as a file would be.
+
+        Raises :class:`ScenarioError` where the new horizon does not fit (a period that does
+        not divide it, a reference that does not span it, too many samples).
+        """
+        data = copy.deepcopy(self.raw) if self.raw is not None else None
+        if data is None:
+            raise ScenarioError(f"{self.name}: built by hand, not parsed: it has no file data to re-validate")
+        data.setdefault("scenario", {})["horizon"] = horizon
+        return parse_scenario(data, self.source)
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved configuration, JSON-ready (for manifests)."""

@@ -97,6 +97,15 @@ def _desired(desired_pose: RealArrayLike | None) -> Any:
     return x
 
 
+def _moving_desired(desired_pose: RealArrayLike | None) -> NDArray[np.float64] | None:
+    """``desired_pose`` of shape ``(T, 8)`` (a moving reference, one pose per sample), checked; else None."""
+    if desired_pose is None or np.ndim(desired_pose) != 2:
+        return None
+    moving = as_dq(desired_pose, "desired_pose")
+    check_unit_dq(moving, "desired_pose")
+    return moving
+
+
 def _reach(robot: SerialManipulator) -> float:
     """A length scale of the robot: the sum of its link offsets and lengths (at least 0.1)."""
     base_eff = np.linalg.norm(as_matrix(robot.effector)[:3, 3])
@@ -304,8 +313,9 @@ def plot_manipulator_snapshots(
     n_snapshots : int, keyword-only
         Configurations drawn, evenly spaced in the sample index, first and last
         included (fewer when ``T`` is smaller).
-    desired_pose : array_like, shape (8,), optional
-        Drawn as a dashed frame.
+    desired_pose : array_like, shape (8,) or (T, 8), optional
+        Drawn as a dashed frame. A moving reference (one pose per sample) is drawn at each
+        snapshot's sample (fading as the snapshots do, the last one bold) with its path dotted.
     frames : see :func:`plot_manipulator`
         Frames drawn on each snapshot (default: the end effector's).
     color : matplotlib color
@@ -322,7 +332,10 @@ def plot_manipulator_snapshots(
         ``"path"``: Line3D or ``None``; ``"desired"``: list of Line3D.
     """
     _check_robot(robot)
-    theta, _, x_d = _trajectory(robot, thetas, None, desired_pose)
+    moving = _moving_desired(desired_pose)
+    theta, _, x_d = _trajectory(robot, thetas, None, desired_pose if moving is None else moving[-1])
+    if moving is not None and moving.shape[0] != theta.shape[0]:
+        raise ValueError(f"Expected one desired pose per sample ({theta.shape[0]}), got {moving.shape[0]}")
     idx = _snapshot_indices(theta.shape[0], n_snapshots)
     _check_frames(frames)
     scale = _scale(robot, frame_scale)
@@ -345,8 +358,18 @@ def plot_manipulator_snapshots(
         )
         pts = np.vstack([pts, ee])
     desired = []
+    if moving is not None:  # the desired frame at each snapshot's sample, and its path over every sample
+        for rank, k in enumerate(idx[:-1]):
+            alpha = 0.2 + 0.5 * rank / max(len(idx) - 1, 1)
+            desired += _draw_frame(ax, moving[k], scale, linestyle="--", linewidth=1.0, alpha=alpha)
+        goal = as_matrix(moving)[:, :3, 3]
+        desired += ax.plot(
+            goal[:, 0], goal[:, 1], goal[:, 2], color="0.5", linestyle=":", linewidth=1.0, label="desired path"
+        )
+        pts = np.vstack([pts, goal])
     if x_d is not None:
-        desired = _draw_frame(ax, x_d, scale, linestyle="--", linewidth=2.0, label="desired")
+        label = "desired" if moving is None else "desired (at the end)"
+        desired += _draw_frame(ax, x_d, scale, linestyle="--", linewidth=2.0, label=label)
         pts = np.vstack([pts, as_matrix(x_d)[:3, 3]])
     if new:
         _set_limits(ax, pts)
@@ -458,12 +481,8 @@ def animate_manipulator(
     from matplotlib.figure import Figure
 
     _check_robot(robot)
-    moving = None  # a desired frame that moves: one pose per sample
-    if desired_pose is not None and np.ndim(desired_pose) == 2:
-        moving = as_dq(desired_pose, "desired_pose")
-        check_unit_dq(moving, "desired_pose")
-        desired_pose = moving[0]
-    theta, times, x_d = _trajectory(robot, thetas, times, desired_pose)
+    moving = _moving_desired(desired_pose)  # a desired frame that moves: one pose per sample
+    theta, times, x_d = _trajectory(robot, thetas, times, desired_pose if moving is None else moving[0])
     if moving is not None and moving.shape[0] != theta.shape[0]:
         raise ValueError(f"Expected one desired pose per sample ({theta.shape[0]}), got {moving.shape[0]}")
     if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not fps > 0:
