@@ -39,7 +39,6 @@ array conventions.
 from __future__ import annotations
 
 import copy
-
 import math
 import re
 import tomllib
