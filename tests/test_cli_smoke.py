@@ -16,3 +16,16 @@ def test_unknown_command_exits_2():
     assert proc.returncode == 2
     assert "invalid choice" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_reproduce_help_lists_every_registered_experiment_and_section():
+    from dqhybrid.experiments import paper
+
+    proc = subprocess.run([sys.executable, "-m", "dqhybrid", "reproduce", "--help"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    text = " ".join(proc.stdout.split())  # argparse wraps lines
+    for name in paper.EXPERIMENTS:
+        assert f" {name}," in text or f" {name};" in text or text.endswith(f" {name}") or f" {name} " in text, name
+    for _key, (title, _) in paper.SECTIONS.items():
+        assert title.removeprefix("Beyond the paper: ") in text, title
+    assert {"torque_hold", "torque_chatter", "torque_flip", "torque_disturbance"} <= set(paper.EXPERIMENTS)

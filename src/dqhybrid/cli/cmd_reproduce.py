@@ -21,21 +21,35 @@ import time
 from dqhybrid.cli.main import UsageError
 
 
+def _registry_text() -> tuple[str, str]:
+    """The description and ``--only`` help, from the experiments' registry (imported only to show help)."""
+    from dqhybrid.experiments import paper
+
+    titles = {"paper": "the paper", **{k: title for k, (title, _) in paper.SECTIONS.items()}}
+    groups: dict[str, list[str]] = {}
+    for name, exp in paper.EXPERIMENTS.items():
+        groups.setdefault(getattr(exp, "section", "paper"), []).append(name)
+    beyond = [titles[k].removeprefix("Beyond the paper: ") for k in groups if k != "paper"]
+    description = (
+        "Run the experiments of Kussaba et al. (2017) (" + ", ".join(groups.get("paper", [])) + ") and, beyond the "
+        "paper, " + ", ".join(beyond) + "; write report.md, report.html, report.json and the figures into --out."
+    )
+    only = "run only this registered experiment (repeatable): " + "; ".join(
+        f"{titles.get(k, k).removeprefix('Beyond the paper: ')}: {', '.join(names)}" for k, names in groups.items()
+    )
+    return description, only
+
+
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "reproduce",
         help="run the paper's experiments and write the claims-vs-measurements report",
-        description="Run experiments 1-6 of Kussaba et al. (2017), the adversarial trap, the "
-        "sensitivity study and, beyond the paper, the dynamic level; write report.md, report.html, report.json and the figures into --out.",
+        description="Run the registered experiments (the paper's and, beyond it, the registered sections) "
+        "and write the report into --out.",
     )
     p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
     p.add_argument("--quick", action="store_true", help="fewer seeds and coarser sampling (about 30 s)")
-    p.add_argument(
-        "--only",
-        action="append",
-        metavar="NAME",
-        help="run only this registered experiment (repeatable): exp1 ... exp6, trap, and beyond the paper mst, spacecraft, dyn_robustness, tracking, chaser, comau_waypoints",
-    )
+    only = p.add_argument("--only", action="append", metavar="NAME", help="run only this registered experiment")
     p.add_argument("--force", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-animations", action="store_true", help="skip the GIFs of the manipulator runs")
     p.add_argument(
@@ -45,6 +59,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     p.set_defaults(command="reproduce")
+
+    def format_help() -> str:
+        # the registry is imported (about 2 s) only when the help is shown, not for every command line
+        p.description, only.help = _registry_text()
+        return argparse.ArgumentParser.format_help(p)
+
+    p.format_help = format_help  # type: ignore[method-assign]
     return p
 
 

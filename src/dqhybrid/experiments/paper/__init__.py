@@ -31,6 +31,7 @@ import pkgutil
 
 from dqhybrid.experiments.paper._base import (
     EXPERIMENTS,
+    SECTIONS,
     Experiment,
     ExperimentResult,
     PaperSettings,
@@ -53,6 +54,7 @@ __all__ = [
     "ExperimentResult",
     "Experiment",
     "EXPERIMENTS",
+    "SECTIONS",
     "register_experiment",
     "paper_settings",
     "run_experiment",
