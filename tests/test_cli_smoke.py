@@ -29,3 +29,15 @@ def test_reproduce_help_lists_every_registered_experiment_and_section():
     for _key, (title, _) in paper.SECTIONS.items():
         assert title.removeprefix("Beyond the paper: ") in text, title
     assert {"torque_hold", "torque_chatter", "torque_flip", "torque_disturbance"} <= set(paper.EXPERIMENTS)
+
+
+def test_the_claim_summary_cuts_statements_at_a_word():
+    from dqhybrid.cli.cmd_reproduce import claim_line
+
+    v = {"id": "C1a", "verdict": "supported", "statement": "Speed of convergence is unchanged by the hysteresis width"}
+    line = claim_line(v, width=60)
+    assert len(line) <= 60 and line.endswith(" …")
+    words = v["statement"].split()
+    kept = line.split("supported", 1)[1].strip().removesuffix("…").split()
+    assert kept == words[: len(kept)]  # whole words only: no "Spe" or "w"
+    assert claim_line(v, width=200).endswith("hysteresis width")

@@ -15,7 +15,9 @@ Conventions: ``docs/conventions.md``.
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
+import textwrap
 import time
 
 from dqhybrid.cli.main import UsageError
@@ -125,6 +127,14 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(str(exc)) from None
     if not args.quiet:
         print(f"report: {args.out}/report.md, {args.out}/report.html ({time.perf_counter() - t0:.1f} s)")
+        width = shutil.get_terminal_size((110, 24)).columns
         for v in doc["verdicts"]:
-            print(f"  {v['id']:<4} {v['verdict']:<36} {v['statement'][:70]}")
+            print(claim_line(v, width))
     return 0
+
+
+def claim_line(verdict: dict[str, str], width: int = 110) -> str:
+    """One claim of the summary on one line of ``width`` columns: its statement cut at a word, with an ellipsis."""
+    head = f"  {verdict['id']:<4} {verdict['verdict']:<36} "
+    room = max(width - len(head) - 1, 20)
+    return head + textwrap.shorten(" ".join(str(verdict["statement"]).split()), width=room, placeholder=" …")
