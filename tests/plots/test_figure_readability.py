@@ -188,9 +188,11 @@ def test_3d_views_are_in_metres_with_ticks_that_do_not_collide():
         {law: {"ee_rotation_travelled": 1.0} for law in laws},
         {law: ser for law in laws},
     )
-    fig, _ = pp.fig8(res)  # five small 3-D panels side by side
+    fig, _ = pp.fig8(res)  # five 3-D panels in a grid of at most three columns
     renderer = _draw(fig)
     assert len(fig.axes) == 5
+    width, height = fig.get_size_inches()
+    assert width / height <= 2.0, (width, height)  # not tiny panels in a wide, empty canvas
     for ax in fig.axes:
         assert (ax.get_xlabel(), ax.get_ylabel(), ax.get_zlabel()) == ("x (m)", "y (m)", "z (m)")
         for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # each axis label is drawn inside the figure
@@ -245,3 +247,27 @@ def test_heatmap_takes_a_fixed_linear_range():
     im = plot_sweep_heatmap(df, "controller.delta", "noise.std", "p_chattering", vmin=0, vmax=1)
     assert (im.norm.vmin, im.norm.vmax) == (0, 1) and not isinstance(im.norm, LogNorm)
     assert isinstance(plot_sweep_heatmap(df, "controller.delta", "noise.std", "switches_mean").norm, LogNorm)
+
+
+def test_the_tracking_figure_shows_every_law_and_its_flips():
+    from dqhybrid.experiments.paper import ExperimentResult
+    from dqhybrid.plots.tracking import fig_tracking
+
+    t = np.linspace(0.0, 4.0, 41)
+    eta = -0.1 - 0.8 * (1 - np.exp(-t))
+    h_flip = np.where((t > 0.3) & (t < 0.5), 1.0, -1.0)
+    series = {
+        f"k=1.{law}": {"t": t, "eta": eta, "h": h, "angle": np.exp(-t)}
+        for law, h in [("hybrid", -np.ones_like(t)), ("shortest_path", h_flip), ("continuous", np.ones_like(t))]
+    }
+    res = ExperimentResult("tracking", "t", "ok", {"readings": {"k=1": {}}}, {}, series)
+    fig, _ = fig_tracking(res)
+    top, mid, bottom = fig.axes
+    assert all(ax.get_xlabel() == "t (s)" for ax in (top, mid, bottom))  # the top row too
+    lines = {line.get_label(): line for line in top.get_lines()}
+    hybrid, shortest = lines["hybrid"], lines["shortest_path"]
+    # the coinciding shortest-path curve is drawn dashed above the thicker hybrid one: both stay visible
+    assert shortest.get_linestyle() == "--" and shortest.get_zorder() > hybrid.get_zorder()
+    assert hybrid.get_linewidth() > shortest.get_linewidth()
+    texts = [x.get_text() for x in mid.texts]
+    assert "shortest_path: 2 flips" in texts and "hybrid: 0 flips" in texts

@@ -252,3 +252,19 @@ def test_an_unwritable_folder_is_a_value_error(tmp_path):
         ro.mkdir(mode=0o500)
         with pytest.raises(ValueError, match="not a writable folder"):
             mr.render_mujoco(np.zeros((2, 14)), ro / "a.gif")
+
+
+def test_frames_are_labelled_with_the_time_and_the_title(tmp_path):
+    kept = np.array([0, 2])
+    assert mr._labels(kept, None, 3, None) == ["sample 0", "sample 2"]
+    labels = mr._labels(kept, [0.0, 0.5, 1.25], 3, "hybrid law")
+    assert labels == ["hybrid law   t = 0.00 s", "hybrid law   t = 1.25 s"]
+    with pytest.raises(ValueError, match="Expected times to be 3 finite numbers"):
+        mr._labels(kept, [0.0, 1.0], 3, None)
+    states = np.zeros((3, 14))
+    out = mr.render_mujoco(
+        states, tmp_path / "t.gif", times=[0.0, 0.1, 0.2], title="hybrid", renderer="matplotlib", width=64, height=48
+    )
+    assert out.path.exists() and out.n_frames == 3
+    with pytest.raises(ValueError, match="Expected times"):
+        mr.render_mujoco(states, tmp_path / "u.gif", times=[0.0, np.nan, 0.2], renderer="matplotlib")

@@ -407,6 +407,18 @@ def _write_images(frames: list[NDArray[np.uint8]], path: Path, fps: int, labels:
             writer.grab_frame()
 
 
+def _labels(kept: NDArray[np.intp], times: RealArrayLike | None, n: int, title: str | None) -> list[str]:
+    """The text of each kept frame: the title, then its time (or its index without ``times``)."""
+    if times is None:
+        stamps = [f"sample {k}" for k in kept]
+    else:
+        t = np.asarray(times, dtype=np.float64)
+        if t.shape != (n,) or not np.all(np.isfinite(t)):
+            raise ValueError(f"Expected times to be {n} finite numbers (one per state), got shape {t.shape}")
+        stamps = [f"t = {t[k]:.2f} s" for k in kept]
+    return [stamp if not title else f"{' '.join(str(title).split())}   {stamp}" for stamp in stamps]
+
+
 def render_mujoco(
     states: RealArrayLike,
     path: Any,
@@ -418,6 +430,8 @@ def render_mujoco(
     height: int = 360,
     robot: str = "franka_panda",
     renderer: str = "auto",
+    times: RealArrayLike | None = None,
+    title: str | None = None,
 ) -> RenderResult:
     """Render a run of the torque-level Panda with MuJoCo to a GIF or MP4 (matplotlib where there is no GL).
 
@@ -444,6 +458,11 @@ def render_mujoco(
     robot : str
         A robot with a shipped URDF (:data:`dqhybrid.robots.URDF_MODELS`) and a
         kinematic model of the same name (:data:`dqhybrid.robots.ROBOTS`, for the fallback).
+    times : array_like, shape (K,), optional, keyword-only
+        The time of each state (s), written on its frame (``t = 1.25 s``); without it, the
+        state's index (``sample 30``).
+    title : str, optional
+        Written on every frame before the time: the law or the run, for instance.
     renderer : {"auto", "mujoco", "matplotlib"}
         ``"auto"``: MuJoCo where a GL backend works (:func:`mujoco_gl_backend`), else
         the matplotlib skeleton; ``"mujoco"``: MuJoCo or a ``RuntimeError``;
@@ -483,7 +502,7 @@ def render_mujoco(
     kept = np.arange(0, q_all.shape[0], every)
     q = q_all[kept]
     targets = None if targets_all is None else np.ascontiguousarray(targets_all[kept])
-    labels = [f"sample {k}" for k in kept]
+    labels = _labels(kept, times, q_all.shape[0], title)
 
     reason = "renderer='matplotlib' was asked for" if renderer == "matplotlib" else ""
     if renderer != "matplotlib":
@@ -519,9 +538,10 @@ def render_mujoco(
             desired_pose=targets,
             fps=fps,
             max_frames=q.shape[0],
+            times=None if times is None else np.asarray(times, dtype=np.float64)[kept],
             dpi=100,
             figsize=((width + 0.01) / 100, (height + 0.01) / 100),
-            title=f"{robot} (kinematic skeleton)",
+            title=f"{title}: {robot} (kinematic skeleton)" if title else f"{robot} (kinematic skeleton)",
         )
         out.commit()
     except BaseException:

@@ -373,10 +373,13 @@ def fig8(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
     robot = robot_named(res.settings["robot"])
     order = ["pseudoinverse", "continuous_offset", "continuous", "discontinuous", "hybrid"]
     laws = [k for k in order if k in res.series]
-    fig = Figure(figsize=(3.3 * len(laws), 4.0), constrained_layout=True) if fig is None else fig
+    # a grid of at most three columns: five panels in one row left each one tiny in a wide canvas
+    ncols = min(len(laws), 3)
+    nrows = -(-len(laws) // ncols) if laws else 1
+    fig = Figure(figsize=(4.2 * ncols, 4.0 * nrows), constrained_layout=True) if fig is None else fig
     arts = []
     for i, law in enumerate(laws):
-        ax = fig.add_subplot(1, len(laws), i + 1, projection="3d")
+        ax = fig.add_subplot(nrows, ncols, i + 1, projection="3d")
         ser = res.series[law]
         idx = _moving_part(ser["theta"])
         moves = len(idx) > 2
@@ -391,7 +394,7 @@ def fig8(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         ax.set_title(
             _exp5_label(res, law).replace(", x_d", ",\nx_d") + ("" if moves else " (holds still)") + sub, fontsize=8
         )
-        tidy_3d_axes(ax)  # x, y, z in metres, few short ticks: five small panels side by side
+        tidy_3d_axes(ax)  # x, y, z in metres, few short ticks
     from matplotlib.layout_engine import ConstrainedLayoutEngine
 
     engine = fig.get_layout_engine()

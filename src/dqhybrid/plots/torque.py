@@ -141,14 +141,21 @@ def animate_torque(res: ExperimentResult, out_dir: str | Path, keys: Iterable[st
         x_d = x_d[::every] if x_d.ndim == 2 else x_d
         p = Path(out_dir) / f"{res.name}_{key.replace('.', '_')}.gif"
         frames = state[::every] if x_d.ndim == 1 else state[::every][: len(x_d)]
-        out = render_mujoco(frames, p, x_d=x_d, fps=12, width=360, height=270)
+        t = ser.get("t_state")
+        look = {
+            "x_d": x_d,
+            "fps": 12,
+            "width": 360,
+            "height": 270,
+            "times": None if t is None else np.asarray(t)[::every][: len(frames)],
+            "title": key.replace(".", ", "),  # the run's key names its law (and structure)
+        }
+        out = render_mujoco(frames, p, **look)
         if out.renderer != "mujoco":
             warnings.warn(f"{p.name}: drawn with matplotlib, not MuJoCo: {out.reason}", RuntimeWarning, stacklevel=2)
         paths.append(Path(out.path))
         if out.renderer == "mujoco" and shutil.which("ffmpeg"):  # and a video where ffmpeg exists
-            paths.append(
-                Path(render_mujoco(frames, p.with_suffix(".mp4"), x_d=x_d, fps=12, width=360, height=270).path)
-            )
+            paths.append(Path(render_mujoco(frames, p.with_suffix(".mp4"), **look).path))
     return paths
 
 

@@ -21,30 +21,61 @@ __all__ = ["fig_tracking", "fig_chaser", "fig_comau_waypoints", "fig_frames_3d"]
 _COLORS = {**LAW_COLORS, "shortest_path": "tab:orange"}
 
 
+#: How each law's curve is drawn in the tracking figure: the hybrid law on top, thick, so that a law
+#: whose curve coincides with it (shortest path, from the same side) stays visible beneath as dashes.
+_STYLE = {
+    "hybrid": {"lw": 2.4, "ls": "-", "zorder": 4, "alpha": 0.55},
+    "shortest_path": {"lw": 1.2, "ls": "--", "zorder": 5},
+    "discontinuous": {"lw": 1.1, "ls": "-.", "zorder": 3},
+    "continuous": {"lw": 1.1, "ls": "-", "zorder": 2},
+}
+
+
 def fig_tracking(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list[Any]]:
-    """Per gain reading: ``eta_e`` and ``h`` of seed 0 for every law (top), the rotation error (bottom, log)."""
+    """Per gain reading: ``eta_e`` (top) and ``h`` (middle, one band a law) of seed 0 over the first quarter,
+    the rotation error over the whole run (bottom, log)."""
+    import numpy as np
+
     readings = list(res.settings.get("readings", {})) or sorted({k.rsplit(".", 1)[0] for k in res.series})
-    fig, axes = _new(fig, 2, len(readings), figsize=(5.0 * len(readings), 6.0))
+    fig, axes = _new(fig, 3, len(readings), figsize=(5.5 * len(readings), 8.0), height_ratios=(1.0, 0.8, 1.0))
     arts: list[Any] = []
     for j, reading in enumerate(readings):
-        top, bottom = axes[0, j], axes[1, j]
-        for key, ser in res.series.items():
-            r, law = key.rsplit(".", 1)
-            if r != reading:
-                continue
+        top, mid, bottom = axes[0, j], axes[1, j], axes[2, j]
+        laws = [(key.rsplit(".", 1)[1], ser) for key, ser in res.series.items() if key.rsplit(".", 1)[0] == reading]
+        for rank, (law, ser) in enumerate(laws):
             color = _COLORS.get(law, "0.3")
-            arts += top.plot(ser["t"], ser["eta"], color=color, lw=1.1, label=f"{law}: η_e")
-            arts += top.step(ser["t"], ser["h"], color=color, lw=0.7, ls=":", where="post")
-            arts += bottom.semilogy(ser["t"], ser["angle"] + 1e-12, color=color, lw=1.1, label=law)
-        top.set_title(f"gains {reading}: η_e (solid) and h (dotted), seed 0, first quarter", fontsize=9)
+            style = _STYLE.get(law, {"lw": 1.0})
+            arts += top.plot(ser["t"], ser["eta"], color=color, label=law, **style)
+            h = np.asarray(ser["h"], dtype=float)
+            flips = int(np.count_nonzero(np.diff(h)))
+            base = -3.0 * rank  # each law's h in a band of its own: h = +1 above the band's centre, -1 below
+            arts += mid.step(ser["t"], base + 0.8 * h, color=color, lw=1.0, where="post")
+            mid.text(
+                0.995,
+                base + 0.05,
+                f"{law}: {flips} flip{'' if flips == 1 else 's'}",
+                transform=mid.get_yaxis_transform(),
+                ha="right",
+                va="bottom",
+                fontsize=7,
+                color=color,
+            )
+            arts += bottom.semilogy(ser["t"], ser["angle"] + 1e-12, color=color, label=law, **style)
+        top.set_title(f"gains {reading}: seed 0, first quarter of the run", fontsize=9)
         top.set_ylim(-1.1, 1.1)
-        ends = [float(s["t"][-1]) for k, s in res.series.items() if k.rsplit(".", 1)[0] == reading]
+        top.set_ylabel("η_e")
+        mid.set_yticks([-3.0 * r + d for r in range(len(laws)) for d in (-0.8, 0.8)])
+        mid.set_yticklabels(["h = −1", "h = +1"] * len(laws), fontsize=6)
+        mid.set_ylim(-3.0 * max(len(laws) - 1, 0) - 1.2, 1.2)
+        ends = [float(s["t"][-1]) for _, s in laws]
         if ends:
             top.set_xlim(0.0, 0.25 * max(ends))
-        bottom.set_xlabel("t (s)")
+            mid.set_xlim(0.0, 0.25 * max(ends))
+        for ax in (top, mid, bottom):
+            ax.set_xlabel("t (s)")
         bottom.set_ylabel("rotation error (rad)")
     axes[0, 0].legend(fontsize=7, loc="lower right")
-    axes[1, 0].legend(fontsize=7)
+    axes[2, 0].legend(fontsize=7)
     return fig, arts
 
 
@@ -158,8 +189,10 @@ register_figures(
     (
         "fig_tracking",
         fig_tracking,
-        "Top: η_e (solid) and h (dotted) of every law, seed 0 – the memoryless laws' h flips "
-        "under noise; bottom: the rotation error (log) – all laws end equally accurate (TK1-TK3).",
+        "Top: η_e of every law, seed 0, over the first quarter of the run (the hybrid law thick and pale, "
+        "the shortest-path law dashed on it where they coincide); middle: each law's memory or branch h in a "
+        "band of its own, its flips counted – under noise near η_e = 0 a memoryless law's branch may flip; "
+        "bottom: the rotation error (log) – all laws end equally accurate (TK1-TK3).",
     ),
 )
 register_figures(

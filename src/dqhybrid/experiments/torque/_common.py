@@ -98,6 +98,7 @@ def arm_run(scn: Any, *, seed: int | None = None) -> tuple[dict[str, Any], dict[
         "x_d": np.asarray(a["x_d"]),
         "lyapunov": lyapunov_values(np.asarray(a["x"]), np.asarray(a["h"]))[keep],
         "state": np.asarray(a["state"]),
+        "t_state": t,  # the time of each state (the animations' frame labels)
     }
     return numbers, series
 
