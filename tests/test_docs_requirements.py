@@ -88,11 +88,13 @@ def undeclared(modules: set[str], allowed: set[str]) -> list[str]:
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.relative_to(DOCS).as_posix())
 def test_each_executed_page_imports_only_declared_dependencies(page):
-    bad = undeclared(imported_modules(page.read_text(encoding="utf-8")), declared())
-    assert not bad, (
-        f"{page.relative_to(ROOT)} imports {bad}, which neither the core dependencies nor the test extra "
-        "of pyproject.toml install: add them there (and to the docs extra), or do without them"
-    )
+    modules = imported_modules(page.read_text(encoding="utf-8"))
+    for extra in ("test", "docs"):  # the tests run each page; the docs build executes it
+        bad = undeclared(modules, declared((extra,)))
+        assert not bad, (
+            f"{page.relative_to(ROOT)} imports {bad}, which neither the core dependencies nor the {extra} extra "
+            "of pyproject.toml install: add them to both extras, or do without them"
+        )
 
 
 def test_the_check_can_fail():
