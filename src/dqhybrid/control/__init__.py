@@ -2,7 +2,8 @@
 
 :class:`Controller` and :class:`MeasurementModel` are two of the protocols of
 :mod:`dqhybrid.systems`; :data:`CONTROLLERS` and :data:`MEASUREMENTS` register
-them by the ``kind`` scenario and sweep files use. See ``docs/conventions.md``
+them by the ``kind`` scenario and sweep files use; :class:`Stepper` runs a law one sample per
+call, compiled, from a robot's real-time loop (``docs/realtime.md``). See ``docs/conventions.md``
 and ``docs/architecture.md``.
 """
 
@@ -32,6 +33,7 @@ from dqhybrid.control.noise import (
     Sensors,
     TwistGaussian,
 )
+from dqhybrid.control.stepper import Stepper
 from dqhybrid.control.wrench import (
     ConstantWrench,
     FilipeTsiotras,
@@ -68,4 +70,5 @@ __all__ = [
     "TwistGaussian",
     "MSTQuaternion",
     "Sensors",
+    "Stepper",
 ]
