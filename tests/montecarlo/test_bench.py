@@ -15,6 +15,7 @@ TINY = {
     "dynamics_physics": (16, 20),
     "dynamics_pcg64": (16, 20),
     "dynamics_numpy": (4, 10),
+    "stepper": (1, 20),
 }
 
 
@@ -33,11 +34,24 @@ def test_run_bench_reports_every_path():
     assert r["dynamics_traj_steps_per_s"] == max(d["repeats"]["dynamics"])
     table = bench.format_table(r)
     assert "kernel" in table and "solve_ivp_restart" in table and "dynamics_numpy" in table
+    assert "stepper (one call)" in table and r["stepper"]["calls"] == 20
+
+
+def test_the_stepper_block_reports_each_case_against_its_bare_kernels():
+    r = bench.run_stepper_bench(calls=30, repeats=2)
+    assert set(r["cases"]) == set(bench.STEPPER_CASES) and r["calls"] == 30
+    for c in r["cases"].values():
+        assert c["compiled"] and c["stepper_us"] > 0 and c["bare_kernel_us"] > 0 and c["numpy_us"] > 0
+        assert c["stepper_us"] == min(c["repeats_us"]["stepper"]) and len(c["repeats_us"]["bare_kernel"]) == 2
+        assert c["ratio"] == c["stepper_us"] / c["bare_kernel_us"]
+    assert "bare kernel us" in bench.format_stepper_table(r) and "update and output" in r["bare_kernel"]
+    assert bench.SIZES["quick"]["stepper"][1] >= 1000 and "stepper" in bench.SIZES["full"]
 
 
 def test_the_dynamic_level_is_left_out_when_not_asked_for():
-    r = bench.run_bench(sizes={k: v for k, v in TINY.items() if not k.startswith("dynamics")})
+    r = bench.run_bench(sizes={k: v for k, v in TINY.items() if not k.startswith("dynamics") and k != "stepper"})
     assert "dynamics" not in r and "dynamic level" not in bench.format_table(r)
+    assert "stepper" not in r and "stepper (one call)" not in bench.format_table(r)
 
 
 def test_cli_bench_writes_json(tmp_path, monkeypatch, capsys):
@@ -53,8 +67,10 @@ def test_cli_bench_writes_json(tmp_path, monkeypatch, capsys):
         "machine",
         "dynamics_traj_steps_per_s",
         "dynamics",
+        "stepper",
     ):
         assert key in data
+    assert set(data["stepper"]["cases"]) == set(bench.STEPPER_CASES)
     assert "traj-steps/s" in capsys.readouterr().out
 
 

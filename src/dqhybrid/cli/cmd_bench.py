@@ -1,7 +1,8 @@
 """``dqhybrid bench [--quick] [--json FILE]``: throughput of the Monte Carlo kernel and its baselines.
 
 Also the blocks of :func:`dqhybrid.montecarlo.bench.run_bench`: dynamic level, sweeps and the
-torque-level loop (real-time factor and per-sample split; when MuJoCo and Pinocchio are importable).
+torque-level loop (real-time factor and per-sample split; when MuJoCo and Pinocchio are importable),
+and the per-call latency of :class:`dqhybrid.control.Stepper` against a bare call of its compiled kernels.
 
 See ``docs/conventions.md``.
 """
@@ -17,7 +18,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
     p = sub.add_parser(
         "bench",
         help="measure trajectory-steps/s of the kernel, numpy path and baselines, kinematic and dynamic; "
-        "the sweep's end to end; the torque-level loop's real-time factor and split",
+        "the sweep's end to end; the torque-level loop's real-time factor and split; "
+        "the Stepper's per-call latency against a bare call of its compiled kernels",
     )
     p.add_argument("--quick", action="store_true", help="small sizes (a few seconds)")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
