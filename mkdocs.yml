@@ -93,6 +93,7 @@ nav:
       - How to add a component: adding-a-component.py
       - Components and their parameters: components.md
       - The dynamic level: dynamics.md
+      - "A law on a robot: Stepper": realtime.md
   - API reference:
       - api/index.md
       - "Layer 0: algebra, streams, jit, params, mechanics, testing": api/foundations.md
