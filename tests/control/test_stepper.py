@@ -161,14 +161,19 @@ def test_bad_measurements_are_refused_and_change_nothing(backend, y, t, match):
     assert s.memory[0] == -1.0 and s.samples == 1
 
 
-def test_time_may_not_go_back():
-    s = Stepper(HybridHysteresis(k1=1.0, k2=1.0, delta=0.3), period=1e-3)
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
+def test_time_may_not_go_back(backend):
+    s = Stepper(HybridHysteresis(k1=1.0, k2=1.0, delta=0.3), period=1e-3, backend=backend)
     s(1.0, np.eye(8)[0])
     s(1.0, np.eye(8)[0])  # the same instant again is allowed
     with pytest.raises(ValueError, match=r"Expected t >= the previous call's 1.0, got 0.5"):
         s(0.5, np.eye(8)[0])
+    assert s.samples == 2
     s.reset()
     s(0.5, np.eye(8)[0])
+    assert s.samples == 1
+    with pytest.raises(AttributeError):
+        s.period = 2e-3  # another period is another stepper
 
 
 def test_other_array_likes_are_converted():

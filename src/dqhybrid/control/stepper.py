@@ -43,7 +43,7 @@ import math
 import sys
 import types as _pytypes
 from collections.abc import Callable
-from typing import Any, Literal, cast
+from typing import Any, Literal, NoReturn, cast
 
 import numba
 import numpy as np
@@ -144,20 +144,22 @@ def _identity_kernel(t: float, prm: NDArray[np.float64], r: NDArray[np.float64])
     """The reference kernel of no reference: ``r`` keeps the identity it was set to (regulation to ``1``)."""
 
 
-# Layout of a stepper's work array: [state, m (n_m), mn (n_m), r (20), u (n_u), y (n_y), cprm, rprm].
-# state: 1 before the first call (the memory is set by the law's init), 0 after.
+# Layout of a stepper's work array: [fresh, t_last, samples, m (n_m), mn (n_m), r (20), u (n_u), y (n_y), cprm,
+# rprm]. fresh: 1 before the first call (the memory is then set by the law's init), 0 after; t_last: the time of
+# the last call (-inf before the first); samples: calls since the start or the last reset.
+_FRESH, _T_LAST, _SAMPLES, _HEAD = 0, 1, 2, 3
 
 
 def _entry(ref_k: Any, init_k: Any, upd_k: Any, out_k: Any, n_m: int, n_u: int, n_y: int, n_c: int, n_r: int) -> Any:
     """The compiled step of one combination of kernels and sizes (memoised): ``step(t, y, w) -> status``.
 
-    ``status`` is 0 on success, ``c + 1`` when ``y[c]`` is not finite and ``-1`` when ``t`` is not
-    (nothing is changed then). The kernels are bound as compiled callees (no function pointers).
+    ``status`` is 0 on success, ``c + 1`` when ``y[c]`` is not finite, ``-1`` when ``t`` is not and
+    ``-2`` when ``t`` is before the last call's (nothing is changed then). The kernels are bound as compiled callees (no function pointers).
     """
     key = (ref_k, init_k, upd_k, out_k, n_m, n_u, n_y, n_c, n_r)
     if key in _ENTRIES:
         return _ENTRIES[key]
-    im = 1
+    im = _HEAD
     imn = im + n_m
     ir = imn + n_m
     iu = ir + REFERENCE_SIZE
@@ -169,6 +171,8 @@ def _entry(ref_k: Any, init_k: Any, upd_k: Any, out_k: Any, n_m: int, n_u: int, 
     def step(t: float, y: Any, w: Any) -> int:  # pragma: no cover - compiled
         if not math.isfinite(t):
             return -1
+        if t < w[_T_LAST]:
+            return -2
         for c in range(n_y):
             if not math.isfinite(y[c]):
                 return c + 1
@@ -178,13 +182,15 @@ def _entry(ref_k: Any, init_k: Any, upd_k: Any, out_k: Any, n_m: int, n_u: int, 
         for c in range(n_y):
             yb[c] = y[c]
         ref_k(t, rprm, r)
-        if w[0] != 0.0:
+        if w[_FRESH] != 0.0:
             init_k(t, yb, r, cprm, m)
-            w[0] = 0.0
+            w[_FRESH] = 0.0
         upd_k(t, yb, m, r, cprm, mn)
         out_k(t, yb, mn, r, cprm, u)
         for c in range(n_m):
             m[c] = mn[c]
+        w[_T_LAST] = t
+        w[_SAMPLES] += 1.0
         return 0
 
     y_rw = nt.Array(nt.float64, 1, "C")
@@ -240,12 +246,10 @@ class Stepper:
 
     Attributes
     ----------
-    compiled : bool
-        Whether the calls run the compiled kernels (else the numpy methods).
-    backend : str
-        ``"compiled"`` or ``"numpy"``.
-    n_y, n_output, n_memory : int
-        Components of ``y``, of ``u`` and of the memory.
+    law, period, reference, backend, compiled, n_y, n_output, n_memory
+        What it was built with and chose (``compiled``: the kernels run, else the numpy methods;
+        ``n_*``: components of ``y``, ``u``, the memory). Read-only, as are :attr:`memory` and
+        :attr:`samples`: another law or period is another stepper.
 
     Raises
     ------
@@ -302,28 +306,26 @@ class Stepper:
         n_y = _measured_size(law) if n_y is None else int(n_y)
         if n_y < 8:
             raise ValueError(f"Expected n_y >= 8 (the measured pose error first), got {n_y}")
-        self.law = law
-        self.period = period
-        self.reference = reference
-        self.n_y = n_y
-        self.n_output = int(law.n_output)
-        self.n_memory = int(law.n_memory)
+        self._law = law
+        self._period = period
+        self._reference = reference
+        self._n_y = n_y
+        self._n_output = n_u = int(law.n_output)
+        self._n_memory = n_m = int(law.n_memory)
         missing = self._missing_kernels(law, reference)
         if backend == "compiled" and missing:
             raise ValueError(f"backend='compiled' needs kernels: {missing}")
-        self.backend: str = "numpy" if backend == "numpy" or missing else "compiled"
-        self.compiled: bool = self.backend == "compiled"
+        self._backend = "numpy" if backend == "numpy" or missing else "compiled"
         self._y_shape = (n_y,)
-        n_m, n_u = self.n_memory, self.n_output
         cprm = kernel_parameters(law) if self.compiled else np.zeros(0)
         rprm = kernel_parameters(reference) if self.compiled and reference is not None else np.zeros(0)
-        self._w = np.zeros(1 + 2 * n_m + REFERENCE_SIZE + n_u + n_y + cprm.size + rprm.size)
-        ir = 1 + 2 * n_m
+        self._w = np.zeros(_HEAD + 2 * n_m + REFERENCE_SIZE + n_u + n_y + cprm.size + rprm.size)
+        ir = _HEAD + 2 * n_m
         ic = ir + REFERENCE_SIZE + n_u + n_y
         self._w[ir : ir + REFERENCE_SIZE] = _IDENTITY_SAMPLE
         self._w[ic : ic + cprm.size] = cprm
         self._w[ic + cprm.size :] = rprm
-        self._m = self._w[1 : 1 + n_m]
+        self._m = self._w[_HEAD : _HEAD + n_m]
         self._u = self._w[ir + REFERENCE_SIZE : ir + REFERENCE_SIZE + n_u]
         self._memory_view = self._m.view()
         self._memory_view.flags.writeable = False
@@ -382,19 +384,62 @@ class Stepper:
             ``(n_memory,)``: the memory to start from (as ``simulate(memory0=...)``); the law's
             ``init`` is then not called. None: the law's ``init`` at the next call.
         """
-        self._t_last = -math.inf
-        self.samples = 0
         if memory is None:
-            self._m[:] = np.nan
-            self._w[0] = 1.0
-            self._numpy_m: NDArray[np.float64] | None = None
-            return
-        m = np.asarray(memory, dtype=np.float64)
-        if m.shape != (self.n_memory,) or not np.all(np.isfinite(m)):
-            raise ValueError(f"Expected a finite memory of shape ({self.n_memory},), got {np.asarray(memory)!r}")
-        self._m[:] = m
-        self._w[0] = 0.0
-        self._numpy_m = m.copy()
+            m = None
+        else:
+            m = np.asarray(memory, dtype=np.float64)
+            if m.shape != (self.n_memory,) or not np.all(np.isfinite(m)):
+                raise ValueError(f"Expected a finite memory of shape ({self.n_memory},), got {np.asarray(memory)!r}")
+        self._w[_T_LAST] = -math.inf
+        self._w[_SAMPLES] = 0.0
+        self._w[_FRESH] = 1.0 if m is None else 0.0
+        self._m[:] = np.nan if m is None else m
+        self._numpy_m: NDArray[np.float64] | None = None if m is None else m.copy()
+
+    @property
+    def law(self) -> Any:
+        """The controller."""
+        return self._law
+
+    @property
+    def period(self) -> float:
+        """The sample period ``T`` in seconds."""
+        return self._period
+
+    @property
+    def reference(self) -> Any:
+        """The reference (None: the identity)."""
+        return self._reference
+
+    @property
+    def backend(self) -> str:
+        """``"compiled"`` (the kernels) or ``"numpy"`` (the law's numpy methods)."""
+        return self._backend
+
+    @property
+    def compiled(self) -> bool:
+        """Whether a call runs the compiled kernels."""
+        return self._backend == "compiled"
+
+    @property
+    def n_y(self) -> int:
+        """Components of the measured output ``y``."""
+        return self._n_y
+
+    @property
+    def n_output(self) -> int:
+        """Components of the command ``u``."""
+        return self._n_output
+
+    @property
+    def n_memory(self) -> int:
+        """Components of the memory."""
+        return self._n_memory
+
+    @property
+    def samples(self) -> int:
+        """Calls since construction or the last :meth:`reset` (refused ones not counted)."""
+        return int(self._w[_SAMPLES])
 
     @property
     def memory(self) -> NDArray[np.float64]:
@@ -404,7 +449,7 @@ class Stepper:
     @property
     def initialised(self) -> bool:
         """Whether the memory is set (a call was made since construction or :meth:`reset`, or a memory given)."""
-        return bool(self._w[0] == 0.0)
+        return bool(self._w[_FRESH] == 0.0)
 
     def __call__(self, t: float, y: Any, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         """The command ``u (n_output,)`` of the law for the measurement ``y (n_y,)`` at time ``t``.
@@ -432,8 +477,6 @@ class Stepper:
         """
         if y.__class__ is not np.ndarray or y.dtype is not _F64 or y.shape != self._y_shape:
             y = self._coerce(y)
-        if t < self._t_last:
-            raise ValueError(f"Expected t >= the previous call's {self._t_last!r}, got {t!r}")
         if self._step is not None:
             try:
                 status = self._step(t, y, self._w)
@@ -443,8 +486,6 @@ class Stepper:
                 self._refuse(t, y, status)
         else:
             self._numpy_call(t, y)
-        self._t_last = t
-        self.samples += 1
         if out is not None:
             out[...] = self._u
             return out
@@ -456,7 +497,9 @@ class Stepper:
             raise ValueError(f"Expected y of shape {self._y_shape}, got {a.shape}")
         return a
 
-    def _refuse(self, t: float, y: NDArray[np.float64], status: int) -> None:
+    def _refuse(self, t: float, y: NDArray[np.float64], status: int) -> NoReturn:
+        if status == -2:
+            raise ValueError(f"Expected t >= the previous call's {float(self._w[_T_LAST])!r}, got {float(t)!r}")
         if status < 0:
             raise ValueError(f"Expected a finite t, got {float(t)!r}")
         raise ValueError(f"Expected a finite measurement y, got y[{status - 1}] = {float(y[status - 1])!r}")
@@ -465,6 +508,8 @@ class Stepper:
         """The numpy path: the law's methods, as ``simulate(backend="numpy")`` calls them."""
         if not math.isfinite(t):
             raise ValueError(f"Expected a finite t, got {float(t)!r}")
+        if t < self._w[_T_LAST]:
+            self._refuse(t, y, -2)
         bad = np.flatnonzero(~np.isfinite(y))
         if bad.size:
             raise ValueError(f"Expected a finite measurement y, got y[{bad[0]}] = {float(y[bad[0]])!r}")
@@ -477,7 +522,9 @@ class Stepper:
         self._numpy_m = m_new
         self._m[:] = m_new
         self._u[:] = u
-        self._w[0] = 0.0
+        self._w[_FRESH] = 0.0
+        self._w[_T_LAST] = t
+        self._w[_SAMPLES] += 1.0
 
     def __repr__(self) -> str:
         return f"Stepper({self.law!r}, period={self.period!r}, reference={self.reference!r}, backend={self.backend!r})"
