@@ -31,6 +31,7 @@ from dqhybrid.control import (
 )
 from dqhybrid.control import stepper as S
 from dqhybrid.control.noise import Sensors, TwistGaussian
+from dqhybrid.params import param
 from dqhybrid.systems import ConstantPose, RigidBodyDynamics, RigidBodyKinematics, ScrewMotion, simulate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -259,3 +260,58 @@ def test_the_realtime_page_example_runs():
     scope: dict = {}
     exec(compile(blocks[0], "docs/realtime.md", "exec"), scope)
     assert scope["worst"] == 0.0  # the page's claim: the stepper's commands are simulate's
+
+
+# --- a law whose kernels are a user's (defined here, not in the package): compiled with plain numba.njit ---
+
+
+def _toy_init(t, y, r, prm, m):
+    m[0] = 1.0 if y[0] >= 0.0 else -1.0
+
+
+def _toy_update(t, y, m, r, prm, mn):
+    mn[0] = -m[0] if m[0] * y[0] < -prm[1] else m[0]
+
+
+def _toy_output(t, y, m, r, prm, u):
+    a = -prm[0] * m[0]
+    b = -prm[0] * y[0]
+    for c in range(3):
+        u[c] = a * y[1 + c]
+        u[3 + c] = b * y[5 + c] + r[8 + c]  # and the reference's angular velocity, to read r
+
+
+@dataclass(frozen=True)
+class _ToyLatch(Controller):
+    """A toy hysteresis law with its own kernels (defined in a test file)."""
+
+    gain: float = param(gt=0, unit="1/s", noun="a gain", doc="the law's gain")
+    band: float = param(0.2, gt=0, lt=1, doc="hysteresis band")
+
+    kind: ClassVar[str] = "test_stepper_toy_latch"
+    kernels: ClassVar[dict] = {"init": _toy_init, "update": _toy_update, "output": _toy_output}
+
+    def output(self, t, y, m, ref=None):  # pragma: no cover - the compiled path is tested
+        raise NotImplementedError
+
+
+def test_a_users_kernels_run_compiled_as_in_simulate():
+    law = _ToyLatch(gain=1.5, band=0.3)
+    ref = REFERENCES["screw"]
+    run = simulate(RigidBodyKinematics(), law, X0, 2.0, period=PERIOD, measurement=EtaGaussian(std=0.3),
+                   reference=ref, seed=4, backend="compiled")  # fmt: skip
+    s = Stepper(law, period=PERIOD, reference=ref)
+    assert s.compiled and S._kernel_modules(_toy_output) == ()
+    u, m = _replay(s, run)
+    assert np.array_equal(u, run.u) and np.array_equal(m, run.memory[1:]) and len(np.unique(m)) == 2
+
+
+def test_a_piecewise_reference_runs_compiled_as_in_simulate():
+    from dqhybrid.systems import Waypoints
+
+    poses = [A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 1], a), [a, 0, 0]) for a in (0.0, 0.5, 1.2)]
+    ref = Waypoints(times=(0.0, 1.0, 2.5), poses=tuple(tuple(p) for p in poses))
+    plant, law, x0, meas = CASES["hybrid"]()
+    run = simulate(plant, law, x0, 2.0, period=PERIOD, measurement=meas, reference=ref, seed=5, backend="compiled")
+    u, _ = _replay(Stepper(law, period=PERIOD, reference=ref), run)
+    assert np.array_equal(u, run.u)
