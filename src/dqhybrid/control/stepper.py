@@ -273,10 +273,12 @@ class Stepper:
     ``ValueError``; the memory is then unchanged.
 
     **Cost.** On the compiled path one call is one dispatch of a small
-    compiled function from Python (about a microsecond; ``dqhybrid bench``'s
-    ``stepper`` block reports it with the cost of calling the law's
-    ``update`` and ``output`` kernels directly). The first construction for a
-    law compiles its kernels (seconds; the kernels are then cached on disk).
+    compiled function from Python (1 to 2 us on a loaded 2-core Xeon, less
+    than calling the law's ``update`` and ``output`` kernels directly, two
+    dispatches; ``dqhybrid bench``'s ``stepper`` block measures both). Building
+    one compiles: the kernels the first time (then loaded from numba's disk
+    cache, ~0.5 s) and the entry once per process and combination of kernels
+    (~1.5 s). Build it before the real-time loop starts.
 
     Examples
     --------
