@@ -273,7 +273,7 @@ class Stepper:
     ``ValueError``; the memory is then unchanged.
 
     **Cost.** On the compiled path one call is one dispatch of a small
-    compiled function from Python (1 to 2 us on a loaded 2-core Xeon, less
+    compiled function from Python (1 to 3 us on a shared 2-core EPYC, less
     than calling the law's ``update`` and ``output`` kernels directly, two
     dispatches; ``dqhybrid bench``'s ``stepper`` block measures both). Building
     one compiles: the kernels the first time (then loaded from numba's disk
