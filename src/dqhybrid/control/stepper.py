@@ -73,6 +73,7 @@ _IDENTITY_SAMPLE[0] = 1.0
 _PACKAGE = __name__.split(".")[0]
 _COMPILED: dict[tuple[Any, str, str], Any] = {}
 _ENTRIES: dict[tuple[Any, ...], Any] = {}
+_NAMESPACES: dict[tuple[_pytypes.ModuleType, ...], dict[str, Any]] = {}
 
 
 def _is_kernel_module(name: str) -> bool:
@@ -109,6 +110,14 @@ def _kernel_modules(fn: Callable[..., Any]) -> tuple[_pytypes.ModuleType, ...]:
     return tuple(found[k] for k in sorted(found))
 
 
+def _namespace(modules: tuple[_pytypes.ModuleType, ...]) -> dict[str, Any]:
+    """The shared namespace of ``modules`` compiled by :func:`dqhybrid.jit.compile_functions` (memoised)."""
+    if modules not in _NAMESPACES:
+        jitted = compile_functions(*modules)
+        _NAMESPACES[modules] = next(iter(jitted.values())).py_func.__globals__
+    return _NAMESPACES[modules]
+
+
 def _compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
     """``fn`` compiled with the signature of ``(component, role)``, as the compiled backend compiles it (memoised).
 
@@ -124,8 +133,7 @@ def _compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
     modules = _kernel_modules(fn)
     try:
         if modules and isinstance(fn, _pytypes.FunctionType):
-            jitted = compile_functions(*modules)
-            g = dict(next(iter(jitted.values())).py_func.__globals__, __name__=fn.__module__)
+            g = dict(_namespace(modules), __name__=fn.__module__)
             clone = _pytypes.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__)
             clone.__qualname__ = f"{fn.__name__}_stepper_{source_tag(*modules)}"
             compiled = numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
