@@ -15,12 +15,13 @@
 #
 # ## Install
 #
-# dqhybrid needs Python ≥ 3.11 (numpy, scipy, numba, matplotlib, pandas, pyarrow, dask; all
-# from PyPI). From a clone of the repository:
+# dqhybrid needs Python ≥ 3.11 (numpy, scipy, numba, matplotlib, pandas, pyarrow, dask, and
+# MuJoCo and Pinocchio for the torque-level manipulator; all from PyPI). From a clone of the
+# repository:
 #
 # ```bash
 # pip install -e .                 # the library and the dqhybrid command
-# pip install -e ".[test]"         # + the test suite's oracles (DQ Robotics, MuJoCo), pytest, mypy
+# pip install -e ".[test]"         # + the test suite: pytest, hypothesis, mypy, the DQ Robotics oracle
 # pip install -e ".[docs]"         # + this site: mkdocs build --strict
 # ```
 #
