@@ -42,6 +42,14 @@ markdown_extensions:
   - pymdownx.highlight
   - pymdownx.superfences
   - pymdownx.details
+  - pymdownx.arithmatex:  # the docstrings' :math: roles (docs/_hooks/sphinx_roles.py), typeset by MathJax
+      generic: true
+
+extra_css:
+  - stylesheets/extra.css  # the tutorials' code cells scroll instead of being clipped
+
+extra_javascript:
+  - javascripts/mathjax.js
 
 plugins:
   - search
@@ -58,6 +66,9 @@ plugins:
         python:
           paths: [src]
           options:
+            # the docstrings' Sphinx roles (:class:`Plant`) become cross-references at build time
+            extensions:
+              - docs/_hooks/sphinx_roles.py:SphinxRoles
             docstring_style: numpy
             show_source: false
             show_root_heading: true

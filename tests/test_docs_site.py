@@ -5,7 +5,10 @@ mkdocstrings entry (``::: dotted.path``) on an API reference page of ``docs/api/
 resolves to that very object; the site's layer pages cover every layer of ``tests/test_layers.py``.
 (b) Every executed page (tutorials, Getting started, Concepts, How to add a component) is a
 jupytext percent-format file that mkdocs.yml includes and the nav lists; the slow check runs
-each one as a script. See ``docs/conventions.md``.
+each one as a script. (c) The docstrings' Sphinx roles become cross-references or plain code at build
+time (``docs/_hooks/sphinx_roles.py``), and ``docs/_hooks/check_site.py`` fails on a raw role left in a
+built site (and checks ``site/`` where one has been built). (d) The quick-run report page compares
+its verdicts with the golden full report's. See ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -170,3 +173,142 @@ def test_each_executed_page_runs(path, tmp_path):
         [sys.executable, str(path)], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300
     )
     assert proc.returncode == 0, f"{path.name} failed:\n{proc.stderr[-3000:]}"
+
+
+# --- (c) Sphinx roles in docstrings ---------------------------------------------------------------------
+
+if (DOCS / "_hooks" / "sphinx_roles.py").is_file():
+    import check_site  # noqa: E402
+    import sphinx_roles  # noqa: E402
+
+
+def _fake_resolve(target):
+    known = {
+        "Plant": "dqhybrid.systems.Plant",
+        "dqhybrid.systems.Plant": "dqhybrid.systems.Plant",
+        "dqhybrid.systems.simulate": "dqhybrid.systems.simulate",
+        "simulate": "dqhybrid.systems.simulate",
+        "Solution.summary": "dqhybrid.systems.Solution.summary",
+        "dqhybrid.params.Param.coerce": "dqhybrid.params.Param.coerce",
+        "Param.n_fields": "dqhybrid.params.Param.n_fields",
+        "PLANTS": "dqhybrid.systems.PLANTS",
+        "dqhybrid.systems": "dqhybrid.systems",
+        "RunTooLargeError": "dqhybrid.systems.simulate.RunTooLargeError",
+        "IDENTITY": "dqhybrid.algebra.IDENTITY",
+    }
+    return known.get(target)
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        (":class:`Plant`", "[`Plant`][dqhybrid.systems.Plant]"),
+        (":func:`~dqhybrid.systems.simulate`", "[`simulate`][dqhybrid.systems.simulate]"),
+        (":func:`dqhybrid.systems.simulate`", "[`dqhybrid.systems.simulate`][dqhybrid.systems.simulate]"),
+        (":func:`.simulate`", "[`simulate`][dqhybrid.systems.simulate]"),
+        (":meth:`Solution.summary`", "[`Solution.summary`][dqhybrid.systems.Solution.summary]"),
+        (
+            ":meth:`Param.coerce <dqhybrid.params.Param.coerce>`",
+            "[`Param.coerce`][dqhybrid.params.Param.coerce]",
+        ),
+        (":attr:`Param.n_fields`", "[`Param.n_fields`][dqhybrid.params.Param.n_fields]"),
+        (":data:`PLANTS`", "[`PLANTS`][dqhybrid.systems.PLANTS]"),
+        (":mod:`dqhybrid.systems`", "[`dqhybrid.systems`][dqhybrid.systems]"),
+        (":exc:`RunTooLargeError`", "[`RunTooLargeError`][dqhybrid.systems.simulate.RunTooLargeError]"),
+        (":obj:`IDENTITY`", "[`IDENTITY`][dqhybrid.algebra.IDENTITY]"),
+        (":const:`IDENTITY`", "[`IDENTITY`][dqhybrid.algebra.IDENTITY]"),
+        (":py:class:`Plant`", "[`Plant`][dqhybrid.systems.Plant]"),
+        (":class:`!Plant`", "`Plant`"),  # Sphinx's "do not link"
+        (":func:`numpy.linalg.norm`", "`numpy.linalg.norm`"),  # not rendered: plain code, never a broken link
+        (":func:`~os.replace`", "`replace`"),
+        (":meth:`plant.step(x,\n    u) <dqhybrid.systems.Plant>`", "[`plant.step(x, u)`][dqhybrid.systems.Plant]"),
+        (":math:`x^+ = G(x)`", r"\(x^+ = G(x)\)"),
+        (":ref:`conventions`", "`conventions`"),  # a role of no object: plain code
+        (":c:func:`malloc`", "`malloc`"),  # another domain
+        ("a ``literal`` and a `code` span, a:b:`c`", "a ``literal`` and a `code` span, a:b:`c`"),  # untouched
+        (
+            "see :func:`simulate` and :class:`Plant`.",
+            "see [`simulate`][dqhybrid.systems.simulate] and [`Plant`][dqhybrid.systems.Plant].",
+        ),
+    ],
+)
+def test_sphinx_roles_convert(text, expected):
+    out = sphinx_roles.convert(text, _fake_resolve)
+    assert out == expected
+    assert not sphinx_roles.ROLE_RE.search(out)
+
+
+def test_sphinx_roles_resolve_against_the_package():
+    """Short, relative and full names resolve to the identifiers the API pages render; others do not."""
+    griffe = pytest.importorskip("griffe", reason="griffe comes with the docs extra")
+    loader = griffe.GriffeLoader(search_paths=[str(ROOT / "src")], docstring_parser=griffe.Parser.numpy)
+    pkg = loader.load("dqhybrid")
+    resolver = sphinx_roles.Resolver(loader.modules_collection, sphinx_roles.rendered(loader.modules_collection))
+    solution = pkg["systems.solution.Solution"]
+    assert resolver.resolve("Solution", solution) == "dqhybrid.systems.Solution"  # its own module, re-exported
+    assert resolver.resolve("dqhybrid.systems.simulate", solution) == "dqhybrid.systems.simulate"
+    assert resolver.resolve("Plant", pkg["hybrid.solver"]) == "dqhybrid.systems.Plant"  # by the rendered names
+    assert resolver.resolve("dqhybrid.params.Param.coerce", solution) == "dqhybrid.params.Param.coerce"
+    assert resolver.resolve("dqhybrid.plots.plot_solution", solution) == "dqhybrid.plots.solution.plot_solution"
+    assert resolver.resolve("numpy.random.Generator", solution) is None
+    assert resolver.resolve("dqhybrid.algebra._kernels.exp_series", solution) is None  # private: not rendered
+    # the whole package: no role is left in any docstring
+    sphinx_roles.convert_package(pkg, loader.modules_collection)
+    left, seen = [], set()
+
+    def walk(obj):
+        if obj.is_alias or id(obj) in seen:
+            return
+        seen.add(id(obj))
+        if obj.docstring is not None and sphinx_roles.ROLE_RE.search(obj.docstring.value):
+            left.append(obj.path)
+        for member in obj.members.values():
+            walk(member)
+
+    walk(pkg)
+    assert not left, left
+
+
+def test_mkdocs_loads_the_extension():
+    config = MKDOCS.read_text(encoding="utf-8")
+    assert "docs/_hooks/sphinx_roles.py:SphinxRoles" in config
+    assert "pymdownx.arithmatex" in config  # the :math: roles
+
+
+def test_check_site_fails_on_a_raw_role(tmp_path, capsys):
+    page = tmp_path / "api" / "systems" / "index.html"
+    page.parent.mkdir(parents=True)
+    page.write_text('<p>Runs a <a href="#x"><code>Plant</code></a> with <code>x[:, :3]</code>.</p>', encoding="utf-8")
+    assert check_site.main(["check_site", str(tmp_path)]) == 0
+    for raw in [
+        "<p>Runs a :class:<code>Plant</code>.</p>",
+        "<p>see :py:func:`simulate`</p>",
+        "<p>:math:<code>x</code></p>",
+    ]:
+        page.write_text(raw, encoding="utf-8")
+        assert check_site.main(["check_site", str(tmp_path)]) == 1
+        assert "api/systems/index.html" in capsys.readouterr().err
+    assert check_site.main(["check_site", str(tmp_path / "nothing")]) == 2
+
+
+@pytest.mark.skipif(not (ROOT / "site" / "api").is_dir(), reason="no built site/ (mkdocs build --strict)")
+def test_the_built_site_has_no_raw_role():
+    assert check_site.raw_roles(ROOT / "site") == {}
+
+
+# --- (d) the quick-run report page -------------------------------------------------------------------
+
+
+def test_the_quick_report_page_shows_the_full_runs_verdicts():
+    pytest.importorskip("mkdocs", reason="mkdocs comes with the docs extra")
+    import json
+
+    import reproduce
+
+    golden = ROOT / "benchmarks" / "golden"
+    quick = json.loads((golden / "quick" / "report.json").read_text(encoding="utf-8"))
+    full = json.loads(reproduce.GOLDEN_FULL.read_text(encoding="utf-8"))
+    table, differ = reproduce.full_verdicts(quick, full)
+    assert {"C1b", "C1d", "C2a"} <= set(differ)
+    assert f"| C1b (differs) | exp1 | **{next(v['verdict'] for v in full['verdicts'] if v['id'] == 'C1b')}** |" in table
+    assert table.count("\n") == len(full["verdicts"]) + 1
