@@ -53,6 +53,9 @@ extra_javascript:
 
 plugins:
   - search
+  # explicit, so that it registers the headings and the anchors of docs/api/*.md ([](){#dqhybrid.systems}),
+  # which the docstrings' cross-references to a module link to (mkdocstrings' implicit one does not)
+  - autorefs
   - mkdocs-jupyter:
       include: ["getting-started.py", "concepts.py", "adding-a-component.py", "tutorials/*.py"]
       execute: true

@@ -250,6 +250,10 @@ def test_sphinx_roles_resolve_against_the_package():
     assert resolver.resolve("Plant", pkg["hybrid.solver"]) == "dqhybrid.systems.Plant"  # by the rendered names
     assert resolver.resolve("dqhybrid.params.Param.coerce", solution) == "dqhybrid.params.Param.coerce"
     assert resolver.resolve("dqhybrid.plots.plot_solution", solution) == "dqhybrid.plots.solution.plot_solution"
+    assert resolver.resolve("dqhybrid.systems", solution) == "dqhybrid.systems"  # its [](){#...} anchor
+    # Class.member from a module that does not import the class: by the rendered names it ends
+    assert resolver.resolve("Solution.summary", pkg["hybrid"]) == "dqhybrid.systems.Solution.summary"
+    assert resolver.resolve("simulate", pkg["plots"]) is None  # hybrid's or systems'? ambiguous: plain code
     assert resolver.resolve("numpy.random.Generator", solution) is None
     assert resolver.resolve("dqhybrid.algebra._kernels.exp_series", solution) is None  # private: not rendered
     # the whole package: no role is left in any docstring
@@ -269,10 +273,19 @@ def test_sphinx_roles_resolve_against_the_package():
     assert not left, left
 
 
+def test_every_module_section_of_the_api_pages_has_its_anchor():
+    """A module's entry has no heading of its own (show_root_heading: false): ``[](){#path}`` is what links to it."""
+    anchors = set(sphinx_roles.anchors())
+    for path, _, heading in sphinx_roles.directives():
+        if not heading:
+            assert path in anchors, f"docs/api/: add '[](){{#{path}}}' above the heading of '::: {path}'"
+
+
 def test_mkdocs_loads_the_extension():
     config = MKDOCS.read_text(encoding="utf-8")
     assert "docs/_hooks/sphinx_roles.py:SphinxRoles" in config
     assert "pymdownx.arithmatex" in config  # the :math: roles
+    assert "\n  - autorefs\n" in config  # registers the module anchors
 
 
 def test_check_site_fails_on_a_raw_role(tmp_path, capsys):

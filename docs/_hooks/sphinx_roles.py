@@ -39,6 +39,7 @@ REFERENCE_ROLES = frozenset({"class", "func", "meth", "attr", "data", "mod", "ex
 ROLE_RE = re.compile(r"(?<![\w`:]):(?:(?P<domain>[a-z]+):)?(?P<role>[a-z]+):`(?P<content>[^`]+?)`(?!`)")
 
 _TITLED = re.compile(r"^(?P<title>.*?)\s*<(?P<target>[^<>]+)>$", re.S)
+_ANCHOR = re.compile(r"^\[\]\(\)\{#(dqhybrid[\w.]*)\}\s*$", re.M)
 _DIRECTIVE = re.compile(r"^::: *(?P<path>[A-Za-z_][\w.]*)[ \t]*\n(?P<options>(?:[ \t]+\S.*\n?)*)", re.M)
 
 
@@ -78,13 +79,25 @@ def convert(text: str, resolve: Callable[[str], str | None]) -> str:
 # --- which identifiers the API pages render ---------------------------------------------------------------
 
 
-def directives(api_dir: Path = API_DIR) -> list[tuple[str, bool]]:
-    """``(path, with_members)`` for every ``::: path`` of ``api_dir/*.md`` (``members: false`` -> False)."""
+def directives(api_dir: Path = API_DIR) -> list[tuple[str, bool, bool]]:
+    """``(path, with_members, with_heading)`` for every ``::: path`` of ``api_dir/*.md``.
+
+    ``with_members`` is False for ``members: false``, ``with_heading`` for ``show_root_heading: false``
+    (mkdocstrings then gives the object no heading, so no anchor to link to).
+    """
     out = []
     for page in sorted(api_dir.glob("*.md")):
         for m in _DIRECTIVE.finditer(page.read_text(encoding="utf-8")):
-            out.append((m["path"], not re.search(r"^\s*members:\s*(false|\[\s*\])\s*$", m["options"], re.M)))
+            options = m["options"]
+            members = not re.search(r"^\s*members:\s*(false|\[\s*\])\s*$", options, re.M)
+            heading = not re.search(r"^\s*show_root_heading:\s*false\s*$", options, re.M)
+            out.append((m["path"], members, heading))
     return out
+
+
+def anchors(api_dir: Path = API_DIR) -> list[str]:
+    """Every autorefs Markdown anchor ``[](){#dqhybrid.path}`` of ``api_dir/*.md`` (a module's section)."""
+    return [a for page in sorted(api_dir.glob("*.md")) for a in _ANCHOR.findall(page.read_text(encoding="utf-8"))]
 
 
 def _get(collection: Any, path: str) -> Any | None:
@@ -107,22 +120,26 @@ def _public_members(obj: Any) -> Iterator[tuple[str, Any]]:
 
 
 def rendered(collection: Any, api_dir: Path = API_DIR) -> dict[str, str]:
-    """Every identifier the API pages give a heading -> the canonical path of its object.
+    """Every identifier the API pages give an anchor -> the canonical path of its object.
 
-    An entry ``::: P`` renders ``P`` and, unless ``members: false``, its public members (the
-    ``filters: ["!^_"]`` of mkdocs.yml), recursively.
+    An entry ``::: P`` renders ``P`` (unless ``show_root_heading: false``) and, unless ``members: false``,
+    its public members (the ``filters: ["!^_"]`` of mkdocs.yml), recursively; ``[](){#P}`` anchors ``P``.
     """
     out: dict[str, str] = {}
 
-    def add(path: str, obj: Any, members: bool) -> None:
-        out.setdefault(path, obj.canonical_path)
+    def add(path: str, obj: Any, members: bool, heading: bool = True) -> None:
+        if heading:
+            out.setdefault(path, obj.canonical_path)
         if members and (obj.is_class or obj.is_module):
             for name, member in _public_members(obj):
                 add(f"{path}.{name}", member, member.is_class)
 
-    for path, members in directives(api_dir):
+    for path in anchors(api_dir):
         if (obj := _get(collection, path)) is not None:
-            add(path, obj, members)
+            out.setdefault(path, obj.canonical_path)
+    for path, members, heading in directives(api_dir):
+        if (obj := _get(collection, path)) is not None:
+            add(path, obj, members, heading)
     return out
 
 
