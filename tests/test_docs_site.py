@@ -224,6 +224,12 @@ def _fake_resolve(target):
         (":meth:`plant.step(x,\n    u) <dqhybrid.systems.Plant>`", "[`plant.step(x, u)`][dqhybrid.systems.Plant]"),
         (":math:`x^+ = G(x)`", r"\(x^+ = G(x)\)"),
         (":ref:`conventions`", "`conventions`"),  # a role of no object: plain code
+        # the type of a numpy item is shown as code: a role there is its bare title
+        (
+            "frames : see :func:`simulate`\n    As :func:`simulate`.",
+            "frames : see simulate\n    As [`simulate`][dqhybrid.systems.simulate].",
+        ),
+        ("*args, **kw : :class:`~dqhybrid.systems.Plant`", "*args, **kw : Plant"),
         (":c:func:`malloc`", "`malloc`"),  # another domain
         ("a ``literal`` and a `code` span, a:b:`c`", "a ``literal`` and a `code` span, a:b:`c`"),  # untouched
         (
@@ -291,12 +297,15 @@ def test_mkdocs_loads_the_extension():
 def test_check_site_fails_on_a_raw_role(tmp_path, capsys):
     page = tmp_path / "api" / "systems" / "index.html"
     page.parent.mkdir(parents=True)
-    page.write_text('<p>Runs a <a href="#x"><code>Plant</code></a> with <code>x[:, :3]</code>.</p>', encoding="utf-8")
-    assert check_site.main(["check_site", str(tmp_path)]) == 0
+    page.write_text(
+        '<p>Runs a <a href="#x"><code>Plant</code></a> with <code>x[:, :3]</code>; write <code>:class:`Plant`</code>.</p>',
+        encoding="utf-8",
+    )
+    assert check_site.main(["check_site", str(tmp_path)]) == 0  # a link, and a role quoted as code
     for raw in [
         "<p>Runs a :class:<code>Plant</code>.</p>",
-        "<p>see :py:func:`simulate`</p>",
-        "<p>:math:<code>x</code></p>",
+        "<p>see :py:func:<code>simulate</code></p>",
+        "<td>:math:<code>x</code></td>",
     ]:
         page.write_text(raw, encoding="utf-8")
         assert check_site.main(["check_site", str(tmp_path)]) == 1

@@ -12,10 +12,9 @@ import re
 import sys
 from pathlib import Path
 
-#: A role as the built HTML shows it: ``:func:`` then the code its backticks became (or the backtick itself).
-RAW_ROLE = re.compile(
-    r"(?<![\w:]):(?:py:)?(?:class|func|meth|attr|data|mod|exc|obj|const|type|math|ref|doc):(?:<code>|`)"
-)
+#: A role as the built HTML shows it: ``:func:`` then the ``<code>`` its backticks became. A role quoted
+#: inside code (``<code>:class:`Plant`</code>``, as docs/conventions.md shows one) is not matched.
+RAW_ROLE = re.compile(r"(?<![\w:]):(?:py:)?(?:class|func|meth|attr|data|mod|exc|obj|const|type|math|ref|doc):<code>")
 
 
 def raw_roles(site: Path) -> dict[str, list[str]]:

@@ -38,42 +38,52 @@ REFERENCE_ROLES = frozenset({"class", "func", "meth", "attr", "data", "mod", "ex
 #: ``:role:`content``` with an optional domain (``:py:func:``); the content may span lines of one paragraph.
 ROLE_RE = re.compile(r"(?<![\w`:]):(?:(?P<domain>[a-z]+):)?(?P<role>[a-z]+):`(?P<content>[^`]+?)`(?!`)")
 
+#: A numpy section item's first line: ``name : type`` (``*args, **kwargs : type``), the type shown as code.
+_TYPE_LINE = re.compile(r"^(?P<item>[ \t]*\*{0,2}\w+(?:, *\*{0,2}\w+)* : )(?P<type>.*:`.*)$", re.M)
 _TITLED = re.compile(r"^(?P<title>.*?)\s*<(?P<target>[^<>]+)>$", re.S)
 _ANCHOR = re.compile(r"^\[\]\(\)\{#(dqhybrid[\w.]*)\}\s*$", re.M)
 _DIRECTIVE = re.compile(r"^::: *(?P<path>[A-Za-z_][\w.]*)[ \t]*\n(?P<options>(?:[ \t]+\S.*\n?)*)", re.M)
+
+
+def _parts(match: re.Match[str]) -> tuple[str, str | None]:
+    """A role's shown title and the target to link to (None: never linked)."""
+    content = " ".join(match["content"].split())
+    if match["role"] not in REFERENCE_ROLES or match["domain"] not in (None, "py"):
+        return content, None
+    if titled := _TITLED.match(content):
+        title, target = titled["title"], titled["target"].strip()
+    else:
+        title = target = content
+        if target.startswith("!"):
+            return target[1:].lstrip("~."), None
+        if target.startswith("~"):
+            target = target[1:]
+            title = target.rpartition(".")[2]
+    return title.lstrip("."), target.lstrip(".")  # .name: Sphinx's "search the name's suffix"
 
 
 def convert(text: str, resolve: Callable[[str], str | None]) -> str:
     """``text`` with every Sphinx role replaced (see the module docstring).
 
     ``resolve(target)`` returns the rendered identifier a target links to, or None for plain code;
-    ``target`` is the name as written, less any ``~``, ``!`` or title.
+    ``target`` is the name as written, less any ``~``, ``!``, leading ``.`` or title. In the type of
+    a numpy section item (``frames : see :func:`plot_manipulator```), which mkdocstrings shows as
+    code, a role becomes its bare title.
     """
 
     def repl(match: re.Match[str]) -> str:
-        role, content = match["role"], " ".join(match["content"].split())
-        if match["domain"] not in (None, "py") and role != "math":
-            return f"`{content}`"
-        if role == "math":
+        if match["role"] == "math":
             return f"\\({match['content'].strip()}\\)"
-        if role not in REFERENCE_ROLES:
-            return f"`{content}`"
-        link = True
-        if titled := _TITLED.match(content):
-            title, target = titled["title"], titled["target"].strip()
-        else:
-            title = target = content
-            if target.startswith("!"):
-                link, target = False, target[1:]
-                title = target
-            if target.startswith("~"):
-                target = target[1:]
-                title = target.rpartition(".")[2]
-        title, target = title.lstrip("."), target.lstrip(".")  # .name: Sphinx's "search the name's suffix"
-        identifier = resolve(target) if link else None
+        title, target = _parts(match)
+        identifier = resolve(target) if target else None
         return f"[`{title}`][{identifier}]" if identifier else f"`{title}`"
 
-    return ROLE_RE.sub(repl, text)
+    def in_type(line: re.Match[str]) -> str:
+        return line["item"] + ROLE_RE.sub(
+            lambda m: " ".join(m["content"].split()) if m["role"] == "math" else _parts(m)[0], line["type"]
+        )
+
+    return ROLE_RE.sub(repl, _TYPE_LINE.sub(in_type, text))
 
 
 # --- which identifiers the API pages render ---------------------------------------------------------------
