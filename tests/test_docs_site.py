@@ -332,5 +332,6 @@ def test_the_quick_report_page_shows_the_full_runs_verdicts():
     full = json.loads(reproduce.GOLDEN_FULL.read_text(encoding="utf-8"))
     table, differ = reproduce.full_verdicts(quick, full)
     assert {"C1b", "C1d", "C2a"} <= set(differ)
+    assert "C2b" not in differ  # the same verdict, each at its own main period
     assert f"| C1b (differs) | exp1 | **{next(v['verdict'] for v in full['verdicts'] if v['id'] == 'C1b')}** |" in table
     assert table.count("\n") == len(full["verdicts"]) + 1

@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -63,13 +64,16 @@ def _settings_line(quick: dict, full: dict) -> str:
     )
 
 
+_MAIN_PERIOD = re.compile(r" \(at the main period T = [\d.e-]+ s\)")
+
+
 def full_verdicts(quick_doc: dict, full_doc: dict) -> tuple[str, list[str]]:
     """The Markdown table of every claim's verdict, full run against this quick run; the ids that differ."""
     quick = {v["id"]: v["verdict"] for v in quick_doc["verdicts"]}
     rows, differ = [], []
     for v in full_doc["verdicts"]:
         here = quick.get(v["id"], "not run")
-        same = here == v["verdict"]
+        same = _MAIN_PERIOD.sub("", here) == _MAIN_PERIOD.sub("", v["verdict"])  # each run has its main period
         if not same:
             differ.append(v["id"])
         mark = "" if same else " (differs)"

@@ -6,7 +6,8 @@ mkdocs.yml loads this file as a griffe extension of the mkdocstrings Python hand
 docstring is rewritten when griffe has loaded the package, and the sources stay as they are:
 
 * a reference role (``class``, ``func``, ``meth``, ``attr``, ``data``, ``mod``, ``exc``, ``obj``, ``const``,
-  also with the ``py:`` domain) whose target is an object the API pages render becomes the autorefs
+  also with the ``py:`` domain) whose target the API pages give an anchor (an entry ``::: path`` or
+  a public member of one, a module section's ``[](){#dqhybrid.module}``) becomes the autorefs
   cross-reference ``[`Name`][dqhybrid.full.path]`` (a link, checked by ``mkdocs build --strict``);
 * one whose target is not rendered (a private helper, numpy, the standard library) or cannot be
   resolved becomes plain code ```Name```, never a broken link;
