@@ -42,9 +42,20 @@ markdown_extensions:
   - pymdownx.highlight
   - pymdownx.superfences
   - pymdownx.details
+  - pymdownx.arithmatex:  # the docstrings' :math: roles (docs/_hooks/sphinx_roles.py), typeset by MathJax
+      generic: true
+
+extra_css:
+  - stylesheets/extra.css  # the tutorials' code cells scroll instead of being clipped
+
+extra_javascript:
+  - javascripts/mathjax.js
 
 plugins:
   - search
+  # explicit, so that it registers the headings and the anchors of docs/api/*.md ([](){#dqhybrid.systems}),
+  # which the docstrings' cross-references to a module link to (mkdocstrings' implicit one does not)
+  - autorefs
   - mkdocs-jupyter:
       include: ["getting-started.py", "concepts.py", "adding-a-component.py", "tutorials/*.py"]
       execute: true
@@ -58,6 +69,9 @@ plugins:
         python:
           paths: [src]
           options:
+            # the docstrings' Sphinx roles (:class:`Plant`) become cross-references at build time
+            extensions:
+              - docs/_hooks/sphinx_roles.py:SphinxRoles
             docstring_style: numpy
             show_source: false
             show_root_heading: true
