@@ -101,6 +101,19 @@ class Plant(Component, ABC):
     def state_names(self) -> tuple[str, ...]:
         """Names of the state's components (for tables)."""
 
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        """Names of :meth:`output`'s components (for tables and results files).
+
+        Default: the pose error's :data:`DQ_NAMES`, then for a 14-component output the twist
+        error's ``w_x, w_y, w_z, v_x, v_y, v_z``; generic ``e0, e1, ...`` for any other size.
+        """
+        if self.n_output == 8:
+            return DQ_NAMES
+        if self.n_output == 14:
+            return DQ_NAMES + ("w_x", "w_y", "w_z", "v_x", "v_y", "v_z")
+        return tuple(f"e{i}" for i in range(self.n_output))
+
     @abstractmethod
     def check_state(self, x0: RealArrayLike, name: str = "x0") -> NDArray[np.float64]:
         """``x0 (..., n_state)`` as float64 if it is a valid state, else ``ValueError``."""

@@ -16,6 +16,17 @@ field       shape                   meaning
 ``y``       ``(K, *B, n_y)``        the measurement used at sample ``k``
 =========== ======================= ==========================================
 
+``u`` and ``y`` are one row shorter than ``t``: there is one of each per sample
+*interval*. The controller measures and commands at ``t_0, ..., t_{K-1}``; the last
+instant ``t_K`` is the horizon, where the state is recorded but nothing is measured
+or applied any more. (``to_pandas`` and the Parquet file pad them with NaN there.)
+A body twist ``u`` is ``[w, v]`` (angular first, rad/s then m/s), a wrench
+``[f, tau]`` (force first, N then N·m); ``docs/conventions.md``.
+
+:meth:`Solution.save` and :meth:`Solution.load` write and read a solution as an
+``.npz`` or a ``.parquet`` file with its schema (``Solution.schema``) and every
+array's units and component names (``docs/conventions.md``, "Results files").
+
 Every sampled run also has :attr:`Solution.summary`, the streaming
 per-trajectory summaries; with ``save="summary"`` they are all that is kept
 (the sample arrays have no rows), in ``O(N)`` memory.
@@ -35,14 +46,17 @@ every solution. See ``docs/conventions.md``.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Sequence
+import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, cast
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.hybrid import HybridArc, HybridSystem, TerminationCause
+from dqhybrid.systems._results import SCHEMA
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -117,7 +131,18 @@ class Solution:
         Streaming summaries (sampled runs).
     note : str
         Why the backend differs from the one asked for, if it does.
+    extras : dict of str -> ndarray
+        Additional arrays read back by :meth:`load` (e.g. the derived arrays of a
+        ``dqhybrid run``: ``h``, ``twist``, ...); empty for a simulated solution.
+
+    Notes
+    -----
+    ``u`` and ``y`` have one row per sample interval, one fewer than ``t`` in a sampled run:
+    nothing is measured or applied at the horizon ``t[-1]``.
     """
+
+    #: The schema of the files :meth:`save` writes and :meth:`load` reads.
+    schema: ClassVar[str] = SCHEMA
 
     t: NDArray[np.float64]
     j: NDArray[np.int64]
@@ -141,10 +166,12 @@ class Solution:
     reference: Any = field(default=None, repr=False)
     arc: HybridArc | None = field(default=None, repr=False)
     system: HybridSystem | None = field(default=None, repr=False)
+    extras: Mapping[str, NDArray[Any]] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("t", "j", "x", "error", "memory", "u", "y", "trial_ids"):
             object.__setattr__(self, name, _readonly(getattr(self, name)))
+        object.__setattr__(self, "extras", {k: cast(NDArray[Any], _readonly(v)) for k, v in self.extras.items()})
 
     # ------------------------------------------------------------ derived
     @property
@@ -211,6 +238,105 @@ class Solution:
             measurement=self.measurement,
             reference=self.reference,
         )
+
+    # ------------------------------------------------------------ files
+    def save(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        format: str | None = None,
+        extras: Mapping[str, ArrayLike] | None = None,
+        extras_meta: Mapping[str, Mapping[str, Any]] | None = None,
+    ) -> Path:
+        """Write the solution to ``path`` (atomically: a temporary sibling renamed into place).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file; its suffix picks the format (``.npz``, ``.parquet``) unless ``format`` is given.
+        format : {"npz", "parquet"}, optional
+            ``"npz"``: one key per array plus the JSON metadata ``__dqhybrid__``; ``"parquet"``:
+            a tidy table, one row per instant (and trajectory), columns ``<array>.<component>``.
+        extras : mapping of str to array_like, optional
+            Additional arrays stored with it (keys: identifiers other than the solution's own);
+            :meth:`load` returns them in :attr:`extras`.
+        extras_meta : mapping of str to mapping, optional
+            For an extra key, its metadata: ``unit`` (or ``units`` per component), ``names``, ``doc``.
+
+        Returns
+        -------
+        Path
+            The path written.
+
+        Raises
+        ------
+        ValueError
+            For an unknown suffix or format, or an extra named like one of the solution's arrays.
+
+        Notes
+        -----
+        The file records :attr:`schema` and, for every array, its shape, dtype, unit(s),
+        component names (from the plant's ``state_names`` and ``output_names`` and the
+        controller's ``output_kind``; generic ``x0, m0, ...`` where a component declares none,
+        flagged ``"generic": true``) and meaning. Every field round-trips exactly, the summary
+        and a continuous run's hybrid arc included; the components themselves are recorded by
+        their ``repr`` only (pass them to :meth:`load` to attach them again), and a continuous
+        run's :attr:`system` (callables) is not stored. See ``docs/conventions.md``.
+
+        Examples
+        --------
+        >>> import tempfile, pathlib
+        >>> import numpy as np
+        >>> from dqhybrid.control import HybridHysteresis
+        >>> from dqhybrid.systems import RigidBodyKinematics, Solution, simulate
+        >>> sol = simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), np.eye(8)[0], 0.05,
+        ...                period=0.01, backend="numpy")
+        >>> path = sol.save(pathlib.Path(tempfile.mkdtemp()) / "run.npz")
+        >>> back = Solution.load(path)
+        >>> bool(np.array_equal(back.x, sol.x)), back.termination.name, back.backend
+        (True, 'T_END', 'numpy')
+        """
+        from dqhybrid.systems._results import save_solution
+
+        return save_solution(self, path, format=format, extras=extras, extras_meta=extras_meta)
+
+    @classmethod
+    def load(
+        cls,
+        path: str | os.PathLike[str],
+        *,
+        format: str | None = None,
+        plant: Any = None,
+        controller: Any = None,
+        measurement: Any = None,
+        reference: Any = None,
+    ) -> Solution:
+        """A solution written by :meth:`save` (or the ``trajectory.npz`` of ``dqhybrid run``).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file, or a ``dqhybrid run`` output folder (its ``trajectory.npz`` is read).
+        format : {"npz", "parquet"}, optional
+            Overrides the suffix.
+        plant, controller, measurement, reference : optional
+            Components to attach (a file records them by ``repr`` only); needed by :attr:`pose`
+            and :meth:`hybrid_system` of a sampled run.
+
+        Returns
+        -------
+        Solution
+            With every field as saved, and :attr:`extras` holding any additional arrays.
+
+        Raises
+        ------
+        ValueError
+            If the file has no schema or one other than :attr:`schema` (one line naming both).
+        """
+        from dqhybrid.systems._results import load_solution
+
+        parts = {"plant": plant, "controller": controller, "measurement": measurement, "reference": reference}
+        return load_solution(path, format=format, components=parts)
 
     # ------------------------------------------------------------ tables and plots
     def to_pandas(self) -> pd.DataFrame:
