@@ -36,8 +36,8 @@ class Toy(Experiment):
         return self.result(
             "ok",
             {"delta": dict(scn.controller.params)["delta"], "period_s": TOY_PERIOD},
-            {"final_abs_eta": float(abs(r.arrays["x"][-1, 0]))},
-            {"t": r.arrays["t"], "eta": r.arrays["x"][:, 0]},
+            {"final_abs_eta": float(abs(r.arrays["x_e"][-1, 0]))},
+            {"t": r.arrays["t"], "eta": r.arrays["x_e"][:, 0]},
         )
 
     def statements(self):

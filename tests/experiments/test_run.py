@@ -52,7 +52,7 @@ def test_run_matches_the_sampled_loop(small):
     ref = simulate_sampled(
         s.controller.build(), np.array(s.plant.initial_pose), 2.0, 0.05, measurement=s.noise.build(), seed=3
     )
-    np.testing.assert_array_equal(r.arrays["x"], ref.x)
+    np.testing.assert_array_equal(r.arrays["x_e"], ref.x)
     np.testing.assert_array_equal(r.arrays["h"], ref.memory)
     np.testing.assert_array_equal(r.arrays["eta_measured"], ref.y[:, 0])
     assert r.metrics["n_switches"] == ref.n_switches
@@ -62,18 +62,20 @@ def test_cli_run_writes_all_files(small, tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(small), "--out", str(out)]) == 0
     d = np.load(out / "trajectory.npz")
-    for k in ("t", "j", "x", "h", "eta_measured", "twist"):
+    for k in ("t", "j", "x", "error", "memory", "u", "y", "switches", "x_e", "h", "eta_measured", "twist"):
         assert k in d.files
     n = d["t"].shape[0]
-    assert d["x"].shape == (n, 8) and d["twist"].shape == (n - 1, 6) and d["h"].shape == (n,)
-    assert d["eta_measured"].shape == (n - 1,) and d["measured"].shape == (n - 1, 8)
+    assert d["x_e"].shape == (n, 8) and d["twist"].shape == (n - 1, 6) and d["h"].shape == (n,)
+    assert d["eta_measured"].shape == (n - 1,) and d["y"].shape == (n - 1, 8)
+    assert "measured" not in d.files and "state" not in d.files  # stored once, as y and x
     # the saved arrays fit the public functions that read them
     from dqhybrid.analysis import metrics
 
-    again = metrics(d["t"], d["x"], d["h"], d["twist"])
+    again = metrics(d["t"], d["x_e"], d["h"], d["twist"])
     assert again["n_switches"] == json.loads((out / "metrics.json").read_text())["n_switches"]
     m = json.loads((out / "metrics.json").read_text())
-    assert m["n_switches"] == int(d["j"][-1])
+    assert m["n_switches"] == int(d["switches"][-1])
+    np.testing.assert_array_equal(d["j"], np.arange(n))  # j: the sample count, as in Solution
     man = json.loads((out / "manifest.json").read_text())
     assert man["config"]["controller"]["delta"] == 0.3 and man["seed"] == 3
     assert man["config"]["plant"]["projection_distance"] > 0
@@ -90,13 +92,13 @@ def test_cli_run_writes_all_files(small, tmp_path, capsys):
 
 def test_run_shipped_scenario_by_name(tmp_path):
     assert main(["run", "exp4_delta_095", "--out", str(tmp_path / "o"), "--no-figures", "--quiet"]) == 0
-    x = np.load(tmp_path / "o" / "trajectory.npz")["x"]
+    x = np.load(tmp_path / "o" / "trajectory.npz")["x_e"]
     assert x[-1, 0] > 0.99  # unwinds to +1 from eta0 = -0.9
 
 
 def test_continuous_mode_runs():
     r = run_scenario(load_scenario(builtin_scenario_path("exp4_delta_095_continuous")))
-    assert r.arrays["x"][-1, 0] > 0.99 and r.metrics["n_switches"] == 0
+    assert r.arrays["x_e"][-1, 0] > 0.99 and r.metrics["n_switches"] == 0
 
 
 def test_manipulator_scenario_runs():

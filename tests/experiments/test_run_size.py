@@ -81,7 +81,7 @@ def test_summary_only_run_matches_the_full_run():
     summ = run_scenario(loads_scenario(text), save="summary")
     assert summ.arrays == {} and summ.metrics["summary_only"]
     assert summ.metrics["n_switches"] == full.metrics["n_switches"]
-    assert summ.metrics["final_eta"] == pytest.approx(float(full.arrays["x"][-1, 0]), abs=1e-12)
+    assert summ.metrics["final_eta"] == pytest.approx(float(full.arrays["x_e"][-1, 0]), abs=1e-12)
     assert summ.metrics["rotation_travelled"] == pytest.approx(full.metrics["rotation_travelled"], rel=1e-9)
 
 
@@ -108,7 +108,8 @@ def test_cli_too_large_says_how_to_get_summaries_and_summary_only_works(tmp_path
         timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == ["manifest.json", "metrics.json"]
+    # the summary-only run keeps its Solution's summary (no samples, so no table)
+    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == ["manifest.json", "metrics.json", "trajectory.npz"]
     assert json.loads((tmp_path / "s" / "metrics.json").read_text())["summary_only"] is True
 
 

@@ -80,5 +80,10 @@ def test_a_torque_scenario_runs_from_the_command_line(tmp_path):
     assert m["ee_rotation_travelled"] < 1e-6  # x_d = -x_m exactly: the hybrid law holds still
     assert m["torque_saturated_samples"] == 0
     arrays = np.load(out / "trajectory.npz")
-    assert arrays["tau"].shape == (5000, 7) and arrays["state"].shape == (5001, 14)
-    assert arrays["theta"].shape == (5001, 7)
+    assert arrays["tau"].shape == (5000, 7) and arrays["x"].shape == (5001, 14)  # x: the state [q, q_dot]
+    assert arrays["theta"].shape == (5001, 7) and arrays["u"].shape == (5000, 6)
+    from dqhybrid.systems import Solution
+
+    sol = Solution.load(out)  # a torque-level run loads back, its joint torques among the extras
+    np.testing.assert_array_equal(sol.extras["tau"], arrays["tau"])
+    assert sol.backend == "hosted" and sol.termination.name == "T_END"

@@ -201,7 +201,7 @@ def test_they_run_from_a_scenario_file(backend):
         seed=21,
         backend=backend,
     )
-    np.testing.assert_array_equal(r.arrays["x"], ref.x)
+    np.testing.assert_array_equal(r.arrays["x_e"], ref.x)
     assert r.info["backend"] == backend and r.metrics["n_switches"] == ref.n_switches
     # the file is validated from the declarations too
     with pytest.raises(ScenarioError, match=r"^bad\.toml: controller\.band = 1\.5: expected a number in \(0, 1\)$"):

@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         m = result.metrics
         n_sw = m["n_switches"]
-        eta = m["final_eta"] if args.summary_only else float(result.arrays["x"][-1, 0])
+        eta = m["final_eta"] if args.summary_only else float(result.arrays["x_e"][-1, 0])
         print(
             f"{scenario.name}: {n_sw} switch{'' if n_sw == 1 else 'es'}, converged={m['converged']}, "
             f"final eta={'nan' if eta is None else format(eta, '.4f')} -> {args.out}"

@@ -5,33 +5,43 @@ r"""Run one :class:`~dqhybrid.experiments.scenario.Scenario` and write its resul
 scenario's plant: the rigid body or any registered manipulator) and returns a
 :class:`RunResult`; :func:`write_run` writes
 
-* ``trajectory.npz``, with ``N`` instants ``t`` and ``K = N - 1`` intervals ``[t_k, t_{k+1})``;
-  the arrays fit the public functions that read them (``metrics(t, x, h, twist)``):
+* ``trajectory.npz``: the run's :class:`~dqhybrid.systems.Solution` (:meth:`Solution.save
+  <dqhybrid.systems.Solution.save>`, schema ``dqhybrid-solution/1``; ``Solution.load(directory)``
+  reads it back) -- ``t``, ``j`` (the sample count), ``x`` (the plant's state), ``error``,
+  ``memory``, ``u``, ``y`` and for a sampled run ``summary.*`` -- with the run's derived arrays
+  below as extra keys (``Solution.load(...).extras``), all with units and component names in
+  its metadata. ``N`` instants ``t`` and ``K = N - 1`` intervals ``[t_k, t_{k+1})``; the
+  arrays fit the public functions that read them (``metrics(t, x_e, h, twist)``):
 
   ==================  ==================  ==============================================================
   key                 shape               what
   ==================  ==================  ==============================================================
-  ``t``               ``(N,)``            instants (s): the samples ``k T``, or the solver's output times
-  ``j``               ``(N,)``            jumps (switches of the memory) so far
-  ``x``               ``(N, 8)``          the true pose error ``x_d^* x`` ``[w,x,y,z,w',x',y',z']``
+  ``switches``        ``(N,)``            the controller's memory changes (switches) so far
+  ``x_e``             ``(N, 8)``          the true pose error ``x_d^* x`` ``[w,x,y,z,w',x',y',z']``
   ``h``               ``(N,)``            the controller memory in force after the update at ``t``
-  ``twist``           ``(K, 6)``          the body twist ``[w_r, w_d]`` applied over ``[t_k, t_{k+1})``
+  ``twist``           ``(K, 6)``          the body twist ``[w, v]`` (rad/s, m/s) over ``[t_k, t_{k+1})``
   ``eta_measured``    ``(K,)`` / ``(N,)``  the measured ``eta`` at ``t_k`` (sampled: nothing is measured
                                           at the final instant; continuous: at every ``t``)
-  ``measured``        like ``eta_m.``     the whole measurement ``y`` (pose error, and the twist for a
-                                          torque-driven body); rigid bodies only
-  ``state``           ``(N, 14)``         a torque-driven body's state ``[x (8), w, v]``
-  ``wrench``          ``(K, 6)``          its body wrench ``[f, tau]`` held over ``[t_k, t_{k+1})``
+  ``wrench``          ``(K, 6)``          a torque-driven body's wrench ``[f, tau]`` (N, N m) held over
+                                          ``[t_k, t_{k+1})`` (its state ``[x (8), w, v]`` is ``x``)
   ``theta``           ``(N, n)``          a manipulator's joints (rad)
-  ``state``           ``(N, 2n)``         a torque-level arm's state ``[q, q_dot]`` (rad, rad/s)
-  ``u``               ``(K, m)``          its controller's output (a body twist, a wrench or torques)
-  ``tau``             ``(K, n)``          its applied joint torques (N m, after the limits)
+  ``tau``             ``(K, n)``          a torque-level arm's applied joint torques (N m, after the
+                                          limits); its state ``[q, q_dot]`` is ``x``, its controller's
+                                          output (a body twist, a wrench or torques) ``u``
   ``tau_commanded``   ``(K, n)``          the torques its loop asked for (above the limits: saturated)
   ``x_m``             ``(N, 8)``          its end-effector pose
   ``x_d``             ``(8,)``/``(N, 8)``  its desired pose (one per instant for a moving reference)
   ==================  ==================  ==============================================================
 
-* ``metrics.json``: :func:`dqhybrid.analysis.metrics` of the run, its ``termination``
+  :attr:`RunResult.arrays` holds these and also ``state``, ``measured`` and (torque-level arm)
+  ``u``, which the file stores once, as the Solution's ``x``, ``y`` and ``u``
+  (:data:`SOLUTION_ALIASES`). A summary-only run writes the Solution with its summary only.
+* ``trajectory.parquet``: the same as a tidy table, one row per instant, columns
+  ``t, j, x.<state name>, error.<name>, memory.m0, u.<name>, y.<name>`` and the extras
+  (``switches``, ``h``, ``twist.w_x``, ..., ``tau.tau1``, ...); per-interval columns are NaN on the
+  final row. ``pandas.read_parquet`` reads it; ``Solution.load`` too.
+* ``metrics.json``: :func:`dqhybrid.analysis.metrics` of the run (``units`` maps each metric to
+  its unit, :data:`METRIC_UNITS`), its ``termination``
   and, for a sampled run, ``max_step_rotation`` (rad; above :data:`MAX_TURN_PER_SAMPLE` the
   run warns :class:`AliasedRunWarning`); for a manipulator ``joint_limit_violations``, the
   samples with a joint outside the robot's limits (:class:`JointLimitWarning` when any); for a
@@ -39,7 +49,8 @@ scenario's plant: the rigid body or any registered manipulator) and returns a
   ``torque_saturation_events`` (joint-samples), ``torque_effort`` (``sqrt(int |tau|^2 dt)``),
   ``torque_total_variation`` (``sum_k |tau_{k+1} - tau_k|``) and ``max_abs_torque`` per joint;
 * ``manifest.json``: ``producer`` (``"dqhybrid"``: what ``--force`` recognises), the
-  package ``version``, resolved configuration, seed, package versions, the git
+  package ``version``, resolved configuration, seed, package versions (numpy, scipy, numba,
+  pyarrow, pandas, ``mujoco``, ``pin``, ...), the git
   revision and whether the tree was dirty (only when running from this project's
   checkout) and platform.
 
@@ -69,7 +80,7 @@ from dqhybrid.experiments.scenario import Scenario
 if TYPE_CHECKING:
     from dqhybrid.control import Controller, MeasurementModel
     from dqhybrid.robots import ManipulatorKinematics
-    from dqhybrid.systems import Plant, Reference
+    from dqhybrid.systems import Plant, Reference, Solution
 
 __all__ = [
     "RunResult",
@@ -78,6 +89,8 @@ __all__ = [
     "AliasedRunWarning",
     "JointLimitWarning",
     "MAX_TURN_PER_SAMPLE",
+    "METRIC_UNITS",
+    "metrics_document",
     "run_scenario",
     "write_run",
     "manifest",
@@ -128,17 +141,22 @@ class RunResult:
     ----------
     scenario : Scenario
     arrays : dict of str -> ndarray
-        What ``trajectory.npz`` holds (see the module docstring).
+        The run's derived arrays (see the module docstring: ``x_e``, ``h``, ``switches``,
+        ``twist``, ...), which the figures read; empty for a summary-only run.
     metrics : dict
         JSON-ready metrics of the run.
     info : dict
         Extra facts (initial joints used, inverse-kinematics residual, ...).
+    solution : Solution or None
+        The simulated :class:`~dqhybrid.systems.Solution` (``trajectory.npz`` stores it, with
+        ``arrays`` as its extras); None only for a hand-made result.
     """
 
     scenario: Scenario
     arrays: dict[str, NDArray[Any]]
     metrics: dict[str, Any]
     info: dict[str, Any] = field(default_factory=dict)
+    solution: Solution | None = None
 
 
 def build_controller(scenario: Scenario) -> Controller:
@@ -254,7 +272,7 @@ def _run_summary(
     measurement: MeasurementModel,
     seed: int,
     progress: Callable[[int, int], object] | None,
-) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any], Solution]:
     """A sampled run that keeps its streaming summary only (``O(1)`` memory in the horizon)."""
     plant, _, info, reference, sol = _simulate_sampled(scn, controller, measurement, seed, "summary", progress)
     sm = sol.summary
@@ -279,7 +297,7 @@ def _run_summary(
     m["final_eta"] = (
         float(plant.output(final, reference.sample(scn.horizon))[0]) if np.all(np.isfinite(final)) else None
     )
-    return {}, m, info
+    return {}, m, info, sol
 
 
 def _run_sampled(
@@ -288,7 +306,7 @@ def _run_sampled(
     measurement: MeasurementModel,
     seed: int,
     progress: Callable[[int, int], object] | None = None,
-) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any], Solution]:
     from dqhybrid.algebra import conj, mul
     from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
 
@@ -312,13 +330,13 @@ def _run_sampled(
         twist = np.stack([arm.realized_twist(xk, uk) for xk, uk in zip(sol.x[:-1], sol.u)])
     arrays: dict[str, NDArray[Any]] = {
         "t": np.asarray(sol.t),
-        "j": np.asarray(sol.switches),
-        "x": np.asarray(sol.error)[..., :8],
+        "switches": np.asarray(sol.switches),
+        "x_e": np.asarray(sol.error)[..., :8],
         "h": np.asarray(sol.memory)[..., 0],
         "eta_measured": y[:, 0],
         "twist": twist,
     }
-    m = _metrics(sol.t, arrays["x"], arrays["h"], twist)
+    m = _metrics(sol.t, arrays["x_e"], arrays["h"], twist)
     m["termination"] = sol.termination.name
     m["max_step_rotation"] = _max_turn(np.asarray(sol.pose))
     if m["max_step_rotation"] > MAX_TURN_PER_SAMPLE:
@@ -337,7 +355,7 @@ def _run_sampled(
             arrays["wrench"] = np.asarray(sol.u)
             m.update(_wrench_metrics(sol.t, np.asarray(sol.u)))
             m["lyapunov_flow_increases"] = None  # the paper's kinematic V is not one at the wrench level
-        return arrays, m, info
+        return arrays, m, info, sol
     theta = np.asarray(sol.x)
     if torque_level:
         arrays.update(_torque_arrays(cast("Any", plant), sol, m))
@@ -368,7 +386,7 @@ def _run_sampled(
     m["ee_rotation_travelled"] = float(np.sum(step))
     m["ee_max_step_rotation"] = float(np.max(step)) if step.size else 0.0
     m["ee_translation_travelled"] = float(np.sum(translation_error(rel)))
-    return arrays, m, info
+    return arrays, m, info, sol
 
 
 def _torque_arrays(plant: Any, sol: Any, m: dict[str, Any]) -> dict[str, NDArray[Any]]:
@@ -396,7 +414,7 @@ def _wrench_metrics(t: NDArray[np.float64], u: NDArray[np.float64]) -> dict[str,
 
 def _run_continuous(
     scn: Scenario, controller: Controller, measurement: MeasurementModel
-) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any]]:
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any], Solution]:
     from dqhybrid.systems import simulate
 
     plant = scn.plant.build(controller.output_kind)
@@ -415,7 +433,15 @@ def _run_continuous(
     if plant.state_kind == "pose_twist":
         wrench, w = w, np.asarray(sol.x)[:, 8:14]
     # the twist (and wrench) of [t_k, t_k+1), as in a sampled run: the last sample's is dropped
-    arrays = {"t": t, "j": np.asarray(sol.j), "x": x, "h": h, "eta_measured": y[:, 0], "twist": w[:-1], "measured": y}
+    arrays = {
+        "t": t,
+        "switches": np.asarray(sol.switches),
+        "x_e": x,
+        "h": h,
+        "eta_measured": y[:, 0],
+        "twist": w[:-1],
+        "measured": y,
+    }
     m = _metrics(t, x, h, w[:-1])
     if wrench is not None:
         arrays.update({"state": np.asarray(sol.x), "wrench": wrench[:-1]})
@@ -430,6 +456,7 @@ def _run_continuous(
             "message": getattr(sol.arc, "message", ""),
             "backend": sol.backend,
         },
+        sol,
     )
 
 
@@ -458,13 +485,13 @@ def run_scenario(
         if scenario.sampling.mode == "continuous":
             if save != "all":
                 raise ValueError("save='summary' needs sampling.mode = 'sampled' (a continuous run keeps its arc)")
-            arrays, m, info = _run_continuous(scenario, controller, measurement)
+            arrays, m, info, sol = _run_continuous(scenario, controller, measurement)
         elif save == "summary":
-            arrays, m, info = _run_summary(scenario, controller, measurement, seed, progress)
+            arrays, m, info, sol = _run_summary(scenario, controller, measurement, seed, progress)
         else:
-            arrays, m, info = _run_sampled(scenario, controller, measurement, seed, progress)
+            arrays, m, info, sol = _run_sampled(scenario, controller, measurement, seed, progress)
     info["seed"] = seed
-    return RunResult(scenario, arrays, m, info)
+    return RunResult(scenario, arrays, m, info, sol)
 
 
 def _git_revision() -> dict[str, Any]:
@@ -501,7 +528,8 @@ def _git_revision() -> dict[str, Any]:
 
 def _versions() -> dict[str, str | None]:
     out: dict[str, str | None] = {"python": sys.version.split()[0]}
-    for name in ("dqhybrid", "numpy", "scipy", "numba", "matplotlib", "tqdm"):
+    # mujoco and pin (Pinocchio): the engines of the torque-level arm, as benchmarks/golden/machine.json
+    for name in ("dqhybrid", "numpy", "scipy", "numba", "matplotlib", "tqdm", "pyarrow", "pandas", "mujoco", "pin"):
         try:
             out[name] = importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:
@@ -534,6 +562,105 @@ def manifest(
     }
 
 
+#: Keys of :attr:`RunResult.arrays` that are one of the Solution's own arrays under another name:
+#: ``trajectory.npz`` stores them once, under the Solution's name.
+SOLUTION_ALIASES = {"t": "t", "state": "x", "measured": "y", "u": "u"}
+
+_TWIST_NAMES = ["w_x", "w_y", "w_z", "v_x", "v_y", "v_z"]
+_POSE_NAMES = ["eta", "mu_x", "mu_y", "mu_z", "eta'", "mu'_x", "mu'_y", "mu'_z"]
+_POSE_UNITS = ["1"] * 4 + ["m"] * 4
+
+
+#: Units, component names and meaning of the run's extra arrays in ``trajectory.npz`` / ``.parquet``.
+EXTRAS_META: dict[str, dict[str, Any]] = {
+    "switches": {"unit": "1", "doc": "the controller's memory changes so far (N,)"},
+    "x_e": {"names": _POSE_NAMES, "units": _POSE_UNITS, "doc": "the true pose error x_d* x (N, 8)"},
+    "h": {"unit": "1", "doc": "the controller memory in force after the update at t (N,)"},
+    "eta_measured": {"unit": "1", "doc": "the measured eta: (K,) sampled, (N,) continuous"},
+    "twist": {
+        "names": _TWIST_NAMES,
+        "units": ["rad/s"] * 3 + ["m/s"] * 3,
+        "doc": "the body twist [w, v] over [t_k, t_{k+1}) (K, 6)",
+    },
+    "wrench": {
+        "names": ["f_x", "f_y", "f_z", "tau_x", "tau_y", "tau_z"],
+        "units": ["N"] * 3 + ["N·m"] * 3,
+        "doc": "a torque-driven body's body wrench [f, tau] over [t_k, t_{k+1}) (K, 6)",
+    },
+    # joints i = 1..n: names theta1, ... / tau1, ... (filled in for the run's n by _extras_meta)
+    "theta": {"prefix": "theta", "unit": "rad", "doc": "a manipulator's joints (N, n)"},
+    "tau": {"prefix": "tau", "unit": "N·m", "doc": "a torque-level arm's applied joint torques, after the limits (K, n)"},
+    "tau_commanded": {"prefix": "tau", "unit": "N·m", "doc": "the joint torques its loop asked for (K, n)"},
+    "x_m": {"names": _POSE_NAMES, "units": _POSE_UNITS, "doc": "a manipulator's end-effector pose (N, 8)"},
+    "x_d": {"names": _POSE_NAMES, "units": _POSE_UNITS, "doc": "its desired pose: (8,), or (N, 8) if moving"},
+}
+
+
+#: The unit of each entry of ``metrics.json`` (its ``units`` mapping); None: not a quantity (a flag,
+#: a name). ``1``: a count or a dimensionless number; ``u·s``: the controller output's unit times s
+#: (``int |u| dt``); ``N·s^0.5`` and ``N·m·s^0.5``: the root-integral efforts ``sqrt(int |f|^2 dt)``.
+METRIC_UNITS: dict[str, str | None] = {
+    "n_switches": "1",
+    "first_switch_time": "s",
+    "last_switch_time": "s",
+    "longest_chattering_window": "s",
+    "convergence_time": "s",
+    "converged": None,
+    "equilibrium": "1",
+    "nearer_equilibrium": "1",
+    "reached_nearer": None,
+    "rotation_travelled": "rad",
+    "initial_geodesic_angle": "rad",
+    "unwinding_ratio": "1",
+    "effort": "u·s",
+    "lyapunov_flow_increases": "1",
+    "final_rotation_error": "rad",
+    "final_translation_error": "m",
+    "termination": None,
+    "max_step_rotation": "rad",
+    "joint_limit_violations": "1",
+    "joint_travel": "rad",
+    "max_joint_excursion": "rad",
+    "ee_rotation_travelled": "rad",
+    "ee_max_step_rotation": "rad",
+    "ee_translation_travelled": "m",
+    "torque_saturated_samples": "1",
+    "torque_saturation_events": "1",
+    "torque_effort": "N·m·s^0.5",
+    "force_effort": "N·s^0.5",
+    "torque_total_variation": "N·m",
+    "max_abs_torque": "N·m",
+    "summary_only": None,
+    "final_state": "x",
+    "final_memory": "1",
+    "final_eta": "1",
+}
+
+
+def metrics_document(metrics: dict[str, Any]) -> dict[str, Any]:
+    """What ``metrics.json`` holds: the metrics and ``units``, the unit of each (:data:`METRIC_UNITS`).
+
+    ``final_state`` has the units of the plant's state (``"x"``: see ``trajectory.npz``'s metadata).
+    Read it as a table with ``m = json.load(f); units = m.pop("units");
+    pd.DataFrame({"value": pd.Series(m), "unit": pd.Series(units)})``.
+    """
+    if "units" in metrics:
+        raise ValueError("Expected no metric named 'units' (metrics.json keeps that key for the units)")
+    return {**metrics, "units": {k: METRIC_UNITS.get(k) for k in metrics}}
+
+
+def _extras_meta(extras: dict[str, NDArray[Any]]) -> dict[str, dict[str, Any]]:
+    """:data:`EXTRAS_META` of the keys in ``extras``, with joint names for the run's number of joints."""
+    out = {}
+    for key in extras:
+        meta = dict(EXTRAS_META.get(key, {"unit": None, "doc": "undocumented"}))
+        prefix = meta.pop("prefix", None)
+        if prefix is not None:
+            meta["names"] = [f"{prefix}{i + 1}" for i in range(np.shape(extras[key])[-1])]
+        out[key] = meta
+    return out
+
+
 def write_run(
     result: RunResult, directory: str | Path, *, figures: Callable[[RunResult, Path], Iterable[Path]] | None = None
 ) -> list[Path]:
@@ -544,11 +671,14 @@ def write_run(
     """
     d = Path(directory)
     paths = []
-    if result.arrays:  # (a summary-only run has none)
-        # numpy's stub lets **arrays bind allow_pickle (a bool), hence the ignore
-        np.savez_compressed(d / "trajectory.npz", **result.arrays)  # type: ignore[arg-type]
-        paths.append(d / "trajectory.npz")
-    write_json(d / "metrics.json", result.metrics)
+    sol = result.solution
+    if sol is not None:
+        extras = {k: v for k, v in result.arrays.items() if k not in SOLUTION_ALIASES}
+        meta = _extras_meta(extras)
+        paths.append(sol.save(d / "trajectory.npz", extras=extras, extras_meta=meta))
+        if result.arrays:  # a summary-only run has no samples to tabulate
+            paths.append(sol.save(d / "trajectory.parquet", extras=extras, extras_meta=meta))
+    write_json(d / "metrics.json", metrics_document(result.metrics))
     write_json(d / "manifest.json", manifest(result.scenario.to_dict(), result.info.get("seed"), {"info": result.info}))
     paths += [d / "metrics.json", d / "manifest.json"]
     if figures is not None and result.arrays:

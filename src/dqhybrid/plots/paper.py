@@ -148,7 +148,7 @@ def _pose_panels(ser: dict[str, Any], fig: Figure | None, title: str) -> tuple[F
     arts += ax.step(ts, hs, where="post", color="tab:purple", lw=0.8)
     ax.set_ylabel("h / branch")
     ax.set_ylim(-1.3, 1.3)
-    ax.text(0.01, 0.05, switches_label(ser["j"][-1]), transform=ax.transAxes, fontsize=8)
+    ax.text(0.01, 0.05, switches_label(ser["switches"][-1]), transform=ax.transAxes, fontsize=8)
     ax = axes[3, 0]
     tt, p = _thin(t, ser["translation_body"])
     for i, c in zip(range(3), ("tab:red", "tab:green", "tab:blue")):
@@ -782,13 +782,13 @@ def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
     from dqhybrid.algebra import translation
 
     a = result.arrays
-    ser = {
+    ser = {  # the pose panels' series: "x" is the pose error (the run's x_e)
         "t": a["t"],
-        "x": a["x"],
+        "x": a["x_e"],
         "h": a["h"],
-        "j": a["j"],
+        "switches": a["switches"],
         "eta_measured": a["eta_measured"],
-        "translation_body": translation(a["x"], frame="body"),
+        "translation_body": translation(a["x_e"], frame="body"),
     }
     fig, _ = _pose_panels(ser, None, f"{result.scenario.name}: {result.scenario.controller.kind} law")
     paths = save_figure(fig, fig_dir, "pose")

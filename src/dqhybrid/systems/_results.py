@@ -319,7 +319,10 @@ def _to_table(sol: Solution, arrays: dict[str, NDArray[Any]], doc: dict[str, Any
     as_columns = list(FIELDS[2:])
     for key in doc["extras"]:  # an unbatched run's per-instant or per-interval float extras are columns too
         a = arrays[key]
-        if not batch and n and a.ndim in (1, 2) and a.shape[0] in (n, n - 1) and a.dtype.kind == "f":
+        per_row = a.ndim in (1, 2) and (
+            (a.dtype.kind == "f" and a.shape[0] in (n, n - 1)) or (a.dtype.kind in "iub" and a.shape[0] == n)
+        )
+        if not batch and n and per_row:
             as_columns.append(key)
     for key in as_columns:
         a = arrays[key]

@@ -61,8 +61,8 @@ class Spacecraft(Experiment):
             a = r.arrays
             t = a["t"]
             measured[f"{law}.{start}"] = {
-                "initial_eta": float(a["x"][0, 0]),
-                "final_eta": float(a["x"][-1, 0]),
+                "initial_eta": float(a["x_e"][0, 0]),
+                "final_eta": float(a["x_e"][-1, 0]),
                 "rotation_travelled": float(r.metrics["rotation_travelled"]),
                 "torque_effort": float(r.metrics["torque_effort"]),
                 "force_effort": float(r.metrics["force_effort"]),
@@ -73,7 +73,7 @@ class Spacecraft(Experiment):
             step = max(1, len(t) // 3000)
             series[f"{law}.{start}"] = {
                 "t": t[::step],
-                "eta": a["x"][::step, 0],
+                "eta": a["x_e"][::step, 0],
                 "position": 2.0 * np.linalg.norm(a["state"][::step, 4:8], axis=-1),
             }  # |p| = 2 |x'|
             tick()

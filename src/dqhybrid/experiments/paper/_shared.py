@@ -398,11 +398,13 @@ def cross_law(cells: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
 
 # ------------------------------------------------------------------ runs for figures and settings
 def series_of(result: RunResult, extra: Iterable[str] = ()) -> dict[str, Any]:
-    """Arrays of a run for plotting: ``t, x, h, eta_measured, j, twist``, ``translation_body`` and ``extra``."""
+    """Arrays of a run for plotting: ``t, x`` (the pose error: the run's ``x_e``), ``h, eta_measured,
+    switches, twist``, ``translation_body`` and ``extra``."""
     from dqhybrid.algebra import translation
 
     a = result.arrays
-    out: dict[str, Any] = {k: np.asarray(a[k]) for k in ("t", "x", "h", "eta_measured", "j", "twist") if k in a}
+    out: dict[str, Any] = {k: np.asarray(a[k]) for k in ("t", "h", "eta_measured", "switches", "twist") if k in a}
+    out["x"] = np.asarray(a["x_e"])
     out["translation_body"] = translation(out["x"], frame="body")
     for k in extra:
         if k in a:

@@ -81,12 +81,12 @@ class Exp4(Experiment):
             r = _runs.run_scenario(scn)
             series[_label(scn)] = series_of(r)
             m = r.metrics
-            measured[_label(scn)] = {"final_eta": float(r.arrays["x"][-1, 0]), **{k: m[k] for k in _METRICS}}
+            measured[_label(scn)] = {"final_eta": float(r.arrays["x_e"][-1, 0]), **{k: m[k] for k in _METRICS}}
         scn = self.load(LARGE_DELTA_CONTINUOUS)
         label = f"{_label(scn)}_continuous_time"
         try:  # cross-check with the event-located continuous-time solver
             r = _runs.run_scenario(scn)
-            measured[label] = {"final_eta": float(r.arrays["x"][-1, 0]), "n_switches": r.metrics["n_switches"]}
+            measured[label] = {"final_eta": float(r.arrays["x_e"][-1, 0]), "n_switches": r.metrics["n_switches"]}
             series[label] = series_of(r)
         except (ImportError, MissingComponentError, ValueError) as exc:
             measured[label] = {"error": f"{type(exc).__name__}: {exc}"}

@@ -89,8 +89,8 @@ class Exp5(Experiment):
             m = r.metrics
             measured[label] = {
                 **{k: m[k] for k in _KEYS},
-                "final_eta": float(r.arrays["x"][-1, 0]),
-                "initial_eta": float(r.arrays["x"][0, 0]),
+                "final_eta": float(r.arrays["x_e"][-1, 0]),
+                "initial_eta": float(r.arrays["x_e"][0, 0]),
             }
             series[label] = series_of(r, extra=("theta", "x_m", "x_d"))
         scen = [self.load(name) for name in LAWS.values()]

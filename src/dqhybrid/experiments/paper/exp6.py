@@ -119,7 +119,7 @@ class Exp6(Experiment):
                 m = r.metrics
                 measured[f"manipulator_{label}"] = {
                     "n_switches": m["n_switches"],
-                    "final_eta": float(r.arrays["x"][-1, 0]),
+                    "final_eta": float(r.arrays["x_e"][-1, 0]),
                     "joint_travel": m["joint_travel"],
                 }
                 series[label] = series_of(r, extra=("theta", "x_m", "x_d"))

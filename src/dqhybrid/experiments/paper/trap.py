@@ -50,7 +50,7 @@ class Trap(Experiment):
             r = _runs.run_scenario(self.load(name, **{"sampling.period": settings.period}))
             series[label] = series_of(r)
             t = r.arrays["t"]
-            eta = r.arrays["x"][:, 0]
+            eta = r.arrays["x_e"][:, 0]
             late = t >= t[-1] / 2
             measured[label] = {
                 "max_abs_eta_second_half": float(np.max(np.abs(eta[late]))),

@@ -82,21 +82,21 @@ def arm_run(scn: Any, *, seed: int | None = None) -> tuple[dict[str, Any], dict[
         "torque_saturation_events": m["torque_saturation_events"],
         "joint_limit_samples": m["joint_limit_violations"],
         "n_switches": m["n_switches"],
-        "final_eta": float(a["x"][-1, 0]),
-        "final_rotation_error": float(rotation_error(a["x"][-1])),
+        "final_eta": float(a["x_e"][-1, 0]),
+        "final_rotation_error": float(rotation_error(a["x_e"][-1])),
         "max_abs_torque": m["max_abs_torque"],
     }
     keep = slice(None, None, max(1, len(t) // 1000))  # ~1000 points a curve
     series = {
         "t": t[keep],
-        "eta": np.asarray(a["x"])[keep, 0],
+        "eta": np.asarray(a["x_e"])[keep, 0],
         "h": np.asarray(a["h"])[keep],
         "ee_rotation": np.concatenate([[0.0], np.cumsum(step_rotations(np.asarray(a["x_m"])))])[keep],
         "tau": tau[keep],
         "t_tau": t[:-1][keep],
         "theta": q,
         "x_d": np.asarray(a["x_d"]),
-        "lyapunov": lyapunov_values(np.asarray(a["x"]), np.asarray(a["h"]))[keep],
+        "lyapunov": lyapunov_values(np.asarray(a["x_e"]), np.asarray(a["h"]))[keep],
         "state": np.asarray(a["state"]),
     }
     return numbers, series

@@ -53,7 +53,7 @@ class ComauWaypoints(Experiment):
         for law, name in zip(LAWS, self.scenarios):
             r = _runs.run_scenario(self.load(name))
             a = r.arrays
-            t, e = a["t"], a["x"]
+            t, e = a["t"], a["x_e"]
             late = t >= SETTLE_S
             q = e[:, :4]
             angle = 2.0 * np.arccos(np.minimum(np.abs(q[:, 0]) / np.linalg.norm(q, axis=-1), 1.0))
