@@ -71,8 +71,9 @@ print(
 
 # %% [markdown]
 # `run` is a `Solution`: `run.t`, `run.x` (the state, here the pose), `run.error` (the pose
-# error), `run.memory` (the law's `h`), `run.u` (the body twist held over each sample),
-# `run.summary` (switches, convergence time, effort), and `run.to_pandas()`. A batch of initial
+# error), `run.memory` (the law's `h`), `run.u` (the body twist `[w, v]` held over each sample:
+# one row fewer than `run.t`, as is `run.y`), `run.summary` (switches, convergence time, effort),
+# `run.to_pandas()`, and `run.save("run.npz")` (`Solution.load` reads it back). A batch of initial
 # states is one call, with one noise stream per trial:
 
 # %%

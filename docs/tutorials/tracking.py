@@ -29,7 +29,7 @@ from dqhybrid import algebra as A
 from dqhybrid.control import Continuous, Discontinuous, EtaGaussian, HybridHysteresis, ShortestPath
 from dqhybrid.systems import RigidBodyKinematics, ScrewMotion, simulate
 
-reference = ScrewMotion(twist=(0.0, 0.0, 1.0, 0.1, 0.0, 0.0))
+reference = ScrewMotion(twist=(0.0, 0.0, 1.0, 0.1, 0.0, 0.0))  # body twist [w, v]: 1 rad/s about z, 0.1 m/s along x
 x0 = A.normalize([-0.1, 0.99498743710662, 0.0, 0.0, -0.248746859276655, -0.025, -0.099498743710662, -0.01])
 laws = {
     "hybrid": HybridHysteresis(k1=1.0, k2=1.0, delta=0.3),

@@ -357,8 +357,6 @@ def test_every_metric_of_a_run_has_a_declared_unit():
         missing = set(r.metrics) - set(METRIC_UNITS)
         assert not missing, f"metrics without a unit in METRIC_UNITS: {sorted(missing)}"
         doc = metrics_document(r.metrics)
-        assert pd.DataFrame({"value": pd.Series(r.metrics), "unit": pd.Series(doc["units"])}).shape[0] == len(
-            r.metrics
-        )
+        assert pd.DataFrame({"value": pd.Series(r.metrics), "unit": pd.Series(doc["units"])}).shape[0] == len(r.metrics)
     with pytest.raises(ValueError, match="Expected no metric named 'units'"):
         metrics_document({"units": 1})

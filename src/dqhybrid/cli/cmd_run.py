@@ -1,6 +1,8 @@
 """``dqhybrid run SCENARIO --out DIR``: simulate one scenario and write its results.
 
-Writes ``trajectory.npz``, ``metrics.json``, ``manifest.json`` and
+Writes ``trajectory.npz`` (the run's :class:`~dqhybrid.systems.Solution`:
+``Solution.load(DIR)`` reads it), ``trajectory.parquet`` (the same as a tidy table),
+``metrics.json`` (with ``units``), ``manifest.json`` and
 ``figures/*.png|svg`` into ``DIR`` atomically (a temporary sibling moved into
 place at the end); an existing ``DIR`` needs ``--force``. Exit status 0 when
 the run reached its horizon; 1, with one line naming the termination cause
@@ -29,7 +31,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
         "run",
         help="simulate one scenario file and write its results",
         description="Simulate one scenario (a TOML file, or the name of a shipped one: "
-        "see `dqhybrid scenarios`) and write trajectory.npz, metrics.json, "
+        "see `dqhybrid scenarios`) and write trajectory.npz (Solution.load(DIR) reads it), "
+        "trajectory.parquet, metrics.json, "
         "manifest.json and figures/ into --out.",
     )
     p.add_argument("scenario", help="scenario TOML file, or the name of a shipped scenario")

@@ -589,7 +589,11 @@ EXTRAS_META: dict[str, dict[str, Any]] = {
     },
     # joints i = 1..n: names theta1, ... / tau1, ... (filled in for the run's n by _extras_meta)
     "theta": {"prefix": "theta", "unit": "rad", "doc": "a manipulator's joints (N, n)"},
-    "tau": {"prefix": "tau", "unit": "N·m", "doc": "a torque-level arm's applied joint torques, after the limits (K, n)"},
+    "tau": {
+        "prefix": "tau",
+        "unit": "N·m",
+        "doc": "a torque-level arm's applied joint torques, after the limits (K, n)",
+    },
     "tau_commanded": {"prefix": "tau", "unit": "N·m", "doc": "the joint torques its loop asked for (K, n)"},
     "x_m": {"names": _POSE_NAMES, "units": _POSE_UNITS, "doc": "a manipulator's end-effector pose (N, 8)"},
     "x_d": {"names": _POSE_NAMES, "units": _POSE_UNITS, "doc": "its desired pose: (8,), or (N, 8) if moving"},

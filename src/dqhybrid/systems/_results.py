@@ -175,7 +175,11 @@ def _describe(component: Any) -> dict[str, Any] | None:
     if component is None:
         return None
     cls = type(component)
-    return {"class": f"{cls.__module__}.{cls.__qualname__}", "kind": getattr(cls, "kind", None), "repr": repr(component)}
+    return {
+        "class": f"{cls.__module__}.{cls.__qualname__}",
+        "kind": getattr(cls, "kind", None),
+        "repr": repr(component),
+    }
 
 
 def _collect(sol: Solution, extras: Mapping[str, Any]) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
@@ -236,7 +240,6 @@ def _array_meta(key: str, a: NDArray[Any], lay: Mapping[str, Any], extra_meta: M
 
 def _atomic_write(path: Path, write: Any) -> None:
     """``write(tmp_path)`` into a temporary sibling of ``path``, then rename it into place."""
-    path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
@@ -334,9 +337,7 @@ def _to_table(sol: Solution, arrays: dict[str, NDArray[Any]], doc: dict[str, Any
         for name, v in zip(names, flat.T):
             cols[name] = v
         doc["arrays"][key]["columns"] = names
-    doc["inline"] = {
-        key: _jsonable(a) for key, a in arrays.items() if key not in as_columns and key not in ("t", "j")
-    }
+    doc["inline"] = {key: _jsonable(a) for key, a in arrays.items() if key not in as_columns and key not in ("t", "j")}
     table = pa.table({k: pa.array(v) for k, v in cols.items()})
     return table.replace_schema_metadata({PARQUET_META_KEY: json.dumps(doc).encode("utf-8")})
 
@@ -428,7 +429,13 @@ def load_solution(
     for a in extras.values():
         a.setflags(write=False)
     return Solution(
-        **{k: arrays[k] for k in FIELDS},
+        t=arrays["t"],
+        j=arrays["j"],
+        x=arrays["x"],
+        error=arrays["error"],
+        memory=arrays["memory"],
+        u=arrays["u"],
+        y=arrays["y"],
         termination=TerminationCause[doc["termination"]],
         period=doc["period"],
         backend=doc["backend"],
