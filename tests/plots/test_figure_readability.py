@@ -103,7 +103,7 @@ def test_one_switch_is_singular():
         "t": t,
         "x": x,
         "h": np.r_[np.ones(5), -np.ones(6)],
-        "j": np.r_[np.zeros(5), np.ones(6)],
+        "switches": np.r_[np.zeros(5), np.ones(6)],
         "translation_body": np.zeros((11, 3)),
     }
     fig, _ = pp._pose_panels(ser, None, "one switch")
@@ -131,7 +131,7 @@ def test_pose_legends_are_off_the_data():
         "t": t,
         "x": x,
         "h": np.ones(50),
-        "j": np.zeros(50),
+        "switches": np.zeros(50),
         "eta_measured": np.cos(t),
         "translation_body": np.column_stack([t, t, t]),
     }

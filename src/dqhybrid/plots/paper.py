@@ -189,7 +189,9 @@ def fig3(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         for law in ("discontinuous", "hybrid"):
             ser = res.series[f"{law}/{reading}"]
             t, x = _thin(ser["t"], ser["x"])
-            arts += ax.plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['j'][-1])})")
+            arts += ax.plot(
+                t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['switches'][-1])})"
+            )
         ax.set_ylabel("η")
         ax.set_title(
             f"Fig. 3 – k = {res.settings['controllers']['hybrid']['k1']:g}, std "
@@ -407,13 +409,13 @@ def fig9(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         ser = res.series[law]
         t, x = _thin(ser["t"], ser["x"])
         arts += axes[0, 0].plot(
-            t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['j'][-1])})"
+            t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['switches'][-1])})"
         )
         ts, hs = _switch_steps(ser["t"], ser["h"])
         arts += axes[row, 0].step(ts, hs, where="post", color=LAW_COLORS[law], lw=0.6)
         axes[row, 0].set_ylim(-1.3, 1.3)
         axes[row, 0].set_ylabel("branch sgn(η)" if law == "discontinuous" else "h")
-        axes[row, 0].set_title(f"{law} law: {switches_label(ser['j'][-1])}", fontsize=9)
+        axes[row, 0].set_title(f"{law} law: {switches_label(ser['switches'][-1])}", fontsize=9)
     axes[0, 0].set_ylabel("η of x_d* x_m")
     _legend_outside(axes[0, 0], fontsize=8)
     axes[0, 0].set_title(
