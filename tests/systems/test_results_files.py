@@ -95,6 +95,8 @@ def test_sampled_runs_round_trip_exactly(tmp_path, fmt, backend, shape, save):
     )
     back = _roundtrip(sol, tmp_path, fmt)
     assert back.batch_shape == sol.batch_shape == shape
+    if fmt == "parquet":  # the file's table is to_pandas()'s
+        pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "sol.parquet"), sol.to_pandas())
     assert back.summary is not None and back.n_switches.shape == shape
     if save == "all":  # the loaded samples are a hybrid arc of the same closed loop
         one = Solution.load(tmp_path / f"sol.{fmt}", plant=sol.plant, controller=sol.controller)

@@ -226,10 +226,11 @@ def test_to_pandas_has_one_row_per_instant_and_trajectory():
     sol = run(HybridHysteresis(1.0, 1.0, 0.3), x0, 0.1, measurement=EtaGaussian(0.1), seed=0, trial_ids=[4, 5, 6])
     df = sol.to_pandas()
     assert len(df) == 11 * 3
-    assert {"t", "j", "trajectory", "trial", "eta", "mu'_z", "memory0", "u5", "y0", "error7"} <= set(df.columns)
+    cols = {"t", "j", "trajectory", "trial", "x.eta", "x.mu'_z", "memory.m0", "u.v_z", "y.eta", "error.mu'_z"}
+    assert cols <= set(df.columns)
     last = df[df["t"] == sol.t[-1]]
-    assert last["u0"].isna().all() and not df[df["t"] == 0.0]["u0"].isna().any()
-    np.testing.assert_array_equal(df[df["trajectory"] == 1]["eta"], sol.x[:, 1, 0])
+    assert last["u.w_x"].isna().all() and not df[df["t"] == 0.0]["u.w_x"].isna().any()
+    np.testing.assert_array_equal(df[df["trajectory"] == 1]["x.eta"], sol.x[:, 1, 0])
     assert set(df["trial"]) == {4, 5, 6}
     single = run(HybridHysteresis(1.0, 1.0, 0.3), horizon=0.1).to_pandas()
     assert len(single) == 11 and "trajectory" not in single

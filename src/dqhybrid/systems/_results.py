@@ -266,6 +266,22 @@ def _format_of(path: Path, format: str | None) -> str:
     raise ValueError(f"Expected a path ending in .npz or .parquet (or format=), got {str(path)!r}")
 
 
+def _document(
+    sol: Solution, extras: Mapping[str, Any], extras_meta: Mapping[str, Mapping[str, Any]]
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
+    """Every array to store and the JSON document describing them."""
+    arrays, doc = _collect(sol, extras)
+    lay = layout(sol)
+    doc["arrays"] = {k: _array_meta(k, a, lay, extras_meta) for k, a in arrays.items()}
+    return arrays, doc
+
+
+def tidy_columns(sol: Solution) -> dict[str, NDArray[Any]]:
+    """The columns of the tidy table of ``sol`` (what :meth:`Solution.to_pandas` and the Parquet file hold)."""
+    arrays, doc = _document(sol, {}, {})
+    return _tidy(sol, arrays, doc)
+
+
 def save_solution(
     sol: Solution,
     path: str | os.PathLike[str],
@@ -277,9 +293,7 @@ def save_solution(
     """Write ``sol`` (and ``extras``) to ``path`` atomically; returns the path."""
     p = Path(path)
     fmt = _format_of(p, format)
-    arrays, doc = _collect(sol, extras or {})
-    lay = layout(sol)
-    doc["arrays"] = {k: _array_meta(k, a, lay, extras_meta or {}) for k, a in arrays.items()}
+    arrays, doc = _document(sol, extras or {}, extras_meta or {})
     if fmt == "npz":
 
         def write(tmp: Path) -> None:
@@ -310,6 +324,13 @@ def _to_table(sol: Solution, arrays: dict[str, NDArray[Any]], doc: dict[str, Any
     """The tidy Parquet table of a solution; arrays that are not columns go into the JSON."""
     import pyarrow as pa
 
+    cols = _tidy(sol, arrays, doc)
+    table = pa.table({k: pa.array(v) for k, v in cols.items()})
+    return table.replace_schema_metadata({PARQUET_META_KEY: json.dumps(doc).encode("utf-8")})
+
+
+def _tidy(sol: Solution, arrays: dict[str, NDArray[Any]], doc: dict[str, Any]) -> dict[str, NDArray[Any]]:
+    """The tidy table's columns; records in ``doc`` each array's columns, and the rest inline."""
     n = arrays["t"].shape[0]
     batch = sol.batch_shape
     B = int(np.prod(batch)) if batch else 1
@@ -335,11 +356,12 @@ def _to_table(sol: Solution, arrays: dict[str, NDArray[Any]], doc: dict[str, Any
             flat = np.concatenate([flat, np.full((total - flat.shape[0], flat.shape[1]), np.nan)])
         names = [key] if a.ndim == 1 else _column_names(key, doc["arrays"][key], flat.shape[1])
         for name, v in zip(names, flat.T):
+            if name in cols:
+                raise ValueError(f"Expected distinct column names, got {name!r} twice (from {key!r})")
             cols[name] = v
         doc["arrays"][key]["columns"] = names
     doc["inline"] = {key: _jsonable(a) for key, a in arrays.items() if key not in as_columns and key not in ("t", "j")}
-    table = pa.table({k: pa.array(v) for k, v in cols.items()})
-    return table.replace_schema_metadata({PARQUET_META_KEY: json.dumps(doc).encode("utf-8")})
+    return cols
 
 
 def _check_schema(doc: Any, path: Path) -> dict[str, Any]:

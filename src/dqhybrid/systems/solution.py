@@ -340,11 +340,15 @@ class Solution:
 
     # ------------------------------------------------------------ tables and plots
     def to_pandas(self) -> pd.DataFrame:
-        """A long table: one row per instant (and trajectory), columns ``t``, ``j``, the state, error,
-        memory, output and measurement components (``u`` and ``y`` NaN where nothing was applied).
+        """A tidy table: one row per instant (and trajectory), the table of :meth:`save`'s Parquet file.
 
-        A batched solution has a ``trajectory`` column (the flat batch index) and ``trial`` (its
-        trial id).
+        Columns ``t``, ``j``, then ``<array>.<component>`` for the state ``x``, the true output
+        ``error``, the ``memory``, the output ``u`` and the measurement ``y``, named as in the
+        file's metadata (``x.eta``, ``u.w_x``, ``memory.m0``; see ``docs/conventions.md``,
+        "Results files"); ``u`` and ``y`` are NaN at the final instant of a sampled run, where
+        nothing is applied. A batched solution has a ``trajectory`` column (the flat batch index)
+        and ``trial`` (its trial id). :attr:`extras` are not included (the Parquet file of
+        ``dqhybrid run`` has them).
 
         Examples
         --------
@@ -355,35 +359,13 @@ class Solution:
         ...                period=0.01, backend="numpy")
         >>> df = sol.to_pandas()
         >>> df.shape, list(df.columns[:4])
-        ((6, 33), ['t', 'j', 'eta', 'mu_x'])
+        ((6, 33), ['t', 'j', 'x.eta', 'x.mu_x'])
         """
         import pandas as pd
 
-        n = len(self.t)
-        B = int(np.prod(self.batch_shape)) if self.batch_shape else 1
+        from dqhybrid.systems._results import tidy_columns
 
-        def flat(a: ArrayLike, width: int) -> NDArray[np.float64]:
-            a = np.asarray(a, dtype=np.float64)
-            if a.shape[0] < n:  # per-sample arrays (K rows): nothing is applied at the final instant
-                a = np.concatenate([a, np.full((n - a.shape[0],) + a.shape[1:], np.nan)])
-            return a.reshape(n * B, width)
-
-        cols = {"t": np.repeat(self.t, B), "j": np.repeat(self.j, B)}
-        if self.batch_shape:
-            cols["trajectory"] = np.tile(np.arange(B), n)
-            cols["trial"] = np.tile(np.asarray(self.trial_ids).reshape(-1), n)
-        names = list(getattr(self.plant, "state_names", ()) or [f"x{i}" for i in range(self.x.shape[-1])])
-        for name, v in zip(names, flat(self.x, self.x.shape[-1]).T):
-            cols[name] = v
-        for i, v in enumerate(flat(self.error, self.error.shape[-1]).T):
-            cols[f"error{i}"] = v
-        for i, v in enumerate(flat(self.memory, self.memory.shape[-1]).T):
-            cols[f"memory{i}"] = v
-        for i, v in enumerate(flat(self.u, self.u.shape[-1]).T):
-            cols[f"u{i}"] = v
-        for i, v in enumerate(flat(self.y, self.y.shape[-1]).T):
-            cols[f"y{i}"] = v
-        return pd.DataFrame(cols)
+        return pd.DataFrame(tidy_columns(self))
 
     def plot(self, **kwargs: Any) -> Any:
         """Plot the run (:func:`dqhybrid.plots.plot_solution`; matplotlib is imported only then)."""
