@@ -22,7 +22,7 @@ from dqhybrid import algebra as A
 from dqhybrid.control import EtaGaussian, HybridHysteresis, HybridPoseWrench
 from dqhybrid.control.noise import Sensors, TwistGaussian
 from dqhybrid.hybrid import TerminationCause, check_hybrid_arc
-from dqhybrid.systems import RigidBodyDynamics, RigidBodyKinematics, Solution, simulate
+from dqhybrid.systems import RigidBodyDynamics, RigidBodyKinematics, Solution, Summary, simulate
 
 FORMATS = ["npz", "parquet"]
 LAW = HybridHysteresis(1.0, 1.0, 0.3)
@@ -362,3 +362,92 @@ def test_every_metric_of_a_run_has_a_declared_unit():
         assert pd.DataFrame({"value": pd.Series(r.metrics), "unit": pd.Series(doc["units"])}).shape[0] == len(r.metrics)
     with pytest.raises(ValueError, match="Expected no metric named 'units'"):
         metrics_document({"units": 1})
+
+
+def _bits_equal(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.dtype == b.dtype and a.shape == b.shape
+    if a.dtype.kind == "f":  # bit for bit: -0.0 and NaN payloads too
+        np.testing.assert_array_equal(a.view(np.int64), b.view(np.int64))
+    else:
+        np.testing.assert_array_equal(a, b)
+
+
+try:
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+    from hypothesis.extra.numpy import arrays as hyp_arrays
+except ImportError:  # pragma: no cover - hypothesis is a test extra
+    given = None
+
+
+if given is not None:
+    _FLOATS = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True, width=64)
+
+    @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(
+        shape=st.sampled_from([(), (1,), (3,), (2, 2)]),
+        n=st.integers(1, 5),
+        fmt=st.sampled_from(FORMATS),
+        data=st.data(),
+    )
+    def test_any_values_round_trip_bit_for_bit(tmp_path, shape, n, fmt, data):
+        def arr(*s):
+            return data.draw(hyp_arrays(np.float64, s, elements=_FLOATS))
+
+        ids = np.arange(int(np.prod(shape)), dtype=np.int64).reshape(shape)
+        summary = Summary(
+            n_switches=np.zeros(shape, dtype=np.int64),
+            first_switch_time=arr(*shape),
+            last_switch_time=arr(*shape),
+            final_x=arr(*shape, 2),
+            final_memory=arr(*shape),
+            convergence_time=arr(*shape),
+            effort=arr(*shape),
+            rotation_travelled=arr(*shape),
+            trial_ids=ids,
+        )
+        sol = Solution(
+            t=np.arange(n, dtype=np.float64),
+            j=np.arange(n),
+            x=arr(n, *shape, 2),
+            error=arr(n, *shape, 3),
+            memory=arr(n, *shape, 1),
+            u=arr(n - 1, *shape, 6),
+            y=arr(n - 1, *shape, 3),
+            termination=TerminationCause.NONFINITE,
+            period=0.5,
+            backend="compiled",
+            seed=[1, 2, 3],
+            trial_ids=ids,
+            summary=summary,
+            note="a note",
+        )
+        back = Solution.load(sol.save(tmp_path / f"any.{fmt}"))
+        for k in ("t", "j", "x", "error", "memory", "u", "y", "trial_ids"):
+            _bits_equal(getattr(sol, k), getattr(back, k))
+        for f in dataclasses.fields(Summary):
+            if getattr(summary, f.name) is not None:
+                _bits_equal(getattr(summary, f.name), getattr(back.summary, f.name))
+        assert back.summary.v_increases is None and back.seed == [1, 2, 3]
+        assert (back.termination, back.period, back.backend, back.note) == (
+            TerminationCause.NONFINITE,
+            0.5,
+            "compiled",
+            "a note",
+        )
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_negative_zero_and_nan_payloads_survive(tmp_path, fmt):
+    odd = np.array([-0.0, np.inf, -np.inf, 5e-324]).tolist() + [
+        np.frombuffer(b"\x01\x00\x00\x00\x00\x00\xf8\xff", "<f8")[0]
+    ]
+    sol = simulate(RigidBodyKinematics(), LAW, _poses((5,)), 0.02, period=0.01, seed=1, measurement=EtaGaussian(0.1))
+    x = np.array(sol.x)
+    x[0, :, 0] = odd
+    s = sol.summary
+    weird = dataclasses.replace(sol, x=x, summary=dataclasses.replace(s, effort=np.array(odd)))
+    back = Solution.load(weird.save(tmp_path / f"w.{fmt}"))
+    _bits_equal(back.x, x)
+    _bits_equal(back.summary.effort, np.array(odd))

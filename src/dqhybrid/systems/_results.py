@@ -21,11 +21,12 @@ batch): ``t``, ``j``, ``trajectory`` and ``trial`` for a batch, then one column 
 shorter than ``t`` in a sampled run, are NaN on the final instant); an extra with one row per
 instant or interval of an unbatched run is a column ``<key>`` (1-D) or ``<key>.<component>``;
 the JSON is the schema metadata entry ``dqhybrid`` and also holds every array that is not a
-column (summaries, arcs, other extras), exactly (floats written by ``repr``).
+column (summaries, arcs, other extras) in ``inline``, exactly: its raw little-endian bytes, base64.
 """
 
 from __future__ import annotations
 
+import base64
 import json
 import os
 import tempfile
@@ -360,7 +361,12 @@ def _tidy(sol: Solution, arrays: dict[str, NDArray[Any]], doc: dict[str, Any]) -
                 raise ValueError(f"Expected distinct column names, got {name!r} twice (from {key!r})")
             cols[name] = v
         doc["arrays"][key]["columns"] = names
-    doc["inline"] = {key: _jsonable(a) for key, a in arrays.items() if key not in as_columns and key not in ("t", "j")}
+    # bit for bit (NaN payloads and -0.0 too): the raw little-endian bytes, base64
+    doc["inline"] = {
+        key: base64.b64encode(np.ascontiguousarray(a, dtype=a.dtype.newbyteorder("<")).tobytes()).decode("ascii")
+        for key, a in arrays.items()
+        if key not in as_columns and key not in ("t", "j")
+    }
     return cols
 
 
@@ -410,7 +416,8 @@ def _from_table(table: Any, doc: dict[str, Any]) -> dict[str, NDArray[Any]]:
     for key, meta in metas.items():
         shape, dtype = tuple(meta["shape"]), np.dtype(meta["dtype"])
         if key in doc["inline"]:
-            arrays[key] = np.array(doc["inline"][key], dtype=dtype).reshape(shape)
+            raw = base64.b64decode(doc["inline"][key])
+            arrays[key] = np.frombuffer(raw, dtype=dtype.newbyteorder("<")).astype(dtype).reshape(shape)
             continue
         data = np.stack([table.column(c).to_numpy() for c in meta["columns"]], axis=-1)
         if key in ("t", "j"):
