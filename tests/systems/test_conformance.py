@@ -177,6 +177,9 @@ def test_plant_step_is_the_flow_over_a_short_period(kind):
     ref = ConstantPose().sample(0.0)
     e = plant.output(x, ref)
     assert e.shape == (plant.n_output,)
+    # the names results files give the state and output components: one distinct name each
+    for names, size in ((plant.state_names, n), (plant.output_names, plant.n_output)):
+        assert len(names) == len(set(names)) == size
     np.testing.assert_allclose(e[:8], plant.pose(x), atol=1e-15)  # identity reference: the error is the pose
     assert plant.with_input(plant.input_kind).input_kind == plant.input_kind
     with pytest.raises(ValueError):
