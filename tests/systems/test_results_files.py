@@ -202,8 +202,10 @@ def test_the_format_follows_the_suffix_or_the_keyword(tmp_path):
     sol = simulate(RigidBodyKinematics(), LAW, _poses(()), 0.05, period=0.01, backend="numpy")
     sol.save(tmp_path / "a.bin", format="parquet")
     assert_same_solution(sol, Solution.load(tmp_path / "a.bin", format="parquet"))
-    with pytest.raises(ValueError, match=r"Expected a path ending in \.npz or \.parquet"):
+    with pytest.raises(ValueError, match=r"Expected a path ending in \.npz or \.parquet, or none \(npz\)"):
         sol.save(tmp_path / "a.txt")
+    assert_same_solution(sol, Solution.load(sol.save(tmp_path / "plain")))  # no suffix: npz
+    assert zipfile.is_zipfile(tmp_path / "plain")
     with pytest.raises(ValueError, match=r"Expected format in \('npz', 'parquet'\), got 'csv'"):
         sol.save(tmp_path / "a.npz", format="csv")
 

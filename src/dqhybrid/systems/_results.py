@@ -260,11 +260,11 @@ def _format_of(path: Path, format: str | None) -> str:
             raise ValueError(f"Expected format in {FORMATS}, got {format!r}")
         return format
     suffix = path.suffix.lower()
-    if suffix == ".npz":
+    if suffix in (".npz", ""):  # npz is the default
         return "npz"
     if suffix in (".parquet", ".pq"):
         return "parquet"
-    raise ValueError(f"Expected a path ending in .npz or .parquet (or format=), got {str(path)!r}")
+    raise ValueError(f"Expected a path ending in .npz or .parquet, or none (npz), or format=; got {str(path)!r}")
 
 
 def _document(

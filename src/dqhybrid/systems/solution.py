@@ -253,7 +253,8 @@ class Solution:
         Parameters
         ----------
         path : str or path-like
-            The file; its suffix picks the format (``.npz``, ``.parquet``) unless ``format`` is given.
+            The file; its suffix picks the format (``.npz``, ``.parquet``; none: npz) unless ``format``
+            is given.
         format : {"npz", "parquet"}, optional
             ``"npz"``: one key per array plus the JSON metadata ``__dqhybrid__``; ``"parquet"``:
             a tidy table, one row per instant (and trajectory), columns ``<array>.<component>``.
