@@ -84,7 +84,7 @@ def test_a_run_that_ends_early_writes_its_figures_and_exits_1(tmp_path):
 
 def test_the_end_is_marked_on_the_figure(tmp_path):
     result = run_scenario(loads_scenario(DIVERGING.format(k_p=1e5)))
-    n = drawable_samples(result.arrays["x"])
+    n = drawable_samples(result.arrays["x_e"])
     assert 2 <= n < len(result.arrays["t"])
     with pytest.warns(RunFiguresWarning, match="figures drawn up to"):
         paths = render_run(result, tmp_path)
@@ -95,9 +95,9 @@ def test_the_end_is_marked_on_the_figure(tmp_path):
 
 def test_a_run_with_nothing_to_draw_gets_no_figure_and_one_line(tmp_path):
     result = run_scenario(loads_scenario(DIVERGING.format(k_p=1e5)))
-    x = result.arrays["x"].copy()
+    x = result.arrays["x_e"].copy()
     x[1:] = np.nan
-    broken = dataclasses.replace(result, arrays={**result.arrays, "x": x})
+    broken = dataclasses.replace(result, arrays={**result.arrays, "x_e": x})
     with pytest.warns(RunFiguresWarning, match="no figures") as rec:
         assert render_run(broken, tmp_path) == []
     assert len(str(rec[0].message).splitlines()) == 1

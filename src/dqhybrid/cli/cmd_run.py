@@ -1,6 +1,8 @@
 """``dqhybrid run SCENARIO --out DIR``: simulate one scenario and write its results.
 
-Writes ``trajectory.npz``, ``metrics.json``, ``manifest.json`` and
+Writes ``trajectory.npz`` (the run's :class:`~dqhybrid.systems.Solution`:
+``Solution.load(DIR)`` reads it), ``trajectory.parquet`` (the same as a tidy table),
+``metrics.json`` (with ``units``), ``manifest.json`` and
 ``figures/*.png|svg`` into ``DIR`` atomically (a temporary sibling moved into
 place at the end); an existing ``DIR`` needs ``--force``. Exit status 0 when
 the run reached its horizon; 1, with one line naming the termination cause
@@ -29,7 +31,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
         "run",
         help="simulate one scenario file and write its results",
         description="Simulate one scenario (a TOML file, or the name of a shipped one: "
-        "see `dqhybrid scenarios`) and write trajectory.npz, metrics.json, "
+        "see `dqhybrid scenarios`) and write trajectory.npz (Solution.load(DIR) reads it), "
+        "trajectory.parquet, metrics.json, "
         "manifest.json and figures/ into --out.",
     )
     p.add_argument("scenario", help="scenario TOML file, or the name of a shipped scenario")
@@ -129,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         m = result.metrics
         n_sw = m["n_switches"]
-        eta = m["final_eta"] if args.summary_only else float(result.arrays["x"][-1, 0])
+        eta = m["final_eta"] if args.summary_only else float(result.arrays["x_e"][-1, 0])
         print(
             f"{scenario.name}: {n_sw} switch{'' if n_sw == 1 else 'es'}, converged={m['converged']}, "
             f"final eta={'nan' if eta is None else format(eta, '.4f')} -> {args.out}"

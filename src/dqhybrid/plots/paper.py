@@ -152,7 +152,7 @@ def _pose_panels(ser: dict[str, Any], fig: Figure | None, title: str) -> tuple[F
     arts += ax.step(ts, hs, where="post", color="tab:purple", lw=0.8)
     ax.set_ylabel("h / branch")
     ax.set_ylim(-1.3, 1.3)
-    ax.text(0.01, 0.05, switches_label(ser["j"][-1]), transform=ax.transAxes, fontsize=8)
+    ax.text(0.01, 0.05, switches_label(ser["switches"][-1]), transform=ax.transAxes, fontsize=8)
     ax = axes[3, 0]
     tt, p = _thin(t, ser["translation_body"])
     for i, c in zip(range(3), ("tab:red", "tab:green", "tab:blue")):
@@ -193,7 +193,9 @@ def fig3(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         for law in ("discontinuous", "hybrid"):
             ser = res.series[f"{law}/{reading}"]
             t, x = _thin(ser["t"], ser["x"])
-            arts += ax.plot(t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['j'][-1])})")
+            arts += ax.plot(
+                t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['switches'][-1])})"
+            )
         ax.set_ylabel("η")
         ax.set_title(
             f"Fig. 3 – k = {res.settings['controllers']['hybrid']['k1']:g}, std "
@@ -414,13 +416,13 @@ def fig9(res: ExperimentResult, fig: Figure | None = None) -> tuple[Figure, list
         ser = res.series[law]
         t, x = _thin(ser["t"], ser["x"])
         arts += axes[0, 0].plot(
-            t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['j'][-1])})"
+            t, x[:, 0], color=LAW_COLORS[law], lw=1.2, label=f"{law} ({switches_label(ser['switches'][-1])})"
         )
         ts, hs = _switch_steps(ser["t"], ser["h"])
         arts += axes[row, 0].step(ts, hs, where="post", color=LAW_COLORS[law], lw=0.6)
         axes[row, 0].set_ylim(-1.3, 1.3)
         axes[row, 0].set_ylabel("branch sgn(η)" if law == "discontinuous" else "h")
-        axes[row, 0].set_title(f"{law} law: {switches_label(ser['j'][-1])}", fontsize=9)
+        axes[row, 0].set_title(f"{law} law: {switches_label(ser['switches'][-1])}", fontsize=9)
     axes[0, 0].set_ylabel("η of x_d* x_m")
     _legend_outside(axes[0, 0], fontsize=8)
     axes[0, 0].set_title(
@@ -825,7 +827,7 @@ def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
     from dqhybrid.algebra import translation
 
     a = result.arrays
-    n = drawable_samples(a["x"])
+    n = drawable_samples(a["x_e"])
     cause = str(result.info.get("termination", result.metrics.get("termination", "T_END")))
     t = np.asarray(a["t"])
     if n < 2:
@@ -847,13 +849,13 @@ def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
         )
     elif cause != "T_END":
         why = f"the run ended early at t = {float(t[-1]):.4g} s ({cause})"
-    ser = {
+    ser = {  # the pose panels' series: "x" is the pose error (the run's x_e)
         "t": t[:n],
-        "x": a["x"][:n],
+        "x": a["x_e"][:n],
         "h": a["h"][:n],
-        "j": a["j"][:n],
+        "switches": a["switches"][:n],
         "eta_measured": a["eta_measured"][: n - 1] if n < len(t) else a["eta_measured"],
-        "translation_body": translation(a["x"][:n], frame="body"),
+        "translation_body": translation(a["x_e"][:n], frame="body"),
     }
     fig, _ = _pose_panels(ser, None, f"{result.scenario.name}: {result.scenario.controller.kind} law")
     if why:
