@@ -775,8 +775,10 @@ def render_all(
                 continue
             try:
                 fig, _ = fn(res)
-            except KeyError:  # a series this figure needs was not produced (partial experiment)
-                continue
+            except KeyError:
+                if res.status == "ok":  # a complete experiment lacks what its figure reads: a bug, not a gap
+                    raise
+                continue  # a series this figure needs was not produced (partial experiment)
             paths += save_figure(fig, out_dir, stem, formats)
             if on_figure:
                 on_figure()
