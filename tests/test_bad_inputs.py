@@ -261,7 +261,7 @@ def _sweep(tmp: Path, **top: Any) -> str:
 
 ARGV_CASES: list[tuple[str, Any, str]] = [  # (id, argv or a function of tmp_path giving it, pattern)
     ("run-missing-file", ["run", "nope.toml", "--out", "o"], r"no such scenario file or shipped scenario"),
-    ("run-seed-neg", ["run", "exp1_hybrid", "--out", "o", "--seed", "-3"], r"--seed -3"),
+    ("run-seed-neg", ["run", "exp1_hybrid", "--out", "o", "--seed", "-3"], r"--seed to be an integer >= 0 .*got -3"),
     ("run-out-is-file", lambda t: ["run", "exp1_hybrid", "--out", str(t / "file")], r"exists and is not a directory"),
     ("run-out-under-file", lambda t: ["run", "exp1_hybrid", "--out", str(t / "file" / "o")], r"is not a directory"),
     ("run-out-proc", ["run", "exp1_hybrid", "--out", "/proc/dqhybrid-out"], r"cannot write in '/proc'"),
@@ -449,6 +449,21 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
             ValueError,
             r"x0",
         ),
+        ("sim-seed-neg", sim(seed=-1), ValueError, r"Expected seed to be an integer >= 0 .*got -1"),
+        (
+            "sim-seed-neg-noise",
+            sim(seed=-1, measurement=EtaGaussian(0.1)),
+            ValueError,
+            r"Expected seed to be an integer >= 0 .*got -1",
+        ),
+        ("sim-seed-float", sim(seed=1.5), TypeError, r"seed .*float"),
+        ("sim-seed-list-neg", sim(seed=[1, -2]), ValueError, r"seed .*\[1, -2\]"),
+        (
+            "batch-seed-neg",
+            lambda: run_batch(law, EtaGaussian(0.1), x0, 1.0, 0.1, seed=-1),
+            ValueError,
+            r"Expected seed to be an integer >= 0",
+        ),
         ("batch-h0", lambda: run_batch(law, EtaGaussian(0.1), x0, 1.0, 0.1, seed=1, h0=0.5), ValueError, r"h0"),
         ("algebra-mul-shape", lambda: A.mul(np.ones(8), np.ones(7)), ValueError, r"shape"),
         ("algebra-normalize-zero", lambda: A.normalize(np.zeros(8)), ValueError, r"zero|primary"),
@@ -468,6 +483,36 @@ def test_api_bad_input_is_a_clear_error(case, call, exc, pattern):
     msg = str(info.value)
     assert "\n" not in msg.strip(), (case, msg)
     assert re.search(pattern, msg), (case, msg)
+
+
+def test_a_negative_seed_is_refused_in_the_same_words_by_the_cli_and_the_api(tmp_path):
+    from dqhybrid.control import EtaGaussian, HybridHysteresis
+    from dqhybrid.systems import RigidBodyKinematics, simulate
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", "exp1_hybrid", "--out", "o", "--seed", "-1"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    with pytest.raises(ValueError) as info:
+        x0 = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+        simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), x0, 1.0, period=0.1, seed=-1)
+    api = str(info.value)
+    assert lines[0] == "dqhybrid run: error: " + api.replace("seed", "--seed", 1)
+    with pytest.raises(ValueError, match=r"seed to be an integer >= 0"):
+        simulate(
+            RigidBodyKinematics(),
+            HybridHysteresis(1.0, 1.0, 0.3),
+            x0,
+            1.0,
+            period=0.1,
+            seed=-1,
+            measurement=EtaGaussian(0.1),
+        )
 
 
 def test_the_table_is_broad():

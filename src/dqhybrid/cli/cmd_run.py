@@ -66,8 +66,12 @@ def run(args: argparse.Namespace) -> int:
     from dqhybrid.experiments.output import OutputError, atomic_output_dir, check_output_dir
     from dqhybrid.experiments.run import MissingComponentError, run_scenario, write_run
 
-    if args.seed is not None and args.seed < 0:
-        raise UsageError(f"--seed {args.seed}: expected an integer >= 0")
+    from dqhybrid.streams import check_seed
+
+    try:  # the API's own check (simulate, run_batch, run_sweep), so both say the same
+        check_seed(args.seed, "--seed")
+    except (TypeError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
     scenario = resolve_scenario(args.scenario)
     try:
         check_output_dir(args.out, args.force)

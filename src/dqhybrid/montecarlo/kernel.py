@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.control import noise as _noise
+from dqhybrid.streams import check_seed
 from dqhybrid.systems import RigidBodyKinematics, Summary, simulate
 from dqhybrid.systems.compiled.common import SUBNORMAL_FLUSH, V_INCREASE_TOL
 
@@ -92,6 +93,7 @@ def run_batch(
     if x0.ndim not in (1, 2):
         raise ValueError(f"Expected x0 to have shape (N, 8) or (8,), got {x0.shape}")
     check_unit_dq(x0, "x0")
+    seed = check_seed(seed)
     if trial_ids is None:
         trial_ids = np.arange(x0.shape[0] if x0.ndim == 2 else 1)
     ids = np.asarray(trial_ids)

@@ -96,7 +96,7 @@ from dqhybrid.montecarlo import _distribute
 from dqhybrid.montecarlo._distribute import SchedulerError
 from dqhybrid.montecarlo.kernel import run_batch
 from dqhybrid.params import Param, Registry
-from dqhybrid.streams import NOISE_SOURCES
+from dqhybrid.streams import NOISE_SOURCES, check_seed
 from dqhybrid.systems.simulate import PERIOD_TOLERANCE
 
 if TYPE_CHECKING:
@@ -777,6 +777,7 @@ def run_sweep(
         raise ValueError(f"Expected backend in {BACKENDS}, got {backend!r}")
     if scheduler is not None and backend != "dask":
         raise ValueError("scheduler is only meaningful with backend='dask'")
+    check_seed(spec.seed, "spec.seed")
     out_dir = Path(out_dir)
     chunks_dir = out_dir / "chunks"
     plan = chunk_plan(spec, chunk_trials)

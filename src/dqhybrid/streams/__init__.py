@@ -12,7 +12,7 @@ compiled fill of such a chunk for a block of lanes. See ``docs/conventions.md``.
 from dqhybrid.streams.counter import standard_normal, standard_normals, trial_keys, trial_normals
 from dqhybrid.streams.fill import fill_counter
 from dqhybrid.streams.pcg import trial_rng
-from dqhybrid.streams.sources import NOISE_SOURCES, TrialNormals, check_noise_source, counter_normals
+from dqhybrid.streams.sources import NOISE_SOURCES, TrialNormals, check_noise_source, check_seed, counter_normals
 
 __all__ = [
     "trial_rng",
@@ -25,4 +25,5 @@ __all__ = [
     "fill_counter",
     "NOISE_SOURCES",
     "check_noise_source",
+    "check_seed",
 ]

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.streams import counter as _counter
 
-__all__ = ["NOISE_SOURCES", "check_noise_source", "counter_normals", "TrialNormals"]
+__all__ = ["NOISE_SOURCES", "check_noise_source", "check_seed", "counter_normals", "TrialNormals"]
 
 #: Names of the noise sources (``noise_source=`` of the simulations).
 NOISE_SOURCES = ("pcg64", "counter")
@@ -31,6 +31,57 @@ def check_noise_source(noise_source: str) -> None:
     """
     if noise_source not in NOISE_SOURCES:
         raise ValueError(f"Expected noise_source to be one of {NOISE_SOURCES}, got {noise_source!r}")
+
+
+def check_seed(seed: object, name: str = "seed") -> int | tuple[int, ...] | None:
+    """``seed`` if it is a root seed of the noise streams, else a one-line ``TypeError``/``ValueError``.
+
+    A root seed is ``None`` (fresh entropy), an integer ``>= 0`` or a non-empty sequence of them
+    (what :class:`numpy.random.SeedSequence` takes). The API (``simulate``, ``run_batch``,
+    ``map_trials``, ``run_sweep``) and the command line (``--seed``) use this one check, so they
+    refuse a negative seed with the same words.
+
+    Parameters
+    ----------
+    seed : object
+        The value to check.
+    name : str
+        How the message names it (``"seed"``, ``"--seed"``).
+
+    Returns
+    -------
+    int, tuple of int or None
+        The seed (a sequence as a tuple of ``int``).
+
+    Examples
+    --------
+    >>> check_seed(7)
+    7
+    >>> check_seed(-1)
+    Traceback (most recent call last):
+    ...
+    ValueError: Expected seed to be an integer >= 0 (or a sequence of them), got -1
+    """
+    if seed is None:
+        return None
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        if int(seed) < 0:
+            raise ValueError(f"Expected {name} to be an integer >= 0 (or a sequence of them), got {int(seed)}")
+        return int(seed)
+    if isinstance(seed, (str, bytes, bool, np.bool_)) or not isinstance(seed, (Sequence, np.ndarray)):
+        raise TypeError(
+            f"Expected {name} to be an integer >= 0 (or a sequence of them), got {type(seed).__name__} {seed!r}"[:200]
+        )
+    items = list(np.asarray(seed).reshape(-1)) if isinstance(seed, np.ndarray) else list(seed)
+    if not items or not all(
+        isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) and int(v) >= 0 for v in items
+    ):
+        shown = " ".join(repr(list(items)).split())
+        raise ValueError(
+            f"Expected {name} to be an integer >= 0 (or a sequence of them), got "
+            + (shown if len(shown) <= 80 else shown[:77] + "...")
+        )
+    return tuple(int(v) for v in items)
 
 
 def counter_normals(keys: NDArray[np.uint64], k: int, steps: int, nz: int) -> NDArray[np.float64]:
@@ -96,6 +147,7 @@ class TrialNormals:
         from dqhybrid.streams.pcg import trial_rng
 
         check_noise_source(source)
+        seed = check_seed(seed)
         ids = np.asarray(trial_ids, dtype=np.int64)
         self.batch: tuple[int, ...] = ids.shape
         self.n = int(n)

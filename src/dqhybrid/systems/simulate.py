@@ -43,7 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.hybrid import TerminationCause
-from dqhybrid.streams import NOISE_SOURCES, TrialNormals
+from dqhybrid.streams import NOISE_SOURCES, TrialNormals, check_seed
 from dqhybrid.systems.reference import ConstantPose
 from dqhybrid.systems.solution import Solution, Summary
 
@@ -398,6 +398,7 @@ def simulate(
         raise ValueError(f"Expected save to be one of {SAVE}, got {save!r}")
     if noise_source not in NOISE_SOURCES:
         raise ValueError(f"Expected noise_source to be one of {NOISE_SOURCES}, got {noise_source!r}")
+    seed = check_seed(seed)  # also without noise: the same refusal as the command line's --seed
     x0 = plant.check_state(x0, "x0").astype(np.float64, copy=True)
     batch = x0.shape[:-1]
     ids = _trial_ids(trial_ids, batch)
