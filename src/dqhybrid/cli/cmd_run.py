@@ -65,7 +65,6 @@ def resolve_scenario(spec: str) -> Scenario:
 def run(args: argparse.Namespace) -> int:
     from dqhybrid.experiments.output import OutputError, atomic_output_dir, check_output_dir
     from dqhybrid.experiments.run import MissingComponentError, run_scenario, write_run
-
     from dqhybrid.streams import check_seed
 
     try:  # the API's own check (simulate, run_batch, run_sweep), so both say the same
