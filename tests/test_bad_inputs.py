@@ -195,6 +195,12 @@ SCENARIO_CASES: list[tuple[str, str, str]] = [  # (id, file text, pattern the on
         r"only desired_pose = \"negated_initial\"",
     ),
     ("offset-neg", mutate(E5, plant__desired_offset_angle=-0.3), r"plant\.desired_offset_angle = -0\.3"),
+    (
+        "offset-degrees",
+        mutate(E5, plant__desired_offset_angle=30.0),
+        r"plant\.desired_offset_angle = 30\.0: expected an angle in \[0, pi\] in radians \(not degrees\)",
+    ),
+    ("offset-above-pi", mutate(E5, plant__desired_offset_angle=3.2), r"plant\.desired_offset_angle = 3\.2"),
     ("damping-neg", mutate(E5, plant__damping=-1e-3), r"plant\.damping = -0\.001"),
     ("clamp-str", mutate(E5, plant__clamp_joints="yes"), r"plant\.clamp_joints = 'yes'"),
     (
@@ -356,7 +362,9 @@ def test_cli_bad_command_line_is_one_line_exit_2(tmp_path, monkeypatch, capsys, 
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("case", ["k1-str", "pose-zero", "period-tiny", "horizon-1e12", "offset-with-explicit"])
+@pytest.mark.parametrize(
+    "case", ["k1-str", "pose-zero", "period-tiny", "horizon-1e12", "offset-with-explicit", "offset-degrees"]
+)
 def test_cli_bad_scenarios_through_a_subprocess(tmp_path, case):
     text, pattern = next((t, p) for c, t, p in SCENARIO_CASES if c == case)
     (tmp_path / "bad.toml").write_text(text)

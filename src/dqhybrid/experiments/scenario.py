@@ -14,7 +14,7 @@ siblings; see ``docs/reproduction.md``)::
                  (6 numbers [w, v], body axes, default at rest);
                  manipulator only: initial_joints (n_joints angles, rad, or "random") or
                  initial_pose (reached by inverse kinematics), desired_pose (8 numbers) or
-                 "negated_initial", desired_offset_angle (rad, >= 0: x_d = -x_m(0) exp(1/2 angle i); only
+                 "negated_initial", desired_offset_angle (rad, in [0, pi]: x_d = -x_m(0) exp(1/2 angle i); only
                  with "negated_initial")
     [reference]  optional: kind (default "constant") and its declared parameters
                  (:data:`dqhybrid.systems.REFERENCES`; constant: pose = 8 numbers)
@@ -293,6 +293,8 @@ def _checked(ctx: _Ctx, key: str, value: Any, role: str) -> Any:
         ctx.fail(key, value, "a number >= 0")
     if role == "pos" and not v > 0:
         ctx.fail(key, value, "a number > 0")
+    if role == "angle" and not 0 <= v <= math.pi:  # 30 is a mistake of unit (degrees), not a turn
+        ctx.fail(key, value, "an angle in [0, pi] in radians (not degrees)")
     return v
 
 
@@ -437,7 +439,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
                 desired = "negated_initial"
             else:
                 desired = _parse_pose(ctx, pl, "desired_pose", project, tol)[0]
-        offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "nonneg")
+        offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "angle")
         if "desired_offset_angle" in pl and desired != "negated_initial":
             ctx.fail(
                 "plant.desired_offset_angle",
