@@ -198,9 +198,9 @@ SCENARIO_CASES: list[tuple[str, str, str]] = [  # (id, file text, pattern the on
     (
         "offset-degrees",
         mutate(E5, plant__desired_offset_angle=30.0),
-        r"plant\.desired_offset_angle = 30\.0: expected an angle in \[0, pi\] in radians \(not degrees\)",
+        r"plant\.desired_offset_angle = 30\.0: expected an angle in \[0, 2 pi\] in radians \(not degrees\)",
     ),
-    ("offset-above-pi", mutate(E5, plant__desired_offset_angle=3.2), r"plant\.desired_offset_angle = 3\.2"),
+    ("offset-above-2pi", mutate(E5, plant__desired_offset_angle=6.5), r"plant\.desired_offset_angle = 6\.5"),
     ("damping-neg", mutate(E5, plant__damping=-1e-3), r"plant\.damping = -0\.001"),
     ("clamp-str", mutate(E5, plant__clamp_joints="yes"), r"plant\.clamp_joints = 'yes'"),
     (

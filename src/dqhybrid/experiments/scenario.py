@@ -14,7 +14,7 @@ siblings; see ``docs/reproduction.md``)::
                  (6 numbers [w, v], body axes, default at rest);
                  manipulator only: initial_joints (n_joints angles, rad, or "random") or
                  initial_pose (reached by inverse kinematics), desired_pose (8 numbers) or
-                 "negated_initial", desired_offset_angle (rad, in [0, pi]: x_d = -x_m(0) exp(1/2 angle i); only
+                 "negated_initial", desired_offset_angle (rad, in [0, 2 pi]: x_d = -x_m(0) exp(1/2 angle i); only
                  with "negated_initial")
     [reference]  optional: kind (default "constant") and its declared parameters
                  (:data:`dqhybrid.systems.REFERENCES`; constant: pose = 8 numbers)
@@ -293,8 +293,11 @@ def _checked(ctx: _Ctx, key: str, value: Any, role: str) -> Any:
         ctx.fail(key, value, "a number >= 0")
     if role == "pos" and not v > 0:
         ctx.fail(key, value, "a number > 0")
-    if role == "angle" and not 0 <= v <= math.pi:  # 30 is a mistake of unit (degrees), not a turn
-        ctx.fail(key, value, "an angle in [0, pi] in radians (not degrees)")
+    # [0, 2 pi], not [0, pi]: on the double cover a turn beyond pi gives the other sign of the error
+    # (the shipped torque_noise_* scenarios turn by 3.2416 rad to start at eta_e = +0.05); 30 is a
+    # mistake of unit (degrees), refused
+    if role == "angle" and not 0 <= v <= 2 * math.pi:
+        ctx.fail(key, value, "an angle in [0, 2 pi] in radians (not degrees)")
     return v
 
 
