@@ -523,5 +523,38 @@ def test_a_negative_seed_is_refused_in_the_same_words_by_the_cli_and_the_api(tmp
         )
 
 
+def test_an_inertia_in_kg_mm2_warns_naming_the_radius_of_gyration():
+    import warnings
+
+    from dqhybrid.mechanics import ImplausibleInertiaWarning
+    from dqhybrid.systems import RigidBodyDynamics
+
+    with pytest.warns(ImplausibleInertiaWarning, match=r"radius of gyration sqrt\(I/m\) = 1e\+03 m .*kg mm\^2") as rec:
+        RigidBodyDynamics(mass=2.0, inertia=np.diag([1e6, 1.5e6, 2e6]))  # kg mm^2 read as kg m^2
+    assert len(rec) == 1 and "\n" not in str(rec[0].message) and rec[0].filename == __file__
+    assert issubclass(ImplausibleInertiaWarning, UserWarning) and not issubclass(
+        ImplausibleInertiaWarning, RuntimeWarning
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ImplausibleInertiaWarning)
+        RigidBodyDynamics(mass=2.0, inertia=np.diag([1.0, 1.5, 2.0]))  # plausible: no warning
+
+
+def test_cli_an_inertia_in_kg_mm2_is_one_warning_line(tmp_path):
+    doc = _doc(SC)
+    inertia = [[v * 1e6 for v in row] for row in doc["plant"]["inertia"]]
+    (tmp_path / "mm.toml").write_text(mutate(SC, plant__inertia=inertia, scenario__horizon=1.0))
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", "mm.toml", "--out", "o", "--no-figures", "--quiet"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if "radius of gyration" in ln]
+    assert len(lines) == 1 and lines[0].startswith("dqhybrid run: warning: "), proc.stderr
+
+
 def test_the_table_is_broad():
     assert len(SCENARIO_CASES) + len(ARGV_CASES) + len(API_CASES) >= 150

@@ -58,6 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _notes_as_one_line(command: str) -> None:
     """Print the library's notices (e.g. "ran on numpy") as one line, not as a Python warning."""
     from dqhybrid.experiments.run import RunWarning
+    from dqhybrid.mechanics import ImplausibleInertiaWarning
     from dqhybrid.systems import CompiledBackendUnavailable
 
     shown = warnings.showwarning
@@ -67,7 +68,7 @@ def _notes_as_one_line(command: str) -> None:
     ) -> None:
         if issubclass(category, CompiledBackendUnavailable):
             print(f"dqhybrid {command}: note: {str(message).removeprefix('simulate: ')}", file=sys.stderr)
-        elif issubclass(category, RunWarning):
+        elif issubclass(category, (RunWarning, ImplausibleInertiaWarning)):
             print(f"dqhybrid {command}: warning: {message}", file=sys.stderr)
         else:
             shown(message, category, filename, lineno, file, line)

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from dqhybrid.algebra import mul, normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import check_unit_dq
-from dqhybrid.mechanics import check_inertia
+from dqhybrid.mechanics import check_inertia, check_radius_of_gyration
 from dqhybrid.params import param
 from dqhybrid.systems import _dynamics as _D
 from dqhybrid.systems import _kernels as _SK
@@ -145,6 +145,8 @@ class RigidBodyDynamics(Plant):
 
     def check(self) -> None:
         J = check_inertia(self.inertia)
+        # __post_init__ -> check -> here: the warning points at the user's constructor call
+        check_radius_of_gyration(J, self.mass, stacklevel=4)
         object.__setattr__(self, "_J", tuple(float(v) for v in J.ravel()))
         object.__setattr__(self, "_Ji", tuple(float(v) for v in np.linalg.inv(J).ravel()))
 
