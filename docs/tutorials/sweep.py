@@ -51,7 +51,10 @@ print(spec.n_cells, "cells x", spec.trials, "trials")
 # %% [markdown]
 # `run_sweep` writes one Parquet file per chunk of trials (atomically, so an interrupted sweep
 # resumes with `resume=True`) and returns the per-cell summary: mean switches with a 95 %
-# confidence interval, the fraction of chattering trials, convergence.
+# confidence interval (its lower bound clipped at 0: a count is never negative), the fraction of
+# chattering trials (a Wilson interval within [0, 1]), convergence (`fraction_converged` and the
+# count `n_converged`) and `fraction_nearer`, which is NaN (`null` in `summary.csv`, "no data" on a
+# heat map) where no trial converged within the horizon: undefined, not "always the wrong way".
 
 # %%
 out = Path(tempfile.mkdtemp()) / "hysteresis_map"

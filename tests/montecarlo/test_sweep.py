@@ -150,6 +150,42 @@ def test_summary(spec, tmp_path):
     assert (tmp_path / "o" / "summary.csv").exists() and (tmp_path / "o" / "summary.parquet").exists()
 
 
+def test_summary_bounds_stay_in_the_support_and_nearer_is_undefined_without_convergence(spec, tmp_path):
+    import math
+
+    import pandas as pd
+    import pyarrow as pa
+
+    nan = math.nan
+    table = pa.table(
+        {  # cell 0: one switch in four trials (the t interval reaches below 0), nothing converged
+            "cell": [0] * 4 + [1] * 4,
+            "n_switches": [0, 0, 0, 1, 2, 2, 3, 2],
+            "convergence_time": [nan] * 4 + [1.0, 2.0, 1.5, 3.0],
+            "reached_nearer": [False] * 4 + [True, True, False, True],
+            "v_increases": [0] * 8,
+        }
+    )
+    s = S.summarize(table, spec)
+    assert s.loc[0, "switches_ci_low"] == 0.0 < s.loc[0, "switches_mean"]  # unclipped: about -0.55
+    assert s.loc[1, "switches_ci_low"] > 0.0
+    assert (s["p_chattering_ci_low"] >= 0).all() and (s["p_chattering_ci_high"] <= 1).all()
+    assert s["n_converged"].tolist() == [0, 4] and s.loc[0, "fraction_converged"] == 0.0
+    assert math.isnan(s.loc[0, "fraction_nearer"]) and s.loc[1, "fraction_nearer"] == 0.75
+    s.to_csv(tmp_path / "s.csv", index=False, na_rep="null")  # as run_sweep writes it
+    assert pd.read_csv(tmp_path / "s.csv")["fraction_nearer"].isna().tolist() == [True, False]
+
+
+def test_summary_csv_writes_undefined_values_as_null(spec, tmp_path):
+    summary = S.run_sweep(spec, tmp_path / "o")
+    text = (tmp_path / "o" / "summary.csv").read_text()
+    header = text.splitlines()[0].split(",")
+    assert "n_converged" in header and "nan" not in text.lower().replace("null", "")
+    assert summary["n_converged"].tolist() == [
+        round(f * t) for f, t in zip(summary["fraction_converged"], summary["trials"])
+    ]
+
+
 def test_cli_sweep_writes_results_and_heatmaps(tmp_path, capsys):
     f = tmp_path / "s.toml"
     f.write_text(SWEEP + "period = [0.02, 0.04]\n")

@@ -579,7 +579,7 @@ def test_summary_intervals_are_student_t_and_wilson(spec, tmp_path):
         sw = g["n_switches"].to_numpy(dtype=float)
         n = sw.size
         half = stats.t.ppf(0.975, n - 1) * sw.std(ddof=1) / math.sqrt(n)
-        assert row["switches_ci_low"] == sw.mean() - half and row["switches_ci_high"] == sw.mean() + half
+        assert row["switches_ci_low"] == max(0.0, sw.mean() - half) and row["switches_ci_high"] == sw.mean() + half
         pc = float(np.mean(sw >= 10))
         centre = (pc + z * z / (2 * n)) / (1 + z * z / n)
         w = z * math.sqrt(pc * (1 - pc) / n + z * z / (4 * n * n)) / (1 + z * z / n)

@@ -47,9 +47,28 @@ def test_the_colour_scale_is_logarithmic_only_where_values_span_decades():
     fig, ax = plt.subplots()
     im = sw.plot_sweep_heatmap(_summary(WIDE), "controller.delta", "noise.std", ax=ax)
     assert isinstance(im.norm, LogNorm) and im.norm.vmin == 0.5 and im.norm.vmax == 900.0
-    # a zero cell takes the lowest colour, not the "bad" white of a masked cell
-    assert np.allclose(im.cmap(np.ma.masked_invalid([np.nan]))[0], im.cmap(0.0))
+    # a zero cell takes the lowest colour, not the "bad" grey of a cell without data
+    zero = im.get_array()[0, 0]
+    assert not np.ma.is_masked(zero) and np.allclose(im.cmap(im.norm(zero)), im.cmap(0.0))
+    assert not np.allclose(im.cmap(np.ma.masked_invalid([np.nan]))[0], im.cmap(0.0))
     assert "log scale" in fig.axes[-1].get_ylabel()
+
+
+@pytest.mark.parametrize("values", [WIDE, [[1.0, 2.0, 3.0]] * 3], ids=["log", "linear"])
+def test_a_cell_without_data_is_drawn_as_no_data_not_as_zero(values):
+    from matplotlib.colors import to_rgba
+
+    values = [list(r) for r in values]
+    values[1][1] = np.nan  # e.g. fraction_nearer where nothing converged
+    values[2] = [np.nan] * 3  # a whole row undefined keeps its place
+    fig, ax = plt.subplots()
+    im = sw.plot_sweep_heatmap(_summary(values), "controller.delta", "noise.std", ax=ax)
+    arr = im.get_array()
+    assert arr.shape == (3, 3) and np.ma.is_masked(arr[1, 1]) and all(np.ma.is_masked(v) for v in arr[2])
+    assert np.allclose(im.cmap(np.ma.masked_invalid([np.nan]))[0], to_rgba(sw.NO_DATA_COLOR))
+    texts = [t.get_text() for t in ax.texts]
+    assert texts.count("no data") == 4 and "nan" not in texts and "0" not in texts[3:5]
+    assert sum(p.get_hatch() == "//" for p in ax.patches) == 4
 
 
 def test_cell_text_contrasts_with_its_cell():

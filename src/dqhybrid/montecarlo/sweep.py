@@ -61,8 +61,11 @@ Summary per cell (:func:`summarize`): mean switches with a 95% Student-t
 interval; probability of *chattering*, defined as ``n_switches >=
 chattering_threshold`` over the horizon (default 10), with a Wilson 95%
 interval; convergence-time quantiles (over converged trials) and the fraction
-converged; and the fraction reaching the *nearer equilibrium* ``sgn(eta_0)``
-(converged with ``sgn(eta_final) = sgn(eta_0)``, ``sgn(0) = +1``).
+converged (and their count ``n_converged``); and the fraction reaching the *nearer equilibrium*
+``sgn(eta_0)`` (converged with ``sgn(eta_final) = sgn(eta_0)``, ``sgn(0) = +1``), undefined
+(NaN; ``null`` in ``summary.csv``) where no trial converged within the horizon. Interval bounds
+stay within the support: the switches' lower bound is clipped at 0, the chattering
+probability's to ``[0, 1]``.
 
 See ``docs/conventions.md``.
 """
@@ -807,7 +810,8 @@ def run_sweep(
         parts.append(fresh[name] if name in fresh else pq.read_table(chunks_dir / name, columns=list(_SUMMARY_COLUMNS)))
     summary = summarize(pa.concat_tables(parts), spec)
     _replace_atomic(out_dir / "summary.parquet", lambda tmp: summary.to_parquet(tmp))
-    _replace_atomic(out_dir / "summary.csv", lambda tmp: summary.to_csv(tmp, index=False))
+    # NaN (an undefined fraction_nearer, an interval of one trial) is written "null", as JSON has it
+    _replace_atomic(out_dir / "summary.csv", lambda tmp: summary.to_csv(tmp, index=False, na_rep="null"))
     return summary
 
 
@@ -982,19 +986,23 @@ def summarize(table: pa.Table, spec: SweepSpec) -> pd.DataFrame:
         ct = ct[~np.isnan(ct)]
         q = np.quantile(ct, [0.5, 0.9]) if ct.size else [math.nan, math.nan]
         row = {"cell": int(cell), **cell_parameters(spec, int(cell))}
+        n_conv = int(ct.size)
         row.update(
             {
                 "trials": n,
                 "switches_mean": mean,
-                "switches_ci_low": mean - half,
+                # a count is >= 0: the t interval's lower bound clipped to the support (NaN stays NaN)
+                "switches_ci_low": mean - half if not mean - half < 0.0 else 0.0,
                 "switches_ci_high": mean + half,
                 "p_chattering": pc,
                 "p_chattering_ci_low": max(0.0, centre - w),
                 "p_chattering_ci_high": min(1.0, centre + w),
-                "fraction_converged": ct.size / n,
+                "fraction_converged": n_conv / n,
+                "n_converged": n_conv,
                 "convergence_time_q50": q[0],
                 "convergence_time_q90": q[1],
-                "fraction_nearer": float(nearer_all[sl].mean()),
+                # undefined (NaN) when no trial converged: 0 would read as "always the wrong way"
+                "fraction_nearer": float(nearer_all[sl].mean()) if n_conv else math.nan,
                 "v_increases_mean": float(vinc_all[sl].mean()),
             }
         )

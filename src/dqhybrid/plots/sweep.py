@@ -64,6 +64,10 @@ VALUE_LABELS: dict[str, str] = {
     "convergence_time_q50": "median convergence time (s)",
 }
 
+#: The colour of a cell without a value (NaN: e.g. ``fraction_nearer`` where no trial converged),
+#: drawn hatched and labelled "no data": a light grey that no viridis value takes.
+NO_DATA_COLOR = "0.88"
+
 #: A colour scale is logarithmic when the positive values span more than this many decades.
 LOG_DECADES = 2.0
 
@@ -116,7 +120,8 @@ def plot_sweep_heatmap(
     """Draw ``value`` of a summary table over ``x`` (columns) and ``y`` (rows).
 
     The colour scale is logarithmic where the values span decades (:func:`heatmap_norm`;
-    cells <= 0 then take the lowest colour), each cell is labelled with its value in a colour
+    cells <= 0 then take the lowest colour; cells without a value, NaN, are grey, hatched and labelled
+    "no data"), each cell is labelled with its value in a colour
     that contrasts with the cell (:func:`text_color`), the axes are labelled with symbols and
     units (:func:`axis_label`), and ``threshold`` (e.g. the sweep's chattering threshold of
     ``switches_mean``) is drawn as a dashed contour. ``vmin``/``vmax`` (as for ``imshow``) fix a
@@ -138,11 +143,15 @@ def plot_sweep_heatmap(
     """
     import matplotlib
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
 
     if ax is None:
         _, ax = plt.subplots()
-    table = summary.pivot_table(index=y, columns=x, values=value, aggfunc="mean")
+    # dropna=False: a cell whose value is undefined (NaN: fraction_nearer where nothing converged)
+    # keeps its place in the grid and is drawn as "no data", not dropped or coloured as 0
+    table = summary.pivot_table(index=y, columns=x, values=value, aggfunc="mean", dropna=False)
     z = table.to_numpy(dtype=float)
+    nodata = ~np.isfinite(z)
     vmin, vmax = imshow_kw.pop("vmin", None), imshow_kw.pop("vmax", None)
     norm = imshow_kw.pop("norm", None)
     if norm is None and (vmin is not None or vmax is not None):  # a fixed range: linear over it
@@ -150,16 +159,22 @@ def plot_sweep_heatmap(
 
         norm = Normalize(vmin, vmax)
     norm = norm or heatmap_norm(z)
-    cmap = matplotlib.colormaps[imshow_kw.pop("cmap", "viridis")]
-    cmap = cmap.with_extremes(bad=cmap(0.0)) if type(norm).__name__ == "LogNorm" else cmap
-    shown = np.where(z > 0, z, np.nan) if type(norm).__name__ == "LogNorm" else z
+    cmap = matplotlib.colormaps[imshow_kw.pop("cmap", "viridis")].with_extremes(bad=NO_DATA_COLOR)
+    log = type(norm).__name__ == "LogNorm"
+    # on a log scale the cells <= 0 take the lowest colour (clipped to vmin); NaN stays "bad": no data
+    shown = np.where(nodata, np.nan, np.where(z > 0, z, norm.vmin)) if log else z
     im = ax.imshow(shown, origin="lower", aspect="auto", norm=norm, cmap=cmap, **imshow_kw)
+    for i, j in zip(*np.nonzero(nodata)):  # hatched too, so that "no data" reads without colour
+        ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", edgecolor="0.6", linewidth=0))
     ax.set_xticks(range(table.shape[1]), [f"{v:g}" for v in table.columns])
     ax.set_yticks(range(table.shape[0]), [f"{v:g}" for v in table.index])
     ax.set_xlabel(axis_label(x))
     ax.set_ylabel(axis_label(y))
     for (i, j), v in np.ndenumerate(z):
-        rgba = cmap(norm(v)) if np.isfinite(v) and (v > 0 or type(norm).__name__ != "LogNorm") else cmap(0.0)
+        if not np.isfinite(v):
+            ax.text(j, i, "no data", ha="center", va="center", fontsize=7, color="k")
+            continue
+        rgba = cmap(norm(v)) if (v > 0 or not log) else cmap(0.0)
         ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color=text_color(rgba))
     outlined = False
     if threshold is not None and min(z.shape) >= 2:
