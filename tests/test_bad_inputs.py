@@ -420,6 +420,8 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
         ("dynamics-inertia-shape", lambda: RigidBodyDynamics(mass=1.0, inertia=np.eye(2)), ValueError, r"inertia"),
         ("manipulator-robot", lambda: ManipulatorKinematics("r2d2"), ValueError, r"robot"),
         ("constant-pose-short", lambda: ConstantPose((1.0, 0.0)), ValueError, r"pose"),
+        ("reference-t-str", lambda: ConstantPose().x_d("0.1"), TypeError, r"Expected t to be a time in s"),
+        ("reference-t-object", lambda: ConstantPose().sample(object()), TypeError, r"t to be a time .*object"),
         ("sim-x0-3d", sim(x0=np.zeros((2, 3, 8))), ValueError, r"x0"),
         ("sim-x0-7", sim(x0=np.ones(7)), ValueError, r"x0 to have shape \(\.\.\., 8\)"),
         ("sim-x0-str", sim(x0="identity"), TypeError, r"x0"),

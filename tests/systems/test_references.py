@@ -128,3 +128,52 @@ def test_bad_references_get_clear_errors():
 
 def test_references_are_registered_for_scenario_files():
     assert {"constant", "screw", "waypoints", "sampled"} <= set(REFERENCES)
+
+
+def _vector_cases():
+    from dqhybrid.systems import ConstantPose
+
+    turn = (np.cos(0.5), 0.0, 0.0, np.sin(0.5), 0.0, 0.0, 0.0, 0.0)
+    screw = ScrewMotion(twist=(0.1, -0.2, 0.3, 0.5, 0.0, -0.4), start=pose())
+    ts = np.linspace(0.0, 2.0, 5)
+    return [
+        ConstantPose(pose()),
+        screw,
+        Waypoints(times=(0.0, 1.0, 2.5), poses=((1, 0, 0, 0, 0, 0, 0, 0), turn, pose())),
+        SampledTrajectory(times=tuple(ts), poses=tuple(tuple(screw.x_d(t)) for t in ts)),
+    ]
+
+
+@pytest.mark.parametrize("ref", _vector_cases(), ids=lambda r: type(r).__name__)
+@pytest.mark.parametrize("shape", [(2,), (0,), (3, 1, 2)], ids=str)
+def test_an_array_of_times_gives_the_scalar_calls_row_for_row(ref, shape):
+    t = np.linspace(0.0, 2.0, int(np.prod(shape))).reshape(shape)
+    flat = t.reshape(-1)
+    for name, k in (("x_d", 8), ("xi_d", 6), ("dxi_d", 6)):
+        got = getattr(ref, name)(t)
+        assert got.shape == (*shape, k), name
+        want = np.array([getattr(ref, name)(float(v)) for v in flat]).reshape(*shape, k)
+        assert np.array_equal(got, want), name  # bit for bit
+    s = ref.sample(t)
+    assert s.x_d.shape == (*shape, 8) and s.xi_d.shape == (*shape, 6) and s.dxi_d.shape == (*shape, 6)
+    assert s.as_vector().shape == (*shape, 20)
+    assert np.array_equal(ref.x_d(np.array([0.0, 0.1]))[1], ref.x_d(0.1))  # the call
+
+
+def test_a_user_reference_that_takes_only_floats_still_answers_arrays():
+    from dqhybrid.systems import ConstantPose, ReferenceSample
+
+    class Scalar(ConstantPose):
+        def sample(self, t):
+            assert isinstance(t, float)
+            return ReferenceSample(np.array(self.pose), np.full(6, t), np.zeros(6))
+
+    ref = Scalar()
+    assert ref.xi_d(np.array([0.0, 0.5]))[:, 0].tolist() == [0.0, 0.5]
+
+
+@pytest.mark.parametrize("bad", ["0.1", [True, False], object()], ids=["str", "bools", "object"])
+def test_times_that_are_not_numbers_are_one_line_type_errors(bad):
+    with pytest.raises(TypeError, match=r"Expected t to be a time in s \(a real number or an array of them\)") as info:
+        ScrewMotion(twist=(0.0,) * 6).x_d(bad)
+    assert "\n" not in str(info.value)

@@ -43,15 +43,15 @@ REFERENCES = Registry("reference")
 
 @dataclass(frozen=True)
 class ReferenceSample:
-    """The reference at one instant.
+    """The reference at one instant, or at an array of instants ``t`` (then each field has ``t.shape`` first).
 
     Attributes
     ----------
-    x_d : ndarray, shape (8,)
+    x_d : ndarray, shape (8,) or (*t.shape, 8)
         Desired pose (unit dual quaternion).
-    xi_d : ndarray, shape (6,)
+    xi_d : ndarray, shape (6,) or (*t.shape, 6)
         Its body twist ``[w, v]`` (``x_d' = 1/2 x_d xi_d``).
-    dxi_d : ndarray, shape (6,)
+    dxi_d : ndarray, shape (6,) or (*t.shape, 6)
         The twist's time derivative.
     """
 
@@ -65,8 +65,39 @@ class ReferenceSample:
         object.__setattr__(self, "is_identity", bool(np.all(np.asarray(self.x_d) == IDENTITY)))
 
     def as_vector(self) -> NDArray[np.float64]:
-        """``[x_d, xi_d, dxi_d]`` ``(20,)``: the layout the compiled kernels read."""
-        return np.concatenate([self.x_d, self.xi_d, self.dxi_d])
+        """``[x_d, xi_d, dxi_d]`` ``(20,)`` (``(*t.shape, 20)`` for an array of times): the layout the
+        compiled kernels read."""
+        return np.concatenate([self.x_d, self.xi_d, self.dxi_d], axis=-1)
+
+
+def check_times(t: object) -> NDArray[np.float64] | None:
+    """``t`` as a float64 array if it is an array of times (``ndim >= 1``), ``None`` for one time;
+    ``TypeError`` (one line) for anything that is not real numbers."""
+    if isinstance(t, (str, bytes)):
+        raise TypeError(f"Expected t to be a time in s (a real number or an array of them), got str {t!r}")
+    if isinstance(t, (int, float, np.integer, np.floating)) and not isinstance(t, (bool, np.bool_)):
+        return None
+    try:
+        ta = np.asarray(t, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"Expected t to be a time in s (a real number or an array of them), got {type(t).__name__}"
+        ) from None
+    if np.asarray(t).dtype.kind == "b":
+        raise TypeError("Expected t to be a time in s (a real number or an array of them), got booleans")
+    return None if ta.ndim == 0 else ta
+
+
+def stack_samples(samples: list[ReferenceSample], shape: tuple[int, ...]) -> ReferenceSample:
+    """One :class:`ReferenceSample` of arrays ``(*shape, 8)``, ``(*shape, 6)``, ``(*shape, 6)`` from the
+    samples at ``prod(shape)`` times (in C order)."""
+
+    def field_of(name: str, k: int) -> NDArray[np.float64]:
+        if not samples:
+            return np.empty((*shape, k))
+        return np.stack([np.asarray(getattr(r, name), dtype=np.float64) for r in samples]).reshape(*shape, k)
+
+    return ReferenceSample(field_of("x_d", 8), field_of("xi_d", 6), field_of("dxi_d", 6))
 
 
 def pose_error(x_d: RealArrayLike, x: RealArrayLike) -> NDArray[np.float64]:
@@ -109,7 +140,19 @@ class Reference(Component, ABC):
 
     @abstractmethod
     def sample(self, t: float) -> ReferenceSample:
-        """The reference at time ``t`` (a float)."""
+        """The reference at time ``t`` (a float; the shipped references also take an array of times,
+        :meth:`sample_times`)."""
+
+    def sample_times(self, t: RealArrayLike) -> ReferenceSample:
+        """The reference at every time of an array ``t``: fields of shape ``(*t.shape, 8)``, ``(*t.shape, 6)``,
+        ``(*t.shape, 6)``, row for row equal to :meth:`sample` at each time (a scalar ``t``: :meth:`sample`).
+
+        Works for any subclass, also one whose :meth:`sample` takes only a float.
+        """
+        ta = check_times(t)
+        if ta is None:
+            return self.sample(t)  # type: ignore[arg-type]  # one time: a real number (checked)
+        return stack_samples([self.sample(float(v)) for v in ta.reshape(-1)], ta.shape)
 
     @property
     def span(self) -> tuple[float, float]:
@@ -121,17 +164,17 @@ class Reference(Component, ABC):
         """Times inside the span where ``xi_d'`` may jump (the joints of a piecewise reference; default none)."""
         return ()
 
-    def x_d(self, t: float) -> NDArray[np.float64]:
-        """Desired pose ``(8,)`` at ``t``."""
-        return self.sample(t).x_d
+    def x_d(self, t: RealArrayLike) -> NDArray[np.float64]:
+        """Desired pose ``(8,)`` at ``t``; ``(*t.shape, 8)`` for an array of times."""
+        return self.sample_times(t).x_d
 
-    def xi_d(self, t: float) -> NDArray[np.float64]:
-        """Desired body twist ``(6,)`` at ``t``."""
-        return self.sample(t).xi_d
+    def xi_d(self, t: RealArrayLike) -> NDArray[np.float64]:
+        """Desired body twist ``(6,)`` at ``t``; ``(*t.shape, 6)`` for an array of times."""
+        return self.sample_times(t).xi_d
 
-    def dxi_d(self, t: float) -> NDArray[np.float64]:
-        """Derivative of the desired body twist ``(6,)`` at ``t``."""
-        return self.sample(t).dxi_d
+    def dxi_d(self, t: RealArrayLike) -> NDArray[np.float64]:
+        """Derivative of the desired body twist ``(6,)`` at ``t``; ``(*t.shape, 6)`` for an array of times."""
+        return self.sample_times(t).dxi_d
 
 
 @REFERENCES.register
@@ -146,6 +189,8 @@ class ConstantPose(Reference):
     array([1., 0., 0., 0., 0., 0., 0., 0.])
     >>> ref.xi_d(3.0)
     array([0., 0., 0., 0., 0., 0.])
+    >>> ref.x_d(np.array([0.0, 0.1])).shape  # an array of times
+    (2, 8)
     """
 
     pose: tuple[float, ...] = param(
@@ -162,6 +207,14 @@ class ConstantPose(Reference):
     def check(self) -> None:
         check_unit_dq(as_dq(np.array(self.pose), "pose"), "pose")
 
-    def sample(self, t: float) -> ReferenceSample:
+    def sample(self, t: RealArrayLike) -> ReferenceSample:  # also arrays of times (wider than float)
+        ta = check_times(t)
+        if ta is not None:
+            shape = ta.shape
+            return ReferenceSample(
+                np.array(np.broadcast_to(np.array(self.pose), (*shape, 8))),
+                np.zeros((*shape, 6)),
+                np.zeros((*shape, 6)),
+            )
         z = np.zeros(6)
         return ReferenceSample(np.array(self.pose), z, z.copy())

@@ -31,17 +31,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dqhybrid.algebra import IDENTITY, conj, log, mul
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import check_unit_dq
 from dqhybrid.params import param
 from dqhybrid.systems import _references as _R
-from dqhybrid.systems.reference import REFERENCES, Reference, ReferenceSample
+from dqhybrid.systems.reference import REFERENCES, Reference, ReferenceSample, check_times
 
 __all__ = ["ScrewMotion", "Waypoints", "SampledTrajectory"]
 
 
-def _sample(kernel: Any, t: float, prm: NDArray[np.float64]) -> ReferenceSample:
-    r = _R.reference_vector(kernel, t, prm)
-    return ReferenceSample(r[:8], r[8:14], r[14:])
+def _sample(kernel: Any, t: RealArrayLike, prm: NDArray[np.float64]) -> ReferenceSample:
+    """The kernel's sample at ``t``: one time, or every time of an array (fields ``(*t.shape, k)``)."""
+    ta = check_times(t)
+    if ta is None:
+        r = _R.reference_vector(kernel, t, prm)
+        return ReferenceSample(r[:8], r[8:14], r[14:])
+    rs = np.stack([_R.reference_vector(kernel, v, prm) for v in ta.reshape(-1)]) if ta.size else np.empty((0, 20))
+    rs = rs.reshape(*ta.shape, 20)
+    return ReferenceSample(rs[..., :8], rs[..., 8:14], rs[..., 14:])
 
 
 @REFERENCES.register
@@ -56,6 +63,8 @@ class ScrewMotion(Reference):
     array([0. , 0. , 1. , 0.5, 0. , 0. ])
     >>> float(ref.x_d(np.pi)[0]).__round__(12)  # half a turn about z after pi seconds
     0.0
+    >>> ref.x_d(np.array([[0.0, 0.1], [0.2, 0.3]])).shape  # an array of times: (*t.shape, 8)
+    (2, 2, 8)
     """
 
     twist: tuple[float, ...] = param(kind="vector", size=6, unit="rad/s, m/s", doc="constant body twist xi = [w, v]")
@@ -72,7 +81,7 @@ class ScrewMotion(Reference):
     def kernel_vector(self) -> NDArray[np.float64]:
         return np.array([*self.start, *self.twist], dtype=np.float64)
 
-    def sample(self, t: float) -> ReferenceSample:
+    def sample(self, t: RealArrayLike) -> ReferenceSample:  # also arrays of times (wider than float)
         return _sample(_R.screw_kernel, t, self.kernel_vector())
 
 
@@ -119,7 +128,7 @@ class _Piecewise(Reference):
         A, B = self._segments(t, W)
         return _R.piecewise_parameters(self.mode, t, P, A, W, B)
 
-    def sample(self, t: float) -> ReferenceSample:
+    def sample(self, t: RealArrayLike) -> ReferenceSample:  # also arrays of times (wider than float)
         return _sample(_R.piecewise_kernel, t, self._prm())
 
     def _prm(self) -> NDArray[np.float64]:
