@@ -385,7 +385,7 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
     from dqhybrid import algebra as A
     from dqhybrid.control import Discontinuous, EtaGaussian, HybridHysteresis, MayhewSanfeliceTeel
     from dqhybrid.montecarlo import run_batch
-    from dqhybrid.robots import ROBOTS, ManipulatorKinematics
+    from dqhybrid.robots import ROBOTS, ManipulatorDynamics, ManipulatorKinematics
     from dqhybrid.systems import ConstantPose, RigidBodyDynamics, RigidBodyKinematics, simulate
 
     body, law = RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3)
@@ -419,6 +419,22 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
         ),
         ("dynamics-inertia-shape", lambda: RigidBodyDynamics(mass=1.0, inertia=np.eye(2)), ValueError, r"inertia"),
         ("manipulator-robot", lambda: ManipulatorKinematics("r2d2"), ValueError, r"robot"),
+        ("manipulator-robot-int", lambda: ManipulatorKinematics(3), TypeError, r"registered robot's name .*got 3$"),
+        (
+            "manipulator-robot-big-object",  # named by its type, never by its repr
+            lambda: ManipulatorKinematics({"table": np.zeros((50, 50))}),
+            TypeError,
+            r"or a dqhybrid\.robots\.Manipulator, got a dict$",
+        ),
+        (
+            "dynamics-robot-without-urdf",
+            lambda: ManipulatorDynamics(ROBOTS["kuka_lwr4"]()),
+            ValueError,
+            r"a robot with a URDF model \(one of \['franka_panda'\]\): the torque level needs its masses, "
+            r"inertias and torque limits; got a SerialManipulator 'KUKA LWR 4'",
+        ),
+        ("dynamics-robot-int", lambda: ManipulatorDynamics(7), TypeError, r"shipped URDF model .*got 7$"),
+        ("hybrid-h0-array", lambda: HybridHysteresis(1.0, 1.0, 0.3, h0=np.zeros(500)), ValueError, r"h0 .*a ndarray$"),
         ("constant-pose-short", lambda: ConstantPose((1.0, 0.0)), ValueError, r"pose"),
         ("reference-t-str", lambda: ConstantPose().x_d("0.1"), TypeError, r"Expected t to be a time in s"),
         ("reference-t-object", lambda: ConstantPose().sample(object()), TypeError, r"t to be a time .*object"),
@@ -491,7 +507,7 @@ def test_api_bad_input_is_a_clear_error(case, call, exc, pattern):
     with pytest.raises(exc) as info:
         call()
     msg = str(info.value)
-    assert "\n" not in msg.strip(), (case, msg)
+    assert "\n" not in msg.strip() and len(msg) < 400, (case, msg)  # one line, no repr of a big object
     assert re.search(pattern, msg), (case, msg)
 
 

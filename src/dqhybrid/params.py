@@ -88,6 +88,16 @@ def _brief(value: object) -> str:
     return text if len(text) <= 80 else text[:77] + "..."
 
 
+def _shown(value: object) -> str:
+    """How a message shows a value: the repr of a plain value (a number, a string, ``None``), else its type
+    (and its ``name``, if it has a short one), never the repr of a big object."""
+    if value is None or isinstance(value, (bool, int, float, str, bytes, np.generic)):
+        return _brief(value)
+    name = getattr(value, "name", None)
+    label = f" {name!r}" if isinstance(name, str) and len(name) <= 60 else ""
+    return f"a {type(value).__name__}{label}"
+
+
 def _is_real(value: object) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
@@ -260,11 +270,11 @@ class Param:
             return v
         if self.kind == "bool":
             if not isinstance(value, (bool, np.bool_)):
-                raise TypeError(f"Expected {n} to be True or False, got {value!r}")
+                raise TypeError(f"Expected {n} to be True or False, got {_shown(value)}")
             return bool(value)
         if self.kind == "choice":
             if isinstance(value, (bool, np.bool_)) or not _hashable(value) or value not in self._options:
-                raise ValueError(f"Expected {n} in {{{', '.join(map(str, self._options))}}}, got {value!r}")
+                raise ValueError(f"Expected {n} in {{{', '.join(map(str, self._options))}}}, got {_shown(value)}")
             return next(c for c in self._options if c == value)
         if self.kind == "vector":
             arr = np.asarray(value, dtype=np.float64) if not isinstance(value, str) else None

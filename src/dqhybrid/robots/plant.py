@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from dqhybrid.algebra import conj, hamiplus8, mul
 from dqhybrid.algebra._typing import RealArrayLike
-from dqhybrid.params import param
+from dqhybrid.params import _shown, param, schema
 from dqhybrid.robots.protocol import ROBOTS, Manipulator
 from dqhybrid.systems import PLANTS, Plant, pose_error
 from dqhybrid.systems.plant import pure_from_vec6
@@ -79,9 +79,17 @@ class ManipulatorKinematics(Plant):
     >>> theta = np.zeros(7)
     >>> bool(np.all(arm.step(theta, np.zeros(6), 0.01) == theta))
     True
+    >>> from dqhybrid.robots import franka_panda
+    >>> ManipulatorKinematics(franka_panda())  # a Manipulator object instead of a name
+    ManipulatorKinematics(robot=a SerialManipulator 'Franka Emika Panda', damping=0.001, input='body_twist', clamp_joints=False)
     """
 
-    robot: str = param("comau_smart_six", kind="choice", choices=ROBOTS, doc="the robot (dqhybrid.robots.ROBOTS)")
+    robot: str | Manipulator = param(
+        "comau_smart_six",
+        kind="choice",
+        choices=ROBOTS,
+        doc="the robot: a registered name (dqhybrid.robots.ROBOTS) or, from Python, a Manipulator object",
+    )
     damping: float = param(1e-3, ge=0, doc="damping lambda of the damped pseudoinverse (0: Moore-Penrose)")
     input: str = param(
         "body_twist",
@@ -101,8 +109,35 @@ class ManipulatorKinematics(Plant):
     kind: ClassVar[str] = "manipulator"
     state_kind: ClassVar[str] = "joints"
 
+    def __post_init__(self) -> None:
+        if isinstance(self.robot, str):
+            super().__post_init__()
+            return
+        if not isinstance(self.robot, Manipulator):
+            raise TypeError(
+                f"Expected robot to be a registered robot's name (one of {list(ROBOTS)}) or a "
+                f"dqhybrid.robots.Manipulator, got {_shown(self.robot)}"
+            )
+        for p in schema(type(self)):  # the other parameters as usual; the robot is the user's model
+            if p.name != "robot":
+                object.__setattr__(self, p.name, p.coerce(getattr(self, p.name)))
+        self.check()
+
     def check(self) -> None:
-        object.__setattr__(self, "model", ROBOTS[self.robot]())
+        model = ROBOTS[self.robot]() if isinstance(self.robot, str) else self.robot
+        object.__setattr__(self, "model", model)
+
+    def __repr__(self) -> str:  # a Manipulator object by its name, not its whole table
+        robot = repr(self.robot) if isinstance(self.robot, str) else _shown(self.robot)
+        return (
+            f"ManipulatorKinematics(robot={robot}, "
+            f"damping={self.damping!r}, input={self.input!r}, clamp_joints={self.clamp_joints!r})"
+        )
+
+    @property
+    def robot_name(self) -> str:
+        """The robot's registered name, or the ``name`` of a :class:`Manipulator` object given instead."""
+        return self.robot if isinstance(self.robot, str) else str(self.model.name)
 
     @property
     def input_kind(self) -> str:  # type: ignore[override]  # a property where Plant has a ClassVar

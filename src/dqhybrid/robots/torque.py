@@ -119,7 +119,10 @@ class ManipulatorDynamics(Plant):
     """
 
     robot: str = param(
-        "franka_panda", kind="choice", choices=tuple(URDF_MODELS), doc="the robot (a shipped URDF model)"
+        "franka_panda",
+        kind="choice",
+        choices=tuple(URDF_MODELS),
+        doc="the robot (a shipped URDF model); from Python also its Manipulator object (franka_panda())",
     )
     input: str = param(
         "body_twist",
@@ -150,6 +153,11 @@ class ManipulatorDynamics(Plant):
     kind: ClassVar[str] = "manipulator_dynamics"
     state_kind: ClassVar[str] = "joints"
     n_output: ClassVar[int] = 14
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.robot, str):  # a Manipulator object: accepted if it is a shipped URDF model's arm
+            object.__setattr__(self, "robot", _urdf_robot_of(self.robot))
+        super().__post_init__()
 
     def check(self) -> None:
         self._engines()
@@ -491,6 +499,30 @@ def _resolve(J: Any, lam2: float, v: Any, p: Any) -> Any:  # pragma: no cover - 
     for i in range(A.shape[0]):
         A[i, i] += lam2
     return J.T @ np.linalg.solve(A, v - J @ p) + p
+
+
+def _urdf_robot_of(arm: object) -> str:
+    """The name of the shipped URDF model whose kinematics ``arm`` (a :class:`Manipulator`) has, else a
+    one-line ``TypeError`` / ``ValueError``: the torque level needs the robot's dynamics (masses,
+    inertias, torque limits), which only a URDF model gives, and a kinematic model has none."""
+    from dqhybrid.params import _shown
+    from dqhybrid.robots.protocol import Manipulator
+
+    if not isinstance(arm, Manipulator):
+        raise TypeError(
+            f"Expected robot to be the name of a shipped URDF model (one of {list(URDF_MODELS)}) or its "
+            f"dqhybrid.robots.Manipulator, got {_shown(arm)}"
+        )
+    probe = np.random.default_rng(0).uniform(-1.0, 1.0, (3, int(arm.n_joints)))
+    for name in URDF_MODELS:
+        model = ROBOTS[name]()
+        if model.n_joints == arm.n_joints and np.allclose(arm.fkm(probe), model.fkm(probe), rtol=0.0, atol=1e-12):
+            return name
+    raise ValueError(
+        f"Expected robot to be a robot with a URDF model (one of {list(URDF_MODELS)}): the torque level needs its "
+        f"masses, inertias and torque limits; got {_shown(arm)}, a kinematic model without one "
+        "(use ManipulatorKinematics for it)"
+    )
 
 
 def _rebuild(cls: type[ManipulatorDynamics], params: dict[str, Any]) -> ManipulatorDynamics:
