@@ -574,5 +574,45 @@ def test_cli_an_inertia_in_kg_mm2_is_one_warning_line(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("dqhybrid run: warning: "), proc.stderr
 
 
+def test_a_wrench_law_without_its_model_under_a_moving_reference_warns_naming_the_parameters():
+    import warnings
+
+    from dqhybrid.control import HybridPoseWrench, MayhewSanfeliceTeel
+    from dqhybrid.systems import ConstantPose, MissingFeedforwardWarning, RigidBodyDynamics, ScrewMotion, simulate
+
+    body = RigidBodyDynamics(mass=2.0, inertia=np.diag([1.0, 1.5, 2.0]))
+    x0 = np.r_[1.0, np.zeros(13)]
+    screw = ScrewMotion(twist=(0.0, 0.0, 0.5, 0.2, 0.0, 0.0))
+    gains = {"c": 1.0, "k_p": 1.0, "k_omega": 2.0, "k_v": 2.0, "delta": 0.4}
+    with pytest.warns(
+        MissingFeedforwardWarning, match=r"HybridPoseWrench has no mass and no inertia, .*ScrewMotion"
+    ) as rec:
+        simulate(body, HybridPoseWrench(**gains), x0, 0.1, period=0.01, reference=screw)
+    assert len(rec) == 1 and "\n" not in str(rec[0].message) and rec[0].filename == __file__
+    assert issubclass(MissingFeedforwardWarning, UserWarning)
+    with pytest.warns(MissingFeedforwardWarning, match=r"MayhewSanfeliceTeel has no inertia"):
+        simulate(body, MayhewSanfeliceTeel(c=1.0, k_omega=1.0, delta=0.4), x0, 0.1, period=0.01, reference=screw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MissingFeedforwardWarning)
+        law = HybridPoseWrench(**gains, mass=2.0, inertia=np.diag([1.0, 1.5, 2.0]))
+        simulate(body, law, x0, 0.1, period=0.01, reference=screw)  # its model: tracks, no warning
+        simulate(body, HybridPoseWrench(**gains), x0, 0.1, period=0.01, reference=ConstantPose())  # a set point
+
+
+def test_cli_a_wrench_law_without_its_model_under_a_moving_reference_is_one_warning_line(tmp_path):
+    text = mutate("chaser_hybrid", controller__mass=DROP, controller__inertia=DROP, scenario__horizon=1.0)
+    (tmp_path / "ff.toml").write_text(text)
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", "ff.toml", "--out", "o", "--no-figures", "--quiet"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if "feed-forward" in ln]
+    assert len(lines) == 1 and lines[0].startswith("dqhybrid run: warning: HybridPoseWrench has no mass"), proc.stderr
+
+
 def test_the_table_is_broad():
     assert len(SCENARIO_CASES) + len(ARGV_CASES) + len(API_CASES) >= 150

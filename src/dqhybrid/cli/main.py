@@ -59,7 +59,7 @@ def _notes_as_one_line(command: str) -> None:
     """Print the library's notices (e.g. "ran on numpy") as one line, not as a Python warning."""
     from dqhybrid.experiments.run import RunWarning
     from dqhybrid.mechanics import ImplausibleInertiaWarning
-    from dqhybrid.systems import CompiledBackendUnavailable
+    from dqhybrid.systems import CompiledBackendUnavailable, MissingFeedforwardWarning
 
     shown = warnings.showwarning
 
@@ -68,8 +68,8 @@ def _notes_as_one_line(command: str) -> None:
     ) -> None:
         if issubclass(category, CompiledBackendUnavailable):
             print(f"dqhybrid {command}: note: {str(message).removeprefix('simulate: ')}", file=sys.stderr)
-        elif issubclass(category, (RunWarning, ImplausibleInertiaWarning)):
-            print(f"dqhybrid {command}: warning: {message}", file=sys.stderr)
+        elif issubclass(category, (RunWarning, ImplausibleInertiaWarning, MissingFeedforwardWarning)):
+            print(f"dqhybrid {command}: warning: {str(message).removeprefix('simulate: ')}", file=sys.stderr)
         else:
             shown(message, category, filename, lineno, file, line)
 

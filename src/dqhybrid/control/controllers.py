@@ -113,6 +113,10 @@ class Controller(Component, ABC):
     #: Per-element kernels for the compiled backend (``{"init": fn, "update": fn, "output": fn,
     #: "lyapunov": fn}``), or None: the numpy backend only.
     kernels: ClassVar[dict[str, Callable[..., Any]] | None] = None
+    #: The optional parameters a law needs to *track* a moving reference (its feed-forward of the
+    #: reference's twist, e.g. ``("mass", "inertia")``); without them it acts as a set-point law, and
+    #: :func:`dqhybrid.systems.simulate` warns (``MissingFeedforwardWarning``) under a moving reference.
+    feedforward_parameters: ClassVar[tuple[str, ...]] = ()
 
     def initial_memory(self, t: float, y: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         """Memory ``(..., n_memory)`` before the first sample. Default: ones."""

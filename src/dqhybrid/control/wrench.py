@@ -158,6 +158,7 @@ class MayhewSanfeliceTeel(_Hysteresis, WrenchLaw):
     )
 
     kind: ClassVar[str] = "mst_attitude"
+    feedforward_parameters: ClassVar[tuple[str, ...]] = ("inertia",)
     kernels: ClassVar[dict] = {"init": W.mst_init_kernel, "update": W.mst_update_kernel, "output": W.mst_output_kernel}
 
     def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
@@ -221,6 +222,7 @@ class HybridPoseWrench(_Hysteresis, WrenchLaw):
     )
 
     kind: ClassVar[str] = "hybrid_wrench"
+    feedforward_parameters: ClassVar[tuple[str, ...]] = ("mass", "inertia")
     kernels: ClassVar[dict] = {
         "init": W.wrench_hysteresis_init_kernel,
         "update": W.wrench_hysteresis_update_kernel,

@@ -17,7 +17,12 @@ from dqhybrid.systems._continuous import closed_loop_system
 from dqhybrid.systems.dynamics import RigidBodyDynamics, dual_inertia_acceleration
 from dqhybrid.systems.plant import PLANTS, Plant, RigidBodyKinematics, rigid_body_step
 from dqhybrid.systems.reference import REFERENCES, ConstantPose, Reference, ReferenceSample, pose_error
-from dqhybrid.systems.simulate import CompiledBackendUnavailable, check_period_horizon, simulate
+from dqhybrid.systems.simulate import (
+    CompiledBackendUnavailable,
+    MissingFeedforwardWarning,
+    check_period_horizon,
+    simulate,
+)
 from dqhybrid.systems.solution import Solution, Summary
 from dqhybrid.systems.trajectories import SampledTrajectory, ScrewMotion, Waypoints
 
@@ -41,6 +46,7 @@ __all__ = [
     "Solution",
     "Summary",
     "CompiledBackendUnavailable",
+    "MissingFeedforwardWarning",
     "pose_error",
     "rigid_body_step",
     "check_period_horizon",

@@ -57,6 +57,7 @@ __all__ = [
     "simulate",
     "check_period_horizon",
     "CompiledBackendUnavailable",
+    "MissingFeedforwardWarning",
     "RunTooLargeError",
     "BACKENDS",
     "SAVE",
@@ -73,6 +74,33 @@ SAVE = ("all", "summary")
 
 class CompiledBackendUnavailable(UserWarning):
     """``backend="auto"`` ran a combination on numpy because a component has no compiled kernel."""
+
+
+class MissingFeedforwardWarning(UserWarning):
+    """A law that tracks a moving reference only with its model (``mass``, ``inertia``: the feed-forward
+    of the reference's twist) was given a moving reference without it, and runs as a set-point law.
+
+    (:class:`dqhybrid.control.HybridPoseWrench` without its model ends a screw motion with about five
+    times the translation error.) A warning, not an error: a set-point law under a moving reference
+    is a legitimate comparison; give the parameters it names to track.
+    """
+
+
+def _check_feedforward(controller: Any, reference: Any) -> None:
+    """Warn :class:`MissingFeedforwardWarning` (one line) when ``reference`` moves and ``controller`` lacks
+    any of its ``feedforward_parameters``. Python's default filter shows it once per calling line."""
+    if getattr(reference, "constant", False):
+        return
+    missing = [p for p in getattr(controller, "feedforward_parameters", ()) if getattr(controller, p, None) is None]
+    if missing:
+        warnings.warn(
+            f"simulate: {type(controller).__name__} has no {' and no '.join(missing)}, so it follows the moving "
+            f"reference {type(reference).__name__} as a set-point law (no feed-forward of its twist; a larger "
+            f"tracking error); give {' and '.join(missing)} (the plant's model; at the torque level's wrench "
+            "input a unit body: mass = 1, inertia = identity) to track it",
+            MissingFeedforwardWarning,
+            stacklevel=3,
+        )
 
 
 class RunTooLargeError(ValueError):
@@ -392,6 +420,7 @@ def simulate(
     measurement = _default_measurement() if measurement is None else measurement
     reference = ConstantPose() if reference is None else reference
     plant = _check_components(plant, controller, measurement, reference)
+    _check_feedforward(controller, reference)  # here: simulate alone knows both the law and the reference
     if backend not in BACKENDS:
         raise ValueError(f"Expected backend to be one of {BACKENDS}, got {backend!r}")
     if save not in SAVE:
