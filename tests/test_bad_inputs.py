@@ -203,6 +203,23 @@ SCENARIO_CASES: list[tuple[str, str, str]] = [  # (id, file text, pattern the on
     ("offset-above-2pi", mutate(E5, plant__desired_offset_angle=6.5), r"plant\.desired_offset_angle = 6\.5"),
     ("damping-neg", mutate(E5, plant__damping=-1e-3), r"plant\.damping = -0\.001"),
     ("clamp-str", mutate(E5, plant__clamp_joints="yes"), r"plant\.clamp_joints = 'yes'"),
+    ("joint-limits-word", mutate(E5, plant__joint_limits="off"), r"plant\.joint_limits = 'off'"),
+    (
+        "joints-degrees",  # the tracking start written in degrees: the datasheet's limits refuse it
+        mutate(TR, plant__joint_limits=DROP, plant__initial_joints=[8.6, -20.1, -14.3, 25.8, 25.8, -8.6]),
+        r"plant\.initial_joints = \[8\.6, .*theta1 = 8\.6 outside \[-2\.96706, 2\.96706\]; "
+        r"joints are in radians, not degrees",
+    ),
+    (
+        "joints-kuka-degrees",
+        mutate(TR, plant__joint_limits=DROP, plant__robot="kuka_lwr4", plant__initial_joints=[0.0, 30.0] + [0.0] * 5),
+        r"KUKA LWR 4's joint limits \(rad\), got theta2 = 30 outside \[-2\.0944, 2\.0944\]",
+    ),
+    (
+        "joints-ik-outside-limits",  # experiment 6's inverse kinematics, with the datasheet's limits
+        mutate("exp6_hybrid", plant__joint_limits=DROP),
+        r"exp6_hybrid: inverse kinematics of plant\.initial_pose: .*theta4 = -9\.42.* outside",
+    ),
     (
         "desired-and-reference",
         mutate(E5, reference={"kind": "constant", "pose": [1.0] + [0.0] * 7}),
@@ -363,7 +380,17 @@ def test_cli_bad_command_line_is_one_line_exit_2(tmp_path, monkeypatch, capsys, 
 
 
 @pytest.mark.parametrize(
-    "case", ["k1-str", "pose-zero", "period-tiny", "horizon-1e12", "offset-with-explicit", "offset-degrees"]
+    "case",
+    [
+        "k1-str",
+        "pose-zero",
+        "period-tiny",
+        "horizon-1e12",
+        "offset-with-explicit",
+        "offset-degrees",
+        "joints-degrees",
+        "joints-ik-outside-limits",
+    ],
 )
 def test_cli_bad_scenarios_through_a_subprocess(tmp_path, case):
     text, pattern = next((t, p) for c, t, p in SCENARIO_CASES if c == case)
@@ -419,6 +446,12 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
         ),
         ("dynamics-inertia-shape", lambda: RigidBodyDynamics(mass=1.0, inertia=np.eye(2)), ValueError, r"inertia"),
         ("manipulator-robot", lambda: ManipulatorKinematics("r2d2"), ValueError, r"robot"),
+        (
+            "manipulator-start-degrees",
+            lambda: simulate(ManipulatorKinematics("kuka_lwr4"), law, np.full(7, 30.0), 1.0, period=0.1),
+            ValueError,
+            r"x0 within the KUKA LWR 4's joint limits \(rad\), got theta1 = 30 outside .*not degrees",
+        ),
         ("manipulator-robot-int", lambda: ManipulatorKinematics(3), TypeError, r"registered robot's name .*got 3$"),
         (
             "manipulator-robot-big-object",  # named by its type, never by its repr

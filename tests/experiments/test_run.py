@@ -168,6 +168,7 @@ seed = 5
 [plant]
 kind = "manipulator"
 robot = "comau_smart_six"
+joint_limits = "none"   # theta3 = 0.3: beyond the datasheet's axis 3 stroke
 initial_joints = [0.1, -0.4, 0.3, 0.2, 0.5, -0.1]
 desired_pose = [0.0, 0.707, 0.707, 0.0, 0.28, -0.38, 0.38, 0.28]
 project_initial_pose = true
@@ -197,7 +198,7 @@ def test_manipulator_damping_is_the_one_recorded(line, damping):
 
     def direct(lam):
         return simulate(
-            ManipulatorKinematics("comau_smart_six", lam),
+            ManipulatorKinematics("comau_smart_six", lam, joint_limits="none"),
             s.controller.build(),
             np.array(s.plant.initial_joints),
             0.2,

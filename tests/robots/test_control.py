@@ -17,7 +17,8 @@ def simulate_manipulator(
 ):
     """The manipulator loop: the kinematic plant of the Comau (``robot``) driven towards ``desired_pose``."""
     assert robot is ROBOT
-    plant = ManipulatorKinematics("comau_smart_six", damping, controller.output_kind)
+    # DQ Robotics' model without the datasheet's limits: these tests start anywhere in [-1, 1]^6
+    plant = ManipulatorKinematics("comau_smart_six", damping, controller.output_kind, joint_limits="none")
     return simulate(
         plant,
         controller,

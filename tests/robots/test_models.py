@@ -17,7 +17,16 @@ def test_model_shapes_and_conventions():
     for robot in (comau, lwr, panda):
         assert set(robot.joint_types) == {"revolute"}
     np.testing.assert_array_equal(comau.effector, [0, 0, -1, 0, 0, 0, 0, 0])
-    assert comau.joint_limits is None and lwr.joint_limits is None
+    # the datasheets' limits (DQ Robotics gives none): Comau's axis strokes, the LWR 4+'s +-170/+-120 degrees
+    np.testing.assert_allclose(
+        np.rad2deg(comau.joint_limits), [[-170, -85, -170, -210, -130, -2700], [170, 155, 0, 210, 130, 2700]]
+    )
+    np.testing.assert_allclose(np.rad2deg(lwr.joint_limits), [[-170, -120] * 3 + [-170], [170, 120] * 3 + [170]])
+    assert not comau.joint_limits.flags.writeable and not lwr.joint_limits.flags.writeable
+    # the DQ Robotics example's start (Comau's home, forearm horizontal) is within them; degrees are not
+    assert comau.within_joint_limits([0.0, 0.0, -np.pi / 2, 0.0, np.pi / 2, 0.0])
+    assert not comau.within_joint_limits(np.rad2deg([0.0, 0.0, -np.pi / 2, 0.0, np.pi / 2, 0.0]))
+    assert not lwr.within_joint_limits(np.full(7, 30.0))
     assert panda.joint_limits.shape == (2, 7)
 
 

@@ -251,7 +251,7 @@ def test_auto_backend_says_once_when_it_runs_on_numpy():
     from dqhybrid.systems import simulate as S
 
     S.__globals__["_WARNED"].clear()
-    plant = ManipulatorKinematics()
+    plant = ManipulatorKinematics(joint_limits="none")  # theta3 = 0.3 is beyond the datasheet's axis 3
     theta0 = np.zeros(6) + 0.3
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")

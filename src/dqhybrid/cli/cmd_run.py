@@ -65,6 +65,7 @@ def resolve_scenario(spec: str) -> Scenario:
 def run(args: argparse.Namespace) -> int:
     from dqhybrid.experiments.output import OutputError, atomic_output_dir, check_output_dir
     from dqhybrid.experiments.run import MissingComponentError, run_scenario, write_run
+    from dqhybrid.experiments.scenario import ScenarioError
     from dqhybrid.streams import check_seed
 
     try:  # the API's own check (simulate, run_batch, run_sweep), so both say the same
@@ -105,6 +106,8 @@ def run(args: argparse.Namespace) -> int:
         except MissingComponentError as exc:
             print(f"dqhybrid run: cannot run {scenario.name}: {exc}", file=sys.stderr)
             return 1
+        except ScenarioError as exc:  # a start a scenario file cannot show (random joints, inverse kinematics)
+            raise UsageError(str(exc)) from None
         except RunTooLargeError as exc:
             raise UsageError(f"{scenario.name}: " + str(exc).replace("(save='summary')", "(--summary-only)")) from None
     figures: Callable[..., Any] | None = None

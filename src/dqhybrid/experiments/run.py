@@ -64,7 +64,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dqhybrid.experiments.output import write_json
-from dqhybrid.experiments.scenario import Scenario
+from dqhybrid.experiments.scenario import Scenario, ScenarioError
 
 if TYPE_CHECKING:
     from dqhybrid.control import Controller, MeasurementModel
@@ -187,13 +187,26 @@ def initial_state(
         theta = np.array(p.initial_joints)
     elif p.initial_joints == "random":
         if from_joints is None:
-            theta = setup_rng.uniform(-np.pi, np.pi, plant.n_state)
+            n = plant.n_state
+            lo = np.asarray(getattr(arm, "lower_joint_limits", np.full(n, -np.inf)), dtype=np.float64)
+            hi = np.asarray(getattr(arm, "upper_joint_limits", np.full(n, np.inf)), dtype=np.float64)
+            if np.all(np.isinf(lo)) and np.all(np.isinf(hi)):  # no limits: [-pi, pi) (the paper's experiment 5)
+                theta = setup_rng.uniform(-np.pi, np.pi, plant.n_state)
+            else:  # within the limits as well
+                theta = setup_rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi))
         else:  # uniformly within the joint limits (the engine enforces them)
             theta = setup_rng.uniform(*cast("Any", plant).joint_limits)
     else:
         theta, res = inverse_kinematics(arm.model, np.array(p.initial_pose), setup_rng)
         info["inverse_kinematics_residual"] = res
-    return (theta if from_joints is None else from_joints(theta)), info
+    if from_joints is not None:
+        return from_joints(theta), info
+    try:  # the start within the robot's limits (inverse kinematics does not enforce them)
+        arm.check_state(theta, "the initial joints")
+    except ValueError as exc:
+        how = "plant.initial_joints" if p.initial_joints is not None else "inverse kinematics of plant.initial_pose"
+        raise ScenarioError(f"{scn.name}: {how}: {exc}") from None
+    return theta, info
 
 
 def reference_of(scn: Scenario, plant: Plant, x0: NDArray[np.float64]) -> Reference:

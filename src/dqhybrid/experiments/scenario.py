@@ -427,6 +427,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
                         from_joints(np.array(joints))
                     except ValueError as exc:
                         ctx.fail("plant.initial_joints", v, str(exc).replace("Expected the joints of x0", "joints"))
+                else:  # the kinematic arm: within the robot's position limits (degrees are refused)
+                    try:
+                        plant_obj.check_state(np.array(joints), "joints")
+                    except ValueError as exc:
+                        ctx.fail("plant.initial_joints", v, str(exc).removeprefix("Expected "))
         if joints is None and pose is None:
             ctx.fail("plant.initial_joints", None, f'{n} joint angles (rad), "random", or plant.initial_pose')
         if "desired_pose" not in pl and "reference" not in data:

@@ -52,7 +52,7 @@ from dqhybrid.robots.control import PseudoinverseControl, damped_pseudoinverse, 
 from dqhybrid.robots.engines import URDF_MODELS, mujoco_model, pinocchio_model, urdf_path
 from dqhybrid.robots.ik import inverse_kinematics
 from dqhybrid.robots.models import comau_smart_six, franka_panda, kuka_lwr4
-from dqhybrid.robots.plant import MANIPULATOR_INPUTS, ManipulatorKinematics
+from dqhybrid.robots.plant import JOINT_LIMIT_MODES, MANIPULATOR_INPUTS, ManipulatorKinematics
 from dqhybrid.robots.protocol import ROBOTS, Manipulator, declare_parameters
 from dqhybrid.robots.serial import PARALLEL_MIN_BATCH, PRISMATIC, REVOLUTE, SerialManipulator
 from dqhybrid.robots.torque import NEUTRAL_POSTURES, TORQUE_INPUTS, ManipulatorDynamics
@@ -74,6 +74,7 @@ __all__ = [
     "manipulator_metrics",
     "ManipulatorKinematics",
     "MANIPULATOR_INPUTS",
+    "JOINT_LIMIT_MODES",
     "URDF_MODELS",
     "urdf_path",
     "pinocchio_model",

@@ -55,7 +55,7 @@ class PseudoinverseControl(Controller):
     >>> from dqhybrid.robots import ManipulatorKinematics
     >>> from dqhybrid.systems import ConstantPose, simulate
     >>> arm = ManipulatorKinematics("comau_smart_six")
-    >>> theta0 = np.array([0.1, -0.3, 0.2, 0.4, 0.5, -0.2])
+    >>> theta0 = np.array([0.1, -0.3, -1.2, 0.4, 0.5, -0.2])  # within the SMART SiX's limits
     >>> x_d = arm.model.fkm(theta0 + 0.1)
     >>> sol = simulate(arm, PseudoinverseControl(5.0), theta0, 3.0, period=0.01, reference=ConstantPose(tuple(x_d)))
     >>> sol.plant.input_kind, bool(np.abs(np.abs(sol.error[-1, 0]) - 1.0) < 1e-6)

@@ -40,6 +40,8 @@ __all__ = [
     "FRANKA_PANDA_BASE",
     "FRANKA_PANDA_FLANGE",
     "FRANKA_PANDA_JOINT_LIMITS",
+    "COMAU_SMART_SIX_JOINT_LIMITS",
+    "KUKA_LWR4_JOINT_LIMITS",
 ]
 
 _PI = np.pi
@@ -68,9 +70,33 @@ COMAU_SMART_SIX_MDH = _frozen(
 #: Comau SMART SiX end effector ``i k`` = ``-j``: a rotation of pi about x then pi about z.
 COMAU_SMART_SIX_EFFECTOR = _frozen([0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
+#: Comau SMART SiX joint limits ``[lower; upper]`` (rad), axes 1-6: ``±170°``, ``-85° .. +155°``,
+#: ``-170° .. 0°``, ``±210°``, ``±130°``, ``±2700°``. Source: the Comau SMART SiX datasheet (the
+#: robot's technical specification of its axis strokes) for all six axes; axes 1, 2, 3 and 5 are as
+#: lar-lab-unibo/lar_comau ``urdf/comau_smart_six.urdf.xacro`` writes them (its ``<limit>`` tags, in
+#: radians with the degrees in comments), axes 4 and 6 (continuous joints there) from the datasheet.
+#: DQ Robotics gives none; its joint angles follow Comau's axes: its example's start
+#: ``[0, 0, -pi/2, 0, pi/2, 0]`` is Comau's home position, the forearm horizontal, and ``theta3 -> 0``
+#: raises the forearm to vertical (the upper end of axis 3's stroke).
+COMAU_SMART_SIX_JOINT_LIMITS = _frozen(
+    np.deg2rad(
+        [
+            [-170.0, -85.0, -170.0, -210.0, -130.0, -2700.0],
+            [170.0, 155.0, 0.0, 210.0, 130.0, 2700.0],
+        ]
+    )
+)
+
+#: KUKA LWR 4 joint limits ``[lower; upper]`` (rad): ``±170°, ±120°, ±170°, ±120°, ±170°, ±120°, ±170°``,
+#: the published range of the KUKA LWR 4+ (KUKA's specification of the LWR 4+ axis ranges), as the
+#: kuka-isir/rtt_lwr ``lwr_description/urdf/lwr.urdf.xacro`` model writes them
+#: (``lower="${-170 * M_PI / 180}"`` ... on ``joint_0`` .. ``joint_6``). DQ Robotics' table has no
+#: joint offsets (``theta_offset = 0``), so its angles are the arm's axis angles.
+KUKA_LWR4_JOINT_LIMITS = _frozen(np.deg2rad([[-170.0, -120.0] * 3 + [-170.0], [170.0, 120.0] * 3 + [170.0]]))
+
 #: KUKA LWR 4, standard DH, rows ``theta_offset, d, a, alpha`` (all revolute).
 #: Source: DQ Robotics ``KukaLw4Robot::kinematics`` (no base offset, no
-#: effector, no joint limits).
+#: effector, no joint limits: :data:`KUKA_LWR4_JOINT_LIMITS` are KUKA's).
 KUKA_LWR4_DH = _frozen(
     [
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -109,7 +135,9 @@ def comau_smart_six() -> SerialManipulator:
     """The Comau SMART SiX (6 revolute joints, modified DH) of the paper's manipulator experiments.
 
     Table :data:`COMAU_SMART_SIX_MDH`, effector ``i k = [0, 0, -1, 0, 0, 0, 0, 0]``,
-    no base offset, no joint limits (DQ Robotics gives none).
+    no base offset, the datasheet's joint limits :data:`COMAU_SMART_SIX_JOINT_LIMITS` (DQ Robotics
+    gives none; ``ManipulatorKinematics(..., joint_limits="none")`` runs the model without them, as
+    the paper's experiments do).
 
     Examples
     --------
@@ -121,6 +149,7 @@ def comau_smart_six() -> SerialManipulator:
         COMAU_SMART_SIX_MDH,
         convention="modified",
         effector=COMAU_SMART_SIX_EFFECTOR,
+        joint_limits=COMAU_SMART_SIX_JOINT_LIMITS,
         name="Comau SMART SiX",
     )
 
@@ -129,9 +158,12 @@ def comau_smart_six() -> SerialManipulator:
 def kuka_lwr4() -> SerialManipulator:
     """The KUKA LWR 4 (7 revolute joints, standard DH) as DQ Robotics models it.
 
-    Table :data:`KUKA_LWR4_DH`; identity base and effector, no joint limits.
+    Table :data:`KUKA_LWR4_DH`; identity base and effector, the LWR 4+'s joint limits
+    :data:`KUKA_LWR4_JOINT_LIMITS` (DQ Robotics gives none).
     """
-    return SerialManipulator.from_dh_table(KUKA_LWR4_DH, convention="standard", name="KUKA LWR 4")
+    return SerialManipulator.from_dh_table(
+        KUKA_LWR4_DH, convention="standard", joint_limits=KUKA_LWR4_JOINT_LIMITS, name="KUKA LWR 4"
+    )
 
 
 @ROBOTS.register(name="franka_panda")

@@ -17,9 +17,11 @@ and takes one of three inputs (``input=``):
 
 ``J^+ = J^T (J J^T + lambda^2 I)^{-1}`` (:func:`damped_pseudoinverse`), with
 ``lambda`` the plant's ``damping`` (``0``: the Moore-Penrose pseudoinverse).
-The joints may leave the robot's position limits (a kinematic model does not
-stop them; :meth:`ManipulatorKinematics.limit_violations` says where), unless
-``clamp_joints=True``, which clips each step to the limits.
+A start outside the robot's position limits is refused (:meth:`ManipulatorKinematics.check_state`:
+usually joints given in degrees); during a run the joints may leave them (a kinematic model does
+not stop them; :meth:`ManipulatorKinematics.limit_violations` says where, and a scenario run warns
+``JointLimitWarning``), unless ``clamp_joints=True``, which clips each step to the limits.
+``joint_limits="none"`` drops the limits: DQ Robotics' models as the paper's experiments ran them.
 See ``docs/conventions.md``.
 """
 
@@ -39,10 +41,13 @@ from dqhybrid.systems import PLANTS, Plant, pose_error
 from dqhybrid.systems.plant import pure_from_vec6
 from dqhybrid.systems.reference import ReferenceSample
 
-__all__ = ["ManipulatorKinematics", "damped_pseudoinverse", "MANIPULATOR_INPUTS"]
+__all__ = ["ManipulatorKinematics", "damped_pseudoinverse", "MANIPULATOR_INPUTS", "JOINT_LIMIT_MODES"]
 
 #: The inputs a kinematic manipulator takes.
 MANIPULATOR_INPUTS = ("body_twist", "pose_rate", "joint_velocities")
+
+#: ``joint_limits`` of :class:`ManipulatorKinematics`: the robot model's position limits, or none.
+JOINT_LIMIT_MODES = ("robot", "none")
 
 
 def damped_pseudoinverse(J: RealArrayLike, damping: float) -> NDArray[np.float64]:
@@ -81,7 +86,7 @@ class ManipulatorKinematics(Plant):
     True
     >>> from dqhybrid.robots import franka_panda
     >>> ManipulatorKinematics(franka_panda())  # a Manipulator object instead of a name
-    ManipulatorKinematics(robot=a SerialManipulator 'Franka Emika Panda', damping=0.001, input='body_twist', clamp_joints=False)
+    ManipulatorKinematics(robot=a SerialManipulator 'Franka Emika Panda', damping=0.001, input='body_twist', clamp_joints=False, joint_limits='robot')
     """
 
     robot: str | Manipulator = param(
@@ -99,6 +104,13 @@ class ManipulatorKinematics(Plant):
     )
     clamp_joints: bool = param(
         False, kind="bool", doc="hold the joints within the robot's position limits (each step clips them)"
+    )
+    joint_limits: str = param(
+        "robot",
+        kind="choice",
+        choices=JOINT_LIMIT_MODES,
+        doc="'robot': the model's position limits (a start outside them is refused); "
+        "'none': no limits (DQ Robotics' models as the paper ran them)",
     )
     model: Manipulator = field(  # type: ignore[assignment]  # None: set in check()
         default=None, init=False, repr=False, compare=False
@@ -131,7 +143,8 @@ class ManipulatorKinematics(Plant):
         robot = repr(self.robot) if isinstance(self.robot, str) else _shown(self.robot)
         return (
             f"ManipulatorKinematics(robot={robot}, "
-            f"damping={self.damping!r}, input={self.input!r}, clamp_joints={self.clamp_joints!r})"
+            f"damping={self.damping!r}, input={self.input!r}, clamp_joints={self.clamp_joints!r}, "
+            f"joint_limits={self.joint_limits!r})"
         )
 
     @property
@@ -158,12 +171,40 @@ class ManipulatorKinematics(Plant):
     def with_input(self, kind: str) -> ManipulatorKinematics:
         if kind not in MANIPULATOR_INPUTS:
             raise ValueError(f"the manipulator plant takes one of {list(MANIPULATOR_INPUTS)}, not {kind}")
-        return ManipulatorKinematics(self.robot, self.damping, kind, self.clamp_joints)
+        return ManipulatorKinematics(self.robot, self.damping, kind, self.clamp_joints, self.joint_limits)
+
+    @property
+    def lower_joint_limits(self) -> NDArray[np.float64]:
+        """``(n,)``: the lower position limits in force (the model's, or ``-inf`` with ``joint_limits='none'``)."""
+        n = self.model.n_joints
+        return np.full(n, -np.inf) if self.joint_limits == "none" else np.asarray(self.model.lower_joint_limits)
+
+    @property
+    def upper_joint_limits(self) -> NDArray[np.float64]:
+        """``(n,)``: the upper position limits in force (the model's, or ``+inf`` with ``joint_limits='none'``)."""
+        n = self.model.n_joints
+        return np.full(n, np.inf) if self.joint_limits == "none" else np.asarray(self.model.upper_joint_limits)
 
     def check_state(self, x0: RealArrayLike, name: str = "x0") -> NDArray[np.float64]:
+        """``x0 (..., n)`` as float64 if finite and within the position limits in force, else ``ValueError``.
+
+        A start outside the limits is refused (one line naming the joint, its value and the limits, in
+        radians): the usual cause is joints given in degrees. During a run the joints may leave the
+        limits (a kinematic model does not stop them): a scenario run then warns ``JointLimitWarning``.
+        """
         theta = self.model.check_joints(x0, name).astype(np.float64)
         if theta.ndim == 0 or theta.shape[-1] != self.model.n_joints:
             raise ValueError(f"Expected {name} to have shape (..., {self.model.n_joints}), got {theta.shape}")
+        lo, hi = self.lower_joint_limits, self.upper_joint_limits
+        out = (theta < lo) | (theta > hi)
+        if np.any(out):
+            i = int(np.argmax(np.any(out.reshape(-1, out.shape[-1]), axis=0)))
+            bad = float(theta.reshape(-1, out.shape[-1])[np.argmax(out.reshape(-1, out.shape[-1])[:, i]), i])
+            raise ValueError(
+                f"Expected {name} within the {self.model.name}'s joint limits (rad), got theta{i + 1} = {bad:.6g} "
+                f"outside [{lo[i]:.6g}, {hi[i]:.6g}]; joints are in radians, not degrees "
+                "(joint_limits='none' runs the model without limits)"
+            )
         return theta
 
     def _kinematics(self, x: RealArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -202,13 +243,13 @@ class ManipulatorKinematics(Plant):
     def step(self, x: RealArrayLike, u: RealArrayLike, period: float) -> NDArray[np.float64]:
         x_next = x + period * self.joint_rates(x, u)
         if self.clamp_joints:
-            return np.clip(x_next, self.model.lower_joint_limits, self.model.upper_joint_limits)
+            return np.clip(x_next, self.lower_joint_limits, self.upper_joint_limits)
         return x_next
 
     def limit_violations(self, x: RealArrayLike) -> NDArray[np.bool_]:
-        """``(...,)``: whether joints ``x (..., n)`` are outside the robot's position limits."""
+        """``(...,)``: whether joints ``x (..., n)`` are outside the position limits in force."""
         xa = np.asarray(x, dtype=np.float64)
-        return np.any((xa < self.model.lower_joint_limits) | (xa > self.model.upper_joint_limits), axis=-1)
+        return np.any((xa < self.lower_joint_limits) | (xa > self.upper_joint_limits), axis=-1)
 
     def flow(self, t: float, x: NDArray[np.float64], u: RealArrayLike) -> NDArray[np.float64]:
         return self.joint_rates(x, u)
