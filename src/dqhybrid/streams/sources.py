@@ -9,6 +9,7 @@ time order; ``noise_source="counter"`` is the counter-based stream of
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,7 +34,7 @@ def check_noise_source(noise_source: str) -> None:
         raise ValueError(f"Expected noise_source to be one of {NOISE_SOURCES}, got {noise_source!r}")
 
 
-def check_seed(seed: object, name: str = "seed") -> int | tuple[int, ...] | None:
+def check_seed(seed: object, name: str = "seed") -> Any:
     """``seed`` if it is a root seed of the noise streams, else a one-line ``TypeError``/``ValueError``.
 
     A root seed is ``None`` (fresh entropy), an integer ``>= 0`` or a non-empty sequence of them
@@ -50,8 +51,8 @@ def check_seed(seed: object, name: str = "seed") -> int | tuple[int, ...] | None
 
     Returns
     -------
-    int, tuple of int or None
-        The seed (a sequence as a tuple of ``int``).
+    int, sequence of int or None
+        The seed (an integer as a Python ``int``, a sequence as given).
 
     Examples
     --------
@@ -69,8 +70,10 @@ def check_seed(seed: object, name: str = "seed") -> int | tuple[int, ...] | None
             raise ValueError(f"Expected {name} to be an integer >= 0 (or a sequence of them), got {int(seed)}")
         return int(seed)
     if isinstance(seed, (str, bytes, bool, np.bool_)) or not isinstance(seed, (Sequence, np.ndarray)):
+        plain = isinstance(seed, (str, bytes, bool, float, np.bool_, np.floating)) and len(repr(seed)) <= 60
         raise TypeError(
-            f"Expected {name} to be an integer >= 0 (or a sequence of them), got {type(seed).__name__} {seed!r}"[:200]
+            f"Expected {name} to be an integer >= 0 (or a sequence of them), got {type(seed).__name__}"
+            + (f" {seed!r}" if plain else "")
         )
     items = list(np.asarray(seed).reshape(-1)) if isinstance(seed, np.ndarray) else list(seed)
     if not items or not all(
@@ -81,7 +84,7 @@ def check_seed(seed: object, name: str = "seed") -> int | tuple[int, ...] | None
             f"Expected {name} to be an integer >= 0 (or a sequence of them), got "
             + (shown if len(shown) <= 80 else shown[:77] + "...")
         )
-    return tuple(int(v) for v in items)
+    return seed  # a valid sequence, as given (SeedSequence takes it; Solution.seed records it)
 
 
 def counter_normals(keys: NDArray[np.uint64], k: int, steps: int, nz: int) -> NDArray[np.float64]:
