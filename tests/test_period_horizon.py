@@ -99,6 +99,7 @@ horizon = 1.0
 [plant]
 kind = "manipulator"
 robot = "comau_smart_six"
+joint_limits = "none"   # theta3 = 0.2: beyond the datasheet's axis 3 stroke
 initial_joints = [0.1, -0.3, 0.2, 0.4, 0.5, -0.2]
 desired_pose = [0.9, 0.1, 0.0, 0.4, 0.0, 0.1, 0.0, 0.0]
 project_initial_pose = true
