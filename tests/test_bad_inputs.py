@@ -195,8 +195,31 @@ SCENARIO_CASES: list[tuple[str, str, str]] = [  # (id, file text, pattern the on
         r"only desired_pose = \"negated_initial\"",
     ),
     ("offset-neg", mutate(E5, plant__desired_offset_angle=-0.3), r"plant\.desired_offset_angle = -0\.3"),
+    (
+        "offset-degrees",
+        mutate(E5, plant__desired_offset_angle=30.0),
+        r"plant\.desired_offset_angle = 30\.0: expected an angle in \[0, 2 pi\] in radians \(not degrees\)",
+    ),
+    ("offset-above-2pi", mutate(E5, plant__desired_offset_angle=6.5), r"plant\.desired_offset_angle = 6\.5"),
     ("damping-neg", mutate(E5, plant__damping=-1e-3), r"plant\.damping = -0\.001"),
     ("clamp-str", mutate(E5, plant__clamp_joints="yes"), r"plant\.clamp_joints = 'yes'"),
+    ("joint-limits-word", mutate(E5, plant__joint_limits="off"), r"plant\.joint_limits = 'off'"),
+    (
+        "joints-degrees",  # the tracking start written in degrees: the datasheet's limits refuse it
+        mutate(TR, plant__joint_limits=DROP, plant__initial_joints=[8.6, -20.1, -14.3, 25.8, 25.8, -8.6]),
+        r"plant\.initial_joints = \[8\.6, .*theta1 = 8\.6 outside \[-2\.96706, 2\.96706\]; "
+        r"joints are in radians, not degrees",
+    ),
+    (
+        "joints-kuka-degrees",
+        mutate(TR, plant__joint_limits=DROP, plant__robot="kuka_lwr4", plant__initial_joints=[0.0, 30.0] + [0.0] * 5),
+        r"KUKA LWR 4's joint limits \(rad\), got theta2 = 30 outside \[-2\.0944, 2\.0944\]",
+    ),
+    (
+        "joints-ik-outside-limits",  # experiment 6's inverse kinematics, with the datasheet's limits
+        mutate("exp6_hybrid", plant__joint_limits=DROP),
+        r"exp6_hybrid: inverse kinematics of plant\.initial_pose: .*theta4 = -9\.42.* outside",
+    ),
     (
         "desired-and-reference",
         mutate(E5, reference={"kind": "constant", "pose": [1.0] + [0.0] * 7}),
@@ -261,7 +284,7 @@ def _sweep(tmp: Path, **top: Any) -> str:
 
 ARGV_CASES: list[tuple[str, Any, str]] = [  # (id, argv or a function of tmp_path giving it, pattern)
     ("run-missing-file", ["run", "nope.toml", "--out", "o"], r"no such scenario file or shipped scenario"),
-    ("run-seed-neg", ["run", "exp1_hybrid", "--out", "o", "--seed", "-3"], r"--seed -3"),
+    ("run-seed-neg", ["run", "exp1_hybrid", "--out", "o", "--seed", "-3"], r"--seed to be an integer >= 0 .*got -3"),
     ("run-out-is-file", lambda t: ["run", "exp1_hybrid", "--out", str(t / "file")], r"exists and is not a directory"),
     ("run-out-under-file", lambda t: ["run", "exp1_hybrid", "--out", str(t / "file" / "o")], r"is not a directory"),
     ("run-out-proc", ["run", "exp1_hybrid", "--out", "/proc/dqhybrid-out"], r"cannot write in '/proc'"),
@@ -356,7 +379,19 @@ def test_cli_bad_command_line_is_one_line_exit_2(tmp_path, monkeypatch, capsys, 
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("case", ["k1-str", "pose-zero", "period-tiny", "horizon-1e12", "offset-with-explicit"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "k1-str",
+        "pose-zero",
+        "period-tiny",
+        "horizon-1e12",
+        "offset-with-explicit",
+        "offset-degrees",
+        "joints-degrees",
+        "joints-ik-outside-limits",
+    ],
+)
 def test_cli_bad_scenarios_through_a_subprocess(tmp_path, case):
     text, pattern = next((t, p) for c, t, p in SCENARIO_CASES if c == case)
     (tmp_path / "bad.toml").write_text(text)
@@ -377,7 +412,7 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
     from dqhybrid import algebra as A
     from dqhybrid.control import Discontinuous, EtaGaussian, HybridHysteresis, MayhewSanfeliceTeel
     from dqhybrid.montecarlo import run_batch
-    from dqhybrid.robots import ROBOTS, ManipulatorKinematics
+    from dqhybrid.robots import ROBOTS, ManipulatorDynamics, ManipulatorKinematics
     from dqhybrid.systems import ConstantPose, RigidBodyDynamics, RigidBodyKinematics, simulate
 
     body, law = RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3)
@@ -411,7 +446,31 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
         ),
         ("dynamics-inertia-shape", lambda: RigidBodyDynamics(mass=1.0, inertia=np.eye(2)), ValueError, r"inertia"),
         ("manipulator-robot", lambda: ManipulatorKinematics("r2d2"), ValueError, r"robot"),
+        (
+            "manipulator-start-degrees",
+            lambda: simulate(ManipulatorKinematics("kuka_lwr4"), law, np.full(7, 30.0), 1.0, period=0.1),
+            ValueError,
+            r"x0 within the KUKA LWR 4's joint limits \(rad\), got theta1 = 30 outside .*not degrees",
+        ),
+        ("manipulator-robot-int", lambda: ManipulatorKinematics(3), TypeError, r"registered robot's name .*got 3$"),
+        (
+            "manipulator-robot-big-object",  # named by its type, never by its repr
+            lambda: ManipulatorKinematics({"table": np.zeros((50, 50))}),
+            TypeError,
+            r"or a dqhybrid\.robots\.Manipulator, got a dict$",
+        ),
+        (
+            "dynamics-robot-without-urdf",
+            lambda: ManipulatorDynamics(ROBOTS["kuka_lwr4"]()),
+            ValueError,
+            r"a robot with a URDF model \(one of \['franka_panda'\]\): the torque level needs its masses, "
+            r"inertias and torque limits; got a SerialManipulator 'KUKA LWR 4'",
+        ),
+        ("dynamics-robot-int", lambda: ManipulatorDynamics(7), TypeError, r"shipped URDF model .*got 7$"),
+        ("hybrid-h0-array", lambda: HybridHysteresis(1.0, 1.0, 0.3, h0=np.zeros(500)), ValueError, r"h0 .*a ndarray$"),
         ("constant-pose-short", lambda: ConstantPose((1.0, 0.0)), ValueError, r"pose"),
+        ("reference-t-str", lambda: ConstantPose().x_d("0.1"), TypeError, r"Expected t to be a time in s"),
+        ("reference-t-object", lambda: ConstantPose().sample(object()), TypeError, r"t to be a time .*object"),
         ("sim-x0-3d", sim(x0=np.zeros((2, 3, 8))), ValueError, r"x0"),
         ("sim-x0-7", sim(x0=np.ones(7)), ValueError, r"x0 to have shape \(\.\.\., 8\)"),
         ("sim-x0-str", sim(x0="identity"), TypeError, r"x0"),
@@ -449,6 +508,21 @@ def _api_cases() -> list[tuple[str, Any, type, str]]:
             ValueError,
             r"x0",
         ),
+        ("sim-seed-neg", sim(seed=-1), ValueError, r"Expected seed to be an integer >= 0 .*got -1"),
+        (
+            "sim-seed-neg-noise",
+            sim(seed=-1, measurement=EtaGaussian(0.1)),
+            ValueError,
+            r"Expected seed to be an integer >= 0 .*got -1",
+        ),
+        ("sim-seed-float", sim(seed=1.5), TypeError, r"seed .*float"),
+        ("sim-seed-list-neg", sim(seed=[1, -2]), ValueError, r"seed .*\[1, -2\]"),
+        (
+            "batch-seed-neg",
+            lambda: run_batch(law, EtaGaussian(0.1), x0, 1.0, 0.1, seed=-1),
+            ValueError,
+            r"Expected seed to be an integer >= 0",
+        ),
         ("batch-h0", lambda: run_batch(law, EtaGaussian(0.1), x0, 1.0, 0.1, seed=1, h0=0.5), ValueError, r"h0"),
         ("algebra-mul-shape", lambda: A.mul(np.ones(8), np.ones(7)), ValueError, r"shape"),
         ("algebra-normalize-zero", lambda: A.normalize(np.zeros(8)), ValueError, r"zero|primary"),
@@ -466,8 +540,111 @@ def test_api_bad_input_is_a_clear_error(case, call, exc, pattern):
     with pytest.raises(exc) as info:
         call()
     msg = str(info.value)
-    assert "\n" not in msg.strip(), (case, msg)
+    assert "\n" not in msg.strip() and len(msg) < 400, (case, msg)  # one line, no repr of a big object
     assert re.search(pattern, msg), (case, msg)
+
+
+def test_a_negative_seed_is_refused_in_the_same_words_by_the_cli_and_the_api(tmp_path):
+    from dqhybrid.control import EtaGaussian, HybridHysteresis
+    from dqhybrid.systems import RigidBodyKinematics, simulate
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", "exp1_hybrid", "--out", "o", "--seed", "-1"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    with pytest.raises(ValueError) as info:
+        x0 = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+        simulate(RigidBodyKinematics(), HybridHysteresis(1.0, 1.0, 0.3), x0, 1.0, period=0.1, seed=-1)
+    api = str(info.value)
+    assert lines[0] == "dqhybrid run: error: " + api.replace("seed", "--seed", 1)
+    with pytest.raises(ValueError, match=r"seed to be an integer >= 0"):
+        simulate(
+            RigidBodyKinematics(),
+            HybridHysteresis(1.0, 1.0, 0.3),
+            x0,
+            1.0,
+            period=0.1,
+            seed=-1,
+            measurement=EtaGaussian(0.1),
+        )
+
+
+def test_an_inertia_in_kg_mm2_warns_naming_the_radius_of_gyration():
+    import warnings
+
+    from dqhybrid.mechanics import ImplausibleInertiaWarning
+    from dqhybrid.systems import RigidBodyDynamics
+
+    with pytest.warns(ImplausibleInertiaWarning, match=r"radius of gyration sqrt\(I/m\) = 1e\+03 m .*kg mm\^2") as rec:
+        RigidBodyDynamics(mass=2.0, inertia=np.diag([1e6, 1.5e6, 2e6]))  # kg mm^2 read as kg m^2
+    assert len(rec) == 1 and "\n" not in str(rec[0].message) and rec[0].filename == __file__
+    assert issubclass(ImplausibleInertiaWarning, UserWarning) and not issubclass(
+        ImplausibleInertiaWarning, RuntimeWarning
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ImplausibleInertiaWarning)
+        RigidBodyDynamics(mass=2.0, inertia=np.diag([1.0, 1.5, 2.0]))  # plausible: no warning
+
+
+def test_cli_an_inertia_in_kg_mm2_is_one_warning_line(tmp_path):
+    doc = _doc(SC)
+    inertia = [[v * 1e6 for v in row] for row in doc["plant"]["inertia"]]
+    (tmp_path / "mm.toml").write_text(mutate(SC, plant__inertia=inertia, scenario__horizon=1.0))
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", "mm.toml", "--out", "o", "--no-figures", "--quiet"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if "radius of gyration" in ln]
+    assert len(lines) == 1 and lines[0].startswith("dqhybrid run: warning: "), proc.stderr
+
+
+def test_a_wrench_law_without_its_model_under_a_moving_reference_warns_naming_the_parameters():
+    import warnings
+
+    from dqhybrid.control import HybridPoseWrench, MayhewSanfeliceTeel
+    from dqhybrid.systems import ConstantPose, MissingFeedforwardWarning, RigidBodyDynamics, ScrewMotion, simulate
+
+    body = RigidBodyDynamics(mass=2.0, inertia=np.diag([1.0, 1.5, 2.0]))
+    x0 = np.r_[1.0, np.zeros(13)]
+    screw = ScrewMotion(twist=(0.0, 0.0, 0.5, 0.2, 0.0, 0.0))
+    gains = {"c": 1.0, "k_p": 1.0, "k_omega": 2.0, "k_v": 2.0, "delta": 0.4}
+    with pytest.warns(
+        MissingFeedforwardWarning, match=r"HybridPoseWrench has no mass and no inertia, .*ScrewMotion"
+    ) as rec:
+        simulate(body, HybridPoseWrench(**gains), x0, 0.1, period=0.01, reference=screw)
+    assert len(rec) == 1 and "\n" not in str(rec[0].message) and rec[0].filename == __file__
+    assert issubclass(MissingFeedforwardWarning, UserWarning)
+    with pytest.warns(MissingFeedforwardWarning, match=r"MayhewSanfeliceTeel has no inertia"):
+        simulate(body, MayhewSanfeliceTeel(c=1.0, k_omega=1.0, delta=0.4), x0, 0.1, period=0.01, reference=screw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MissingFeedforwardWarning)
+        law = HybridPoseWrench(**gains, mass=2.0, inertia=np.diag([1.0, 1.5, 2.0]))
+        simulate(body, law, x0, 0.1, period=0.01, reference=screw)  # its model: tracks, no warning
+        simulate(body, HybridPoseWrench(**gains), x0, 0.1, period=0.01, reference=ConstantPose())  # a set point
+
+
+def test_cli_a_wrench_law_without_its_model_under_a_moving_reference_is_one_warning_line(tmp_path):
+    text = mutate("chaser_hybrid", controller__mass=DROP, controller__inertia=DROP, scenario__horizon=1.0)
+    (tmp_path / "ff.toml").write_text(text)
+    proc = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "run", "ff.toml", "--out", "o", "--no-figures", "--quiet"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if "feed-forward" in ln]
+    assert len(lines) == 1 and lines[0].startswith("dqhybrid run: warning: HybridPoseWrench has no mass"), proc.stderr
 
 
 def test_the_table_is_broad():
