@@ -142,7 +142,7 @@ def animate_torque(res: ExperimentResult, out_dir: str | Path, keys: Iterable[st
         p = Path(out_dir) / f"{res.name}_{key.replace('.', '_')}.gif"
         frames = state[::every] if x_d.ndim == 1 else state[::every][: len(x_d)]
         t = ser.get("t_state")
-        look = {
+        look: dict[str, Any] = {
             "x_d": x_d,
             "fps": 12,
             "width": 360,
