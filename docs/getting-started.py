@@ -29,7 +29,7 @@
 #
 # ```bash
 # dqhybrid reproduce --out results            # every experiment, figure and verdict: ~2 min on 2 cores
-# dqhybrid reproduce --quick --out quick      # fewer seeds, coarser sampling: ~30 s
+# dqhybrid reproduce --quick --out quick      # fewer seeds, coarser sampling: ~1.5 min
 # dqhybrid reproduce --only exp4 --out r4     # one experiment
 # ```
 #

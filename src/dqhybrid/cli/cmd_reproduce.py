@@ -50,7 +50,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
         "and write the report into --out.",
     )
     p.add_argument("--out", required=True, help="output directory (must not exist unless --force)")
-    p.add_argument("--quick", action="store_true", help="fewer seeds and coarser sampling (about 30 s)")
+    p.add_argument("--quick", action="store_true", help="fewer seeds and coarser sampling (about 1.5 min on two cores)")
     only = p.add_argument("--only", action="append", metavar="NAME", help="run only this registered experiment")
     p.add_argument("--force", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-animations", action="store_true", help="skip the GIFs of the manipulator runs")
