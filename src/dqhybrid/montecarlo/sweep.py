@@ -116,6 +116,8 @@ __all__ = [
     "chunk_plan",
     "chunk_size",
     "run_chunk",
+    "sweep_trials",
+    "cell_scenario",
     "run_sweep",
     "read_results",
     "summarize",
@@ -152,6 +154,8 @@ _TOP_KEYS = {
     "grid",
 }
 _BASE_KEYS = {"controller", "noise", "period", "horizon", "initial", "h0"}
+#: The keys of a ``[base]`` with a ``plant`` table (:func:`_parse_any_plant`).
+_PLANT_BASE_KEYS = {"plant", "controller", "noise", "reference", "period", "horizon", "initial"}
 
 
 class SweepError(ValueError):
@@ -193,7 +197,8 @@ class SweepSpec:
         }
         if self.noise_source != "pcg64":  # (digests of pcg64 sweeps are those of files without the key)
             payload["noise_source"] = self.noise_source
-        if self.base["initial"]["kind"] == "uniform_random":  # the random poses' stream (not the PCG64 one of old)
+        initial = self.base["initial"] or {}  # (None: an arm, which starts from its plant table)
+        if initial.get("kind") == "uniform_random":  # the random poses' stream (not the PCG64 one of old)
             payload["initial_stream"] = "counter"
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -288,10 +293,51 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     if noise_source not in NOISE_SOURCES:
         fail("noise_source", noise_source, f"allowed: {', '.join(NOISE_SOURCES)}")
 
+    def parse_initial(init: object) -> dict[str, Any]:
+        """A rigid body's ``base.initial``: a fixed pose or uniformly random poses."""
+        if not isinstance(init, dict) or init.get("kind") not in ("fixed", "uniform_random"):
+            fail(
+                "base.initial.kind",
+                init.get("kind") if isinstance(init, dict) else init,
+                "allowed: fixed, uniform_random",
+            )
+        if init["kind"] == "fixed":
+            unknown("base.initial.", {k: v for k, v in init.items() if k != "kind"}, {"pose"})
+            pose = init.get("pose")
+            if not isinstance(pose, list) or len(pose) != 8:
+                fail("base.initial.pose", pose, "expected a list of 8 numbers [w, x, y, z, w', x', y', z']")
+            pose = [num("base.initial.pose", p) for p in pose]
+            from dqhybrid.algebra import is_unit
+
+            if not bool(is_unit(np.array(pose), atol=1e-9)):
+                fail("base.initial.pose", pose, "expected a unit dual quaternion (|r| = 1, r.d = 0 to 1e-9)")
+            return {"kind": "fixed", "pose": pose}
+        unknown("base.initial.", {k: v for k, v in init.items() if k != "kind"}, {"translation_scale"})
+        ts = num("base.initial.translation_scale", init.get("translation_scale", 1.0))
+        if ts < 0:
+            fail("base.initial.translation_scale", ts, "expected translation_scale >= 0")
+        return {"kind": "uniform_random", "translation_scale": ts}
+
     base_in = doc["base"]
     if not isinstance(base_in, dict):
         fail("base", base_in, "expected a table")
-    unknown("base.", base_in, _BASE_KEYS)
+    top = {
+        "source": source,
+        "seed": seed,
+        "trials": trials,
+        "chunk_trials": chunk_trials,
+        "chattering_threshold": thr,
+        "angle_tol": angle_tol,
+        "translation_tol": translation_tol,
+        "noise_source": noise_source,
+    }
+    if "plant" in base_in:  # any plant and law: validated cell by cell as scenarios (parse_scenario)
+        spec = _parse_any_plant(doc, base_in, top, fail, num, unknown, parse_initial)
+        _check_size(spec, fail)
+        return spec
+    if "reference" in base_in:
+        fail("base.reference", base_in["reference"], "expected a base.plant table too (a reference needs a plant)")
+    unknown("base.", base_in, _BASE_KEYS | {"plant", "reference"})
     for req in ("controller", "noise", "period", "horizon", "initial"):
         if req not in base_in:
             fail(f"base.{req}", None, "missing required key")
@@ -335,28 +381,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     horizon = num("base.horizon", base_in["horizon"])
     if horizon <= 0:
         fail("base.horizon", base_in["horizon"], "expected horizon > 0")
-    init = base_in["initial"]
-    if not isinstance(init, dict) or init.get("kind") not in ("fixed", "uniform_random"):
-        fail(
-            "base.initial.kind", init.get("kind") if isinstance(init, dict) else init, "allowed: fixed, uniform_random"
-        )
-    if init["kind"] == "fixed":
-        unknown("base.initial.", {k: v for k, v in init.items() if k != "kind"}, {"pose"})
-        pose = init.get("pose")
-        if not isinstance(pose, list) or len(pose) != 8:
-            fail("base.initial.pose", pose, "expected a list of 8 numbers [w, x, y, z, w', x', y', z']")
-        pose = [num("base.initial.pose", p) for p in pose]
-        from dqhybrid.algebra import is_unit
-
-        if not bool(is_unit(np.array(pose), atol=1e-9)):
-            fail("base.initial.pose", pose, "expected a unit dual quaternion (|r| = 1, r.d = 0 to 1e-9)")
-        initial: dict[str, Any] = {"kind": "fixed", "pose": pose}
-    else:
-        unknown("base.initial.", {k: v for k, v in init.items() if k != "kind"}, {"translation_scale"})
-        ts = num("base.initial.translation_scale", init.get("translation_scale", 1.0))
-        if ts < 0:
-            fail("base.initial.translation_scale", ts, "expected translation_scale >= 0")
-        initial = {"kind": "uniform_random", "translation_scale": ts}
+    initial = parse_initial(base_in["initial"])
     h0 = base_in.get("h0")
     if h0 is not None:
         if isinstance(h0, bool) or h0 not in (1, -1):
@@ -405,6 +430,201 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     )
     _check_size(spec, fail)
     return spec
+
+
+#: Plant keys of a scenario's ``[plant]`` that a rigid body's sweep takes from ``base.initial`` instead.
+_POSE_STATE_KEYS = ("initial_pose", "project_initial_pose", "unit_tolerance")
+
+
+def _parse_any_plant(
+    doc: dict[str, Any],
+    base_in: dict[str, Any],
+    top: dict[str, Any],
+    fail: Callable[[str, object, str], NoReturn],
+    num: Callable[[str, object], float],
+    unknown: Callable[[str, dict[str, Any], Iterable[str]], None],
+    parse_initial: Callable[[object], dict[str, Any]],
+) -> SweepSpec:
+    """A sweep whose ``[base]`` has a ``plant`` table: every cell is a scenario (see the module docstring).
+
+    The base and every grid value (substituted into the base alone) are validated by
+    :func:`dqhybrid.experiments.scenario.parse_scenario`, the validator of ``dqhybrid run``;
+    its one-line message is given with the sweep file's key (``base.plant.mass``, ``grid.plant.mass``).
+    """
+    from dqhybrid.control import CONTROLLERS as controllers
+    from dqhybrid.control import MEASUREMENTS as measurements
+    from dqhybrid.experiments.scenario import ScenarioError
+    from dqhybrid.systems import PLANTS
+
+    unknown("base.", base_in, _PLANT_BASE_KEYS)
+    for req in ("controller", "period", "horizon"):
+        if req not in base_in:
+            fail(f"base.{req}", None, "missing required key")
+    plant_in = base_in["plant"]
+    if not isinstance(plant_in, dict) or not isinstance(plant_in.get("kind"), str):
+        fail("base.plant", plant_in, 'expected an inline table with a kind, e.g. { kind = "rigid_body_dynamics" }')
+    kind = plant_in["kind"]
+    if kind not in PLANTS:
+        fail("base.plant.kind", kind, f"allowed: {', '.join(PLANTS)}")
+    arm = PLANTS[kind].state_kind == "joints"
+    if arm:
+        if "initial" in base_in:
+            fail(
+                "base.initial",
+                base_in["initial"],
+                'an arm starts from its plant table: plant.initial_joints (a list, or "random": drawn per trial) '
+                "or plant.initial_pose (inverse kinematics)",
+            )
+        initial = None
+    else:
+        for k in _POSE_STATE_KEYS:
+            if k in plant_in:
+                fail(
+                    f"base.plant.{k}",
+                    plant_in[k],
+                    'a rigid body starts from base.initial ({ kind = "fixed", pose = [...] } or uniform_random)',
+                )
+        if "initial" not in base_in:
+            fail("base.initial", None, "missing required key")
+        initial = parse_initial(base_in["initial"])
+    period = num("base.period", base_in["period"])
+    horizon = num("base.horizon", base_in["horizon"])
+    for key, v in (("period", period), ("horizon", horizon)):
+        if v <= 0:
+            fail(f"base.{key}", base_in[key], f"expected {key} > 0")
+    noise_in = base_in.get("noise", {"kind": "none"})
+    base: dict[str, Any] = {
+        "plant": plant_in,
+        "controller": base_in["controller"],
+        "noise": noise_in,
+        "reference": base_in.get("reference"),
+        "period": period,
+        "horizon": horizon,
+        "initial": initial,
+        "h0": None,
+    }
+    source = top["source"]
+
+    def validate(b: dict[str, Any], grid_key: str | None = None, value: object = None) -> Any:
+        try:
+            return _cell_scenario_of(b, top["seed"], source)
+        except ScenarioError as exc:
+            raise SweepError(_sweep_message(str(exc), source, grid_key, value)) from None
+
+    scn = validate(base)
+    # the grid's keys: period, horizon and the declared parameters of the base's plant, law and noise
+    allowed = ["period", "horizon"]
+    for prefix, registry, k in [
+        ("plant", PLANTS, kind),
+        ("controller", controllers, scn.controller.kind),
+        *(
+            [(f"noise[{i}]", measurements, n.kind) for i, n in enumerate(scn.noise.chain)]
+            if scn.noise.chain
+            else [("noise", measurements, scn.noise.kind)]
+        ),
+    ]:
+        allowed += [
+            f"{prefix}.{q.name}"
+            for q in registry.schema(k)
+            if q.kind in ("real", "int", "bool") or (q.kind == "choice" and q.name != "kind")
+        ]
+    grid_in = doc.get("grid", {})
+    if not isinstance(grid_in, dict):
+        fail("grid", grid_in, "expected a table")
+    grid: list[tuple[str, tuple[Any, ...]]] = []
+    for key, values in grid_in.items():
+        if key not in allowed:
+            fail(f"grid.{key}", values, f"unknown key; allowed: {', '.join(allowed)}")
+        if not isinstance(values, list) or not values:
+            fail(f"grid.{key}", values, "expected a non-empty list")
+        checked: list[Any] = []
+        for v in values:
+            if key in ("period", "horizon"):
+                f = num(f"grid.{key}", v)
+                if f <= 0:
+                    fail(f"grid.{key}", v, f"expected {key} > 0")
+                checked.append(f)
+            else:
+                validate(_substituted(base, ((key, v),)), key, v)
+                checked.append(v)
+        grid.append((key, tuple(checked)))
+    return SweepSpec(base=base, grid=tuple(grid), **top)
+
+
+def _substituted(base: dict[str, Any], values: Iterable[tuple[str, Any]]) -> dict[str, Any]:
+    """A copy of a plant sweep's ``base`` with grid values (``"plant.mass"``, ``"noise[1].std"``, ...) set."""
+    import copy
+
+    b = copy.deepcopy(base)
+    for key, v in values:
+        if key in ("period", "horizon"):
+            b[key] = v
+            continue
+        section, name = key.split(".", 1)
+        if section.startswith("noise["):
+            b["noise"][int(section[6:-1])][name] = v
+        else:
+            b[section][name] = v
+    return b
+
+
+def _scenario_data(base: dict[str, Any], seed: int) -> dict[str, Any]:
+    """The scenario document (as :func:`~dqhybrid.experiments.scenario.parse_scenario` takes) of a cell's base."""
+    plant = dict(base["plant"])
+    init = base["initial"]
+    if init is not None:  # a rigid body: its pose from base.initial (a placeholder for the random ones)
+        plant["initial_pose"] = list(init["pose"]) if init["kind"] == "fixed" else [1.0] + [0.0] * 7
+    data: dict[str, Any] = {
+        "scenario": {"name": "sweep_cell", "horizon": base["horizon"], "seed": seed},
+        "plant": plant,
+        "controller": base["controller"],
+        "sampling": {"mode": "sampled", "period": base["period"]},
+        "noise": base["noise"],
+    }
+    if base["reference"] is not None:
+        data["reference"] = base["reference"]
+    return data
+
+
+def _cell_scenario_of(base: dict[str, Any], seed: int, source: str) -> Any:
+    from dqhybrid.experiments.scenario import parse_scenario
+
+    return parse_scenario(_scenario_data(base, seed), source)
+
+
+#: A scenario key and the sweep file's key that sets it (the others are ``base.<key>``).
+_SCENARIO_KEYS = {"scenario.horizon": "base.horizon", "sampling.period": "base.period"}
+
+
+def _sweep_message(msg: str, source: str, grid_key: str | None, value: object) -> str:
+    """A :class:`~dqhybrid.experiments.scenario.ScenarioError` of a cell, worded with the sweep file's keys."""
+    body = msg.removeprefix(f"{source}: ")
+    m = re.match(r"([A-Za-z_][\w.\[\]]*) = (.*)$", body, re.S)
+    if m is None:
+        return f"{source}: base: {body}"
+    key = m.group(1)
+    if key == "plant.initial_pose":
+        key = "base.initial.pose"
+    else:
+        key = _SCENARIO_KEYS.get(key, f"base.{key}")
+    if grid_key is not None:
+        if key == f"base.{grid_key}":
+            return f"{source}: grid.{grid_key} = {m.group(2)}"
+        return f"{source}: {key} = {m.group(2)} (in the cells of grid.{grid_key} = {value!r})"
+    return f"{source}: {key} = {m.group(2)}"
+
+
+def cell_scenario(spec: SweepSpec, cell_index: int) -> Any:
+    """The :class:`~dqhybrid.experiments.scenario.Scenario` of a cell of a sweep with a ``plant`` table.
+
+    Its initial pose is the fixed one, or the identity for ``uniform_random`` (each trial's is drawn:
+    :func:`sweep_trials`). Raises ``ValueError`` for a sweep without a ``plant`` table.
+    """
+    if spec.base.get("plant") is None:
+        raise ValueError("cell_scenario: the sweep has no base.plant table (the kinematic body's format)")
+    p = cell_parameters(spec, cell_index)
+    grid = [(k, p[k]) for k, _ in spec.grid]
+    return _cell_scenario_of(_substituted(spec.base, grid), spec.seed, spec.source)
 
 
 def _step_classes(spec: SweepSpec) -> list[tuple[float, float, int]]:
@@ -492,8 +712,19 @@ def cell_parameters(spec: SweepSpec, cell_index: int) -> dict[str, Any]:
     """Flat parameters of a cell: ``controller.kind``, ``controller.<p>``, ``noise.*``, ``period``, ``horizon``."""
     if not 0 <= cell_index < spec.n_cells:
         raise ValueError(f"Expected cell_index in [0, {spec.n_cells}), got {cell_index}")
-    flat = {f"controller.{k}": v for k, v in spec.base["controller"].items()}
-    flat.update({f"noise.{k}": v for k, v in spec.base["noise"].items()})
+    if spec.base.get("plant") is None:
+        flat = {f"controller.{k}": v for k, v in spec.base["controller"].items()}
+        flat.update({f"noise.{k}": v for k, v in spec.base["noise"].items()})
+    else:  # the tables as given (a list's value as JSON text: a column of scalars)
+        flat = {}
+        sections = [("plant", spec.base["plant"]), ("controller", spec.base["controller"])]
+        noise = spec.base["noise"]
+        sections += [(f"noise[{i}]", n) for i, n in enumerate(noise)] if isinstance(noise, list) else [("noise", noise)]
+        if spec.base["reference"] is not None:
+            sections.append(("reference", spec.base["reference"]))
+        for prefix, table in sections:
+            for k, v in table.items():
+                flat[f"{prefix}.{k}"] = json.dumps(v) if isinstance(v, (list, dict)) else v
     flat["period"] = spec.base["period"]
     flat["horizon"] = spec.base["horizon"]
     digits = []  # the grid's mixed-radix digits, the last key fastest (itertools.product's order)
@@ -592,6 +823,15 @@ def run_chunk(
     """
     trial_ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
     p = cell_parameters(spec, cell_index)
+    if spec.base.get("plant") is not None:
+        fn = functools.partial(sweep_trials, spec=spec, cell=cell_index, threads=threads)
+        if _hosted(cell_scenario(spec, cell_index)):  # an engine's arm: trial by trial (map_trials)
+            from dqhybrid.montecarlo.trials import map_trials
+
+            res = map_trials(fn, trial_ids, backend="local", chunk_trials=1)
+        else:
+            res = fn(trial_ids)
+        return _chunk_table(cell_index, trial_ids, p, res)
     ctrl_kw = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("controller.") and k != "controller.kind"}
     noise_kw = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("noise.") and k != "noise.kind"}
     controller = CONTROLLERS[p["controller.kind"]](**ctrl_kw)
@@ -611,12 +851,9 @@ def run_chunk(
         translation_tol=spec.translation_tol,
         noise_source=spec.noise_source,
     )
-    n = trial_ids.size
-    cols = {"cell": pa.array(np.full(n, cell_index, np.int64)), "trial": pa.array(trial_ids)}
-    for k, v in p.items():
-        cols[k] = pa.array([v] * n)
     nearer = np.where(x0[:, 0] >= 0.0, 1.0, -1.0)
     converged = ~np.isnan(s.convergence_time)
+    cols: dict[str, Any] = {}
     cols.update(
         {
             "eta0": x0[:, 0],
@@ -634,7 +871,151 @@ def run_chunk(
         cols[f"final_x{c}"] = s.final_x[:, c]
     cols["converged"] = converged
     cols["reached_nearer"] = converged & (np.where(s.final_x[:, 0] >= 0.0, 1.0, -1.0) == nearer)
+    return _chunk_table(cell_index, trial_ids, p, cols)
+
+
+def _chunk_table(
+    cell_index: int, trial_ids: NDArray[np.int64], params: dict[str, Any], results: dict[str, Any]
+) -> pa.Table:
+    """A chunk's table: ``cell``, ``trial``, the cell's parameters, then the per-trial ``results``."""
+    n = trial_ids.size
+    cols: dict[str, Any] = {"cell": pa.array(np.full(n, cell_index, np.int64)), "trial": pa.array(trial_ids)}
+    for k, v in params.items():
+        cols[k] = pa.array([v] * n)
+    cols.update({k: v for k, v in results.items() if k != "trial"})
     return pa.table({k: (v if isinstance(v, pa.Array) else pa.array(v)) for k, v in cols.items()})
+
+
+def _hosted(scn: Any) -> bool:
+    """Whether a cell's plant is simulated by an engine (``plant.hosted()``: the torque-level arm)."""
+    plant = scn.plant.build(scn.controller.build().output_kind)
+    return callable(getattr(plant, "hosted", None))
+
+
+def sweep_trials(
+    trial_ids: ArrayLike, *, spec: SweepSpec, cell: int, threads: int | None = None
+) -> dict[str, NDArray[Any]]:
+    """The per-trial results of trials ``trial_ids`` of cell ``cell`` of a sweep with a ``plant`` table.
+
+    The trial function of :func:`run_chunk` (and of :func:`dqhybrid.montecarlo.trials.map_trials`:
+    use it with :func:`functools.partial`). Trial ``i`` starts from the initial state of
+    ``(spec.seed, i)`` and draws its noise from the stream of ``(spec.seed, i)`` (``trial_ids``
+    of :func:`dqhybrid.systems.simulate`), so its row does not depend on the chunk it runs in.
+
+    * the kinematic rigid body with a law and a model that have compiled kernels and no
+      ``reference``: :func:`~dqhybrid.montecarlo.kernel.run_batch`, as the sweeps without a plant table;
+    * otherwise :func:`dqhybrid.systems.simulate` with ``save="summary"`` on the whole batch
+      (``backend = "auto"``: compiled where every component has kernels, hosted for an engine's
+      plant, numpy otherwise); an arm whose every trial has its own reference
+      (``initial_joints = "random"`` with ``desired_pose = "negated_initial"``) one trial at a time.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``trial`` and the result columns of :func:`run_chunk`, each of shape ``(N,)``. ``eta0``,
+        ``final_x0..7``, ``converged`` and ``reached_nearer`` are of the pose *error*
+        ``x_d^* x`` (the plant's output); ``rotation_travelled`` is NaN for a law whose output is
+        not a body twist, ``v_increases`` is -1 for the torque-driven body (the kinematic
+        Lyapunov function is not one at the wrench level) and for laws without one.
+    """
+    from dqhybrid.experiments.run import initial_state, reference_of
+    from dqhybrid.systems import simulate
+
+    ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
+    scn = cell_scenario(spec, cell)
+    controller = scn.controller.build()
+    measurement = scn.noise.build()
+    plant = scn.plant.build(controller.output_kind)
+    horizon, period = scn.horizon, scn.sampling.period
+    if plant.state_kind in ("pose", "pose_twist"):
+        x0 = _initial_states(spec, spec.seed, ids)
+        if plant.state_kind == "pose_twist":
+            twist = np.broadcast_to(np.array(scn.plant.initial_twist, dtype=np.float64), (ids.size, 6))
+            x0 = np.concatenate([x0, twist], axis=-1)
+        references = [(np.arange(ids.size), reference_of(scn, plant, x0[0]))]
+    elif scn.plant.initial_joints == "random":  # joints drawn from the stream of (seed, i)
+        x0 = np.stack([initial_state(scn, plant, (spec.seed, int(i)))[0] for i in ids])
+        if scn.plant.desired_pose == "negated_initial":  # each trial its own reference: one at a time
+            references = [(np.array([k]), reference_of(scn, plant, x0[k])) for k in range(ids.size)]
+        else:
+            references = [(np.arange(ids.size), reference_of(scn, plant, x0[0]))]
+    else:  # fixed joints, or those inverse kinematics finds for the pose (from the root seed): as `dqhybrid run`
+        one = initial_state(scn, plant, spec.seed)[0]
+        x0 = np.broadcast_to(one, (ids.size, one.size)).copy()
+        references = [(np.arange(ids.size), reference_of(scn, plant, one))]
+    fast = (
+        scn.plant.kind == "rigid_body"
+        and spec.base["reference"] is None
+        and controller.output_kind == "body_twist"
+        and bool(getattr(controller, "kernels", None))
+        and bool(getattr(measurement, "kernels", None))
+    )
+    n = ids.size
+    out: dict[str, NDArray[Any]] = {
+        "eta0": np.empty(n),
+        "n_switches": np.empty(n, np.int64),
+        "first_switch_time": np.empty(n),
+        "last_switch_time": np.empty(n),
+        "convergence_time": np.empty(n),
+        "effort": np.empty(n),
+        "rotation_travelled": np.empty(n),
+        "v_increases": np.empty(n, np.int64),
+        "final_memory": np.empty(n),
+        "final_error": np.empty((n, 8)),
+    }
+    for rows, reference in references:
+        if fast:
+            sm = run_batch(
+                controller,
+                measurement,
+                x0[rows],
+                horizon,
+                period,
+                seed=spec.seed,
+                trial_ids=ids[rows],
+                h0=getattr(controller, "h0", None),
+                threads=threads,
+                angle_tol=spec.angle_tol,
+                translation_tol=spec.translation_tol,
+                noise_source=spec.noise_source,
+            )
+        else:
+            sol = simulate(
+                plant,
+                controller,
+                x0[rows],
+                horizon,
+                period=period,
+                measurement=measurement,
+                reference=reference,
+                seed=spec.seed,
+                trial_ids=ids[rows],
+                noise_source=spec.noise_source,
+                save="summary",
+                backend=scn.sampling.backend,
+                angle_tol=spec.angle_tol,
+                translation_tol=spec.translation_tol,
+                threads=threads,
+            )
+            assert sol.summary is not None  # (a sampled run)
+            sm = sol.summary
+        with np.errstate(invalid="ignore", over="ignore"):
+            out["eta0"][rows] = np.asarray(plant.output(x0[rows], reference.sample(0.0)))[..., 0]
+            out["final_error"][rows] = np.asarray(plant.output(sm.final_x, reference.sample(horizon)))[..., :8]
+        for k in ("n_switches", "first_switch_time", "last_switch_time", "convergence_time", "effort"):
+            out[k][rows] = getattr(sm, k)
+        out["rotation_travelled"][rows] = sm.rotation_travelled
+        out["final_memory"][rows] = sm.final_memory
+        vinc = sm.v_increases if sm.v_increases is not None and plant.state_kind != "pose_twist" else -1
+        out["v_increases"][rows] = vinc
+    err = out.pop("final_error")
+    for c in range(8):
+        out[f"final_x{c}"] = err[:, c].copy()
+    converged = ~np.isnan(out["convergence_time"])
+    out["converged"] = converged
+    nearer = np.where(out["eta0"] >= 0.0, 1.0, -1.0)
+    out["reached_nearer"] = converged & (np.where(err[:, 0] >= 0.0, 1.0, -1.0) == nearer)
+    return {"trial": ids.copy(), **out}
 
 
 # ---------------------------------------------------------------------------
