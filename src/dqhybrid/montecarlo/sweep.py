@@ -1249,7 +1249,14 @@ def _run_todo(
         elif backend == "processes":
             import concurrent.futures as cf
 
-            with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+            context = None
+            if spec.base.get("plant") is not None and _hosted(cell_scenario(spec, 0)):
+                import multiprocessing as mp
+
+                from dqhybrid.montecarlo.trials import _start_method
+
+                context = mp.get_context(_start_method())  # an engine's state is not forked (see map_trials)
+            with cf.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
                 futs = [pool.submit(_run_chunk_job, spec, c, s, e, 1) for c, s, e in todo]
                 try:
                     for f in cf.as_completed(futs):
