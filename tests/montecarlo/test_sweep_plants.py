@@ -321,3 +321,14 @@ def test_cli_bad_plant_sweep_is_one_line_exit_2_before_anything_runs(tmp_path, t
     err = r.stderr.strip()
     assert len(err.splitlines()) == 1 and match in err and "bad.toml" in err
     assert not out.exists()
+
+
+def test_shipped_dynamic_body_sweep_runs(tmp_path):
+    import dataclasses
+
+    path = Path(S.__file__).parent / "sweeps" / "hybrid_wrench_delta_noise.toml"
+    spec = S.load_sweep(path)
+    assert spec.base["plant"]["kind"] == "rigid_body_dynamics" and spec.n_cells == 25
+    tiny = dataclasses.replace(spec, trials=2, base={**spec.base, "horizon": 0.2})
+    summary = S.run_sweep(tiny, tmp_path / "o")
+    assert len(summary) == 25 and summary["trials"].eq(2).all()

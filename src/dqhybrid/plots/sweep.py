@@ -6,6 +6,7 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import itertools
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -37,7 +38,7 @@ def heatmap_axes(grid_keys: Sequence[str]) -> tuple[str, str, list[str]] | None:
     if len(keys) < 2:
         return None
     x = "controller.delta" if "controller.delta" in keys else keys[0]
-    noise = [k for k in keys if k.startswith("noise.") and k != x]
+    noise = [k for k in keys if k.startswith(("noise.", "noise[")) and k != x]  # (noise[i].: a chain of models)
     y = noise[0] if noise else next(k for k in keys if k != x)
     return x, y, [k for k in keys if k not in (x, y)]
 
@@ -77,12 +78,18 @@ def axis_label(key: str) -> str:
 
     Keys not in :data:`AXIS_SYMBOLS` give their last dotted part with spaces (``"noise.foo_bar"`` -> ``"foo bar"``).
     """
-    sym, unit = AXIS_SYMBOLS.get(key, (key.rsplit(".", 1)[-1].replace("_", " "), ""))
+    sym, unit = _symbol(key)
     return f"{sym} ({unit})" if unit else sym
 
 
+def _symbol(key: str) -> tuple[str, str]:
+    """A grid key's symbol and unit; a model of a noise chain (``noise[1].std``) as its own (``noise.std``)."""
+    plain = re.sub(r"^noise\[\d+\]\.", "noise.", key)
+    return AXIS_SYMBOLS.get(plain, (key.rsplit(".", 1)[-1].replace("_", " "), ""))
+
+
 def _facet_text(key: str, value: float) -> str:
-    sym, unit = AXIS_SYMBOLS.get(key, (key.rsplit(".", 1)[-1].replace("_", " "), ""))
+    sym, unit = _symbol(key)
     return f"{sym} = {value:g}" + (f" {unit}" if unit else "")
 
 
