@@ -747,6 +747,8 @@ def chunk_size(spec: SweepSpec, steps: int, chunk_trials: int | None = None) -> 
     explicit = spec.chunk_trials if chunk_trials is None else chunk_trials
     if explicit is not None:
         return int(explicit)
+    if _hosted_kind(spec):  # an engine's arm runs trial by trial: one chunk each, spread over the workers
+        return 1
     return min(spec.trials, max(MIN_CHUNK_TRIALS, -(-CHUNK_TRAJ_STEPS // max(steps, 1))))
 
 
@@ -762,6 +764,8 @@ def _chunking(spec: SweepSpec, chunk_trials: int | None) -> dict[str, Any]:
     explicit = spec.chunk_trials if chunk_trials is None else int(chunk_trials)
     if explicit is not None:
         return {"chunk_trials": explicit}
+    if _hosted_kind(spec):
+        return {"chunk_trials": "auto", "hosted_chunk_trials": 1}
     return {"chunk_trials": "auto", "chunk_traj_steps": CHUNK_TRAJ_STEPS, "min_chunk_trials": MIN_CHUNK_TRIALS}
 
 
@@ -825,7 +829,7 @@ def run_chunk(
     p = cell_parameters(spec, cell_index)
     if spec.base.get("plant") is not None:
         fn = functools.partial(sweep_trials, spec=spec, cell=cell_index, threads=threads)
-        if _hosted(cell_scenario(spec, cell_index)):  # an engine's arm: trial by trial (map_trials)
+        if _hosted_kind(spec):  # an engine's arm: trial by trial (map_trials)
             from dqhybrid.montecarlo.trials import map_trials
 
             res = map_trials(fn, trial_ids, backend="local", chunk_trials=1)
@@ -886,10 +890,15 @@ def _chunk_table(
     return pa.table({k: (v if isinstance(v, pa.Array) else pa.array(v)) for k, v in cols.items()})
 
 
-def _hosted(scn: Any) -> bool:
-    """Whether a cell's plant is simulated by an engine (``plant.hosted()``: the torque-level arm)."""
-    plant = scn.plant.build(scn.controller.build().output_kind)
-    return callable(getattr(plant, "hosted", None))
+def _hosted_kind(spec: SweepSpec) -> bool:
+    """Whether a sweep's plant kind is simulated by an engine (its class has ``hosted()``: the torque-level arm)."""
+    plant = spec.base.get("plant")
+    if plant is None:
+        return False
+    from dqhybrid import robots  # noqa: F401 - registers the arms in PLANTS (in a fresh worker too)
+    from dqhybrid.systems import PLANTS
+
+    return callable(getattr(PLANTS[plant["kind"]], "hosted", None))
 
 
 def sweep_trials(
@@ -1250,7 +1259,7 @@ def _run_todo(
             import concurrent.futures as cf
 
             context = None
-            if spec.base.get("plant") is not None and _hosted(cell_scenario(spec, 0)):
+            if _hosted_kind(spec):
                 import multiprocessing as mp
 
                 from dqhybrid.montecarlo.trials import _start_method
