@@ -23,6 +23,60 @@ cell::
     "noise.std" = [0.0, 0.1, 0.2]
     period = [0.01, 0.05]
 
+Without a ``plant`` table the plant is the kinematic rigid body and the laws and
+models are those with compiled kernels (``controller.kind`` a body-twist law);
+it runs on :func:`~dqhybrid.montecarlo.kernel.run_batch`.
+
+**Any plant and law.** A ``plant`` table in ``[base]`` takes every plant and
+law that ``dqhybrid run`` accepts; each cell is a scenario, validated by
+:func:`dqhybrid.experiments.scenario.parse_scenario` (the validator of
+``dqhybrid run``, whose one-line message names the sweep file's key:
+``FILE: base.plant.mass = -2.0: expected ...``, ``FILE: grid.plant.mass =
+0.0: ...``)::
+
+    [base]
+    plant = { kind = "rigid_body_dynamics", mass = 1.0, inertia = [[1, 0, 0], [0, 1.5, 0], [0, 0, 2]] }
+    controller = { kind = "hybrid_wrench", c = 1.0, k_p = 1.0, k_omega = 2.0, k_v = 2.0, delta = 0.3, h0 = 1 }
+    noise = [{ kind = "eta_gaussian", std = 0.1 }, { kind = "twist_gaussian", std_omega = 0.01, std_v = 0.01 }]
+    period = 0.01
+    horizon = 20.0
+    initial = { kind = "uniform_random", translation_scale = 1.0 }
+
+    [grid]
+    "controller.delta" = [0.1, 0.3]
+    "noise[0].std" = [0.0, 0.1]   # a model of a noise chain by its index
+    "plant.mass" = [1.0, 2.0]     # any declared parameter of the plant
+
+* ``plant``: the keys of a scenario's ``[plant]`` (``kind`` and the plant's declared
+  parameters; see :mod:`dqhybrid.experiments.scenario`). The rigid bodies (``rigid_body``,
+  ``rigid_body_dynamics``) start from ``initial`` (fixed or ``uniform_random``, as above; no
+  ``plant.initial_pose``), the torque-driven body at rest or at ``plant.initial_twist`` (6
+  numbers ``[w, v]``, body axes) in every trial. The arms (``manipulator``,
+  ``manipulator_dynamics``) take no ``initial``: their start is the plant table's
+  ``initial_joints`` (a list; or ``"random"``: trial ``i`` draws its joints from
+  ``SeedSequence((seed, i), spawn_key=(2**31,))``, as ``dqhybrid run --seed`` draws from the
+  scenario's) or ``initial_pose`` (the joints inverse kinematics finds from the root seed, the
+  same in every trial), and their goal ``desired_pose`` (8 numbers or ``"negated_initial"``,
+  ``desired_offset_angle``) or ``[base] reference``.
+* ``controller``: any registered law the plant takes (``hybrid_wrench``, ``mst_attitude``, ...
+  on the torque-driven body; a wrench law on the kinematic body is refused before anything runs);
+  ``h0`` is the law's own key (no ``base.h0``).
+* ``noise``: one model, a list of models applied in turn (a scenario's ``[[noise]]``:
+  :class:`~dqhybrid.control.Sensors`, e.g. a twist model after a pose model), or none (default).
+* ``reference``: optional, a scenario's ``[reference]`` table (default the identity).
+* ``grid`` keys: ``period``, ``horizon``, ``plant.<p>``, ``controller.<p>``, ``noise.<p>``
+  (``noise[i].<p>`` for a list), ``<p>`` a declared real, integer, boolean or choice parameter.
+
+How it runs: the kinematic rigid body with a law and a model that have compiled kernels and no
+``reference`` on :func:`~dqhybrid.montecarlo.kernel.run_batch` (the numbers of the same sweep
+without a plant table); the torque-driven body and the kinematic arm through
+:func:`dqhybrid.systems.simulate` with ``save="summary"`` on the chunk's batch (compiled where
+every component has kernels, numpy otherwise: ``simulate`` decides); the torque-level arm
+(MuJoCo and Pinocchio, the hosted backend) trial by trial through
+:func:`dqhybrid.montecarlo.trials.map_trials`, one trial per chunk by default (a ``processes``
+pool of the ``forkserver`` start method). :func:`sweep_trials` is the trial function of all of
+them; :func:`cell_scenario` a cell's scenario.
+
 Cells are the Cartesian product of the grid lists, in file order (the last key
 varies fastest). **Common random numbers**: trial ``i`` of every cell uses the
 noise stream of ``(seed, i)`` (see ``noise_source`` below) and the initial
@@ -43,7 +97,8 @@ A chunk is a run of consecutive trials of one cell. By default it is sized
 by work (:func:`chunk_size`): ``ceil(CHUNK_TRAJ_STEPS / samples)`` trials,
 :data:`CHUNK_TRAJ_STEPS` = 2^24 trajectory-steps, at least
 :data:`MIN_CHUNK_TRIALS` = 256 trials and at most the cell's, so that cheap
-cells are not cut into many small calls of the kernel; ``chunk_trials`` (or
+cells are not cut into many small calls of the kernel (the torque-level arm: one
+trial, as its trials take seconds each); ``chunk_trials`` (or
 ``--chunk-trials``) fixes it. :func:`run_chunk` is the one pure function that
 simulates a chunk; the backends (``local``, ``processes``, ``dask``) only distribute chunks. Each chunk
 is written atomically (temporary file + :func:`os.replace`) to
@@ -56,6 +111,14 @@ trial in any cell, :data:`MAX_TRIALS` = 1e9 trials per cell,
 :data:`MAX_TRAJ_STEPS` = 1e13 trajectory-steps (trials x samples summed over
 the cells; about a day at 1e8 per second) and :data:`MAX_CHUNKS` = 1e6
 chunks (so at most 1e6 cells).
+
+Per trial (:func:`run_chunk`): ``eta0`` and ``final_x0`` .. ``final_x7`` are the initial
+``eta`` and the final *pose error* ``x_d^* x`` (the plant's output; for the kinematic body
+without a reference, its pose), ``converged`` and ``reached_nearer`` of that error; where a
+column does not apply to a plant it is NaN: ``rotation_travelled`` (the angle a body-twist
+output turns) for a wrench (or other) output; ``v_increases`` is -1 where the law has no
+Lyapunov function and for the torque-driven body (the kinematic one is not one at the wrench
+level). ``effort`` is ``int |u| dt`` of the law's output (a wrench's norm mixes N and N m).
 
 Summary per cell (:func:`summarize`): mean switches with a 95% Student-t
 interval; probability of *chattering*, defined as ``n_switches >=
@@ -709,7 +772,12 @@ def _check_size(spec: SweepSpec, fail: Callable[[str, object, str], NoReturn]) -
 
 
 def cell_parameters(spec: SweepSpec, cell_index: int) -> dict[str, Any]:
-    """Flat parameters of a cell: ``controller.kind``, ``controller.<p>``, ``noise.*``, ``period``, ``horizon``."""
+    """Flat parameters of a cell: ``controller.kind``, ``controller.<p>``, ``noise.*``, ``period``, ``horizon``.
+
+    With a ``plant`` table also ``plant.kind``, ``plant.<p>`` (and ``noise[i].<p>`` for a list of
+    models, ``reference.<p>``), as the file gives them; a list's value (an inertia matrix, initial
+    joints) is its JSON text, so that every column holds scalars.
+    """
     if not 0 <= cell_index < spec.n_cells:
         raise ValueError(f"Expected cell_index in [0, {spec.n_cells}), got {cell_index}")
     if spec.base.get("plant") is None:
@@ -819,7 +887,9 @@ def run_chunk(
 ) -> pa.Table:
     """Simulate trials ``trial_ids`` of cell ``cell_index``; one row per trial.
 
-    Pure: the table depends only on the arguments (not on ``threads``). Columns:
+    Pure: the table depends only on the arguments (not on ``threads``). A sweep with a
+    ``plant`` table runs :func:`sweep_trials` (trial by trial through
+    :func:`~dqhybrid.montecarlo.trials.map_trials` for an engine's arm). Columns:
     ``cell``, ``trial``, the cell's flat parameters (:func:`cell_parameters`),
     ``eta0``, ``n_switches``, ``first_switch_time``, ``last_switch_time``,
     ``convergence_time``, ``effort``, ``rotation_travelled``, ``v_increases``,
