@@ -282,6 +282,16 @@ def _sweep(tmp: Path, **top: Any) -> str:
     return str(f)
 
 
+def _plant_sweep(tmp: Path, old: str, new: str) -> str:
+    """The shipped sweep of the torque-driven body with ``old`` replaced by ``new``."""
+    src = Path(__import__("dqhybrid.montecarlo.sweep", fromlist=["x"]).__file__).parent / "sweeps"
+    text = (src / "hybrid_wrench_delta_noise.toml").read_text()
+    assert old in text
+    f = tmp / "p.toml"
+    f.write_text(text.replace(old, new))
+    return str(f)
+
+
 ARGV_CASES: list[tuple[str, Any, str]] = [  # (id, argv or a function of tmp_path giving it, pattern)
     ("run-missing-file", ["run", "nope.toml", "--out", "o"], r"no such scenario file or shipped scenario"),
     ("run-seed-neg", ["run", "exp1_hybrid", "--out", "o", "--seed", "-3"], r"--seed to be an integer >= 0 .*got -3"),
@@ -339,6 +349,40 @@ ARGV_CASES: list[tuple[str, Any, str]] = [  # (id, argv or a function of tmp_pat
         r"non-empty directory without a sweep\.json",
     ),
     ("sweep-out-proc", lambda t: ["sweep", _sweep(t, trials=2), "--out", "/proc/x"], r"/proc"),
+    (
+        "sweep-plant-unknown-key",
+        lambda t: ["sweep", _plant_sweep(t, "mass = 1.0", "mass = 1.0, colour = 1"), "--out", str(t / "o")],
+        r"p\.toml: base\.plant\.colour = 1: expected one of the keys",
+    ),
+    (
+        "sweep-plant-mass-negative",
+        lambda t: ["sweep", _plant_sweep(t, "mass = 1.0", "mass = -1.0"), "--out", str(t / "o")],
+        r"base\.plant\.mass = -1\.0: expected",
+    ),
+    (
+        "sweep-wrench-law-on-kinematic-body",
+        lambda t: [
+            "sweep",
+            _plant_sweep(
+                t,
+                'kind = "rigid_body_dynamics", mass = 1.0, inertia = [[1.0, 0.0, 0.0], [0.0, 1.5, 0.0], [0.0, 0.0, 2.0]]',
+                'kind = "rigid_body"',
+            ),
+            "--out",
+            str(t / "o"),
+        ],
+        r"base\.controller\.kind = 'hybrid_wrench': expected a controller whose output the plant 'rigid_body' takes",
+    ),
+    (
+        "sweep-grid-plant-mass-0",
+        lambda t: [
+            "sweep",
+            _plant_sweep(t, '"controller.delta" =', '"plant.mass" = [0.0]\n"controller.delta" ='),
+            "--out",
+            str(t / "o"),
+        ],
+        r"grid\.plant\.mass = 0\.0: expected",
+    ),
     (
         "sweep-grid-unknown",
         lambda t: ["sweep", _sweep(t, grid={"controller.zeta": [1.0]}), "--out", str(t / "o")],

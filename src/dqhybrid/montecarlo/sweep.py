@@ -395,9 +395,7 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         "noise_source": noise_source,
     }
     if "plant" in base_in:  # any plant and law: validated cell by cell as scenarios (parse_scenario)
-        spec = _parse_any_plant(doc, base_in, top, fail, num, unknown, parse_initial)
-        _check_size(spec, fail)
-        return spec
+        return _parse_any_plant(doc, base_in, top, fail, num, unknown, parse_initial)
     if "reference" in base_in:
         fail("base.reference", base_in["reference"], "expected a base.plant table too (a reference needs a plant)")
     unknown("base.", base_in, _BASE_KEYS | {"plant", "reference"})
@@ -413,7 +411,11 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
             fail(f"base.{key}", value, "expected an inline table with a kind")
         kind = value.get("kind")
         if kind not in kinds:
-            fail(f"base.{key}.kind", kind, f"allowed: {', '.join(kinds)}")
+            fail(
+                f"base.{key}.kind",
+                kind,
+                f"allowed: {', '.join(kinds)} (the kinematic body's compiled ones; any other with a base.plant table)",
+            )
         given = registry.check_table(kind, value, f"base.{key}", expected)
         built = registry.build(kind, given)  # the declared defaults filled in, shorthands expanded
         return {"kind": kind, **built.parameters()}
@@ -611,7 +613,18 @@ def _parse_any_plant(
                 validate(_substituted(base, ((key, v),)), key, v)
                 checked.append(v)
         grid.append((key, tuple(checked)))
-    return SweepSpec(base=base, grid=tuple(grid), **top)
+    spec = SweepSpec(base=base, grid=tuple(grid), **top)
+    _check_size(spec, fail)  # (the work first: a too large sweep is refused in those words)
+    grid_keys = {k for k, _ in spec.grid}
+    for period, horizon, _ in _step_classes(spec):  # every (period, horizon) of the grid, as scenarios
+        if (period, horizon) != (base["period"], base["horizon"]):
+            key = "period" if "period" in grid_keys else "horizon"
+            validate(
+                _substituted(base, (("period", period), ("horizon", horizon))),
+                key,
+                period if key == "period" else horizon,
+            )
+    return spec
 
 
 def _substituted(base: dict[str, Any], values: Iterable[tuple[str, Any]]) -> dict[str, Any]:
