@@ -332,3 +332,54 @@ def test_shipped_dynamic_body_sweep_runs(tmp_path):
     tiny = dataclasses.replace(spec, trials=2, base={**spec.base, "horizon": 0.2})
     summary = S.run_sweep(tiny, tmp_path / "o")
     assert len(summary) == 25 and summary["trials"].eq(2).all()
+
+
+def test_counter_noise_source_on_the_dynamic_body_does_not_depend_on_chunking(tmp_path):
+    spec = S.parse_sweep(DYN.replace("seed = 3", 'seed = 3\nnoise_source = "counter"'), source="c.toml")
+    S.run_sweep(spec, tmp_path / "a", chunk_trials=5)
+    S.run_sweep(spec, tmp_path / "b", chunk_trials=2)
+    assert _frame(tmp_path / "a").equals(_frame(tmp_path / "b"))
+
+
+def test_kinematic_body_with_a_reference_reports_the_pose_error():
+    # a reference takes the kinematic body off run_batch: simulate, and final_x0..7 are x_d^* x
+    from dqhybrid.algebra import conj, mul
+    from dqhybrid.control import EtaGaussian, HybridHysteresis
+    from dqhybrid.montecarlo.initial import random_poses
+    from dqhybrid.systems import ConstantPose, RigidBodyKinematics, simulate
+
+    x_d = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.5]
+    text = f"""\
+seed = 9
+trials = 3
+[base]
+plant = {{ kind = "rigid_body" }}
+reference = {{ kind = "constant", pose = {x_d} }}
+controller = {{ kind = "hybrid", k1 = 1.0, k2 = 1.0, delta = 0.3 }}
+noise = {{ kind = "eta_gaussian", std = 0.2 }}
+period = 0.02
+horizon = 0.4
+initial = {{ kind = "uniform_random" }}
+[grid]
+"controller.delta" = [0.2, 0.5]
+"""
+    spec = S.parse_sweep(text, source="r.toml")
+    res = S.sweep_trials([0, 1, 2], spec=spec, cell=1)
+    x0 = random_poses(9, [0, 1, 2])
+    sol = simulate(
+        RigidBodyKinematics(),
+        HybridHysteresis(1.0, 1.0, 0.5),
+        x0,
+        0.4,
+        period=0.02,
+        measurement=EtaGaussian(0.2),
+        reference=ConstantPose(tuple(x_d)),
+        seed=9,
+        trial_ids=[0, 1, 2],
+        save="summary",
+    )
+    err = mul(conj(np.array(x_d)), sol.summary.final_x)
+    got = np.stack([res[f"final_x{c}"] for c in range(8)], axis=-1)
+    np.testing.assert_array_equal(got, err)
+    np.testing.assert_array_equal(res["eta0"], mul(conj(np.array(x_d)), x0)[:, 0])
+    np.testing.assert_array_equal(res["n_switches"], sol.summary.n_switches)
