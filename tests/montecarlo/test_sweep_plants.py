@@ -290,6 +290,18 @@ BAD = [
 ]
 
 
+BAD.append(  # an arm's one start is found at parse time: out of reach within the limits
+    (
+        ARM.replace('initial_joints = "random"', "initial_pose = [0, 1, 0, 0, 0, 0, 0, 30]")
+        .replace(
+            'desired_pose = "negated_initial", desired_offset_angle = 3.0', "desired_pose = [1, 0, 0, 0, 0, 0, 0, 0]"
+        )
+        .replace('joint_limits = "none", ', ""),
+        r"base\.plant\.initial_pose = \[0, 1, 0, 0, 0, 0, 0, 30\]: by inverse kinematics: Expected the initial joints",
+    )
+)
+
+
 @pytest.mark.parametrize("text,match", BAD)
 def test_bad_plant_sweeps_get_one_line_errors(text, match):
     with pytest.raises(S.SweepError, match=match) as info:

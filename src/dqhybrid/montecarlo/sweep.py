@@ -577,6 +577,16 @@ def _parse_any_plant(
             raise SweepError(_sweep_message(str(exc), source, grid_key, value)) from None
 
     scn = validate(base)
+    if arm and scn.plant.initial_joints != "random":  # the one start of every trial, found now (not mid-sweep)
+        from dqhybrid.experiments.run import initial_state
+
+        try:
+            initial_state(scn, scn.plant.build(controllers[scn.controller.kind].output_kind), top["seed"])
+        except ScenarioError as exc:  # "NAME: plant.initial_joints: Expected ..." or "NAME: inverse kinematics of ..."
+            how, _, detail = str(exc).removeprefix(f"{scn.name}: ").partition(": ")
+            key = "initial_pose" if "initial_pose" in how else "initial_joints"
+            by = "by inverse kinematics: " if key == "initial_pose" else ""
+            fail(f"base.plant.{key}", plant_in.get(key), by + detail)
     # the grid's keys: period, horizon and the declared parameters of the base's plant, law and noise
     allowed = ["period", "horizon"]
     for prefix, registry, k in [
