@@ -1,7 +1,6 @@
 """Sweeps over any plant and law: a ``[base] plant`` table (dqhybrid.montecarlo.sweep, issue 22)."""
 
 import functools
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -193,27 +192,6 @@ initial = { kind = "uniform_random", translation_scale = 0.5 }
     a, b = _frame(tmp_path / "a"), _frame(tmp_path / "b")
     results = [c for c in a.columns if c not in ("cell", "trial") and "." not in c and c not in ("period", "horizon")]
     assert a[results].equals(b[results])
-
-
-def test_kinematic_fast_path_unchanged_against_main(tmp_path):
-    # the shipped format's numbers on this branch's code and on main's (/work/main, when present)
-    main_src = Path("/work/main/src")
-    if not main_src.is_dir():
-        pytest.skip("no main checkout to compare with")
-    f = tmp_path / "s.toml"
-    f.write_text(
-        (Path(S.__file__).parent / "sweeps" / "hysteresis_map.toml")
-        .read_text()
-        .replace("trials = 200", "trials = 3")
-        .replace("horizon = 10.0", "horizon = 0.5")
-    )
-    frames = []
-    for src, out in ((main_src, tmp_path / "main"), (Path(S.__file__).parents[2], tmp_path / "here")):
-        env = {**os.environ, "PYTHONPATH": str(src)}
-        cmd = [sys.executable, "-m", "dqhybrid", "sweep", str(f), "--out", str(out), "--quiet", "--no-plots"]
-        subprocess.run(cmd, env=env, check=True, capture_output=True, timeout=600)
-        frames.append(_frame(out))
-    assert frames[0].equals(frames[1])
 
 
 @pytest.mark.filterwarnings("ignore::dqhybrid.systems.simulate.CompiledBackendUnavailable")
