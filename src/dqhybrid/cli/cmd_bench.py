@@ -21,7 +21,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
         "the sweep's end to end; the torque-level loop's real-time factor and split; "
         "the Stepper's per-call latency against a bare call of its compiled kernels",
     )
-    p.add_argument("--quick", action="store_true", help="small sizes (under a minute; longer the first time, while the kernels compile)")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="small sizes (under a minute; longer the first time, while the kernels compile)",
+    )
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     p.set_defaults(command="bench")
     return p
