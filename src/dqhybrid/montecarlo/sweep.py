@@ -461,26 +461,9 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
         "h0": h0,
     }
 
-    grid_in = doc.get("grid", {})
-    if not isinstance(grid_in, dict):
-        fail("grid", grid_in, "expected a table")
-    grid: list[tuple[str, tuple[Any, ...]]] = []
-    allowed = ["period", "horizon"] + list(declared)
-    for key, values in grid_in.items():
-        if key not in allowed:
-            fail(f"grid.{key}", values, f"unknown key; allowed: {', '.join(allowed)}")
-        if not isinstance(values, list) or not values:
-            fail(f"grid.{key}", values, "expected a non-empty list")
-        checked: list[Any] = []
-        for v in values:
-            if key in ("period", "horizon"):
-                f = num(f"grid.{key}", v)
-                if f <= 0:
-                    fail(f"grid.{key}", v, f"expected {key} > 0")
-                checked.append(f)
-            else:
-                checked.append(check_param(f"grid.{key}", key, v, None))
-        grid.append((key, tuple(checked)))
+    grid = _parse_grid(
+        doc, ["period", "horizon", *declared], fail, num, lambda key, v: check_param(f"grid.{key}", key, v, None)
+    )
     spec = SweepSpec(
         source=source,
         seed=seed,
@@ -603,6 +586,35 @@ def _parse_any_plant(
             for q in registry.schema(k)
             if q.kind in ("real", "int", "bool") or (q.kind == "choice" and q.name != "kind")
         ]
+
+    def checked_value(key: str, v: object) -> object:
+        validate(_substituted(base, ((key, v),)), key, v)  # the cell with this value alone, as a scenario
+        return v
+
+    grid = _parse_grid(doc, allowed, fail, num, checked_value)
+    spec = SweepSpec(base=base, grid=tuple(grid), **top)
+    _check_size(spec, fail)  # (the work first: a too large sweep is refused in those words)
+    grid_keys = {k for k, _ in spec.grid}
+    for period, horizon, _ in _step_classes(spec):  # every (period, horizon) of the grid, as scenarios
+        if (period, horizon) != (base["period"], base["horizon"]):
+            key = "period" if "period" in grid_keys else "horizon"
+            validate(
+                _substituted(base, (("period", period), ("horizon", horizon))),
+                key,
+                period if key == "period" else horizon,
+            )
+    return spec
+
+
+def _parse_grid(
+    doc: dict[str, Any],
+    allowed: list[str],
+    fail: Callable[[str, object, str], NoReturn],
+    num: Callable[[str, object], float],
+    check: Callable[[str, object], object],
+) -> list[tuple[str, tuple[Any, ...]]]:
+    """The ``[grid]`` table as ``[(key, values)]``: keys among ``allowed``, non-empty lists, periods and
+    horizons positive numbers, every other value as ``check(key, value)`` returns it (or refuses it)."""
     grid_in = doc.get("grid", {})
     if not isinstance(grid_in, dict):
         fail("grid", grid_in, "expected a table")
@@ -620,21 +632,9 @@ def _parse_any_plant(
                     fail(f"grid.{key}", v, f"expected {key} > 0")
                 checked.append(f)
             else:
-                validate(_substituted(base, ((key, v),)), key, v)
-                checked.append(v)
+                checked.append(check(key, v))
         grid.append((key, tuple(checked)))
-    spec = SweepSpec(base=base, grid=tuple(grid), **top)
-    _check_size(spec, fail)  # (the work first: a too large sweep is refused in those words)
-    grid_keys = {k for k, _ in spec.grid}
-    for period, horizon, _ in _step_classes(spec):  # every (period, horizon) of the grid, as scenarios
-        if (period, horizon) != (base["period"], base["horizon"]):
-            key = "period" if "period" in grid_keys else "horizon"
-            validate(
-                _substituted(base, (("period", period), ("horizon", horizon))),
-                key,
-                period if key == "period" else horizon,
-            )
-    return spec
+    return grid
 
 
 def _substituted(base: dict[str, Any], values: Iterable[tuple[str, Any]]) -> dict[str, Any]:
