@@ -84,3 +84,30 @@ def simulate_sampled(controller, x0, horizon, period, *, measurement=None, h0=No
         n_switches=int(sol.n_switches),
         solution=sol,
     )
+
+
+def small_scenario(horizon: float = 2.0) -> str:
+    """A small scenario file's text: the hybrid law on the kinematic body under eta noise (period 0.05 s)."""
+    return f"""[scenario]
+name = "small"
+horizon = {horizon!r}
+seed = 3
+
+[plant]
+kind = "rigid_body"
+initial_pose = [0.001, 0.78, 0.57, 0.28, -1.28, 1.50, -2.44, 0.77]
+project_initial_pose = true
+
+[controller]
+kind = "hybrid"
+k1 = 2.0
+k2 = 2.0
+delta = 0.3
+
+[sampling]
+period = 0.05
+
+[noise]
+kind = "eta_gaussian"
+std = 0.1
+"""

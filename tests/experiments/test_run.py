@@ -6,37 +6,14 @@ import sys
 
 import numpy as np
 import pytest
-from helpers import simulate_sampled
+from helpers import simulate_sampled, small_scenario
 
 from dqhybrid.cli.main import main
 from dqhybrid.experiments.output import OutputExistsError, atomic_output_dir
 from dqhybrid.experiments.run import run_scenario
 from dqhybrid.experiments.scenario import builtin_scenario_path, load_scenario, loads_scenario
 
-SMALL = """
-[scenario]
-name = "small"
-horizon = 2.0
-seed = 3
-
-[plant]
-kind = "rigid_body"
-initial_pose = [0.001, 0.78, 0.57, 0.28, -1.28, 1.50, -2.44, 0.77]
-project_initial_pose = true
-
-[controller]
-kind = "hybrid"
-k1 = 2.0
-k2 = 2.0
-delta = 0.3
-
-[sampling]
-period = 0.05
-
-[noise]
-kind = "eta_gaussian"
-std = 0.1
-"""
+SMALL = small_scenario(2.0)
 
 
 @pytest.fixture

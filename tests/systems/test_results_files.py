@@ -17,6 +17,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from helpers import small_scenario
 
 from dqhybrid import algebra as A
 from dqhybrid.control import EtaGaussian, HybridHysteresis, HybridPoseWrench
@@ -271,30 +272,7 @@ def test_an_npz_needs_no_pickle(tmp_path):
     assert zipfile.is_zipfile(path)
 
 
-SMALL = """
-[scenario]
-name = "small"
-horizon = 0.5
-seed = 3
-
-[plant]
-kind = "rigid_body"
-initial_pose = [0.001, 0.78, 0.57, 0.28, -1.28, 1.50, -2.44, 0.77]
-project_initial_pose = true
-
-[controller]
-kind = "hybrid"
-k1 = 2.0
-k2 = 2.0
-delta = 0.3
-
-[sampling]
-period = 0.05
-
-[noise]
-kind = "eta_gaussian"
-std = 0.1
-"""
+SMALL = small_scenario(0.5)
 
 READER = """
 import json, sys
