@@ -3,6 +3,7 @@
 import json
 import math
 import operator
+import os
 import subprocess
 import sys
 
@@ -317,3 +318,19 @@ def test_quick_report_matches_the_golden_copy_number_for_number(quick):
     out, _ = quick
     numbers, _texts = mod.compare(out, path.parent / "quick")
     assert numbers == []
+
+
+def test_the_printed_claim_summary_fits_the_terminal_and_cuts_at_words(tmp_path):
+    out = tmp_path / "o"
+    env = {**os.environ, "COLUMNS": "80", "MPLBACKEND": "Agg"}
+    cmd = [sys.executable, "-m", "dqhybrid", "reproduce", "--quick", "--only", "exp4", "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    doc = json.loads((out / "report.json").read_text())
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("  ")]
+    assert len(lines) == len(doc["verdicts"]) >= 1
+    for line, v in zip(lines, doc["verdicts"]):
+        assert len(line) <= 80, line
+        shown = line[len(f"  {v['id']:<4} {v['verdict']:<36} ") :].removesuffix(" …").split()
+        words = " ".join(str(v["statement"]).split()).split()
+        assert shown == words[: len(shown)], (shown, words)  # whole words only, never "Spe" or "w"
