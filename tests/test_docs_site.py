@@ -247,7 +247,8 @@ def test_sphinx_roles_convert(text, expected):
 
 def test_sphinx_roles_resolve_against_the_package():
     """Short, relative and full names resolve to the identifiers the API pages render; others do not."""
-    griffe = pytest.importorskip("griffe", reason="griffe comes with the docs extra")
+    import griffe  # the test extra installs it (with mkdocstrings-python), as the docs extra does
+
     loader = griffe.GriffeLoader(search_paths=[str(ROOT / "src")], docstring_parser=griffe.Parser.numpy)
     pkg = loader.load("dqhybrid")
     resolver = sphinx_roles.Resolver(loader.modules_collection, sphinx_roles.rendered(loader.modules_collection))
@@ -323,7 +324,6 @@ def test_the_built_site_has_no_raw_role():
 
 
 def test_the_quick_report_page_shows_the_full_runs_verdicts():
-    pytest.importorskip("mkdocs", reason="mkdocs comes with the docs extra")
     import json
 
     import reproduce
