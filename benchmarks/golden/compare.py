@@ -13,6 +13,12 @@ but it is shown so that a reviewer sees it.
 Usage::
 
     python benchmarks/golden/compare.py RESULTS_DIR [GOLDEN_DIR]
+    python benchmarks/golden/compare.py --machine    # exit 0 where this machine is the golden one's
+
+Round-off differs between processors and library versions (and a chaotic run, such as the
+aliased pseudoinverse run of experiment 5, turns it into visible differences), so the golden
+copies are exact only where :func:`machine_differences` is empty; elsewhere ``.ci/check-wheel``
+compares the wheel's results with the checkout's own, on the same machine.
 
 ``GOLDEN_DIR`` defaults to ``full/`` or ``quick/`` by the results' own
 ``settings.paper.quick``. Exit status 1 if any number or boolean differs.
@@ -82,6 +88,28 @@ def _only_golden_experiments(report, golden_report):
     return out
 
 
+def machine_differences():
+    """``{key: (golden machine's, this machine's)}`` for every fact of ``machine.json`` that differs here."""
+    import llvmlite.binding as ll
+    import mujoco
+    import numba
+    import numpy
+    import pinocchio
+
+    meta = json.loads((HERE / "machine.json").read_text())
+    feats = ll.get_host_cpu_features()
+    here = {
+        "cpu_name": ll.get_host_cpu_name(),
+        "fma": bool(feats.get("fma")),
+        "avx512f": bool(feats.get("avx512f")),
+        "numpy": numpy.__version__,
+        "numba": numba.__version__,
+        "mujoco": mujoco.__version__,  # the torque-level experiments' physics and dynamics
+        "pinocchio": pinocchio.__version__,
+    }
+    return {k: (meta.get(k), v) for k, v in here.items() if meta.get(k) != v}
+
+
 def compare(results, golden=None):
     """``(number_differences, text_differences)``: lists of one-line descriptions."""
     results = Path(results)
@@ -104,6 +132,11 @@ def compare(results, golden=None):
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
+    if argv == ["--machine"]:
+        differ = machine_differences()
+        for key, (gold, here) in differ.items():
+            print(f"machine {key}: {gold!r} (golden) vs {here!r} (here)")
+        return 1 if differ else 0
     if not 1 <= len(argv) <= 2:
         print(__doc__.strip().splitlines()[0], file=sys.stderr)
         print("usage: python benchmarks/golden/compare.py RESULTS_DIR [GOLDEN_DIR]", file=sys.stderr)

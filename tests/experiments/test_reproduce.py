@@ -278,43 +278,18 @@ def test_only_runs_one_experiment(tmp_path):
     assert {c["experiment"] for c in doc["claims"]} == {"exp4"}
 
 
-def _golden_machine_matches():
-    """The golden copies are exact on the machine, ISA and libraries that wrote them (round-off differs elsewhere)."""
-    from pathlib import Path
-
-    import llvmlite.binding as ll
-    import mujoco
-    import numba
-    import numpy
-    import pinocchio
-
-    meta = json.loads((Path(__file__).resolve().parents[2] / "benchmarks/golden/machine.json").read_text())
-    feats = ll.get_host_cpu_features()
-    here = {
-        "cpu_name": ll.get_host_cpu_name(),
-        "fma": bool(feats.get("fma")),
-        "avx512f": bool(feats.get("avx512f")),
-        "numpy": numpy.__version__,
-        "numba": numba.__version__,
-        "mujoco": mujoco.__version__,  # the torque-level experiments' physics and dynamics
-        "pinocchio": pinocchio.__version__,
-    }
-    differ = {k: (meta.get(k), v) for k, v in here.items() if meta.get(k) != v}
-    return differ
-
-
 def test_quick_report_matches_the_golden_copy_number_for_number(quick):
     """Every number of the quick report equals the copy saved before the one-closed-loop redesign."""
     import importlib.util
     from pathlib import Path
 
-    differ = _golden_machine_matches()
-    if differ:
-        pytest.skip(f"golden copy written on another machine or library version: {differ}")
     path = Path(__file__).resolve().parents[2] / "benchmarks/golden/compare.py"
     spec = importlib.util.spec_from_file_location("golden_compare", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
+    differ = mod.machine_differences()
+    if differ:
+        pytest.skip(f"golden copy written on another machine or library version: {differ}")
     out, _ = quick
     numbers, _texts = mod.compare(out, path.parent / "quick")
     assert numbers == []
