@@ -16,7 +16,7 @@ doc, default) is the single source of
 * the constructor's checks (:class:`Component` validates and converts every
   declared field in ``__post_init__``, with an API-style message:
   ``Expected k1 > 0 and finite, got -1.0``),
-* the validation of scenario and sweep files (:meth:`Registry.from_table`,
+* the validation of scenario and sweep files (:meth:`Registry.check_table`,
   with a file-style message: ``FILE: controller.k1 = -1.0: expected a gain > 0``),
 * the parameter tables of the documentation (:meth:`Registry.markdown`),
 * the numeric parameter vector a compiled kernel reads (:func:`kernel_parameters`).

@@ -116,14 +116,14 @@ def _advance_fast_py(
     call-free loop over
     :data:`LANES` lanes per step, which LLVM vectorises (FMA contraction,
     512-bit vectors: see the module docstring). The exponent ``T/2 w`` is
-    :func:`hybrid_twist_gains` with the gains scaled by ``T/2`` (and
+    :func:`~dqhybrid.control._laws.hybrid_twist_gains` with the gains scaled by ``T/2`` (and
     ``T |w| = 2 |T/2 w|``): ``al mu + e ga mu'`` with ``mu``, ``mu'`` the
     vector parts of the true state (the noise is on ``eta`` only), so the
     step ``dq_renormalize(x exp(T/2 w))`` is
     :func:`~dqhybrid.algebra._kernels.dq_step_along_parts` (equal up to
     round-off, ~30 % fewer operations) with the angle functions
-    ``_series_fast``: :func:`exp_series` (entry point :data:`fast_long_entry`) or
-    :func:`exp_series_short` (:data:`fast_short_entry`) (valid because the
+    ``_series_fast``: :func:`~dqhybrid.algebra._kernels.exp_series` (entry point :data:`fast_long_entry`) or
+    :func:`~dqhybrid.algebra._kernels.exp_series_short` (:data:`fast_short_entry`) (valid because the
     caller checked ``(T/2 k1)^2 |mu|^2 <= _EXP_FAST_BOUND``,
     ``EXP_SERIES_BOUND`` or ``EXP_SHORT_BOUND``; verified here, the count of
     violations is returned). Selects replace
