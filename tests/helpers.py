@@ -111,3 +111,23 @@ period = 0.05
 kind = "eta_gaussian"
 std = 0.1
 """
+
+
+#: A small sweep file of the kinematic body (hybrid law, 2 x 2 cells of delta x eta noise, 6 trials each).
+SMALL_SWEEP = """\
+seed = 7
+trials = 6
+chunk_trials = 4
+chattering_threshold = 2
+
+[base]
+controller = { kind = "hybrid", k1 = 1.0, k2 = 1.0, delta = 0.3 }
+noise = { kind = "eta_gaussian", std = 0.1 }
+period = 0.02
+horizon = 0.4
+initial = { kind = "uniform_random", translation_scale = 0.5 }
+
+[grid]
+"controller.delta" = [0.1, 0.4]
+"noise.std" = [0.0, 0.3]
+"""

@@ -4,27 +4,12 @@ import json
 
 import numpy as np
 import pytest
+from helpers import SMALL_SWEEP
 
 from dqhybrid.cli.main import main
 from dqhybrid.montecarlo import sweep as S
 
-SWEEP = """\
-seed = 7
-trials = 6
-chunk_trials = 4
-chattering_threshold = 2
-
-[base]
-controller = { kind = "hybrid", k1 = 1.0, k2 = 1.0, delta = 0.3 }
-noise = { kind = "eta_gaussian", std = 0.1 }
-period = 0.02
-horizon = 0.4
-initial = { kind = "uniform_random", translation_scale = 0.5 }
-
-[grid]
-"controller.delta" = [0.1, 0.4]
-"noise.std" = [0.0, 0.3]
-"""
+SWEEP = SMALL_SWEEP
 
 
 @pytest.fixture

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import SMALL_SWEEP
 
 from dqhybrid.montecarlo import sweep as S
 
@@ -171,20 +172,7 @@ def test_grid_over_plant_parameters(tmp_path):
 
 def test_kinematic_body_with_a_plant_table_is_the_fast_path_bit_for_bit(tmp_path):
     # the same sweep, without and with plant = { kind = "rigid_body" }: run_batch both times
-    legacy = """\
-seed = 7
-trials = 6
-chunk_trials = 4
-[base]
-controller = { kind = "hybrid", k1 = 1.0, k2 = 1.0, delta = 0.3 }
-noise = { kind = "eta_gaussian", std = 0.1 }
-period = 0.02
-horizon = 0.4
-initial = { kind = "uniform_random", translation_scale = 0.5 }
-[grid]
-"controller.delta" = [0.1, 0.4]
-"noise.std" = [0.0, 0.3]
-"""
+    legacy = SMALL_SWEEP
     old = S.parse_sweep(legacy, source="a.toml")
     new = S.parse_sweep(legacy.replace("[base]\n", '[base]\nplant = { kind = "rigid_body" }\n'), source="b.toml")
     S.run_sweep(old, tmp_path / "a")
