@@ -33,7 +33,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from typing import Any, ClassVar, NoReturn, TypeVar, overload
+from typing import Any, ClassVar, Generic, NoReturn, TypeVar, cast, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,9 +48,11 @@ __all__ = [
     "kernel_parameters",
     "FileFail",
     "MAGNITUDE_LIMIT",
+    "ComponentTable",
+    "Delegated",
 ]
 
-KINDS = ("real", "int", "bool", "choice", "vector", "matrix", "list", "rows", "str")
+KINDS = ("real", "int", "bool", "choice", "vector", "matrix", "list", "rows", "str", "component")
 
 #: The largest magnitude a ``real`` or ``int`` parameter may have. No gain, noise level, mass or
 #: length of a pose-control problem comes near it, and far larger values (``k1 = 1e300``,
@@ -110,10 +112,12 @@ class Param:
     ----------
     name : str
         The field name (set by :func:`schema`).
-    kind : {"real", "int", "bool", "choice", "vector", "str"}
+    kind : {"real", "int", "bool", "choice", "vector", "matrix", "list", "rows", "str", "component"}
         ``"real"``: a finite float within the bounds; ``"int"``: an integer
         within the bounds; ``"choice"``: one of ``choices``; ``"vector"``:
-        ``size`` finite floats (a tuple).
+        ``size`` finite floats (a tuple); ``"component"``: another component (a block's inner
+        plant, controller or measurement model): from Python an object, in files a nested table
+        ``{kind = ..., ...}`` of a component of the :class:`Registry` given as ``choices``.
     doc : str
         One line, shown in the documentation's parameter tables.
     unit : str
@@ -152,6 +156,8 @@ class Param:
             raise ValueError(f"Expected kind in {KINDS}, got {self.kind!r}")
         if self.kind == "choice" and self.choices is None:
             raise ValueError(f"Expected choices for the choice parameter {self.name!r}")
+        if self.kind == "component" and not isinstance(self.choices, Registry):
+            raise ValueError(f"Expected a Registry as choices of the component parameter {self.name!r}")
         if self.kind in ("vector", "matrix", "rows") and not (isinstance(self.size, int) and self.size > 0):
             raise ValueError(f"Expected a size > 0 for the {self.kind} parameter {self.name!r}")
 
@@ -204,6 +210,9 @@ class Param:
             return f"a non-empty list of rows of {self.size} numbers"
         if self.kind == "str":
             return "a string"
+        if self.kind == "component":
+            reg = cast(Registry, self.choices)
+            return f"a {reg.what} table {{kind = ..., ...}} with kind one of {list(reg)}"
         noun = self.noun or ("an integer" if self.kind == "int" else "a number")
         iv = self.interval()
         return f"{noun} {iv}" if iv else noun
@@ -225,6 +234,8 @@ class Param:
             return "list of reals"
         if self.kind == "rows":
             return f"list of rows of {self.size} reals"
+        if self.kind == "component":
+            return f"a {cast(Registry, self.choices).what} (a nested table: its `kind` and parameters)"
         return self.kind
 
     # ------------------------------------------------------------ checking
@@ -307,6 +318,15 @@ class Param:
             if self.kind == "list":
                 return tuple(float(x) for x in arr)
             return tuple(tuple(float(x) for x in row) for row in arr)
+        if self.kind == "component":
+            kind = getattr(value, "kind", None)
+            if isinstance(value, (str, bytes, Mapping)) or _is_real(value) or not isinstance(kind, str):
+                reg = cast(Registry, self.choices)
+                raise TypeError(
+                    f"Expected {n} to be a {reg.what} object (a registered one: {list(reg)}, or your own), "
+                    f"got {_shown(value)}"
+                )
+            return value
         if not isinstance(value, str):
             raise TypeError(f"Expected {n} to be a string, got {type(value).__name__}")
         return value
@@ -382,6 +402,8 @@ class Param:
                         fail(f"{key}[{i}][{j}]", v, "a finite number")
                 out_rows.append(tuple(float(v) for v in row))
             return tuple(out_rows)
+        if self.kind == "component":
+            return _check_component_table(cast(Registry, self.choices), key, value, fail)
         if not isinstance(value, str):
             fail(key, value, "a string")
         return value
@@ -488,8 +510,15 @@ class Component:
         """Checks across parameters (none by default)."""
 
     def parameters(self) -> dict[str, Any]:
-        """The declared parameters and their values (for manifests)."""
-        return {p.name: getattr(self, p.name) for p in schema(type(self))}
+        """The declared parameters and their values (for manifests; an inner component as a nested dict)."""
+        out = {}
+        for p in schema(type(self)):
+            v = getattr(self, p.name)
+            if p.kind == "component":
+                inner = getattr(v, "parameters", None)
+                v = {"kind": v.kind, **(inner() if callable(inner) else {})}
+            out[p.name] = v
+        return out
 
 
 def kernel_parameters(component: Any) -> NDArray[np.float64]:
@@ -653,6 +682,11 @@ class Registry(Mapping[str, Any]):
         for key, value in values.items():  # explicit values win over a shorthand
             if key not in short:
                 kw[key] = value
+        for p in schema(cls):  # a nested component given as a table (a file's): built by its own registry
+            v = kw.get(p.name)
+            if p.kind == "component" and isinstance(v, Mapping):
+                reg = cast(Registry, p.choices)
+                kw[p.name] = reg.build(v["kind"], {k: x for k, x in v.items() if k != "kind"})
         return cls(**kw)
 
     # ------------------------------------------------------------ docs
@@ -679,3 +713,56 @@ class Registry(Mapping[str, Any]):
                 out.append(f"| `{s}` | shorthand | | | sets {' = '.join(f'`{x}`' for x in t)} = `{s}` in files |")
             out.append("")
         return "\n".join(out)
+
+
+class ComponentTable(dict):  # type: ignore[type-arg]
+    """A nested component's validated file table ``{"kind": ..., param: value, ...}`` (:meth:`Param.check_file_value`
+    of a ``"component"`` parameter): a dict, so it is JSON-ready in manifests, and hashable (by its sorted items),
+    so the scenario specs that hold it stay hashable. :meth:`Registry.build` builds the component from it."""
+
+    def __hash__(self) -> int:  # type: ignore[override]
+        return hash(tuple(sorted(self.items())))
+
+
+def _check_component_table(registry: Registry, key: str, value: Any, fail: FileFail) -> ComponentTable:
+    """A file's nested component table validated by ``registry`` (its kind, its declared parameters, the
+    component's own checks across them), else ``fail`` naming the nested key (``controller.controller.k1``)."""
+    if not isinstance(value, Mapping):
+        fail(key, value, f"a {registry.what} table {{kind = ..., ...}} with kind one of {list(registry)}")
+    kind = registry.check_kind(f"{key}.kind", value.get("kind"), fail)
+    checked = registry.check_table(kind, value, key, fail)
+    try:
+        registry.build(kind, checked)
+    except (TypeError, ValueError) as exc:  # a check across the nested component's parameters
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        fail(key, dict(value), msg)
+    return ComponentTable({"kind": kind, **checked})
+
+
+_V = TypeVar("_V")
+
+
+class Delegated(Generic[_V]):
+    """A class attribute of a block that is its inner component's: ``output_kind = Delegated("controller")``.
+
+    On an instance it reads the attribute of the same name of the field ``inner`` (the wrapped
+    component); on the class, where no inner component exists yet, it is ``on_class`` (``None``:
+    registries and file checks that look at the class see "not known before it is built").
+    """
+
+    def __init__(self, inner: str, on_class: Any = None) -> None:
+        self.inner = inner
+        self.on_class = on_class
+        self.name = ""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    @overload
+    def __get__(self, obj: None, owner: type | None = None) -> Any: ...
+    @overload
+    def __get__(self, obj: object, owner: type | None = None) -> _V: ...
+    def __get__(self, obj: object | None, owner: type | None = None) -> Any:
+        if obj is None:
+            return self.on_class
+        return getattr(getattr(obj, self.inner), self.name)

@@ -6,7 +6,8 @@ The four protocols every component follows -- :class:`Plant` (here),
 the plant of the paper (:class:`RigidBodyKinematics`), the torque-driven
 rigid body of the dynamic level (:class:`RigidBodyDynamics`), the references
 (:class:`ConstantPose`, :class:`ScrewMotion`, :class:`Waypoints`,
-:class:`SampledTrajectory`), one :func:`simulate` and its :class:`Solution`,
+:class:`SampledTrajectory`), the composable blocks (:class:`ActuatorLag`,
+:class:`InputDelay`, :class:`Saturation`, :class:`MeasurementDelay`), one :func:`simulate` and its :class:`Solution`,
 and the backends that run it (numpy, compiled, continuous time). See
 ``docs/conventions.md`` and ``docs/architecture.md``.
 """
@@ -25,6 +26,7 @@ from dqhybrid.systems.simulate import (
 )
 from dqhybrid.systems.solution import Solution, Summary
 from dqhybrid.systems.trajectories import SampledTrajectory, ScrewMotion, Waypoints
+from dqhybrid.systems.blocks import ActuatorLag, InputDelay, MeasurementDelay, Saturation  # noqa: I001 - registered last
 
 __all__ = [
     "Plant",
@@ -39,6 +41,10 @@ __all__ = [
     "ScrewMotion",
     "Waypoints",
     "SampledTrajectory",
+    "ActuatorLag",
+    "InputDelay",
+    "Saturation",
+    "MeasurementDelay",
     "PLANTS",
     "REFERENCES",
     "simulate",
