@@ -503,16 +503,16 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     # controller
     ct = _table(ctx, data, "controller")
     ckind = CONTROLLERS.check_kind("controller.kind", ct.get("kind"), ctx.fail)
-    try:  # the plant must take what the controller outputs
-        plant_obj.with_input(CONTROLLERS[ckind].output_kind)
-    except ValueError:
-        fits = [k for k, c in CONTROLLERS.items() if _takes(plant_obj, c.output_kind)]
-        ctx.fail("controller.kind", ckind, f"a controller whose output the plant {plant.kind!r} takes (one of {fits})")
+    out_kind = CONTROLLERS[ckind].output_kind  # None for a block (dqhybrid.systems.blocks): known once built
+    if out_kind is not None:
+        _check_takes(ctx, plant_obj, ckind, out_kind)
     params = CONTROLLERS.check_table(ckind, ct, "controller", ctx.fail)
     try:
-        CONTROLLERS.build(ckind, params)
+        built = CONTROLLERS.build(ckind, params)
     except (TypeError, ValueError) as exc:  # a check across parameters of the controller
         _component_failure(ctx, "controller", ct, exc)
+    if out_kind is None:
+        _check_takes(ctx, plant_obj, ckind, built.output_kind)
     controller = ControllerSpec(ckind, tuple(sorted(params.items())), params.get("h0"))
 
     # sampling
@@ -601,6 +601,13 @@ def _component_failure(ctx: _Ctx, section: str, table: dict[str, Any], exc: Exce
         rest = re.sub(r", got \[\[.*$", "", rest)  # the matrix itself is shown as the value
         ctx.fail(f"{section}.{m.group(1)}", table[m.group(1)], rest)
     ctx.fail(section, table, msg)
+
+
+def _check_takes(ctx: _Ctx, plant: Any, ckind: str, out_kind: str) -> None:
+    """``controller.kind`` fails unless the plant takes what the controller outputs."""
+    if not _takes(plant, out_kind):
+        fits = [k for k, c in CONTROLLERS.items() if c.output_kind is not None and _takes(plant, c.output_kind)]
+        ctx.fail("controller.kind", ckind, f"a controller whose output the plant {plant.kind!r} takes (one of {fits})")
 
 
 def _takes(plant: Any, kind: str) -> bool:
