@@ -715,7 +715,7 @@ class Registry(Mapping[str, Any]):
         return "\n".join(out)
 
 
-class ComponentTable(dict):  # type: ignore[type-arg]
+class ComponentTable(dict[str, Any]):
     """A nested component's validated file table ``{"kind": ..., param: value, ...}`` (:meth:`Param.check_file_value`
     of a ``"component"`` parameter): a dict, so it is JSON-ready in manifests, and hashable (by its sorted items),
     so the scenario specs that hold it stay hashable. :meth:`Registry.build` builds the component from it."""

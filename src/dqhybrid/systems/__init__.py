@@ -26,7 +26,6 @@ from dqhybrid.systems.simulate import (
 )
 from dqhybrid.systems.solution import Solution, Summary
 from dqhybrid.systems.trajectories import SampledTrajectory, ScrewMotion, Waypoints
-from dqhybrid.systems.blocks import ActuatorLag, InputDelay, MeasurementDelay, Saturation  # noqa: I001 - registered last
 
 __all__ = [
     "Plant",
@@ -57,3 +56,6 @@ __all__ = [
     "rigid_body_step",
     "check_period_horizon",
 ]
+
+# registered after the components they wrap (their order in the registries and the docs' tables)
+from dqhybrid.systems.blocks import ActuatorLag, InputDelay, MeasurementDelay, Saturation  # noqa: E402

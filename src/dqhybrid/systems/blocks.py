@@ -20,7 +20,7 @@ block                      wraps (registry)    what it adds
 
 **Backends.** The numpy methods call the inner component's numpy methods. The
 compiled kernels (the ABI of :mod:`dqhybrid.systems.compiled.generic`) are made
-by a kernel factory that closes over the inner component's *compiled* kernels
+by a kernel factory (:mod:`dqhybrid.systems.block_kernels`) that closes over the inner component's *compiled* kernels
 (:func:`~dqhybrid.systems.compiled.generic.compile_kernel`, or the chain of a
 :class:`~dqhybrid.control.Sensors`), memoised per inner kernel table and sizes,
 so a block of a block compiles too. A block's parameter vector (``kernel_vector``)
@@ -52,12 +52,12 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.control.controllers import CONTROLLERS, Controller
 from dqhybrid.control.noise import MEASUREMENTS, MeasurementModel
-from dqhybrid.params import Delegated, kernel_parameters, param
+from dqhybrid.params import Delegated, param
+from dqhybrid.systems import block_kernels as BK
 from dqhybrid.systems.plant import PLANTS, Plant
-
-from dqhybrid.algebra._typing import RealArrayLike
 
 if TYPE_CHECKING:
     from dqhybrid.systems.reference import ReferenceSample
@@ -78,144 +78,6 @@ class _PerInstance:
 
     def __get__(self, obj: object | None, owner: type | None = None) -> Any:
         return None if obj is None else self.fn(obj)
-
-
-# ---------------------------------------------------------------------------------------------- kernels
-_FACTORIES: dict[tuple[Any, ...], dict[str, Callable[..., Any]]] = {}
-
-
-def _table_key(obj: Any) -> tuple[Any, ...] | None:
-    """What identifies a component's compiled kernels: its kernel table (and a chain's stage sizes); None
-    without kernels."""
-    table = getattr(obj, "kernels", None)
-    if not table:
-        return None
-    key: tuple[Any, ...] = tuple(sorted(table.items(), key=lambda kv: kv[0]))
-    if "stages" in table:
-        key += (tuple(obj.stage_sizes()),)
-    return key
-
-
-def _compiled(obj: Any, component: str, role: str) -> Any:
-    """The inner component's compiled kernel of ``role`` (None if it has none), as the compiled backend
-    compiles it (a :class:`~dqhybrid.control.Sensors` chain included)."""
-    from dqhybrid.systems.compiled import generic as G
-
-    table = getattr(obj, "kernels", None) or {}
-    if component == "measurement" and "stages" in table:
-        return G.chain_kernel(tuple(table["stages"]), tuple(obj.stage_sizes()))
-    fn = table.get(role)
-    return None if fn is None else G.compile_kernel(fn, component, role)
-
-
-def _memoised(key: tuple[Any, ...], make: Callable[[], dict[str, Callable[..., Any]]]) -> dict[str, Any]:
-    """The kernel table of ``key``, made once: the same functions each time, so that the compiled backend's
-    own memo (per kernel function) compiles each only once."""
-    if key not in _FACTORIES:
-        _FACTORIES[key] = make()
-    return _FACTORIES[key]
-
-
-def _lag_kernels(out_k: Any, step_k: Any, nx: int, nu: int, npar: int) -> dict[str, Callable[..., Any]]:
-    def output(x, r, prm, e):  # type: ignore[no-untyped-def]  # (x, r, prm, e_out)
-        out_k(x[:nx], r, prm[:npar], e)
-
-    def step(x, u, T, prm, x_out):  # type: ignore[no-untyped-def]  # (x, u, T, prm, x_out)
-        tau = prm[npar]
-        decay = math.exp(-T / tau)
-        mean = -math.expm1(-T / tau) * tau / T  # (1/T) int_0^T e^{-s/tau} ds
-        held = np.empty(nu)
-        for c in range(nu):
-            a = x[nx + c]
-            held[c] = u[c] + (a - u[c]) * mean
-            x_out[nx + c] = u[c] + (a - u[c]) * decay
-        step_k(x[:nx], held, T, prm[:npar], x_out[:nx])
-
-    return {"output": output, "step": step}
-
-
-def _delay_kernels(
-    init_k: Any, upd_k: Any, out_k: Any, n: int, nm: int, nu: int, npar: int
-) -> dict[str, Callable[..., Any]]:
-    def init(t, y, r, prm, m):  # type: ignore[no-untyped-def]  # (t, y, r, prm, m_out)
-        init_k(t, y, r, prm[:npar], m[:nm])
-        for j in range(n + 1):
-            for c in range(nu):
-                m[nm + j * nu + c] = prm[npar + c]
-
-    def update(t, y, m, r, prm, mn):  # type: ignore[no-untyped-def]  # (t, y, m, r, prm, m_out)
-        upd_k(t, y, m[:nm], r, prm[:npar], mn[:nm])
-        u = np.empty(nu)
-        out_k(t, y, mn[:nm], r, prm[:npar], u)
-        for j in range(n):
-            for c in range(nu):
-                mn[nm + j * nu + c] = m[nm + (j + 1) * nu + c]
-        for c in range(nu):
-            mn[nm + n * nu + c] = u[c]
-
-    def output(t, y, m, r, prm, u):  # type: ignore[no-untyped-def]  # (t, y, m, r, prm, u_out)
-        for c in range(nu):
-            u[c] = m[nm + c]
-
-    return {"init": init, "update": update, "output": output}
-
-
-def _saturation_kernels(
-    init_k: Any, upd_k: Any, out_k: Any, lyap_k: Any, norm: bool, nu: int, npar: int
-) -> dict[str, Callable[..., Any]]:
-    def init(t, y, r, prm, m):  # type: ignore[no-untyped-def]
-        init_k(t, y, r, prm[:npar], m)
-
-    def update(t, y, m, r, prm, mn):  # type: ignore[no-untyped-def]
-        upd_k(t, y, m, r, prm[:npar], mn)
-
-    def output(t, y, m, r, prm, u):  # type: ignore[no-untyped-def]
-        out_k(t, y, m, r, prm[:npar], u)
-        limit = prm[npar]
-        if norm:
-            s = 0.0
-            for c in range(nu):
-                s += u[c] * u[c]
-            s = math.sqrt(s)
-            if s > limit:
-                f = limit / s
-                for c in range(nu):
-                    u[c] *= f
-        else:
-            for c in range(nu):
-                u[c] = min(max(u[c], -limit), limit)
-
-    out = {"init": init, "update": update, "output": output}
-    if lyap_k is not None:
-
-        def lyapunov(e, m, prm):  # type: ignore[no-untyped-def]  # (e, m, prm) -> V
-            return lyap_k(e, m, prm[:npar])
-
-        out["lyapunov"] = lyapunov
-    return out
-
-
-def _measurement_delay_kernels(meas_k: Any, n: int, ns: int, width: int, npar: int) -> dict[str, Callable[..., Any]]:
-    def measure(t, e, z, s, prm, dt, y):  # type: ignore[no-untyped-def]  # (t, e, z, s, prm, dt, y_out)
-        meas_k(t, e, z, s[:ns], prm[:npar], dt, y)
-        b = ns + 1
-        if s[ns] == 0.0:  # the first sample: every slot holds y_0
-            for j in range(n):
-                for c in range(width):
-                    s[b + j * width + c] = y[c]
-            s[ns] = 1.0
-        for c in range(width):
-            now = y[c]
-            y[c] = s[b + c]
-            for j in range(n - 1):
-                s[b + j * width + c] = s[b + (j + 1) * width + c]
-            s[b + (n - 1) * width + c] = now
-
-    return {"measure": measure}
-
-
-def _inner_vector(obj: Any) -> NDArray[np.float64]:
-    return np.asarray(kernel_parameters(obj), dtype=np.float64)
 
 
 # ---------------------------------------------------------------------------------------------- the plant
@@ -264,10 +126,10 @@ class ActuatorLag(Plant):
     tau: float = param(gt=0, unit="s", doc="time constant of the lag")
 
     kind: ClassVar[str] = "actuator_lag"
-    input_kind = Delegated[str]("plant")  # type: ignore[assignment]
-    n_input = Delegated[int]("plant")  # type: ignore[assignment]
-    n_output = Delegated[int]("plant")  # type: ignore[assignment]
-    state_kind = Delegated[str]("plant")  # type: ignore[assignment]
+    input_kind = Delegated[str]("plant")
+    n_input = Delegated[int]("plant")
+    n_output = Delegated[int]("plant")
+    state_kind = Delegated[str]("plant")
 
     @property
     def n_state(self) -> int:
@@ -332,19 +194,23 @@ class ActuatorLag(Plant):
 
     def kernel_vector(self) -> NDArray[np.float64]:
         """The inner plant's kernel parameters, then ``tau``."""
-        return np.concatenate([_inner_vector(self.plant), [self.tau]])
+        return np.concatenate([BK.inner_vector(self.plant), [self.tau]])
 
     @_PerInstance
-    def kernels(self) -> dict[str, Callable[..., Any]] | None:  # type: ignore[override]
+    def kernels(self) -> dict[str, Callable[..., Any]] | None:
         """``output`` and ``step`` around the inner plant's compiled ones (None if it has none)."""
-        key = _table_key(self.plant)
+        key = BK.table_key(self.plant)
         if key is None:
             return None
-        nx, nu, npar = int(self.plant.n_state), int(self.n_input), _inner_vector(self.plant).size
-        return _memoised(
+        nx, nu, npar = int(self.plant.n_state), int(self.n_input), BK.inner_vector(self.plant).size
+        return BK.kernel_table(
             ("lag", key, nx, nu, npar),
-            lambda: _lag_kernels(
-                _compiled(self.plant, "plant", "output"), _compiled(self.plant, "plant", "step"), nx, nu, npar
+            lambda: BK.lag_kernels(
+                BK.compiled_kernel(self.plant, "plant", "output"),
+                BK.compiled_kernel(self.plant, "plant", "step"),
+                nx,
+                nu,
+                npar,
             ),
         )
 
@@ -355,7 +221,7 @@ class ActuatorLag(Plant):
         inner = getattr(self.plant, "hosted", None)
         if not callable(inner):
             return None
-        nx, nu, tau = int(self.plant.n_state), int(self.n_input), float(self.tau)
+        nx, tau = int(self.plant.n_state), float(self.tau)
 
         def functions() -> dict[str, Callable[..., None]]:
             fns = inner()
@@ -415,8 +281,8 @@ class InputDelay(Controller):
     )
 
     kind: ClassVar[str] = "input_delay"
-    output_kind = Delegated[str]("controller")  # type: ignore[assignment]
-    n_output = Delegated[int]("controller")  # type: ignore[assignment]
+    output_kind = Delegated[str]("controller")
+    n_output = Delegated[int]("controller")
 
     def check(self) -> None:
         if self.initial is not None and len(self.initial) != self.n_output:
@@ -426,7 +292,7 @@ class InputDelay(Controller):
             )
 
     @_PerInstance
-    def n_memory(self) -> int:  # type: ignore[override]
+    def n_memory(self) -> int:
         """The inner memory and ``n + 1`` outputs."""
         return int(self.controller.n_memory) + (self.n + 1) * int(self.n_output)
 
@@ -452,9 +318,7 @@ class InputDelay(Controller):
         shape = np.broadcast_shapes(new.shape[:-1], buf.shape[:-2], u.shape[:-1])
         buf = np.broadcast_to(buf, shape + buf.shape[-2:])
         moved = np.concatenate([buf[..., 1:, :], np.broadcast_to(u, shape + u.shape[-1:])[..., None, :]], axis=-2)
-        return np.concatenate(
-            [np.broadcast_to(new, shape + new.shape[-1:]), moved.reshape(shape + (-1,))], axis=-1
-        )
+        return np.concatenate([np.broadcast_to(new, shape + new.shape[-1:]), moved.reshape(shape + (-1,))], axis=-1)
 
     def output(self, t: float, y: RealArrayLike, m: RealArrayLike, ref: Any = None) -> NDArray[np.float64]:
         return np.array(self._split(m)[1][..., 0, :])
@@ -465,22 +329,22 @@ class InputDelay(Controller):
 
     def kernel_vector(self) -> NDArray[np.float64]:
         """The inner controller's kernel parameters, then ``initial`` (``n_output`` numbers)."""
-        return np.concatenate([_inner_vector(self.controller), self._u0()])
+        return np.concatenate([BK.inner_vector(self.controller), self._u0()])
 
     @_PerInstance
-    def kernels(self) -> dict[str, Callable[..., Any]] | None:  # type: ignore[override]
+    def kernels(self) -> dict[str, Callable[..., Any]] | None:
         """``init``, ``update`` and ``output`` around the inner controller's (None if it has none)."""
-        key = _table_key(self.controller)
+        key = BK.table_key(self.controller)
         if key is None:
             return None
         c = self.controller
-        n, nm, nu, npar = self.n, int(c.n_memory), int(self.n_output), _inner_vector(c).size
-        return _memoised(
+        n, nm, nu, npar = self.n, int(c.n_memory), int(self.n_output), BK.inner_vector(c).size
+        return BK.kernel_table(
             ("delay", key, n, nm, nu, npar),
-            lambda: _delay_kernels(
-                _compiled(c, "controller", "init"),
-                _compiled(c, "controller", "update"),
-                _compiled(c, "controller", "output"),
+            lambda: BK.delay_kernels(
+                BK.compiled_kernel(c, "controller", "init"),
+                BK.compiled_kernel(c, "controller", "update"),
+                BK.compiled_kernel(c, "controller", "output"),
                 n,
                 nm,
                 nu,
@@ -514,9 +378,9 @@ class Saturation(Controller):
     mode: str = param("norm", kind="choice", choices=("norm", "element"), doc="saturate the norm or each component")
 
     kind: ClassVar[str] = "saturation"
-    output_kind = Delegated[str]("controller")  # type: ignore[assignment]
-    n_output = Delegated[int]("controller")  # type: ignore[assignment]
-    n_memory = Delegated[int]("controller")  # type: ignore[assignment]
+    output_kind = Delegated[str]("controller")
+    n_output = Delegated[int]("controller")
+    n_memory = Delegated[int]("controller")
 
     def saturate(self, u: RealArrayLike) -> NDArray[np.float64]:
         """``u (..., n_output)`` saturated (a new array)."""
@@ -551,23 +415,23 @@ class Saturation(Controller):
 
     def kernel_vector(self) -> NDArray[np.float64]:
         """The inner controller's kernel parameters, then ``limit``."""
-        return np.concatenate([_inner_vector(self.controller), [self.limit]])
+        return np.concatenate([BK.inner_vector(self.controller), [self.limit]])
 
     @_PerInstance
-    def kernels(self) -> dict[str, Callable[..., Any]] | None:  # type: ignore[override]
+    def kernels(self) -> dict[str, Callable[..., Any]] | None:
         """The inner controller's kernels with the output saturated (None if it has none)."""
-        key = _table_key(self.controller)
+        key = BK.table_key(self.controller)
         if key is None:
             return None
         c = self.controller
-        norm, nu, npar = self.mode == "norm", int(self.n_output), _inner_vector(c).size
-        return _memoised(
+        norm, nu, npar = self.mode == "norm", int(self.n_output), BK.inner_vector(c).size
+        return BK.kernel_table(
             ("saturation", key, norm, nu, npar),
-            lambda: _saturation_kernels(
-                _compiled(c, "controller", "init"),
-                _compiled(c, "controller", "update"),
-                _compiled(c, "controller", "output"),
-                _compiled(c, "controller", "lyapunov"),
+            lambda: BK.saturation_kernels(
+                BK.compiled_kernel(c, "controller", "init"),
+                BK.compiled_kernel(c, "controller", "update"),
+                BK.compiled_kernel(c, "controller", "output"),
+                BK.compiled_kernel(c, "controller", "lyapunov"),
                 norm,
                 nu,
                 npar,
@@ -604,11 +468,11 @@ class MeasurementDelay(MeasurementModel):
     width: int = param(8, kind="choice", choices=(8, 14), doc="components delayed: 8 the pose error, 14 and the twist")
 
     kind: ClassVar[str] = "measurement_delay"
-    n_normals = Delegated[int]("model")  # type: ignore[assignment]
-    acts_on = Delegated[str]("model")  # type: ignore[assignment]
+    n_normals = Delegated[int]("model")
+    acts_on = Delegated[str]("model")
 
     @_PerInstance
-    def n_state(self) -> int:  # type: ignore[override]
+    def n_state(self) -> int:
         """The inner state, the flag and ``n width`` buffered components."""
         return int(self.model.n_state) + 1 + self.n * self.width
 
@@ -655,18 +519,18 @@ class MeasurementDelay(MeasurementModel):
 
     def kernel_vector(self) -> NDArray[np.float64]:
         """The inner model's kernel parameters (the delay's own are sizes, fixed in its kernel)."""
-        return _inner_vector(self.model)
+        return BK.inner_vector(self.model)
 
     @_PerInstance
-    def kernels(self) -> dict[str, Callable[..., Any]] | None:  # type: ignore[override]
+    def kernels(self) -> dict[str, Callable[..., Any]] | None:
         """``measure`` around the inner model's compiled one (a chain's too); None if it has none."""
-        key = _table_key(self.model)
+        key = BK.table_key(self.model)
         if key is None:
             return None
-        ns, npar = int(self.model.n_state), _inner_vector(self.model).size
-        return _memoised(
+        ns, npar = int(self.model.n_state), BK.inner_vector(self.model).size
+        return BK.kernel_table(
             ("measurement_delay", key, self.n, ns, self.width, npar),
-            lambda: _measurement_delay_kernels(
-                _compiled(self.model, "measurement", "measure"), self.n, ns, self.width, npar
+            lambda: BK.measurement_delay_kernels(
+                BK.compiled_kernel(self.model, "measurement", "measure"), self.n, ns, self.width, npar
             ),
         )
