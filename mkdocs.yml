@@ -106,6 +106,7 @@ nav:
       - Architecture: architecture.md
       - How to add a component: adding-a-component.py
       - Components and their parameters: components.md
+      - Composable blocks: blocks.md
       - The dynamic level: dynamics.md
       - "A law on a robot: Stepper": realtime.md
   - API reference:

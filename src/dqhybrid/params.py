@@ -235,7 +235,7 @@ class Param:
         if self.kind == "rows":
             return f"list of rows of {self.size} reals"
         if self.kind == "component":
-            return f"a {cast(Registry, self.choices).what} (a nested table: its `kind` and parameters)"
+            return f"a nested `{cast(Registry, self.choices).what}` table (its `kind` and parameters)"
         return self.kind
 
     # ------------------------------------------------------------ checking

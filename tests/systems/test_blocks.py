@@ -274,9 +274,9 @@ def test_blocks_are_declared_registered_and_documented():
     assert CONTROLLERS["input_delay"] is InputDelay and CONTROLLERS["saturation"] is Saturation
     assert MEASUREMENTS["measurement_delay"] is MeasurementDelay
     md = CONTROLLERS.markdown()
-    assert "| `controller` | a controller (a nested table: its `kind` and parameters) | – | required |" in md
+    assert "| `controller` | a nested `controller` table (its `kind` and parameters) | – | required |" in md
     assert "### `input_delay`: InputDelay" in md and "### `saturation`: Saturation" in md
-    assert "| `plant` | a plant (a nested table" in PLANTS.markdown()
+    assert "| `plant` | a nested `plant` table" in PLANTS.markdown()
     # a nested component's manifest entry is a nested dict; a file's validated table is hashable and JSON-ready
     d = InputDelay(Saturation(HybridHysteresis(k1=1.0, k2=1.0, delta=0.3), limit=0.5), n=2)
     p = d.parameters()

@@ -8,7 +8,8 @@ with plain ``numba.njit`` wherever the block is used: the generic loop, the host
 loop, a :class:`~dqhybrid.control.Stepper`. :func:`kernel_table` memoises the
 functions per inner kernel table and sizes, so each is compiled once per process.
 A block's parameter vector is the inner component's followed by the block's own
-numbers (``prm[:npar]`` is the inner one's). See ``docs/architecture.md``.
+numbers (``prm[:npar]`` is the inner one's). See ``docs/conventions.md`` and
+``docs/architecture.md``.
 """
 
 from __future__ import annotations

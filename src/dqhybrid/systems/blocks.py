@@ -39,7 +39,8 @@ continuous-time loop.
 
 Hand-written; python-control's ``interconnect`` and HyEQ's zero-order-hold blocks
 compose systems in general, these wrap one slot of the fixed four-slot loop of
-:func:`~dqhybrid.systems.simulate`. See ``docs/architecture.md``.
+:func:`~dqhybrid.systems.simulate`. See ``docs/blocks.md``, ``docs/conventions.md`` and
+``docs/architecture.md``.
 """
 
 from __future__ import annotations
@@ -118,7 +119,7 @@ class ActuatorLag(Plant):
     >>> lag.n_state, lag.input_kind
     (14, 'body_twist')
     >>> x = lag.step(lag.check_state(np.eye(8)[0]), np.array([0, 0, 1.0, 0, 0, 0]), 0.5)
-    >>> round(float(x[10]), 12) == round(1 - np.exp(-1.0), 12)  # u_act = 1 - e^{-t/tau}
+    >>> bool(abs(x[10] - (1 - np.exp(-1.0))) < 1e-15)  # u_act = 1 - e^{-t/tau}
     True
     """
 
