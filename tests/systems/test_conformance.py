@@ -44,6 +44,8 @@ def _example(cls):
             kw[p.name] = (-1.0, 1.0, 2.5, 10.0)
         elif p.kind == "rows" and p.size == 8:  # unit dual quaternions, one per time
             kw[p.name] = tuple(tuple(A.normalize(np.arange(8.0) + k)) for k in range(4))
+        elif p.kind == "component":  # a block (dqhybrid.systems.blocks): around the first registered one
+            kw[p.name] = _example(p.choices[next(iter(p.choices))])
         else:
             pytest.skip(f"cannot build an example of {cls.__name__}: required {p.kind} parameter {p.name}")
     return cls(**kw)
