@@ -288,3 +288,17 @@ def test_blocks_are_declared_registered_and_documented():
     assert built.controller == HybridHysteresis(k1=1.0, k2=1.0, delta=0.3)
     with pytest.raises(ValueError, match="Expected a Registry as choices"):
         Param(name="inner", kind="component")
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_stepper_runs_a_block_law_and_returns_the_saved_runs_u_bit_for_bit(backend):
+    from dqhybrid.control import Stepper
+
+    law = InputDelay(Saturation(HybridHysteresis(k1=2.0, k2=2.0, delta=0.3), limit=0.5), n=3)
+    x0 = np.array([0.0, 0.6, 0.8, 0.0, 0.1, 0.2, -0.3, 0.4])
+    x0[4:] -= x0[:4] * (x0[:4] @ x0[4:])
+    sol = _run(RigidBodyKinematics(), law, "compiled", 1.0, EtaGaussian(0.2), x0)
+    stepper = Stepper(law, period=T, backend=backend)
+    assert stepper.backend == backend
+    u = np.array([stepper(k * T, np.asarray(sol.y)[k]).copy() for k in range(len(sol.u))])
+    np.testing.assert_array_equal(u, np.asarray(sol.u))

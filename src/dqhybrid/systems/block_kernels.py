@@ -134,8 +134,11 @@ def saturation_kernels(
                 for c in range(nu):
                     u[c] *= f
         else:
-            for c in range(nu):
-                u[c] = min(max(u[c], -limit), limit)
+            for c in range(nu):  # a NaN stays NaN, as numpy's minimum/maximum keep it
+                if u[c] > limit:
+                    u[c] = limit
+                elif u[c] < -limit:
+                    u[c] = -limit
 
     out: dict[str, Callable[..., Any]] = {"init": init, "update": update, "output": output}
     if lyap_k is not None:
