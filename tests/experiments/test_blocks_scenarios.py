@@ -68,6 +68,11 @@ def test_a_scenario_builds_the_nested_components():
         ("n = 2\n", "n = 2\ninitial = [1.0]\n", "controller.initial = [1.0]: expected to have 6 numbers"),
         ("tau = 0.2", "tau = 0.0", "plant.tau = 0.0: expected a number > 0"),
         ("limit = 0.5", "limit = 0.5, speed = 2", "controller.controller.speed = 2: expected one of the keys"),
+        (
+            'plant = {kind = "rigid_body"}',
+            'plant = {kind = "manipulator", robot = "franka_panda"}',
+            "plant.kind = 'actuator_lag': expected a block around a plant whose initial state is a pose",
+        ),
     ],
 )
 def test_a_bad_nested_table_names_its_key(old, new, message):

@@ -413,6 +413,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
         plant_obj = PLANTS.build(kind, pparams)
     except (TypeError, ValueError) as exc:  # a check across parameters of the plant
         _component_failure(ctx, "plant", {k: v for k, v in pl.items() if k not in state_keys}, exc)
+    if PLANTS[kind].state_kind is None and plant_obj.state_kind == "joints":  # a block around an arm
+        ctx.fail("plant.kind", kind, "a block around a plant whose initial state is a pose (not a joint state)")
     project = _checked(ctx, "plant.project_initial_pose", pl.get("project_initial_pose", False), "bool")
     tol = _checked(ctx, "plant.unit_tolerance", pl.get("unit_tolerance", DEFAULT_UNIT_TOLERANCE), "pos")
     pose = printed = None
