@@ -716,9 +716,13 @@ class Registry(Mapping[str, Any]):
 
 
 class ComponentTable(dict[str, Any]):
-    """A nested component's validated file table ``{"kind": ..., param: value, ...}`` (:meth:`Param.check_file_value`
-    of a ``"component"`` parameter): a dict, so it is JSON-ready in manifests, and hashable (by its sorted items),
-    so the scenario specs that hold it stay hashable. :meth:`Registry.build` builds the component from it."""
+    """A nested component's validated file table ``{"kind": ..., param: value, ...}``.
+
+    What :meth:`dqhybrid.params.Param.check_file_value` gives for a ``"component"`` parameter: a
+    dict, so it is JSON-ready in manifests, and hashable (by its sorted items), so the scenario
+    specs that hold it stay hashable. :meth:`dqhybrid.params.Registry.build` builds the component
+    from it.
+    """
 
     def __hash__(self) -> int:  # type: ignore[override]
         return hash(tuple(sorted(self.items())))

@@ -5,22 +5,18 @@ dataclass with declared parameters (:mod:`dqhybrid.params`; the wrapped
 component is a ``"component"`` parameter, a nested table in scenario files),
 registered in its registry, and it runs wherever the component it wraps runs:
 
-=========================  ==================  ==========================================================
-block                      wraps (registry)    what it adds
-=========================  ==================  ==========================================================
-:class:`ActuatorLag`       a plant (PLANTS)    a first-order lag ``u_act' = (u_cmd - u_act) / tau`` on
-                                               the plant's input; state ``[inner state, u_act]``
-:class:`InputDelay`        a controller        its output delayed by ``n`` samples; memory
-                           (CONTROLLERS)       ``[inner memory, u_{k-n}, ..., u_k]``
-:class:`Saturation`        a controller        its output saturated (norm or element-wise)
-:class:`MeasurementDelay`  a measurement       its measurement delayed by ``n`` samples; state
-                           model               ``[inner state, filled flag, y_{k-n}, ..., y_{k-1}]``
-                           (MEASUREMENTS)
-=========================  ==================  ==========================================================
+* :class:`ActuatorLag` wraps a plant (``PLANTS``): a first-order lag
+  ``u_act' = (u_cmd - u_act) / tau`` on its input; state ``[inner state, u_act]``.
+* :class:`InputDelay` wraps a controller (``CONTROLLERS``): its output delayed by ``n``
+  samples; memory ``[inner memory, u_{k-n}, ..., u_k]``.
+* :class:`Saturation` wraps a controller: its output saturated (norm or element-wise).
+* :class:`MeasurementDelay` wraps a measurement model (``MEASUREMENTS``): its measurement
+  delayed by ``n`` samples; state ``[inner state, filled flag, y_{k-n}, ..., y_{k-1}]``.
 
 **Backends.** The numpy methods call the inner component's numpy methods. The
 compiled kernels (the ABI of :mod:`dqhybrid.systems.compiled.generic`) are made
-by a kernel factory (:mod:`dqhybrid.systems.block_kernels`) that closes over the inner component's *compiled* kernels
+by a kernel factory (``dqhybrid.systems.block_kernels``) that closes over the
+inner component's *compiled* kernels
 (:func:`~dqhybrid.systems.compiled.generic.compile_kernel`, or the chain of a
 :class:`~dqhybrid.control.Sensors`), memoised per inner kernel table and sizes,
 so a block of a block compiles too. A block's parameter vector (``kernel_vector``)
