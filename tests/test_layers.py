@@ -24,6 +24,7 @@ RANKS = {
     "streams": 0,  # random streams: per-trial PCG64 and the counter-based stream
     "jit": 0,  # the compile helper of the per-element kernels (numba)
     "params": 0,  # parameter declarations and component registries
+    "plugins": 0,  # entry points of the group dqhybrid.plugins, loaded lazily by the registries; imports no dqhybrid
     "mechanics": 0,  # rigid-body facts: inertia tensors
     "testing": 0.5,  # may import algebra only (and the package root)
     "hybrid": 1,

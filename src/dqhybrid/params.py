@@ -514,6 +514,12 @@ def kernel_parameters(component: Any) -> NDArray[np.float64]:
     return np.array(vals, dtype=np.float64)
 
 
+def _qualified(obj: object) -> str:
+    """``module.QualName`` of a class or function, or of an instance's class."""
+    target = obj if hasattr(obj, "__qualname__") else type(obj)
+    return f"{getattr(target, '__module__', '?')}.{getattr(target, '__qualname__', repr(target))}"
+
+
 class Registry(Mapping[str, Any]):
     """Components of one sort (``"controller"``, ``"noise"``, ...) by their ``kind``.
 
@@ -521,6 +527,12 @@ class Registry(Mapping[str, Any]):
     ----------
     what : str
         The sort, as named in messages (``"controller"``).
+
+    Notes
+    -----
+    The plugins (:mod:`dqhybrid.plugins`) load the first time any registry is listed (iterated,
+    counted, shown) or asked for a name it does not have, never on a registration or a lookup of
+    a name it has.
 
     Examples
     --------
@@ -542,28 +554,69 @@ class Registry(Mapping[str, Any]):
     def __init__(self, what: str) -> None:
         self.what = what
         self._items: dict[str, Any] = {}
+        #: Who registered each name: ``"dqhybrid"`` (shipped), a plugin's label, or absent (other code).
+        self._origin: dict[str, str] = {}
+
+    def _all(self) -> dict[str, Any]:
+        """The registrations, once the plugins have loaded (the lazy hook: :func:`dqhybrid.plugins.load`)."""
+        from dqhybrid import plugins
+
+        plugins.load()
+        return self._items
 
     @overload
     def register(self, obj: _T, *, name: str | None = None) -> _T: ...
     @overload
     def register(self, obj: None = None, *, name: str | None = None) -> Callable[[_T], _T]: ...
     def register(self, obj: _T | None = None, *, name: str | None = None) -> _T | Callable[[_T], _T]:
-        """Register ``obj`` under ``name`` (default ``obj.kind``); usable as a decorator. Returns ``obj``."""
+        """Register ``obj`` under ``name`` (default ``obj.kind``); usable as a decorator. Returns ``obj``.
+
+        A name a plugin registers (:mod:`dqhybrid.plugins`) that dqhybrid ships, or another plugin
+        registered, is an error naming both; the plugin is left out.
+        """
 
         def deco(o: _T) -> _T:
+            from dqhybrid import plugins
+
             key = name if name is not None else getattr(o, "kind", None)
             if not isinstance(key, str) or not key:
                 raise TypeError(f"Expected a {self.what} with a kind (a non-empty str) or name=, got {o!r}")
+            module = str(getattr(o, "__module__", None) or "")
+            origin = "dqhybrid" if module.split(".")[0] == "dqhybrid" else plugins.current()
             if key in self._items and self._items[key] is not o:
-                prev = self._items[key]
-                if getattr(prev, "__qualname__", None) != getattr(o, "__qualname__", None) or getattr(
+                prev, prev_origin = self._items[key], self._origin.get(key)
+                if origin not in (None, "dqhybrid") and prev_origin != origin:
+                    owner = (
+                        "dqhybrid ships" if prev_origin == "dqhybrid" else f"{prev_origin or 'other code'} registered"
+                    )
+                    raise ValueError(
+                        f"{origin} registers a {self.what} named {key!r} ({_qualified(o)}), which {owner} "
+                        f"({_qualified(prev)}); a plugin's names must be new"
+                    )
+                if origin == "dqhybrid" and prev_origin is not None and prev_origin != "dqhybrid":  # plugin first
+                    plugins.forget(
+                        prev_origin,
+                        f"ValueError: its {self.what} named {key!r} ({_qualified(prev)}) is one dqhybrid ships "
+                        f"({_qualified(o)}); a plugin's names must be new",
+                    )
+                elif getattr(prev, "__qualname__", None) != getattr(o, "__qualname__", None) or getattr(
                     prev, "__module__", None
                 ) != getattr(o, "__module__", None):
                     raise ValueError(f"a {self.what} named {key!r} is already registered ({prev!r})")
             self._items[key] = o
+            if origin is None:
+                self._origin.pop(key, None)
+            else:
+                self._origin[key] = origin
+            if origin not in (None, "dqhybrid"):
+                plugins.note(self, key)
             return o
 
         return deco if obj is None else deco(obj)
+
+    def origin(self, name: str) -> str | None:
+        """Who registered ``name``: ``"dqhybrid"``, a plugin's :attr:`~dqhybrid.plugins.Plugin.label`, or ``None``."""
+        return self._origin.get(name)
 
     def sort(self, key: Callable[[str, Any], Any]) -> None:
         """Reorder the registrations by ``key(name, obj)`` (stable)."""
@@ -572,21 +625,27 @@ class Registry(Mapping[str, Any]):
     def unregister(self, name: str) -> None:
         """Remove a registration (tests register toy components and remove them again)."""
         self._items.pop(name, None)
+        self._origin.pop(name, None)
 
     def __getitem__(self, name: str) -> Any:
         try:
             return self._items[name]
         except (KeyError, TypeError):
-            raise KeyError(f"no {self.what} named {name!r}; expected one of {list(self._items)}") from None
+            pass
+        items = self._all()  # a name it does not have: the plugins may bring it
+        try:
+            return items[name]
+        except (KeyError, TypeError):
+            raise KeyError(f"no {self.what} named {name!r}; expected one of {list(items)}") from None
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._items)
+        return iter(self._all())
 
     def __len__(self) -> int:
-        return len(self._items)
+        return len(self._all())
 
     def __repr__(self) -> str:
-        return f"Registry({self.what!r}, {list(self._items)})"
+        return f"Registry({self.what!r}, {list(self._all())})"
 
     def schema(self, name: str) -> tuple[Param, ...]:
         """The declared parameters of the component ``name``."""
@@ -595,7 +654,7 @@ class Registry(Mapping[str, Any]):
     # ------------------------------------------------------------ files
     def check_kind(self, key: str, value: Any, fail: FileFail, allowed: Iterable[str] | None = None) -> str:
         """``value`` if it names a registered component (of ``allowed``, if given), else ``fail``."""
-        names = list(self._items) if allowed is None else list(allowed)
+        names = list(self._all()) if allowed is None else list(allowed)
         if not isinstance(value, str) or value not in names:
             fail(key, value, f"one of {names}")
         return value
@@ -659,7 +718,7 @@ class Registry(Mapping[str, Any]):
     def markdown(self) -> str:
         """One Markdown table of parameters per registered component (the docs' parameter tables)."""
         out = []
-        for name, cls in self._items.items():
+        for name, cls in self._all().items():
             doc = (getattr(cls, "__doc__", None) or "").strip().splitlines()
             out.append(f"### `{name}`: {getattr(cls, '__name__', name)}\n")
             if doc:
