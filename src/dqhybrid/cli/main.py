@@ -21,7 +21,7 @@ from typing import Any
 __all__ = ["main", "UsageError", "COMMANDS"]
 
 #: Sub-commands in the order ``--help`` lists them.
-COMMANDS = ("demo", "scenarios", "run", "reproduce", "report", "sweep", "bench")
+COMMANDS = ("demo", "scenarios", "run", "reproduce", "report", "sweep", "bench", "plugins")
 
 
 class UsageError(Exception):
@@ -59,6 +59,7 @@ def _notes_as_one_line(command: str) -> None:
     """Print the library's notices (e.g. "ran on numpy") as one line, not as a Python warning."""
     from dqhybrid.experiments.run import RunWarning
     from dqhybrid.mechanics import ImplausibleInertiaWarning
+    from dqhybrid.plugins import PluginWarning
     from dqhybrid.systems import CompiledBackendUnavailable, MissingFeedforwardWarning
 
     shown = warnings.showwarning
@@ -68,7 +69,7 @@ def _notes_as_one_line(command: str) -> None:
     ) -> None:
         if issubclass(category, CompiledBackendUnavailable):
             print(f"dqhybrid {command}: note: {str(message).removeprefix('simulate: ')}", file=sys.stderr)
-        elif issubclass(category, (RunWarning, ImplausibleInertiaWarning, MissingFeedforwardWarning)):
+        elif issubclass(category, (RunWarning, ImplausibleInertiaWarning, MissingFeedforwardWarning, PluginWarning)):
             print(f"dqhybrid {command}: warning: {str(message).removeprefix('simulate: ')}", file=sys.stderr)
         else:
             shown(message, category, filename, lineno, file, line)
