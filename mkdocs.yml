@@ -105,6 +105,7 @@ nav:
       - Conventions: conventions.md
       - Architecture: architecture.md
       - How to add a component: adding-a-component.py
+      - Writing a plugin: plugins.md
       - Components and their parameters: components.md
       - The dynamic level: dynamics.md
       - "A law on a robot: Stepper": realtime.md

@@ -22,6 +22,7 @@ PUBLIC_MODULES = (
     "dqhybrid.streams",
     "dqhybrid.jit",
     "dqhybrid.params",
+    "dqhybrid.plugins",
     "dqhybrid.mechanics",
     "dqhybrid.testing",
     "dqhybrid.hybrid",

@@ -18,10 +18,12 @@ registers is taken) is left out whole (what it had registered is removed again),
 :class:`PluginWarning` that names its distribution and entry point; the others load.
 :func:`plugins` says what loaded and what each registered (``dqhybrid plugins`` prints it).
 
-This module imports nothing of dqhybrid: the registries call :func:`load` and tell it what they
-register (:func:`note`), so the imports run one way, ``params`` -> ``plugins``.
+This module imports nothing of dqhybrid: the registries call :func:`load`, ask :func:`current`
+which plugin is loading and tell it what they register (:func:`note`; :func:`forget` when a
+shipped registration arrives after a plugin took its name), so the imports run one way,
+``params`` -> ``plugins``.
 
-See ``docs/plugins.md`` ("Writing a plugin") and ``docs/architecture.md``.
+See ``docs/plugins.md`` ("Writing a plugin"), ``docs/architecture.md`` and ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 if TYPE_CHECKING:
     import importlib.metadata
 
-__all__ = ["GROUP", "Plugin", "PluginWarning", "load", "plugins", "plugin_of", "current", "note", "forget"]
+__all__ = ["GROUP", "Plugin", "PluginWarning", "load", "plugins"]
 
 #: The entry-point group a plugin declares.
 GROUP = "dqhybrid.plugins"

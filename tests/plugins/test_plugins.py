@@ -12,6 +12,7 @@ process, on tiny plugins written into ``tmp_path``.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -247,3 +248,14 @@ def test_a_registry_loads_the_plugins_only_when_listed_or_missing_a_name(site):
         assert "plug_lazy" in sys.modules and "plug_lazy_law" in CONTROLLERS
     finally:
         CONTROLLERS.unregister("plug_lazy_law")
+
+
+def test_the_docs_page_shows_the_toy_package_as_it_is():
+    page = (HERE.parents[1] / "docs" / "plugins.md").read_text(encoding="utf-8")
+    blocks = dict(re.findall(r'^```\w+ title="([^"]+)"\n(.*?)^```$', page, flags=re.S | re.M))
+    files = sorted(
+        str(p.relative_to(TOY)) for p in TOY.rglob("*") if p.suffix in (".py", ".toml") and "__pycache__" not in p.parts
+    )
+    assert sorted(blocks) == files
+    for name, text in blocks.items():
+        assert text == (TOY / name).read_text(encoding="utf-8"), f"docs/plugins.md's {name} differs from the file"
