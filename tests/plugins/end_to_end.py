@@ -17,6 +17,7 @@ scenarios, out = Path(sys.argv[1]), Path(sys.argv[2])
 
 # --- lazily: importing dqhybrid and its registries loads no plugin, nor does a name they have
 import dqhybrid  # noqa: E402
+import dqhybrid.experiments.paper  # noqa: E402, F401 - lists EXPERIMENTS while it is imported: the plugins wait
 from dqhybrid import plugins  # noqa: E402
 from dqhybrid.control import CONTROLLERS  # noqa: E402
 
