@@ -32,10 +32,10 @@ import sys
 import threading
 import traceback
 import warnings
-from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import ModuleType
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 if TYPE_CHECKING:
     import importlib.metadata
@@ -118,10 +118,14 @@ def _distribution(ep: importlib.metadata.EntryPoint) -> str:
 
 
 def _one_line(exc: BaseException) -> str:
-    """``ValueError: ...`` on one line, with the place in the plugin's code it was raised."""
+    """``ValueError: ...`` on one line, with the place in the plugin's code it was raised (the innermost
+    frame outside dqhybrid and importlib: for a name a registry refuses, the plugin's registration)."""
     text = " ".join(str(exc).split()) or "(no message)"
     frames = traceback.extract_tb(exc.__traceback__)
-    where = f" (at {frames[-1].filename}:{frames[-1].lineno})" if frames else ""
+    here = str(Path(__file__).resolve().parent)
+    theirs = [f for f in frames if not f.filename.startswith(("<", here)) and "importlib" not in f.filename]
+    frame = theirs[-1] if theirs else frames[-1] if frames else None
+    where = f" (at {frame.filename}:{frame.lineno})" if frame is not None else ""
     return f"{type(exc).__name__}: {text}{where}"
 
 
@@ -167,18 +171,13 @@ def _importing_dqhybrid() -> bool:
     return False
 
 
-def load(entry_points: Callable[[], Any] | None = None) -> tuple[Plugin, ...]:
+def load() -> tuple[Plugin, ...]:
     """Load every entry point of :data:`GROUP` (the first call only); returns what each did.
 
     Called by every registry before it lists its names or reports a name missing; a call while
     the plugins load (a plugin's import lists a registry), or while a module of dqhybrid is being
-    imported, returns at once without loading. The entry points are
-    loaded in the order of their names, each at most once per process.
-
-    Parameters
-    ----------
-    entry_points : callable, optional
-        Replaces ``importlib.metadata.entry_points(group=GROUP)`` (tests).
+    imported, returns at once without loading. The entry points are loaded in the order of their
+    names, each at most once per process.
 
     Returns
     -------
@@ -192,7 +191,7 @@ def load(entry_points: Callable[[], Any] | None = None) -> tuple[Plugin, ...]:
         _done = True
         import importlib.metadata  # here, not at import: ``import dqhybrid`` reads no metadata
 
-        found = entry_points() if entry_points is not None else importlib.metadata.entry_points(group=GROUP)
+        found = importlib.metadata.entry_points(group=GROUP)
         seen: set[tuple[str, str]] = set()
         for ep in sorted(found, key=lambda e: (e.name, e.value)):
             if (ep.name, ep.value) in seen:  # the same distribution twice on sys.path

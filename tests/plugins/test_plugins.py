@@ -133,6 +133,7 @@ def test_a_plugins_name_that_dqhybrid_ships_is_an_error_naming_both(site):
     with pytest.warns(plugins.PluginWarning, match=r"plug-clash 0.1 .* named 'hybrid' \(plug_clash.Impostor\)") as w:
         (p,) = plugins.load()
     assert f"which dqhybrid ships ({shipped.__module__}.{shipped.__qualname__})" in str(w[0].message)
+    assert f"(at {site / 'plug_clash.py'}:7)" in str(w[0].message)  # the plugin's line, not the registry's
     assert not p.ok and CONTROLLERS["hybrid"] is shipped and CONTROLLERS.origin("hybrid") == "dqhybrid"
 
 
