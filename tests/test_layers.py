@@ -25,7 +25,7 @@ RANKS = {
     "jit": 0,  # the compile helper of the per-element kernels (numba)
     "params": 0,  # parameter declarations and component registries
     "mechanics": 0,  # rigid-body facts: inertia tensors
-    "testing": 0.5,  # may import algebra only (and the package root)
+    "testing": 2.5,  # public test helpers and the conformance checks: they drive systems.simulate and the kernels
     "hybrid": 1,
     "control": 2,
     "analysis": 2,
@@ -126,9 +126,6 @@ def violations(module: str, source: str, is_package: bool = False):
             if dst_layer != ROOT:
                 found.append(f"{module}:{line} (package root) imports {target}; the root imports no subpackage")
             continue
-        if src_layer == "testing" and dst_layer not in ("algebra", "testing", ROOT):
-            found.append(f"{module}:{line} imports {target}; dqhybrid.testing may import algebra only")
-            continue
         if rank_of(dst_layer) > src_rank:
             found.append(
                 f"{module}:{line} imports {target}: layer '{dst_layer}' (rank {rank_of(dst_layer)}) "
@@ -172,7 +169,7 @@ def test_imports_only_downward(path):
         ("dqhybrid.robots.x", "from dqhybrid import plots", "above 'robots'"),
         ("dqhybrid.experiments.x", "import matplotlib.pyplot as plt", "matplotlib below the plots layer"),
         ("dqhybrid.hybrid.x", "from matplotlib import pyplot", "matplotlib below the plots layer"),
-        ("dqhybrid.testing", "from dqhybrid.hybrid import solve", "may import algebra only"),
+        ("dqhybrid.testing", "from dqhybrid.robots import ROBOTS", "above 'testing'"),
         ("dqhybrid", "from dqhybrid.algebra import mul", "imports no subpackage"),
         ("dqhybrid", "from . import algebra", "imports no subpackage"),
         (
@@ -197,6 +194,7 @@ def test_checker_catches_violations(module, source, expected):
         ("dqhybrid.plots.x", "import matplotlib.pyplot as plt\nfrom dqhybrid.experiments import run"),
         ("dqhybrid.cli.x", "from dqhybrid.plots import figure\nfrom dqhybrid import __version__"),
         ("dqhybrid.testing", "from dqhybrid.algebra import from_rotation_translation"),
+        ("dqhybrid.testing", "from dqhybrid.systems.compiled.generic import compile_kernel"),
     ],
 )
 def test_checker_accepts_downward_imports(module, source):
