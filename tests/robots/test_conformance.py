@@ -29,7 +29,9 @@ from dqhybrid.robots import (
     inverse_kinematics,
     kuka_lwr4,
 )
+from dqhybrid.robots.plant import MANIPULATOR_INPUTS, ManipulatorKinematics
 from dqhybrid.robots.protocol import MANIPULATOR_ATTRIBUTES
+from dqhybrid.testing import check_plant
 
 BATCH_SHAPES = [(), (1,), (5,), (3, 1, 2)]
 FD_STEP = 1e-6
@@ -179,6 +181,21 @@ def _seed(name, check):
 @pytest.mark.parametrize("name", list(ROBOTS))
 def test_every_registered_robot_conforms(name, check):
     check(ROBOTS[name](), np.random.default_rng(_seed(name, check)))
+
+
+@pytest.mark.parametrize("input_kind", MANIPULATOR_INPUTS)
+@pytest.mark.parametrize("name", list(ROBOTS))
+def test_every_registered_robot_is_a_conforming_kinematic_plant(name, input_kind):
+    # dqhybrid.testing.check_plant: output = the pose error at moving references, batched = single steps,
+    # the joint-rate step is its flow to first order (numpy only: the kinematic arm has no compiled kernels)
+    plant = ManipulatorKinematics(name, input=input_kind)
+    rng = np.random.default_rng(_seed(name, check_plant))
+    assert check_plant(plant, rng=rng) == ["compiled kernels: none (numpy only)"]
+
+
+def test_the_robot_defined_here_is_a_conforming_kinematic_plant(test_robot_name):
+    plant = ManipulatorKinematics(test_robot_name)
+    assert check_plant(plant, rng=np.random.default_rng(3)) == ["compiled kernels: none (numpy only)"]
 
 
 @pytest.mark.parametrize("name", list(ROBOTS))

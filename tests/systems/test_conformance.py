@@ -1,52 +1,69 @@
 """One conformance suite over every registered controller, measurement model, plant and reference.
 
 A new component joins these checks by being registered (components registered by other tests
-are unregistered again, so this runs over the shipped ones plus whatever a user registered).
+are unregistered again, so this runs over the shipped ones, the robots' ones (imported here)
+plus whatever a user registered). The checks themselves are :mod:`dqhybrid.testing`'s
+``check_plant``, ``check_controller``, ``check_measurement`` and ``check_reference`` (a plugin
+author runs the same on a component); ``tests/test_conformance_planted.py`` shows each can fail.
+A test id names what does not apply to a component (``numpy-only``, ``hosted``) and the test
+asserts that exactly that was skipped.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
 import pytest
 
+import dqhybrid.robots  # noqa: F401 - the robots' plants and laws join the registries, so the suites cover them
 from dqhybrid import algebra as A
-from dqhybrid.control import CONTROLLERS, MEASUREMENTS, EtaGaussian, HybridHysteresis, HybridPoseWrench
+from dqhybrid.control import (
+    CONTROLLERS,
+    MEASUREMENTS,
+    OUTPUT_KINDS,
+    EtaGaussian,
+    HybridHysteresis,
+    HybridPoseWrench,
+    Sensors,
+    TwistGaussian,
+)
 from dqhybrid.hybrid import check_hybrid_arc
-from dqhybrid.params import REQUIRED, schema
-from dqhybrid.systems import PLANTS, REFERENCES, ConstantPose, RigidBodyDynamics, RigidBodyKinematics, simulate
-from dqhybrid.testing import random_unit_dual_quaternions
+from dqhybrid.systems import (
+    PLANTS,
+    REFERENCES,
+    ConstantPose,
+    RigidBodyDynamics,
+    RigidBodyKinematics,
+    ScrewMotion,
+    simulate,
+)
+from dqhybrid.testing import (
+    SUMMARY_FIELDS,
+    check_controller,
+    check_measurement,
+    check_plant,
+    check_reference,
+    example_component,
+    random_unit_dual_quaternions,
+)
 
 RNG = np.random.default_rng(17)
+NUMPY_ONLY = "compiled kernels: none (numpy only)"
+HOSTED = "compiled kernels: none (engine-stepped: the hosted functions are checked instead)"
 
 
 def _example(cls):
-    """An instance built from its declaration: required reals at a value inside their range."""
-    kw = {}
-    for p in schema(cls):
-        if p.default is not REQUIRED:
-            continue
-        if p.kind in ("real", "int"):
-            lo = p.gt if p.gt is not None else p.ge if p.ge is not None else 0.0
-            hi = p.lt if p.lt is not None else p.le if p.le is not None else lo + 2.0
-            v = lo + 0.3 * (hi - lo)
-            kw[p.name] = int(round(v)) if p.kind == "int" else v
-        elif p.kind == "choice":
-            kw[p.name] = next(iter(p.choices))
-        elif p.kind == "bool":
-            kw[p.name] = False
-        elif p.kind == "matrix":  # an inertia-like matrix: symmetric positive definite
-            kw[p.name] = np.diag(np.linspace(1.0, 1.5, p.size))
-        elif p.kind == "vector":
-            kw[p.name] = tuple(np.linspace(0.1, 0.6, p.size))
-        elif p.kind == "list":  # times
-            kw[p.name] = (-1.0, 1.0, 2.5, 10.0)
-        elif p.kind == "rows" and p.size == 8:  # unit dual quaternions, one per time
-            kw[p.name] = tuple(tuple(A.normalize(np.arange(8.0) + k)) for k in range(4))
-        else:
-            pytest.skip(f"cannot build an example of {cls.__name__}: required {p.kind} parameter {p.name}")
-    return cls(**kw)
+    """An instance built from its declaration (:func:`dqhybrid.testing.example_component`)."""
+    return example_component(cls)
+
+
+def _paths(cls) -> str:
+    """What a component's paths are, for its test id: compiled, hosted (an engine steps it) or numpy only."""
+    if cls.kernels:
+        return "compiled"
+    return "hosted-no-kernels" if callable(getattr(cls, "hosted", None)) else "numpy-only-no-kernels"
 
 
 BODY_TWIST_LAWS = sorted(k for k, c in CONTROLLERS.items() if c.output_kind == "body_twist")
@@ -76,13 +93,7 @@ def test_controller_runs_alike_on_every_backend_it_has(kind):
     x0 = random_unit_dual_quaternions(RNG, (5,))
     a = simulate(RigidBodyKinematics(), c, x0, 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2, backend="numpy")
     check_hybrid_arc(a[0].hybrid_arc(), a[0].hybrid_system())
-    if not c.kernels:
-        return
-    b = simulate(
-        RigidBodyKinematics(), c, x0, 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2, backend="compiled"
-    )
-    np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(b.memory, a.memory)
+    # numpy against compiled, at the identity and under moving references: test_controller_conforms
 
 
 WRENCH_LAWS = sorted(k for k, c in CONTROLLERS.items() if c.output_kind == "wrench")
@@ -106,10 +117,7 @@ def test_wrench_laws_shapes_jump_logic_and_backends(kind):
         np.testing.assert_array_equal(upd[outside], mem[outside])
     a = simulate(plant, c, x[0], 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2, backend="numpy")
     check_hybrid_arc(a[0].hybrid_arc(), a[0].hybrid_system())
-    if c.kernels:
-        b = simulate(plant, c, x[0], 0.5, period=0.01, measurement=EtaGaussian(0.2), seed=2, backend="compiled")
-        np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-12)
-        np.testing.assert_array_equal(b.memory, a.memory)
+    # numpy against compiled, at the identity and under moving references: test_controller_conforms
 
 
 @pytest.mark.parametrize("kind", sorted(MEASUREMENTS))
@@ -150,50 +158,144 @@ def test_measurement_shapes_draws_and_backends(kind):
         np.testing.assert_allclose(b.y, a.y, rtol=0, atol=1e-12)
 
 
+# --- plants ------------------------------------------------------------------------------
+
+
+def _plant_cases():
+    """Every registered plant with every input kind it takes, its id naming its paths."""
+    for kind, cls in PLANTS.items():
+        plant = _example(cls)
+        for input_kind in OUTPUT_KINDS:
+            try:
+                plant.with_input(input_kind)
+            except ValueError:
+                continue
+            yield pytest.param(kind, input_kind, id=f"{kind}-{input_kind}-{_paths(cls)}")
+
+
+@pytest.mark.parametrize("kind, input_kind", list(_plant_cases()))
+def test_plant_conforms(kind, input_kind):
+    # compiled (or hosted) output and step equal numpy's on random states, inputs and moving references;
+    # the step is its flow over a period (solve_ivp); distinct names for the state and output
+    cls = PLANTS[kind]
+    plant = _example(cls).with_input(input_kind)
+    skipped = check_plant(plant, rng=np.random.default_rng([ord(c) for c in kind + input_kind]))
+    assert skipped == {"compiled": [], "hosted-no-kernels": [HOSTED]}.get(_paths(cls), [NUMPY_ONLY])
+
+
 @pytest.mark.parametrize("kind", sorted(PLANTS))
-def test_plant_step_is_the_flow_over_a_short_period(kind):
+def test_plant_protocol_basics(kind):
     plant = _example(PLANTS[kind])
     n = plant.n_state
-    if plant.state_kind == "pose":
-        x = random_unit_dual_quaternions(RNG, ())
-    elif plant.state_kind == "pose_twist":  # a pose, then n - 8 velocities
-        x = np.concatenate([random_unit_dual_quaternions(RNG, ()), RNG.uniform(-1.0, 1.0, n - 8)])
-    else:
-        x = RNG.uniform(-1.0, 1.0, n)
-        lo, hi = (getattr(plant.model, f"{s}_joint_limits", None) for s in ("lower", "upper"))
-        if lo is not None:  # joints (the first n_joints) inside the robot's limits
-            k = len(lo)
-            with np.errstate(invalid="ignore"):  # a joint without limits: inf - inf
-                finite = np.isfinite(lo) & np.isfinite(hi)
-                mid = np.where(finite, 0.5 * (lo + hi), 0.0)
-                half = np.where(finite, np.minimum(0.4 * (hi - lo), 1.0), 1.0)
-            x[:k] = mid + half * x[:k]
-    x = plant.check_state(x)
-    u = 0.3 * RNG.standard_normal(plant.n_input)
-    errs = []
-    for T in (1e-3, 5e-4):
-        errs.append(np.max(np.abs((plant.step(x, u, T) - x) / T - plant.flow(0.0, x, u))))
-    assert errs[1] < 0.6 * errs[0] + 1e-12  # the step is the flow to first order (or exactly)
-    ref = ConstantPose().sample(0.0)
-    e = plant.output(x, ref)
-    assert e.shape == (plant.n_output,)
-    # the names results files give the state and output components: one distinct name each
-    for names, size in ((plant.state_names, n), (plant.output_names, plant.n_output)):
-        assert len(names) == len(set(names)) == size
-    np.testing.assert_allclose(e[:8], plant.pose(x), atol=1e-15)  # identity reference: the error is the pose
     assert plant.with_input(plant.input_kind).input_kind == plant.input_kind
     with pytest.raises(ValueError):
         plant.check_state(np.zeros(n + 1))
 
 
-@pytest.mark.parametrize("kind", sorted(REFERENCES))
-def test_reference_is_unit_and_consistent_with_its_twist(kind):
-    ref = _example(REFERENCES[kind])
-    h = 1e-6
-    for t in (0.0, 0.7, 2.3):
-        s = ref.sample(t)
-        assert s.x_d.shape == (8,) and s.xi_d.shape == (6,) and s.dxi_d.shape == (6,)
-        assert bool(A.is_unit(s.x_d))
-        dx = (ref.x_d(t + h) - ref.x_d(t - h)) / (2 * h)
-        np.testing.assert_allclose(dx, 0.5 * A.mul(s.x_d, A.from_vec6(s.xi_d)), atol=1e-7)
-        np.testing.assert_allclose((ref.xi_d(t + h) - ref.xi_d(t - h)) / (2 * h), s.dxi_d, atol=1e-5)
+# --- controllers -------------------------------------------------------------------------
+
+
+def _compiled_plant_for(controller):
+    """The first registered plant with compiled kernels that takes the controller's output, or None."""
+    for cls in PLANTS.values():
+        if cls.kernels:
+            try:
+                return _example(cls).with_input(controller.output_kind)
+            except ValueError:
+                continue
+    return None
+
+
+def _any_plant_for(controller):
+    for cls in PLANTS.values():
+        try:
+            return _example(cls).with_input(controller.output_kind)
+        except ValueError:
+            continue
+    raise AssertionError(f"no registered plant takes {controller.output_kind} inputs")
+
+
+def _tracking(controller, plant):
+    """The controller with the plant's model as its feed-forward parameters (mass, inertia), where it has them."""
+    model = {p: getattr(plant, p) for p in controller.feedforward_parameters if hasattr(plant, p)}
+    return dataclasses.replace(controller, **model) if model else controller
+
+
+def _controller_id(kind):
+    cls = CONTROLLERS[kind]
+    if not cls.kernels:
+        return f"{kind}-numpy-only-no-kernels"
+    return f"{kind}-compiled" if _compiled_plant_for(_example(cls)) else f"{kind}-no-compiled-plant-takes-it"
+
+
+LOOP_FIELDS = tuple(f for f in SUMMARY_FIELDS if f != "v_increases")  # v_increases: its own test below
+
+
+@pytest.mark.parametrize("kind", sorted(CONTROLLERS), ids=_controller_id)
+def test_controller_conforms(kind):
+    # compiled init, update and output equal numpy's element by element under moving references, and the
+    # numpy and compiled closed loops (identity, screw motion, waypoints; with and without noise) are one run
+    c = _example(CONTROLLERS[kind])
+    plant = _compiled_plant_for(c)
+    if not c.kernels or plant is None:
+        plant = _any_plant_for(c)  # numpy only: its closed loop under a moving reference is a hybrid arc
+        ref = ScrewMotion(twist=(0.2, 0.0, 0.3, 0.1, 0.0, 0.0))
+        x0 = plant.check_state(np.zeros(plant.n_state)) if plant.state_kind == "joints" else A.IDENTITY
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = simulate(plant, _tracking(c, plant), x0, 0.1, period=0.01, reference=ref, backend="numpy")
+        assert np.all(np.isfinite(sol.u))
+        check_hybrid_arc(sol.hybrid_arc(), sol.hybrid_system())
+        assert check_controller(c, plant) == ([NUMPY_ONLY] if not c.kernels else [])
+        return
+    assert check_controller(_tracking(c, plant), plant, summary_fields=LOOP_FIELDS) == []
+
+
+def _lyapunov_case(kind):
+    cls = CONTROLLERS[kind]
+    if cls.kernels and "lyapunov" in cls.kernels and not callable(getattr(cls, "lyapunov", None)):
+        reason = (
+            "numpy reports summary.v_increases = -1 (no Lyapunov monitor: the law has a compiled 'lyapunov' "
+            "kernel but no numpy lyapunov method), compiled counts them (0 here): a difference of 1 per trajectory"
+        )
+        return pytest.param(kind, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason))
+    return kind
+
+
+@pytest.mark.parametrize("kind", [_lyapunov_case(k) for k in sorted(CONTROLLERS) if CONTROLLERS[k].kernels])
+def test_controller_summaries_agree_on_lyapunov_increases(kind):
+    c = _example(CONTROLLERS[kind])
+    plant = _compiled_plant_for(c)
+    if plant is None:
+        pytest.skip(f"no registered plant with compiled kernels takes {c.output_kind}")
+    refs = [ConstantPose()]
+    check_controller(_tracking(c, plant), plant, references=refs, measurements=[EtaGaussian(0.05)])
+
+
+# --- measurement models --------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", sorted(MEASUREMENTS), ids=lambda k: f"{k}-{_paths(MEASUREMENTS[k])}")
+def test_measurement_conforms(kind):
+    # the compiled measure kernel equals numpy's measure on the same normals, its state carried alike
+    cls = MEASUREMENTS[kind]
+    assert check_measurement(_example(cls)) == ([] if cls.kernels else [NUMPY_ONLY])
+
+
+def test_a_chain_of_measurement_models_conforms():
+    assert check_measurement(Sensors(EtaGaussian(0.1), TwistGaussian(0.05, 0.02))) == []
+
+
+# --- references ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", sorted(REFERENCES), ids=lambda k: f"{k}-{_paths(REFERENCES[k])}")
+def test_reference_conforms(kind):
+    # unit, consistent with its twist and twist rate, arrays of times row for row, compiled sample = numpy's
+    cls = REFERENCES[kind]
+    assert check_reference(_example(cls)) == ([] if cls.kernels else [NUMPY_ONLY])
+
+
+def test_a_screw_motion_from_another_start_conforms():
+    start = tuple(float(v) for v in random_unit_dual_quaternions(np.random.default_rng(5), ()))
+    assert check_reference(ScrewMotion(twist=(-0.4, 0.3, 0.9, 0.2, -0.5, 0.1), start=start)) == []
