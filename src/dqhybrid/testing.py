@@ -433,8 +433,9 @@ def check_controller(
       ``output`` against ``output``, within ``atol`` (a kernel that drops the reference's
       feed-forward fails here);
     * in a closed loop with ``plant``: ``simulate(..., backend="numpy")`` against
-      ``backend="compiled"``, same seed, under each of ``references`` (default: the identity, a
-      :class:`~dqhybrid.systems.ScrewMotion` and :class:`~dqhybrid.systems.Waypoints`) and each of
+      ``backend="compiled"`` (``"hosted"`` for an engine-stepped plant), same seed, under each of
+      ``references`` (default: the identity, a :class:`~dqhybrid.systems.ScrewMotion` and
+      :class:`~dqhybrid.systems.Waypoints`) and each of
       ``measurements`` (default: none and :class:`~dqhybrid.control.EtaGaussian` ``0.05``): the
       saved ``x``, ``error``, ``y``, ``u`` and ``memory`` within ``loop_atol``, and the summaries'
       ``summary_fields`` (default :data:`SUMMARY_FIELDS`: switches, times, effort, Lyapunov
@@ -444,7 +445,8 @@ def check_controller(
     ----------
     controller : Controller
     plant : Plant
-        A plant with compiled kernels that takes (``with_input``) the controller's output kind.
+        A plant that takes (``with_input``) the controller's output kind, with compiled kernels
+        (the closed loop runs ``backend="compiled"``) or ``hosted()`` functions (``"hosted"``).
     x0 : array_like, optional
         ``(n, n_state)`` initial states (default: 3 of :func:`random_states`).
     horizon, period : float
@@ -491,7 +493,8 @@ def check_controller(
                 u = np.empty(n_u)
                 kernels["output"](t, y, m, r, prm, u)
                 _close(u, out, atol, f"{name}: compiled output vs numpy output at m = {m} {where}")
-    if plant.kernels is None:
+    backend = "compiled" if plant.kernels else "hosted" if callable(getattr(plant, "hosted", None)) else None
+    if backend is None:
         return skipped + [f"closed loop: the plant {type(plant).__name__} has no compiled kernels"]
     x0 = random_states(plant, rng, (3,)) if x0 is None else x0
     refs = _closed_loop_references(horizon) if references is None else references
@@ -502,17 +505,17 @@ def check_controller(
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", MissingFeedforwardWarning)
                 a = simulate(plant, controller, x0, horizon, backend="numpy", **run)
-                b = simulate(plant, controller, x0, horizon, backend="compiled", **run)
+                b = simulate(plant, controller, x0, horizon, backend=backend, **run)
             where = f"{name} on {type(plant).__name__} under {type(ref).__name__} with {type(model).__name__}"
             for field in ("x", "error", "y", "u", "memory"):
-                _close(getattr(b, field), getattr(a, field), loop_atol, f"{where}: compiled vs numpy Solution.{field}")
+                _close(getattr(b, field), getattr(a, field), loop_atol, f"{where}: {backend} vs numpy Solution.{field}")
             for field in SUMMARY_FIELDS if summary_fields is None else summary_fields:
                 va, vb = getattr(a.summary, field), getattr(b.summary, field)
                 if va is None or vb is None:
                     if not (va is None and vb is None):
                         raise AssertionError(f"{where}: summary.{field} is {va} (numpy) and {vb} (compiled)")
                     continue
-                _close(vb, va, loop_atol, f"{where}: compiled vs numpy summary.{field}")
+                _close(vb, va, loop_atol, f"{where}: {backend} vs numpy summary.{field}")
     return skipped
 
 
