@@ -10,6 +10,7 @@ the kernels), as in a component whose two definitions drifted apart.
 
 from __future__ import annotations
 
+import functools
 import inspect
 import textwrap
 from typing import Any
@@ -25,6 +26,7 @@ from dqhybrid.systems.compiled.generic import compile_kernel
 PLANTED_MODULE = "dqhybrid_planted_bug"  # not a shipped kernel module: compiled in memory, never cached on disk
 
 
+@functools.cache  # one rebuilt (and compiled) kernel per edit for the whole run
 def rebuilt_kernel(fn: Any, what: str, role: str, old: str, new: str) -> Any:
     """``fn`` rebuilt from its source with ``old`` (found exactly once) replaced by ``new``.
 
