@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from dqhybrid import testing as T
-from dqhybrid.control import EtaGaussian, HybridHysteresis
+from dqhybrid.control import EtaGaussian, HybridHysteresis, HybridPoseWrench, OrnsteinUhlenbeckEta
 from dqhybrid.systems import RigidBodyDynamics, RigidBodyKinematics, ScrewMotion
 from dqhybrid.systems.compiled.generic import compile_kernel
 
@@ -100,6 +100,22 @@ CASES = {
     # the hysteresis width read from k2's slot of the parameter vector
     "controller_update_index": _controller_case(
         _HYBRID, RigidBodyKinematics(), "update", "m[0], prm[2])", "m[0], prm[1])"
+    ),
+    # the initial memory with its sign flipped
+    "controller_init_sign": _controller_case(
+        _HYBRID, RigidBodyKinematics(), "init", "else sgn_bar(y[0])", "else -sgn_bar(y[0])"
+    ),
+    # a wrench law (with its model) whose output kernel drops the tracking feed-forward
+    "wrench_output_no_feedforward": _controller_case(
+        HybridPoseWrench(1.0, 1.0, 1.0, 1.0, 0.3, mass=2.0, inertia=np.diag([1.0, 1.2, 1.5])),
+        _body_dynamics(),
+        "output",
+        "        add_tracking_feedforward(",
+        "#       add_tracking_feedforward(",
+    ),
+    # coloured noise whose state forgets its past: a sign in the state's update
+    "measurement_state_sign": _measurement_case(
+        OrnsteinUhlenbeckEta(0.1, 0.05), "s[0] = a * s[0] +", "s[0] = a * s[0] -"
     ),
     # the noise on eta subtracted
     "measurement_sign": _measurement_case(EtaGaussian(0.1), "y[0] = e[0] + prm[0]", "y[0] = e[0] - prm[0]"),
