@@ -422,7 +422,7 @@ def check_controller(
     period: float = 0.01,
     seed: int = 11,
     atol: float = 1e-12,
-    loop_atol: float = 1e-9,
+    loop_atol: float = 1e-12,
     summary_fields: Sequence[str] | None = None,
 ) -> list[str]:
     r"""Check a controller: its compiled kernels equal its numpy methods, element by element and in a closed loop.
@@ -436,7 +436,7 @@ def check_controller(
       ``backend="compiled"`` (``"hosted"`` for an engine-stepped plant), same seed, under each of
       ``references`` (default: the identity, a :class:`~dqhybrid.systems.ScrewMotion` and
       :class:`~dqhybrid.systems.Waypoints`) and each of
-      ``measurements`` (default: none and :class:`~dqhybrid.control.EtaGaussian` ``0.05``): the
+      ``measurements`` (default: none and :class:`~dqhybrid.control.EtaGaussian` ``0.2``): the
       saved ``x``, ``error``, ``y``, ``u`` and ``memory`` within ``loop_atol``, and the summaries'
       ``summary_fields`` (default :data:`SUMMARY_FIELDS`: switches, times, effort, Lyapunov
       increases, ...) as well.
@@ -498,7 +498,7 @@ def check_controller(
         return skipped + [f"closed loop: the plant {type(plant).__name__} has no compiled kernels"]
     x0 = random_states(plant, rng, (3,)) if x0 is None else x0
     refs = _closed_loop_references(horizon) if references is None else references
-    meas = [NoNoise(), EtaGaussian(0.05)] if measurements is None else measurements
+    meas = [NoNoise(), EtaGaussian(0.2)] if measurements is None else measurements
     for ref in refs:
         for model in meas:
             run: dict[str, Any] = dict(period=period, measurement=model, reference=ref, seed=seed)
