@@ -30,6 +30,7 @@ from dqhybrid.control import (
     TwistGaussian,
 )
 from dqhybrid.hybrid import check_hybrid_arc
+from dqhybrid.params import Component, param
 from dqhybrid.systems import (
     PLANTS,
     REFERENCES,
@@ -299,3 +300,28 @@ def test_reference_conforms(kind):
 def test_a_screw_motion_from_another_start_conforms():
     start = tuple(float(v) for v in random_unit_dual_quaternions(np.random.default_rng(5), ()))
     assert check_reference(ScrewMotion(twist=(-0.4, 0.3, 0.9, 0.2, -0.5, 0.1), start=start)) == []
+
+
+# --- the checks' own input errors ----------------------------------------------------------
+
+
+def test_the_checks_name_what_they_cannot_use():
+    class OddState(RigidBodyKinematics):
+        state_kind = "quaternion_and_spin"
+
+    with pytest.raises(
+        ValueError, match=r"state_kind 'quaternion_and_spin'; expected 'pose', 'pose_twist' or 'joints'"
+    ):
+        check_plant(OddState())
+    assert check_plant(OddState(), states=random_unit_dual_quaternions(RNG, (3,))) == []  # its own states
+    with pytest.raises(TypeError, match="Expected rng to be a numpy.random.Generator or None, got int"):
+        check_measurement(EtaGaussian(0.1), rng=3)
+    with pytest.raises(ValueError, match="the rigid_body plant takes body_twist inputs, not wrench"):
+        check_controller(_example(CONTROLLERS["hybrid_wrench"]), RigidBodyKinematics())
+
+    @dataclasses.dataclass(frozen=True)
+    class NeedsRows(Component):
+        poses: tuple = param(kind="rows", size=3, doc="rows of 3")
+
+    with pytest.raises(ValueError, match=r"required parameter 'poses' is of kind 'rows'; expected real, int"):
+        example_component(NeedsRows)
