@@ -1,22 +1,20 @@
-"""Public test helpers: equality up to the double cover, seeded samplers, and the conformance checks.
+"""The conformance checks: one per protocol, for any component, shipped or a plugin's.
 
-* :func:`assert_dq_close`, :func:`random_unit_quaternions`, :func:`random_unit_dual_quaternions`:
-  the algebra's helpers (see ``docs/conventions.md``).
-* The **conformance checks**, one per protocol: :func:`check_plant`, :func:`check_controller`,
-  :func:`check_measurement` and :func:`check_reference`. Each takes one component (a plugin's
-  as well as a shipped one) and asserts that its paths agree: its compiled per-element kernels
-  equal its numpy methods to round-off on random valid inputs (and under a *moving* reference),
-  a plant's step is its flow over one period, a controller's numpy and compiled closed loops
-  are the same run. A disagreement raises ``AssertionError`` naming the component, the path and
-  the largest difference. Each returns the checks it could not run, with the reason
-  (``"compiled kernels: none (numpy only)"``); the suites of ``tests/`` run them over every
-  registered component, and ``tests/test_conformance_planted.py`` shows that each fails on a
-  component with a one-character bug in a kernel. :func:`random_states` and
-  :func:`example_component` give the valid states and the minimal instances the checks use.
+:func:`check_plant`, :func:`check_controller`, :func:`check_measurement` and
+:func:`check_reference` each take one component and assert that its paths agree: its compiled
+per-element kernels equal its numpy methods to round-off on random valid inputs (and under a
+*moving* reference), a plant's step is its flow over one period, a controller's numpy and
+compiled (or hosted) closed loops are the same run. A disagreement raises ``AssertionError``
+naming the component, the path and the largest difference. Each returns the checks it could
+not run, with the reason (``"compiled kernels: none (numpy only)"``). The suites of ``tests/``
+run them over every registered component, and ``tests/test_conformance_planted.py`` shows that
+each fails on a component with a one-character bug in a kernel. :func:`random_states` and
+:func:`example_component` give the valid states and the minimal instances the checks use.
 
 The checks compile the kernels as the compiled backend does
 (:func:`dqhybrid.systems.compiled.generic.compile_kernel`) and call them one element at a time
-with the kernel ABI of ``docs/architecture.md``.
+with the kernel ABI of ``docs/architecture.md``; they import ``dqhybrid.systems`` when called.
+See ``docs/conventions.md`` (array layouts, the pose error ``x_d^* x``).
 """
 
 from __future__ import annotations
@@ -31,11 +29,9 @@ from numpy.typing import NDArray
 from dqhybrid.algebra import IDENTITY, from_rotation_translation, from_vec6, is_unit, mul, normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.params import REQUIRED, kernel_parameters, schema
+from dqhybrid.testing.dualquat import random_unit_dual_quaternions
 
 __all__ = [
-    "assert_dq_close",
-    "random_unit_quaternions",
-    "random_unit_dual_quaternions",
     "random_states",
     "example_component",
     "check_plant",
@@ -44,57 +40,6 @@ __all__ = [
     "check_reference",
     "SUMMARY_FIELDS",
 ]
-
-
-def assert_dq_close(
-    actual: RealArrayLike,
-    desired: RealArrayLike,
-    *,
-    up_to_sign: bool = False,
-    atol: float = 1e-12,
-    rtol: float = 0.0,
-    err_msg: str = "",
-) -> None:
-    """Assert that dual quaternions ``(..., 8)`` are equal within ``atol + rtol |desired|``.
-
-    With ``up_to_sign=True`` each entry may equal ``desired`` or ``-desired``
-    (the same pose): the closer of the two is compared.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> x = random_unit_dual_quaternions(np.random.default_rng(0), (3,))
-    >>> assert_dq_close(-x, x, up_to_sign=True)  # -x is the same pose
-    """
-    a = np.asarray(actual, dtype=np.float64)
-    d = np.asarray(desired, dtype=np.float64)
-    a, d = np.broadcast_arrays(a, d)
-    if up_to_sign:
-        flip = np.sum((a - d) ** 2, -1, keepdims=True) > np.sum((a + d) ** 2, -1, keepdims=True)
-        d = np.where(flip, -d, d)
-    np.testing.assert_allclose(a, d, atol=atol, rtol=rtol, err_msg=err_msg)
-
-
-def random_unit_quaternions(rng: np.random.Generator, shape: int | tuple[int, ...] = ()) -> NDArray[np.float64]:
-    """Uniformly distributed unit quaternions ``shape + (4,)`` (both signs) from ``rng``."""
-    if not isinstance(rng, np.random.Generator):
-        raise TypeError(f"Expected rng to be a numpy.random.Generator, got {type(rng).__name__}")
-    shape = (shape,) if isinstance(shape, (int, np.integer)) else tuple(shape)
-    q = rng.standard_normal(shape + (4,))
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
-
-
-def random_unit_dual_quaternions(
-    rng: np.random.Generator, shape: int | tuple[int, ...] = (), *, translation_scale: float = 1.0
-) -> NDArray[np.float64]:
-    """Random unit dual quaternions ``shape + (8,)``: uniform rotation, Gaussian translation.
-
-    The translation (reference frame) has independent ``N(0, translation_scale^2)``
-    components.
-    """
-    r = random_unit_quaternions(rng, shape)
-    p = translation_scale * rng.standard_normal(r.shape[:-1] + (3,))
-    return from_rotation_translation(r, p)
 
 
 # --------------------------------------------------------------------------- building blocks
