@@ -1,4 +1,4 @@
-"""Public test helpers: equality up to the double cover, and seeded samplers.
+"""Equality of dual quaternions up to the double cover, and seeded samplers of unit (dual) quaternions.
 
 See ``docs/conventions.md``.
 """
