@@ -1,6 +1,6 @@
 r"""Figures of the experiments beyond the paper (the dynamic level, :mod:`dqhybrid.experiments.dynamics`).
 
-Registered in :data:`dqhybrid.plots.paper.FIGURES` like the paper's, so that
+Registered in :data:`dqhybrid.plots.figures.FIGURES` like the paper's, so that
 ``dqhybrid reproduce`` draws them: MST's ``h eta`` for the three laws, the
 spacecraft's attitude and position, the delta x noise map. See
 ``docs/dynamics.md`` and ``docs/conventions.md``.
@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from dqhybrid.plots.paper import LAW_COLORS, _new, _thin, register_figures
+from dqhybrid.plots.figures import register_figures
+from dqhybrid.plots.style import LAW_COLORS, _new, _thin
 
 if TYPE_CHECKING:
     from dqhybrid.experiments.paper import ExperimentResult

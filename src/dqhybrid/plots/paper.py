@@ -3,36 +3,56 @@ r"""The paper's figures (counterparts of Figs. 1-9), the trap figure and the sen
 Each ``fig*`` function takes an :class:`~dqhybrid.experiments.paper.ExperimentResult`
 (and optionally a ``fig``, a :class:`matplotlib.figure.Figure` to draw into)
 and returns ``(fig, artists)``; gains, widths and robots in titles and
-pictures come from the result's ``settings`` (its scenario files).
-:data:`FIGURES` holds each experiment's figures by the experiment's
-registered name (:func:`register_figures`, once per experiment);
-:func:`render_all` draws every figure of a reproduction and saves each as PNG
-and SVG; :func:`render_run` draws the figures of a single ``dqhybrid run``. Figures are built on
-:class:`matplotlib.figure.Figure` directly (no pyplot), so they run headless.
-Long series are thinned to at most ``MAX_POINTS`` points for drawing (the
-switching signals are drawn as steps at their switch instants, so no switch
-is lost). See ``docs/reproduction.md`` and ``docs/conventions.md``.
+pictures come from the result's ``settings`` (its scenario files). Each
+experiment's figures are registered here into
+:data:`dqhybrid.plots.figures.FIGURES` (:func:`~dqhybrid.plots.figures.register_figures`,
+once per experiment), drawn with the shared style of :mod:`dqhybrid.plots.style`.
+
+Importing this module registers every shipped section's figures: the paper's here, the
+others' by importing their modules (:mod:`~dqhybrid.plots.dynamics`,
+:mod:`~dqhybrid.plots.torque`, :mod:`~dqhybrid.plots.tracking`) at its end; they import
+only :mod:`~dqhybrid.plots.style` and :mod:`~dqhybrid.plots.figures`, never this module.
+For the callers of this module's former contents, it re-exports the registry and its render
+functions (:func:`~dqhybrid.plots.figures.render_all`, ...), the style's public names and
+the run's figures (:func:`~dqhybrid.plots.run.render_run`, ...). See
+``docs/reproduction.md`` and ``docs/conventions.md``.
 """
 
 from __future__ import annotations
 
-import warnings
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
-from dqhybrid.experiments.run import RunWarning
-from dqhybrid.params import Registry
+from dqhybrid.plots.figures import (
+    FIGURES,
+    FigureSet,
+    MeasuredFigure,
+    figure_captions,
+    n_figures,
+    register_figures,
+    render_all,
+    save_figure,
+)
+from dqhybrid.plots.run import RunFiguresWarning, drawable_samples, render_run
+from dqhybrid.plots.style import (
+    LAW_COLORS,
+    MAX_POINTS,
+    _legend_outside,
+    _new,
+    _pose_panels,
+    _switch_steps,
+    _thin,
+    robot_named,
+    switches_label,
+)
 
 if TYPE_CHECKING:
     from dqhybrid.experiments.paper import ExperimentResult
-    from dqhybrid.experiments.run import RunResult
-    from dqhybrid.robots import SerialManipulator
 
 __all__ = [
     "fig1",
@@ -46,121 +66,26 @@ __all__ = [
     "fig9",
     "fig_trap",
     "fig_sensitivity",
+    "ARM_ANIMATION_CAPTION",
+    # re-exported: the registry and its render functions (dqhybrid.plots.figures)
+    "FIGURES",
+    "FigureSet",
+    "MeasuredFigure",
+    "register_figures",
+    "figure_captions",
+    "n_figures",
+    "save_figure",
     "render_all",
+    # re-exported: a single run's figures (dqhybrid.plots.run)
     "render_run",
     "drawable_samples",
     "RunFiguresWarning",
-    "save_figure",
-    "FIGURES",
-    "FigureSet",
-    "register_figures",
-    "n_figures",
+    # re-exported: the shared style (dqhybrid.plots.style)
+    "MAX_POINTS",
+    "LAW_COLORS",
     "robot_named",
-    "figure_captions",
-    "ARM_ANIMATION_CAPTION",
     "switches_label",
 ]
-
-MAX_POINTS = 3000
-LAW_COLORS = {
-    "discontinuous": "tab:red",
-    "hybrid": "tab:blue",
-    "continuous": "tab:green",
-    "pseudoinverse": "tab:purple",
-}
-
-
-def robot_named(name: str) -> SerialManipulator:
-    """The model of the robot ``name`` (a scenario's ``plant.robot``): ``dqhybrid.robots.ROBOTS[name]()``.
-
-    Raises
-    ------
-    ValueError
-        If no robot of that name is registered.
-    """
-    from dqhybrid.robots import ROBOTS
-
-    if not isinstance(name, str) or name not in ROBOTS:
-        raise ValueError(f"Expected the name of a registered robot (one of {list(ROBOTS)}), got {name!r}")
-    return ROBOTS[name]()
-
-
-def _thin(t: Any, *ys: Any) -> tuple[Any, ...]:
-    n = len(t)
-    if n <= MAX_POINTS:
-        return (t,) + ys
-    idx = np.unique(np.linspace(0, n - 1, MAX_POINTS).astype(int))
-    return (t[idx],) + tuple(y[idx] for y in ys)
-
-
-def _switch_steps(t: Any, h: Any) -> tuple[Any, Any]:
-    """Step-plot points of a switching signal: every change kept, whatever the length."""
-    h = np.asarray(h)
-    change = np.nonzero(h[1:] != h[:-1])[0] + 1
-    idx = np.concatenate([[0], change, [len(h) - 1]])
-    return t[idx], h[idx]
-
-
-def switches_label(n: int) -> str:
-    """``"1 switch"``, ``"0 switches"``, ``"12 switches"``."""
-    n = int(n)
-    return f"{n} switch" if n == 1 else f"{n} switches"
-
-
-def _legend_outside(ax: Any, **kw: Any) -> Any:
-    """A legend to the right of ``ax``, off the data (constrained layout makes room for it)."""
-    return ax.legend(
-        loc="upper left",
-        bbox_to_anchor=(1.01, 1.0),
-        borderaxespad=0.0,
-        fontsize=kw.pop("fontsize", 8),
-        frameon=False,
-        **kw,
-    )
-
-
-def _new(
-    fig: Figure | None, nrows: int, ncols: int = 1, figsize: tuple[float, float] = (7.0, 6.0), **kw: Any
-) -> tuple[Figure, Any]:
-    fig = Figure(figsize=figsize, constrained_layout=True) if fig is None else fig
-    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
-    return fig, axes
-
-
-def _pose_panels(ser: dict[str, Any], fig: Figure | None, title: str) -> tuple[Figure, list[Any]]:
-    """eta (true, measured), mu, switching signal, body-frame translation of one run."""
-    fig, axes = _new(fig, 4, 1, figsize=(8.0, 8.0), sharex=True)
-    t = ser["t"]
-    arts = []
-    ax = axes[0, 0]
-    if "eta_measured" in ser:
-        tm, em = _thin(t[: len(ser["eta_measured"])], ser["eta_measured"])  # (K,) in a sampled run
-        arts += ax.plot(tm, em, color="0.75", lw=0.5, label="measured η")
-    tt, x = _thin(t, ser["x"])
-    arts += ax.plot(tt, x[:, 0], color="k", lw=1.2, label="η")
-    ax.set_ylabel("η")
-    ax.set_ylim(-1.6, 1.6)
-    _legend_outside(ax, fontsize=8)
-    ax.set_title(title)
-    ax = axes[1, 0]
-    for i, c in zip(range(1, 4), ("tab:red", "tab:green", "tab:blue")):
-        arts += ax.plot(tt, x[:, i], color=c, lw=1.0, label=f"μ{i}")
-    ax.set_ylabel("μ")
-    _legend_outside(ax, fontsize=8)
-    ax = axes[2, 0]
-    ts, hs = _switch_steps(t, ser["h"])
-    arts += ax.step(ts, hs, where="post", color="tab:purple", lw=0.8)
-    ax.set_ylabel("h / branch")
-    ax.set_ylim(-1.3, 1.3)
-    ax.text(0.01, 0.05, switches_label(ser["switches"][-1]), transform=ax.transAxes, fontsize=8)
-    ax = axes[3, 0]
-    tt, p = _thin(t, ser["translation_body"])
-    for i, c in zip(range(3), ("tab:red", "tab:green", "tab:blue")):
-        arts += ax.plot(tt, p[:, i], color=c, lw=1.0, label=f"p{'xyz'[i]}")
-    ax.set_ylabel("p (body frame)")
-    ax.set_xlabel("t (s)")
-    _legend_outside(ax, fontsize=8)
-    return fig, arts
 
 
 def fig1(res: ExperimentResult, fig: Figure | None = None, reading: str = "variance") -> tuple[Figure, list[Any]]:
@@ -497,97 +422,11 @@ def fig_sensitivity(res: ExperimentResult, fig: Figure | None = None) -> tuple[F
     return fig, arts
 
 
-@dataclass(frozen=True)
-class FigureSet:
-    """The figures of one experiment.
-
-    Attributes
-    ----------
-    experiment : str
-        The experiment's registered name (:data:`dqhybrid.experiments.paper.EXPERIMENTS`).
-    figures : tuple of (str, callable)
-        ``(file stem, draw)``; ``draw(result, fig=None) -> (fig, artists)``.
-    animate : callable or None
-        ``animate(result, out_dir) -> list of paths``: animations of its runs (full runs only).
-    captions : dict of str -> str
-        One line per figure stem saying what to see in it (shown under the figure in the report).
-    animation_caption : str
-        The caption of each animation; ``{law}`` is replaced by the run's name (the GIF's stem
-        after ``EXPERIMENT_``).
-    """
-
-    experiment: str
-    figures: tuple[tuple[str, Callable[..., tuple[Figure, Any]]], ...]
-    animate: Callable[[ExperimentResult, Path], list[Path]] | None = None
-    captions: Mapping[str, str] = field(default_factory=dict)
-    animation_caption: str = ""
-
-    def caption(self, path: str | Path) -> str:
-        """The caption of one of its files (``stem.png``, ``stem.svg`` or an animation's ``.gif``); ``""`` if none."""
-        p = Path(path)
-        if p.suffix == ".gif":
-            law = p.stem.removeprefix(f"{self.experiment}_")
-            return self.animation_caption.format(law=law) if self.animation_caption else ""
-        return self.captions.get(p.stem, "")
-
-
-#: The figures of each experiment, by the experiment's registered name.
-FIGURES = Registry("figure set")
-
 #: The caption of an animation of a manipulator run (:func:`_animate`).
 ARM_ANIMATION_CAPTION = (
     "The {law} run, animated: the arm (grey), its end-effector frame (solid) and the desired "
     "frame (dashed); watch whether the end effector turns a full turn on the way or holds still."
 )
-
-
-def register_figures(
-    experiment: str,
-    *figures: tuple[str, Callable[..., tuple[Figure, Any]]] | tuple[str, Callable[..., tuple[Figure, Any]], str],
-    animate: Callable[[ExperimentResult, Path], list[Path]] | None = None,
-    animation_caption: str = "",
-) -> FigureSet:
-    """Register the figures of ``experiment`` once: ``(stem, draw[, caption])``, and an optional ``animate``.
-
-    ``caption`` is one line saying what to see in the figure; the report shows it under the
-    figure. ``animation_caption`` is the caption of every animation ``animate`` writes
-    (``{law}``: the run's name). Returns the :class:`FigureSet`; ``FIGURES.unregister(experiment)``
-    removes it.
-
-    Examples
-    --------
-    >>> fs = register_figures("demo", ("demo_eta", lambda res, fig=None: (fig, []), "eta goes to 1."))
-    >>> [stem for stem, _ in FIGURES["demo"].figures], FIGURES["demo"].caption("figures/demo_eta.png")
-    (['demo_eta'], 'eta goes to 1.')
-    >>> FIGURES.unregister("demo")
-    """
-    for f in figures:
-        if not (
-            isinstance(f, tuple)
-            and len(f) in (2, 3)
-            and isinstance(f[0], str)
-            and callable(f[1])
-            and (len(f) == 2 or isinstance(f[2], str))
-        ):
-            raise TypeError(f"Expected (file stem, draw function) pairs or (stem, draw, caption), got {f!r}")
-    captions = {f[0]: f[2] for f in figures if len(f) == 3}
-    pairs = tuple((f[0], f[1]) for f in figures)
-    return FIGURES.register(FigureSet(experiment, pairs, animate, captions, animation_caption), name=experiment)
-
-
-def figure_captions(figures: Mapping[str, Iterable[str]]) -> dict[str, str]:
-    """``{file: caption}`` of the files :func:`render_all` returned (``{experiment: [files]}``)."""
-    out = {}
-    for name, files in figures.items():
-        fs = FIGURES.get(name)
-        for f in files:
-            out[f] = fs.caption(f) if fs is not None else ""
-    return out
-
-
-def n_figures(names: Iterable[str]) -> int:
-    """How many figures :func:`render_all` draws at most for the experiments ``names`` (progress bars)."""
-    return sum(len(FIGURES[n].figures) for n in names if n in FIGURES)
 
 
 def _animate(res: ExperimentResult, out_dir: str | Path, skip: Iterable[str] = ()) -> list[Path]:
@@ -640,7 +479,7 @@ register_figures(
     ),
     (
         "sensitivity_exp1",
-        fig_sensitivity,
+        MeasuredFigure("sensitivity", fig_sensitivity),
         "Against the sample period T (log axes): switch counts of each law (top) and the delay noise adds to its "
         "convergence (bottom, 0 = none); the gap between the red and blue curves is the chattering.",
     ),
@@ -655,7 +494,7 @@ register_figures(
     ),
     (
         "sensitivity_exp2",
-        fig_sensitivity,
+        MeasuredFigure("sensitivity", fig_sensitivity),
         "Switches and convergence delay against the sample period T for experiment 2's initial pose.",
     ),
 )
@@ -669,7 +508,7 @@ register_figures(
     ),
     (
         "sensitivity_exp3",
-        fig_sensitivity,
+        MeasuredFigure("sensitivity", fig_sensitivity),
         "Switches and convergence delay against the sample period T for the hybrid law of experiment 3.",
     ),
 )
@@ -716,7 +555,7 @@ register_figures(
     ),
     (
         "sensitivity_exp6",
-        fig_sensitivity,
+        MeasuredFigure("sensitivity", fig_sensitivity),
         "Switches and convergence delay of the manipulator runs against the sample period T.",
     ),
     animate=_animate,
@@ -733,157 +572,7 @@ register_figures(
 )
 
 
-def save_figure(
-    fig: Figure, out_dir: str | Path, stem: str, formats: Sequence[str] = ("png", "svg"), dpi: float = 110
-) -> list[Path]:
-    """Save ``fig`` as ``out_dir/stem.<fmt>`` for each format; returns the paths."""
-    out_dir = Path(out_dir)
-    paths = []
-    for fmt in formats:
-        p = out_dir / f"{stem}.{fmt}"
-        fig.savefig(p, dpi=dpi)
-        paths.append(p)
-    return paths
-
-
-def render_all(
-    results: Mapping[str, ExperimentResult],
-    out_dir: str | Path,
-    *,
-    animations: bool = False,
-    root: str | Path | None = None,
-    on_figure: Callable[[], object] | None = None,
-    formats: Sequence[str] = ("png", "svg"),
-) -> dict[str, list[str]]:
-    """Draw and save every figure of a reproduction.
-
-    Returns ``{experiment: [paths relative to root]}`` (``root`` defaults to
-    ``out_dir``'s parent). Experiments whose status is not "ok" (or whose
-    series a figure needs are missing) get no figure.
-    """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    root = out_dir.parent if root is None else Path(root)
-    made = {}
-    for name, res in results.items():
-        paths = []
-        figure_set = FIGURES.get(name)
-        for stem, fn in figure_set.figures if figure_set is not None else ():
-            if not res.series and not res.measured.get("sensitivity"):
-                continue
-            if fn is not fig_sensitivity and not res.series:
-                continue
-            try:
-                fig, _ = fn(res)
-            except KeyError:
-                if res.status == "ok":  # a complete experiment lacks what its figure reads: a bug, not a gap
-                    raise
-                continue  # a series this figure needs was not produced (partial experiment)
-            paths += save_figure(fig, out_dir, stem, formats)
-            if on_figure:
-                on_figure()
-        if animations and figure_set is not None and figure_set.animate is not None and res.series:
-            paths += figure_set.animate(res, out_dir)
-        made[name] = [str(p.relative_to(root)) for p in paths]
-    return made
-
-
-class RunFiguresWarning(RunWarning):
-    """A run's figures stop before its end (it diverged) or were not drawn at all; the message says why."""
-
-
-def drawable_samples(x: NDArray[np.float64]) -> int:
-    """How many leading samples of the pose errors ``x (K + 1, 8)`` can be drawn.
-
-    A sample can be drawn while every component is finite and the pose is still a unit dual
-    quaternion (within ``1e-6``, the algebra's tolerance): a run that diverged leaves the unit
-    dual quaternions (huge but finite values) before its arithmetic overflows.
-    """
-    from dqhybrid.algebra._validation import UNIT_ATOL, unit_violation
-
-    x = np.asarray(x, dtype=np.float64)
-    with np.errstate(over="ignore", invalid="ignore"):
-        ok = np.all(np.isfinite(x), axis=-1)
-        ok[ok] = unit_violation(x[ok]) <= UNIT_ATOL
-    bad = np.flatnonzero(~ok)
-    return int(bad[0]) if bad.size else len(x)
-
-
-def _mark_end(fig: Figure, t_end: float, why: str) -> None:
-    """A dashed vertical line at ``t_end`` on every axes of ``fig``, and why the curves stop there."""
-    axes = [ax for ax in fig.axes if ax.name == "rectilinear"]
-    for ax in axes:
-        ax.axvline(t_end, color="tab:red", linestyle="--", linewidth=1.0)
-    if axes:
-        axes[0].text(0.99, 0.04, why, transform=axes[0].transAxes, ha="right", va="bottom", fontsize=8, color="tab:red")
-
-
-def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
-    """Figures of one ``dqhybrid run``: pose panels (eta, mu, switching, translation) as PNG and SVG.
-
-    A run that diverged or ended early is drawn up to its last drawable sample
-    (:func:`drawable_samples`), the end marked by a dashed red line and its cause, and a
-    :class:`RunFiguresWarning` says so when it diverged; where not even two samples can be drawn,
-    no figure is made and the warning says why.
-    """
-    from dqhybrid.algebra import translation
-
-    a = result.arrays
-    n = drawable_samples(a["x_e"])
-    cause = str(result.info.get("termination", result.metrics.get("termination", "T_END")))
-    t = np.asarray(a["t"])
-    if n < 2:
-        warnings.warn(
-            f"{result.scenario.name}: no figures: the pose error is not a finite unit dual quaternion "
-            f"from t = {float(t[n]) if n < len(t) else float('nan'):g} s on (the run diverged)",
-            RunFiguresWarning,
-            stacklevel=2,
-        )
-        return []
-    why = ""
-    if n < len(t):
-        why = f"the run diverged at t = {float(t[n]):.4g} s: drawn up to t = {float(t[n - 1]):.4g} s"
-        warnings.warn(
-            f"{result.scenario.name}: figures drawn up to t = {float(t[n - 1]):.4g} s: from t = {float(t[n]):.4g} s "
-            "on the pose error is not a finite unit dual quaternion (the run diverged)",
-            RunFiguresWarning,
-            stacklevel=2,
-        )
-    elif cause != "T_END":
-        why = f"the run ended early at t = {float(t[-1]):.4g} s ({cause})"
-    ser = {  # the pose panels' series: "x" is the pose error (the run's x_e)
-        "t": t[:n],
-        "x": a["x_e"][:n],
-        "h": a["h"][:n],
-        "switches": a["switches"][:n],
-        "eta_measured": a["eta_measured"][: n - 1] if n < len(t) else a["eta_measured"],
-        "translation_body": translation(a["x_e"][:n], frame="body"),
-    }
-    fig, _ = _pose_panels(ser, None, f"{result.scenario.name}: {result.scenario.controller.kind} law")
-    if why:
-        _mark_end(fig, float(t[n - 1]), why)
-    paths = save_figure(fig, fig_dir, "pose")
-    if "theta" in a:
-        from dqhybrid.plots.manipulator import plot_manipulator_snapshots
-
-        theta = np.asarray(a["theta"])[:n]
-        finite = np.all(np.isfinite(theta), axis=-1)
-        m = n if finite.all() else int(np.argmin(finite))  # joints drawn up to the first non-finite one
-        if m >= 1:
-            x_d = a.get("x_d")
-            if x_d is not None and np.ndim(x_d) == 2:
-                x_d = np.asarray(x_d)[:m]
-            fig = Figure(figsize=(5, 5), constrained_layout=True)
-            ax = fig.add_subplot(1, 1, 1, projection="3d")
-            plot_manipulator_snapshots(
-                robot_named(cast(str, result.scenario.plant.robot)), theta[:m], ax=ax, desired_pose=x_d
-            )
-            if why:
-                ax.set_title(why, fontsize=8, color="tab:red")
-            paths += save_figure(fig, fig_dir, "snapshots")
-    return paths
-
-
+# The other sections' figures register themselves on import; each imports only style and figures.
 from dqhybrid.plots import dynamics as _dynamics  # noqa: E402,F401 - registers the figures beyond the paper
 from dqhybrid.plots import torque as _torque  # noqa: E402,F401 - registers the torque-level figures
 from dqhybrid.plots import tracking as _tracking  # noqa: E402,F401 - registers the tracking figures

@@ -1,6 +1,6 @@
 r"""Figures of the torque-level experiments (:mod:`dqhybrid.experiments.torque`).
 
-Registered in :data:`dqhybrid.plots.paper.FIGURES` like the paper's. Each run's
+Registered in :data:`dqhybrid.plots.figures.FIGURES` like the paper's. Each run's
 series (``t``, ``eta``, ``h``, ``lyapunov``, ``ee_rotation``, ``tau``, ``t_tau``,
 ``state``, ``x_d``) is keyed ``"<structure>.<law>"`` (``ct``: computed torque,
 ``tsid``: task-space inverse dynamics); the figures are
@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from dqhybrid.plots.paper import LAW_COLORS, _new, register_figures
+from dqhybrid.plots.figures import register_figures
+from dqhybrid.plots.style import LAW_COLORS, _new
 
 if TYPE_CHECKING:
     from dqhybrid.experiments.paper import ExperimentResult

@@ -1,6 +1,6 @@
 r"""Figures of the tracking experiments beyond the paper (:mod:`dqhybrid.experiments.tracking`).
 
-Registered in :data:`dqhybrid.plots.paper.FIGURES` like the paper's: the error's
+Registered in :data:`dqhybrid.plots.figures.FIGURES` like the paper's: the error's
 ``eta_e`` and the memory ``h`` of one seed for each law and gain reading, and the
 rotation error. See ``docs/reproduction.md`` and ``docs/conventions.md``.
 """
@@ -11,7 +11,8 @@ from typing import TYPE_CHECKING, Any
 
 from matplotlib.figure import Figure
 
-from dqhybrid.plots.paper import LAW_COLORS, _new, register_figures
+from dqhybrid.plots.figures import register_figures
+from dqhybrid.plots.style import LAW_COLORS, _new, robot_named
 
 if TYPE_CHECKING:
     from dqhybrid.experiments.paper import ExperimentResult
@@ -165,7 +166,6 @@ def _animate_waypoints(res: ExperimentResult, out_dir: Any) -> list[Any]:
     from pathlib import Path
 
     from dqhybrid.plots.manipulator import animate_manipulator
-    from dqhybrid.plots.paper import robot_named
 
     ser = res.series.get("hybrid")
     if ser is None or "theta" not in ser:
