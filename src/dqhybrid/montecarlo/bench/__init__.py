@@ -17,35 +17,28 @@ and the shared code: :mod:`~dqhybrid.montecarlo.bench.common` (:data:`SIZES`, th
 repeats, :func:`machine`) and :mod:`~dqhybrid.montecarlo.bench.suite` (:func:`run_bench`, every
 block in one run, and :func:`format_table`, its report). Other processes may load the machine:
 each compiled measurement is repeated (best kept, every run in the JSON) and the load average
-is reported. No plotting here. Every name below is importable from this package, as from the
-single module it was. See ``docs/conventions.md``.
+is reported. No plotting here. Every name of the single module this package was is importable
+from it (re-exported by name, ``import x as x``: the package has no ``__all__``, since it is not part
+of the documented API, ``docs/_hooks/api_names.py``). See ``docs/conventions.md``.
 """
 
-from dqhybrid.montecarlo.bench.common import _REPEATS as _REPEATS  # the timed runs of each compiled measurement
-from dqhybrid.montecarlo.bench.common import SIZES, machine
-from dqhybrid.montecarlo.bench.dynamics import DYNAMICS, format_dynamics_table, run_dynamics_bench
-from dqhybrid.montecarlo.bench.kinematic import run_kinematic_bench
-from dqhybrid.montecarlo.bench.stepper import STEPPER_CASES, format_stepper_table, run_stepper_bench
-from dqhybrid.montecarlo.bench.suite import format_table, run_bench
-from dqhybrid.montecarlo.bench.sweep import SWEEP_FILES, format_sweep_table, run_sweep_bench
-from dqhybrid.montecarlo.bench.torque import TORQUE_PARTS, format_torque_table, run_torque_bench
-
-__all__ = [
-    "machine",
-    "run_bench",
-    "run_kinematic_bench",
-    "run_dynamics_bench",
-    "run_sweep_bench",
-    "format_table",
-    "format_dynamics_table",
-    "format_sweep_table",
-    "run_torque_bench",
-    "format_torque_table",
-    "run_stepper_bench",
-    "format_stepper_table",
-    "STEPPER_CASES",
-    "TORQUE_PARTS",
-    "SIZES",
-    "DYNAMICS",
-    "SWEEP_FILES",
-]
+from dqhybrid.montecarlo.bench.common import _REPEATS as _REPEATS
+from dqhybrid.montecarlo.bench.common import SIZES as SIZES
+from dqhybrid.montecarlo.bench.common import machine as machine
+from dqhybrid.montecarlo.bench.dynamics import DYNAMICS as DYNAMICS
+from dqhybrid.montecarlo.bench.dynamics import format_dynamics_table as format_dynamics_table
+from dqhybrid.montecarlo.bench.dynamics import run_dynamics_bench as run_dynamics_bench
+from dqhybrid.montecarlo.bench.kinematic import (
+    run_kinematic_bench as run_kinematic_bench,
+)
+from dqhybrid.montecarlo.bench.stepper import STEPPER_CASES as STEPPER_CASES
+from dqhybrid.montecarlo.bench.stepper import format_stepper_table as format_stepper_table
+from dqhybrid.montecarlo.bench.stepper import run_stepper_bench as run_stepper_bench
+from dqhybrid.montecarlo.bench.suite import format_table as format_table
+from dqhybrid.montecarlo.bench.suite import run_bench as run_bench
+from dqhybrid.montecarlo.bench.sweep import SWEEP_FILES as SWEEP_FILES
+from dqhybrid.montecarlo.bench.sweep import format_sweep_table as format_sweep_table
+from dqhybrid.montecarlo.bench.sweep import run_sweep_bench as run_sweep_bench
+from dqhybrid.montecarlo.bench.torque import TORQUE_PARTS as TORQUE_PARTS
+from dqhybrid.montecarlo.bench.torque import format_torque_table as format_torque_table
+from dqhybrid.montecarlo.bench.torque import run_torque_bench as run_torque_bench
