@@ -66,7 +66,7 @@ import re
 import subprocess
 import sys
 import warnings
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -76,10 +76,12 @@ from numpy.typing import NDArray
 
 from dqhybrid.experiments.output import write_json
 from dqhybrid.experiments.scenario import Scenario, ScenarioError
+from dqhybrid.robots.plant import JointLimitWarning  # re-exported: a plant's warning, given with the run's name
+from dqhybrid.systems import PLANTS
+from dqhybrid.systems.plant import RunWarning  # re-exported: the plants may warn one
 
 if TYPE_CHECKING:
     from dqhybrid.control import Controller, MeasurementModel
-    from dqhybrid.robots import ManipulatorKinematics
     from dqhybrid.systems import Plant, Reference, Solution
 
 __all__ = [
@@ -105,16 +107,8 @@ class MissingComponentError(RuntimeError):
     """A part of the library a scenario needs is not available in this build."""
 
 
-class RunWarning(UserWarning):
-    """Something about a run its user should know (the CLI prints it as one line)."""
-
-
 class AliasedRunWarning(RunWarning):
     """A sampled run turned the plant by more than :data:`MAX_TURN_PER_SAMPLE` within one sample."""
-
-
-class JointLimitWarning(RunWarning):
-    """A manipulator's joints left the robot's position limits (``clamp_joints`` holds them within)."""
 
 
 #: A sampled run whose plant turns by more than this (rad, about 29 degrees) between two samples is
@@ -182,49 +176,17 @@ def initial_state(
 ) -> tuple[NDArray[np.float64], dict[str, Any]]:
     """The plant's initial state of a scenario, and facts about how it was found.
 
-    A pose plant starts at ``plant.initial_pose``. A joint plant starts at
-    ``plant.initial_joints``, at joints drawn uniformly in ``[-pi, pi)`` from
-    the seed (``"random"``), or at joints reaching ``plant.initial_pose`` by
-    :func:`dqhybrid.robots.inverse_kinematics`; both draw from
-    ``SeedSequence(seed, spawn_key=(2**31,))``, a stream apart from the noise.
+    The plant builds it from the start keys of its scenario schema
+    (:meth:`Plant.start_state <dqhybrid.systems.Plant.start_state>`: a body from its pose, an
+    arm from its joints, joints drawn at random or reached by inverse kinematics), drawing,
+    where it draws, from ``SeedSequence(seed, spawn_key=(2**31,))``, a stream apart from the noise.
+    A start the plant refuses is a :class:`ScenarioError`.
     """
-    p = scn.plant
-    if plant.state_kind == "pose":
-        return np.array(p.initial_pose), {}
-    if plant.state_kind == "pose_twist":
-        twist = p.initial_twist if p.initial_twist is not None else (0.0,) * (plant.n_state - 8)
-        return np.concatenate([np.array(p.initial_pose), np.array(twist)]), {}
-    from dqhybrid.robots import inverse_kinematics
-
     setup_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2**31,)))
-    arm = cast("ManipulatorKinematics", plant)  # the plant of a joint state
-    # a torque-level arm (ManipulatorDynamics) starts at rest at the joints: its state is [q, q_dot]
-    from_joints = getattr(plant, "from_joints", None)
-    info: dict[str, Any] = {}
-    if isinstance(p.initial_joints, tuple):
-        theta = np.array(p.initial_joints)
-    elif p.initial_joints == "random":
-        if from_joints is None:
-            n = plant.n_state
-            lo = np.asarray(getattr(arm, "lower_joint_limits", np.full(n, -np.inf)), dtype=np.float64)
-            hi = np.asarray(getattr(arm, "upper_joint_limits", np.full(n, np.inf)), dtype=np.float64)
-            if np.all(np.isinf(lo)) and np.all(np.isinf(hi)):  # no limits: [-pi, pi) (the paper's experiment 5)
-                theta = setup_rng.uniform(-np.pi, np.pi, plant.n_state)
-            else:  # within the limits as well
-                theta = setup_rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi))
-        else:  # uniformly within the joint limits (the engine enforces them)
-            theta = setup_rng.uniform(*cast("Any", plant).joint_limits)
-    else:
-        theta, res = inverse_kinematics(arm.model, np.array(p.initial_pose), setup_rng)
-        info["inverse_kinematics_residual"] = res
-    if from_joints is not None:
-        return from_joints(theta), info
-    try:  # the start within the robot's limits (inverse kinematics does not enforce them)
-        arm.check_state(theta, "the initial joints")
-    except ValueError as exc:
-        how = "plant.initial_joints" if p.initial_joints is not None else "inverse kinematics of plant.initial_pose"
-        raise ScenarioError(f"{scn.name}: {how}: {exc}") from None
-    return theta, info
+    try:
+        return plant.start_state(scn.plant.start_values, setup_rng)
+    except ValueError as exc:  # a start a scenario file cannot show (random joints, inverse kinematics)
+        raise ScenarioError(f"{scn.name}: {exc}") from None
 
 
 def reference_of(scn: Scenario, plant: Plant, x0: NDArray[np.float64]) -> Reference:
@@ -310,7 +272,27 @@ def _run_summary(
     m["final_eta"] = (
         float(plant.output(final, reference.sample(scn.horizon))[0]) if np.all(np.isfinite(final)) else None
     )
-    return {}, m, info, sol
+    return {}, _applicable(plant, m), info, sol
+
+
+def _applicable(plant: Plant, m: dict[str, Any]) -> dict[str, Any]:
+    """``m`` with the Lyapunov count only where the plant declares a monitor, and its ``null_metrics`` null."""
+    if plant.lyapunov_monitor is None:
+        m.pop("lyapunov_flow_increases", None)
+    for k in plant.null_metrics:
+        m[k] = None
+    return m
+
+
+def _plant_metrics(scn: Scenario, plant: Plant, sol: Solution, series: dict[str, NDArray[Any]]) -> dict[str, Any]:
+    """The plant's own metrics (:meth:`Plant.run_metrics <dqhybrid.systems.Plant.run_metrics>`); its
+    warnings are given again with the scenario's name (the plant does not know it)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        m = plant.run_metrics(sol, series)
+    for w in caught:
+        warnings.warn(f"{scn.name}: {w.message}", w.category, stacklevel=4)
+    return m
 
 
 def _run_sampled(
@@ -321,26 +303,14 @@ def _run_sampled(
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any], Solution]:
     from dqhybrid.algebra import conj, mul
-    from dqhybrid.analysis.metrics import rotation_angle_error, translation_error
 
     plant, x0, info, reference, sol = _simulate_sampled(scn, controller, measurement, seed, "all", progress)
-    x_d = reference.x_d(0.0)
-    if plant.state_kind == "joints":
-        info["initial_joints"] = x0.tolist()
-        info["initial_error"] = mul(conj(x_d), plant.pose(x0)).tolist()
+    info["initial_error"] = mul(conj(reference.x_d(0.0)), plant.pose(x0)).tolist()
     info["backend"] = sol.backend
     info["termination"] = sol.termination.name
+    info["trial"] = 0
     y = np.asarray(sol.y)
-    torque_level = callable(getattr(plant, "joint_torques", None))
-    if torque_level:  # the hand's own body twist (its input is only what an inner loop tracks)
-        twist = np.asarray(cast("Any", plant).body_twist(np.asarray(sol.x)[:-1]))
-    elif controller.output_kind == "body_twist":
-        twist = np.asarray(sol.u)
-    elif plant.state_kind == "pose_twist":  # the body's own twist at each sample (the wrench drives it)
-        twist = np.asarray(sol.x)[:-1, 8:14]
-    else:  # the body twist the joint rates produce (one configuration at a time, as they were applied)
-        arm = cast("ManipulatorKinematics", plant)  # the plant of a joint state
-        twist = np.stack([arm.realized_twist(xk, uk) for xk, uk in zip(sol.x[:-1], sol.u)])
+    twist = plant.applied_twist(np.asarray(sol.x)[:-1], np.asarray(sol.u))
     arrays: dict[str, NDArray[Any]] = {
         "t": np.asarray(sol.t),
         "switches": np.asarray(sol.switches),
@@ -348,6 +318,7 @@ def _run_sampled(
         "h": np.asarray(sol.memory)[..., 0],
         "eta_measured": y[:, 0],
         "twist": twist,
+        "measured": y,
     }
     m = _metrics(sol.t, arrays["x_e"], arrays["h"], twist)
     m["termination"] = sol.termination.name
@@ -360,69 +331,10 @@ def _run_sampled(
             AliasedRunWarning,
             stacklevel=3,
         )
-    if plant.state_kind in ("pose", "pose_twist"):
-        arrays["measured"] = y
-        info["trial"] = 0
-        if plant.state_kind == "pose_twist":
-            arrays["state"] = np.asarray(sol.x)
-            arrays["wrench"] = np.asarray(sol.u)
-            m.update(_wrench_metrics(sol.t, np.asarray(sol.u)))
-            m["lyapunov_flow_increases"] = None  # the paper's kinematic V is not one at the wrench level
-        return arrays, m, info, sol
-    theta = np.asarray(sol.x)
-    if torque_level:
-        arrays.update(_torque_arrays(cast("Any", plant), sol, m))
-        theta = theta[:, : cast("Any", plant).n_joints]
-    x_m = np.asarray(sol.pose)
-    if not getattr(reference, "constant", False):  # a moving reference: x_d at every sample
-        x_d = np.stack([reference.x_d(float(t)) for t in np.asarray(sol.t)])
-    arrays.update({"theta": theta, "x_m": x_m, "x_d": x_d})
-    outside = cast("ManipulatorKinematics", plant).limit_violations(theta)
-    m["joint_limit_violations"] = int(np.sum(outside))
-    if outside.any():
-        warnings.warn(
-            f"{scn.name}: the joints are outside the robot's limits at {int(np.sum(outside))} of "
-            f"{len(outside)} samples (first at t = {float(sol.t[int(np.argmax(outside))]):g} s); "
-            + (
-                "MuJoCo's limit constraints are soft: a torque at its limit holds a joint slightly beyond"
-                if torque_level
-                else "plant.clamp_joints = true holds them within"
-            ),
-            JointLimitWarning,
-            stacklevel=3,
-        )
-    m["joint_travel"] = float(np.sum(np.abs(np.diff(theta, axis=0))))
-    m["max_joint_excursion"] = float(np.max(np.abs(theta - theta[0])))
-    # the end effector's own motion, from consecutive poses (not from the commanded twist)
-    rel = mul(conj(x_m[:-1]), x_m[1:])
-    step = rotation_angle_error(rel)
-    m["ee_rotation_travelled"] = float(np.sum(step))
-    m["ee_max_step_rotation"] = float(np.max(step)) if step.size else 0.0
-    m["ee_translation_travelled"] = float(np.sum(translation_error(rel)))
-    return arrays, m, info, sol
-
-
-def _torque_arrays(plant: Any, sol: Any, m: dict[str, Any]) -> dict[str, NDArray[Any]]:
-    """A torque-level arm's joint torques (commanded and applied) and their metrics, into ``m``."""
-    cmd, applied = plant.joint_torques(np.asarray(sol.x)[:-1], np.asarray(sol.u))
-    lim = plant.torque_limits
-    sat = np.abs(cmd) > lim
-    dt = np.diff(np.asarray(sol.t))[: len(applied)]
-    m["torque_saturated_samples"] = int(np.sum(np.any(sat, axis=-1)))
-    m["torque_saturation_events"] = int(np.sum(sat))
-    m["torque_effort"] = float(np.sqrt(np.sum(dt * np.sum(applied**2, axis=-1))))
-    m["torque_total_variation"] = float(np.sum(np.abs(np.diff(applied, axis=0))))
-    m["max_abs_torque"] = np.max(np.abs(applied), axis=0).tolist() if len(applied) else []
-    return {"tau": applied, "tau_commanded": cmd, "state": np.asarray(sol.x), "u": np.asarray(sol.u)}
-
-
-def _wrench_metrics(t: NDArray[np.float64], u: NDArray[np.float64]) -> dict[str, float]:
-    """``sqrt(int |f|^2 dt)`` and ``sqrt(int |tau|^2 dt)`` of a held wrench ``u (K, 6)`` over ``t (K+1,)``."""
-    dt = np.diff(t)[: len(u)]
-    return {
-        "force_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, :3] ** 2, axis=-1)))),
-        "torque_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, 3:] ** 2, axis=-1)))),
-    }
+    series = plant.run_series(sol, reference)
+    arrays.update(series)
+    m.update(_plant_metrics(scn, plant, sol, series))
+    return arrays, _applicable(plant, m), info, sol
 
 
 def _run_continuous(
@@ -432,33 +344,33 @@ def _run_continuous(
 
     plant = scn.plant.build(controller.output_kind)
     x0, info = initial_state(scn, plant, scn.seed)
+    reference = reference_of(scn, plant, x0)
     sol = simulate(
         plant,
         controller,
         x0,
         scn.horizon,
         measurement=measurement,
-        reference=reference_of(scn, plant, x0),
+        reference=reference,
         max_step=scn.sampling.period,
     )
-    t, x, h, w, y = sol.t, sol.error[:, :8], sol.memory[:, 0], sol.u, sol.y
-    wrench = None
-    if plant.state_kind == "pose_twist":
-        wrench, w = w, np.asarray(sol.x)[:, 8:14]
-    # the twist (and wrench) of [t_k, t_k+1), as in a sampled run: the last sample's is dropped
+    t, x, h, y = sol.t, sol.error[:, :8], sol.memory[:, 0], sol.y
+    # the twist of [t_k, t_k+1), as in a sampled run: the last instant's is dropped
+    w = plant.applied_twist(np.asarray(sol.x)[:-1], np.asarray(sol.u)[:-1])
     arrays = {
         "t": t,
         "switches": np.asarray(sol.switches),
         "x_e": x,
         "h": h,
         "eta_measured": y[:, 0],
-        "twist": w[:-1],
+        "twist": w,
         "measured": y,
     }
-    m = _metrics(t, x, h, w[:-1])
-    if wrench is not None:
-        arrays.update({"state": np.asarray(sol.x), "wrench": wrench[:-1]})
-        m.update(_wrench_metrics(t, wrench[:-1]))
+    m = _metrics(t, x, h, w)
+    series = plant.run_series(sol, reference)
+    arrays.update(series)
+    m.update(_plant_metrics(scn, plant, sol, series))
+    m = _applicable(plant, m)
     m["termination"] = str(sol.termination.name)
     return (
         arrays,
@@ -595,21 +507,7 @@ EXTRAS_META: dict[str, dict[str, Any]] = {
         "units": ["rad/s"] * 3 + ["m/s"] * 3,
         "doc": "the body twist [w, v] over [t_k, t_{k+1}) (K, 6)",
     },
-    "wrench": {
-        "names": ["f_x", "f_y", "f_z", "tau_x", "tau_y", "tau_z"],
-        "units": ["N"] * 3 + ["N·m"] * 3,
-        "doc": "a torque-driven body's body wrench [f, tau] over [t_k, t_{k+1}) (K, 6)",
-    },
-    # joints i = 1..n: names theta1, ... / tau1, ... (filled in for the run's n by _extras_meta)
-    "theta": {"prefix": "theta", "unit": "rad", "doc": "a manipulator's joints (N, n)"},
-    "tau": {
-        "prefix": "tau",
-        "unit": "N·m",
-        "doc": "a torque-level arm's applied joint torques, after the limits (K, n)",
-    },
-    "tau_commanded": {"prefix": "tau", "unit": "N·m", "doc": "the joint torques its loop asked for (K, n)"},
-    "x_m": {"names": _POSE_NAMES, "units": _POSE_UNITS, "doc": "a manipulator's end-effector pose (N, 8)"},
-    "x_d": {"names": _POSE_NAMES, "units": _POSE_UNITS, "doc": "its desired pose: (8,), or (N, 8) if moving"},
+    # the plant's own series (a wrench, joints, torques, ...) are declared by the plant: Plant.series
 }
 
 
@@ -654,8 +552,9 @@ METRIC_UNITS: dict[str, str | None] = {
 }
 
 
-def metrics_document(metrics: dict[str, Any]) -> dict[str, Any]:
-    """What ``metrics.json`` holds: the metrics and ``units``, the unit of each (:data:`METRIC_UNITS`).
+def metrics_document(metrics: dict[str, Any], units: Mapping[str, str | None] | None = None) -> dict[str, Any]:
+    """What ``metrics.json`` holds: the metrics and ``units``, the unit of each (:data:`METRIC_UNITS`, and
+    ``units``: those of the plant's own metrics, :attr:`Plant.metric_units <dqhybrid.systems.Plant.metric_units>`).
 
     ``final_state`` has the units of the plant's state (``"x"``: see ``trajectory.npz``'s metadata).
     Read it as a table with ``m = json.load(f); units = m.pop("units");
@@ -663,14 +562,20 @@ def metrics_document(metrics: dict[str, Any]) -> dict[str, Any]:
     """
     if "units" in metrics:
         raise ValueError("Expected no metric named 'units' (metrics.json keeps that key for the units)")
-    return {**metrics, "units": {k: METRIC_UNITS.get(k) for k in metrics}}
+    known = {**METRIC_UNITS, **(units or {})}
+    return {**metrics, "units": {k: known.get(k) for k in metrics}}
 
 
-def _extras_meta(extras: dict[str, NDArray[Any]]) -> dict[str, dict[str, Any]]:
-    """:data:`EXTRAS_META` of the keys in ``extras``, with joint names for the run's number of joints."""
+def _extras_meta(
+    extras: dict[str, NDArray[Any]], declared: Mapping[str, Mapping[str, Any]] | None = None
+) -> dict[str, dict[str, Any]]:
+    """:data:`EXTRAS_META` and the plant's ``declared`` series (:attr:`Plant.series
+    <dqhybrid.systems.Plant.series>`) of the keys in ``extras``, a prefix's names (``tau1, tau2, ...``)
+    for the run's number of components."""
+    known = {**EXTRAS_META, **(declared or {})}
     out = {}
     for key in extras:
-        meta = dict(EXTRAS_META.get(key, {"unit": None, "doc": "undocumented"}))
+        meta = dict(known.get(key, {"unit": None, "doc": "undocumented"}))
         prefix = meta.pop("prefix", None)
         if prefix is not None:
             meta["names"] = [f"{prefix}{i + 1}" for i in range(np.shape(extras[key])[-1])]
@@ -689,13 +594,17 @@ def write_run(
     d = Path(directory)
     paths = []
     sol = result.solution
+    kind = result.scenario.plant.kind
+    plant_cls = PLANTS[kind] if kind in PLANTS else None  # (a hand-made result may name none)
     if sol is not None:
         extras = {k: v for k, v in result.arrays.items() if k not in SOLUTION_ALIASES}
-        meta = _extras_meta(extras)
+        meta = _extras_meta(extras, plant_cls.series if plant_cls is not None else None)
         paths.append(sol.save(d / "trajectory.npz", extras=extras, extras_meta=meta))
         if result.arrays:  # a summary-only run has no samples to tabulate
             paths.append(sol.save(d / "trajectory.parquet", extras=extras, extras_meta=meta))
-    write_json(d / "metrics.json", metrics_document(result.metrics))
+    write_json(
+        d / "metrics.json", metrics_document(result.metrics, plant_cls.metric_units if plant_cls is not None else None)
+    )
     write_json(d / "manifest.json", manifest(result.scenario.to_dict(), result.info.get("seed"), {"info": result.info}))
     paths += [d / "metrics.json", d / "manifest.json"]
     if figures is not None and result.arrays:

@@ -115,6 +115,22 @@ class PlantSpec:
     params: tuple[tuple[str, Any], ...] = ()
     #: A torque-driven body's initial body twist [w, v] (None for other plants).
     initial_twist: tuple[float, ...] | None = None
+    #: The start keys of the plant's scenario schema, as its ``check_start`` returned them (sorted
+    #: (key, value) pairs): what ``Plant.start_state`` builds the initial state from.
+    start: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def start_values(self) -> dict[str, Any]:
+        """The start keys as a dict: :attr:`start`, or for a spec built by hand its start fields that are set."""
+        if self.start:
+            return dict(self.start)
+        fields = {
+            "initial_pose": self.initial_pose,
+            "initial_twist": self.initial_twist,
+            "initial_joints": self.initial_joints,
+            "desired_pose": self.desired_pose,
+        }
+        return {k: v for k, v in fields.items() if v is not None}
 
     def build(self, input_kind: str | None = None) -> Any:
         """The plant object (from :data:`dqhybrid.systems.PLANTS`), driven by ``input_kind`` if given."""
@@ -398,90 +414,49 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     if not isinstance(description, str):
         ctx.fail("scenario.description", description, "a string")
 
-    # plant: its declared parameters (dqhybrid.systems.PLANTS) and its initial state
+    # plant: its declared parameters (dqhybrid.systems.PLANTS) and its start (Plant.scenario_keys)
     pl = _table(ctx, data, "plant")
     kind = PLANTS.check_kind("plant.kind", pl.get("kind"), ctx.fail)
-    joints_state = PLANTS[kind].state_kind == "joints"
-    twist_state = PLANTS[kind].state_kind == "pose_twist"
-    state_keys = {"initial_pose", "project_initial_pose", "unit_tolerance"}
-    if joints_state:
-        state_keys |= {"initial_joints", "desired_pose", "desired_offset_angle"}
-    if twist_state:
-        state_keys |= {"initial_twist"}
-    pparams = PLANTS.check_table(kind, pl, "plant", ctx.fail, skip=state_keys)
+    # the keys beyond the declared parameters are those the plant declares (its scenario schema)
+    start_keys = set(PLANTS[kind].scenario_keys)
+    pparams = PLANTS.check_table(kind, pl, "plant", ctx.fail, skip=start_keys)
     try:
         plant_obj = PLANTS.build(kind, pparams)
     except (TypeError, ValueError) as exc:  # a check across parameters of the plant
-        _component_failure(ctx, "plant", {k: v for k, v in pl.items() if k not in state_keys}, exc)
+        _component_failure(ctx, "plant", {k: v for k, v in pl.items() if k not in start_keys}, exc)
     project = _checked(ctx, "plant.project_initial_pose", pl.get("project_initial_pose", False), "bool")
     tol = _checked(ctx, "plant.unit_tolerance", pl.get("unit_tolerance", DEFAULT_UNIT_TOLERANCE), "pos")
+    # the poses a file gives are parsed here (rounded ones projected); the plant checks the rest
+    start: dict[str, Any] = {k: pl[k] for k in start_keys - {"project_initial_pose", "unit_tolerance"} if k in pl}
     pose = printed = None
     dist = viol = 0.0
-    if "initial_pose" in pl:
+    if "initial_pose" in start:
         pose, printed, dist, viol = _parse_pose(ctx, pl, "initial_pose", project, tol)
+        start["initial_pose"] = pose
+    if "desired_pose" in start:  # a constant reference given with the plant (an arm's, say)
+        if "reference" in data:
+            ctx.fail("plant.desired_pose", pl["desired_pose"], "either plant.desired_pose or a [reference], not both")
+        if start["desired_pose"] != "negated_initial":
+            start["desired_pose"] = _parse_pose(ctx, pl, "desired_pose", project, tol)[0]
+    start = plant_obj.check_start(start, ctx.fail, reference="reference" in data)
     declared = tuple(sorted(pparams.items()))
-    if not joints_state:
-        if pose is None:
-            ctx.fail("plant.initial_pose", None, "8 numbers (missing)")
-        twist = _vector(ctx, "plant.initial_twist", pl.get("initial_twist", [0.0] * 6), 6) if twist_state else None
-        plant = PlantSpec(kind, pose, printed, project, dist, viol, params=declared, initial_twist=twist)
-    else:
-        n = getattr(plant_obj, "n_joints", plant_obj.n_state)  # a torque-level arm's state is [q, q_dot]
-        joints: tuple[float, ...] | str | None = None
-        if "initial_joints" in pl:
-            v = pl["initial_joints"]
-            if v == "random":
-                joints = "random"
-            else:
-                joints = _vector(ctx, "plant.initial_joints", v, n)
-                from_joints = getattr(plant_obj, "from_joints", None)  # an arm whose engine enforces limits
-                if from_joints is not None:
-                    try:
-                        from_joints(np.array(joints))
-                    except ValueError as exc:
-                        ctx.fail("plant.initial_joints", v, str(exc).replace("Expected the joints of x0", "joints"))
-                else:  # the kinematic arm: within the robot's position limits (degrees are refused)
-                    try:
-                        plant_obj.check_state(np.array(joints), "joints")
-                    except ValueError as exc:
-                        ctx.fail("plant.initial_joints", v, str(exc).removeprefix("Expected "))
-        if joints is None and pose is None:
-            ctx.fail("plant.initial_joints", None, f'{n} joint angles (rad), "random", or plant.initial_pose')
-        if "desired_pose" not in pl and "reference" not in data:
-            ctx.fail("plant.desired_pose", None, '8 numbers or "negated_initial" (missing)')
-        desired: tuple[float, ...] | str | None = None
-        if "desired_pose" in pl:
-            if "reference" in data:
-                ctx.fail(
-                    "plant.desired_pose", pl["desired_pose"], "either plant.desired_pose or a [reference], not both"
-                )
-            dv = pl["desired_pose"]
-            if dv == "negated_initial":
-                desired = "negated_initial"
-            else:
-                desired = _parse_pose(ctx, pl, "desired_pose", project, tol)[0]
-        offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "angle")
-        if "desired_offset_angle" in pl and desired != "negated_initial":
-            ctx.fail(
-                "plant.desired_offset_angle",
-                pl["desired_offset_angle"],
-                'nothing here: it turns only desired_pose = "negated_initial" (give the turned pose '
-                "as desired_pose instead)",
-            )
-        plant = PlantSpec(
-            kind,
-            pose,
-            printed,
-            project,
-            dist,
-            viol,
-            plant_obj.robot,
-            joints,
-            desired,
-            plant_obj.damping,
-            offset,
-            params=declared,
-        )
+    given = plant_obj.parameters()
+    plant = PlantSpec(
+        kind,
+        pose,
+        printed,
+        project,
+        dist,
+        viol,
+        given.get("robot"),
+        start.get("initial_joints"),
+        start.get("desired_pose"),
+        given.get("damping", DEFAULT_DAMPING),
+        start.get("desired_offset_angle", 0.0),
+        params=declared,
+        initial_twist=start.get("initial_twist"),
+        start=tuple(sorted(start.items())),
+    )
 
     # reference (optional): the desired pose over time
     rf = _table(ctx, data, "reference", required=False)

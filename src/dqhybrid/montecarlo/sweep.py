@@ -514,7 +514,7 @@ def _parse_any_plant(
     kind = plant_in["kind"]
     if kind not in PLANTS:
         fail("base.plant.kind", kind, f"allowed: {', '.join(PLANTS)}")
-    arm = PLANTS[kind].state_kind == "joints"
+    arm = not PLANTS[kind].pose_start  # its start is its plant table's (an arm's joints), not a drawn pose
     if arm:
         if "initial" in base_in:
             fail(
@@ -560,7 +560,8 @@ def _parse_any_plant(
             raise SweepError(_sweep_message(str(exc), source, grid_key, value)) from None
 
     scn = validate(base)
-    if arm and scn.plant.initial_joints != "random":  # the one start of every trial, found now (not mid-sweep)
+    varies = scn.plant.build().start_varies(scn.plant.start_values)
+    if arm and not varies:  # the one start of every trial, found now (not mid-sweep)
         from dqhybrid.experiments.run import initial_state
 
         try:
@@ -1021,7 +1022,7 @@ def sweep_trials(
         Lyapunov function is not one at the wrench level) and for laws without one.
     """
     from dqhybrid.experiments.run import initial_state, reference_of
-    from dqhybrid.systems import simulate
+    from dqhybrid.systems import RigidBodyKinematics, simulate
 
     ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
     scn = cell_scenario(spec, cell)
@@ -1029,13 +1030,12 @@ def sweep_trials(
     measurement = scn.noise.build()
     plant = scn.plant.build(controller.output_kind)
     horizon, period = scn.horizon, scn.sampling.period
-    if plant.state_kind in ("pose", "pose_twist"):
-        x0 = _initial_states(spec, spec.seed, ids)
-        if plant.state_kind == "pose_twist":
-            twist = np.broadcast_to(np.array(scn.plant.initial_twist, dtype=np.float64), (ids.size, 6))
-            x0 = np.concatenate([x0, twist], axis=-1)
+    start = scn.plant.start_values
+    if plant.pose_start:  # the poses of base.initial, the plant's other start keys as the file gives them
+        poses = _initial_states(spec, spec.seed, ids)
+        x0 = plant.start_state({**start, "initial_pose": poses}, np.random.default_rng(spec.seed))[0]
         references = [(np.arange(ids.size), reference_of(scn, plant, x0[0]))]
-    elif scn.plant.initial_joints == "random":  # joints drawn from the stream of (seed, i)
+    elif plant.start_varies(start):  # a start drawn from the stream of (seed, i): joints at random
         x0 = np.stack([initial_state(scn, plant, (spec.seed, int(i)))[0] for i in ids])
         if scn.plant.desired_pose == "negated_initial":  # each trial its own reference: one at a time
             references = [(np.array([k]), reference_of(scn, plant, x0[k])) for k in range(ids.size)]
@@ -1045,8 +1045,8 @@ def sweep_trials(
         one = initial_state(scn, plant, spec.seed)[0]
         x0 = np.broadcast_to(one, (ids.size, one.size)).copy()
         references = [(np.arange(ids.size), reference_of(scn, plant, one))]
-    fast = (
-        scn.plant.kind == "rigid_body"
+    fast = (  # the packed kernel of run_batch: the paper's body only (a speed-up, results equal)
+        type(plant) is RigidBodyKinematics
         and spec.base["reference"] is None
         and controller.output_kind == "body_twist"
         and bool(getattr(controller, "kernels", None))
@@ -1108,7 +1108,8 @@ def sweep_trials(
             out[k][rows] = getattr(sm, k)
         out["rotation_travelled"][rows] = sm.rotation_travelled
         out["final_memory"][rows] = sm.final_memory
-        vinc = sm.v_increases if sm.v_increases is not None and plant.state_kind != "pose_twist" else -1
+        # the Lyapunov count where the plant declares a monitor (the torque-driven body: none)
+        vinc = sm.v_increases if sm.v_increases is not None and plant.lyapunov_monitor is not None else -1
         out["v_increases"][rows] = vinc
     err = out.pop("final_error")
     for c in range(8):

@@ -818,6 +818,14 @@ def _mark_end(fig: Figure, t_end: float, why: str) -> None:
         axes[0].text(0.99, 0.04, why, transform=axes[0].transAxes, ha="right", va="bottom", fontsize=8, color="tab:red")
 
 
+def _figure_families(result: RunResult) -> tuple[str, ...]:
+    """The figure families the run's plant declares (:attr:`dqhybrid.systems.Plant.figures`)."""
+    from dqhybrid.systems import PLANTS
+
+    kind = result.scenario.plant.kind
+    return tuple(PLANTS[kind].figures) if kind in PLANTS else ("pose",)
+
+
 def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
     """Figures of one ``dqhybrid run``: pose panels (eta, mu, switching, translation) as PNG and SVG.
 
@@ -863,7 +871,7 @@ def render_run(result: RunResult, fig_dir: str | Path) -> list[Path]:
     if why:
         _mark_end(fig, float(t[n - 1]), why)
     paths = save_figure(fig, fig_dir, "pose")
-    if "theta" in a:
+    if "snapshots" in _figure_families(result):  # an arm: drawn at instants of its run
         from dqhybrid.plots.manipulator import plot_manipulator_snapshots
 
         theta = np.asarray(a["theta"])[:n]

@@ -48,22 +48,33 @@ Python calling the engines: :func:`dqhybrid.systems.simulate` runs this plant on
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from dqhybrid.algebra._typing import RealArrayLike
-from dqhybrid.params import param
+from dqhybrid.params import FileFail, param
 from dqhybrid.robots.engines import FLANGE_FRAME, URDF_MODELS, mujoco_model, pinocchio_model
+from dqhybrid.robots.plant import (
+    ARM_SERIES,
+    JOINT_START_KEYS,
+    arm_metrics,
+    arm_series,
+    check_joint_start,
+    joint_start_state,
+)
 from dqhybrid.robots.protocol import ROBOTS
 from dqhybrid.systems import PLANTS, Plant
 from dqhybrid.systems import _kernels as _SK
 from dqhybrid.systems.compiled.generic import compile_kernel
-from dqhybrid.systems.reference import ReferenceSample
+from dqhybrid.systems.reference import Reference, ReferenceSample
+
+if TYPE_CHECKING:
+    from dqhybrid.systems.solution import Solution
 
 __all__ = ["ManipulatorDynamics", "TORQUE_INPUTS", "NEUTRAL_POSTURES", "LIMIT_SLACK"]
 
@@ -153,6 +164,21 @@ class ManipulatorDynamics(Plant):
     kind: ClassVar[str] = "manipulator_dynamics"
     state_kind: ClassVar[str] = "joints"
     n_output: ClassVar[int] = 14
+    # what a run of it is (see dqhybrid.systems.plant): an arm's start, series and figures, and its
+    # joint torques (commanded and applied) with their metrics
+    scenario_keys: ClassVar[tuple[str, ...]] = JOINT_START_KEYS
+    pose_start: ClassVar[bool] = False
+    series: ClassVar[Mapping[str, Mapping[str, Any]]] = {
+        "tau": {
+            "prefix": "tau",
+            "unit": "N·m",
+            "doc": "a torque-level arm's applied joint torques, after the limits (K, n)",
+        },
+        "tau_commanded": {"prefix": "tau", "unit": "N·m", "doc": "the joint torques its loop asked for (K, n)"},
+        **ARM_SERIES,
+    }
+    lyapunov_monitor: ClassVar[str | None] = "pose_error"
+    figures: ClassVar[tuple[str, ...]] = ("pose", "snapshots")
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, str):  # a Manipulator object: accepted if it is a shipped URDF model's arm
@@ -464,6 +490,64 @@ class ManipulatorDynamics(Plant):
         xa = np.asarray(x, dtype=np.float64)[..., : self.n_joints]
         pm = self._engines().pin_model
         return np.any((xa < pm.lowerPositionLimit) | (xa > pm.upperPositionLimit), axis=-1)
+
+    # ------------------------------------------------------------------ a run of it
+    def check_start(self, start: Mapping[str, Any], fail: FileFail, *, reference: bool) -> dict[str, Any]:
+        """:func:`~dqhybrid.robots.plant.check_joint_start`, the joints as :meth:`from_joints` takes them."""
+
+        def check(joints: NDArray[np.float64]) -> None:
+            try:
+                self.from_joints(joints)
+            except ValueError as exc:
+                raise ValueError(str(exc).replace("Expected the joints of x0", "joints")) from None
+
+        return check_joint_start(start, fail, reference=reference, n_joints=self.n_joints, check_joints=check)
+
+    def start_state(
+        self, start: Mapping[str, Any], rng: np.random.Generator
+    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        """At rest at the start's joints (:func:`~dqhybrid.robots.plant.joint_start_state`); random joints
+        uniform within the position limits (MuJoCo enforces them)."""
+        return joint_start_state(
+            start, rng, model=self.model, draw=lambda rng: rng.uniform(*self.joint_limits), state_of=self.from_joints
+        )
+
+    def start_varies(self, start: Mapping[str, Any]) -> bool:
+        """Joints drawn at random (``initial_joints = "random"``)."""
+        return start.get("initial_joints") == "random"
+
+    def applied_twist(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The hand's own body twist (its input is only what an inner loop tracks)."""
+        return np.asarray(self.body_twist(x))
+
+    def run_series(self, solution: Solution, reference: Reference) -> dict[str, NDArray[Any]]:
+        """The applied and commanded torques (:meth:`joint_torques` of the saved states and inputs), the
+        state and input (the Solution's ``x``, ``u``) and the arm's series."""
+        x, u = np.asarray(solution.x), np.asarray(solution.u)
+        cmd, applied = self.joint_torques(x[:-1], u)
+        return {
+            "tau": applied,
+            "tau_commanded": cmd,
+            "state": x,
+            "u": u,
+            **arm_series(solution, reference, self.n_joints),
+        }
+
+    def run_metrics(self, solution: Solution, series: Mapping[str, NDArray[Any]]) -> dict[str, Any]:
+        """Its torques' saturation, effort ``sqrt(int |tau|^2 dt)``, total variation and largest values,
+        and the arm's joint and end-effector motion."""
+        cmd, applied = np.asarray(series["tau_commanded"]), np.asarray(series["tau"])
+        sat = np.abs(cmd) > self.torque_limits
+        dt = np.diff(np.asarray(solution.t))[: len(applied)]
+        m: dict[str, Any] = {
+            "torque_saturated_samples": int(np.sum(np.any(sat, axis=-1))),
+            "torque_saturation_events": int(np.sum(sat)),
+            "torque_effort": float(np.sqrt(np.sum(dt * np.sum(applied**2, axis=-1)))),
+            "torque_total_variation": float(np.sum(np.abs(np.diff(applied, axis=0)))),
+            "max_abs_torque": np.max(np.abs(applied), axis=0).tolist() if len(applied) else [],
+        }
+        hint = "MuJoCo's limit constraints are soft: a torque at its limit holds a joint slightly beyond"
+        return {**m, **arm_metrics(series, solution, self.limit_violations(series["theta"]), hint)}
 
 
 _ZEROS7 = np.zeros(7)

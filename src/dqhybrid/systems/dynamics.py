@@ -27,8 +27,9 @@ right-hand side for the continuous-time hybrid solver. See
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,11 +38,14 @@ from dqhybrid.algebra import mul, normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import check_unit_dq
 from dqhybrid.mechanics import check_inertia, check_radius_of_gyration
-from dqhybrid.params import param
+from dqhybrid.params import FileFail, param
 from dqhybrid.systems import _dynamics as _D
 from dqhybrid.systems import _kernels as _SK
-from dqhybrid.systems.plant import DQ_NAMES, PLANTS, Plant
-from dqhybrid.systems.reference import ReferenceSample, pose_error
+from dqhybrid.systems.plant import DQ_NAMES, PLANTS, POSE_START_KEYS, Plant, start_vector
+from dqhybrid.systems.reference import Reference, ReferenceSample, pose_error
+
+if TYPE_CHECKING:
+    from dqhybrid.systems.solution import Solution
 
 __all__ = ["RigidBodyDynamics", "TWIST_NAMES", "WRENCH_NAMES", "dual_inertia_acceleration", "check_inertia"]
 
@@ -142,6 +146,18 @@ class RigidBodyDynamics(Plant):
         "output": _SK.rigid_body_dynamics_output_kernel,
         "step": _SK.rigid_body_dynamics_step_kernel,
     }
+    # what a run of it is (see dqhybrid.systems.plant): a file starts it at a pose and a twist; its files
+    # save its wrench; its metrics add the efforts of the wrench; the paper's kinematic V is not a
+    # Lyapunov function at the wrench level (metrics.json says null)
+    scenario_keys: ClassVar[tuple[str, ...]] = POSE_START_KEYS + ("initial_twist",)
+    series: ClassVar[Mapping[str, Mapping[str, Any]]] = {
+        "wrench": {
+            "names": list(WRENCH_NAMES),
+            "units": ["N"] * 3 + ["N·m"] * 3,
+            "doc": "a torque-driven body's body wrench [f, tau] over [t_k, t_{k+1}) (K, 6)",
+        },
+    }
+    null_metrics: ClassVar[tuple[str, ...]] = ("lyapunov_flow_increases",)
 
     def check(self) -> None:
         J = check_inertia(self.inertia)
@@ -245,6 +261,37 @@ class RigidBodyDynamics(Plant):
 
     def project(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.concatenate([normalize(x[..., :8]), x[..., 8:]], axis=-1)
+
+    # ------------------------------------------------------------ a run of it
+    def check_start(self, start: Mapping[str, Any], fail: FileFail, *, reference: bool) -> dict[str, Any]:
+        """A pose (required) and ``initial_twist`` (6 numbers ``[w, v]``, body axes; default at rest)."""
+        out = super().check_start(start, fail, reference=reference)
+        out["initial_twist"] = start_vector(fail, "plant.initial_twist", start.get("initial_twist", [0.0] * 6), 6)
+        return out
+
+    def start_state(
+        self, start: Mapping[str, Any], rng: np.random.Generator
+    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        """``[initial_pose, initial_twist]`` (:meth:`initial_state`; a batch of poses broadcasts)."""
+        return self.initial_state(start["initial_pose"], start.get("initial_twist")), {}
+
+    def applied_twist(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The body's own twist at each sample (the state's; the wrench drives it)."""
+        return np.asarray(x, dtype=np.float64)[..., 8:14]
+
+    def run_series(self, solution: Solution, reference: Reference) -> dict[str, NDArray[Any]]:
+        """``state`` (the Solution's ``x``) and ``wrench``, the input held over each interval ``(K, 6)``."""
+        n = len(solution.t) - 1
+        return {"state": np.asarray(solution.x), "wrench": np.asarray(solution.u)[:n]}
+
+    def run_metrics(self, solution: Solution, series: Mapping[str, NDArray[Any]]) -> dict[str, Any]:
+        """``force_effort`` ``sqrt(int |f|^2 dt)`` and ``torque_effort`` ``sqrt(int |tau|^2 dt)`` of the wrench."""
+        u = np.asarray(series["wrench"])
+        dt = np.diff(np.asarray(solution.t))[: len(u)]
+        return {
+            "force_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, :3] ** 2, axis=-1)))),
+            "torque_effort": float(np.sqrt(np.sum(dt * np.sum(u[:, 3:] ** 2, axis=-1)))),
+        }
 
     # ------------------------------------------------------------ physics
     def kinetic_energy(self, x: RealArrayLike) -> NDArray[np.float64]:

@@ -13,6 +13,23 @@ pose rate, wrench, joint velocities, joint torques) and
 * ``flow(t, x, u)``: ``dx/dt`` for the continuous-time solver, and
   ``project(x)``, which puts an integrated state back on its manifold.
 
+A plant also declares what it is to the files and figures of a run (``dqhybrid run``,
+sweeps), so that they branch on no plant kind; every declaration has a default that
+fits a body whose state is its pose, driven by a body twist:
+
+* its scenario schema: :attr:`Plant.scenario_keys`, the keys of a scenario's
+  ``[plant]`` table beyond its declared parameters (how a file gives its start),
+  :meth:`Plant.check_start` (their checks) and :meth:`Plant.start_state` (the
+  state they give); :attr:`Plant.pose_start` and :meth:`Plant.start_varies` (how
+  a sweep draws the start of each trial);
+* its saved series: :attr:`Plant.series` (names, units, meaning of the arrays it adds
+  to ``trajectory.npz`` / ``.parquet``) and :meth:`Plant.run_series` (their values);
+  :meth:`Plant.applied_twist`, the body twist it moved with (the run's ``twist``);
+* the run metrics that apply to it: :attr:`Plant.lyapunov_monitor`,
+  :attr:`Plant.null_metrics`, :meth:`Plant.run_metrics` (e.g. the effort of
+  its own input) and :attr:`Plant.metric_units`;
+* how it is drawn: :attr:`Plant.figures`, the figure families of a run.
+
 :class:`RigidBodyKinematics` is the paper's plant: the state is the pose
 ``x``, the input a body twist ``w = [w_r, w_d]`` and ``x' = 1/2 x w``
 (eq. ``DQ_kinematics``); its step ``x exp(1/2 w T)`` is exact. See
@@ -22,9 +39,9 @@ pose rate, wrench, joint velocities, joint torques) and
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,17 +50,72 @@ from dqhybrid.algebra import _kernels as K
 from dqhybrid.algebra import normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
-from dqhybrid.params import Component, Registry
+from dqhybrid.params import Component, FileFail, Registry
 from dqhybrid.systems import _kernels as _SK
-from dqhybrid.systems.reference import ReferenceSample, pose_error
+from dqhybrid.systems.reference import Reference, ReferenceSample, pose_error
 
-__all__ = ["Plant", "RigidBodyKinematics", "PLANTS", "rigid_body_step", "pure_from_vec6", "DQ_NAMES"]
+if TYPE_CHECKING:
+    from dqhybrid.systems.solution import Solution
+
+__all__ = [
+    "Plant",
+    "RigidBodyKinematics",
+    "PLANTS",
+    "rigid_body_step",
+    "pure_from_vec6",
+    "DQ_NAMES",
+    "POSE_START_KEYS",
+    "LYAPUNOV_MONITORS",
+    "FIGURE_FAMILIES",
+    "RunWarning",
+    "start_vector",
+]
 
 #: Plants by their ``kind`` (the name in scenario files).
 PLANTS = Registry("plant")
 
 #: Names of the eight components of a dual quaternion ``eta + mu + e (eta' + mu')``.
 DQ_NAMES = ("eta", "mu_x", "mu_y", "mu_z", "eta'", "mu'_x", "mu'_y", "mu'_z")
+
+
+#: The ``[plant]`` keys with which a scenario file gives a pose: the pose, whether to project a rounded
+#: one onto the unit dual quaternions, and the tolerance of the unit check (parsed by
+#: :mod:`dqhybrid.experiments.scenario` for every plant that declares them).
+POSE_START_KEYS = ("initial_pose", "project_initial_pose", "unit_tolerance")
+
+#: :attr:`Plant.lyapunov_monitor`: ``"pose_error"`` is the paper's hybrid Lyapunov function of the
+#: pose error and the controller memory (:func:`dqhybrid.analysis.lyapunov_monitor`, and the
+#: controller's own ``lyapunov`` kernel in a summary).
+LYAPUNOV_MONITORS = ("pose_error",)
+
+#: :attr:`Plant.figures`: ``"pose"``, the pose-error panels (eta, mu, switching, translation);
+#: ``"snapshots"``, an arm drawn at instants of its run (its series ``theta``, ``x_d``).
+FIGURE_FAMILIES = ("pose", "snapshots")
+
+
+class RunWarning(UserWarning):
+    """Something about a run its user should know (the CLI prints it as one line).
+
+    Defined with the plants, which may warn from :meth:`Plant.run_metrics`;
+    :mod:`dqhybrid.experiments.run` re-exports it.
+    """
+
+
+def start_vector(fail: FileFail, key: str, value: object, size: int) -> tuple[float, ...]:
+    """``value`` as ``size`` finite numbers, else ``fail(key, value, "a list of SIZE numbers")``.
+
+    For a plant's :meth:`Plant.check_start` (``key`` as the file shows it, e.g. ``plant.initial_twist``).
+    """
+    if not isinstance(value, list) or len(value) != size:
+        fail(key, value, f"a list of {size} numbers")
+    out = []
+    for i, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            fail(f"{key}[{i}]", v, "a number")
+        if not np.isfinite(v):
+            fail(f"{key}[{i}]", v, "a finite number")
+        out.append(float(v))
+    return tuple(out)
 
 
 def pure_from_vec6(v: RealArrayLike) -> NDArray[np.float64]:
@@ -87,9 +159,33 @@ class Plant(Component, ABC):
     n_output: ClassVar[int] = 8
     #: Per-element kernels for the compiled backend, or None.
     kernels: ClassVar[dict[str, Callable[..., Any]] | None] = None
-    #: How a scenario file gives the initial state: ``"pose"`` (``initial_pose``, the state is a pose)
-    #: or ``"joints"`` (``initial_joints``, or an ``initial_pose`` reached by inverse kinematics).
+    #: A one-word description of the state (``"pose"``, ``"pose_twist"``, ``"joints"``), for readers and
+    #: tests; nothing in the library branches on it: the declarations below say what a run needs.
     state_kind: ClassVar[str] = "pose"
+
+    # ---------------------------------------------------------------- what the plant declares
+    #: Keys of a scenario's ``[plant]`` table beyond the declared parameters: how a file gives the start.
+    #: The pose keys (:data:`POSE_START_KEYS`, and ``desired_pose``) are parsed by the scenario parser;
+    #: every other key's value reaches :meth:`check_start` as written.
+    scenario_keys: ClassVar[tuple[str, ...]] = POSE_START_KEYS
+    #: Whether the start is a pose (``initial_pose``) with the other start keys fixed, so that a sweep
+    #: may draw the pose of each trial (its ``base.initial``); False: the start comes from the
+    #: ``[plant]`` table alone (an arm's joints).
+    pose_start: ClassVar[bool] = True
+    #: The arrays the plant adds to a run's files (``trajectory.npz`` / ``.parquet`` extras), by key:
+    #: ``{"names": [...]`` or ``"prefix": "tau"`` (``tau1, tau2, ...``), ``"units": [...]`` or
+    #: ``"unit": "N·m"``, ``"doc": "..."}``; :meth:`run_series` gives their values.
+    series: ClassVar[Mapping[str, Mapping[str, Any]]] = {}
+    #: The Lyapunov monitor that applies to the plant's runs (one of :data:`LYAPUNOV_MONITORS`), whose
+    #: count ``metrics.json`` reports as ``lyapunov_flow_increases``; None: no such metric.
+    lyapunov_monitor: ClassVar[str | None] = None
+    #: The units of the metrics :meth:`run_metrics` adds that ``dqhybrid.experiments.run.METRIC_UNITS``
+    #: does not know (``metrics.json``'s ``units``), by name.
+    metric_units: ClassVar[Mapping[str, str | None]] = {}
+    #: Metrics that do not apply to the plant but that its ``metrics.json`` carries as null.
+    null_metrics: ClassVar[tuple[str, ...]] = ()
+    #: The figure families that draw its runs (:data:`FIGURE_FAMILIES`).
+    figures: ClassVar[tuple[str, ...]] = ("pose",)
 
     @property
     @abstractmethod
@@ -149,6 +245,57 @@ class Plant(Component, ABC):
             return self
         raise ValueError(f"the {self.kind} plant takes {self.input_kind} inputs, not {kind}")
 
+    # ---------------------------------------------------------------- a scenario's start
+    def check_start(self, start: Mapping[str, Any], fail: FileFail, *, reference: bool) -> dict[str, Any]:
+        """The start keys of a scenario's ``[plant]`` table, checked: ``{key: value}``.
+
+        ``start`` holds the :attr:`scenario_keys` the file gives, the pose keys already parsed
+        (``initial_pose`` a tuple of 8 unit-checked numbers); ``reference`` says whether the file has
+        a ``[reference]`` table. A mistake calls ``fail("plant.KEY", value, expected)``.
+        Default: ``initial_pose`` is required.
+        """
+        if "initial_pose" not in start:
+            fail("plant.initial_pose", None, "8 numbers (missing)")
+        return dict(start)
+
+    def start_state(
+        self, start: Mapping[str, Any], rng: np.random.Generator
+    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        """The initial state of the checked start keys (:meth:`check_start`), and facts about how it was found.
+
+        ``start["initial_pose"]`` may be one pose ``(8,)`` or a batch ``(B, 8)`` (a sweep's draws) where
+        :attr:`pose_start`; ``rng`` is the run's setup stream (apart from the noise), for a start drawn
+        at random. ``ValueError`` for a start the plant refuses. Default: the state is the pose.
+        """
+        return self.check_state(np.array(start["initial_pose"], dtype=np.float64), "plant.initial_pose"), {}
+
+    def start_varies(self, start: Mapping[str, Any]) -> bool:
+        """Whether :meth:`start_state` draws from ``rng`` (each trial of a sweep then starts apart). Default: no."""
+        return False
+
+    # ---------------------------------------------------------------- a run's series and metrics
+    def applied_twist(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The body twist ``[w, v] (K, 6)`` the plant moved with over each held sample.
+
+        ``x (K, n_state)`` the states at the samples' starts, ``u (K, n_input)`` the inputs held.
+        A run's ``twist`` series and its ``effort`` and ``rotation_travelled`` come from it. Default:
+        the input if it is a body twist, else NaN (unknown: override it).
+        """
+        if self.input_kind == "body_twist":
+            return np.asarray(u, dtype=np.float64)
+        return np.full((len(x), 6), np.nan)
+
+    def run_series(self, solution: Solution, reference: Reference) -> dict[str, NDArray[Any]]:
+        """The arrays the plant adds to a run (keys of :attr:`series`, or one of the Solution's own
+        arrays under another name: ``state``, ``u``), from its :class:`~dqhybrid.systems.Solution`
+        with samples (sampled or continuous; ``u`` has a row per sample or per instant). Default: none."""
+        return {}
+
+    def run_metrics(self, solution: Solution, series: Mapping[str, NDArray[Any]]) -> dict[str, Any]:
+        """The metrics that apply to this plant beyond the pose error's (``metrics.json``), from a run with
+        samples and its :meth:`run_series`; it may warn (a :class:`RunWarning`). Default: none."""
+        return {}
+
 
 @PLANTS.register
 @dataclass(frozen=True)
@@ -172,6 +319,8 @@ class RigidBodyKinematics(Plant):
     input_kind: ClassVar[str] = "body_twist"
     n_input: ClassVar[int] = 6
     kernels: ClassVar[dict] = {"output": _SK.rigid_body_output_kernel, "step": _SK.rigid_body_step_kernel}
+    #: the paper's plant: its hybrid Lyapunov function is that of the pose error (the state here)
+    lyapunov_monitor: ClassVar[str | None] = "pose_error"
 
     @property
     def n_state(self) -> int:
