@@ -69,7 +69,29 @@ def components_markdown() -> str:
             "",
             registry.markdown(),
         ]
+        if title == "Plants":
+            parts += _plant_declarations(registry)
     return "\n".join(parts).rstrip() + "\n"
+
+
+def _plant_declarations(plants: Registry) -> list[str]:
+    """What each plant declares to a run (:class:`dqhybrid.systems.Plant`): start keys, series, monitor, figures."""
+    rows = [
+        "### What each plant declares to a run",
+        "",
+        "The `[plant]` keys beyond its parameters (how a file gives its start), the series its run adds to",
+        "`trajectory.npz` / `.parquet`, the Lyapunov monitor whose count `metrics.json` reports, and its",
+        "figures (`dqhybrid.systems.Plant`: `scenario_keys`, `series`, `lyapunov_monitor`, `figures`).",
+        "",
+        "| plant | start keys | saved series | Lyapunov monitor | figures |",
+        "|---|---|---|---|---|",
+    ]
+    for name, cls in plants.items():
+        keys = ", ".join(f"`{k}`" for k in cls.scenario_keys)
+        series = ", ".join(f"`{k}`" for k in cls.series) or "–"
+        monitor = f"`{cls.lyapunov_monitor}`" if cls.lyapunov_monitor else "none"
+        rows.append(f"| `{name}` | {keys} | {series} | {monitor} | {', '.join(cls.figures)} |")
+    return rows + [""]
 
 
 if __name__ == "__main__":  # pragma: no cover - the docs' generator

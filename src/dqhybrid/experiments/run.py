@@ -33,6 +33,10 @@ scenario's plant: the rigid body or any registered manipulator) and returns a
   ``x_d``             ``(8,)``/``(N, 8)``  its desired pose (one per instant for a moving reference)
   ==================  ==================  ==============================================================
 
+  The rows from ``wrench`` on are the shipped plants' own series, which each declares
+  (:attr:`Plant.series <dqhybrid.systems.Plant.series>`, :meth:`Plant.run_series
+  <dqhybrid.systems.Plant.run_series>`): another plant saves its own, under its own names; ``twist``
+  is :meth:`Plant.applied_twist <dqhybrid.systems.Plant.applied_twist>`.
   :attr:`RunResult.arrays` holds these and also ``state``, ``measured`` and (torque-level arm)
   ``u``, which the file stores once, as the Solution's ``x``, ``y`` and ``u``
   (:data:`SOLUTION_ALIASES`). A summary-only run writes the Solution with its summary only.
@@ -41,7 +45,10 @@ scenario's plant: the rigid body or any registered manipulator) and returns a
   (``switches``, ``h``, ``twist.w_x``, ..., ``tau.tau1``, ...); per-interval columns are NaN on the
   final row. ``pandas.read_parquet`` reads it; ``Solution.load`` too.
 * ``metrics.json``: :func:`dqhybrid.analysis.metrics` of the run (``units`` maps each metric to
-  its unit, :data:`METRIC_UNITS`), its ``termination``
+  its unit, :data:`METRIC_UNITS`; ``lyapunov_flow_increases`` only for a plant that declares a
+  monitor, :attr:`Plant.lyapunov_monitor <dqhybrid.systems.Plant.lyapunov_monitor>`), the plant's
+  own metrics (:meth:`Plant.run_metrics <dqhybrid.systems.Plant.run_metrics>`: those below for the
+  shipped plants), its ``termination``
   and, for a sampled run, ``max_step_rotation`` (rad; above :data:`MAX_TURN_PER_SAMPLE` the
   run warns :class:`AliasedRunWarning`); for a manipulator ``joint_limit_violations``, the
   samples with a joint outside the robot's limits (:class:`JointLimitWarning` when any); for a
@@ -277,9 +284,9 @@ def _run_summary(
 
 def _applicable(plant: Plant, m: dict[str, Any]) -> dict[str, Any]:
     """``m`` with the Lyapunov count only where the plant declares a monitor, and its ``null_metrics`` null."""
-    if plant.lyapunov_monitor is None:
+    if plant.lyapunov_monitor is None and "lyapunov_flow_increases" not in plant.null_metrics:
         m.pop("lyapunov_flow_increases", None)
-    for k in plant.null_metrics:
+    for k in plant.null_metrics:  # in place where the metric is computed anyway (metrics.json keeps its order)
         m[k] = None
     return m
 

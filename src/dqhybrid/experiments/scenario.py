@@ -26,6 +26,8 @@ siblings; see ``docs/reproduction.md``)::
                  or several ``[[noise]]`` tables, applied in turn (:class:`dqhybrid.control.Sensors`:
                  e.g. a pose model and a twist model)
 
+The start keys of ``[plant]`` are those its plant declares (``Plant.scenario_keys``: the pose keys
+are parsed here, the plant's ``check_start`` checks the rest), so a user's plant brings its own.
 The keys and ranges of ``[plant]``, ``[reference]``, ``[controller]`` and
 ``[noise]`` are those the components declare (:mod:`dqhybrid.params`); a component registered by the
 user is accepted like a shipped one.
