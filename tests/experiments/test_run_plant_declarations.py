@@ -270,3 +270,17 @@ def test_the_shipped_arms_declare_their_start_series_and_figures():
     assert RigidBodyDynamics.null_metrics == ("lyapunov_flow_increases",) and "wrench" in RigidBodyDynamics.series
     arm = ManipulatorKinematics("franka_panda")
     assert arm.start_varies({"initial_joints": "random"}) and not arm.start_varies({"initial_joints": (0.0,) * 7})
+
+
+def test_a_replaced_initial_pose_moves_the_start():
+    # experiments replace a parsed scenario's initial_pose (dataclasses.replace): the start follows it
+    from dataclasses import replace
+
+    from dqhybrid.experiments.run import initial_state
+
+    scn = loads_scenario(_scenario(), "l.toml")
+    pose = (0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    moved = replace(scn, plant=replace(scn.plant, initial_pose=pose))
+    plant = moved.plant.build("body_twist")
+    x0, _ = initial_state(moved, plant, 0)
+    np.testing.assert_array_equal(x0, list(pose) + [0.0, 0.0, 0.5, 0.0, 0.0, 0.0])

@@ -86,6 +86,10 @@ DEFAULT_UNIT_TOLERANCE = 1e-6
 DEFAULT_DAMPING = 1e-3
 
 
+#: The start keys :class:`PlantSpec` keeps as fields of their own (manifests show them).
+_START_FIELDS = ("initial_pose", "initial_twist", "initial_joints", "desired_pose", "desired_offset_angle")
+
+
 @dataclass(frozen=True)
 class PlantSpec:
     """The plant: ``kind`` and its initial state.
@@ -117,22 +121,16 @@ class PlantSpec:
     params: tuple[tuple[str, Any], ...] = ()
     #: A torque-driven body's initial body twist [w, v] (None for other plants).
     initial_twist: tuple[float, ...] | None = None
-    #: The start keys of the plant's scenario schema, as its ``check_start`` returned them (sorted
-    #: (key, value) pairs): what ``Plant.start_state`` builds the initial state from.
+    #: The start keys of the plant's scenario schema that have no field above (a user's plant's own), as
+    #: its ``check_start`` returned them: sorted (key, value) pairs. See :attr:`start_values`.
     start: tuple[tuple[str, Any], ...] = ()
 
     @property
     def start_values(self) -> dict[str, Any]:
-        """The start keys as a dict: :attr:`start`, or for a spec built by hand its start fields that are set."""
-        if self.start:
-            return dict(self.start)
-        fields = {
-            "initial_pose": self.initial_pose,
-            "initial_twist": self.initial_twist,
-            "initial_joints": self.initial_joints,
-            "desired_pose": self.desired_pose,
-        }
-        return {k: v for k, v in fields.items() if v is not None}
+        """What ``Plant.start_state`` builds the initial state from: the start fields that are set (a
+        ``dataclasses.replace`` of ``initial_pose`` moves the start) and :attr:`start`."""
+        fields = {k: getattr(self, k) for k in _START_FIELDS}
+        return {**{k: v for k, v in fields.items() if v is not None}, **dict(self.start)}
 
     def build(self, input_kind: str | None = None) -> Any:
         """The plant object (from :data:`dqhybrid.systems.PLANTS`), driven by ``input_kind`` if given."""
@@ -457,7 +455,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
         start.get("desired_offset_angle", 0.0),
         params=declared,
         initial_twist=start.get("initial_twist"),
-        start=tuple(sorted(start.items())),
+        start=tuple(sorted((k, v) for k, v in start.items() if k not in _START_FIELDS)),
     )
 
     # reference (optional): the desired pose over time
