@@ -117,8 +117,8 @@ Per trial (:func:`run_chunk`): ``eta0`` and ``final_x0`` .. ``final_x7`` are the
 without a reference, its pose), ``converged`` and ``reached_nearer`` of that error; where a
 column does not apply to a plant it is NaN: ``rotation_travelled`` (the angle a body-twist
 output turns) for a wrench (or other) output; ``v_increases`` is -1 where the law has no
-Lyapunov function and for the torque-driven body (the kinematic one is not one at the wrench
-level). ``effort`` is ``int |u| dt`` of the law's output (a wrench's norm mixes N and N m).
+Lyapunov function and for a plant that declares no Lyapunov monitor (``Plant.lyapunov_monitor``:
+the torque-driven body, where the kinematic one is not one at the wrench level). ``effort`` is ``int |u| dt`` of the law's output (a wrench's norm mixes N and N m).
 
 Summary per cell (:func:`summarize`): mean switches with a 95% Student-t
 interval; probability of *chattering*, defined as ``n_switches >=
@@ -1018,8 +1018,9 @@ def sweep_trials(
         ``trial`` and the result columns of :func:`run_chunk`, each of shape ``(N,)``. ``eta0``,
         ``final_x0..7``, ``converged`` and ``reached_nearer`` are of the pose *error*
         ``x_d^* x`` (the plant's output); ``rotation_travelled`` is NaN for a law whose output is
-        not a body twist, ``v_increases`` is -1 for the torque-driven body (the kinematic
-        Lyapunov function is not one at the wrench level) and for laws without one.
+        not a body twist, ``v_increases`` is -1 for a plant that declares no Lyapunov
+        monitor (the torque-driven body: the kinematic Lyapunov function is not one at the wrench
+        level) and for laws without one.
     """
     from dqhybrid.experiments.run import initial_state, reference_of
     from dqhybrid.systems import RigidBodyKinematics, simulate
