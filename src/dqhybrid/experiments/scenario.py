@@ -43,7 +43,6 @@ from __future__ import annotations
 import copy
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -57,6 +56,7 @@ from dqhybrid.algebra import normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import unit_violation
 from dqhybrid.control import CONTROLLERS, MEASUREMENTS, Sensors
+from dqhybrid.experiments.tomlfile import read_toml
 from dqhybrid.systems import PLANTS, REFERENCES
 from dqhybrid.systems.simulate import MAX_SAMPLES, PERIOD_TOLERANCE
 
@@ -586,16 +586,14 @@ def _takes(plant: Any, kind: str) -> bool:
     return True
 
 
-_LINE_RE = re.compile(r"\(at line (\d+), column (\d+)\)")
-
-
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file.
 
     Raises
     ------
     ScenarioError
-        ``FILE:LINE: message`` for malformed TOML; one line naming the key,
+        ``FILE:LINE: malformed TOML: message`` for malformed TOML (:func:`~dqhybrid.experiments.tomlfile.read_toml`,
+        as a sweep file's); one line naming the key,
         its value and what is allowed otherwise; or the file cannot be read.
     """
     path = Path(path)
@@ -631,14 +629,7 @@ def loads_scenario(text: str, source: str = "<string>") -> Scenario:
     Traceback (most recent call last):
     ...
     dqhybrid.experiments.scenario.ScenarioError: bad.toml: scenario.horizon = -1.0: expected a number > 0"""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        msg = str(exc)
-        m = _LINE_RE.search(msg)
-        line = m.group(1) if m else "1"
-        msg = _LINE_RE.sub("", msg).strip() + (f" (column {m.group(2)})" if m else "")
-        raise ScenarioError(f"{source}:{line}: {msg}") from None
+    data = read_toml(text, source, ScenarioError)
     return parse_scenario(data, source)
 
 

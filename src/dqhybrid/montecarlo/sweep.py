@@ -145,7 +145,6 @@ import re
 import sys
 import tempfile
 import time
-import tomllib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -306,14 +305,9 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     ... ''')
     >>> spec.n_cells, cell_parameters(spec, 2)["controller.delta"]
     (3, 0.5)"""
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        msg = str(exc)
-        m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
-        line = m.group(1) if m else "?"
-        msg = re.sub(r"\s*\(at line \d+, column \d+\)", "", msg).strip()
-        raise SweepError(f"{source}:{line}: malformed TOML: {msg}") from None
+    from dqhybrid.experiments.tomlfile import read_toml
+
+    doc = read_toml(text, source, SweepError)  # the reader of scenario files too
 
     def fail(key: str, value: object, allowed: str) -> NoReturn:
         raise SweepError(f"{source}: {key} = {value!r}: {allowed}")
