@@ -26,6 +26,8 @@ siblings; see ``docs/reproduction.md``)::
                  or several ``[[noise]]`` tables, applied in turn (:class:`dqhybrid.control.Sensors`:
                  e.g. a pose model and a twist model)
 
+The start keys of ``[plant]`` are those its plant declares (``Plant.scenario_keys``: the pose keys
+are parsed here, the plant's ``check_start`` checks the rest), so a user's plant brings its own.
 The keys and ranges of ``[plant]``, ``[reference]``, ``[controller]`` and
 ``[noise]`` are those the components declare (:mod:`dqhybrid.params`); a component registered by the
 user is accepted like a shipped one.
@@ -41,7 +43,6 @@ from __future__ import annotations
 import copy
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -55,6 +56,7 @@ from dqhybrid.algebra import normalize
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import unit_violation
 from dqhybrid.control import CONTROLLERS, MEASUREMENTS, Sensors
+from dqhybrid.experiments.tomlfile import read_toml
 from dqhybrid.systems import PLANTS, REFERENCES
 from dqhybrid.systems.simulate import MAX_SAMPLES, PERIOD_TOLERANCE
 
@@ -82,6 +84,10 @@ _SECTIONS = ("scenario", "plant", "reference", "controller", "sampling", "noise"
 DEFAULT_UNIT_TOLERANCE = 1e-6
 #: Damping lambda of the manipulator's damped pseudoinverse when the file sets none.
 DEFAULT_DAMPING = 1e-3
+
+
+#: The start keys :class:`PlantSpec` keeps as fields of their own (manifests show them).
+_START_FIELDS = ("initial_pose", "initial_twist", "initial_joints", "desired_pose", "desired_offset_angle")
 
 
 @dataclass(frozen=True)
@@ -115,6 +121,16 @@ class PlantSpec:
     params: tuple[tuple[str, Any], ...] = ()
     #: A torque-driven body's initial body twist [w, v] (None for other plants).
     initial_twist: tuple[float, ...] | None = None
+    #: The start keys of the plant's scenario schema that have no field above (a user's plant's own), as
+    #: its ``check_start`` returned them: sorted (key, value) pairs. See :attr:`start_values`.
+    start: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def start_values(self) -> dict[str, Any]:
+        """What ``Plant.start_state`` builds the initial state from: the start fields that are set (a
+        ``dataclasses.replace`` of ``initial_pose`` moves the start) and :attr:`start`."""
+        fields = {k: getattr(self, k) for k in _START_FIELDS}
+        return {**{k: v for k, v in fields.items() if v is not None}, **dict(self.start)}
 
     def build(self, input_kind: str | None = None) -> Any:
         """The plant object (from :data:`dqhybrid.systems.PLANTS`), driven by ``input_kind`` if given."""
@@ -398,92 +414,49 @@ def parse_scenario(data: dict[str, Any], source: str = "<string>") -> Scenario:
     if not isinstance(description, str):
         ctx.fail("scenario.description", description, "a string")
 
-    # plant: its declared parameters (dqhybrid.systems.PLANTS) and its initial state
+    # plant: its declared parameters (dqhybrid.systems.PLANTS) and its start (Plant.scenario_keys)
     pl = _table(ctx, data, "plant")
     kind = PLANTS.check_kind("plant.kind", pl.get("kind"), ctx.fail)
-    joints_state = PLANTS[kind].state_kind == "joints"
-    twist_state = PLANTS[kind].state_kind == "pose_twist"
-    state_keys = {"initial_pose", "project_initial_pose", "unit_tolerance"}
-    if joints_state:
-        state_keys |= {"initial_joints", "desired_pose", "desired_offset_angle"}
-    if twist_state:
-        state_keys |= {"initial_twist"}
-    pparams = PLANTS.check_table(kind, pl, "plant", ctx.fail, skip=state_keys)
+    # the keys beyond the declared parameters are those the plant declares (its scenario schema)
+    start_keys = set(PLANTS[kind].scenario_keys)
+    pparams = PLANTS.check_table(kind, pl, "plant", ctx.fail, skip=start_keys)
     try:
         plant_obj = PLANTS.build(kind, pparams)
     except (TypeError, ValueError) as exc:  # a check across parameters of the plant
-        _component_failure(ctx, "plant", {k: v for k, v in pl.items() if k not in state_keys}, exc)
-    if PLANTS[kind].state_kind is None and plant_obj.state_kind == "joints":  # a block around an arm
-        ctx.fail("plant.kind", kind, "a block around a plant whose initial state is a pose (not a joint state)")
+        _component_failure(ctx, "plant", {k: v for k, v in pl.items() if k not in start_keys}, exc)
     project = _checked(ctx, "plant.project_initial_pose", pl.get("project_initial_pose", False), "bool")
     tol = _checked(ctx, "plant.unit_tolerance", pl.get("unit_tolerance", DEFAULT_UNIT_TOLERANCE), "pos")
+    # the poses a file gives are parsed here (rounded ones projected); the plant checks the rest
+    start: dict[str, Any] = {k: pl[k] for k in start_keys - {"project_initial_pose", "unit_tolerance"} if k in pl}
     pose = printed = None
     dist = viol = 0.0
-    if "initial_pose" in pl:
+    if "initial_pose" in start:
         pose, printed, dist, viol = _parse_pose(ctx, pl, "initial_pose", project, tol)
+        start["initial_pose"] = pose
+    if "desired_pose" in start:  # a constant reference given with the plant (an arm's, say)
+        if "reference" in data:
+            ctx.fail("plant.desired_pose", pl["desired_pose"], "either plant.desired_pose or a [reference], not both")
+        if start["desired_pose"] != "negated_initial":
+            start["desired_pose"] = _parse_pose(ctx, pl, "desired_pose", project, tol)[0]
+    start = plant_obj.check_start(start, ctx.fail, reference="reference" in data)
     declared = tuple(sorted(pparams.items()))
-    if not joints_state:
-        if pose is None:
-            ctx.fail("plant.initial_pose", None, "8 numbers (missing)")
-        twist = _vector(ctx, "plant.initial_twist", pl.get("initial_twist", [0.0] * 6), 6) if twist_state else None
-        plant = PlantSpec(kind, pose, printed, project, dist, viol, params=declared, initial_twist=twist)
-    else:
-        n = getattr(plant_obj, "n_joints", plant_obj.n_state)  # a torque-level arm's state is [q, q_dot]
-        joints: tuple[float, ...] | str | None = None
-        if "initial_joints" in pl:
-            v = pl["initial_joints"]
-            if v == "random":
-                joints = "random"
-            else:
-                joints = _vector(ctx, "plant.initial_joints", v, n)
-                from_joints = getattr(plant_obj, "from_joints", None)  # an arm whose engine enforces limits
-                if from_joints is not None:
-                    try:
-                        from_joints(np.array(joints))
-                    except ValueError as exc:
-                        ctx.fail("plant.initial_joints", v, str(exc).replace("Expected the joints of x0", "joints"))
-                else:  # the kinematic arm: within the robot's position limits (degrees are refused)
-                    try:
-                        plant_obj.check_state(np.array(joints), "joints")
-                    except ValueError as exc:
-                        ctx.fail("plant.initial_joints", v, str(exc).removeprefix("Expected "))
-        if joints is None and pose is None:
-            ctx.fail("plant.initial_joints", None, f'{n} joint angles (rad), "random", or plant.initial_pose')
-        if "desired_pose" not in pl and "reference" not in data:
-            ctx.fail("plant.desired_pose", None, '8 numbers or "negated_initial" (missing)')
-        desired: tuple[float, ...] | str | None = None
-        if "desired_pose" in pl:
-            if "reference" in data:
-                ctx.fail(
-                    "plant.desired_pose", pl["desired_pose"], "either plant.desired_pose or a [reference], not both"
-                )
-            dv = pl["desired_pose"]
-            if dv == "negated_initial":
-                desired = "negated_initial"
-            else:
-                desired = _parse_pose(ctx, pl, "desired_pose", project, tol)[0]
-        offset = _checked(ctx, "plant.desired_offset_angle", pl.get("desired_offset_angle", 0.0), "angle")
-        if "desired_offset_angle" in pl and desired != "negated_initial":
-            ctx.fail(
-                "plant.desired_offset_angle",
-                pl["desired_offset_angle"],
-                'nothing here: it turns only desired_pose = "negated_initial" (give the turned pose '
-                "as desired_pose instead)",
-            )
-        plant = PlantSpec(
-            kind,
-            pose,
-            printed,
-            project,
-            dist,
-            viol,
-            plant_obj.robot,
-            joints,
-            desired,
-            plant_obj.damping,
-            offset,
-            params=declared,
-        )
+    given = plant_obj.parameters()
+    plant = PlantSpec(
+        kind,
+        pose,
+        printed,
+        project,
+        dist,
+        viol,
+        given.get("robot"),
+        start.get("initial_joints"),
+        start.get("desired_pose"),
+        given.get("damping", DEFAULT_DAMPING),
+        start.get("desired_offset_angle", 0.0),
+        params=declared,
+        initial_twist=start.get("initial_twist"),
+        start=tuple(sorted((k, v) for k, v in start.items() if k not in _START_FIELDS)),
+    )
 
     # reference (optional): the desired pose over time
     rf = _table(ctx, data, "reference", required=False)
@@ -620,16 +593,14 @@ def _takes(plant: Any, kind: str) -> bool:
     return True
 
 
-_LINE_RE = re.compile(r"\(at line (\d+), column (\d+)\)")
-
-
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file.
 
     Raises
     ------
     ScenarioError
-        ``FILE:LINE: message`` for malformed TOML; one line naming the key,
+        ``FILE:LINE: malformed TOML: message`` for malformed TOML (:func:`~dqhybrid.experiments.tomlfile.read_toml`,
+        as a sweep file's); one line naming the key,
         its value and what is allowed otherwise; or the file cannot be read.
     """
     path = Path(path)
@@ -665,14 +636,7 @@ def loads_scenario(text: str, source: str = "<string>") -> Scenario:
     Traceback (most recent call last):
     ...
     dqhybrid.experiments.scenario.ScenarioError: bad.toml: scenario.horizon = -1.0: expected a number > 0"""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        msg = str(exc)
-        m = _LINE_RE.search(msg)
-        line = m.group(1) if m else "1"
-        msg = _LINE_RE.sub("", msg).strip() + (f" (column {m.group(2)})" if m else "")
-        raise ScenarioError(f"{source}:{line}: {msg}") from None
+    data = read_toml(text, source, ScenarioError)
     return parse_scenario(data, source)
 
 

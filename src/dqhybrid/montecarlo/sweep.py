@@ -117,8 +117,8 @@ Per trial (:func:`run_chunk`): ``eta0`` and ``final_x0`` .. ``final_x7`` are the
 without a reference, its pose), ``converged`` and ``reached_nearer`` of that error; where a
 column does not apply to a plant it is NaN: ``rotation_travelled`` (the angle a body-twist
 output turns) for a wrench (or other) output; ``v_increases`` is -1 where the law has no
-Lyapunov function and for the torque-driven body (the kinematic one is not one at the wrench
-level). ``effort`` is ``int |u| dt`` of the law's output (a wrench's norm mixes N and N m).
+Lyapunov function and for a plant that declares no Lyapunov monitor (``Plant.lyapunov_monitor``:
+the torque-driven body, where the kinematic one is not one at the wrench level). ``effort`` is ``int |u| dt`` of the law's output (a wrench's norm mixes N and N m).
 
 Summary per cell (:func:`summarize`): mean switches with a 95% Student-t
 interval; probability of *chattering*, defined as ``n_switches >=
@@ -145,7 +145,6 @@ import re
 import sys
 import tempfile
 import time
-import tomllib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -306,14 +305,9 @@ def parse_sweep(text: str, source: str = "<sweep>") -> SweepSpec:
     ... ''')
     >>> spec.n_cells, cell_parameters(spec, 2)["controller.delta"]
     (3, 0.5)"""
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        msg = str(exc)
-        m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
-        line = m.group(1) if m else "?"
-        msg = re.sub(r"\s*\(at line \d+, column \d+\)", "", msg).strip()
-        raise SweepError(f"{source}:{line}: malformed TOML: {msg}") from None
+    from dqhybrid.experiments.tomlfile import read_toml
+
+    doc = read_toml(text, source, SweepError)  # the reader of scenario files too
 
     def fail(key: str, value: object, allowed: str) -> NoReturn:
         raise SweepError(f"{source}: {key} = {value!r}: {allowed}")
@@ -514,7 +508,7 @@ def _parse_any_plant(
     kind = plant_in["kind"]
     if kind not in PLANTS:
         fail("base.plant.kind", kind, f"allowed: {', '.join(PLANTS)}")
-    arm = PLANTS[kind].state_kind == "joints"
+    arm = not PLANTS[kind].pose_start  # its start is its plant table's (an arm's joints), not a drawn pose
     if arm:
         if "initial" in base_in:
             fail(
@@ -560,7 +554,8 @@ def _parse_any_plant(
             raise SweepError(_sweep_message(str(exc), source, grid_key, value)) from None
 
     scn = validate(base)
-    if arm and scn.plant.initial_joints != "random":  # the one start of every trial, found now (not mid-sweep)
+    varies = scn.plant.build().start_varies(scn.plant.start_values)
+    if arm and not varies:  # the one start of every trial, found now (not mid-sweep)
         from dqhybrid.experiments.run import initial_state
 
         try:
@@ -1017,11 +1012,12 @@ def sweep_trials(
         ``trial`` and the result columns of :func:`run_chunk`, each of shape ``(N,)``. ``eta0``,
         ``final_x0..7``, ``converged`` and ``reached_nearer`` are of the pose *error*
         ``x_d^* x`` (the plant's output); ``rotation_travelled`` is NaN for a law whose output is
-        not a body twist, ``v_increases`` is -1 for the torque-driven body (the kinematic
-        Lyapunov function is not one at the wrench level) and for laws without one.
+        not a body twist, ``v_increases`` is -1 for a plant that declares no Lyapunov
+        monitor (the torque-driven body: the kinematic Lyapunov function is not one at the wrench
+        level) and for laws without one.
     """
     from dqhybrid.experiments.run import initial_state, reference_of
-    from dqhybrid.systems import simulate
+    from dqhybrid.systems import RigidBodyKinematics, simulate
 
     ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
     scn = cell_scenario(spec, cell)
@@ -1029,13 +1025,12 @@ def sweep_trials(
     measurement = scn.noise.build()
     plant = scn.plant.build(controller.output_kind)
     horizon, period = scn.horizon, scn.sampling.period
-    if plant.state_kind in ("pose", "pose_twist"):
-        x0 = _initial_states(spec, spec.seed, ids)
-        if plant.state_kind == "pose_twist":
-            twist = np.broadcast_to(np.array(scn.plant.initial_twist, dtype=np.float64), (ids.size, 6))
-            x0 = np.concatenate([x0, twist], axis=-1)
+    start = scn.plant.start_values
+    if plant.pose_start:  # the poses of base.initial, the plant's other start keys as the file gives them
+        poses = _initial_states(spec, spec.seed, ids)
+        x0 = plant.start_state({**start, "initial_pose": poses}, np.random.default_rng(spec.seed))[0]
         references = [(np.arange(ids.size), reference_of(scn, plant, x0[0]))]
-    elif scn.plant.initial_joints == "random":  # joints drawn from the stream of (seed, i)
+    elif plant.start_varies(start):  # a start drawn from the stream of (seed, i): joints at random
         x0 = np.stack([initial_state(scn, plant, (spec.seed, int(i)))[0] for i in ids])
         if scn.plant.desired_pose == "negated_initial":  # each trial its own reference: one at a time
             references = [(np.array([k]), reference_of(scn, plant, x0[k])) for k in range(ids.size)]
@@ -1045,8 +1040,8 @@ def sweep_trials(
         one = initial_state(scn, plant, spec.seed)[0]
         x0 = np.broadcast_to(one, (ids.size, one.size)).copy()
         references = [(np.arange(ids.size), reference_of(scn, plant, one))]
-    fast = (
-        scn.plant.kind == "rigid_body"
+    fast = (  # the packed kernel of run_batch: the paper's body only (a speed-up, results equal)
+        type(plant) is RigidBodyKinematics
         and spec.base["reference"] is None
         and controller.output_kind == "body_twist"
         and bool(getattr(controller, "kernels", None))
@@ -1108,7 +1103,8 @@ def sweep_trials(
             out[k][rows] = getattr(sm, k)
         out["rotation_travelled"][rows] = sm.rotation_travelled
         out["final_memory"][rows] = sm.final_memory
-        vinc = sm.v_increases if sm.v_increases is not None and plant.state_kind != "pose_twist" else -1
+        # the Lyapunov count where the plant declares a monitor (the torque-driven body: none)
+        vinc = sm.v_increases if sm.v_increases is not None and plant.lyapunov_monitor is not None else -1
         out["v_increases"][rows] = vinc
     err = out.pop("final_error")
     for c in range(8):

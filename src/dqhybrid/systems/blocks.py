@@ -42,7 +42,7 @@ compose systems in general, these wrap one slot of the fixed four-slot loop of
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -52,7 +52,7 @@ from numpy.typing import NDArray
 from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.control.controllers import CONTROLLERS, Controller
 from dqhybrid.control.noise import MEASUREMENTS, MeasurementModel
-from dqhybrid.params import Delegated, param
+from dqhybrid.params import Delegated, FileFail, param
 from dqhybrid.systems import block_kernels as BK
 from dqhybrid.systems.plant import PLANTS, Plant
 
@@ -185,6 +185,12 @@ class ActuatorLag(Plant):
 
     def check_period(self, period: float) -> None:
         self.plant.check_period(period)
+
+    def check_start(self, start: Mapping[str, Any], fail: FileFail, *, reference: bool) -> dict[str, Any]:
+        """The inner plant's start must be a pose (:attr:`Plant.pose_start`): the lag adds its state after it."""
+        if not self.plant.pose_start:
+            fail("plant.kind", self.kind, "a block around a plant whose initial state is a pose (not a joint state)")
+        return super().check_start(start, fail, reference=reference)
 
     def with_input(self, kind: str) -> ActuatorLag:
         return self if kind == self.input_kind else replace(self, plant=self.plant.with_input(kind))
