@@ -7,7 +7,7 @@ reproduction and saves each as PNG and SVG (:func:`save_figure`); :func:`figure_
 :func:`n_figures` serve the report and the progress bar. The figures themselves live in the
 sections' modules (:mod:`~dqhybrid.plots.paper`, :mod:`~dqhybrid.plots.dynamics`,
 :mod:`~dqhybrid.plots.tracking`, :mod:`~dqhybrid.plots.torque`), which register into this one; it
-imports none of them. See ``docs/reproduction.md``.
+imports none of them. See ``docs/reproduction.md`` and ``docs/conventions.md``.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ CF4 step per sample, under :class:`~dqhybrid.control.HybridPoseWrench`:
 * ``dynamics_pcg64``: the same noise drawn per trial by numpy's PCG64;
 * ``dynamics_numpy``: the noisy case on the numpy backend.
 
-Also ``benchmarks/bench_dynamics.py``. See ``docs/dynamics.md``.
+Also ``benchmarks/bench_dynamics.py``. See ``docs/dynamics.md`` and ``docs/conventions.md``.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@
 Python-level call of the same compiled kernels: the reference's ``sample`` (when there is a
 reference) and the law's ``update`` and ``output`` dispatchers called directly with
 preallocated arrays, in the same loop over the same measurements; and the by-hand numpy methods
-(``update`` and ``output``) for scale. See ``docs/realtime.md``.
+(``update`` and ``output``) for scale. See ``docs/realtime.md`` and ``docs/conventions.md``.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ The blocks, in the order they run: the kinematic level
 (:mod:`~dqhybrid.montecarlo.bench.dynamics`), sweeps (:mod:`~dqhybrid.montecarlo.bench.sweep`),
 the stepper (:mod:`~dqhybrid.montecarlo.bench.stepper`) and the torque level
 (:mod:`~dqhybrid.montecarlo.bench.torque`); which run and how large come from
-:data:`~dqhybrid.montecarlo.bench.common.SIZES` (full or ``--quick``) or a caller's sizes.
+:data:`~dqhybrid.montecarlo.bench.common.SIZES` (full or ``--quick``) or a caller's sizes. See ``docs/conventions.md``.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@
 * ``kernel``: :func:`~dqhybrid.montecarlo.run_batch` alone on the same cells,
   trials and initial poses (one call per cell), and their ratio.
 
-Also ``benchmarks/bench_sweep.py``.
+Also ``benchmarks/bench_sweep.py``. See ``docs/conventions.md``.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ under :class:`~dqhybrid.control.HybridPoseWrench`): its real-time factor (simula
 over wall time) and the split of a sample into MuJoCo physics, Pinocchio dynamics
 and kinematics, the law's kernels and the rest (the loop's overhead). Runs only where
 MuJoCo and Pinocchio are importable (:func:`_torque_engines`). Also
-``benchmarks/bench_torque.py``. See ``docs/dynamics.md``.
+``benchmarks/bench_torque.py``. See ``docs/dynamics.md`` and ``docs/conventions.md``.
 """
 
 from __future__ import annotations
