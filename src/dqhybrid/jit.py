@@ -29,6 +29,15 @@ compiled loops (:mod:`dqhybrid.systems.compiled`, :mod:`dqhybrid.streams.fill`,
   arguments (the generic loop of :mod:`dqhybrid.systems.compiled`) does not
   spend most of its time in atomic reference counts.
 
+* :func:`kernel_module` registers a module of per-element kernels (the
+  shipped ones call it at their top, a user's file may too), and
+  :func:`kernel_function` compiles a function of one, with its module's
+  names bound as the kernels see them: ``np`` the scalar stand-in, every
+  function of a registered module its compiled version (same flags), every
+  registered module a view of compiled functions. So a kernel in any module
+  calls the same compiled algebra and laws. :func:`kernel_sources` lists the
+  files a kernel depends on (its tag for the disk cache).
+
 Hand-written because numba offers none of this: no way to compile a module's
 numpy-style functions on scalars under a chosen ``fastmath``, and a disk cache
 keyed by the defining file alone. See ``docs/conventions.md``.
@@ -39,6 +48,7 @@ from __future__ import annotations
 import builtins
 import hashlib
 import math
+import sys
 import types
 from collections.abc import Callable
 from pathlib import Path
@@ -46,10 +56,17 @@ from typing import Any, Literal
 
 import numba
 import numba.extending
+import numpy
 
 __all__ = [
     "scalar_numpy",
     "compile_functions",
+    "kernel_module",
+    "kernel_modules",
+    "is_kernel_module",
+    "kernel_function",
+    "kernel_sources",
+    "signature_kernel",
     "source_tag",
     "cached_entry",
     "prefer_wide_vectors",
@@ -70,7 +87,8 @@ def scalar_numpy() -> types.ModuleType:
     module
         A new module with ``where`` (``a if c else b``, inlined), ``sqrt``,
         ``sin``, ``cos``, ``arctan2`` (``math.atan2``) and ``abs``: the numpy
-        functions the per-component kernels use, on scalars.
+        functions the per-component kernels use, on scalars. Every other name
+        is numpy's own (``np.exp``, ``np.pi``, ...), as numba compiles it.
 
     Examples
     --------
@@ -79,6 +97,7 @@ def scalar_numpy() -> types.ModuleType:
     (True, 2.0)
     """
     mod = types.ModuleType("dqhybrid_scalar_np")
+    vars(mod).update((k, v) for k, v in vars(numpy).items() if not k.startswith("_"))
     setattr(mod, "where", numba.njit(inline="always")(_where))  # setattr: a module has no declared attributes
     setattr(mod, "sqrt", math.sqrt)
     setattr(mod, "sin", math.sin)
@@ -161,6 +180,253 @@ def compile_functions(
                 jitted[name] = numba.njit(clone, fastmath=fastmath, **options)
     g.update(jitted)
     return jitted
+
+
+#: The registered modules of per-element kernels, by name, in registration order.
+_KERNEL_MODULES: dict[str, None] = {}
+#: Per (module name, flags): that module's names as its kernels see them (see :func:`kernel_function`).
+_VIEWS: dict[tuple[str, Any, str], tuple[types.ModuleType, dict[str, Any], dict[str, Any]]] = {}
+_MODULE_VIEWS: dict[tuple[str, Any, str], tuple[types.ModuleType, types.ModuleType]] = {}
+_FUNCTIONS: dict[tuple[Any, Any, str], Any] = {}
+_SCALAR_NUMPY: dict[tuple[Any, str], types.ModuleType] = {}
+
+
+def kernel_module(name: str) -> None:
+    """Register the module ``name`` as a module of per-element kernels (call it as ``kernel_module(__name__)``).
+
+    A kernel of a registered module is compiled as the shipped ones are
+    (:func:`dqhybrid.kernels.compile_kernel`): in its module's namespace with
+    ``np`` bound to :func:`scalar_numpy` and every function of a registered
+    module (its own, those it imports from ``dqhybrid.kernels`` or from another
+    registered module) bound to its compiled version with the same flags, and
+    cached on disk under a tag of every source it depends on
+    (:func:`kernel_sources`). Functions of a registered module are then
+    callable from any kernel. Registering twice is harmless; nothing is
+    compiled until a kernel is used.
+
+    Parameters
+    ----------
+    name : str
+        The module's ``__name__`` (it must be in ``sys.modules``: call this from
+        the module itself, at its top).
+
+    Raises
+    ------
+    TypeError
+        If ``name`` is not a string.
+    ValueError
+        If no module of that name is imported.
+
+    Examples
+    --------
+    >>> kernel_module("dqhybrid.algebra._kernels")  # the shipped algebra registers itself so
+    >>> is_kernel_module("dqhybrid.algebra._kernels")
+    True
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"Expected a module name (a str, pass __name__), got {type(name).__name__}")
+    if name not in sys.modules:
+        raise ValueError(
+            f"Expected the name of an imported module (call kernel_module(__name__) from the module itself), got {name!r}"
+        )
+    _KERNEL_MODULES[name] = None
+
+
+def kernel_modules() -> tuple[str, ...]:
+    """The names of the registered kernel modules (:func:`kernel_module`), in registration order."""
+    return tuple(_KERNEL_MODULES)
+
+
+def is_kernel_module(name: str) -> bool:
+    """Whether ``name`` is a registered kernel module (:func:`kernel_module`)."""
+    return name in _KERNEL_MODULES
+
+
+def _flags(fastmath: bool | set[str]) -> Any:
+    return tuple(sorted(fastmath)) if isinstance(fastmath, (set, frozenset)) else bool(fastmath)
+
+
+def _numba_fastmath(flags: Any) -> bool | set[str]:
+    return set(flags) if isinstance(flags, tuple) else flags
+
+
+def _registered_function(value: Any) -> bool:
+    return isinstance(value, types.FunctionType) and getattr(value, "__module__", None) in _KERNEL_MODULES
+
+
+def _bind(value: Any, flags: Any, inline: str) -> Any:
+    """``value`` (a name of a kernel module) as a kernel sees it."""
+    if value is numpy:
+        key = (flags, inline)
+        if key not in _SCALAR_NUMPY:
+            _SCALAR_NUMPY[key] = scalar_numpy()
+        return _SCALAR_NUMPY[key]
+    if _registered_function(value):
+        return _compiled(value, flags, inline)
+    if isinstance(value, types.ModuleType) and value.__name__ in _KERNEL_MODULES:
+        at = (value.__name__, flags, inline)
+        held = _MODULE_VIEWS.get(at)
+        if held is None or held[0] is not value:
+            held = (value, types.ModuleType(value.__name__, getattr(value, "__doc__", None)))
+            _MODULE_VIEWS[at] = held
+        vars(held[1]).update(_view(value, flags, inline))
+        return held[1]
+    return value
+
+
+def _view(module: types.ModuleType, flags: Any, inline: str) -> dict[str, Any]:
+    """The globals of ``module``'s compiled functions: its names bound by :func:`_bind` (memoised).
+
+    One dict per module and flags, made again for a new module object of the name (a module
+    imported anew) and refreshed in place when the module's names changed (a reload): what a
+    function compiled before saw stays frozen in its code, what compiles next sees the module now.
+    """
+    key = (module.__name__, flags, inline)
+    current = vars(module)
+    held = _VIEWS.get(key)
+    if held is not None and held[0] is module:
+        _, seen, g = held
+        if len(seen) == len(current) and all(current.get(k, seen) is v for k, v in seen.items()):
+            return g
+    else:
+        seen, g = {}, {}
+        _VIEWS[key] = (module, seen, g)
+    seen.clear()
+    seen.update(current)  # first: modules that import from each other see this view as it is being filled
+    for name, value in list(current.items()):
+        g[name] = _bind(value, flags, inline)
+    g.setdefault("__builtins__", builtins)
+    return g
+
+
+def _clone(fn: types.FunctionType, flags: Any, inline: str) -> types.FunctionType:
+    module = sys.modules[fn.__module__]
+    clone = types.FunctionType(fn.__code__, _view(module, flags, inline), fn.__name__, fn.__defaults__, fn.__closure__)
+    clone.__qualname__ = fn.__qualname__
+    clone.__kwdefaults__ = fn.__kwdefaults__
+    return clone
+
+
+def _compiled(fn: types.FunctionType, flags: Any, inline: str) -> Any:
+    key = (fn, flags, inline)
+    if key not in _FUNCTIONS:
+        options: dict[str, Any] = {} if inline == "never" else {"inline": inline}
+        _FUNCTIONS[key] = numba.njit(_clone(fn, flags, inline), fastmath=_numba_fastmath(flags), **options)
+    return _FUNCTIONS[key]
+
+
+def _check_registered(fn: Any) -> types.FunctionType:
+    if not isinstance(fn, types.FunctionType):
+        raise TypeError(f"Expected a Python function (def), got {type(fn).__name__}")
+    if fn.__module__ not in _KERNEL_MODULES:
+        raise ValueError(
+            f"Expected a function of a registered kernel module, got {fn.__qualname__!r} of {fn.__module__!r}: "
+            "call dqhybrid.kernels.kernel_module(__name__) in that module"
+        )
+    return fn
+
+
+def kernel_function(
+    fn: Callable[..., Any], *, fastmath: bool | set[str] = False, inline: Literal["never", "always"] = "never"
+) -> Any:
+    """``fn``, a function of a registered kernel module, compiled with its module's names bound for kernels.
+
+    The compiled function's globals are its module's, with ``np`` bound to
+    :func:`scalar_numpy`, every function of a registered module (:func:`kernel_module`)
+    bound to its compiled version with the same flags and every registered
+    module to a module of those: so the functions call each other compiled, and
+    each module keeps its own names (two modules may define a function of the
+    same name). Memoised per function and flags; compiled on first use
+    (``numba.njit`` without a signature; for the kernel ABI see
+    :func:`dqhybrid.kernels.compile_kernel`).
+
+    Parameters
+    ----------
+    fn : function
+        A function defined in a registered module.
+    fastmath : bool or set of str
+        Passed to ``numba.njit``, for ``fn`` and every function it reaches.
+    inline : {"never", "always"}
+        Passed to ``numba.njit``, likewise.
+
+    Returns
+    -------
+    numba dispatcher
+
+    Raises
+    ------
+    TypeError, ValueError
+        If ``fn`` is not a Python function, or its module is not registered.
+
+    Examples
+    --------
+    >>> from dqhybrid.algebra import _kernels
+    >>> kernel_function(_kernels.qmul)(0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)  # i j = k
+    (0.0, 0.0, 0.0, 1.0)
+    """
+    if inline not in ("never", "always"):
+        raise ValueError(f"Expected inline 'never' or 'always', got {inline!r}")
+    return _compiled(_check_registered(fn), _flags(fastmath), inline)
+
+
+def kernel_sources(fn: Callable[..., Any]) -> tuple[Path, ...]:
+    """The source files a kernel of a registered module compiles in: its module's and those it reaches.
+
+    Its own module, then (breadth first, each once) every registered module whose
+    functions or which itself is a name of a module already listed: the files
+    whose edit may change the kernel's compiled code, this one (``jit.py``)
+    aside. Their :func:`source_tag` names the kernel's disk cache.
+
+    Raises
+    ------
+    TypeError, ValueError
+        As :func:`kernel_function`; ``TypeError`` if a module has no source file.
+
+    Examples
+    --------
+    >>> from dqhybrid.control import _laws
+    >>> [p.name for p in kernel_sources(_laws.hybrid_twist)]
+    ['_laws.py', '_kernels.py']
+    """
+    start = _check_registered(fn).__module__
+    seen: dict[str, None] = {}
+    todo = [start]
+    while todo:
+        name = todo.pop(0)
+        if name in seen:
+            continue
+        seen[name] = None
+        for value in vars(sys.modules[name]).values():
+            if _registered_function(value):
+                todo.append(value.__module__)
+            elif isinstance(value, types.ModuleType) and value.__name__ in _KERNEL_MODULES:
+                todo.append(value.__name__)
+    return tuple(_source_path(sys.modules[name]) for name in seen)
+
+
+def signature_kernel(fn: Callable[..., Any], signature: Any) -> Any:
+    """``fn``, a function of a registered kernel module, compiled now with ``signature`` and cached on disk.
+
+    As :func:`kernel_function` (its module's names bound for kernels, IEEE
+    semantics, no inlining), with an explicit ``numba`` signature, ``nogil=True``
+    and ``error_model="numpy"`` (division as numpy's), and cached on disk as
+    ``{name}_{tag}`` with ``tag`` the :func:`source_tag` of
+    :func:`kernel_sources`: an edit of any file it compiles in gives a new
+    cache name. A closure (a function made by a factory: its cells are not in
+    its code) is compiled in memory only, as its cached code would be another
+    closure's.
+
+    Raises
+    ------
+    TypeError, ValueError
+        As :func:`kernel_function`; numba's own errors if ``fn`` does not compile.
+    """
+    fn = _check_registered(fn)
+    clone = _clone(fn, False, "never")
+    if fn.__closure__ is not None:
+        return numba.njit(signature, nogil=True, error_model="numpy")(clone)
+    clone.__qualname__ = f"{fn.__name__}_{source_tag(*kernel_sources(fn))}"
+    return numba.njit(signature, cache=True, nogil=True, error_model="numpy")(clone)
 
 
 def _source_path(source: types.ModuleType | str | Path) -> Path:

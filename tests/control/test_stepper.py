@@ -245,12 +245,29 @@ def test_the_wrench_laws_take_the_twist_error_too():
 
 
 def test_the_kernel_abi_is_the_compiled_backends():
-    from dqhybrid.systems.compiled.generic import SIGNATURES
+    from dqhybrid import kernels
+    from dqhybrid.systems.compiled import generic
     from dqhybrid.systems.reference import REFERENCE_SIZE
 
-    for key, sig in S.SIGNATURES.items():
-        assert SIGNATURES[key] == sig
+    # one definition of the ABI and one compile path: the stepper keeps no copy of either
+    assert not hasattr(S, "SIGNATURES") and generic.SIGNATURES is kernels.SIGNATURES
+    assert S.compile_kernel is kernels.compile_kernel is generic.compile_kernel
+    for component, role in [("reference", "sample"), ("controller", "init"), ("controller", "update"),
+                            ("controller", "output")]:  # fmt: skip
+        assert (component, role) in kernels.SIGNATURES
     assert S.REFERENCE_SIZE == REFERENCE_SIZE
+
+
+def test_a_shipped_laws_kernels_are_the_compiled_backends_dispatchers():
+    from dqhybrid import kernels
+    from dqhybrid.systems.compiled.run import component_kernels
+
+    plant, law, _, meas = CASES["hybrid"]()
+    Stepper(law, period=PERIOD)
+    k = component_kernels(plant, law, meas, REFERENCES["screw"])
+    compiled = kernels.compile_kernel(law.kernels["update"], "controller", "update")
+    assert k.update[0] is compiled  # the same machine code in both loops
+    assert compiled.py_func.__qualname__.startswith(law.kernels["update"].__name__ + "_")  # disk-cached under a tag
 
 
 def test_the_realtime_page_example_runs():
@@ -295,13 +312,19 @@ class _ToyLatch(Controller):
         raise NotImplementedError
 
 
+def kernels_of_this_file_are_registered():
+    from dqhybrid.kernels import is_kernel_module
+
+    return is_kernel_module(_toy_output.__module__)
+
+
 def test_a_users_kernels_run_compiled_as_in_simulate():
     law = _ToyLatch(gain=1.5, band=0.3)
     ref = REFERENCES["screw"]
     run = simulate(RigidBodyKinematics(), law, X0, 2.0, period=PERIOD, measurement=EtaGaussian(std=0.3),
                    reference=ref, seed=4, backend="compiled")  # fmt: skip
     s = Stepper(law, period=PERIOD, reference=ref)
-    assert s.compiled and S._kernel_modules(_toy_output) == ()
+    assert s.compiled and not kernels_of_this_file_are_registered()
     u, m = _replay(s, run)
     assert np.array_equal(u, run.u) and np.array_equal(m, run.memory[1:]) and len(np.unique(m)) == 2
 

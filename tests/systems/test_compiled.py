@@ -152,9 +152,10 @@ def _shipped_kernels():
 def test_every_shipped_kernel_is_cached_under_the_tag_of_the_files_it_compiles(component, name, role, fn):
     compiled = generic.compile_kernel(fn, component, role)
     assert isinstance(compiled._cache, numba.core.caching.FunctionCache)
-    assert compiled.py_func.__qualname__.endswith("_" + generic._KERNEL_TAG)
-    assert generic._KERNEL_TAG == jit.source_tag(*generic.SCALAR_KERNEL_MODULES)
-    tagged = {_path(m) for m in generic.SCALAR_KERNEL_MODULES} | {_path(jit)}
+    assert jit.is_kernel_module(fn.__module__)  # registered by its module itself: no list anywhere
+    sources = jit.kernel_sources(fn)
+    assert compiled.py_func.__qualname__ == f"{fn.__name__}_{jit.source_tag(*sources)}"
+    tagged = {p.resolve() for p in sources} | {_path(jit)}
     missing = sorted(str(p.relative_to(SRC)) for p in _files_reached(compiled.py_func) - tagged)
     assert not missing, f"the {component} kernel {name}.{role} compiles code of {missing}, outside its tag"
     assert len(compiled.signatures) == 1  # one explicit signature: what the generic loop's pointers take

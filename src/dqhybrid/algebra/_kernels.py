@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs
 """Per-component kernels shared by the numpy API and the compiled (numba) paths.
 
 Every function here takes and returns *components* (scalars or arrays that
@@ -19,14 +20,11 @@ dual quaternions ``(w, x, y, z, w', x', y', z')``.
 from __future__ import annotations
 
 import numpy as np
+from numba.extending import register_jitable as _jitable  # callable from any numba.njit code too
 
-try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
-    from numba.extending import register_jitable as _jitable
-except ImportError:  # pragma: no cover
+from dqhybrid.jit import kernel_module
 
-    def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
-        return fn
-
+kernel_module(__name__)  # its kernels compile in the kernels' namespace (dqhybrid.kernels)
 
 #: Below this squared angle the Taylor branches are used. At 1e-6 the
 #: truncated series below are exact to ~1e-19 relative, well past float64.

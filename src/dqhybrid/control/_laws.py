@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs
 """Per-component control laws shared by the numpy classes and the compiled kernel.
 
 Each function takes the *measured* error components ``y0..y7`` (scalars or
@@ -16,16 +17,12 @@ See ``docs/conventions.md``.
 from __future__ import annotations
 
 import numpy as np
-
-try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
-    from numba.extending import register_jitable as _jitable
-except ImportError:  # pragma: no cover
-
-    def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
-        return fn
-
+from numba.extending import register_jitable as _jitable  # callable from any numba.njit code too
 
 from dqhybrid.algebra._kernels import dq_log_unit, dq_normalize, dqmul
+from dqhybrid.jit import kernel_module
+
+kernel_module(__name__)  # its kernels compile in the kernels' namespace (dqhybrid.kernels)
 
 
 @_jitable

@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs
 """Per-element kernels of the measurement models for the compiled backend (dqhybrid.systems.compiled).
 
 ABI: ``measure(t, e, z, s, prm, dt, y_out)``: the true output ``e``, this
@@ -15,6 +16,9 @@ from __future__ import annotations
 import math
 
 from dqhybrid.algebra._kernels import dq_exp_pure, dq_normalize, dqmul, qmul
+from dqhybrid.jit import kernel_module
+
+kernel_module(__name__)  # its kernels compile in the kernels' namespace (dqhybrid.kernels)
 
 __all__ = []
 

@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs
 r"""Wrench-level control laws on components, shared by the numpy classes and the compiled kernels.
 
 Each law takes the *measured* output of a torque-driven rigid body
@@ -16,17 +17,13 @@ provides.
 from __future__ import annotations
 
 import numpy as np
-
-try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
-    from numba.extending import register_jitable as _jitable
-except ImportError:  # pragma: no cover
-
-    def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
-        return fn
-
+from numba.extending import register_jitable as _jitable  # callable from any numba.njit code too
 
 from dqhybrid.algebra._kernels import qmul
 from dqhybrid.control._laws import hysteresis_update, sgn_bar, twist_feedforward
+from dqhybrid.jit import kernel_module
+
+kernel_module(__name__)  # its kernels compile in the kernels' namespace (dqhybrid.kernels)
 
 __all__ = []
 

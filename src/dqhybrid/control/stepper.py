@@ -12,11 +12,12 @@ returns ``run.u[k]``, bit for bit on the compiled path (``tests/control/
 test_stepper.py`` checks it; ``docs/realtime.md`` shows the loop).
 
 **Compiled.** The law's per-element kernels (``kernels = {"init", "update",
-"output"}``, the ABI of :mod:`dqhybrid.systems.compiled`) and the reference's
-``sample`` kernel are compiled with :func:`dqhybrid.jit.compile_functions` in
-the namespace of the scalar-kernel modules they come from, with the flags of
-the compiled backend (``nogil``, ``error_model="numpy"``, IEEE semantics, no
-FMA contraction): the same code, so the same bits. One small entry point,
+"output"}``, the ABI :data:`dqhybrid.kernels.SIGNATURES`) and the reference's
+``sample`` kernel are compiled by :func:`dqhybrid.kernels.compile_kernel`, as
+the compiled backend compiles them (the same dispatchers: a kernel of a
+registered kernel module in its module's namespace for kernels, with the
+flags ``nogil``, ``error_model="numpy"``, IEEE semantics, no FMA contraction):
+the same code, so the same bits. One small entry point,
 compiled per combination of kernels, checks ``y`` and ``t`` and calls them;
 a call costs one dispatch of that entry from Python (``dqhybrid bench``'s
 ``stepper`` block measures it against a bare call of the kernels).
@@ -25,8 +26,8 @@ a call costs one dispatch of that entry from Python (``dqhybrid bench``'s
 ``systems`` (2.5): a reference is duck-typed, as :func:`~dqhybrid.systems.simulate`
 treats it: ``sample(t)`` (the numpy path), ``kernels["sample"]`` and its
 parameter vector (:func:`dqhybrid.params.kernel_parameters`) for the compiled
-path. A kernel's module is found from the kernel itself (``fn.__module__``,
-already imported), not imported here.
+path. A kernel's module registered itself when it was imported
+(:func:`dqhybrid.kernels.kernel_module`): nothing is imported here.
 
 **Nothing allocated per call** on the compiled path: the memory, the
 reference sample and the output live in one array made at construction; the
@@ -40,112 +41,28 @@ microseconds a call. See ``docs/conventions.md`` and ``docs/realtime.md``.
 from __future__ import annotations
 
 import math
-import sys
-import types as _pytypes
 from collections.abc import Callable
-from typing import Any, Literal, NoReturn, cast
+from typing import Any, Literal, NoReturn
 
 import numba
 import numpy as np
 from numba import types as nt
 from numpy.typing import NDArray
 
-from dqhybrid.jit import borrowed, compile_functions, source_tag
+from dqhybrid.jit import borrowed
+from dqhybrid.kernels import compile_kernel
 from dqhybrid.params import kernel_parameters
 
 __all__ = ["Stepper"]
 
 _A = nt.float64[::1]
-#: The kernel ABI of the roles a stepper calls (the same as ``dqhybrid.systems.compiled.generic.SIGNATURES``;
-#: a test checks that they agree).
-SIGNATURES = {
-    ("reference", "sample"): nt.void(nt.float64, _A, _A),  # (t, prm, r_out)
-    ("controller", "init"): nt.void(nt.float64, _A, _A, _A, _A),  # (t, y, r, prm, m_out)
-    ("controller", "update"): nt.void(nt.float64, _A, _A, _A, _A, _A),  # (t, y, m, r, prm, m_out)
-    ("controller", "output"): nt.void(nt.float64, _A, _A, _A, _A, _A),  # (t, y, m, r, prm, u_out)
-}
 
 #: Components of a reference sample ``[x_d (8), xi_d (6), dxi_d (6)]`` (``systems.reference.REFERENCE_SIZE``).
 REFERENCE_SIZE = 20
 _IDENTITY_SAMPLE = np.zeros(REFERENCE_SIZE)
 _IDENTITY_SAMPLE[0] = 1.0
 
-_PACKAGE = __name__.split(".")[0]
-_COMPILED: dict[tuple[Any, str, str], Any] = {}
 _ENTRIES: dict[tuple[Any, ...], Any] = {}
-_NAMESPACES: dict[tuple[_pytypes.ModuleType, ...], dict[str, Any]] = {}
-
-
-def _is_kernel_module(name: str) -> bool:
-    """A scalar-kernel module of the package: a private module (``dqhybrid.control._laws``, ...)."""
-    return name.startswith(_PACKAGE + ".") and name.rpartition(".")[2].startswith("_")
-
-
-def _kernel_modules(fn: Callable[..., Any]) -> tuple[_pytypes.ModuleType, ...]:
-    """The module of a shipped kernel and, transitively, the scalar-kernel modules it takes functions from.
-
-    The shipped kernels live in the package's private modules of per-element functions
-    (``algebra/_kernels.py``, ``control/_laws.py``, ``systems/_references.py``, ...). Empty for a
-    kernel defined elsewhere (a user's: compiled with plain ``numba.njit``, as the
-    compiled backend does). The modules are already imported (the kernel's component was made from
-    them): they are looked up in ``sys.modules``, not imported here.
-    """
-    name = getattr(fn, "__module__", None) or ""
-    if not _is_kernel_module(name):
-        return ()
-    found: dict[str, _pytypes.ModuleType] = {}
-    todo = [name]
-    while todo:
-        n = todo.pop()
-        if n in found:
-            continue
-        mod = sys.modules.get(n)
-        if mod is None:
-            return ()
-        found[n] = mod
-        for v in vars(mod).values():
-            owner = getattr(v, "__module__", None) or ""
-            if isinstance(v, _pytypes.FunctionType) and owner != n and _is_kernel_module(owner):
-                todo.append(owner)
-    return tuple(found[k] for k in sorted(found))
-
-
-def _namespace(modules: tuple[_pytypes.ModuleType, ...]) -> dict[str, Any]:
-    """The shared namespace of ``modules`` compiled by :func:`dqhybrid.jit.compile_functions` (memoised)."""
-    if modules not in _NAMESPACES:
-        jitted = compile_functions(*modules)
-        _NAMESPACES[modules] = next(iter(jitted.values())).py_func.__globals__
-    return _NAMESPACES[modules]
-
-
-def _compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
-    """``fn`` compiled with the signature of ``(component, role)``, as the compiled backend compiles it (memoised).
-
-    A kernel of the package's scalar-kernel modules is cloned into the namespace of those modules
-    compiled by :func:`dqhybrid.jit.compile_functions` (so it calls the same compiled laws and
-    algebra) and cached on disk under a name carrying their :func:`~dqhybrid.jit.source_tag`; any
-    other with plain ``numba.njit``. Both ``nogil=True, error_model="numpy"``.
-    """
-    key = (fn, component, role)
-    if key in _COMPILED:
-        return _COMPILED[key]
-    sig = SIGNATURES[(component, role)]
-    modules = _kernel_modules(fn)
-    try:
-        if modules and isinstance(fn, _pytypes.FunctionType):
-            g = dict(_namespace(modules), __name__=fn.__module__)
-            clone = _pytypes.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__)
-            clone.__qualname__ = f"{fn.__name__}_stepper_{source_tag(*modules)}"
-            compiled = numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
-        else:
-            compiled = numba.njit(sig, nogil=True, error_model="numpy")(cast(_pytypes.FunctionType, fn))  # stubs: a def
-    except Exception as exc:  # noqa: BLE001 - numba's many error types: name the kernel that failed
-        raise TypeError(
-            f"the {component} kernel {role!r} ({getattr(fn, '__qualname__', fn)!r}) does not compile with "
-            f"the signature {sig}: {type(exc).__name__}: {str(exc).strip().splitlines()[0][:200]}"
-        ) from None
-    _COMPILED[key] = compiled
-    return compiled
 
 
 def _identity_kernel(t: float, prm: NDArray[np.float64], r: NDArray[np.float64]) -> None:  # pragma: no cover
@@ -344,16 +261,16 @@ class Stepper:
         self._step: Any = None
         if self.compiled:
             ref_k = (
-                _compile_kernel(_identity_kernel, "reference", "sample")
+                compile_kernel(_identity_kernel, "reference", "sample")
                 if reference is None
-                else _compile_kernel(reference.kernels["sample"], "reference", "sample")
+                else compile_kernel(reference.kernels["sample"], "reference", "sample")
             )
             k = law.kernels
             self._step = _entry(
                 ref_k,
-                _compile_kernel(k["init"], "controller", "init"),
-                _compile_kernel(k["update"], "controller", "update"),
-                _compile_kernel(k["output"], "controller", "output"),
+                compile_kernel(k["init"], "controller", "init"),
+                compile_kernel(k["update"], "controller", "update"),
+                compile_kernel(k["output"], "controller", "output"),
                 n_m,
                 n_u,
                 n_y,

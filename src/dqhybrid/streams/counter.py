@@ -54,15 +54,8 @@ from collections.abc import Sequence
 from typing import Any, TypeAlias
 
 import numpy as np
+from numba.extending import register_jitable as _register_jitable
 from numpy.typing import ArrayLike, NDArray
-
-try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
-    from numba.extending import register_jitable as _register_jitable
-except ImportError:  # pragma: no cover
-
-    def _register_jitable(**kwargs: object) -> Any:  # type: ignore[no-redef]  # fallback of the import above
-        return lambda fn: fn
-
 
 # Inlined at numba's IR level: LLVM's own inliner gives up on the ten Philox
 # rounds, and a call left inside a lane loop stops its vectorisation.

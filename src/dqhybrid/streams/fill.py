@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs, check-untyped-defs=False
 r"""Compiled, vectorised fill of a chunk of counter-stream normals for a block of lanes (numba).
 
 :data:`fill_counter` ``(k0s, k1s, n0, count, z)`` writes the normals

@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs
 r"""Rigid-body dynamics on components: Newton-Euler and its geometric (CF4) sampled step.
 
 Shared, as :mod:`dqhybrid.control._laws` is, by the numpy plant
@@ -25,15 +26,12 @@ depend on (scipy integrates on R^n only).
 
 from __future__ import annotations
 
-try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
-    from numba.extending import register_jitable as _jitable
-except ImportError:  # pragma: no cover
-
-    def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
-        return fn
-
+from numba.extending import register_jitable as _jitable  # callable from any numba.njit code too
 
 from dqhybrid.algebra._kernels import dq_exp_pure, dq_renormalize, dqmul
+from dqhybrid.jit import kernel_module
+
+kernel_module(__name__)  # its kernels compile in the kernels' namespace (dqhybrid.kernels)
 
 __all__ = []
 

@@ -12,7 +12,7 @@ output, measurement, memory update, output, step.
 
 Every sample of a trajectory is kept while it runs; its summary is computed from
 them with the numpy backend's own definitions
-(:func:`dqhybrid.systems._numpy._summary_of_samples`), and with
+(:func:`dqhybrid.systems._numpy.summary_of_samples`), and with
 ``save="summary"`` the samples are then dropped. The loop stops at a non-finite
 value as the numpy loop does; a batch stops at the first sample where any of its
 trajectories did. See ``docs/conventions.md``.
@@ -29,7 +29,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from dqhybrid.systems._numpy import _summary_of_samples
+from dqhybrid.systems._numpy import summary_of_samples
 from dqhybrid.systems.solution import Summary
 
 if TYPE_CHECKING:
@@ -142,14 +142,14 @@ def run_hosted(
     """Run ``n`` samples of the loop, as :func:`dqhybrid.systems._numpy.run_numpy` (same arguments, same
     results up to the round-off of the kernels against the numpy methods)."""
     from dqhybrid.params import kernel_parameters
-    from dqhybrid.systems.compiled.run import _kernel
+    from dqhybrid.systems.compiled.job import kernel
 
     fns = plant.hosted()  # type: ignore[attr-defined]  # hosted_ready checked it
     k = SimpleNamespace(
-        meas=_kernel(measurement, "measurement", "measure"),
-        init=_kernel(controller, "controller", "init"),
-        update=_kernel(controller, "controller", "update"),
-        output=_kernel(controller, "controller", "output"),
+        meas=kernel(measurement, "measurement", "measure"),
+        init=kernel(controller, "controller", "init"),
+        update=kernel(controller, "controller", "update"),
+        output=kernel(controller, "controller", "output"),
         mprm=kernel_parameters(measurement),
         cprm=kernel_parameters(controller),
     )
@@ -185,7 +185,7 @@ def run_hosted(
         progress(stop, n)
     if arrays["u"].shape[0] == 0 and n_u:
         arrays["u"] = np.empty((0,) + batch + (n_u,))
-    summary = _summary_of_samples(
+    summary = summary_of_samples(
         t[: stop + 1], arrays, period, controller.output_kind == "body_twist", angle_tol, translation_tol, lyapunov
     )
     if not save_all:

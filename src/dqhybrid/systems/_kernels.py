@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs
 """Per-element kernels of the plants and references of this layer, for the compiled backend.
 
 ABI (:mod:`dqhybrid.systems.compiled`): a plant's ``output(x, r, prm, e_out)``
@@ -10,7 +11,10 @@ below are the compiled algebra kernels). See ``docs/conventions.md``.
 from __future__ import annotations
 
 from dqhybrid.algebra._kernels import dq_exp_pure, dq_renormalize, dqmul
+from dqhybrid.jit import kernel_module
 from dqhybrid.systems._dynamics import cf4_step, inertia_inverse, twist_error
+
+kernel_module(__name__)  # its kernels compile in the kernels' namespace (dqhybrid.kernels)
 
 __all__ = []
 

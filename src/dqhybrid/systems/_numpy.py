@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from dqhybrid.systems.plant import Plant
     from dqhybrid.systems.reference import Reference
 
-__all__ = ["run_numpy"]
+__all__ = ["run_numpy", "summary_of_samples"]
 
 #: V increases smaller than this are round-off, not counted (as in the compiled loops).
 V_INCREASE_TOL = 1e-12
@@ -172,7 +172,7 @@ def run_numpy(
             name: np.stack(v) if v else np.empty((0,) + batch + (controller.n_output if name == "u" else e.shape[-1],))
             for name, v in rec.items()
         }
-        return arrays, _summary_of_samples(t, arrays, period, body_twist, angle_tol, translation_tol, lyapunov), stop
+        return arrays, summary_of_samples(t, arrays, period, body_twist, angle_tol, translation_tol, lyapunov), stop
     pe = e[..., :8]
     if lyapunov is not None and sw is not None:
         v_inc += (~sw) & (lyapunov(pe, m) - v_before > V_INCREASE_TOL)
@@ -200,7 +200,7 @@ def run_numpy(
     return arrays, summary, stop
 
 
-def _summary_of_samples(
+def summary_of_samples(
     t: NDArray[np.float64],
     a: dict[str, NDArray[np.float64]],
     period: float,
@@ -209,7 +209,12 @@ def _summary_of_samples(
     translation_tol: float,
     lyapunov: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]] | None,
 ) -> Summary:
-    """The streaming summaries, from the saved samples in one pass (sums in time order, as streamed)."""
+    """The streaming summaries, from the saved samples in one pass (sums in time order, as streamed).
+
+    The numpy loop's definitions of every :class:`~dqhybrid.systems.solution.Summary` field, from the
+    samples ``a`` (``x``, ``error``, ``memory`` ``(n + 1, *B, .)``; ``u`` ``(n, *B, .)``) at the times
+    ``t`` ``(n + 1,)``: the hosted backend and a cut compiled run compute their summaries here.
+    """
     n = t.shape[0] - 1
     mem, u, pe = a["memory"], a["u"], a["error"][..., :8]
     batch = pe.shape[1:-1]

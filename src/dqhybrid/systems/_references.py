@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs
 r"""Per-element kernels of the moving references, shared by their numpy ``sample`` and the compiled backend.
 
 A reference kernel writes ``r = [x_d (8), xi_d (6), xi_d' (6)]`` at time ``t``
@@ -37,16 +38,12 @@ analytic twist and twist rate. See ``docs/conventions.md``.
 from __future__ import annotations
 
 import numpy as np
-
-try:  # numba is a declared dependency; the fallback keeps plain numpy usable without it
-    from numba.extending import register_jitable as _jitable
-except ImportError:  # pragma: no cover
-
-    def _jitable(fn):  # type: ignore[no-redef]  # the fallback of the import above (numba absent)
-        return fn
-
+from numba.extending import register_jitable as _jitable  # callable from any numba.njit code too
 
 from dqhybrid.algebra._kernels import dq_exp_pure, dqmul
+from dqhybrid.jit import kernel_module
+
+kernel_module(__name__)  # its kernels compile in the kernels' namespace (dqhybrid.kernels)
 
 __all__ = []
 

@@ -308,7 +308,7 @@ def _cut_at_nonfinite(
     flags = bad(arrays["y"]) | bad(arrays["u"]) | bad(arrays["x"][1:])
     if not np.any(flags):
         return arrays, summary, n
-    from dqhybrid.systems._numpy import _summary_of_samples
+    from dqhybrid.systems._numpy import summary_of_samples
 
     k = int(np.argmax(flags))
     cut = {
@@ -320,7 +320,7 @@ def _cut_at_nonfinite(
     }
     t = period * np.arange(k + 1, dtype=np.float64)
     body_twist = getattr(controller, "output_kind", None) == "body_twist"
-    return cut, _summary_of_samples(t, cut, period, body_twist, angle_tol, translation_tol, lyapunov), k
+    return cut, summary_of_samples(t, cut, period, body_twist, angle_tol, translation_tol, lyapunov), k
 
 
 def simulate(

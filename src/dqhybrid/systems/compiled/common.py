@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs, check-untyped-defs=False
 r"""Shared pieces of the compiled sampled-data loops: the compiled laws, per-lane helpers, the end of a run.
 
 * **One definition of each law.** The per-component functions of

@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs, check-untyped-defs=False
 r"""The fast compiled loop: hybrid or continuous twist under eta-Gaussian noise, 128 lanes vectorised (numba).
 
 The common case, after step 0: the hybrid (or continuous) law, whose twist

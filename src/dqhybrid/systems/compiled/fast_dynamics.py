@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs, check-untyped-defs=False
 r"""The fast compiled loop of the torque-driven rigid body under the hybrid pose wrench law, 128 lanes (numba).
 
 The dynamic level's common case, after step 0: the plant

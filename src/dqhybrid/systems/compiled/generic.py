@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs, check-untyped-defs=False
 r"""The generic compiled loop: any plant, controller, measurement model and reference with kernels (numba).
 
 One loop, compiled once (and cached on disk), runs every combination of
@@ -10,13 +11,13 @@ plant output and convergence test, measurement, memory update, output,
 metrics, plant step, subnormal flush.
 
 A component declares its kernels as plain Python functions (``kernels =
-{"output": fn, ...}``, the ABI in :data:`SIGNATURES`); :func:`compile_kernel`
-compiles each with its explicit signature. The kernels of the shipped
-components live in the scalar-kernel modules (:data:`SCALAR_KERNEL_MODULES`)
-and are compiled through :func:`dqhybrid.jit.compile_functions`, so they call
-the same compiled laws and algebra as every other compiled path; a user's
-kernels are compiled with plain ``numba.njit``. See ``docs/conventions.md``
-and ``docs/architecture.md``.
+{"output": fn, ...}``, the ABI in :data:`dqhybrid.kernels.SIGNATURES`);
+:func:`dqhybrid.kernels.compile_kernel` compiles each with its explicit
+signature: a kernel of a registered kernel module (the shipped ones, or a
+user's that calls ``dqhybrid.kernels.kernel_module(__name__)``) in its
+module's namespace for kernels, so it calls the same compiled laws and algebra
+as every other compiled path, cached on disk; any other with plain
+``numba.njit``. See ``docs/conventions.md`` and ``docs/architecture.md``.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import math
 import types as _pytypes
 import warnings
 from collections.abc import Callable
-from typing import Any, cast
+from typing import Any
 
 import numba
 import numpy as np
@@ -34,20 +35,13 @@ from numba.core.errors import NumbaExperimentalFeatureWarning
 from numba.typed import List
 from numpy.typing import NDArray
 
-from dqhybrid.algebra import _kernels as _K
-from dqhybrid.control import _laws as _L
-from dqhybrid.control import _measure as _M
-from dqhybrid.control import _wrench as _W
-from dqhybrid.jit import borrowed, borrowed_row, compile_functions, source_tag
-from dqhybrid.systems import _dynamics as _SD
-from dqhybrid.systems import _kernels as _SK
-from dqhybrid.systems import _references as _SR
+from dqhybrid.jit import borrowed, borrowed_row, source_tag
+from dqhybrid.kernels import SIGNATURES, compile_kernel
 from dqhybrid.systems.compiled import common
 from dqhybrid.systems.compiled.common import V_INCREASE_TOL, _flush, _is_bad
 
 __all__ = [
     "SIGNATURES",
-    "SCALAR_KERNEL_MODULES",
     "compile_kernel",
     "chain_kernel",
     "as_arguments",
@@ -61,68 +55,12 @@ _A2 = nt.float64[:, ::1]
 _A3 = nt.float64[:, :, ::1]
 _I = nt.int64[::1]
 
-#: The kernel ABI: ``(component, role) -> numba signature``. Arrays are float64, C-contiguous.
-SIGNATURES = {
-    ("reference", "sample"): nt.void(nt.float64, _A, _A),  # (t, prm, r_out)
-    ("plant", "output"): nt.void(_A, _A, _A, _A),  # (x, r, prm, e_out)
-    ("plant", "step"): nt.void(_A, _A, nt.float64, _A, _A),  # (x, u, T, prm, x_out)
-    ("measurement", "measure"): nt.void(nt.float64, _A, _A, _A, _A, nt.float64, _A),  # (t, e, z, s, prm, dt, y_out)
-    ("controller", "init"): nt.void(nt.float64, _A, _A, _A, _A),  # (t, y, r, prm, m_out)
-    ("controller", "update"): nt.void(nt.float64, _A, _A, _A, _A, _A),  # (t, y, m, r, prm, m_out)
-    ("controller", "output"): nt.void(nt.float64, _A, _A, _A, _A, _A),  # (t, y, m, r, prm, u_out)
-    ("controller", "lyapunov"): nt.float64(_A, _A, _A),  # (e, m, prm) -> V
-}
-
-#: Modules of the shipped per-element kernels: compiled together through :func:`dqhybrid.jit.compile_functions`.
-SCALAR_KERNEL_MODULES = (_K, _L, _M, _W, _SD, _SK, _SR)
-_KERNEL_TAG = source_tag(*SCALAR_KERNEL_MODULES)
-_SHARED = None  # the namespace of the compiled scalar-kernel modules, made on first use
-_COMPILED: dict[tuple[Any, str, str], Any] = {}
+# SIGNATURES and compile_kernel: the kernel ABI, defined once in dqhybrid.kernels (re-exported here)
 
 
 def nan_lyapunov_kernel(e: NDArray[np.float64], m: NDArray[np.float64], prm: NDArray[np.float64]) -> float:
     """The Lyapunov kernel of a controller without one: NaN (no increase is ever counted)."""
     return math.nan
-
-
-def _shared_globals() -> dict[str, Any]:
-    global _SHARED
-    if _SHARED is None:
-        jitted = compile_functions(*SCALAR_KERNEL_MODULES)
-        _SHARED = next(iter(jitted.values())).py_func.__globals__
-    return _SHARED
-
-
-def compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
-    """``fn`` compiled with the signature of ``(component, role)`` in :data:`SIGNATURES` (memoised).
-
-    A kernel of a shipped scalar-kernel module is cached on disk under a name
-    carrying the :func:`~dqhybrid.jit.source_tag` of those modules; any other
-    kernel is compiled in memory with plain ``numba.njit``. Both with
-    ``nogil=True, error_model="numpy"`` (IEEE division, as numpy).
-    """
-    key = (fn, component, role)
-    if key in _COMPILED:
-        return _COMPILED[key]
-    sig = SIGNATURES[(component, role)]
-    shipped = {m.__name__ for m in SCALAR_KERNEL_MODULES}
-    if getattr(fn, "__module__", None) in shipped:
-        # the shared namespace, named after the kernel's module (numba's cache rebuilds it by that name)
-        g = dict(_shared_globals(), __name__=fn.__module__)
-        clone = _pytypes.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__)
-        clone.__qualname__ = f"{fn.__name__}_{_KERNEL_TAG}"
-        compiled = numba.njit(sig, cache=True, nogil=True, error_model="numpy")(clone)
-    else:
-        try:
-            compiled = numba.njit(sig, nogil=True, error_model="numpy")(cast(_pytypes.FunctionType, fn))  # stubs: a def
-        except Exception as exc:  # noqa: BLE001 - numba's many error types: name the kernel that failed
-            raise TypeError(
-                f"the {component} kernel {role!r} ({getattr(fn, '__qualname__', fn)!r}) does not "
-                f"compile with the signature {sig}: {type(exc).__name__}: "
-                f"{str(exc).strip().splitlines()[0][:200]}"
-            ) from None
-    _COMPILED[key] = compiled
-    return compiled
 
 
 _CHAINS: dict[tuple[Any, ...], Any] = {}

@@ -4,10 +4,14 @@ r"""The compiled backend of :func:`dqhybrid.systems.simulate`: blocks of lanes, 
 (:mod:`~dqhybrid.systems.compiled.generic`) with the components' compiled
 kernels, or on a registered special case (:data:`SPECIAL_CASES`) where one
 applies: a faster loop for a particular combination, which must give the
-generic loop's results up to round-off. The one shipped today is the packed,
-vectorised loop of the paper's common case (:mod:`~dqhybrid.systems.compiled.fast`:
-the kinematic rigid body at the identity reference, the hybrid or continuous
-law, eta-Gaussian noise, streaming summaries only).
+generic loop's results up to round-off. Two are shipped: the packed,
+vectorised loops of the paper's common case (``special.py`` on
+:mod:`~dqhybrid.systems.compiled.fast`) and of the dynamic level's
+(``special_dynamics.py`` on :mod:`~dqhybrid.systems.compiled.fast_dynamics`).
+What the loops share (:class:`~dqhybrid.systems.compiled.job.Job`, the
+kernels, :data:`SPECIAL_CASES`, the summaries) is in
+:mod:`~dqhybrid.systems.compiled.job`; this module imports the special cases,
+never the reverse (a new one: one module and one import here).
 
 * **Noise per trial.** Trajectory ``b`` draws its normals from its own stream
   of ``(seed, trial_ids[b])`` (:mod:`dqhybrid.streams`): PCG64 generators
@@ -24,19 +28,18 @@ See ``docs/conventions.md``.
 
 from __future__ import annotations
 
-import concurrent.futures
 import os
-import threading
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dqhybrid.params import Registry, kernel_parameters
 from dqhybrid.streams import fill_counter, trial_keys, trial_rng
 from dqhybrid.systems.compiled import generic as G
+from dqhybrid.systems.compiled import special as _special  # noqa: F401 - registers the fast loop
+from dqhybrid.systems.compiled import special_dynamics as _special_dynamics  # noqa: F401 - the dynamics loop
+from dqhybrid.systems.compiled.job import SPECIAL_CASES, Job, Kernels, component_kernels, kernel, no_samples, summary
 from dqhybrid.systems.solution import Summary
 
 if TYPE_CHECKING:
@@ -45,12 +48,10 @@ if TYPE_CHECKING:
     from dqhybrid.systems.plant import Plant
     from dqhybrid.systems.reference import Reference
 
-__all__ = ["run_compiled", "component_kernels", "SPECIAL_CASES", "Kernels", "default_threads"]
+# re-exported: the special cases and the kernels live in job.py, shared by the loops
+__all__ = ["run_compiled", "component_kernels", "SPECIAL_CASES", "Kernels", "Job", "kernel", "default_threads"]
 
-#: Faster loops for particular combinations, tried in registration order: objects with ``kind``,
-#: ``plan(plant, controller, measurement, reference, period, save_all, block)`` (None if it does not
-#: apply) and ``run(plan, job)``.
-SPECIAL_CASES = Registry("compiled special case")
+_kernel = kernel  # the old private name, for montecarlo/bench.py until it imports job.kernel (then remove)
 
 
 def default_threads() -> int:
@@ -59,124 +60,6 @@ def default_threads() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not on Linux
         return os.cpu_count() or 1
-
-
-@dataclass(frozen=True)
-class Kernels:
-    """The compiled kernels and parameter vectors of one combination of components."""
-
-    ref: Any  # numba dispatchers
-    out: Any
-    step: Any
-    meas: Any
-    init: Any
-    update: Any
-    output: Any
-    lyap: Any
-    has_lyap: bool
-    rprm: NDArray[np.float64]
-    pprm: NDArray[np.float64]
-    mprm: NDArray[np.float64]
-    cprm: NDArray[np.float64]
-
-
-def _kernel(obj: Any, component: str, role: str, required: bool = True) -> Any:
-    table = getattr(obj, "kernels", None) or {}
-    if component == "measurement" and "stages" in table:  # a chain of models (dqhybrid.control.Sensors)
-        return G.chain_kernel(tuple(table["stages"]), tuple(obj.stage_sizes()))
-    fn = table.get(role)
-    if fn is None:
-        if required:
-            raise ValueError(f"the {component} {type(obj).__name__} has no compiled {role!r} kernel")
-        return None
-    return G.compile_kernel(fn, component, role)
-
-
-def component_kernels(
-    plant: Plant, controller: Controller, measurement: MeasurementModel, reference: Reference
-) -> Kernels:
-    """Compile (or fetch) every kernel of a combination; ``ValueError`` naming the first one missing."""
-    lyap = _kernel(controller, "controller", "lyapunov", required=False)
-    compiled = (
-        _kernel(reference, "reference", "sample"),
-        _kernel(plant, "plant", "output"),
-        _kernel(plant, "plant", "step"),
-        _kernel(measurement, "measurement", "measure"),
-        _kernel(controller, "controller", "init"),
-        _kernel(controller, "controller", "update"),
-        _kernel(controller, "controller", "output"),
-        lyap if lyap is not None else G.compile_kernel(G.nan_lyapunov_kernel, "controller", "lyapunov"),
-    )
-    ref, out, step, meas, init, update, output, lyap_arg = G.as_arguments(compiled)
-    return Kernels(
-        ref=ref,
-        out=out,
-        step=step,
-        meas=meas,
-        init=init,
-        update=update,
-        output=output,
-        lyap=lyap_arg,
-        has_lyap=lyap is not None,
-        rprm=kernel_parameters(reference),
-        pprm=kernel_parameters(plant),
-        mprm=kernel_parameters(measurement),
-        cprm=kernel_parameters(controller),
-    )
-
-
-@dataclass
-class Job:
-    """One call of :func:`run_compiled`, flattened to ``N`` lanes (what a special case's ``run`` gets)."""
-
-    plant: Plant
-    controller: Controller
-    measurement: MeasurementModel
-    reference: Reference
-    kernels: Kernels
-    x0: NDArray[np.float64]  # (N, n_x)
-    m0: NDArray[np.float64]  # (N, n_m), NaN: the controller's initial memory
-    n: int
-    period: float
-    seed: int | Sequence[int] | None
-    trial_ids: NDArray[np.int64]  # (N,)
-    counter: bool
-    save_all: bool
-    angle_tol: float
-    translation_tol: float
-    threads: int
-    block: int
-    chunk_steps: int
-    #: ``progress(done, total)`` in samples (lane-samples over the batch divided by the lanes), or None.
-    progress: Callable[[int, int], object] | None = None
-
-    def __post_init__(self) -> None:
-        self._done = 0
-        self._lock = threading.Lock()
-
-    def advance(self, lane_samples: int) -> None:
-        """Count ``lane_samples`` more (thread-safe) and report ``progress(done, n)`` in samples of the run."""
-        if self.progress is None:
-            return
-        with self._lock:  # reported under the lock: in order, whatever the threads
-            self._done += lane_samples
-            self.progress(min(self._done // max(self.x0.shape[0], 1), self.n), self.n)
-
-    @property
-    def nz(self) -> int:
-        return int(self.measurement.n_normals)
-
-    def blocks(self) -> list[int]:
-        return list(range(0, self.x0.shape[0], self.block))
-
-    def map(self, work: Callable[[int], object]) -> None:
-        starts = self.blocks()
-        if self.threads == 1 or len(starts) == 1:
-            for s in starts:
-                work(s)
-        else:
-            with concurrent.futures.ThreadPoolExecutor(max_workers=self.threads) as pool:
-                list(pool.map(work, starts))
 
 
 class _Normals:
@@ -345,37 +228,8 @@ def _run_generic(job: Job) -> tuple[dict[str, NDArray[np.float64]], Summary]:
                 saved[name][:, s:e_] = a
 
     job.map(work)
-    summary = _summary(job, out, x_all, body_twist)
-    return (saved if job.save_all else no_samples(N, nx, ne, nm, nu)), summary
-
-
-def no_samples(N: int, nx: int, ne: int, nm: int, nu: int) -> dict[str, NDArray[np.float64]]:
-    """The (empty) sample arrays of a ``save="summary"`` run."""
-    return {
-        "x": np.empty((0, N, nx)),
-        "error": np.empty((0, N, ne)),
-        "memory": np.empty((0, N, nm)),
-        "u": np.empty((0, N, nu)),
-        "y": np.empty((0, N, ne)),
-    }
-
-
-def _summary(job: Job, out: dict[str, NDArray[Any]], x_all: NDArray[np.float64], body_twist: bool) -> Summary:
-    n = job.n
-    last_bad = out["last_bad"]
-    conv = np.where(last_bad >= n, np.nan, job.period * np.minimum(last_bad + 1, n).astype(np.float64))
-    return Summary(
-        n_switches=out["n_sw"],
-        first_switch_time=out["first_sw"],
-        last_switch_time=out["last_sw"],
-        final_x=x_all,
-        final_memory=out["m"][:, 0],
-        convergence_time=conv,
-        effort=out["effort"],
-        rotation_travelled=out["rot"] if body_twist else np.full(x_all.shape[0], np.nan),
-        trial_ids=job.trial_ids,
-        v_increases=out["v_inc"] if job.kernels.has_lyap else np.full(x_all.shape[0], -1),
-    )
+    result = summary(job, out, x_all, body_twist)
+    return (saved if job.save_all else no_samples(N, nx, ne, nm, nu)), result
 
 
 def run_compiled(
@@ -443,14 +297,10 @@ def run_compiled(
         if plan is not None:
             result = special.run(plan, job)
             break
-    arrays, summary = result if result is not None else _run_generic(job)
+    arrays, flat = result if result is not None else _run_generic(job)
     shaped = {name: a.reshape(a.shape[:1] + batch + a.shape[2:]) for name, a in arrays.items()}
-    fields = {f: getattr(summary, f) for f in vars(summary)}
+    fields = {f: getattr(flat, f) for f in vars(flat)}
     for f, v in fields.items():
         if isinstance(v, np.ndarray) and v.shape[:1] == (N,) and f != "trial_ids":
             fields[f] = v.reshape(batch + v.shape[1:])
     return shaped, Summary(**fields)
-
-
-from dqhybrid.systems.compiled import special as _special  # noqa: E402,F401 - registers the fast loop
-from dqhybrid.systems.compiled import special_dynamics as _special_dynamics  # noqa: E402,F401 - the dynamics loop

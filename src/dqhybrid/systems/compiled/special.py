@@ -26,13 +26,13 @@ from dqhybrid.streams import fill_counter, trial_keys, trial_rng
 from dqhybrid.systems.compiled import generic as G
 from dqhybrid.systems.compiled.common import LANES, finish
 from dqhybrid.systems.compiled.fast import block_buffers, fast_long_entry, fast_short_entry
-from dqhybrid.systems.compiled.run import SPECIAL_CASES, _summary, no_samples
+from dqhybrid.systems.compiled.job import SPECIAL_CASES, no_samples, summary
 from dqhybrid.systems.plant import RigidBodyKinematics
 
 if TYPE_CHECKING:
     from dqhybrid.control.controllers import Controller
     from dqhybrid.control.noise import MeasurementModel
-    from dqhybrid.systems.compiled.run import Job, Kernels
+    from dqhybrid.systems.compiled.job import Job, Kernels
     from dqhybrid.systems.plant import Plant
     from dqhybrid.systems.reference import Reference
     from dqhybrid.systems.solution import Summary
@@ -171,8 +171,8 @@ class FastRigidBody:
 
         job.map(work)
         x_final = np.ascontiguousarray(x_all.T)
-        summary = _summary(job, {**out, "m": out["m"][:, None]}, x_final, True)
-        return no_samples(N, 8, 8, 1, 6), summary
+        result = summary(job, {**out, "m": out["m"][:, None]}, x_final, True)
+        return no_samples(N, 8, 8, 1, 6), result
 
 
 def step0(

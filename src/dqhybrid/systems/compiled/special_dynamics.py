@@ -31,14 +31,14 @@ from dqhybrid.streams import fill_counter, trial_keys, trial_rng
 from dqhybrid.systems import _dynamics as _SD
 from dqhybrid.systems.compiled.common import LANES, SUBNORMAL_FLUSH, finish
 from dqhybrid.systems.compiled.fast_dynamics import block_buffers, entry, loop_parameters
-from dqhybrid.systems.compiled.run import SPECIAL_CASES, _summary, no_samples
+from dqhybrid.systems.compiled.job import SPECIAL_CASES, no_samples, summary
 from dqhybrid.systems.compiled.special import step0
 from dqhybrid.systems.dynamics import RigidBodyDynamics
 
 if TYPE_CHECKING:
     from dqhybrid.control.controllers import Controller
     from dqhybrid.control.noise import MeasurementModel
-    from dqhybrid.systems.compiled.run import Job
+    from dqhybrid.systems.compiled.job import Job
     from dqhybrid.systems.plant import Plant
     from dqhybrid.systems.reference import Reference
     from dqhybrid.systems.solution import Summary
@@ -242,5 +242,5 @@ class FastRigidBodyDynamics:
 
         job.map(work)
         x_final = np.ascontiguousarray(x_all.T)
-        summary = _summary(job, {**out, "m": out["m"][:, None]}, x_final, False)
-        return no_samples(N, 14, 14, 1, 6), summary
+        result = summary(job, {**out, "m": out["m"][:, None]}, x_final, False)
+        return no_samples(N, 14, 14, 1, 6), result
