@@ -110,7 +110,7 @@ nav:
       - "A law on a robot: Stepper": realtime.md
   - API reference:
       - api/index.md
-      - "Layer 0: algebra, streams, jit, params, mechanics, testing": api/foundations.md
+      - "Layer 0: algebra, streams, jit, kernels, params, mechanics, testing": api/foundations.md
       - "Layer 1: hybrid": api/hybrid.md
       - "Layer 2: control, analysis": api/control.md
       - "Layer 2.5: systems": api/systems.md

@@ -203,3 +203,41 @@ def test_borrowed_arrays_are_views_without_reference_counts():
     x, r = np.zeros((4, 3)), np.array([10.0])
     assert use(x, r) == 12.0
     np.testing.assert_array_equal(x, [[10.0] * 3, [11.0] * 3, [12.0] * 3, [13.0] * 3])
+
+
+# --- kernel modules: registration, their namespaces, their sources ---------------
+
+
+def test_scalar_numpy_keeps_numpys_other_names():
+    snp = jit.scalar_numpy()
+    assert snp.exp is np.exp and snp.pi == np.pi and snp.where is not np.where
+
+
+def test_a_registered_function_is_compiled_with_the_compiled_algebra():
+    kf = jit.kernel_function(L.hybrid_twist)
+    assert kf is jit.kernel_function(L.hybrid_twist)  # memoised
+    assert kf.py_func.__globals__["dqmul"] is jit.kernel_function(K.dqmul)
+    assert jit.kernel_function(L.hybrid_twist, fastmath={"contract"}) is not kf  # per flags
+    for x in X:
+        args = x + (1.0, 0.7, 0.4)
+        assert _as_tuple(kf(*args)) == _as_tuple(J["hybrid_twist"](*args)) == _as_tuple(L.hybrid_twist(*args))
+    with pytest.raises(ValueError, match="Expected inline 'never' or 'always', got 'sometimes'"):
+        jit.kernel_function(K.qmul, inline="sometimes")
+
+
+def test_registered_modules_keep_their_own_names(tmp_path):
+    head = "from dqhybrid.jit import kernel_module\nkernel_module(__name__)\n\n"
+    a = _import(
+        _write(tmp_path / "kma.py", head + "def h(x):\n    return x + 1.0\n\ndef f(x):\n    return h(x)\n"), "kma"
+    )
+    b = _import(_write(tmp_path / "kmb.py", head + "from kma import f\n\ndef h(x):\n    return 10.0 * x\n\ndef g(x):\n    return f(x) + h(x)\n"), "kmb")  # fmt: skip
+    try:
+        assert jit.kernel_modules()[-2:] == ("kma", "kmb") and jit.is_kernel_module("kmb")
+        assert jit.kernel_function(b.g)(2.0) == 3.0 + 20.0  # a's h in f, b's own h in g: one name, two functions
+        assert [p.name for p in jit.kernel_sources(b.g)] == ["kmb.py", "kma.py"]
+        # a reload is seen: what compiles next uses the module's names as they are now
+        _write(tmp_path / "kma.py", head + "def h(x):\n    return x + 20.0\n\ndef f(x):\n    return h(x)\n")
+        a.__spec__.loader.exec_module(a)  # a reload (another length: the bytecode cache checks size and mtime)
+        assert jit.kernel_function(a.f)(2.0) == 22.0
+    finally:
+        del sys.modules["kma"], sys.modules["kmb"]

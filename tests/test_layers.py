@@ -23,6 +23,7 @@ RANKS = {
     "algebra": 0,
     "streams": 0,  # random streams: per-trial PCG64 and the counter-based stream
     "jit": 0,  # the compile helper of the per-element kernels (numba)
+    "kernels": 0,  # the public kernel toolkit: ABI, registration, per-element algebra, validation
     "params": 0,  # parameter declarations and component registries
     "mechanics": 0,  # rigid-body facts: inertia tensors
     "testing": 0.5,  # may import algebra only (and the package root)

@@ -21,6 +21,7 @@ PUBLIC_MODULES = (
     "dqhybrid.algebra",
     "dqhybrid.streams",
     "dqhybrid.jit",
+    "dqhybrid.kernels",
     "dqhybrid.params",
     "dqhybrid.mechanics",
     "dqhybrid.testing",

@@ -137,7 +137,9 @@ def test_it_calls_the_compiled_algebra_and_is_cached_under_its_sources(user_modu
     assert k.py_func.__qualname__ == f"rotated_measure_{tag}"
     cached = sorted(p.name for p in (tmp_path / "__pycache__").glob("*.nbi"))
     line = fn.__code__.co_firstlineno
-    assert cached == [f"user_rotated_sensor.rotated_measure_{tag}-{line}.py{sys.version_info[0]}{sys.version_info[1]}.nbi"]
+    assert cached == [
+        f"user_rotated_sensor.rotated_measure_{tag}-{line}.py{sys.version_info[0]}{sys.version_info[1]}.nbi"
+    ]
     e, z, y = np.eye(8)[0], np.zeros(1), np.empty(8)
     k(0.0, e, z, np.zeros(0), np.array([np.pi, 0.0]), 0.01, y)
     np.testing.assert_allclose(y, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], atol=1e-15)  # a half turn about z
@@ -164,9 +166,13 @@ def test_an_unregistered_kernel_is_compiled_plainly_and_a_bad_one_is_named(tmp_p
     def broken(e, m, prm):
         return undefined_helper(e)  # noqa: F821 - the point: a name numba cannot type
 
-    with pytest.raises(TypeError, match=r"the controller kernel 'lyapunov' \(.*broken'\) does not compile.*kernel_module"):
+    with pytest.raises(
+        TypeError, match=r"the controller kernel 'lyapunov' \(.*broken'\) does not compile.*kernel_module"
+    ):
         kernels.compile_kernel(broken, "controller", "lyapunov")
-    with pytest.raises(ValueError, match=r"Expected a role of the controller \['init', 'update', 'output', 'lyapunov'\], got 'step'"):
+    with pytest.raises(
+        ValueError, match=r"Expected a role of the controller \['init', 'update', 'output', 'lyapunov'\], got 'step'"
+    ):
         kernels.compile_kernel(plain, "controller", "step")
     with pytest.raises(ValueError, match=r"Expected a component of the kernel ABI .*got 'sensor'"):
         kernels.compile_kernel(plain, "sensor", "measure")
