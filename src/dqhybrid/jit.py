@@ -64,6 +64,7 @@ __all__ = [
     "kernel_module",
     "kernel_modules",
     "is_kernel_module",
+    "is_kernel_function",
     "kernel_function",
     "kernel_sources",
     "signature_kernel",
@@ -240,6 +241,18 @@ def kernel_modules() -> tuple[str, ...]:
 def is_kernel_module(name: str) -> bool:
     """Whether ``name`` is a registered kernel module (:func:`kernel_module`)."""
     return name in _KERNEL_MODULES
+
+
+def is_kernel_function(fn: Any) -> bool:
+    """Whether ``fn`` is a function of a registered kernel module, defined in that module's source file.
+
+    A function made elsewhere under a registered module's name (a doctest of it, an ``exec``) is not:
+    its names are not the module's, and its code has no file to cache.
+    """
+    if not (isinstance(fn, types.FunctionType) and fn.__module__ in _KERNEL_MODULES):
+        return False
+    path = getattr(sys.modules.get(fn.__module__), "__file__", None)
+    return path is not None and Path(fn.__code__.co_filename).resolve() == Path(path).resolve()
 
 
 def _flags(fastmath: bool | set[str]) -> Any:

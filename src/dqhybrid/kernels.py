@@ -81,7 +81,7 @@ from dqhybrid.algebra._validation import (
     check_unit_dq,
     check_unit_quat,
 )
-from dqhybrid.jit import is_kernel_module, kernel_module, kernel_modules, signature_kernel
+from dqhybrid.jit import is_kernel_function, is_kernel_module, kernel_module, kernel_modules, signature_kernel
 
 __all__ = [
     # registration and compilation
@@ -141,8 +141,9 @@ _COMPILED: dict[tuple[Any, str, str], Any] = {}
 def compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
     """``fn`` compiled with the signature of ``(component, role)`` in :data:`SIGNATURES` (memoised).
 
-    A kernel of a registered module (:func:`kernel_module`) is compiled in
-    its module's namespace for kernels and cached on disk
+    A kernel of a registered module (:func:`kernel_module`; defined in its
+    file, :func:`dqhybrid.jit.is_kernel_function`) is compiled in its
+    module's namespace for kernels and cached on disk
     (:func:`dqhybrid.jit.signature_kernel`); any other with plain
     ``numba.njit``, in memory. Both ``nogil=True, error_model="numpy"`` (IEEE
     division, as numpy). The compiled backend, the hosted backend and
@@ -179,7 +180,7 @@ def compile_kernel(fn: Callable[..., Any], component: str, role: str) -> Any:
         raise ValueError(f"Expected a role of the {component} {list(ROLES[component])}, got {role!r}")
     module = getattr(fn, "__module__", None)
     try:
-        if isinstance(fn, _pytypes.FunctionType) and module is not None and is_kernel_module(module):
+        if is_kernel_function(fn):
             compiled = signature_kernel(fn, sig)
         else:
             compiled = numba.njit(sig, nogil=True, error_model="numpy")(cast(_pytypes.FunctionType, fn))  # stubs: a def

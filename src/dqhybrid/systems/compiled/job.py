@@ -10,7 +10,7 @@ from here, never from ``run.py``: the imports run one way, ``run.py`` ->
 ``@SPECIAL_CASES.register`` and one import in ``run.py``). :func:`summary` and
 :func:`no_samples` make every loop's results the same shape; :func:`kernel`
 compiles one kernel of a component (the hosted backend uses it too).
-See ``docs/architecture.md``.
+See ``docs/conventions.md`` and ``docs/architecture.md``.
 """
 
 from __future__ import annotations
