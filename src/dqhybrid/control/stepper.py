@@ -63,6 +63,7 @@ _IDENTITY_SAMPLE = np.zeros(REFERENCE_SIZE)
 _IDENTITY_SAMPLE[0] = 1.0
 
 _ENTRIES: dict[tuple[Any, ...], Any] = {}
+_compile_kernel = compile_kernel  # the old private name, for montecarlo/bench.py until it imports dqhybrid.kernels
 
 
 def _identity_kernel(t: float, prm: NDArray[np.float64], r: NDArray[np.float64]) -> None:  # pragma: no cover
