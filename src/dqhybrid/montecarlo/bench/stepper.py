@@ -78,7 +78,7 @@ def run_stepper_bench(
         "bare_kernel", "goal", "machine"}``; ``ratio`` is ``stepper_us / bare_kernel_us``.
     """
     from dqhybrid.control import Stepper
-    from dqhybrid.control.stepper import _compile_kernel
+    from dqhybrid.kernels import compile_kernel
     from dqhybrid.params import kernel_parameters
 
     if calls < 1 or repeats < 1:
@@ -91,9 +91,9 @@ def run_stepper_bench(
         stepper = Stepper(law, period=_PERIOD, reference=ref)
         ys = _measurements(stepper.n_y, calls)
         # the bare kernels: the very dispatchers the stepper's entry calls
-        upd = _compile_kernel(law.kernels["update"], "controller", "update")
-        outk = _compile_kernel(law.kernels["output"], "controller", "output")
-        sample = None if ref is None else _compile_kernel(ref.kernels["sample"], "reference", "sample")
+        upd = compile_kernel(law.kernels["update"], "controller", "update")
+        outk = compile_kernel(law.kernels["output"], "controller", "output")
+        sample = None if ref is None else compile_kernel(ref.kernels["sample"], "reference", "sample")
         cprm = kernel_parameters(law)
         rprm = kernel_parameters(ref) if ref is not None else np.zeros(0)
         r = np.zeros(20)

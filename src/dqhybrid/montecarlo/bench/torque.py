@@ -70,11 +70,11 @@ def _torque_replay(plant: Any, law: Any, meas: Any, ref: Any, sol: Any, period: 
     import mujoco
 
     from dqhybrid.params import kernel_parameters
-    from dqhybrid.systems.compiled.run import _kernel
+    from dqhybrid.systems.compiled.job import kernel
 
-    meas_k = _kernel(meas, "measurement", "measure")
-    update = _kernel(law, "controller", "update")
-    output = _kernel(law, "controller", "output")
+    meas_k = kernel(meas, "measurement", "measure")
+    update = kernel(law, "controller", "update")
+    output = kernel(law, "controller", "output")
     mprm, cprm = kernel_parameters(meas), kernel_parameters(law)
     ms = np.ascontiguousarray(meas.initial_state((1,)), dtype=np.float64)[0]
     zk = np.zeros(0)
