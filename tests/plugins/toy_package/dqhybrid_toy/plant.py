@@ -28,7 +28,6 @@ class LaggedBody(Plant):
     kind: ClassVar[str] = "lagged_body"
     input_kind: ClassVar[str] = "body_twist"
     n_input: ClassVar[int] = 6
-    state_kind: ClassVar[str] = "pose_twist"  # files give initial_pose and initial_twist
 
     @property
     def n_state(self):
@@ -61,3 +60,11 @@ class LaggedBody(Plant):
 
     def project(self, x):
         return np.concatenate([normalize(x[..., :8]), x[..., 8:]], axis=-1)
+
+    # what a run of it is (Plant's declarations): a file gives the pose; the actuator starts at rest
+    def start_state(self, start, rng):
+        pose = np.asarray(start["initial_pose"], dtype=np.float64)
+        return self.check_state(np.concatenate([pose, np.zeros(pose.shape[:-1] + (6,))], axis=-1)), {}
+
+    def applied_twist(self, x, u):  # the body moves with the actuator's twist, not the command
+        return np.asarray(x, dtype=np.float64)[..., 8:]
