@@ -1,7 +1,7 @@
 r"""Results files of a :class:`~dqhybrid.systems.Solution`: npz or Parquet, with a schema and units.
 
 :meth:`Solution.save <dqhybrid.systems.Solution.save>` and :meth:`Solution.load
-<dqhybrid.systems.Solution.load>` call :func:`save_solution` and :func:`load_solution`.
+<dqhybrid.systems.Solution.load>` call :func:`save_solution` and :func:`solution_fields`.
 Both formats hold the same thing (``docs/conventions.md``, "Results files"):
 
 * the arrays ``t``, ``j``, ``x``, ``error``, ``memory``, ``u``, ``y`` and ``trial_ids``;
@@ -428,18 +428,18 @@ def _from_table(table: Any, doc: dict[str, Any]) -> dict[str, NDArray[Any]]:
     return arrays
 
 
-def load_solution(
-    path: str | os.PathLike[str], *, format: str | None = None, components: Mapping[str, Any] | None = None
-) -> Solution:
-    """The :class:`~dqhybrid.systems.Solution` stored in ``path`` (a file, or a run folder)."""
-    from dqhybrid.systems.solution import Solution, Summary
+def solution_fields(path: str | os.PathLike[str], *, format: str | None = None) -> dict[str, Any]:
+    """The fields of the :class:`~dqhybrid.systems.Solution` stored in ``path`` (a file, or a run folder).
 
+    ``summary`` is the dict of the :class:`~dqhybrid.systems.Summary`'s fields (or None):
+    :meth:`Solution.load <dqhybrid.systems.Solution.load>` builds both, so that this module
+    never imports the one that imports it.
+    """
     arrays, doc = read_solution(path, format=format)
     summary = None
     if doc["summary"] is not None:
-        entries: dict[str, Any] = dict.fromkeys(SUMMARY_FIELDS)
-        entries.update({name: arrays[f"summary.{name}"] for name in doc["summary"]})
-        summary = Summary(**entries)
+        summary = dict.fromkeys(SUMMARY_FIELDS)
+        summary.update({name: arrays[f"summary.{name}"] for name in doc["summary"]})
     arc = None
     if doc["arc"] is not None:
         a = doc["arc"]
@@ -457,7 +457,7 @@ def load_solution(
     extras = {k: arrays[k] for k in doc["extras"]}
     for a in extras.values():
         a.setflags(write=False)
-    return Solution(
+    return dict(
         t=arrays["t"],
         j=arrays["j"],
         x=arrays["x"],
@@ -475,5 +475,4 @@ def load_solution(
         note=doc["note"],
         arc=arc,
         extras=extras,
-        **dict(components or {}),
     )

@@ -334,10 +334,13 @@ class Solution:
         ValueError
             If the file has no schema or one other than :attr:`schema` (one line naming both).
         """
-        from dqhybrid.systems._results import load_solution
+        from dqhybrid.systems._results import solution_fields
 
+        fields = solution_fields(path, format=format)
+        if fields["summary"] is not None:
+            fields["summary"] = Summary(**fields["summary"])
         parts = {"plant": plant, "controller": controller, "measurement": measurement, "reference": reference}
-        return load_solution(path, format=format, components=parts)
+        return cls(**fields, **parts)
 
     # ------------------------------------------------------------ tables and plots
     def to_pandas(self) -> pd.DataFrame:
