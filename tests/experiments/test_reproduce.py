@@ -4,6 +4,7 @@ import json
 import math
 import operator
 import os
+import shutil
 import subprocess
 import sys
 
@@ -48,11 +49,14 @@ EXPECTED_CLAIMS = {
 }
 
 
-@pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("repro") / "out"
-    assert main(["reproduce", "--quick", "--quiet", "--out", str(out)]) == 0
-    return out, json.loads((out / "report.json").read_text())
+@pytest.fixture
+def quick(quick_report):
+    """The session's ``reproduce --quick`` (conftest's ``quick_report``: the same run, with the GIFs as well).
+
+    Its numbers, claims and figures are those of a quick run without ``--animations``: the flag only adds
+    the manipulator GIFs to ``figures/``. One quick run serves the report and the reproduce tests.
+    """
+    return quick_report
 
 
 def _cond(c, measured):
@@ -278,7 +282,7 @@ def test_only_runs_one_experiment(tmp_path):
     assert {c["experiment"] for c in doc["claims"]} == {"exp4"}
 
 
-def test_quick_report_matches_the_golden_copy_number_for_number(quick):
+def test_quick_report_matches_the_golden_copy_number_for_number(quick, tmp_path):
     """Every number of the quick report equals the copy saved before the one-closed-loop redesign."""
     import importlib.util
     from pathlib import Path
@@ -290,8 +294,18 @@ def test_quick_report_matches_the_golden_copy_number_for_number(quick):
     differ = mod.machine_differences()
     if differ:
         pytest.skip(f"golden copy written on another machine or library version: {differ}")
-    out, _ = quick
-    numbers, _texts = mod.compare(out, path.parent / "quick")
+    out, doc = quick
+    # the session's quick run has --animations: its figure lists name the GIFs (and MP4s) as well, which
+    # the golden copy (a run without) lacks; the copy compared is that run's, without them
+    plain = tmp_path / "plain"
+    shutil.copytree(out / "experiments", plain / "experiments")
+    animated = {
+        name: [f for f in figs if f["file"].endswith((".gif", ".mp4"))] for name, figs in doc["figures"].items()
+    }
+    assert any(animated.values())
+    figures = {name: [f for f in figs if f not in animated[name]] for name, figs in doc["figures"].items()}
+    (plain / "report.json").write_text(json.dumps({**doc, "figures": figures}), encoding="utf-8")
+    numbers, _texts = mod.compare(plain, path.parent / "quick")
     assert numbers == []
 
 
