@@ -1,6 +1,7 @@
 """Shared pytest configuration: hypothesis is derandomised in CI; the suite runs in parallel (pytest-xdist).
 
-``addopts`` in pyproject.toml runs the suite on every core (``-n auto``) with ``--dist loadgroup``.
+``addopts`` in pyproject.toml runs the suite on every CPU (``--numprocesses=auto``, counted by
+:func:`pytest_xdist_auto_num_workers`) with ``--dist=loadgroup``.
 :func:`pytest_collection_modifyitems` puts every test that shares an expensive fixture with another
 test (a session or package fixture of the tests, such as ``quick_report``, or a module or class
 fixture of its file) into one ``xdist_group``, so that the fixture is built once, on one worker,
@@ -10,6 +11,7 @@ whatever test files exist: a new test file needs no mark. Without xdist (``-p no
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -27,12 +29,31 @@ TESTS = Path(__file__).resolve().parent
 
 
 def pytest_addoption(parser: pytest.Parser, pluginmanager: pytest.PytestPluginManager) -> None:
-    """Accept (and ignore) the ``-n`` and ``--dist`` of ``addopts`` where xdist is disabled (``-p no:xdist``)."""
+    """Accept (and ignore) the ``--numprocesses`` and ``--dist`` of ``addopts`` where xdist is off (``-p no:xdist``)."""
     if pluginmanager.has_plugin("xdist"):
         return
     group = parser.getgroup("xdist (disabled)")
-    group.addoption("-n", "--numprocesses", dest="numprocesses", default=None, help="ignored: xdist is disabled")
+    group.addoption("--numprocesses", dest="numprocesses", default=None, help="ignored: xdist is disabled")
     group.addoption("--dist", dest="dist", default="no", help="ignored: xdist is disabled")
+
+
+@pytest.hookimpl(optionalhook=True)  # an xdist hook: unknown where xdist is off
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int | None:
+    """``-n auto``: one worker per CPU this process may run on (its affinity, within a cgroup's CPU quota).
+
+    xdist's own count is psutil's physical cores, which is 1 on a two-vCPU machine with SMT and the
+    host's count inside a container limited to two. ``PYTEST_XDIST_AUTO_NUM_WORKERS`` still overrides.
+    """
+    if os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS") or config.option.numprocesses != "auto":
+        return None  # xdist decides (the variable, or -n logical)
+    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    try:  # cgroup v2: "max 100000" or "<quota> <period>"
+        quota, period = Path("/sys/fs/cgroup/cpu.max").read_text().split()
+        if quota != "max":
+            n = min(n, max(1, math.ceil(int(quota) / int(period))))
+    except (OSError, ValueError):
+        pass
+    return max(1, n)
 
 
 def _shared_keys(item: pytest.Item) -> list[str]:
