@@ -1,4 +1,8 @@
-"""Fixtures shared by the report tests: one `dqhybrid reproduce --quick --animations` folder per session."""
+"""Fixtures shared by the report and reproduce tests: one `dqhybrid reproduce --quick --animations` folder per session.
+
+Under pytest-xdist every test that uses it runs on one worker (tests/conftest.py groups them), so the
+quick run is made once per test run, not once per worker.
+"""
 
 import json
 import time
