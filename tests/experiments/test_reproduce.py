@@ -275,9 +275,19 @@ def test_bad_only_and_subprocess_one_line(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_only_runs_one_experiment(tmp_path):
-    out = tmp_path / "o"
-    assert main(["reproduce", "--quick", "--quiet", "--only", "exp4", "--out", str(out)]) == 0
+@pytest.fixture(scope="module")
+def only_exp4(tmp_path_factory):
+    """``(folder, finished process)`` of ``dqhybrid reproduce --quick --only exp4`` run as a user's shell runs it
+    (80 columns): one run for the ``--only`` and the printed-summary tests."""
+    out = tmp_path_factory.mktemp("only_exp4") / "o"
+    env = {**os.environ, "COLUMNS": "80", "MPLBACKEND": "Agg"}
+    cmd = [sys.executable, "-m", "dqhybrid", "reproduce", "--quick", "--only", "exp4", "--out", str(out)]
+    return out, subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+
+
+def test_only_runs_one_experiment(only_exp4):
+    out, proc = only_exp4
+    assert proc.returncode == 0, proc.stderr[-2000:]
     doc = json.loads((out / "report.json").read_text())
     assert {c["experiment"] for c in doc["claims"]} == {"exp4"}
 
@@ -309,11 +319,8 @@ def test_quick_report_matches_the_golden_copy_number_for_number(quick, tmp_path)
     assert numbers == []
 
 
-def test_the_printed_claim_summary_fits_the_terminal_and_cuts_at_words(tmp_path):
-    out = tmp_path / "o"
-    env = {**os.environ, "COLUMNS": "80", "MPLBACKEND": "Agg"}
-    cmd = [sys.executable, "-m", "dqhybrid", "reproduce", "--quick", "--only", "exp4", "--out", str(out)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+def test_the_printed_claim_summary_fits_the_terminal_and_cuts_at_words(only_exp4):
+    out, proc = only_exp4
     assert proc.returncode == 0, proc.stderr[-2000:]
     doc = json.loads((out / "report.json").read_text())
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("  ")]
