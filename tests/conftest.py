@@ -5,7 +5,8 @@
 :func:`pytest_collection_modifyitems` puts every test that shares an expensive fixture with another
 test (a session or package fixture of the tests, such as ``quick_report``, or a module or class
 fixture of its file) into one ``xdist_group``, so that the fixture is built once, on one worker,
-whatever test files exist: a new test file needs no mark. Without xdist (``-p no:xdist``, or
+whatever test files exist: a new test file needs no mark (a session fixture used by more than a
+quarter of the suite groups nothing: each worker builds its own). Without xdist (``-p no:xdist``, or
 ``-n 0``) the same suite runs in one process, in file order.
 """
 
@@ -95,6 +96,14 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return k
 
     item_keys = [_shared_keys(item) for item in items]
+    # a session fixture that a large part of the suite uses is cheaper built once per worker than
+    # all its tests on one worker: it groups nothing
+    users: dict[str, int] = {}
+    for keys in item_keys:
+        for k in set(keys):
+            users[k] = users.get(k, 0) + 1
+    widely_used = {k for k, n in users.items() if k.startswith("fixture:") and n > max(50, len(items) // 4)}
+    item_keys = [[k for k in keys if k not in widely_used] for keys in item_keys]
     for keys in item_keys:
         for k in keys[1:]:
             ra, rb = find(keys[0]), find(k)
