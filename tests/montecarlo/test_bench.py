@@ -1,6 +1,10 @@
 """``dqhybrid bench`` runs and reports (no timing is asserted)."""
 
+import contextlib
+import io
 import json
+
+import pytest
 
 from dqhybrid.cli.main import main
 from dqhybrid.montecarlo import bench
@@ -19,8 +23,20 @@ TINY = {
 }
 
 
-def test_run_bench_reports_every_path():
-    r = bench.run_bench(sizes=TINY)
+@pytest.fixture(scope="module")
+def cli_bench(tmp_path_factory):
+    """``(result, printed table)`` of one ``dqhybrid bench --quick --json`` at the TINY sizes: its ``run_bench``
+    result as the JSON file holds it and what it printed (``format_table`` of that result)."""
+    out = tmp_path_factory.mktemp("bench") / "b.json"
+    printed = io.StringIO()
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(printed):
+        mp.setitem(bench.SIZES, "quick", TINY)
+        assert main(["bench", "--quick", "--json", str(out)]) == 0
+    return json.loads(out.read_text()), printed.getvalue()
+
+
+def test_run_bench_reports_every_path(cli_bench):
+    r, table = cli_bench
     assert {"kernel", "numpy", "solve_ivp_restart"} <= set(r["baselines"])
     assert r["kernel_traj_steps_per_s"] > 0 and r["numpy_traj_steps_per_s"] > 0
     assert set(r["ratios"]) == {f"kernel/{k}" for k in r["baselines"] if k != "kernel"}
@@ -32,7 +48,7 @@ def test_run_bench_reports_every_path():
     assert set(d["baselines"]) == set(bench.DYNAMICS) and r["dynamics_traj_steps_per_s"] == d["baselines"]["dynamics"]
     assert set(d["ratios"]) == {f"dynamics/{k}" for k in bench.DYNAMICS if k != "dynamics"}
     assert r["dynamics_traj_steps_per_s"] == max(d["repeats"]["dynamics"])
-    table = bench.format_table(r)
+    assert table == bench.format_table(r) + "\n"
     assert "kernel" in table and "solve_ivp_restart" in table and "dynamics_numpy" in table
     assert "stepper (one call)" in table and r["stepper"]["calls"] == 20
 
@@ -54,11 +70,8 @@ def test_the_dynamic_level_is_left_out_when_not_asked_for():
     assert "stepper" not in r and "stepper (one call)" not in bench.format_table(r)
 
 
-def test_cli_bench_writes_json(tmp_path, monkeypatch, capsys):
-    monkeypatch.setitem(bench.SIZES, "quick", TINY)
-    out = tmp_path / "b.json"
-    assert main(["bench", "--quick", "--json", str(out)]) == 0
-    data = json.loads(out.read_text())
+def test_cli_bench_writes_json(cli_bench):
+    data, printed = cli_bench
     for key in (
         "kernel_traj_steps_per_s",
         "numpy_traj_steps_per_s",
@@ -71,7 +84,7 @@ def test_cli_bench_writes_json(tmp_path, monkeypatch, capsys):
     ):
         assert key in data
     assert set(data["stepper"]["cases"]) == set(bench.STEPPER_CASES)
-    assert "traj-steps/s" in capsys.readouterr().out
+    assert "traj-steps/s" in printed
 
 
 def test_cli_bench_unwritable_json(tmp_path, capsys):
