@@ -4,6 +4,7 @@ import json
 import math
 import operator
 import os
+import shutil
 import subprocess
 import sys
 
@@ -48,11 +49,14 @@ EXPECTED_CLAIMS = {
 }
 
 
-@pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("repro") / "out"
-    assert main(["reproduce", "--quick", "--quiet", "--out", str(out)]) == 0
-    return out, json.loads((out / "report.json").read_text())
+@pytest.fixture
+def quick(quick_report):
+    """The session's ``reproduce --quick`` (conftest's ``quick_report``: the same run, with the GIFs as well).
+
+    Its numbers, claims and figures are those of a quick run without ``--animations``: the flag only adds
+    the manipulator GIFs to ``figures/``. One quick run serves the report and the reproduce tests.
+    """
+    return quick_report
 
 
 def _cond(c, measured):
@@ -271,14 +275,24 @@ def test_bad_only_and_subprocess_one_line(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_only_runs_one_experiment(tmp_path):
-    out = tmp_path / "o"
-    assert main(["reproduce", "--quick", "--quiet", "--only", "exp4", "--out", str(out)]) == 0
+@pytest.fixture(scope="module")
+def only_exp4(tmp_path_factory):
+    """``(folder, finished process)`` of ``dqhybrid reproduce --quick --only exp4`` run as a user's shell runs it
+    (80 columns): one run for the ``--only`` and the printed-summary tests."""
+    out = tmp_path_factory.mktemp("only_exp4") / "o"
+    env = {**os.environ, "COLUMNS": "80", "MPLBACKEND": "Agg"}
+    cmd = [sys.executable, "-m", "dqhybrid", "reproduce", "--quick", "--only", "exp4", "--out", str(out)]
+    return out, subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+
+
+def test_only_runs_one_experiment(only_exp4):
+    out, proc = only_exp4
+    assert proc.returncode == 0, proc.stderr[-2000:]
     doc = json.loads((out / "report.json").read_text())
     assert {c["experiment"] for c in doc["claims"]} == {"exp4"}
 
 
-def test_quick_report_matches_the_golden_copy_number_for_number(quick):
+def test_quick_report_matches_the_golden_copy_number_for_number(quick, tmp_path):
     """Every number of the quick report equals the copy saved before the one-closed-loop redesign."""
     import importlib.util
     from pathlib import Path
@@ -290,16 +304,23 @@ def test_quick_report_matches_the_golden_copy_number_for_number(quick):
     differ = mod.machine_differences()
     if differ:
         pytest.skip(f"golden copy written on another machine or library version: {differ}")
-    out, _ = quick
-    numbers, _texts = mod.compare(out, path.parent / "quick")
+    out, doc = quick
+    # the session's quick run has --animations: its figure lists name the GIFs (and MP4s) as well, which
+    # the golden copy (a run without) lacks; the copy compared is that run's, without them
+    plain = tmp_path / "plain"
+    shutil.copytree(out / "experiments", plain / "experiments")
+    animated = {
+        name: [f for f in figs if f["file"].endswith((".gif", ".mp4"))] for name, figs in doc["figures"].items()
+    }
+    assert any(animated.values())
+    figures = {name: [f for f in figs if f not in animated[name]] for name, figs in doc["figures"].items()}
+    (plain / "report.json").write_text(json.dumps({**doc, "figures": figures}), encoding="utf-8")
+    numbers, _texts = mod.compare(plain, path.parent / "quick")
     assert numbers == []
 
 
-def test_the_printed_claim_summary_fits_the_terminal_and_cuts_at_words(tmp_path):
-    out = tmp_path / "o"
-    env = {**os.environ, "COLUMNS": "80", "MPLBACKEND": "Agg"}
-    cmd = [sys.executable, "-m", "dqhybrid", "reproduce", "--quick", "--only", "exp4", "--out", str(out)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+def test_the_printed_claim_summary_fits_the_terminal_and_cuts_at_words(only_exp4):
+    out, proc = only_exp4
     assert proc.returncode == 0, proc.stderr[-2000:]
     doc = json.loads((out / "report.json").read_text())
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("  ")]
