@@ -206,3 +206,162 @@ def test_checker_accepts_downward_imports(module, source):
 def test_unknown_subpackage_fails_with_instructions():
     with pytest.raises(KeyError, match=r"'estimation' is not in the layer table .* add RANKS\['estimation'\]"):
         violations("dqhybrid.estimation.kalman", "from dqhybrid.algebra import mul")
+
+
+# --- no import cycle inside a package ---------------------------------------
+#
+# The modules of one layer's package (``dqhybrid.experiments`` and everything under it, ``dqhybrid.plots``,
+# ...) import each other in one direction only: the graph of their imports has no cycle. Every import
+# counts, as for the layers above: at module level, inside functions (a function's import runs when it
+# is called, and then it is the same circle) and under ``TYPE_CHECKING`` (the type checker follows
+# those). ``from dqhybrid.x import y`` is an import of the module ``dqhybrid.x.y`` if that is a module,
+# else of the package ``dqhybrid.x`` (its ``__init__``); a package's ``__init__`` that its submodules
+# import is one node of the graph like any module.
+
+#: Cycles that other work of issue 23 is removing, each named, so the test is green meanwhile. The test
+#: fails on a cycle through any other module, and on an entry here that is in no cycle any more (strike
+#: it out). The experiments' cycles are gone, not listed.
+ALLOWED_CYCLES = {
+    # plots/paper.py <-> its siblings: they share its style and its figure registry, and it imports them
+    # back to register their figures (to become plots/style.py and plots/figures.py).
+    "dqhybrid.plots.paper": "plots/paper.py <-> its siblings (style, figure registry)",
+    "dqhybrid.plots.dynamics": "plots/paper.py <-> its siblings (style, figure registry)",
+    "dqhybrid.plots.tracking": "plots/paper.py <-> its siblings (style, figure registry)",
+    "dqhybrid.plots.torque": "plots/paper.py <-> its siblings (style, figure registry)",
+    # systems/compiled/run.py <-> special*.py: the special cases use run.py's private helpers and run.py
+    # imports them at its end to register them (to become a shared module of systems/compiled).
+    "dqhybrid.systems.compiled.run": "systems/compiled/run.py <-> special*.py (_summary, no_samples)",
+    "dqhybrid.systems.compiled.special": "systems/compiled/run.py <-> special*.py (_summary, no_samples)",
+    "dqhybrid.systems.compiled.special_dynamics": "systems/compiled/run.py <-> special*.py (_summary, no_samples)",
+    # systems/solution.py <-> _results.py: Solution.save/load/to_pandas call the results-file module, which
+    # names Solution (found by this test; not in issue 23's list of four).
+    "dqhybrid.systems.solution": "systems/solution.py <-> _results.py (Solution.save, load, to_pandas)",
+    "dqhybrid.systems._results": "systems/solution.py <-> _results.py (Solution.save, load, to_pandas)",
+}
+
+
+def _module_names() -> set[str]:
+    return {module_name(p) for p in _modules()}
+
+
+def import_graph(sources: dict[str, tuple[str, bool]], known: set[str]) -> dict[str, set[str]]:
+    """``{module: modules of the same layer package it imports}`` of ``{module: (source, is_package)}``."""
+    graph: dict[str, set[str]] = {m: set() for m in sources}
+    for module, (source, is_package) in sources.items():
+        layer = layer_of(module)
+        tree = ast.parse(source)
+        names = {  # "from PKG import a, b": the submodules a, b where they are modules
+            (node.lineno, alias.name)
+            for node in ast.walk(tree)
+            if isinstance(node, ast.ImportFrom)
+            for alias in node.names
+        }
+        for target, line in imported_modules(module, source, is_package):
+            if target.split(".")[0] != PACKAGE or layer_of(target) != layer or layer == ROOT:
+                continue
+            subs = [f"{target}.{n}" for ln, n in names if ln == line and f"{target}.{n}" in known]
+            for dst in subs or [target]:
+                while dst not in known and "." in dst:  # "import a.b.c" of a name inside a module
+                    dst = dst.rpartition(".")[0]
+                if dst != module and dst in known:
+                    graph[module].add(dst)
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _tree_cycles() -> list[list[str]]:
+    sources = {module_name(p): (p.read_text(encoding="utf-8"), p.name == "__init__.py") for p in _modules()}
+    return cycles(import_graph(sources, set(sources)))
+
+
+def test_no_import_cycle_inside_a_package():
+    bad = [c for c in _tree_cycles() if not set(c) <= set(ALLOWED_CYCLES)]
+    assert not bad, "import cycles inside a package (make the imports run one way):\n" + "\n".join(
+        " <-> ".join(c) for c in bad
+    )
+
+
+def test_every_allowed_cycle_is_still_one():
+    cyclic = {m for c in _tree_cycles() for m in c}
+    stale = sorted(set(ALLOWED_CYCLES) - cyclic)
+    assert not stale, f"no longer in an import cycle: {stale}; remove them from ALLOWED_CYCLES"
+
+
+def test_the_experiments_have_no_cycle_and_none_allowed():
+    assert not [m for m in ALLOWED_CYCLES if layer_of(m) == "experiments"]
+    assert not [c for c in _tree_cycles() if layer_of(c[0]) == "experiments"]
+
+
+@pytest.mark.parametrize(
+    "sources, expected",
+    [
+        # two siblings at module level
+        (
+            {
+                "dqhybrid.experiments.a": "from dqhybrid.experiments import b",
+                "dqhybrid.experiments.b": "import dqhybrid.experiments.a",
+            },
+            [["dqhybrid.experiments.a", "dqhybrid.experiments.b"]],
+        ),
+        # a package's __init__ and its submodule, through a function's import and a relative one
+        (
+            {"dqhybrid.plots": "from dqhybrid.plots.x import f", "dqhybrid.plots.x": "def f():\n    from . import g\n"},
+            [["dqhybrid.plots", "dqhybrid.plots.x"]],
+        ),
+        # three modules, one import under TYPE_CHECKING
+        (
+            {
+                "dqhybrid.control.a": "from dqhybrid.control.b import B",
+                "dqhybrid.control.b": "from dqhybrid.control.c import C",
+                "dqhybrid.control.c": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from dqhybrid.control.a import A\n",
+            },
+            [["dqhybrid.control.a", "dqhybrid.control.b", "dqhybrid.control.c"]],
+        ),
+        # one way only, and across layers (not a package's own cycle): none
+        (
+            {
+                "dqhybrid.control.a": "from dqhybrid.control import b",
+                "dqhybrid.control.b": "from dqhybrid.algebra import x",
+            },
+            [],
+        ),
+    ],
+)
+def test_the_cycle_check_can_fail(sources, expected):
+    known = set(sources) | {"dqhybrid.algebra"}
+    graph = import_graph({m: (s, m.count(".") == 1) for m, s in sources.items()}, known)
+    assert cycles(graph) == expected

@@ -24,20 +24,23 @@ from dqhybrid.cli.main import UsageError
 
 
 def _registry_text() -> tuple[str, str]:
-    """The description and ``--only`` help, from the experiments' registry (imported only to show help)."""
-    from dqhybrid.experiments import paper
+    """The description and ``--only`` help, from the catalog (loaded only to show help or to run)."""
+    from dqhybrid.experiments.core import CATALOG, EXPERIMENTS
 
-    titles = {"paper": "the paper", **{k: title for k, (title, _) in paper.SECTIONS.items()}}
-    groups: dict[str, list[str]] = {}
-    for name, exp in paper.EXPERIMENTS.items():
-        groups.setdefault(getattr(exp, "section", "paper"), []).append(name)
-    beyond = [titles[k].removeprefix("Beyond the paper: ") for k in groups if k != "paper"]
+    CATALOG.load()
+    sections = CATALOG.sections
+    groups = CATALOG.groups(EXPERIMENTS)
+    main = CATALOG.main
+    beyond = [sections[k].name for k in groups if k != main.key]
     description = (
-        "Run the experiments of Kussaba et al. (2017) (" + ", ".join(groups.get("paper", [])) + ") and, beyond the "
-        "paper, " + ", ".join(beyond) + "; write report.md, report.html, report.json and the figures into --out."
+        f"Run the experiments of {main.name} ("
+        + ", ".join(groups.get(main.key, []))
+        + f") and, beyond {main.name}, "
+        + ", ".join(beyond)
+        + "; write report.md, report.html, report.json and the figures into --out."
     )
     only = "run only this registered experiment (repeatable): " + "; ".join(
-        f"{titles.get(k, k).removeprefix('Beyond the paper: ')}: {', '.join(names)}" for k, names in groups.items()
+        f"{sections[k].name if k in sections else k}: {', '.join(names)}" for k, names in groups.items()
     )
     return description, only
 
@@ -74,29 +77,30 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> argp
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from dqhybrid.experiments import paper
+    from dqhybrid.experiments.core import CATALOG, EXPERIMENTS, run_all
     from dqhybrid.experiments.output import OutputError, atomic_output_dir, check_output_dir, write_json
     from dqhybrid.experiments.report import write_report
     from dqhybrid.experiments.run import manifest
 
     only = args.only or []
+    CATALOG.load()
     for name in only:
-        if name not in paper.EXPERIMENTS:
-            raise UsageError(f"--only {name!r}: expected one of {list(paper.EXPERIMENTS)}")
+        if name not in EXPERIMENTS:
+            raise UsageError(f"--only {name!r}: expected one of {list(EXPERIMENTS)}")
     try:
         check_output_dir(args.out, args.force)
     except OutputError as exc:
         raise UsageError(str(exc)) from None
     from dqhybrid.plots.paper import figure_captions, n_figures, render_all
 
-    settings = paper.paper_settings(quick=args.quick)
-    names = only or list(paper.EXPERIMENTS)
-    total = sum(paper.EXPERIMENTS[n].n_ticks(settings) for n in names) + n_figures(names)
+    settings = CATALOG.settings(quick=args.quick)
+    names = only or list(EXPERIMENTS)
+    total = sum(EXPERIMENTS[n].n_ticks(settings) for n in names) + n_figures(names)
     t0 = time.perf_counter()
     with tqdm(
         total=total, file=sys.stderr, disable=args.quiet, desc="reproduce", unit="step", dynamic_ncols=True
     ) as bar:
-        results, backend_info = paper.run_all(settings, names, tick=lambda: bar.update(1), on_start=bar.set_postfix_str)
+        results, backend_info = run_all(settings, names, tick=lambda: bar.update(1), on_start=bar.set_postfix_str)
         t_sim = time.perf_counter() - t0
         try:
             with atomic_output_dir(args.out, force=args.force) as tmp:

@@ -20,7 +20,7 @@ See ``docs/dynamics.md``, ``docs/reproduction.md`` and ``docs/conventions.md``.
 
 from __future__ import annotations
 
-from dqhybrid.experiments.paper._base import register_section
+from dqhybrid.experiments.core import discover, register_section
 
 #: The report's section of these experiments.
 SECTION = "Beyond the paper: dynamics"
@@ -33,11 +33,8 @@ register_section(
     "dual-quaternion hybrid pose law that is our synthesis, not a published theorem (docs/dynamics.md). "
     "Readings are the published readings of a source's settings.",
     rank=1,
+    package=__name__,
+    short="dynamics",
 )
 
-# each registers itself, in the report's order
-from dqhybrid.experiments.dynamics import mst  # noqa: E402, F401, I001
-from dqhybrid.experiments.dynamics import spacecraft  # noqa: E402, F401
-from dqhybrid.experiments.dynamics import robustness  # noqa: E402, F401
-
-__all__: list[str] = []
+discover(__name__, __path__)  # each module registers its experiments (their order: their `order`)

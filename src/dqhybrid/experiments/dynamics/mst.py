@@ -14,7 +14,7 @@ Example 1 starts on the discontinuity ``q0 = (0, v)`` at rest; example 2 at
 ``eta0 = -0.2`` spinning at ``0.5 v``. Monte Carlo cells of ``n_seeds`` seeds
 at the files' sample period (quick runs: :data:`QUICK_PERIOD`); the
 rotation travelled and the torque spent (``sqrt(int |tau|^2 dt)``) come from
-the full trajectories (:func:`dqhybrid.experiments.paper._runs.wrench_cell`).
+the full trajectories (:func:`dqhybrid.experiments.core.runs.wrench_cell`).
 
 See ``docs/dynamics.md`` and ``docs/conventions.md``.
 """
@@ -27,10 +27,10 @@ from typing import Any
 import numpy as np
 
 from dqhybrid.control import NoNoise
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import (
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import (
     CALM,
     CALM_MAX_SWITCHES,
     CHATTER_MIN_SWITCHES,
@@ -78,22 +78,22 @@ def _stats(m: dict[str, Any]) -> dict[str, float]:
 
 
 @register_experiment
-class MST(Experiment):
+class MST(Experiment[Settings]):
     """MST 2011 examples 1 and 2 at the wrench level, both readings of their settings."""
 
     name = "mst"
     title = "Mayhew-Sanfelice-Teel (2011), examples 1 and 2 (dynamic level)"
     label = "MST"
-    section = "dynamics"
+    order = 1
     scenarios = tuple(scenario_name(r, e, law) for r in READINGS for e in EXAMPLES for law in LAWS)
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return len(self.scenarios)
 
-    def _period(self, settings: PaperSettings) -> float:
+    def _period(self, settings: Settings) -> float:
         return QUICK_PERIOD if settings.quick else self.load(self.scenarios[0]).sampling.period
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         period = self._period(settings)
         measured: dict[str, Any] = {}
         series: dict[str, Any] = {}

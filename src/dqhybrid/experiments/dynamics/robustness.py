@@ -20,10 +20,10 @@ from typing import Any, cast
 import numpy as np
 
 from dqhybrid.control import EtaGaussian, Sensors
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import CALM, CHATTERING, FINAL_ETA, FRACTION, percent
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import CALM, CHATTERING, FINAL_ETA, FRACTION, percent
 from dqhybrid.experiments.run import initial_state
 
 __all__ = ["Robustness", "DELTAS", "STDS", "CALM_RATIO", "CHATTER_RATIO", "SCENARIO"]
@@ -44,19 +44,19 @@ def _key(delta: float, std: float) -> str:
 
 
 @register_experiment
-class Robustness(Experiment):
+class Robustness(Experiment[Settings]):
     """The hybrid pose law's switches over hysteresis width x noise level (dynamic level)."""
 
     name = "dyn_robustness"
     title = "Hybrid pose law at the wrench level: delta x noise map (dynamic level)"
     label = "map"
-    section = "dynamics"
+    order = 3
     scenarios = (SCENARIO,)
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return len(DELTAS)
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         scn = self.load(SCENARIO)
         plant = scn.plant.build()
         x0, _ = initial_state(scn, plant, scn.seed)

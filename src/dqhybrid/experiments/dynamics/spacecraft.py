@@ -21,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import ANGLE_TOL, FINAL_ETA, TRANSLATION_TOL
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import ANGLE_TOL, FINAL_ETA, TRANSLATION_TOL
 
 __all__ = ["Spacecraft", "RUNS", "SAME_MOTION_RTOL"]
 
@@ -40,19 +40,19 @@ SAME_MOTION_RTOL = 1e-9
 
 
 @register_experiment
-class Spacecraft(Experiment):
+class Spacecraft(Experiment[Settings]):
     """Filipe-Tsiotras's spacecraft, set point: continuous law vs hybrid pose law, from q0 and -q0."""
 
     name = "spacecraft"
     title = "Filipe-Tsiotras (2015) spacecraft at a set point: continuous vs hybrid pose law (dynamic level)"
     label = "FT"
-    section = "dynamics"
+    order = 2
     scenarios = tuple(RUNS.values())
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return len(RUNS)
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         measured: dict[str, Any] = {}
         series: dict[str, Any] = {}
         for (law, start), name in RUNS.items():

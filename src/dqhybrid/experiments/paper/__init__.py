@@ -1,11 +1,12 @@
 r"""The paper's section "Numerical simulations": experiments 1-6, the trap, the sensitivity study.
 
-Each experiment is one module of this package that defines an
-:class:`Experiment` subclass and registers it with
-:func:`register_experiment` into :data:`EXPERIMENTS`. The package imports
-every module whose name does not start with ``_`` in name order
-(``exp1 ... exp6, trap``), which is the report's order; nothing else lists
-the experiments. A run returns an :class:`ExperimentResult` holding
+The report's main section (rank 0): its title heads the report, its
+:class:`PaperSettings` are the run's settings, and its notes (the text's
+ambiguities, :mod:`._notes`) and closing end the report. Each experiment is
+one module of this package, found by :func:`dqhybrid.experiments.core.discover`
+(every module whose name does not start with ``_``, in name order:
+``exp1 ... exp6, trap``, the report's order); nothing else lists them. A run
+returns an :class:`ExperimentResult` holding
 
 * ``measured``: plain numbers (JSON-ready) from which the experiment's
   ``claims`` computes the verdicts of the paper's claims;
@@ -15,39 +16,42 @@ the experiments. A run returns an :class:`ExperimentResult` holding
   distance, noise readings, sample periods, seeds, horizons), every
   parameter read from the experiment's scenario files.
 
-Every simulation goes through :mod:`._runs`; Monte Carlo cells (one
-controller, one noise level, one sample period, ``N`` seeds) run on the
-compiled kernel :func:`dqhybrid.montecarlo.kernel.run_batch` (trial ``i``
-draws from ``trial_rng(seed, i)``). Shared thresholds and statistics are in
-:mod:`._shared`.
+Every simulation goes through :mod:`dqhybrid.experiments.core.runs`; Monte
+Carlo cells (one controller, one noise level, one sample period, ``N`` seeds)
+run on the compiled kernel :func:`dqhybrid.montecarlo.kernel.run_batch` (trial
+``i`` draws from ``trial_rng(seed, i)``). The statistics of the sensitivity
+study are in :mod:`._stats`, the thresholds in :mod:`dqhybrid.experiments.core.criteria`.
 
-See ``docs/reproduction.md`` ("How to add an experiment") and ``docs/conventions.md``.
+Importing this package loads the whole catalog, so that :data:`EXPERIMENTS`
+here holds every section's experiments, as it always has.
+
+See ``docs/architecture.md`` ("How to add an experiment") and ``docs/conventions.md``.
 """
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
-
-from dqhybrid.experiments.paper._base import (
+from dqhybrid.experiments.core import (
+    CATALOG,
     EXPERIMENTS,
     SECTIONS,
     Experiment,
     ExperimentResult,
-    PaperSettings,
+    discover,
     n_ticks,
-    paper_settings,
     register_experiment,
+    register_section,
     run_all,
     run_experiment,
 )
-from dqhybrid.experiments.paper._shared import (
+from dqhybrid.experiments.core.criteria import (
     CALM_MAX_SWITCHES,
     CHATTER_MIN_SWITCHES,
     PrintedNoise,
-    cell_statistics,
     reading_std,
 )
+from dqhybrid.experiments.paper._notes import AMBIGUITIES, NOT_REPRODUCED, NOTES_TITLE, ambiguities
+from dqhybrid.experiments.paper._settings import PaperSettings, paper_settings
+from dqhybrid.experiments.paper._stats import cell_statistics
 
 __all__ = [
     "PaperSettings",
@@ -55,6 +59,7 @@ __all__ = [
     "Experiment",
     "EXPERIMENTS",
     "SECTIONS",
+    "SECTION",
     "register_experiment",
     "paper_settings",
     "run_experiment",
@@ -66,16 +71,29 @@ __all__ = [
     "NOISE_READINGS",
     "CHATTER_MIN_SWITCHES",
     "CALM_MAX_SWITCHES",
+    "AMBIGUITIES",
+    "ambiguities",
 ]
 
-# Import every experiment module (each registers itself), in name order: the report's order.
-for _module in sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_")):
-    importlib.import_module(f"{__name__}.{_module}")
+#: The report's main section.
+SECTION = register_section(
+    "paper",
+    'Reproduction of Kussaba et al. (2017), section "Numerical simulations"',
+    "H. T. M. Kussaba, L. F. C. Figueredo, J. Y. Ishihara, B. V. Adorno, *Hybrid Kinematic Control for Rigid "
+    "Body Pose Stabilization using Dual Quaternions*, J. Franklin Inst., 2017 (doi:10.1016/j.jfranklin.2017.01.028).",
+    rank=0,
+    package=__name__,
+    short="the paper",
+    notes=ambiguities,
+    notes_title=NOTES_TITLE,
+    notes_toc="Ambiguities of the text",
+    closing=("Not reproduced numerically", NOT_REPRODUCED),
+    settings=paper_settings,
+    settings_type=PaperSettings,
+)
 
-# The experiments beyond the paper register after the paper's (the report's order).
-importlib.import_module("dqhybrid.experiments.dynamics")
-importlib.import_module("dqhybrid.experiments.tracking")
-importlib.import_module("dqhybrid.experiments.torque")
+discover(__name__, __path__)
+CATALOG.load()  # the sections beyond the paper: EXPERIMENTS here is the whole catalog
 
 #: The printed noise number of each shipped experiment with Monte Carlo, and what the text says it is.
 NOISE_READINGS = {

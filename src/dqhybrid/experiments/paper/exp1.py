@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from dqhybrid.experiments.claims import MonteCarloClaim, claim, monte_carlo_claims
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import (
+from dqhybrid.experiments.core import Experiment, ExperimentResult, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import MonteCarloClaim, claim, monte_carlo_claims
+from dqhybrid.experiments.core.criteria import (
     CALM,
     CHATTERING,
     CONFIDENCE,
@@ -33,12 +33,16 @@ from dqhybrid.experiments.paper._shared import (
     FRACTION,
     READINGS,
     PrintedNoise,
+    percent,
+)
+from dqhybrid.experiments.paper._settings import PaperSettings
+from dqhybrid.experiments.paper._stats import (
     cross_law,
     gain_of,
     initial_state_info,
-    percent,
     period_key,
     sensitivity,
+    sensitivity_table,
     sensitivity_ticks,
     series_of,
 )
@@ -116,7 +120,7 @@ _C1E = (
 
 
 @register_experiment
-class Exp1(Experiment):
+class Exp1(Experiment[PaperSettings]):
     """Experiment 1: chattering of the discontinuous law vs none for the hybrid law (Figs. 1-2)."""
 
     name = "exp1"
@@ -172,6 +176,10 @@ class Exp1(Experiment):
             measured,
             series,
         )
+
+    def report_tables(self, result: ExperimentResult) -> list[str]:
+        """The sensitivity table (whatever the status), then :meth:`tables`."""
+        return sensitivity_table(result) + super().report_tables(result)
 
     def statements(self) -> dict[str, str]:
         return {**{s.id: s.statement for s in _specs()}, "C1e": _C1E}

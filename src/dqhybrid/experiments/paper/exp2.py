@@ -12,10 +12,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from dqhybrid.experiments.claims import MonteCarloClaim, monte_carlo_claims
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import (
+from dqhybrid.experiments.core import Experiment, ExperimentResult, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import MonteCarloClaim, monte_carlo_claims
+from dqhybrid.experiments.core.criteria import (
     ANGLE_TOL,
     CALM,
     CHATTERING,
@@ -23,10 +23,14 @@ from dqhybrid.experiments.paper._shared import (
     READINGS,
     TRANSLATION_TOL,
     PrintedNoise,
-    initial_state_info,
     percent,
+)
+from dqhybrid.experiments.paper._settings import PaperSettings
+from dqhybrid.experiments.paper._stats import (
+    initial_state_info,
     period_key,
     sensitivity,
+    sensitivity_table,
     sensitivity_ticks,
     series_of,
 )
@@ -69,7 +73,7 @@ def _specs() -> list[MonteCarloClaim]:
 
 
 @register_experiment
-class Exp2(Experiment):
+class Exp2(Experiment[PaperSettings]):
     """Experiment 2: eta over time for both laws (Fig. 3)."""
 
     name = "exp2"
@@ -109,6 +113,10 @@ class Exp2(Experiment):
             {"sensitivity": sens, "default_period": period_key(settings.period)},
             series,
         )
+
+    def report_tables(self, result: ExperimentResult) -> list[str]:
+        """The sensitivity table (whatever the status), then :meth:`tables`."""
+        return sensitivity_table(result) + super().report_tables(result)
 
     def statements(self) -> dict[str, str]:
         return {s.id: s.statement for s in _specs()}

@@ -18,19 +18,17 @@ from typing import Any
 
 import numpy as np
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import (
-    ANGLE_TOL,
-    READINGS,
-    TRANSLATION_TOL,
-    PrintedNoise,
+from dqhybrid.experiments.core import Experiment, ExperimentResult, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import ANGLE_TOL, READINGS, TRANSLATION_TOL, PrintedNoise, percent
+from dqhybrid.experiments.paper._settings import PaperSettings
+from dqhybrid.experiments.paper._stats import (
     cell_statistics,
     initial_state_info,
-    percent,
     period_key,
     sensitivity,
+    sensitivity_table,
     sensitivity_ticks,
 )
 
@@ -60,7 +58,7 @@ _C3B = (
 
 
 @register_experiment
-class Exp3(Experiment):
+class Exp3(Experiment[PaperSettings]):
     """Experiment 3: switches vs delta and over time (Fig. 4)."""
 
     name = "exp3"
@@ -153,6 +151,10 @@ class Exp3(Experiment):
             measured,
             {"vs_delta": vs_delta, "time_curves": time_curves},
         )
+
+    def report_tables(self, result: ExperimentResult) -> list[str]:
+        """The sensitivity table (whatever the status), then :meth:`tables`."""
+        return sensitivity_table(result) + super().report_tables(result)
 
     def statements(self) -> dict[str, str]:
         return {"C3a": _C3A, "C3b": _C3B}

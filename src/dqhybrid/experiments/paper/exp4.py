@@ -13,10 +13,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, cast
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import FINAL_ETA, agreed, initial_state_info, series_of
+from dqhybrid.experiments.core import Experiment, ExperimentResult, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import FINAL_ETA
+from dqhybrid.experiments.paper._settings import PaperSettings
+from dqhybrid.experiments.paper._stats import agreed, initial_state_info, series_of
 from dqhybrid.experiments.run import MissingComponentError
 
 if TYPE_CHECKING:
@@ -62,7 +64,7 @@ def _label(scn: Scenario) -> str:
 
 
 @register_experiment
-class Exp4(Experiment):
+class Exp4(Experiment[PaperSettings]):
     """Experiment 4: unwinding vs delta (Fig. 5)."""
 
     name = "exp4"

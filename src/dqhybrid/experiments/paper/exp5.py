@@ -17,10 +17,12 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import FINAL_ETA, agreed, gain_of, number, series_of
+from dqhybrid.experiments.core import Experiment, ExperimentResult, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import FINAL_ETA, number
+from dqhybrid.experiments.paper._settings import PaperSettings
+from dqhybrid.experiments.paper._stats import agreed, gain_of, series_of
 
 __all__ = ["Exp5", "LAWS", "OFFSET_ANGLE", "FULL_TURN_SLACK", "MAX_STEP_ROTATION", "HOLD_TOL"]
 
@@ -64,7 +66,7 @@ _C5B = (
 
 
 @register_experiment
-class Exp5(Experiment):
+class Exp5(Experiment[PaperSettings]):
     """Experiment 5: manipulator holding its pose with x_d = -x_m (Figs. 6-8)."""
 
     name = "exp5"

@@ -17,10 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from dqhybrid.experiments.claims import MonteCarloClaim, monte_carlo_claims
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import (
+from dqhybrid.experiments.core import Experiment, ExperimentResult, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import MonteCarloClaim, monte_carlo_claims
+from dqhybrid.experiments.core.criteria import (
     CALM,
     CHATTERING,
     CONFIDENCE,
@@ -31,13 +31,17 @@ from dqhybrid.experiments.paper._shared import (
     ETA_CONVERGED_ANGLE,
     FRACTION,
     PrintedNoise,
+    percent,
+)
+from dqhybrid.experiments.paper._settings import PaperSettings
+from dqhybrid.experiments.paper._stats import (
     agreed,
     cross_law,
     gain_of,
     initial_state_info,
-    percent,
     period_key,
     sensitivity,
+    sensitivity_table,
     sensitivity_ticks,
     series_of,
 )
@@ -82,7 +86,7 @@ def _specs() -> list[MonteCarloClaim]:
 
 
 @register_experiment
-class Exp6(Experiment):
+class Exp6(Experiment[PaperSettings]):
     """Experiment 6: manipulator under noise (Fig. 9)."""
 
     name = "exp6"
@@ -156,6 +160,10 @@ class Exp6(Experiment):
     def judgeable(self, result: ExperimentResult) -> bool:
         """The claims need only the Monte Carlo study (the manipulator runs are for Fig. 9)."""
         return "sensitivity" in result.measured
+
+    def report_tables(self, result: ExperimentResult) -> list[str]:
+        """The sensitivity table (whatever the status), then :meth:`tables`."""
+        return sensitivity_table(result) + super().report_tables(result)
 
     def statements(self) -> dict[str, str]:
         return {s.id: s.statement for s in _specs()}

@@ -14,10 +14,12 @@ from typing import Any, cast
 
 import numpy as np
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import FINAL_ETA, agreed, gain_of, series_of
+from dqhybrid.experiments.core import Experiment, ExperimentResult, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import FINAL_ETA
+from dqhybrid.experiments.paper._settings import PaperSettings
+from dqhybrid.experiments.paper._stats import agreed, gain_of, series_of
 
 __all__ = ["Trap", "LAWS"]
 
@@ -26,7 +28,7 @@ LAWS = {"discontinuous": "trap_discontinuous", "hybrid": "trap_hybrid"}
 
 
 @register_experiment
-class Trap(Experiment):
+class Trap(Experiment[PaperSettings]):
     """The adversarial trap: the discontinuous law trapped, the hybrid law (delta > alpha) escapes."""
 
     name = "trap"

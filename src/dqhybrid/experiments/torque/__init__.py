@@ -22,7 +22,15 @@ See ``docs/dynamics.md``, ``docs/reproduction.md`` and ``docs/conventions.md``.
 
 from __future__ import annotations
 
-from dqhybrid.experiments.paper._base import register_section
+from dqhybrid.experiments.core import discover, register_section
+from dqhybrid.experiments.torque._trials import REVERSAL_BAND, torque_reversals, torque_trials
+
+__all__ = ["SECTION", "CONTROL_PERIOD", "torque_trials", "torque_reversals", "REVERSAL_BAND"]
+
+#: The torque section's own sample period (s): control at 1 kHz with a zero-order hold, MuJoCo at 1 ms.
+#: Every torque scenario file gives it (``sampling.period``; a test checks), in the full run and the quick
+#: one alike; it is not read from the paper's settings (``PaperSettings.exp5_period`` is experiment 5's).
+CONTROL_PERIOD = 0.001
 
 #: The report's section of these experiments.
 SECTION = "Beyond the paper: torque-level manipulator"
@@ -36,14 +44,8 @@ register_section(
     "the wrench-level pose laws through task-space inverse dynamics (the hand moves as a unit rigid body, "
     "with a null-space posture torque for the seventh joint). Torques above a limit are clipped and counted.",
     rank=3,
+    package=__name__,
+    short="torque-level manipulator",
 )
 
-# each registers itself, in the report's order (so not sorted)
-# isort: off
-from dqhybrid.experiments.torque import hold  # noqa: E402, F401
-from dqhybrid.experiments.torque import chatter  # noqa: E402, F401
-from dqhybrid.experiments.torque import flip  # noqa: E402, F401
-from dqhybrid.experiments.torque import disturbance  # noqa: E402, F401
-# isort: on
-
-__all__: list[str] = []
+discover(__name__, __path__)  # each module registers its experiments (their order: their `order`)

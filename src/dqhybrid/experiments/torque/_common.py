@@ -4,7 +4,7 @@ r"""What the torque-level experiments share: a run's numbers, its figure series,
 (:func:`dqhybrid.experiments.run.run_scenario`) and returns the numbers the
 claims read and the series the figures draw; :func:`run_cells` runs the Monte
 Carlo cells of an experiment through :func:`dqhybrid.montecarlo.map_trials`
-with the trial function :func:`dqhybrid.montecarlo.trials.torque_trials`.
+with the trial function :func:`dqhybrid.experiments.torque.torque_trials`.
 See ``docs/conventions.md``.
 """
 
@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dqhybrid.montecarlo.trials import torque_reversals, torque_trials
+from dqhybrid.experiments.torque._trials import torque_reversals, torque_trials
 
 __all__ = [
     "arm_run",
@@ -121,7 +121,7 @@ def lyapunov_values(x_e: NDArray[np.float64], h: NDArray[np.float64]) -> NDArray
 
 def cell_trials(job_ids: Any, *, cells: tuple[dict[str, Any], ...], n: int) -> dict[str, NDArray[Any]]:
     """Jobs ``j`` of several cells at once: cell ``j // n``, trial ``j % n``
-    (:func:`~dqhybrid.montecarlo.trials.torque_trials` with the cell's keyword arguments), so that one
+    (:func:`~dqhybrid.experiments.torque.torque_trials` with the cell's keyword arguments), so that one
     pool of workers runs an experiment's every cell."""
     ids = np.asarray(job_ids, dtype=np.int64).reshape(-1)
     parts = []
@@ -219,8 +219,8 @@ def calm_against_chattering(
     cid: str, exp: Any, statement: str, stats: dict[str, Any], structure: str, laws: Any, period: float
 ) -> dict[str, Any]:
     """The claim "the hybrid law is calm and each memoryless law of ``laws`` chatters" in ``structure``."""
-    from dqhybrid.experiments.claims import claim
-    from dqhybrid.experiments.paper._shared import FRACTION
+    from dqhybrid.experiments.core.claims import claim
+    from dqhybrid.experiments.core.criteria import FRACTION
 
     m: dict[str, Any] = {"hybrid.frac_calm": stats[f"{structure}.hybrid"]["frac_calm"]}
     rules: list[dict[str, Any]] = [{"left": "hybrid.frac_calm", "op": ">=", "right": FRACTION}]
@@ -232,7 +232,7 @@ def calm_against_chattering(
 
 def mc_stats(r: dict[str, NDArray[Any]]) -> dict[str, Any]:
     """Medians, maxima and fractions of a cell's trials (the claims' numbers)."""
-    from dqhybrid.experiments.paper._shared import CALM_MAX_SWITCHES, CHATTER_MIN_SWITCHES
+    from dqhybrid.experiments.core.criteria import CALM_MAX_SWITCHES, CHATTER_MIN_SWITCHES
 
     sw = np.asarray(r["n_switches"], dtype=np.float64)
     out: dict[str, Any] = {

@@ -16,9 +16,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, cast
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import CALM, CHATTERING, FRACTION, percent
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import CALM, CHATTERING, FRACTION, percent
 from dqhybrid.experiments.torque._common import calm_against_chattering, run_monte_carlo
 
 __all__ = ["TorqueChatter", "CELLS", "TV_RATIO"]
@@ -38,19 +38,19 @@ _PAIRS = (("ct", ("discontinuous", "shortest_path")), ("tsid", ("discontinuous",
 
 
 @register_experiment
-class TorqueChatter(Experiment):
+class TorqueChatter(Experiment[Settings]):
     """Experiment 6 at the torque level: switches and torque chattering under noise near eta = 0."""
 
     name = "torque_chatter"
     title = "Experiment 6 at the torque level: the Panda under noise near eta = 0"
     label = "T6"
-    section = "torque"
+    order = 2
     scenarios = tuple(CELLS.values())
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return 2
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         figure_runs = ["ct.hybrid", "ct.discontinuous", "tsid.hybrid", "tsid.discontinuous"]
         return cast(
             ExperimentResult,

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core.claims import claim
 from dqhybrid.experiments.torque._common import (
     base_settings,
     cell_of,
@@ -30,7 +30,7 @@ from dqhybrid.experiments.torque._common import (
     rotation_error,
     step_rotations,
 )
-from dqhybrid.montecarlo.trials import torque_reversals
+from dqhybrid.experiments.torque._trials import torque_reversals
 
 __all__ = ["TorqueDisturbance", "RUNS", "PULSE_DURATION", "RECOVERED"]
 
@@ -110,19 +110,19 @@ def pulse_run(scn: Any, seed: int) -> tuple[dict[str, Any], dict[str, Any]]:
 
 
 @register_experiment
-class TorqueDisturbance(Experiment):
+class TorqueDisturbance(Experiment[Settings]):
     """A torque pulse that pushes the hand past eta = 0: recovery, and which way round."""
 
     name = "torque_disturbance"
     title = "A disturbance at the torque level: a pulse on the hand past eta = 0"
     label = "T8"
-    section = "torque"
+    order = 4
     scenarios = tuple(RUNS.values())
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return len(RUNS)
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         measured: dict[str, Any] = {}
         series: dict[str, Any] = {}
         for key, name in RUNS.items():

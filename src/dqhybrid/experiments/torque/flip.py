@@ -15,9 +15,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, cast
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import CALM, CHATTERING, FRACTION, percent
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import CALM, CHATTERING, FRACTION, percent
 from dqhybrid.experiments.torque._common import calm_against_chattering, run_monte_carlo
 
 __all__ = ["TorqueFlip", "CELLS", "N_SEEDS"]
@@ -36,19 +36,19 @@ _PAIRS = (("ct", "shortest_path"), ("tsid", "discontinuous"))
 
 
 @register_experiment
-class TorqueFlip(Experiment):
+class TorqueFlip(Experiment[Settings]):
     """Tracking a path through more than half a turn: the memoryless laws flip direction under noise."""
 
     name = "torque_flip"
     title = "Tracking at the torque level: a pose path through more than half a turn"
     label = "T7"
-    section = "torque"
+    order = 3
     scenarios = tuple(CELLS.values())
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return 2
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         ref = self.load(CELLS["ct.hybrid"]).reference
         return cast(
             ExperimentResult,

@@ -17,8 +17,8 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core.claims import claim
 from dqhybrid.experiments.torque._common import arm_run, base_settings
 
 __all__ = ["TorqueHold", "RUNS", "OFFSET_ANGLE", "HOLD_TOL", "FULL_TURN_SLACK", "SHORT_WAY"]
@@ -49,19 +49,19 @@ _UNWINDERS = ("ct.pseudoinverse", "ct.continuous", "tsid.continuous")
 
 
 @register_experiment
-class TorqueHold(Experiment):
+class TorqueHold(Experiment[Settings]):
     """Experiment 5 at the torque level (x_d = -x_m), both control structures."""
 
     name = "torque_hold"
     title = "Experiment 5 at the torque level: the Panda asked to hold x_d = -x_m"
     label = "T5"
-    section = "torque"
+    order = 1
     scenarios = tuple(dict.fromkeys(RUNS.values()))
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return len(RUNS)
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         measured: dict[str, Any] = {}
         series: dict[str, Any] = {}
         for key, name in RUNS.items():

@@ -17,7 +17,7 @@ See ``docs/reproduction.md`` and ``docs/conventions.md``.
 
 from __future__ import annotations
 
-from dqhybrid.experiments.paper._base import register_section
+from dqhybrid.experiments.core import discover, register_section
 
 #: The report's section of these experiments.
 SECTION = "Beyond the paper: tracking"
@@ -30,13 +30,8 @@ register_section(
     "eta_e = 0. The memoryless shortest-path law flips the measured error to eta_e >= 0 at every sample, as a "
     "user of scipy's or MuJoCo's quaternion difference would.",
     rank=2,
+    package=__name__,
+    short="tracking",
 )
 
-# each registers itself, in the report's order (so not sorted)
-# isort: off
-from dqhybrid.experiments.tracking import kinematic  # noqa: E402, F401
-from dqhybrid.experiments.tracking import chaser  # noqa: E402, F401
-from dqhybrid.experiments.tracking import waypoints  # noqa: E402, F401
-# isort: on
-
-__all__: list[str] = []
+discover(__name__, __path__)  # each module registers its experiments (their order: their `order`)

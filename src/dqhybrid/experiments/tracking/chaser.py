@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import CALM, CALM_MAX_SWITCHES, FINAL_ETA, FRACTION, percent
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import CALM, CALM_MAX_SWITCHES, FINAL_ETA, FRACTION, percent
 from dqhybrid.experiments.run import initial_state
 from dqhybrid.experiments.tracking.kinematic import _error_rotation
 
@@ -38,19 +38,19 @@ CHUNK = 10
 
 
 @register_experiment
-class Chaser(Experiment):
+class Chaser(Experiment[Settings]):
     """A chaser tracking a tumbling target from eta_e0 < 0 under noise: hybrid pose law vs Filipe-Tsiotras."""
 
     name = "chaser"
     title = "A chaser tracking a tumbling target from eta_e0 < 0 under noise (dynamic level)"
     label = "TC"
-    section = "tracking"
+    order = 2
     scenarios = tuple(f"chaser_{law}" for law in LAWS)
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return len(LAWS)
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         measured: dict[str, Any] = {}
         series: dict[str, Any] = {}
         for law, name in zip(LAWS, self.scenarios):

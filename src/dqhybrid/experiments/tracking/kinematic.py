@@ -27,10 +27,10 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import (
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import (
     CALM,
     CALM_MAX_SWITCHES,
     CHATTER_MIN_SWITCHES,
@@ -64,16 +64,16 @@ def _angle(e: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 @register_experiment
-class KinematicTracking(Experiment):
+class KinematicTracking(Experiment[Settings]):
     """A spinning reference, an initial error near eta_e = 0, eta noise: four laws with the tracking feed-forward."""
 
     name = "tracking"
     title = "Kinematic tracking of a spinning reference from eta_e0 = -0.1 under noise"
     label = "TK"
-    section = "tracking"
+    order = 1
     scenarios = tuple(f"track_spin_{law}" for law in LAWS)
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return len(LAWS) * len(GAINS)
 
     def _scenario(self, name: str, reading: str) -> Any:
@@ -89,7 +89,7 @@ class KinematicTracking(Experiment):
             ov["scenario.horizon"] = horizon
         return self.load(name, **ov)
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         measured: dict[str, Any] = {}
         series: dict[str, Any] = {}
         first = self.load(self.scenarios[0])

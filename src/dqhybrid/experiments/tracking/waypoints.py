@@ -20,10 +20,10 @@ from typing import Any
 import numpy as np
 
 from dqhybrid.algebra import translation
-from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import _runs
-from dqhybrid.experiments.paper._base import Experiment, ExperimentResult, PaperSettings, register_experiment
-from dqhybrid.experiments.paper._shared import ANGLE_TOL, TRANSLATION_TOL
+from dqhybrid.experiments.core import Experiment, ExperimentResult, Settings, register_experiment
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.claims import claim
+from dqhybrid.experiments.core.criteria import ANGLE_TOL, TRANSLATION_TOL
 
 __all__ = ["ComauWaypoints", "LAWS", "SETTLE_S"]
 
@@ -35,19 +35,19 @@ SETTLE_S = 5.0
 
 
 @register_experiment
-class ComauWaypoints(Experiment):
+class ComauWaypoints(Experiment[Settings]):
     """The Comau following ScLERP waypoints: tracking error and joint travel per law."""
 
     name = "comau_waypoints"
     title = "The Comau SMART SiX following ScLERP waypoints (kinematic, noise-free)"
     label = "TW"
-    section = "tracking"
+    order = 3
     scenarios = tuple(f"track_comau_{law}" for law in LAWS)
 
-    def n_ticks(self, settings: PaperSettings) -> int:
+    def n_ticks(self, settings: Settings) -> int:
         return len(LAWS)
 
-    def run(self, settings: PaperSettings, tick: Callable[[], object]) -> ExperimentResult:
+    def run(self, settings: Settings, tick: Callable[[], object]) -> ExperimentResult:
         measured: dict[str, Any] = {}
         series: dict[str, Any] = {}
         for law, name in zip(LAWS, self.scenarios):

@@ -26,24 +26,22 @@ from html import escape
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from dqhybrid.experiments.report import (
-    NOT_REPRODUCED,
+from dqhybrid.experiments.core import CATALOG
+from dqhybrid.experiments.report.format import (
     VERDICT_LEGEND,
-    _experiment_tables,
-    _extra_sections,
-    _fmt,
-    _fmt_seconds,
-    _holds_word,
-    _listed_claims,
-    _projection_cells,
-    _run_line,
-    _sections_of,
-    ambiguities,
+    experiment_tables,
+    fmt,
+    fmt_seconds,
     holds_under,
+    holds_word,
+    listed_claims,
+    projection_cells,
+    run_line,
 )
+from dqhybrid.experiments.report.model import section_groups
 
 if TYPE_CHECKING:
-    from dqhybrid.experiments.report import ReportData
+    from dqhybrid.experiments.report.model import ReportData
 
 __all__ = ["render_html", "verdict_class", "markdown_to_html", "inline_markdown"]
 
@@ -189,7 +187,7 @@ def _anchor(kind: str, name: str) -> str:
 def _value(v: Any) -> str:
     if isinstance(v, (dict, list)):
         return f"<code>{escape(json.dumps(v, ensure_ascii=False))}</code>"
-    return escape(_fmt(v))
+    return escape(fmt(v))
 
 
 def _verdict_table(
@@ -249,7 +247,7 @@ def _experiment(data: ReportData, name: str, claim_anchors: set[str]) -> list[st
     L = [
         f'<section class="experiment" id="{aid}">',
         f"<h3>{escape(res.title)}</h3>",
-        f"<p>Status: {escape(res.status)}. Time: {_fmt_seconds(res.elapsed_s)} s. "
+        f"<p>Status: {escape(res.status)}. Time: {fmt_seconds(res.elapsed_s)} s. "
         f'Every number: <a href="experiments/{escape(name)}.json">experiments/{escape(name)}.json</a>.</p>',
     ]
     if res.settings:
@@ -263,7 +261,7 @@ def _experiment(data: ReportData, name: str, claim_anchors: set[str]) -> list[st
             )
             + "</tbody></table>"
         )
-    listed = _listed_claims(data.doc["claims"], name)
+    listed = listed_claims(data.doc["claims"], name)
     if listed:
         L += ["<h4>Claims: measured numbers and rule</h4>", '<ul class="claims">']
         for c in listed:
@@ -273,8 +271,8 @@ def _experiment(data: ReportData, name: str, claim_anchors: set[str]) -> list[st
                 claim_anchors.add(cid)
                 idattr = f' id="{cid}"'
             rd = f" [{escape(c['reading'])} reading]" if c["reading"] else ""
-            meas = ", ".join(f"<code>{escape(str(k))}</code> = {escape(_fmt(v))}" for k, v in c["measured"].items())
-            word = _holds_word(c["holds"])
+            meas = ", ".join(f"<code>{escape(str(k))}</code> = {escape(fmt(v))}" for k, v in c["measured"].items())
+            word = holds_word(c["holds"])
             cls = {"holds": "holds", "not run": "notrun"}.get(word, "fails")
             L.append(
                 f"<li{idattr}><strong>{escape(str(c['id']))}</strong>{rd}: {escape(c['statement'])}. "
@@ -282,7 +280,7 @@ def _experiment(data: ReportData, name: str, claim_anchors: set[str]) -> list[st
                 f'→ <span class="{cls}">{word}</span></li>'
             )
         L.append("</ul>")
-    tables = _experiment_tables(res)
+    tables = experiment_tables(res)
     if tables:
         L.append(markdown_to_html(tables))
     if res.measured:
@@ -308,10 +306,11 @@ def render_html(data: ReportData) -> str:
         The page.
     """
     doc, results, settings = data.doc, data.results, data.settings
-    section = _sections_of(results)
-    paper = [n for n in results if section[n] == "paper"]
-    extra = _extra_sections(section)
-    groups: list[tuple[str, Sequence[str]]] = [("The paper's experiments", paper)]
+    groups_of = section_groups(results)
+    main = CATALOG.main
+    paper = [n for s, ns in groups_of if s.key == main.key for n in ns]
+    extra = [(s.key, s.title, s.intro, ns) for s, ns in groups_of if s.key != main.key]
+    groups: list[tuple[str, Sequence[str]]] = [(f"{main.name[:1].upper()}{main.name[1:]}'s experiments", paper)]
     groups += [(title, names) for _, title, _, names in extra]
     # claim anchors are given out while the sections are drawn; the table above them links to them
     anchors: set[str] = set()
@@ -335,16 +334,16 @@ def render_html(data: ReportData) -> str:
         + "</li>"
         for k, t, _, names in extra
     ]
-    toc += ['<li><a href="#ambiguities">Ambiguities of the text</a></li>', "</ul></nav>"]
+    if main.notes is not None:
+        toc.append(f'<li><a href="#ambiguities">{escape(main.notes_toc or main.notes_title)}</a></li>')
+    toc.append("</ul></nav>")
     timing = doc["settings"].get("timing") or {}
     backend = doc["settings"].get("monte_carlo") or {}
-    title = 'Reproduction of Kussaba et al. (2017), section "Numerical simulations"'
+    title = main.title
     body = [
         f"<h1>{escape(title)}</h1>",
-        "<p>H. T. M. Kussaba, L. F. C. Figueredo, J. Y. Ishihara, B. V. Adorno, <em>Hybrid Kinematic Control for "
-        "Rigid Body Pose Stabilization using Dual Quaternions</em>, J. Franklin Inst., 2017 "
-        "(doi:10.1016/j.jfranklin.2017.01.028).</p>",
-        f"<p>{escape(_run_line(settings, timing, backend))}</p>",
+        markdown_to_html([main.intro]),
+        f"<p>{escape(run_line(settings, timing, backend))}</p>",
         "<p>Every verdict below is computed from the measured numbers by the stated rule (see "
         '<a href="report.json">report.json</a>: each claim entry has its <code>measured</code> numbers, its '
         "<code>rule</code> and <code>holds</code>).</p>",
@@ -353,21 +352,23 @@ def render_html(data: ReportData) -> str:
         f'<p class="legend">{inline_markdown(VERDICT_LEGEND)}</p>',
         _verdict_table(doc["verdicts"], groups, _claim_anchor_names(doc["claims"], results)),
         *sections,
-        '<h2 id="ambiguities">Ambiguities of the text and how they are resolved</h2>',
-        "<ol>",
     ]
-    body += [f"<li><strong>{escape(t)}.</strong> {inline_markdown(x)}</li>" for t, x in ambiguities(settings)]
-    body += [
-        "</ol>",
-        "<h3>Projection of the rounded initial states</h3>",
-        "<table><thead><tr><th>experiment</th><th>printed</th><th>projected</th><th>distance</th>"
-        "<th>printed |r|²</th><th>printed r·d</th></tr></thead><tbody>",
-    ]
-    body += [
-        "<tr>" + "".join(f"<td>{escape(c)}</td>" for c in (n, *cells)) + "</tr>"
-        for n, cells in _projection_cells(results)
-    ]
-    body += ["</tbody></table>", "<h2>Not reproduced numerically</h2>", f"<p>{escape(NOT_REPRODUCED)}</p>"]
+    if main.notes is not None:
+        body += [f'<h2 id="ambiguities">{escape(main.notes_title)}</h2>', "<ol>"]
+        body += [f"<li><strong>{escape(t)}.</strong> {inline_markdown(x)}</li>" for t, x in main.notes(settings)]
+        body += [
+            "</ol>",
+            "<h3>Projection of the rounded initial states</h3>",
+            "<table><thead><tr><th>experiment</th><th>printed</th><th>projected</th><th>distance</th>"
+            "<th>printed |r|²</th><th>printed r·d</th></tr></thead><tbody>",
+        ]
+        body += [
+            "<tr>" + "".join(f"<td>{escape(c)}</td>" for c in (n, *cells)) + "</tr>"
+            for n, cells in projection_cells(results)
+        ]
+        body += ["</tbody></table>"]
+    if main.closing is not None:
+        body += [f"<h2>{escape(main.closing[0])}</h2>", f"<p>{escape(main.closing[1])}</p>"]
     return _PAGE.substitute(title=escape(title), style=_STYLE, body="\n".join(body))
 
 

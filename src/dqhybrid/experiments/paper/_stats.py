@@ -1,15 +1,12 @@
-r"""What several experiments share: the rules' thresholds, noise readings, Monte Carlo statistics.
+r"""Statistics the paper's experiments share: Monte Carlo cells, the sensitivity study, a run's series and settings.
 
-Thresholds are named constants, and every statement or report text that
-shows one is formatted from the constant its rule uses (:data:`CHATTERING`,
-:data:`CALM`, :func:`percent`), so the two cannot disagree.
-
-Noise readings: the paper prints one number ``s`` per noise experiment
-(``N(0, 0.16)``, ``std 0.1``, ``N(0, 0.09)``). The *variance* reading uses a
-standard deviation ``sqrt(s)``, the *std* reading ``s`` itself. The printed
-number is a fact of the paper (:class:`PrintedNoise`); the scenario files
-write the std of one reading, and :meth:`PrintedNoise.check` fails if they
-disagree.
+:func:`cell_statistics` summarises one Monte Carlo cell (one law, one noise
+level, one sample period, ``N`` seeds); :func:`sensitivity` runs the cells of
+every noise reading and sample period, and :func:`sensitivity_table` is how
+the report shows them (an experiment with such a study returns it from its
+:meth:`~dqhybrid.experiments.core.Experiment.report_tables`). The thresholds
+are in :mod:`dqhybrid.experiments.core.criteria`, every simulation in
+:mod:`dqhybrid.experiments.core.runs`.
 
 See ``docs/reproduction.md`` and ``docs/conventions.md``.
 """
@@ -17,18 +14,27 @@ See ``docs/reproduction.md`` and ``docs/conventions.md``.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from dqhybrid.experiments.paper import _runs
+from dqhybrid.experiments.core import runs as _runs
+from dqhybrid.experiments.core.criteria import (
+    CALM_MAX_SWITCHES,
+    CHATTER_MIN_SWITCHES,
+    CONFIDENCE,
+    READINGS,
+    Z_CONFIDENCE,
+    PrintedNoise,
+)
+from dqhybrid.experiments.core.formatting import fmt
 
 if TYPE_CHECKING:
-    from dqhybrid.experiments.paper._base import Experiment, PaperSettings
+    from dqhybrid.experiments.core.result import ExperimentResult
+    from dqhybrid.experiments.paper._settings import PaperSettings
     from dqhybrid.experiments.run import RunResult
     from dqhybrid.experiments.scenario import Scenario
     from dqhybrid.systems import Summary
@@ -36,125 +42,18 @@ if TYPE_CHECKING:
 _T = TypeVar("_T")
 
 __all__ = [
-    "CHATTER_MIN_SWITCHES",
-    "CALM_MAX_SWITCHES",
-    "FRACTION",
-    "ETA_CONVERGED",
-    "ETA_CONVERGED_ANGLE",
-    "ANGLE_TOL",
-    "TRANSLATION_TOL",
-    "FINAL_ETA",
-    "CONFIDENCE",
-    "Z_CONFIDENCE",
-    "READINGS",
-    "CHATTERING",
-    "CALM",
-    "percent",
-    "number",
-    "PrintedNoise",
-    "reading_std",
     "cell_statistics",
     "sensitivity",
     "sensitivity_periods",
     "sensitivity_ticks",
+    "sensitivity_table",
     "series_of",
     "initial_state_info",
     "period_key",
     "gain_of",
     "agreed",
-    "DELAY_KEYS",
-    "DELAYED_DISCONTINUOUS",
-    "DELAY_ONLY_DISCONTINUOUS",
     "cross_law",
 ]
-
-#: Chattering: at least this many switches within the horizon.
-CHATTER_MIN_SWITCHES = 10
-#: "No chattering": at most this many switches within the horizon.
-CALM_MAX_SWITCHES = 2
-#: A Monte Carlo claim needs at least this fraction of the seeds.
-FRACTION = 0.95
-#: Convergence of the slow experiments (#1, #6): ``|eta| >= ETA_CONVERGED`` for the rest of the horizon.
-ETA_CONVERGED = 0.9
-#: The rotation error (rad) at ``|eta| = ETA_CONVERGED``: the kernel's angle threshold for that criterion.
-ETA_CONVERGED_ANGLE = 2.0 * math.acos(ETA_CONVERGED)
-#: Convergence of the fast experiments (#2, #3): rotation error (rad) and ``|p|`` at most these.
-ANGLE_TOL = 1e-2
-TRANSLATION_TOL = 1e-2
-#: "Ends at eta = +-1": ``|final eta| >= FINAL_ETA``.
-FINAL_ETA = 0.99
-#: Confidence level of the intervals (of the mean: normal approximation, ``Z_CONFIDENCE``; of the median:
-#: order statistics).
-CONFIDENCE = 0.95
-Z_CONFIDENCE = 1.96
-#: The two readings of a printed noise number, in report order.
-READINGS = ("variance", "std")
-
-
-def percent(fraction: float) -> str:
-    """``0.95 -> "95%"``: a fraction as the report prints it."""
-    return f"{fraction:.0%}"
-
-
-def number(value: float) -> str:
-    """A threshold as the report prints it: ``format(value, "g")`` with a short exponent (``1e-9``, not ``1e-09``)."""
-    return re.sub(r"e([+-])0+(\d)", r"e\1\2", f"{value:g}").replace("e+", "e")
-
-
-#: How statements name the chattering and no-chattering thresholds.
-CHATTERING = f">= {CHATTER_MIN_SWITCHES} switches within the horizon"
-CALM = f"<= {CALM_MAX_SWITCHES} switches within the horizon"
-
-
-def reading_std(printed: float, reading: str) -> float:
-    """The standard deviation of a printed noise number under a reading (``"variance"`` or ``"std"``)."""
-    return math.sqrt(printed) if reading == "variance" else float(printed)
-
-
-@dataclass(frozen=True)
-class PrintedNoise:
-    """The noise number the paper prints for an experiment, and the scenario files that hold it.
-
-    Attributes
-    ----------
-    printed : float
-        The printed number.
-    wording : str
-        How the text prints it, with ``{printed}`` for the number (``"N(0, {printed:g}), called a variance"``).
-    called : str or None
-        What the text calls it (``"a variance"``, ``"a standard deviation"``; ``None``: no word).
-    files : tuple of (str, str)
-        ``(scenario, reading)``: shipped scenario files whose ``noise.std`` is the printed number under
-        that reading.
-    """
-
-    printed: float
-    wording: str
-    called: str | None
-    files: tuple[tuple[str, str], ...] = ()
-
-    @property
-    def text(self) -> str:
-        """The wording with the number filled in."""
-        return self.wording.format(printed=self.printed)
-
-    def std(self, reading: str) -> float:
-        """The standard deviation under ``reading``."""
-        return reading_std(self.printed, reading)
-
-    def std_by_reading(self) -> dict[str, float]:
-        """``{reading: std}`` for both readings."""
-        return {r: self.std(r) for r in READINGS}
-
-    def check(self, experiment: Experiment) -> None:
-        """Raise ``ValueError`` if one of :attr:`files` (loaded by ``experiment``) disagrees with the number."""
-        for name, reading in self.files:
-            std = dict(experiment.load(name).noise.params).get("std")
-            if std is None or not math.isclose(std, self.std(reading), rel_tol=1e-12):
-                raise ValueError(
-                    f"{name}: noise.std = {std!r}: expected {self.std(reading)!r}, the printed "
-                    f"{self.printed:g} under the {reading} reading"
-                )
 
 
 def gain_of(scn: Scenario) -> float:
@@ -210,7 +109,7 @@ def cell_statistics(summary: Summary, horizon: float) -> dict[str, Any]:
     Parameters
     ----------
     summary : SampledSummary
-        Per-trial summaries (:func:`._runs.monte_carlo_cell`).
+        Per-trial summaries (:func:`dqhybrid.experiments.core.runs.monte_carlo_cell`).
     horizon : float
         The horizon (s): the convergence time of a trial that did not converge.
 
@@ -373,20 +272,6 @@ def sensitivity(
     return out
 
 
-# ------------------------------------------------------------------ delay rules (#1, #6)
-#: The statistics of a delay claim.
-DELAY_KEYS = ("convergence_median_or_horizon", "noise_free_convergence", "delay", "delay_ci95_half")
-#: "Chattering delays the discontinuous law": its delay exceeds the half-width of its median's interval.
-DELAYED_DISCONTINUOUS = {"left": "discontinuous.delay", "op": ">", "right": "discontinuous.delay_ci95_half"}
-#: ... and not the hybrid law: smaller delay, or not significantly positive.
-DELAY_ONLY_DISCONTINUOUS = {
-    "any": [
-        {"left": "hybrid.delay", "op": "<", "right": "discontinuous.delay"},
-        {"left": "hybrid.delay", "op": "<=", "right": "hybrid.delay_ci95_half"},
-    ]
-}
-
-
 def cross_law(cells: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
     """The cross-law comparison, kept as a measured number (not judged: it measures the gains)."""
     d, h = cells["discontinuous"], cells["hybrid"]
@@ -425,3 +310,32 @@ def initial_state_info(scn: Scenario) -> dict[str, Any] | None:
         if p.printed_initial_pose
         else None,
     }
+
+
+def sensitivity_table(res: ExperimentResult) -> list[str]:
+    """The report's table of a result's ``measured["sensitivity"]`` (Markdown lines; none without one)."""
+    sens = res.measured.get("sensitivity")
+    if not sens:
+        return []
+    lines = [
+        "",
+        f"Sensitivity ({res.name}): switches (mean, 95% CI of the mean, 2.5–97.5% range) and convergence "
+        "(median, not converged counted as the horizon; fraction converged).",
+        "",
+        "| reading | T (s) | law | switches mean | 95% CI | 2.5–97.5% | chattering | calm | conv. median (s) "
+        "| conv. mean [95% CI] (s) | converged |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for reading, by_period in sens.items():
+        for period, cells in by_period.items():
+            for law, st in cells.items():
+                ci = st["switches_ci95"]
+                cc = st["convergence_ci95"]
+                lines.append(
+                    f"| {reading} | {period} | {law} | {fmt(st['switches_mean'])} | [{fmt(ci[0])}, {fmt(ci[1])}] "
+                    f"| [{fmt(st['switches_range95'][0])}, {fmt(st['switches_range95'][1])}] "
+                    f"| {fmt(st['frac_chattering'])} | {fmt(st['frac_calm'])} "
+                    f"| {fmt(st['convergence_median_or_horizon'])} | {fmt(st['convergence_mean'])} "
+                    f"[{fmt(cc[0])}, {fmt(cc[1])}] | {fmt(st['frac_converged'])} |"
+                )
+    return lines

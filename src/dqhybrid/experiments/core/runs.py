@@ -1,4 +1,4 @@
-r"""Every simulation the paper's experiments run, in one place.
+r"""Every simulation the experiments run, in one place.
 
 * :func:`monte_carlo_cell`: ``N`` seeded sampled-data trajectories of one law,
   one measurement model and one sample period, summaries only, by the
