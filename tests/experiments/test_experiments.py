@@ -5,8 +5,8 @@ import math
 import pytest
 
 from dqhybrid.experiments import paper
+from dqhybrid.experiments.core import criteria as rules
 from dqhybrid.experiments.paper import EXPERIMENTS, PaperSettings, run_all
-from dqhybrid.experiments.paper import _shared as rules
 
 #: Small enough that the whole registry runs in seconds (the numbers mean nothing).
 TINY = PaperSettings(

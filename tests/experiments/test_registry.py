@@ -1,12 +1,13 @@
 """An experiment defined only in this file joins `dqhybrid reproduce` by registering itself and its figure."""
 
 import json
+from pathlib import Path
 
 import pytest
 from matplotlib.figure import Figure
 
 from dqhybrid.cli.main import main
-from dqhybrid.experiments.claims import claim
+from dqhybrid.experiments.core.claims import claim
 from dqhybrid.experiments.paper import EXPERIMENTS, Experiment, paper_settings, register_experiment, run_all
 from dqhybrid.experiments.report import aggregate_verdicts, build_claims
 from dqhybrid.experiments.run import MissingComponentError, run_scenario
@@ -145,12 +146,75 @@ def test_registration_is_checked():
     assert "toy" not in EXPERIMENTS and "toy" not in FIGURES
 
 
+#: Shipped scenario files that no experiment uses: examples of ``dqhybrid run`` (README, docs).
+RUN_EXAMPLES = {"panda_hybrid", "torque_panda_hybrid"}
+
+
+def _sections_on_disk():
+    """``{section key: {module name: path}}`` of every experiment module, found from the files (not pkgutil)."""
+    import dqhybrid.experiments as pkg
+    from dqhybrid.experiments.core import CATALOG
+
+    CATALOG.load()
+    root = Path(pkg.__file__).parent
+    out = {}
+    for key, sec in CATALOG.sections.items():
+        folder = root.joinpath(*sec.package.split(".")[2:])
+        out[key] = {f"{sec.package}.{p.stem}": p for p in sorted(folder.glob("*.py")) if not p.name.startswith("_")}
+    return out
+
+
+def test_every_experiment_module_is_found_and_registers_an_experiment():
+    from dqhybrid.experiments.core import CATALOG
+
+    on_disk = _sections_on_disk()
+    assert set(on_disk) == set(CATALOG.sections) >= {"paper", "dynamics", "tracking", "torque"}
+    registered = {}
+    for name, exp in EXPERIMENTS.items():
+        registered.setdefault(type(exp).__module__, []).append(name)
+    for key, modules in on_disk.items():
+        assert modules, f"section {key!r} has no experiment module"
+        for module in modules:
+            assert registered.get(module), f"{module} registers no experiment (a helper module's name starts with _)"
+            assert all(CATALOG.section_of(n) == key for n in registered[module]), module
+    shipped = {m for mods in on_disk.values() for m in mods}
+    assert set(registered) == shipped  # every registered experiment lives in a section's module
+
+
+def test_names_and_claim_ids_are_unique_and_the_scenario_files_all_used():
+    from collections import Counter
+
+    from dqhybrid.experiments.scenario import builtin_scenarios
+
+    ids = Counter(cid for exp in EXPERIMENTS.values() for cid in exp.statements())
+    assert [cid for cid, n in ids.items() if n > 1] == []
+    assert len(set(EXPERIMENTS)) == len(EXPERIMENTS)
+    used = {s for exp in EXPERIMENTS.values() for s in exp.scenarios}
+    assert set(builtin_scenarios()) - used == RUN_EXAMPLES  # a new file is used by an experiment (or listed)
+    for exp in EXPERIMENTS.values():
+        assert exp.scenarios, f"{exp.name} names no scenario file"
+        if exp.printed_noise is not None:
+            exp.printed_noise.check(exp)
+
+
+def test_the_report_order_is_by_section_rank_then_order_then_module():
+    from dqhybrid.experiments.core import CATALOG
+
+    ranks = {k: s.rank for k, s in CATALOG.sections.items()}
+    keys = [(ranks[CATALOG.section_of(e)], e.order, type(e).__module__) for e in EXPERIMENTS.values()]
+    assert keys == sorted(keys)
+    assert list(EXPERIMENTS)[:7] == ["exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap"]
+    assert [s.key for s in CATALOG] == ["paper", "dynamics", "tracking", "torque"] and CATALOG.main.key == "paper"
+
+
 @pytest.mark.parametrize(
     "first",
     [
         "dqhybrid.experiments.dynamics.mst",
         "dqhybrid.experiments.tracking",
         "dqhybrid.experiments.torque.flip",
+        "dqhybrid.experiments.core",
+        "dqhybrid.experiments.report",
         "dqhybrid.experiments.paper",
     ],
 )
@@ -158,19 +222,76 @@ def test_the_report_order_does_not_depend_on_what_is_imported_first(first):
     import subprocess
     import sys
 
-    code = f"import {first}; from dqhybrid.experiments.paper import EXPERIMENTS; print(list(EXPERIMENTS))"
+    code = (
+        f"import {first}; from dqhybrid.experiments.core import CATALOG, EXPERIMENTS; CATALOG.load(); "
+        "print(list(EXPERIMENTS))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     names = eval(out)  # noqa: S307 - a list of names printed by the line above
-    assert names[:7] == ["exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "trap"]
-    assert names[7:] == [
-        "mst",
-        "spacecraft",
-        "dyn_robustness",
-        "tracking",
-        "chaser",
-        "comau_waypoints",
-        "torque_hold",
-        "torque_chatter",
-        "torque_flip",
-        "torque_disturbance",
-    ]
+    assert names == list(EXPERIMENTS)
+
+
+_TOY_SECTION = """
+from dqhybrid.experiments.core import discover, register_section
+
+SECTION = register_section("toys", "Toys", "A section of toys.", rank=99, package=__name__, short="toys")
+discover(__name__, __path__)
+"""
+
+_TOY_MODULE = """
+from dqhybrid.experiments.core import Experiment, register_experiment
+
+
+@register_experiment
+class {cls}(Experiment):
+    name = "{name}"
+    title = "{name}"
+    scenarios = ("trap_hybrid",)
+    order = {order}
+
+    def n_ticks(self, settings):
+        return 0
+
+    def run(self, settings, tick):
+        return self.result()
+
+    def statements(self):
+        return {{}}
+
+    def judge(self, result):
+        return []
+"""
+
+
+def test_a_module_dropped_into_a_section_package_is_an_experiment(tmp_path):
+    """A new experiment is one file: nothing lists it, and its section is its package's."""
+    import subprocess
+    import sys
+
+    pkg = tmp_path / "toy_section"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text(_TOY_SECTION)
+    (pkg / "b_first.py").write_text(_TOY_MODULE.format(cls="B", name="toy_b", order=1))
+    (pkg / "a_second.py").write_text(_TOY_MODULE.format(cls="A", name="toy_a", order=2))
+    (pkg / "_helper.py").write_text("raise RuntimeError('a helper module is not imported by discover')\n")
+    code = (
+        "import toy_section; from dqhybrid.experiments.core import CATALOG, EXPERIMENTS; CATALOG.load(); "
+        "print([(n, CATALOG.section_of(n)) for n in EXPERIMENTS][-3:])"
+    )
+    env = {**__import__("os").environ, "PYTHONPATH": f"{tmp_path}:{__import__('os').environ.get('PYTHONPATH', '')}"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert eval(out.stdout)[-2:] == [("toy_b", "toys"), ("toy_a", "toys")]  # noqa: S307 - printed above
+
+
+def test_sections_are_checked():
+    from dqhybrid.experiments.core import register_section
+
+    with pytest.raises(ValueError, match="Expected a new section key, got 'paper'"):
+        register_section("paper", "again", "", rank=7)
+    with pytest.raises(ValueError, match=r"Expected a rank no other section has, got 1 \(section 'dynamics'\)"):
+        register_section("again", "again", "", rank=1)
+    with pytest.raises(ValueError, match="Expected a section rank >= 0 and finite"):
+        register_section("again", "again", "", rank=-1)
+    with pytest.raises(ValueError, match="identifier"):
+        register_section("not a key", "again", "", rank=8)

@@ -63,10 +63,8 @@ def test_report_subprocess(folder):
 
 
 def test_a_failed_render_leaves_both_reports_as_they_were(folder, monkeypatch):
-    import dqhybrid.experiments.report_html as rh
-
     before = _snapshot(folder)
-    monkeypatch.setattr(rh, "render_html", lambda data: (_ for _ in ()).throw(RuntimeError("boom")))
+    monkeypatch.setattr(report, "render_html", lambda data: (_ for _ in ()).throw(RuntimeError("boom")))
     with pytest.raises(RuntimeError, match="boom"):
         report.render_report(folder)
     assert _snapshot(folder) == before

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from dqhybrid.experiments.report import _fmt
-from dqhybrid.experiments.report_html import inline_markdown, markdown_to_html, verdict_class
+from dqhybrid.experiments.report.format import fmt as _fmt
+from dqhybrid.experiments.report.html import inline_markdown, markdown_to_html, verdict_class
 
 
 class _Page(HTMLParser):

@@ -227,7 +227,7 @@ def test_report_files(quick):
 
 def _shown(value, statement):
     """A rule's threshold as the statement prints it: 0.95 as "95%", 1e-9 as "1e-9", 2 pi - 0.3 as written."""
-    from dqhybrid.experiments.paper._shared import number, percent
+    from dqhybrid.experiments.core.criteria import number, percent
 
     forms = {f"{value:g}", number(value), percent(value), f"2 pi - {2 * math.pi - value:.10g}"}
     return any(f in statement for f in forms)
@@ -309,3 +309,30 @@ def test_the_printed_claim_summary_fits_the_terminal_and_cuts_at_words(tmp_path)
         shown = line[len(f"  {v['id']:<4} {v['verdict']:<36} ") :].removesuffix(" …").split()
         words = " ".join(str(v["statement"]).split()).split()
         assert shown == words[: len(shown)], (shown, words)  # whole words only, never "Spe" or "w"
+
+
+def test_only_help_comes_from_the_catalog_and_is_built_only_when_shown():
+    """Parsing a command line imports no experiment; ``--help`` lists every registered one by section."""
+    import subprocess
+    import sys
+
+    from dqhybrid.experiments.core import CATALOG
+
+    code = (
+        "import sys; from dqhybrid.cli.main import build_parser; "
+        "build_parser().parse_args(['reproduce', '--quick', '--out', 'x']); "
+        "print(sorted(m for m in sys.modules if m.startswith('dqhybrid.experiments.')))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    loaded = eval(out.stdout)  # noqa: S307 - a list of module names printed by the line above
+    assert not [m for m in loaded if m.split(".")[2] in CATALOG.load().sections], loaded
+    shown = subprocess.run(
+        [sys.executable, "-m", "dqhybrid", "reproduce", "--help"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    ).stdout
+    text = " ".join(shown.split())
+    for key, names in CATALOG.groups(EXPERIMENTS).items():
+        assert f"{CATALOG.sections[key].name}: {', '.join(names)}" in text, key

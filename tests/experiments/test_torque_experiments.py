@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from dqhybrid.experiments.paper import EXPERIMENTS
+from dqhybrid.experiments.torque import REVERSAL_BAND, torque_reversals, torque_trials
 from dqhybrid.experiments.torque._common import cell_of, mc_stats, run_cells
-from dqhybrid.montecarlo.trials import REVERSAL_BAND, torque_reversals, torque_trials
 
 
 def test_reversals_count_sign_changes_outside_the_band():
@@ -87,3 +87,16 @@ def test_a_torque_scenario_runs_from_the_command_line(tmp_path):
     sol = Solution.load(out)  # a torque-level run loads back, its joint torques among the extras
     np.testing.assert_array_equal(sol.extras["tau"], arrays["tau"])
     assert sol.backend == "hosted" and sol.termination.name == "T_END"
+
+
+def test_the_torque_section_has_its_own_period_and_the_old_trial_names_resolve():
+    import dqhybrid.montecarlo.trials as old
+    from dqhybrid.experiments import torque
+
+    for exp in EXPERIMENTS.values():
+        if exp.name.startswith("torque_"):
+            assert {exp.load(s).sampling.period for s in exp.scenarios} == {torque.CONTROL_PERIOD}, exp.name
+    assert old.torque_trials is torque_trials and old.torque_reversals is torque_reversals
+    assert old.REVERSAL_BAND == REVERSAL_BAND
+    with pytest.raises(AttributeError, match="has no attribute 'nothing'"):
+        old.nothing  # noqa: B018

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from dqhybrid import algebra as A
+from dqhybrid.experiments.core import CATALOG, SECTIONS
 from dqhybrid.experiments.paper import EXPERIMENTS, ExperimentResult
-from dqhybrid.experiments.paper._base import SECTIONS
 from dqhybrid.experiments.tracking import kinematic
 from dqhybrid.systems import ScrewMotion
 
 
 def test_the_files_hold_the_spinning_reference_and_the_initial_error():
     exp = EXPERIMENTS["tracking"]
-    assert exp.section == "tracking" and SECTIONS["tracking"][0] == "Beyond the paper: tracking"
+    assert CATALOG.section_of(exp) == "tracking" and SECTIONS["tracking"][0] == "Beyond the paper: tracking"
     for law in kinematic.LAWS:
         scn = exp.load(f"track_spin_{law}")
         ref = scn.reference.build()

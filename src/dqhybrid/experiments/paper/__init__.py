@@ -59,7 +59,6 @@ __all__ = [
     "Experiment",
     "EXPERIMENTS",
     "SECTIONS",
-    "SECTION",
     "register_experiment",
     "paper_settings",
     "run_experiment",
@@ -71,8 +70,6 @@ __all__ = [
     "NOISE_READINGS",
     "CHATTER_MIN_SWITCHES",
     "CALM_MAX_SWITCHES",
-    "AMBIGUITIES",
-    "ambiguities",
 ]
 
 #: The report's main section.
