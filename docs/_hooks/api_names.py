@@ -31,7 +31,9 @@ PUBLIC_MODULES = (
     "dqhybrid.systems.compiled",
     "dqhybrid.robots",
     "dqhybrid.experiments",
+    "dqhybrid.experiments.core",
     "dqhybrid.experiments.paper",
+    "dqhybrid.experiments.report",
     "dqhybrid.montecarlo",
     "dqhybrid.plots",
 )

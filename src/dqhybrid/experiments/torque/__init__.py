@@ -23,9 +23,9 @@ See ``docs/dynamics.md``, ``docs/reproduction.md`` and ``docs/conventions.md``.
 from __future__ import annotations
 
 from dqhybrid.experiments.core import discover, register_section
-from dqhybrid.experiments.torque._trials import REVERSAL_BAND, torque_reversals, torque_trials
+from dqhybrid.experiments.torque._trials import REVERSAL_BAND, torque_reversals, torque_trials  # noqa: F401
 
-__all__ = ["SECTION", "CONTROL_PERIOD", "torque_trials", "torque_reversals", "REVERSAL_BAND"]
+__all__: list[str] = []  # a section, not an API module (its names: SECTION, CONTROL_PERIOD, torque_trials, ...)
 
 #: The torque section's own sample period (s): control at 1 kHz with a zero-order hold, MuJoCo at 1 ms.
 #: Every torque scenario file gives it (``sampling.period``; a test checks), in the full run and the quick
