@@ -2,8 +2,10 @@
 
 :mod:`~dqhybrid.experiments.scenario` loads and validates scenario TOML files,
 :mod:`~dqhybrid.experiments.run` simulates one and writes its results,
-:mod:`~dqhybrid.experiments.paper` runs the paper's six experiments and the
-sensitivity study, :mod:`~dqhybrid.experiments.report` turns their measurements
+:mod:`~dqhybrid.experiments.core` is the experiment framework and its catalog of
+sections, peers that import only it: :mod:`~dqhybrid.experiments.paper` (the
+paper's six experiments and the sensitivity study), ``dynamics``, ``tracking``
+and ``torque``; :mod:`~dqhybrid.experiments.report` turns their measurements
 into claims with computed verdicts. Nothing here imports matplotlib (figures
 live in :mod:`dqhybrid.plots.paper`). See ``docs/reproduction.md`` and
 ``docs/conventions.md``.

@@ -2,8 +2,9 @@ r"""Beyond the paper: the dynamic level (a torque-driven rigid body, hybrid laws
 
 The paper names the dynamic level as its future work; these experiments run
 it with the same claim, rule and verdict machinery as the paper's
-(:mod:`dqhybrid.experiments.paper`), and register into the same
-:data:`~dqhybrid.experiments.paper.EXPERIMENTS` after the paper's, so that
+(:mod:`dqhybrid.experiments.core`, which both import; neither imports the
+other), and register into the catalog's
+:data:`~dqhybrid.experiments.core.EXPERIMENTS` after the paper's (rank 1), so that
 ``dqhybrid reproduce`` runs them (``--only mst`` ...) and its report shows
 them in a section of their own ("Beyond the paper: dynamics"):
 
@@ -14,6 +15,9 @@ them in a section of their own ("Beyond the paper: dynamics"):
   from its negation;
 * :mod:`.robustness`: a delta x noise map of the hybrid pose law, through the
   compiled backend.
+
+Each module of the package is found by :func:`~dqhybrid.experiments.core.discover`;
+its ``order`` places it in the section.
 
 See ``docs/dynamics.md``, ``docs/reproduction.md`` and ``docs/conventions.md``.
 """

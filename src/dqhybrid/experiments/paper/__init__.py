@@ -49,7 +49,7 @@ from dqhybrid.experiments.core.criteria import (
     PrintedNoise,
     reading_std,
 )
-from dqhybrid.experiments.paper._notes import AMBIGUITIES, NOT_REPRODUCED, NOTES_TITLE, ambiguities
+from dqhybrid.experiments.paper._notes import AMBIGUITIES, NOT_REPRODUCED, NOTES_TITLE, ambiguities  # noqa: F401
 from dqhybrid.experiments.paper._settings import PaperSettings, paper_settings
 from dqhybrid.experiments.paper._stats import cell_statistics
 
