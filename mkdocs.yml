@@ -105,7 +105,9 @@ nav:
       - Conventions: conventions.md
       - Architecture: architecture.md
       - How to add a component: adding-a-component.py
+      - Writing a plugin: plugins.md
       - Components and their parameters: components.md
+      - Composable blocks: blocks.md
       - The dynamic level: dynamics.md
       - "A law on a robot: Stepper": realtime.md
   - API reference:

@@ -33,7 +33,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from typing import Any, ClassVar, NoReturn, TypeVar, overload
+from typing import Any, ClassVar, Generic, NoReturn, TypeVar, cast, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,9 +48,11 @@ __all__ = [
     "kernel_parameters",
     "FileFail",
     "MAGNITUDE_LIMIT",
+    "ComponentTable",
+    "Delegated",
 ]
 
-KINDS = ("real", "int", "bool", "choice", "vector", "matrix", "list", "rows", "str")
+KINDS = ("real", "int", "bool", "choice", "vector", "matrix", "list", "rows", "str", "component")
 
 #: The largest magnitude a ``real`` or ``int`` parameter may have. No gain, noise level, mass or
 #: length of a pose-control problem comes near it, and far larger values (``k1 = 1e300``,
@@ -110,10 +112,12 @@ class Param:
     ----------
     name : str
         The field name (set by :func:`schema`).
-    kind : {"real", "int", "bool", "choice", "vector", "str"}
+    kind : {"real", "int", "bool", "choice", "vector", "matrix", "list", "rows", "str", "component"}
         ``"real"``: a finite float within the bounds; ``"int"``: an integer
         within the bounds; ``"choice"``: one of ``choices``; ``"vector"``:
-        ``size`` finite floats (a tuple).
+        ``size`` finite floats (a tuple); ``"component"``: another component (a block's inner
+        plant, controller or measurement model): from Python an object, in files a nested table
+        ``{kind = ..., ...}`` of a component of the :class:`Registry` given as ``choices``.
     doc : str
         One line, shown in the documentation's parameter tables.
     unit : str
@@ -152,6 +156,8 @@ class Param:
             raise ValueError(f"Expected kind in {KINDS}, got {self.kind!r}")
         if self.kind == "choice" and self.choices is None:
             raise ValueError(f"Expected choices for the choice parameter {self.name!r}")
+        if self.kind == "component" and not isinstance(self.choices, Registry):
+            raise ValueError(f"Expected a Registry as choices of the component parameter {self.name!r}")
         if self.kind in ("vector", "matrix", "rows") and not (isinstance(self.size, int) and self.size > 0):
             raise ValueError(f"Expected a size > 0 for the {self.kind} parameter {self.name!r}")
 
@@ -204,6 +210,9 @@ class Param:
             return f"a non-empty list of rows of {self.size} numbers"
         if self.kind == "str":
             return "a string"
+        if self.kind == "component":
+            reg = cast(Registry, self.choices)
+            return f"a {reg.what} table {{kind = ..., ...}} with kind one of {list(reg)}"
         noun = self.noun or ("an integer" if self.kind == "int" else "a number")
         iv = self.interval()
         return f"{noun} {iv}" if iv else noun
@@ -225,6 +234,8 @@ class Param:
             return "list of reals"
         if self.kind == "rows":
             return f"list of rows of {self.size} reals"
+        if self.kind == "component":
+            return f"a nested `{cast(Registry, self.choices).what}` table (its `kind` and parameters)"
         return self.kind
 
     # ------------------------------------------------------------ checking
@@ -307,6 +318,15 @@ class Param:
             if self.kind == "list":
                 return tuple(float(x) for x in arr)
             return tuple(tuple(float(x) for x in row) for row in arr)
+        if self.kind == "component":
+            kind = getattr(value, "kind", None)
+            if isinstance(value, (str, bytes, Mapping)) or _is_real(value) or not isinstance(kind, str):
+                reg = cast(Registry, self.choices)
+                raise TypeError(
+                    f"Expected {n} to be a {reg.what} object (a registered one: {list(reg)}, or your own), "
+                    f"got {_shown(value)}"
+                )
+            return value
         if not isinstance(value, str):
             raise TypeError(f"Expected {n} to be a string, got {type(value).__name__}")
         return value
@@ -382,6 +402,8 @@ class Param:
                         fail(f"{key}[{i}][{j}]", v, "a finite number")
                 out_rows.append(tuple(float(v) for v in row))
             return tuple(out_rows)
+        if self.kind == "component":
+            return _check_component_table(cast(Registry, self.choices), key, value, fail)
         if not isinstance(value, str):
             fail(key, value, "a string")
         return value
@@ -488,8 +510,15 @@ class Component:
         """Checks across parameters (none by default)."""
 
     def parameters(self) -> dict[str, Any]:
-        """The declared parameters and their values (for manifests)."""
-        return {p.name: getattr(self, p.name) for p in schema(type(self))}
+        """The declared parameters and their values (for manifests; an inner component as a nested dict)."""
+        out = {}
+        for p in schema(type(self)):
+            v = getattr(self, p.name)
+            if p.kind == "component":
+                inner = getattr(v, "parameters", None)
+                v = {"kind": v.kind, **(inner() if callable(inner) else {})}
+            out[p.name] = v
+        return out
 
 
 def kernel_parameters(component: Any) -> NDArray[np.float64]:
@@ -514,6 +543,12 @@ def kernel_parameters(component: Any) -> NDArray[np.float64]:
     return np.array(vals, dtype=np.float64)
 
 
+def _qualified(obj: object) -> str:
+    """``module.QualName`` of a class or function, or of an instance's class."""
+    target = obj if hasattr(obj, "__qualname__") else type(obj)
+    return f"{getattr(target, '__module__', '?')}.{getattr(target, '__qualname__', repr(target))}"
+
+
 class Registry(Mapping[str, Any]):
     """Components of one sort (``"controller"``, ``"noise"``, ...) by their ``kind``.
 
@@ -521,6 +556,12 @@ class Registry(Mapping[str, Any]):
     ----------
     what : str
         The sort, as named in messages (``"controller"``).
+
+    Notes
+    -----
+    The plugins (:mod:`dqhybrid.plugins`) load the first time any registry is listed (iterated,
+    counted, shown) or asked for a name it does not have, never on a registration or a lookup of
+    a name it has.
 
     Examples
     --------
@@ -542,28 +583,69 @@ class Registry(Mapping[str, Any]):
     def __init__(self, what: str) -> None:
         self.what = what
         self._items: dict[str, Any] = {}
+        #: Who registered each name: ``"dqhybrid"`` (shipped), a plugin's label, or absent (other code).
+        self._origin: dict[str, str] = {}
+
+    def _all(self) -> dict[str, Any]:
+        """The registrations, once the plugins have loaded (the lazy hook: :func:`dqhybrid.plugins.load`)."""
+        from dqhybrid import plugins
+
+        plugins.load()
+        return self._items
 
     @overload
     def register(self, obj: _T, *, name: str | None = None) -> _T: ...
     @overload
     def register(self, obj: None = None, *, name: str | None = None) -> Callable[[_T], _T]: ...
     def register(self, obj: _T | None = None, *, name: str | None = None) -> _T | Callable[[_T], _T]:
-        """Register ``obj`` under ``name`` (default ``obj.kind``); usable as a decorator. Returns ``obj``."""
+        """Register ``obj`` under ``name`` (default ``obj.kind``); usable as a decorator. Returns ``obj``.
+
+        A name a plugin registers (:mod:`dqhybrid.plugins`) that dqhybrid ships, or another plugin
+        registered, is an error naming both; the plugin is left out.
+        """
 
         def deco(o: _T) -> _T:
+            from dqhybrid import plugins
+
             key = name if name is not None else getattr(o, "kind", None)
             if not isinstance(key, str) or not key:
                 raise TypeError(f"Expected a {self.what} with a kind (a non-empty str) or name=, got {o!r}")
+            module = str(getattr(o, "__module__", None) or "")
+            origin = "dqhybrid" if module.split(".")[0] == "dqhybrid" else plugins.current()
             if key in self._items and self._items[key] is not o:
-                prev = self._items[key]
-                if getattr(prev, "__qualname__", None) != getattr(o, "__qualname__", None) or getattr(
+                prev, prev_origin = self._items[key], self._origin.get(key)
+                if origin not in (None, "dqhybrid") and prev_origin != origin:
+                    owner = (
+                        "dqhybrid ships" if prev_origin == "dqhybrid" else f"{prev_origin or 'other code'} registered"
+                    )
+                    raise ValueError(
+                        f"{origin} registers a {self.what} named {key!r} ({_qualified(o)}), which {owner} "
+                        f"({_qualified(prev)}); a plugin's names must be new"
+                    )
+                if origin == "dqhybrid" and prev_origin is not None and prev_origin != "dqhybrid":  # plugin first
+                    plugins.forget(
+                        prev_origin,
+                        f"ValueError: its {self.what} named {key!r} ({_qualified(prev)}) is one dqhybrid ships "
+                        f"({_qualified(o)}); a plugin's names must be new",
+                    )
+                elif getattr(prev, "__qualname__", None) != getattr(o, "__qualname__", None) or getattr(
                     prev, "__module__", None
                 ) != getattr(o, "__module__", None):
                     raise ValueError(f"a {self.what} named {key!r} is already registered ({prev!r})")
             self._items[key] = o
+            if origin is None:
+                self._origin.pop(key, None)
+            else:
+                self._origin[key] = origin
+            if origin not in (None, "dqhybrid"):
+                plugins.note(self, key)
             return o
 
         return deco if obj is None else deco(obj)
+
+    def origin(self, name: str) -> str | None:
+        """Who registered ``name``: ``"dqhybrid"``, a plugin's :attr:`~dqhybrid.plugins.Plugin.label`, or ``None``."""
+        return self._origin.get(name)
 
     def sort(self, key: Callable[[str, Any], Any]) -> None:
         """Reorder the registrations by ``key(name, obj)`` (stable)."""
@@ -572,21 +654,27 @@ class Registry(Mapping[str, Any]):
     def unregister(self, name: str) -> None:
         """Remove a registration (tests register toy components and remove them again)."""
         self._items.pop(name, None)
+        self._origin.pop(name, None)
 
     def __getitem__(self, name: str) -> Any:
         try:
             return self._items[name]
         except (KeyError, TypeError):
-            raise KeyError(f"no {self.what} named {name!r}; expected one of {list(self._items)}") from None
+            pass
+        items = self._all()  # a name it does not have: the plugins may bring it
+        try:
+            return items[name]
+        except (KeyError, TypeError):
+            raise KeyError(f"no {self.what} named {name!r}; expected one of {list(items)}") from None
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._items)
+        return iter(self._all())
 
     def __len__(self) -> int:
-        return len(self._items)
+        return len(self._all())
 
     def __repr__(self) -> str:
-        return f"Registry({self.what!r}, {list(self._items)})"
+        return f"Registry({self.what!r}, {list(self._all())})"
 
     def schema(self, name: str) -> tuple[Param, ...]:
         """The declared parameters of the component ``name``."""
@@ -595,7 +683,7 @@ class Registry(Mapping[str, Any]):
     # ------------------------------------------------------------ files
     def check_kind(self, key: str, value: Any, fail: FileFail, allowed: Iterable[str] | None = None) -> str:
         """``value`` if it names a registered component (of ``allowed``, if given), else ``fail``."""
-        names = list(self._items) if allowed is None else list(allowed)
+        names = list(self._all()) if allowed is None else list(allowed)
         if not isinstance(value, str) or value not in names:
             fail(key, value, f"one of {names}")
         return value
@@ -653,13 +741,18 @@ class Registry(Mapping[str, Any]):
         for key, value in values.items():  # explicit values win over a shorthand
             if key not in short:
                 kw[key] = value
+        for p in schema(cls):  # a nested component given as a table (a file's): built by its own registry
+            v = kw.get(p.name)
+            if p.kind == "component" and isinstance(v, Mapping):
+                reg = cast(Registry, p.choices)
+                kw[p.name] = reg.build(v["kind"], {k: x for k, x in v.items() if k != "kind"})
         return cls(**kw)
 
     # ------------------------------------------------------------ docs
     def markdown(self) -> str:
         """One Markdown table of parameters per registered component (the docs' parameter tables)."""
         out = []
-        for name, cls in self._items.items():
+        for name, cls in self._all().items():
             doc = (getattr(cls, "__doc__", None) or "").strip().splitlines()
             out.append(f"### `{name}`: {getattr(cls, '__name__', name)}\n")
             if doc:
@@ -679,3 +772,60 @@ class Registry(Mapping[str, Any]):
                 out.append(f"| `{s}` | shorthand | | | sets {' = '.join(f'`{x}`' for x in t)} = `{s}` in files |")
             out.append("")
         return "\n".join(out)
+
+
+class ComponentTable(dict[str, Any]):
+    """A nested component's validated file table ``{"kind": ..., param: value, ...}``.
+
+    What :meth:`dqhybrid.params.Param.check_file_value` gives for a ``"component"`` parameter: a
+    dict, so it is JSON-ready in manifests, and hashable (by its sorted items), so the scenario
+    specs that hold it stay hashable. :meth:`dqhybrid.params.Registry.build` builds the component
+    from it.
+    """
+
+    def __hash__(self) -> int:  # type: ignore[override]
+        return hash(tuple(sorted(self.items())))
+
+
+def _check_component_table(registry: Registry, key: str, value: Any, fail: FileFail) -> ComponentTable:
+    """A file's nested component table validated by ``registry`` (its kind, its declared parameters, the
+    component's own checks across them), else ``fail`` naming the nested key (``controller.controller.k1``)."""
+    if not isinstance(value, Mapping):
+        fail(key, value, f"a {registry.what} table {{kind = ..., ...}} with kind one of {list(registry)}")
+    kind = registry.check_kind(f"{key}.kind", value.get("kind"), fail)
+    checked = registry.check_table(kind, value, key, fail)
+    try:
+        registry.build(kind, checked)
+    except (TypeError, ValueError) as exc:  # a check across the nested component's parameters
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        fail(key, dict(value), msg)
+    return ComponentTable({"kind": kind, **checked})
+
+
+_V = TypeVar("_V")
+
+
+class Delegated(Generic[_V]):
+    """A class attribute of a block that is its inner component's: ``output_kind = Delegated("controller")``.
+
+    On an instance it reads the attribute of the same name of the field ``inner`` (the wrapped
+    component); on the class, where no inner component exists yet, it is ``on_class`` (``None``:
+    registries and file checks that look at the class see "not known before it is built").
+    """
+
+    def __init__(self, inner: str, on_class: Any = None) -> None:
+        self.inner = inner
+        self.on_class = on_class
+        self.name = ""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    @overload
+    def __get__(self, obj: None, owner: type | None = None) -> Any: ...
+    @overload
+    def __get__(self, obj: object, owner: type | None = None) -> _V: ...
+    def __get__(self, obj: object | None, owner: type | None = None) -> Any:
+        if obj is None:
+            return self.on_class
+        return getattr(getattr(obj, self.inner), self.name)

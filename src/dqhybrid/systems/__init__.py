@@ -6,7 +6,8 @@ The four protocols every component follows -- :class:`Plant` (here),
 the plant of the paper (:class:`RigidBodyKinematics`), the torque-driven
 rigid body of the dynamic level (:class:`RigidBodyDynamics`), the references
 (:class:`ConstantPose`, :class:`ScrewMotion`, :class:`Waypoints`,
-:class:`SampledTrajectory`), one :func:`simulate` and its :class:`Solution`,
+:class:`SampledTrajectory`), the composable blocks (:class:`ActuatorLag`,
+:class:`InputDelay`, :class:`Saturation`, :class:`MeasurementDelay`), one :func:`simulate` and its :class:`Solution`,
 and the backends that run it (numpy, compiled, continuous time). See
 ``docs/conventions.md`` and ``docs/architecture.md``.
 """
@@ -39,6 +40,10 @@ __all__ = [
     "ScrewMotion",
     "Waypoints",
     "SampledTrajectory",
+    "ActuatorLag",
+    "InputDelay",
+    "Saturation",
+    "MeasurementDelay",
     "PLANTS",
     "REFERENCES",
     "simulate",
@@ -51,3 +56,6 @@ __all__ = [
     "rigid_body_step",
     "check_period_horizon",
 ]
+
+# registered after the components they wrap (their order in the registries and the docs' tables)
+from dqhybrid.systems.blocks import ActuatorLag, InputDelay, MeasurementDelay, Saturation  # noqa: E402

@@ -206,7 +206,8 @@ class Catalog:
 
     # ------------------------------------------------------------ loading and settings
     def load(self) -> Catalog:
-        """Import every subpackage of :mod:`dqhybrid.experiments` once (each section registers itself).
+        """Import every subpackage of :mod:`dqhybrid.experiments` once (each section registers itself), and
+        the plugins' sections and experiments (:mod:`dqhybrid.plugins`; deferred while dqhybrid is imported).
 
         Returns the catalog. Cheap after the first call.
         """
@@ -216,6 +217,7 @@ class Catalog:
             for m in sorted(pkgutil.iter_modules(parent.__path__), key=lambda m: m.name):
                 if m.ispkg and not m.name.startswith("_"):
                     importlib.import_module(f"{EXPERIMENTS_PACKAGE}.{m.name}")
+        len(self.experiments)  # listing the registry loads the plugins (once), which may add sections
         return self
 
     def settings(self, quick: bool = False) -> Settings:
