@@ -7,8 +7,8 @@ section of its own. ``dqhybrid reproduce --only toy_lag`` runs it.
 from pathlib import Path
 
 from dqhybrid.experiments.claims import claim
-from dqhybrid.experiments.paper import Experiment, register_experiment
 from dqhybrid.experiments.core import register_section
+from dqhybrid.experiments.paper import Experiment, register_experiment
 from dqhybrid.experiments.run import run_scenario
 from dqhybrid.experiments.scenario import load_scenario
 
