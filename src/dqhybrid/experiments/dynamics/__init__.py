@@ -2,8 +2,9 @@ r"""Beyond the paper: the dynamic level (a torque-driven rigid body, hybrid laws
 
 The paper names the dynamic level as its future work; these experiments run
 it with the same claim, rule and verdict machinery as the paper's
-(:mod:`dqhybrid.experiments.paper`), and register into the same
-:data:`~dqhybrid.experiments.paper.EXPERIMENTS` after the paper's, so that
+(:mod:`dqhybrid.experiments.core`, which both import; neither imports the
+other), and register into the catalog's
+:data:`~dqhybrid.experiments.core.EXPERIMENTS` after the paper's (rank 1), so that
 ``dqhybrid reproduce`` runs them (``--only mst`` ...) and its report shows
 them in a section of their own ("Beyond the paper: dynamics"):
 
@@ -15,12 +16,15 @@ them in a section of their own ("Beyond the paper: dynamics"):
 * :mod:`.robustness`: a delta x noise map of the hybrid pose law, through the
   compiled backend.
 
+Each module of the package is found by :func:`~dqhybrid.experiments.core.discover`;
+its ``order`` places it in the section.
+
 See ``docs/dynamics.md``, ``docs/reproduction.md`` and ``docs/conventions.md``.
 """
 
 from __future__ import annotations
 
-from dqhybrid.experiments.paper._base import register_section
+from dqhybrid.experiments.core import discover, register_section
 
 #: The report's section of these experiments.
 SECTION = "Beyond the paper: dynamics"
@@ -33,11 +37,8 @@ register_section(
     "dual-quaternion hybrid pose law that is our synthesis, not a published theorem (docs/dynamics.md). "
     "Readings are the published readings of a source's settings.",
     rank=1,
+    package=__name__,
+    short="dynamics",
 )
 
-# each registers itself, in the report's order
-from dqhybrid.experiments.dynamics import mst  # noqa: E402, F401, I001
-from dqhybrid.experiments.dynamics import spacecraft  # noqa: E402, F401
-from dqhybrid.experiments.dynamics import robustness  # noqa: E402, F401
-
-__all__: list[str] = []
+discover(__name__, __path__)  # each module registers its experiments (their order: their `order`)
