@@ -218,19 +218,11 @@ def test_unknown_subpackage_fails_with_instructions():
 # else of the package ``dqhybrid.x`` (its ``__init__``); a package's ``__init__`` that its submodules
 # import is one node of the graph like any module.
 
-#: Cycles that other work of issue 23 is removing, each named, so the test is green meanwhile. The test
-#: fails on a cycle through any other module, and on an entry here that is in no cycle any more (strike
-#: it out). The experiments' cycles are gone, not listed.
-ALLOWED_CYCLES = {
-    # systems/compiled/run.py <-> special*.py: the special cases use run.py's private helpers and run.py
-    # imports them at its end to register them (to become a shared module of systems/compiled).
-    "dqhybrid.systems.compiled.run": "systems/compiled/run.py <-> special*.py (_summary, no_samples)",
-    "dqhybrid.systems.compiled.special": "systems/compiled/run.py <-> special*.py (_summary, no_samples)",
-    "dqhybrid.systems.compiled.special_dynamics": "systems/compiled/run.py <-> special*.py (_summary, no_samples)",
-    # systems/solution.py <-> _results.py: Solution.save/load/to_pandas call the results-file module, which
-    # names Solution (found by this test; not in issue 23's list of four).
-    "dqhybrid.systems.solution": "systems/solution.py <-> _results.py (Solution.save, load, to_pandas)",
-    "dqhybrid.systems._results": "systems/solution.py <-> _results.py (Solution.save, load, to_pandas)",
+#: Cycles allowed, each named with its reason (none today). The test fails on a cycle through any other
+#: module, and on an entry here that is in no cycle any more (strike it out).
+ALLOWED_CYCLES: dict[str, str] = {
+    # none: the circles of issue 23 (experiments, report, plots, systems/compiled, solution <-> _results)
+    # are gone; a new entry names its modules and why the circle must stay
 }
 
 
