@@ -227,7 +227,7 @@ def _simulate_sampled(
     progress: Callable[[int, int], object] | None,
 ) -> tuple[Plant, NDArray[np.float64], dict[str, Any], Reference, Any]:
     """The scenario's plant, initial state (and facts about it), reference and sampled ``Solution``."""
-    from dqhybrid.systems import simulate
+    from dqhybrid.systems import Execution, SaveAt, simulate
 
     plant = scn.plant.build(controller.output_kind)
     x0, info = initial_state(scn, plant, seed)
@@ -242,8 +242,8 @@ def _simulate_sampled(
         reference=reference,
         seed=seed,
         backend=scn.sampling.backend,
-        save=save,
-        progress=progress,
+        saveat=SaveAt(save=save),
+        execution=Execution(progress=progress),
     )
     return plant, x0, info, reference, sol
 
@@ -347,7 +347,7 @@ def _run_sampled(
 def _run_continuous(
     scn: Scenario, controller: Controller, measurement: MeasurementModel
 ) -> tuple[dict[str, NDArray[Any]], dict[str, Any], dict[str, Any], Solution]:
-    from dqhybrid.systems import simulate
+    from dqhybrid.systems import SolverOptions, simulate
 
     plant = scn.plant.build(controller.output_kind)
     x0, info = initial_state(scn, plant, scn.seed)
@@ -359,7 +359,7 @@ def _run_continuous(
         scn.horizon,
         measurement=measurement,
         reference=reference,
-        max_step=scn.sampling.period,
+        solver=SolverOptions(max_step=scn.sampling.period),
     )
     t, x, h, y = sol.t, sol.error[:, :8], sol.memory[:, 0], sol.y
     # the twist of [t_k, t_k+1), as in a sampled run: the last instant's is dropped

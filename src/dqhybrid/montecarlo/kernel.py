@@ -21,7 +21,7 @@ from dqhybrid.algebra._typing import RealArrayLike
 from dqhybrid.algebra._validation import as_dq, check_unit_dq
 from dqhybrid.control import noise as _noise
 from dqhybrid.streams import check_seed
-from dqhybrid.systems import RigidBodyKinematics, Summary, simulate
+from dqhybrid.systems import Convergence, Execution, RigidBodyKinematics, SaveAt, Summary, simulate
 from dqhybrid.systems.compiled.common import SUBNORMAL_FLUSH, V_INCREASE_TOL
 
 if TYPE_CHECKING:
@@ -120,14 +120,11 @@ def run_batch(
         seed=seed,
         trial_ids=trial_ids,
         noise_source=noise_source,
-        save="summary",
+        saveat=SaveAt(save="summary"),
         backend="compiled",
         memory0=memory0,
-        angle_tol=angle_tol,
-        translation_tol=translation_tol,
-        threads=threads,
-        block=block,
-        chunk_steps=chunk_steps,
+        convergence=Convergence(angle_tol, translation_tol),
+        execution=Execution(threads=threads, block=block, chunk_steps=chunk_steps),
     )
     return cast(Summary, sol.summary)  # a sampled run has its summary
 

@@ -1017,7 +1017,7 @@ def sweep_trials(
         level) and for laws without one.
     """
     from dqhybrid.experiments.run import initial_state, reference_of
-    from dqhybrid.systems import RigidBodyKinematics, simulate
+    from dqhybrid.systems import Convergence, Execution, RigidBodyKinematics, SaveAt, simulate
 
     ids = np.asarray(trial_ids, dtype=np.int64).reshape(-1)
     scn = cell_scenario(spec, cell)
@@ -1088,11 +1088,10 @@ def sweep_trials(
                 seed=spec.seed,
                 trial_ids=ids[rows],
                 noise_source=spec.noise_source,
-                save="summary",
+                saveat=SaveAt(save="summary"),
                 backend=scn.sampling.backend,
-                angle_tol=spec.angle_tol,
-                translation_tol=spec.translation_tol,
-                threads=threads,
+                convergence=Convergence(spec.angle_tol, spec.translation_tol),
+                execution=Execution(threads=threads),
             )
             assert sol.summary is not None  # (a sampled run)
             sm = sol.summary

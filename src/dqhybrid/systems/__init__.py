@@ -7,15 +7,19 @@ the plant of the paper (:class:`RigidBodyKinematics`), the torque-driven
 rigid body of the dynamic level (:class:`RigidBodyDynamics`), the references
 (:class:`ConstantPose`, :class:`ScrewMotion`, :class:`Waypoints`,
 :class:`SampledTrajectory`), the composable blocks (:class:`ActuatorLag`,
-:class:`InputDelay`, :class:`Saturation`, :class:`MeasurementDelay`), one :func:`simulate` and its :class:`Solution`,
-and the backends that run it (numpy, compiled, continuous time). See
-``docs/conventions.md`` and ``docs/architecture.md``.
+:class:`InputDelay`, :class:`Saturation`, :class:`MeasurementDelay`), one :func:`simulate`
+with its option objects (:class:`SaveAt`, :class:`SolverOptions`, :class:`Convergence`,
+:class:`Execution`) and its :class:`Solution`, and the backends that run it (numpy, compiled,
+hosted, continuous time) behind one :class:`Backend` protocol. See ``docs/conventions.md`` and
+``docs/architecture.md``.
 """
 
 from dqhybrid.control.controllers import Controller
 from dqhybrid.control.noise import MeasurementModel
 from dqhybrid.systems._continuous import closed_loop_system
+from dqhybrid.systems.backend import Backend
 from dqhybrid.systems.dynamics import RigidBodyDynamics, dual_inertia_acceleration
+from dqhybrid.systems.options import Convergence, Execution, SaveAt, SolverOptions
 from dqhybrid.systems.plant import PLANTS, Plant, RigidBodyKinematics, rigid_body_step
 from dqhybrid.systems.reference import REFERENCES, ConstantPose, Reference, ReferenceSample, pose_error
 from dqhybrid.systems.simulate import (
@@ -47,6 +51,11 @@ __all__ = [
     "PLANTS",
     "REFERENCES",
     "simulate",
+    "SaveAt",
+    "SolverOptions",
+    "Convergence",
+    "Execution",
+    "Backend",
     "closed_loop_system",
     "Solution",
     "Summary",

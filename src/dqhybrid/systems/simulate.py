@@ -28,24 +28,42 @@ Backends (``backend=``):
   so once per combination (a :class:`CompiledBackendUnavailable` warning)
   and in :attr:`Solution.note`.
 
+The options come grouped (:mod:`dqhybrid.systems.options`): ``saveat=SaveAt(...)`` (what is
+kept), ``solver=SolverOptions(...)`` (continuous time), ``convergence=Convergence(...)`` and
+``execution=Execution(...)``; the keywords they replace (``save=``, ``rtol=``, ``threads=``, ...)
+still work for this release, with a ``DeprecationWarning``. :func:`simulate` validates its
+arguments into one :class:`~dqhybrid.systems.backend.Problem`, picks a backend and runs it
+(:mod:`dqhybrid.systems.backend`).
+
 See ``docs/conventions.md`` and ``docs/architecture.md``.
 """
 
 from __future__ import annotations
 
-import math
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dqhybrid.algebra._typing import RealArrayLike
-from dqhybrid.hybrid import TerminationCause
-from dqhybrid.streams import NOISE_SOURCES, TrialNormals, check_seed
+from dqhybrid.streams import NOISE_SOURCES, check_seed
+from dqhybrid.systems.backend import ADAPTERS, CompiledBackend, Job, Problem, check_span
+from dqhybrid.systems.options import (
+    MAX_SAVE_BYTES,
+    SAVE,
+    Convergence,
+    Execution,
+    RunTooLargeError,
+    SaveAt,
+    SolverOptions,
+    human_bytes,
+    saved_bytes,
+)
 from dqhybrid.systems.reference import ConstantPose
-from dqhybrid.systems.solution import Solution, Summary
+from dqhybrid.systems.solution import Solution
 
 if TYPE_CHECKING:
     from dqhybrid.control.controllers import Controller
@@ -66,10 +84,14 @@ __all__ = [
     "MAX_SAMPLES",
     "MAX_SAVE_BYTES",
     "saved_bytes",
+    "SaveAt",
+    "SolverOptions",
+    "Convergence",
+    "Execution",
+    "DEPRECATED_KEYWORDS",
 ]
 
 BACKENDS = ("auto", "numpy", "compiled", "hosted", "continuous")
-SAVE = ("all", "summary")
 
 
 class CompiledBackendUnavailable(UserWarning):
@@ -103,38 +125,9 @@ def _check_feedforward(controller: Any, reference: Any) -> None:
         )
 
 
-class RunTooLargeError(ValueError):
-    """A run would keep more samples than ``max_save_bytes`` allows (raised before anything runs)."""
-
-
 #: The most samples one sampled run takes (``horizon / period``): a billion samples is ~100 s of the
 #: compiled loop per trajectory; ``period = 1e-300`` would otherwise loop for ever.
 MAX_SAMPLES = 10**9
-#: The default of ``simulate(max_save_bytes=)``: the memory ``save="all"`` may keep (4 GiB).
-MAX_SAVE_BYTES = 4 * 2**30
-#: Bytes of Python objects per kept sample of the numpy loop (five arrays' headers), beyond the data.
-_NUMPY_SAMPLE_OVERHEAD = 5 * 112
-
-
-def saved_bytes(
-    plant: Plant, controller: Controller, n_samples: int, n_trajectories: int = 1, backend: str = "numpy"
-) -> int:
-    """The memory (bytes) ``simulate(..., save="all")`` keeps for ``n_samples`` samples.
-
-    Every sample keeps the state, the output (twice: error and measurement), the memory and the input
-    of each trajectory as float64, plus (numpy backend) the arrays' Python headers.
-    """
-    per = plant.n_state + 2 * plant.n_output + controller.n_memory + controller.n_output
-    extra = _NUMPY_SAMPLE_OVERHEAD if backend != "compiled" else 0
-    return int((n_samples + 1) * (8 * per * max(n_trajectories, 1) + extra))
-
-
-def _size(nbytes: float) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
-        if nbytes < 1024 or unit == "EiB":
-            return f"{nbytes:.3g} {unit}"
-        nbytes /= 1024
-    return f"{nbytes:.3g} EiB"
 
 
 _WARNED: set[tuple[type, ...]] = set()
@@ -174,18 +167,6 @@ def check_period_horizon(period: float, horizon: float) -> tuple[float, float, i
             f"(horizon={horizon!r}, period={period!r}); choose a period that divides the horizon"
         )
     return period, horizon, n
-
-
-def _check_horizon(horizon: float) -> float:
-    if isinstance(horizon, (str, bytes, bool, np.bool_)):
-        raise TypeError(f"Expected horizon to be a real number, got {type(horizon).__name__} {horizon!r}")
-    try:
-        h = float(horizon)
-    except (TypeError, ValueError):
-        raise TypeError(f"Expected horizon to be a real number, got {type(horizon).__name__}") from None
-    if not math.isfinite(h) or h <= 0.0:
-        raise ValueError(f"Expected horizon > 0 and finite, got {horizon!r}")
-    return h
 
 
 def _default_measurement() -> NoNoise:
@@ -240,15 +221,6 @@ def _trial_ids(trial_ids: ArrayLike | None, batch: tuple[int, ...]) -> NDArray[n
     return ids.astype(np.int64).reshape(batch)
 
 
-def _normals_source(
-    seed: int | Sequence[int] | None, ids: NDArray[np.int64], nz: int, noise_source: str
-) -> Callable[[int, int], NDArray[np.float64]] | None:
-    """``normals(k0, steps) -> (steps, *B, nz)`` of the per-trial streams (None without noise)."""
-    if not nz:
-        return None
-    return TrialNormals(seed, ids, nz, noise_source).chunk
-
-
 def _memory0(memory0: RealArrayLike | None, batch: tuple[int, ...], n_memory: int) -> NDArray[np.float64] | None:
     if memory0 is None:
         return None
@@ -261,66 +233,99 @@ def _memory0(memory0: RealArrayLike | None, batch: tuple[int, ...], n_memory: in
         raise ValueError(f"Expected memory0 to broadcast to {batch + (n_memory,)}, got {np.shape(memory0)}") from None
 
 
-def _kernel_ready(
-    plant: Plant | None, controller: Controller, measurement: MeasurementModel, reference: Reference
-) -> str | None:
-    """The component without compiled kernels, or None if every one has them (``plant=None``: not asked)."""
-    for name, obj in (
-        ("plant", plant),
-        ("controller", controller),
-        ("measurement", measurement),
-        ("reference", reference),
-    ):
-        if obj is not None and not getattr(obj, "kernels", None):
-            return f"{name} {type(obj).__name__}"
-    return None
+_SAVEAT = SaveAt()
+_SOLVER = SolverOptions()
+_CONVERGENCE = Convergence()
+_EXECUTION = Execution()
+
+#: The keywords of ``simulate`` before the option objects (deprecated; removed in the next release):
+#: old keyword -> (the ``simulate`` keyword of its option object, the object's field).
+DEPRECATED_KEYWORDS: dict[str, tuple[str, str]] = {
+    "save": ("saveat", "save"),
+    "max_save_bytes": ("saveat", "max_bytes"),
+    "rtol": ("solver", "rtol"),
+    "atol": ("solver", "atol"),
+    "max_step": ("solver", "max_step"),
+    "max_jumps": ("solver", "max_jumps"),
+    "angle_tol": ("convergence", "angle_tol"),
+    "translation_tol": ("convergence", "translation_tol"),
+    "threads": ("execution", "threads"),
+    "block": ("execution", "block"),
+    "chunk_steps": ("execution", "chunk_steps"),
+    "progress": ("execution", "progress"),
+}
+_OPTION_TYPES: dict[str, type] = {
+    "saveat": SaveAt,
+    "solver": SolverOptions,
+    "convergence": Convergence,
+    "execution": Execution,
+}
 
 
-def _check_span(reference: Reference, horizon: float) -> None:
-    """A reference defined on ``[t0, t1]`` must cover ``[0, horizon]``."""
-    t0, t1 = reference.span
-    if t0 > 0.0 or t1 < horizon * (1 - 1e-12):
-        raise ValueError(
-            f"the reference {type(reference).__name__} is defined on [{t0:g}, {t1:g}] s, which does not "
-            f"cover the run's [0, {horizon:g}] s: extend it or shorten the horizon"
+def _options(given: dict[str, Any], legacy: dict[str, Any]) -> dict[str, Any]:
+    """The four option objects from ``given`` (the keywords' values) and the deprecated ``legacy`` keywords."""
+    for key, value in given.items():
+        option = _OPTION_TYPES[key]
+        if not isinstance(value, option):
+            raise TypeError(f"Expected {key} to be a {option.__name__}, got {type(value).__name__} {value!r}")
+    if not legacy:
+        return given
+    unknown = sorted(set(legacy) - set(DEPRECATED_KEYWORDS))
+    if unknown:
+        raise TypeError(f"simulate() got an unexpected keyword argument {unknown[0]!r}")
+    defaults = {"saveat": _SAVEAT, "solver": _SOLVER, "convergence": _CONVERGENCE, "execution": _EXECUTION}
+    fields: dict[str, dict[str, Any]] = {}
+    for old, value in legacy.items():
+        key, field = DEPRECATED_KEYWORDS[old]
+        kind = _OPTION_TYPES[key].__name__
+        if given[key] is not defaults[key]:
+            raise TypeError(f"simulate() got both {old}= (deprecated) and {key}=: give {key}={kind}({field}=...) only")
+        warnings.warn(
+            f"simulate({old}=...) is deprecated: pass {key}={kind}({field}=...)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        fields.setdefault(key, {})[field] = value
+    return {key: replace(given[key], **fields[key]) if key in fields else given[key] for key in given}
+
+
+def _check_save_bytes(p: Problem, backend: str) -> None:
+    if p.saveat.save != "all":
+        return
+    n_traj = p.n_trajectories
+    need = saved_bytes(p.plant, p.controller, p.n, n_traj, "compiled" if backend == "compiled" else "numpy")
+    if need > p.saveat.max_bytes:
+        raise RunTooLargeError(
+            f"save='all' would keep {p.n + 1} samples of {n_traj} trajectory(ies), about {human_bytes(need)}, above "
+            f"max_save_bytes = {human_bytes(p.saveat.max_bytes)} (SaveAt.max_bytes): keep summaries only "
+            "(save='summary'), "
+            "lengthen the period or shorten the horizon"
         )
 
 
-def _cut_at_nonfinite(
-    arrays: dict[str, NDArray[np.float64]],
-    summary: Summary,
-    n: int,
-    period: float,
-    controller: Controller,
-    angle_tol: float,
-    translation_tol: float,
-    lyapunov: Any,
-) -> tuple[dict[str, NDArray[np.float64]], Summary, int]:
-    """The compiled loop runs a NaN on to the end: cut the samples where the numpy loop stops.
-
-    Sample ``k`` is the last kept when ``y_k``, ``u_k`` or ``x_{k+1}`` is not finite (in any
-    trajectory); the summary is then recomputed from the kept samples, as the numpy loop does.
-    """
-
-    def bad(a: NDArray[np.float64]) -> NDArray[np.bool_]:
-        return ~np.all(np.isfinite(a.reshape(a.shape[0], -1)), axis=-1)
-
-    flags = bad(arrays["y"]) | bad(arrays["u"]) | bad(arrays["x"][1:])
-    if not np.any(flags):
-        return arrays, summary, n
-    from dqhybrid.systems._numpy import summary_of_samples
-
-    k = int(np.argmax(flags))
-    cut = {
-        "x": arrays["x"][: k + 1],
-        "error": arrays["error"][: k + 1],
-        "memory": arrays["memory"][: k + 1],
-        "u": arrays["u"][:k],
-        "y": arrays["y"][:k],
-    }
-    t = period * np.arange(k + 1, dtype=np.float64)
-    body_twist = getattr(controller, "output_kind", None) == "body_twist"
-    return cut, summary_of_samples(t, cut, period, body_twist, angle_tol, translation_tol, lyapunov), k
+def _pick(p: Problem, backend: str) -> tuple[str, Job]:
+    """The backend that runs ``p`` (``backend="auto"``: the first that is ready) and its job."""
+    if backend != "auto":
+        job = ADAPTERS[backend].ready(p)
+        if isinstance(job, str):
+            raise ValueError(job)
+        return backend, job
+    if p.period is None:
+        job = ADAPTERS["continuous"].ready(p)
+        assert not isinstance(job, str)  # (it refuses only a period)
+        return "continuous", job
+    for name in ("compiled", "hosted"):
+        job = ADAPTERS[name].ready(p)
+        if not isinstance(job, str):
+            return name, job
+    note = f"ran on numpy: the {CompiledBackend.missing(p)} has no compiled kernels"
+    key = (type(p.plant), type(p.controller), type(p.measurement), type(p.reference))
+    if key not in _WARNED:
+        _WARNED.add(key)
+        warnings.warn(f"simulate: {note}", CompiledBackendUnavailable, stacklevel=3)
+    job = ADAPTERS["numpy"].ready(p)
+    assert not isinstance(job, str)
+    return "numpy", replace(job, note=note)
 
 
 def simulate(
@@ -335,20 +340,13 @@ def simulate(
     seed: int | Sequence[int] | None = None,
     trial_ids: ArrayLike | None = None,
     noise_source: str = "pcg64",
-    save: str = "all",
-    backend: str = "auto",
     memory0: RealArrayLike | None = None,
-    angle_tol: float = 1e-2,
-    translation_tol: float = 1e-2,
-    threads: int | None = None,
-    block: int = 128,
-    chunk_steps: int | None = None,
-    rtol: float = 1e-9,
-    atol: float = 1e-12,
-    max_step: float = math.inf,
-    max_jumps: int = 100_000,
-    max_save_bytes: float = MAX_SAVE_BYTES,
-    progress: Callable[[int, int], object] | None = None,
+    backend: str = "auto",
+    saveat: SaveAt = _SAVEAT,
+    solver: SolverOptions = _SOLVER,
+    convergence: Convergence = _CONVERGENCE,
+    execution: Execution = _EXECUTION,
+    **deprecated: Any,
 ) -> Solution:
     r"""Simulate a closed loop: plant, controller, measurement model, reference.
 
@@ -376,29 +374,26 @@ def simulate(
         The trial id (noise stream) of each trajectory; default ``arange``.
     noise_source : {"pcg64", "counter"}
         Per-trial PCG64 generators, or the counter-based stream (:mod:`dqhybrid.streams`).
-    save : {"all", "summary"}
-        Every sample, or none (the arrays are empty): the streaming :class:`~dqhybrid.systems.Summary`
-        (which every sampled run has) is then all that is kept, ``O(N)`` memory.
-    backend : {"auto", "numpy", "compiled", "hosted", "continuous"}
-        See the module docstring.
     memory0 : array_like, optional
         Initial memory ``(*B, n_memory)`` (broadcast), overriding the controller's choice.
-    angle_tol, translation_tol : float
-        Convergence thresholds of the summary (rad, length units).
-    threads, block, chunk_steps : int, optional
-        The compiled backend's worker threads (default: the CPUs available), lanes per block and
-        samples per noise chunk: performance only, the results do not depend on them.
-    rtol, atol, max_step, max_jumps
-        Options of the continuous-time solver (:func:`dqhybrid.hybrid.simulate`).
-    max_save_bytes : float
-        The memory ``save="all"`` may keep (:func:`saved_bytes`; default :data:`MAX_SAVE_BYTES`, 4 GiB).
-        A larger run raises :class:`RunTooLargeError` before it starts; ``save="summary"`` keeps
-        ``O(N)`` whatever the horizon.
-    progress : callable, optional
-        Called as ``progress(done, total)`` (samples of the run; for a batch, averaged over its
-        trajectories) every 1024 samples of the numpy loop and after every noise chunk of the
-        compiled loops (not from the counter-stream loop of the torque-driven body, which runs whole
-        in one compiled call): for a progress bar of a long run.
+    backend : {"auto", "numpy", "compiled", "hosted", "continuous"}
+        See the module docstring.
+    saveat : SaveAt
+        What is kept (every sample or the summary only) and the memory cap
+        (:class:`~dqhybrid.systems.SaveAt`).
+    solver : SolverOptions
+        The continuous-time solver's tolerances and limits (:class:`~dqhybrid.systems.SolverOptions`).
+    convergence : Convergence
+        The thresholds of the summary's convergence time (:class:`~dqhybrid.systems.Convergence`).
+    execution : Execution
+        Threads, block, noise chunk and progress callback (:class:`~dqhybrid.systems.Execution`):
+        performance only, the results do not depend on them.
+    **deprecated
+        The keywords before the option objects (``save``, ``max_save_bytes``, ``rtol``, ``atol``,
+        ``max_step``, ``max_jumps``, ``angle_tol``, ``translation_tol``, ``threads``, ``block``,
+        ``chunk_steps``, ``progress``; :data:`DEPRECATED_KEYWORDS`) still work for this release, with a
+        ``DeprecationWarning`` naming the option that replaces each; giving one together with its
+        option object is a ``TypeError``.
 
     Returns
     -------
@@ -408,7 +403,7 @@ def simulate(
     --------
     >>> import numpy as np
     >>> from dqhybrid.control import HybridHysteresis, EtaGaussian
-    >>> from dqhybrid.systems import RigidBodyKinematics, simulate
+    >>> from dqhybrid.systems import RigidBodyKinematics, SaveAt, simulate
     >>> x0 = np.array([0.1, 0.0, 0.0, 0.99498744, 0.0, 0.0, 0.0, 0.0])
     >>> sol = simulate(RigidBodyKinematics(), HybridHysteresis(2.0, 2.0, 0.3), x0, 5.0, period=0.01,
     ...                measurement=EtaGaussian(0.1), seed=1, backend="numpy")
@@ -416,15 +411,20 @@ def simulate(
     ((501, 8), (500, 6), (501, 1))
     >>> bool(abs(sol.x[-1, 0]) > 0.99)
     True
+    >>> ends = simulate(RigidBodyKinematics(), HybridHysteresis(2.0, 2.0, 0.3), x0, 5.0, period=0.01,
+    ...                 measurement=EtaGaussian(0.1), seed=1, backend="numpy", saveat=SaveAt(save="summary"))
+    >>> ends.x.shape, bool(np.all(ends.summary.final_x == sol.x[-1]))
+    ((0, 8), True)
     """
+    opts = _options(
+        {"saveat": saveat, "solver": solver, "convergence": convergence, "execution": execution}, deprecated
+    )
     measurement = _default_measurement() if measurement is None else measurement
     reference = ConstantPose() if reference is None else reference
     plant = _check_components(plant, controller, measurement, reference)
     _check_feedforward(controller, reference)  # here: simulate alone knows both the law and the reference
     if backend not in BACKENDS:
         raise ValueError(f"Expected backend to be one of {BACKENDS}, got {backend!r}")
-    if save not in SAVE:
-        raise ValueError(f"Expected save to be one of {SAVE}, got {save!r}")
     if noise_source not in NOISE_SOURCES:
         raise ValueError(f"Expected noise_source to be one of {NOISE_SOURCES}, got {noise_source!r}")
     seed = check_seed(seed)  # also without noise: the same refusal as the command line's --seed
@@ -432,187 +432,15 @@ def simulate(
     batch = x0.shape[:-1]
     ids = _trial_ids(trial_ids, batch)
     m0 = _memory0(memory0, batch, controller.n_memory)
-    nz = int(measurement.n_normals)
-    if nz and seed is None:
+    if int(measurement.n_normals) and seed is None:
         seed = int(cast(int, np.random.SeedSequence().entropy))  # fresh entropy is an int
-
-    if period is None or backend == "continuous":
-        if backend not in ("auto", "continuous"):
-            raise ValueError(
-                f"backend={backend!r} needs a sample period (period=); continuous time is backend='continuous'"
-            )
-        if period is not None:
-            raise ValueError("backend='continuous' solves continuous time: leave period unset (use max_step=)")
-        if batch:
-            raise ValueError(
-                f"the continuous-time backend runs one trajectory: expected x0 of shape "
-                f"({plant.n_state},), got {x0.shape}"
-            )
-        if save != "all":
-            raise ValueError("the continuous-time backend saves the whole arc: save='all'")
-        horizon = _check_horizon(horizon)
-        _check_span(reference, horizon)
-        from dqhybrid.systems._continuous import run_continuous
-
-        arrays, arc, system = run_continuous(
-            plant,
-            controller,
-            measurement,
-            reference,
-            x0,
-            horizon,
-            memory0=m0,
-            rtol=rtol,
-            atol=atol,
-            max_step=max_step,
-            max_jumps=max_jumps,
-        )
-        return Solution(
-            t=arrays["t"],
-            j=arrays["j"],
-            x=arrays["x"],
-            error=arrays["error"],
-            memory=arrays["memory"],
-            u=arrays["u"],
-            y=arrays["y"],
-            termination=arc.termination,
-            period=None,
-            backend="continuous",
-            seed=seed,
-            trial_ids=ids,
-            noise_source=noise_source,
-            plant=plant,
-            controller=controller,
-            measurement=measurement,
-            reference=reference,
-            arc=arc,
-            system=system,
-        )
-
-    period, horizon, n = check_period_horizon(period, horizon)
-    plant.check_period(period)
-    _check_span(reference, n * period)
-    if save == "all":
-        need = saved_bytes(
-            plant, controller, n, int(np.prod(batch)) if batch else 1, "compiled" if backend == "compiled" else "numpy"
-        )
-        if need > max_save_bytes:
-            raise RunTooLargeError(
-                f"save='all' would keep {n + 1} samples of {int(np.prod(batch)) if batch else 1} trajectory(ies), "
-                f"about {_size(need)}, above max_save_bytes = {_size(max_save_bytes)}: keep summaries only "
-                f"(save='summary'), lengthen the period or shorten the horizon"
-            )
-    note = ""
-    missing = _kernel_ready(plant, controller, measurement, reference)
-    if missing and callable(getattr(plant, "hosted", None)):  # an engine's plant: name the other one missing
-        missing = _kernel_ready(None, controller, measurement, reference) or missing
-    if backend == "compiled" and missing:
-        raise ValueError(
-            f"backend='compiled': the {missing} has no compiled kernels (give it `kernels`, "
-            "see docs/architecture.md, or use backend='numpy')"
-        )
-    from dqhybrid.systems._hosted import hosted_ready
-
-    hosted = hosted_ready(plant, controller, measurement, reference)
-    if backend == "hosted" and not hosted:
-        raise ValueError(
-            f"backend='hosted' needs a plant with hosted() and the other components with compiled kernels; "
-            f"{type(plant).__name__} with {type(controller).__name__}, {type(measurement).__name__} and "
-            f"{type(reference).__name__} is not such a combination (use backend='numpy')"
-        )
-    use = backend
-    if backend == "auto":
-        use = "numpy" if missing else "compiled"
-        if missing and hosted:
-            use = "hosted"
-        elif missing:
-            note = f"ran on numpy: the {missing} has no compiled kernels"
-            key = (type(plant), type(controller), type(measurement), type(reference))
-            if key not in _WARNED:
-                _WARNED.add(key)
-                warnings.warn(f"simulate: {note}", CompiledBackendUnavailable, stacklevel=2)
-    if use == "hosted" and save != "all":  # it keeps a trajectory's samples while that trajectory runs
-        need = saved_bytes(plant, controller, n, 1, "compiled")
-        if need > max_save_bytes:
-            raise RunTooLargeError(
-                f"the hosted backend keeps every sample of a trajectory while it runs (its summary comes from "
-                f"them): {n + 1} samples, about {_size(need)}, above max_save_bytes = {_size(max_save_bytes)}: "
-                "lengthen the period or shorten the horizon"
-            )
-    lyap = getattr(controller, "lyapunov", None)
-    stop = n
-    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported as NONFINITE, not warned
-        if use == "compiled":
-            from dqhybrid.systems.compiled.run import run_compiled
-
-            arrays, summary = run_compiled(
-                plant,
-                controller,
-                measurement,
-                reference,
-                x0,
-                n,
-                period,
-                seed=seed,
-                trial_ids=ids,
-                noise_source=noise_source,
-                save_all=(save == "all"),
-                memory0=m0,
-                angle_tol=angle_tol,
-                translation_tol=translation_tol,
-                threads=threads,
-                block=block,
-                chunk_steps=chunk_steps,
-                progress=progress,
-            )
-            if save == "all":
-                arrays, summary, stop = _cut_at_nonfinite(
-                    arrays, summary, n, period, controller, angle_tol, translation_tol, lyap
-                )
-        else:
-            if use == "hosted":
-                from dqhybrid.systems._hosted import run_hosted as run_loop
-            else:
-                from dqhybrid.systems._numpy import run_numpy as run_loop
-
-            arrays, summary, stop = run_loop(
-                plant,
-                controller,
-                measurement,
-                reference,
-                x0,
-                n,
-                period,
-                _normals_source(seed, ids, nz, noise_source),
-                save_all=(save == "all"),
-                memory0=m0,
-                angle_tol=angle_tol,
-                translation_tol=translation_tol,
-                lyapunov=lyap,
-                progress=progress,
-            )
-    summary = type(summary)(**{**vars(summary), "trial_ids": ids})
-    t: NDArray[np.float64] = cast("NDArray[np.float64]", period * np.arange(stop + 1)) if save == "all" else np.empty(0)
-    j = np.arange(stop + 1) if save == "all" else np.empty(0, dtype=np.int64)
-    finite = stop == n and bool(np.all(np.isfinite(summary.final_x)))
-    return Solution(
-        t=t,
-        j=j,
-        x=arrays["x"],
-        error=arrays["error"],
-        memory=arrays["memory"],
-        u=arrays["u"],
-        y=arrays["y"],
-        termination=TerminationCause.T_END if finite else TerminationCause.NONFINITE,
-        period=period,
-        backend=use,
-        seed=seed,
-        trial_ids=ids,
-        noise_source=noise_source,
-        summary=summary,
-        note=note,
-        plant=plant,
-        controller=controller,
-        measurement=measurement,
-        reference=reference,
-    )
+    n = 0
+    if period is not None and backend != "continuous":
+        period, horizon, n = check_period_horizon(period, horizon)
+        plant.check_period(period)
+        check_span(reference, n * period)
+    p = Problem(plant, controller, measurement, reference, x0, horizon, period, n, seed, ids, noise_source, m0, **opts)
+    if period is not None and backend != "continuous":
+        _check_save_bytes(p, backend)
+    name, job = _pick(p, backend)
+    return ADAPTERS[name].run(job)

@@ -205,7 +205,7 @@ def batch(
     """``n`` seeded trajectories (trials ``first ... first + n - 1``) of any closed loop from one initial state, by
     :func:`dqhybrid.systems.simulate` (compiled where every component has kernels); ``reference``
     default: the identity."""
-    from dqhybrid.systems import simulate
+    from dqhybrid.systems import Convergence, SaveAt, simulate
 
     log = _LOG.get()
     if log is not None:
@@ -220,9 +220,8 @@ def batch(
         measurement=measurement,
         seed=seed,
         trial_ids=np.arange(first, first + n),
-        save=save,
-        angle_tol=angle_tol,
-        translation_tol=translation_tol,
+        saveat=SaveAt(save=save),
+        convergence=Convergence(angle_tol, translation_tol),
         reference=reference,
     )
 
@@ -259,7 +258,7 @@ def wrench_cell(
         k: []
         for k in ("n_switches", "rotation_travelled", "torque_effort", "force_effort", "convergence_time", "final_eta")
     }
-    from dqhybrid.systems import simulate
+    from dqhybrid.systems import Convergence, simulate
 
     log = _LOG.get()
     if log is not None:
@@ -276,8 +275,7 @@ def wrench_cell(
             measurement=measurement,
             seed=seed,
             trial_ids=ids,
-            angle_tol=angle_tol,
-            translation_tol=translation_tol,
+            convergence=Convergence(angle_tol, translation_tol),
         )
         w, u = np.asarray(sol.x)[:-1, :, 8:11], np.asarray(sol.u)
         summary = summary_of(sol)

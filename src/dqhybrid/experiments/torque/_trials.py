@@ -36,7 +36,7 @@ def torque_trials(
     :func:`dqhybrid.montecarlo.map_trials`).
 
     Runs ``simulate(plant, controller, x0 (broadcast to the chunk), horizon, period=period,
-    measurement=measurement, reference=reference, seed=seed, trial_ids=trial_ids, save="all")``
+    measurement=measurement, reference=reference, seed=seed, trial_ids=trial_ids)``
     and returns, per trial (first axis):
 
     ========================= ======= ===================================================================
@@ -92,7 +92,6 @@ def torque_trials(
         reference=reference,
         seed=seed,
         trial_ids=ids,
-        save="all",
     )
     commanded, applied = plant.joint_torques(sol.x[:-1], sol.u)  # (K, N, n)
     k = applied.shape[0]

@@ -33,14 +33,14 @@ DYNAMICS = ("dynamics", "dynamics_physics", "dynamics_pcg64", "dynamics_numpy")
 
 def _bench_dynamics(n: int, steps: int, name: str, runs: list[float] | None = None) -> float:
     from dqhybrid.control.noise import NoNoise
-    from dqhybrid.systems import simulate
+    from dqhybrid.systems import SaveAt, simulate
 
     plant, law, meas = _dynamics_case()
     if name == "dynamics_physics":
         meas = NoNoise()
     g = np.random.default_rng(2)
     x0 = np.concatenate([_x0(n), 0.1 * g.standard_normal((n, 6))], axis=-1)
-    kw: dict[str, Any] = dict(period=_PERIOD, measurement=meas, seed=0, save="summary")
+    kw: dict[str, Any] = dict(period=_PERIOD, measurement=meas, seed=0, saveat=SaveAt(save="summary"))
     if name == "dynamics_numpy":
         t = time.perf_counter()
         simulate(plant, law, x0, steps * _PERIOD, backend="numpy", **kw)

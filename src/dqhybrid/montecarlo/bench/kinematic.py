@@ -60,7 +60,7 @@ def _bench_kernel(
 
 def _bench_numpy(n: int, steps: int) -> float:
     from dqhybrid.control import EtaGaussian
-    from dqhybrid.systems import RigidBodyKinematics, simulate
+    from dqhybrid.systems import RigidBodyKinematics, SaveAt, simulate
 
     x0 = _x0(n)
     t = time.perf_counter()
@@ -72,7 +72,7 @@ def _bench_numpy(n: int, steps: int) -> float:
         period=_PERIOD,
         measurement=EtaGaussian(_STD),
         seed=0,
-        save="summary",
+        saveat=SaveAt(save="summary"),
         backend="numpy",
     )
     return n * steps / (time.perf_counter() - t)
