@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol, cast
+from typing import TYPE_CHECKING, Protocol, cast, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -102,6 +102,7 @@ class Job:
     note: str = ""
 
 
+@runtime_checkable
 class Backend(Protocol):
     """A way to run a closed loop (see the module docstring)."""
 
