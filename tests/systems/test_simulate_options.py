@@ -243,7 +243,7 @@ def test_continuous_old_keywords_and_options_are_bit_identical():
 
 
 def test_max_bytes_caps_a_run_before_it_starts():
-    with pytest.raises(RunTooLargeError, match=r"above max_save_bytes = 1 KiB \(SaveAt.max_bytes\)"):
+    with pytest.raises(RunTooLargeError, match=r"above max_save_bytes = 1 KiB: keep summaries only"):
         simulate(BODY, LAW, X0, 10.0, period=0.01, saveat=SaveAt(max_bytes=1024))
     with pytest.warns(DeprecationWarning, match="saveat=SaveAt\\(max_bytes=...\\)"), pytest.raises(RunTooLargeError):
         simulate(BODY, LAW, X0, 10.0, period=0.01, max_save_bytes=1024)

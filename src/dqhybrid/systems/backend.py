@@ -274,7 +274,7 @@ class HostedBackend(_Loop):
             if need > p.saveat.max_bytes:
                 raise RunTooLargeError(
                     f"the hosted backend keeps every sample of a trajectory while it runs (its summary comes from "
-                    f"them): {p.n + 1} samples, about {human_bytes(need)}, above SaveAt.max_bytes = "
+                    f"them): {p.n + 1} samples, about {human_bytes(need)}, above max_save_bytes = "
                     f"{human_bytes(p.saveat.max_bytes)}: lengthen the period or shorten the horizon"
                 )
         return Job(p)

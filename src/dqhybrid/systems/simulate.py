@@ -297,7 +297,7 @@ def _check_save_bytes(p: Problem, backend: str) -> None:
     if need > p.saveat.max_bytes:
         raise RunTooLargeError(
             f"save='all' would keep {p.n + 1} samples of {n_traj} trajectory(ies), about {human_bytes(need)}, above "
-            f"max_save_bytes = {human_bytes(p.saveat.max_bytes)} (SaveAt.max_bytes): keep summaries only "
+            f"max_save_bytes = {human_bytes(p.saveat.max_bytes)}: keep summaries only "
             "(save='summary'), "
             "lengthen the period or shorten the horizon"
         )
