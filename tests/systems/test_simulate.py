@@ -24,7 +24,7 @@ from dqhybrid.control import (
 )
 from dqhybrid.hybrid import HybridArcError, TerminationCause, check_hybrid_arc
 from dqhybrid.robots import ManipulatorKinematics, PseudoinverseControl
-from dqhybrid.systems import ConstantPose, RigidBodyKinematics, Solution, simulate
+from dqhybrid.systems import ConstantPose, RigidBodyKinematics, SaveAt, Solution, SolverOptions, simulate
 from dqhybrid.testing import random_unit_dual_quaternions
 
 BODY = RigidBodyKinematics()
@@ -100,7 +100,7 @@ def test_summary_mode_keeps_the_same_summary_and_no_samples():
     c, m = Discontinuous(1.0), EtaGaussian(0.1)
     x0 = random_unit_dual_quaternions(np.random.default_rng(2), (3,))
     full = run(c, x0, 3.0, measurement=m, seed=1)
-    ends = run(c, x0, 3.0, measurement=m, seed=1, save="summary")
+    ends = run(c, x0, 3.0, measurement=m, seed=1, saveat=SaveAt(save="summary"))
     assert ends.t.shape == (0,) and ends.x.shape == (0, 3, 8) and ends.memory.shape == (0, 3, 1)
     assert ends.u.shape == (0, 3, 6) and ends.y.shape == (0, 3, 8)
     np.testing.assert_array_equal(ends.n_switches, full.n_switches)
@@ -213,11 +213,13 @@ def test_manipulator_runs_are_hybrid_arcs_too():
 
 def test_continuous_backend_gives_the_arc_of_the_closed_loop():
     x0 = A.normalize(np.array([-0.9, 0.25, 0.25, 0.25, -0.05, -0.29, 0.1, 0.01]))
-    sol = simulate(BODY, HybridHysteresis(5.0, 5.0, 0.95, h0=1), x0, 3.0, max_step=0.01)
+    sol = simulate(BODY, HybridHysteresis(5.0, 5.0, 0.95, h0=1), x0, 3.0, solver=SolverOptions(max_step=0.01))
     assert sol.backend == "continuous" and sol.period is None and sol.termination is TerminationCause.T_END
     assert sol.x[-1, 0] > 0.99 and sol.u.shape == (len(sol.t), 6)
     check_hybrid_arc(sol.hybrid_arc(), sol.hybrid_system())
-    trap = simulate(BODY, Discontinuous(1.0), x0, 0.5, measurement=EtaSinusoid(0.1, 2.0), max_step=0.01)
+    trap = simulate(
+        BODY, Discontinuous(1.0), x0, 0.5, measurement=EtaSinusoid(0.1, 2.0), solver=SolverOptions(max_step=0.01)
+    )
     check_hybrid_arc(trap.hybrid_arc(), trap.hybrid_system())
 
 
