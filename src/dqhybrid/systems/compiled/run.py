@@ -52,6 +52,7 @@ if TYPE_CHECKING:
 __all__ = ["run_compiled", "component_kernels", "SPECIAL_CASES", "Kernels", "Job", "kernel", "default_threads"]
 
 
+
 def default_threads() -> int:
     """The CPUs this process may run on."""
     try:
