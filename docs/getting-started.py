@@ -52,7 +52,7 @@ import numpy as np
 from dqhybrid import algebra as A
 from dqhybrid.analysis import metrics
 from dqhybrid.control import EtaGaussian, HybridHysteresis
-from dqhybrid.systems import RigidBodyKinematics, simulate
+from dqhybrid.systems import RigidBodyKinematics, SaveAt, simulate
 
 x0 = A.from_rotation_translation(A.quat_from_axis_angle([0, 0, 1], 3.0), [1, 0, 0], frame="body")
 law = HybridHysteresis(k1=2.0, k2=2.0, delta=0.3)
@@ -81,7 +81,14 @@ print(
 rng = np.random.default_rng(0)
 X0 = A.normalize(rng.normal(size=(1000, 8)))
 batch = simulate(
-    RigidBodyKinematics(), law, X0, 10.0, period=0.01, measurement=EtaGaussian(std=0.1), seed=1, save="summary"
+    RigidBodyKinematics(),
+    law,
+    X0,
+    10.0,
+    period=0.01,
+    measurement=EtaGaussian(std=0.1),
+    seed=1,
+    saveat=SaveAt(save="summary"),
 )
 s = batch.summary
 print(

@@ -32,7 +32,7 @@ import numpy as np
 from dqhybrid import algebra as A
 from dqhybrid.analysis import metrics
 from dqhybrid.control import Discontinuous, EtaGaussian, HybridHysteresis
-from dqhybrid.systems import RigidBodyKinematics, simulate
+from dqhybrid.systems import RigidBodyKinematics, SaveAt, simulate
 
 # The printed initial pose is rounded: project it onto the unit dual quaternions.
 printed = np.array([0.001, 0.72, 0.06, 0.69, -55.15, -2.52, 36.71, -0.59])
@@ -75,7 +75,7 @@ plt.show()
 # ## Many seeds, both readings, two sample periods
 #
 # A batch of initial states is one call: each trial draws its own noise stream, and
-# `save="summary"` keeps only the per-trial summary (switch counts, convergence times).
+# `saveat=SaveAt(save="summary")` keeps only the per-trial summary (switch counts, convergence times).
 
 # %%
 n = 32
@@ -85,7 +85,14 @@ for std in (0.16, 0.4):
     for period in (0.1, 0.01):
         for name, law in laws.items():
             s = simulate(
-                plant, law, X0, 60.0, period=period, measurement=EtaGaussian(std=std), seed=1, save="summary"
+                plant,
+                law,
+                X0,
+                60.0,
+                period=period,
+                measurement=EtaGaussian(std=std),
+                seed=1,
+                saveat=SaveAt(save="summary"),
             ).summary
             print(
                 f"{std:9.2f} {period:6.2f} {name:>13} {np.median(s.n_switches):16.1f} "
