@@ -309,7 +309,7 @@ def test_a_job_runs_on_its_backend_as_simulate_runs_it():
 
 
 def test_the_library_s_own_runs_give_no_deprecation_warning():
-    from dqhybrid.experiments.paper import _runs
+    from dqhybrid.experiments.core import runs as _runs
     from dqhybrid.montecarlo.kernel import run_batch
 
     with warnings.catch_warnings():
