@@ -19,10 +19,18 @@ dual quaternions ``(w, x, y, z, w', x', y', z')``.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numba.extending import register_jitable as _jitable  # callable from any numba.njit code too
 
 from dqhybrid.jit import kernel_module
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    #: What the public kernels take and give: one number (compiled, per element) or an array (numpy).
+    Real = float | NDArray[np.float64]
 
 kernel_module(__name__)  # its kernels compile in the kernels' namespace (dqhybrid.kernels)
 
@@ -32,7 +40,7 @@ _SMALL_ANGLE_SQ = 1e-6
 
 
 @_jitable
-def qmul(aw, ax, ay, az, bw, bx, by, bz):
+def qmul(aw: Real, ax: Real, ay: Real, az: Real, bw: Real, bx: Real, by: Real, bz: Real) -> tuple[Real, ...]:
     """Hamilton product of two quaternions given by components."""
     return (
         aw * bw - ax * bx - ay * by - az * bz,
@@ -43,7 +51,24 @@ def qmul(aw, ax, ay, az, bw, bx, by, bz):
 
 
 @_jitable
-def dqmul(a0, a1, a2, a3, a4, a5, a6, a7, b0, b1, b2, b3, b4, b5, b6, b7):
+def dqmul(
+    a0: Real,
+    a1: Real,
+    a2: Real,
+    a3: Real,
+    a4: Real,
+    a5: Real,
+    a6: Real,
+    a7: Real,
+    b0: Real,
+    b1: Real,
+    b2: Real,
+    b3: Real,
+    b4: Real,
+    b5: Real,
+    b6: Real,
+    b7: Real,
+) -> tuple[Real, ...]:
     """Product of two dual quaternions: ``(ra + e da)(rb + e db) = ra rb + e(ra db + da rb)``."""
     r0, r1, r2, r3 = qmul(a0, a1, a2, a3, b0, b1, b2, b3)
     s0, s1, s2, s3 = qmul(a0, a1, a2, a3, b4, b5, b6, b7)
@@ -175,7 +200,7 @@ def sinc_c2_cos_tiered(phi_sq):
 
 
 @_jitable
-def sinc_c2_cos(phi_sq):
+def sinc_c2_cos(phi_sq: Real) -> tuple[Real, ...]:
     """``sinc``, ``c2`` and ``cos`` of ``phi = sqrt(phi_sq)``: :func:`exp_series` up to
     :data:`EXP_SERIES_BOUND`, ``sin``/``cos`` beyond (each branch evaluated at a
     safe argument, so neither makes NaN or overflows)."""
@@ -206,7 +231,7 @@ def dq_exp_pure_assemble(a1, a2, a3, b1, b2, b3, ab, sinc, c2, cphi):
 
 
 @_jitable
-def dq_exp_pure(a1, a2, a3, b1, b2, b3):
+def dq_exp_pure(a1: Real, a2: Real, a3: Real, b1: Real, b2: Real, b3: Real) -> tuple[Real, ...]:
     """Group exponential of the pure dual quaternion ``a + e b`` (``a, b`` pure).
 
     With ``phi = |a|``::
@@ -267,7 +292,7 @@ def norm3_scaled(a, b, c):
 
 
 @_jitable
-def dq_log_unit(x0, x1, x2, x3, x4, x5, x6, x7):
+def dq_log_unit(x0: Real, x1: Real, x2: Real, x3: Real, x4: Real, x5: Real, x6: Real, x7: Real) -> tuple[Real, ...]:
     """Sign-preserving logarithm of a unit dual quaternion, returned as ``(a, b)``.
 
     The primary part ``a = phi n`` has ``phi = atan2(|r_v|, r_w) in [0, pi]``
@@ -318,7 +343,7 @@ def dq_log_unit(x0, x1, x2, x3, x4, x5, x6, x7):
 
 
 @_jitable
-def dq_renormalize(x0, x1, x2, x3, x4, x5, x6, x7):
+def dq_renormalize(x0: Real, x1: Real, x2: Real, x3: Real, x4: Real, x5: Real, x6: Real, x7: Real) -> tuple[Real, ...]:
     """Project a dual quaternion within round-off of the unit ones back onto them.
 
     One Newton step of ``normalize`` (no square root, no division):
@@ -337,7 +362,7 @@ def dq_renormalize(x0, x1, x2, x3, x4, x5, x6, x7):
 
 
 @_jitable
-def dq_normalize(x0, x1, x2, x3, x4, x5, x6, x7):
+def dq_normalize(x0: Real, x1: Real, x2: Real, x3: Real, x4: Real, x5: Real, x6: Real, x7: Real) -> tuple[Real, ...]:
     """Project onto the unit dual quaternions: ``x / |x|``, the formula of :func:`dqhybrid.algebra.normalize`.
 
     With ``n0 = |r|`` and ``n1 = r.d / n0``: ``r / n0`` and

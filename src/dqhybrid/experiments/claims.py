@@ -1,4 +1,4 @@
-"""Claim entries and their rules: moved to :mod:`dqhybrid.experiments.core.claims` (this name is kept)."""
+"""Claim entries and their rules: moved to :mod:`dqhybrid.experiments.core.claims` (this name is kept). See ``docs/conventions.md``."""
 
 from __future__ import annotations
 

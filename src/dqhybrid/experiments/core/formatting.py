@@ -1,6 +1,8 @@
 r"""How the report writes a number: :func:`fmt`, :func:`fmt_seconds` (the experiments' tables use them too).
 
 See ``docs/reproduction.md``.
+
+See ``docs/conventions.md``.
 """
 
 from __future__ import annotations

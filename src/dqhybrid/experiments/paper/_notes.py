@@ -7,6 +7,8 @@ the rules use and from the scenario files; :data:`NOT_REPRODUCED` is the
 section's closing. The report itself knows no experiment by name.
 
 See ``docs/reproduction.md``.
+
+See ``docs/conventions.md``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,8 @@
 r"""How the report writes what it shows, in Markdown and HTML alike: numbers, verdict cells, the run line.
 
 See ``docs/reproduction.md``.
+
+See ``docs/conventions.md``.
 """
 
 from __future__ import annotations

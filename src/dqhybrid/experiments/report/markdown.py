@@ -1,6 +1,8 @@
 r"""``report.md``: the claims, measured numbers, verdicts, figures and the main section's notes, in Markdown.
 
 See ``docs/reproduction.md``.
+
+See ``docs/conventions.md``.
 """
 
 from __future__ import annotations
