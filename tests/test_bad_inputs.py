@@ -268,7 +268,7 @@ def test_cli_run_bad_scenario_is_one_line_exit_2(tmp_path, capsys, case, text, p
 # ----------------------------------------------------------------------------- command lines
 def _sweep(tmp: Path, **top: Any) -> str:
     text = (
-        Path(__import__("dqhybrid.montecarlo.sweep", fromlist=["x"]).__file__).parent / "sweeps" / "hysteresis_map.toml"
+        Path(__import__("dqhybrid.montecarlo", fromlist=["x"]).__file__).parent / "sweeps" / "hysteresis_map.toml"
     ).read_text()
     doc = tomllib.loads(text)
     doc.update(top)
@@ -284,7 +284,7 @@ def _sweep(tmp: Path, **top: Any) -> str:
 
 def _plant_sweep(tmp: Path, old: str, new: str) -> str:
     """The shipped sweep of the torque-driven body with ``old`` replaced by ``new``."""
-    src = Path(__import__("dqhybrid.montecarlo.sweep", fromlist=["x"]).__file__).parent / "sweeps"
+    src = Path(__import__("dqhybrid.montecarlo", fromlist=["x"]).__file__).parent / "sweeps"
     text = (src / "hybrid_wrench_delta_noise.toml").read_text()
     assert old in text
     f = tmp / "p.toml"

@@ -304,7 +304,7 @@ def test_cli_bad_plant_sweep_is_one_line_exit_2_before_anything_runs(tmp_path, t
 def test_shipped_dynamic_body_sweep_runs(tmp_path):
     import dataclasses
 
-    path = Path(S.__file__).parent / "sweeps" / "hybrid_wrench_delta_noise.toml"
+    path = Path(S.__file__).parents[1] / "sweeps" / "hybrid_wrench_delta_noise.toml"  # S: montecarlo/sweep/__init__.py
     spec = S.load_sweep(path)
     assert spec.base["plant"]["kind"] == "rigid_body_dynamics" and spec.n_cells == 25
     tiny = dataclasses.replace(spec, trials=2, base={**spec.base, "horizon": 0.2})

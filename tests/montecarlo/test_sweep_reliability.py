@@ -15,7 +15,7 @@ import pytest
 
 from dqhybrid.montecarlo import sweep as S
 
-SRC = str(Path(S.__file__).resolve().parents[2])
+SRC = str(Path(S.__file__).resolve().parents[3])  # src/ (S is src/dqhybrid/montecarlo/sweep/__init__.py)
 
 SWEEP = """\
 seed = 7
