@@ -52,7 +52,6 @@ if TYPE_CHECKING:
 __all__ = ["run_compiled", "component_kernels", "SPECIAL_CASES", "Kernels", "Job", "kernel", "default_threads"]
 
 
-
 def default_threads() -> int:
     """The CPUs this process may run on."""
     try:
