@@ -124,19 +124,27 @@ def test_a_call_allocates_no_array():
     times = [k * 1e-3 for k in range(2000)]
     s(0.0, y)
     s.reset()
+    numpy_only = [tracemalloc.DomainFilter(True, np.lib.tracemalloc_domain)]
+    transient = []
     tracemalloc.start()
     try:
-        before = tracemalloc.take_snapshot().filter_traces([tracemalloc.DomainFilter(True, np.lib.tracemalloc_domain)])
-        tracemalloc.reset_peak()
-        base, _ = tracemalloc.get_traced_memory()
-        for t in times:
-            s(t, y)
-        _, peak = tracemalloc.get_traced_memory()
-        after = tracemalloc.take_snapshot().filter_traces([tracemalloc.DomainFilter(True, np.lib.tracemalloc_domain)])
+        before = tracemalloc.take_snapshot().filter_traces(numpy_only)
+        # the peak counts every thread's allocations (pytest-xdist's I/O thread too): the least of three
+        # loops is the calls' own
+        for attempt in range(3):
+            if attempt:
+                s.reset()  # the times start again
+            tracemalloc.reset_peak()
+            base, _ = tracemalloc.get_traced_memory()
+            for t in times:
+                s(t, y)
+            _, peak = tracemalloc.get_traced_memory()
+            transient.append(peak - base)
+        after = tracemalloc.take_snapshot().filter_traces(numpy_only)
     finally:
         tracemalloc.stop()
     assert sum(st.size for st in after.statistics("filename")) == sum(st.size for st in before.statistics("filename"))
-    assert peak - base < 512  # a few transient Python objects (the call's arguments), no arrays
+    assert min(transient) < 512, transient  # a few transient Python objects (the call's arguments), no arrays
 
 
 @pytest.mark.parametrize(

@@ -217,24 +217,8 @@ from dqhybrid.montecarlo.sweep.stats import (
     summarize,
 )
 
-__all__ = [
-    "SweepError",
-    "OutDirError",
-    "SchedulerError",
-    "SweepSpec",
-    "load_sweep",
-    "parse_sweep",
-    "cell_parameters",
-    "chunk_plan",
-    "chunk_size",
-    "run_chunk",
-    "sweep_trials",
-    "cell_scenario",
-    "run_sweep",
-    "read_results",
-    "summarize",
-    "BACKENDS",
-]
+# No ``__all__``: the public names are documented with :mod:`dqhybrid.montecarlo`, which re-exports
+# them (as ``montecarlo.bench``, this package is not one of the API pages' modules); each module has its own.
 
 #: The examples of :func:`parse_sweep` run under this module's name too (``doctest`` skips re-exports).
 __test__ = {"parse_sweep": parse_sweep}
